@@ -1,0 +1,60 @@
+//! Action models: the discrete dynamics `x' = f(x, u)` and running cost
+//! `ℓ(x, u)` of one knot, with their derivatives; and their continuous-time
+//! counterparts, turned into discrete ones by the integrators.
+//!
+//! Model/data split: a model is immutable and `Send + Sync`; everything it
+//! computes goes into an [`ActionData`] (outputs read by the solvers) and a
+//! model-specific, typed `Workspace`, both created once per knot.
+
+mod data;
+mod differential;
+pub mod integrator;
+pub mod numdiff;
+pub mod toy;
+
+pub use data::{ActionData, DifferentialActionData};
+pub use differential::DifferentialActionModel;
+
+use crate::state::State;
+
+/// A discrete-time action model (one knot of a shooting problem).
+///
+/// `calc` fills `xnext` and `cost`; `calc_diff` fills `Fx`, `Fu`, `Lx`, `Lu`,
+/// `Lxx`, `Lxu`, `Luu` and may assume that `calc` was just called with the same
+/// arguments and the same data (Crocoddyl's contract). The `*_terminal`
+/// variants evaluate the model without control, as a terminal node.
+///
+/// None of the four methods may allocate. Failures (a singular system inside
+/// the model, say) are signalled by writing non-finite values, which the
+/// solvers detect and report as typed errors.
+pub trait ActionModel: Send + Sync {
+    /// Model-specific scratch and intermediate results, one per knot.
+    type Workspace: Send;
+
+    /// The state space.
+    fn state(&self) -> &dyn State;
+    /// Control dimension.
+    fn nu(&self) -> usize;
+    /// Creates the workspace of one knot.
+    fn create_workspace(&self) -> Self::Workspace;
+
+    /// Creates the output data of one knot.
+    fn create_data(&self) -> ActionData {
+        let s = self.state();
+        ActionData::new(s.nx(), s.ndx(), self.nu())
+    }
+
+    /// `xnext = f(x, u)`, `cost = ℓ(x, u)`.
+    fn calc(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64], u: &[f64]);
+    /// Derivatives of `f` and `ℓ` at `(x, u)`.
+    fn calc_diff(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64], u: &[f64]);
+    /// Terminal evaluation: `xnext = x`, `cost = ℓ_T(x)`.
+    fn calc_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]);
+    /// Terminal derivatives `Lx`, `Lxx` (and `Fx = I`).
+    fn calc_diff_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]);
+
+    /// A short name, used in error messages and reports.
+    fn name(&self) -> &str {
+        "action"
+    }
+}

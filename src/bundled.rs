@@ -1,0 +1,111 @@
+//! Problems bundled with crocus, runnable by name (`crocus solve unicycle`).
+//!
+//! Until YAML problem files land, these are built in Rust; each is also the
+//! subject of a test.
+
+use std::sync::Arc;
+
+use crate::action::integrator::Euler;
+use crate::action::toy::{CartPole, CartPoleParams, Lqr, StateControlCost, Unicycle};
+use crate::problem::ShootingProblem;
+
+/// A bundled problem: its name, a one-line description, and its builder.
+pub struct Bundled {
+    /// The name used on the command line.
+    pub name: &'static str,
+    /// What it is.
+    pub description: &'static str,
+    /// Builds the problem.
+    pub build: fn() -> ShootingProblem,
+    /// The initial guess `(xs, us, is_feasible)` to start from; `None`: the cold start.
+    pub guess: Option<fn(&ShootingProblem) -> Guess>,
+}
+
+/// An initial guess: states, controls, and whether the states are a rollout of the controls.
+pub type Guess = (Vec<Vec<f64>>, Vec<Vec<f64>>, bool);
+
+/// Every bundled problem.
+pub const PROBLEMS: &[Bundled] = &[
+    Bundled {
+        name: "unicycle",
+        description: "Crocoddyl's unicycle example: 20 knots from (-1, -1, 1) to the origin",
+        build: unicycle,
+        guess: None,
+    },
+    Bundled {
+        name: "cartpole",
+        description: "cart-pole swing-up: 100 knots of semi-implicit Euler at 20 ms, from an infeasible guess",
+        build: cartpole,
+        guess: Some(cartpole_guess),
+    },
+    Bundled {
+        name: "lqr",
+        description: "a random LQR with cross terms: nx = 6, nu = 3, 50 knots",
+        build: lqr,
+        guess: None,
+    },
+];
+
+/// Looks a bundled problem up by name.
+pub fn find(name: &str) -> Option<&'static Bundled> {
+    PROBLEMS.iter().find(|p| p.name == name)
+}
+
+/// Crocoddyl's unicycle example.
+pub fn unicycle() -> ShootingProblem {
+    let m = Arc::new(Unicycle::new());
+    ShootingProblem::new(vec![-1.0, -1.0, 1.0], vec![m.clone(); 20], m).expect("valid by construction")
+}
+
+/// The cart-pole models of the swing-up: (running, terminal).
+pub fn cartpole_models() -> (Euler<CartPole>, Euler<CartPole>) {
+    let p = CartPoleParams::default();
+    let running = CartPole::new(
+        p,
+        StateControlCost {
+            x_ref: vec![0.0; 4],
+            x_weights: vec![1e-2, 1e-2, 1e-3, 1e-3],
+            u_weight: 1e-2,
+        },
+    )
+    .expect("valid by construction");
+    let terminal = CartPole::new(
+        p,
+        StateControlCost {
+            x_ref: vec![0.0; 4],
+            x_weights: vec![100.0, 100.0, 10.0, 10.0],
+            u_weight: 0.0,
+        },
+    )
+    .expect("valid by construction");
+    (
+        Euler::new(running, 0.02).expect("valid dt"),
+        Euler::new(terminal, 0.02).expect("valid dt"),
+    )
+}
+
+/// Cart-pole swing-up from the hanging position.
+pub fn cartpole() -> ShootingProblem {
+    let (r, t) = cartpole_models();
+    let r = Arc::new(r);
+    ShootingProblem::new(vec![0.0, std::f64::consts::PI, 0.0, 0.0], vec![r; 100], Arc::new(t))
+        .expect("valid by construction")
+}
+
+/// The cart-pole's infeasible initial guess: the pole angle interpolated
+/// linearly from hanging (π) to upright (0), everything else zero.
+pub fn cartpole_guess(problem: &ShootingProblem) -> Guess {
+    let (mut xs, us) = problem.zero_trajectory();
+    let n = xs.len();
+    for (i, x) in xs.iter_mut().enumerate() {
+        x[1] = std::f64::consts::PI * (1.0 - i as f64 / (n - 1) as f64);
+    }
+    (xs, us, false)
+}
+
+/// A random LQR.
+pub fn lqr() -> ShootingProblem {
+    let m = Arc::new(Lqr::random(6, 3, 7));
+    let x0 = vec![1.0, -1.0, 0.5, 0.0, 0.2, -0.3];
+    ShootingProblem::new(x0, vec![m.clone(); 50], m).expect("valid by construction")
+}

@@ -1,0 +1,35 @@
+//! # crocus
+//!
+//! Multi-contact optimal control in Rust, in the lineage of Crocoddyl and
+//! Pinocchio. The crate is organised in layers, each using only those above it:
+//!
+//! | module | layer |
+//! |---|---|
+//! | [`linalg`] | dense kernels (faer) used by every layer |
+//! | [`state`] | states on manifolds: `⊕`, `⊖` and their Jacobians |
+//! | [`action`] | action models (discrete, differential), integrators, toy models, finite differences |
+//! | [`problem`] | shooting problems: knots, `calc`, `calc_diff`, rollout |
+//! | [`solver`] | DDP and FDDP on one Riccati / line-search / regularisation core |
+//!
+//! ```
+//! use std::sync::Arc;
+//! use crocus::action::toy::Unicycle;
+//! use crocus::problem::ShootingProblem;
+//! use crocus::solver::{Ddp, Solver};
+//!
+//! let model = Arc::new(Unicycle::new());
+//! let problem = ShootingProblem::new(vec![-1.0, -1.0, 1.0], vec![model.clone(); 20], model).unwrap();
+//! let mut ddp = Ddp::new(problem);
+//! let report = ddp.solve().unwrap();
+//! assert!(report.converged());
+//! ```
+
+// Index loops are the clearest way to write small dense numerics.
+#![allow(clippy::needless_range_loop)]
+
+pub mod action;
+pub mod bundled;
+pub mod linalg;
+pub mod problem;
+pub mod solver;
+pub mod state;

@@ -1,0 +1,237 @@
+//! The one place where crocus talks to faer.
+//!
+//! Every matrix sized by `nv`, `ndx` or `nu` is a [`Mat`] (column-major, heap
+//! allocated once at setup). Vectors are plain `[f64]` slices. The kernels here
+//! never allocate and always run sequentially (`Par::Seq`): parallelism in
+//! crocus is over knots, never inside one product.
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt;
+use faer::linalg::matmul::matmul;
+use faer::{Accum, ColMut, ColRef, Par};
+
+pub use faer::{Mat, MatMut, MatRef};
+
+/// Whether a kernel overwrites its destination or accumulates into it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Op {
+    /// `dst = alpha·A·B`
+    Set,
+    /// `dst += alpha·A·B`
+    Add,
+}
+
+impl Op {
+    #[inline]
+    fn accum(self) -> Accum {
+        match self {
+            Op::Set => Accum::Replace,
+            Op::Add => Accum::Add,
+        }
+    }
+}
+
+/// A zero matrix of shape `nrows × ncols`.
+#[inline]
+pub fn zeros(nrows: usize, ncols: usize) -> Mat<f64> {
+    Mat::zeros(nrows, ncols)
+}
+
+/// The identity matrix of size `n`.
+#[inline]
+pub fn identity(n: usize) -> Mat<f64> {
+    Mat::identity(n, n)
+}
+
+/// `dst (op)= alpha · lhs · rhs`. Transposes are free: pass `a.transpose()`.
+#[inline]
+pub fn gemm(dst: MatMut<'_, f64>, op: Op, lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>, alpha: f64) {
+    matmul(dst, op.accum(), lhs, rhs, alpha, Par::Seq);
+}
+
+/// `dst (op)= alpha · a · x` for a vector `x`.
+#[inline]
+pub fn gemv(dst: &mut [f64], op: Op, a: MatRef<'_, f64>, x: &[f64], alpha: f64) {
+    let dst = ColMut::from_slice_mut(dst);
+    let x = ColRef::from_slice(x);
+    matmul(dst, op.accum(), a, x, alpha, Par::Seq);
+}
+
+/// `dst (op)= alpha · aᵀ · x` for a vector `x`.
+#[inline]
+pub fn gemv_t(dst: &mut [f64], op: Op, a: MatRef<'_, f64>, x: &[f64], alpha: f64) {
+    gemv(dst, op, a.transpose(), x, alpha);
+}
+
+/// Dot product of two slices of equal length.
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    debug_assert_eq!(a.len(), b.len());
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `xᵀ A y`.
+#[inline]
+pub fn quad_form(x: &[f64], a: MatRef<'_, f64>, y: &[f64]) -> f64 {
+    let mut s = 0.0;
+    for (j, &yj) in y.iter().enumerate() {
+        let mut c = 0.0;
+        for (i, &xi) in x.iter().enumerate() {
+            c += xi * a[(i, j)];
+        }
+        s += c * yj;
+    }
+    s
+}
+
+/// Infinity norm of a slice (NaN propagates).
+#[inline]
+pub fn norm_inf(a: &[f64]) -> f64 {
+    let mut m: f64 = 0.0;
+    for &v in a {
+        if v.is_nan() {
+            return f64::NAN;
+        }
+        m = m.max(v.abs());
+    }
+    m
+}
+
+/// Whether every entry of a matrix is finite.
+pub fn all_finite(a: MatRef<'_, f64>) -> bool {
+    (0..a.ncols()).all(|j| (0..a.nrows()).all(|i| a[(i, j)].is_finite()))
+}
+
+/// Copies `src` into `dst` (shapes must agree).
+#[inline]
+pub fn copy(mut dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
+    dst.copy_from(src);
+}
+
+/// Adds `s` to every diagonal entry of a square matrix.
+#[inline]
+pub fn add_diagonal(mut a: MatMut<'_, f64>, s: f64) {
+    for i in 0..a.nrows().min(a.ncols()) {
+        a[(i, i)] += s;
+    }
+}
+
+/// Replaces a square matrix by its symmetric part `½(A + Aᵀ)`.
+pub fn symmetrize(mut a: MatMut<'_, f64>) {
+    let n = a.nrows();
+    for j in 0..n {
+        for i in (j + 1)..n {
+            let m = 0.5 * (a[(i, j)] + a[(j, i)]);
+            a[(i, j)] = m;
+            a[(j, i)] = m;
+        }
+    }
+}
+
+/// Fills a matrix with zeros.
+#[inline]
+pub fn fill_zero(mut a: MatMut<'_, f64>) {
+    a.fill(0.0);
+}
+
+/// A preallocated Cholesky factorisation `A = L Lᵀ` of a symmetric
+/// positive-definite matrix, factorised and solved in place without allocation.
+pub struct Cholesky {
+    l: Mat<f64>,
+    stack: MemBuffer,
+}
+
+/// The factorisation met a non-positive pivot: the matrix is not positive definite.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NotPositiveDefinite {
+    /// Index of the failing pivot.
+    pub pivot: usize,
+}
+
+impl Cholesky {
+    /// Workspace for matrices of size `n`.
+    pub fn new(n: usize) -> Self {
+        let req = StackReq::any_of(&[
+            llt::factor::cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default()),
+            llt::solve::solve_in_place_scratch::<f64>(n, n.max(1), Par::Seq),
+        ]);
+        Self {
+            l: Mat::zeros(n, n),
+            stack: MemBuffer::new(req),
+        }
+    }
+
+    /// Size of the factorised matrix.
+    pub fn dim(&self) -> usize {
+        self.l.nrows()
+    }
+
+    /// Factorises `a` (only its lower triangle is read).
+    pub fn factor(&mut self, a: MatRef<'_, f64>) -> Result<(), NotPositiveDefinite> {
+        self.l.copy_from(a);
+        if self.l.nrows() == 0 {
+            return Ok(());
+        }
+        let stack = MemStack::new(&mut self.stack);
+        llt::factor::cholesky_in_place(self.l.as_mut(), Default::default(), Par::Seq, stack, Default::default())
+            .map(|_| ())
+            .map_err(|e| match e {
+                llt::factor::LltError::NonPositivePivot { index } => NotPositiveDefinite { pivot: index },
+            })
+    }
+
+    /// Solves `A X = B` in place (`b` holds B on entry and X on exit).
+    pub fn solve_in_place(&mut self, b: MatMut<'_, f64>) {
+        if self.l.nrows() == 0 {
+            return;
+        }
+        let stack = MemStack::new(&mut self.stack);
+        llt::solve::solve_in_place(self.l.as_ref(), b, Par::Seq, stack);
+    }
+
+    /// Solves `A x = b` in place for a vector.
+    pub fn solve_vec_in_place(&mut self, b: &mut [f64]) {
+        if self.l.nrows() == 0 {
+            return;
+        }
+        let stack = MemStack::new(&mut self.stack);
+        let b = ColMut::from_slice_mut(b);
+        llt::solve::solve_in_place(self.l.as_ref(), b.as_mat_mut(), Par::Seq, stack);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_solves_and_reports_indefinite() {
+        let mut a = zeros(3, 3);
+        let vals = [[4.0, 1.0, 0.5], [1.0, 3.0, 0.2], [0.5, 0.2, 2.0]];
+        for i in 0..3 {
+            for j in 0..3 {
+                a[(i, j)] = vals[i][j];
+            }
+        }
+        let mut c = Cholesky::new(3);
+        c.factor(a.as_ref()).unwrap();
+        let mut b = [1.0, 2.0, 3.0];
+        c.solve_vec_in_place(&mut b);
+        let mut r = [0.0; 3];
+        gemv(&mut r, Op::Set, a.as_ref(), &b, 1.0);
+        for (ri, bi) in r.iter().zip([1.0, 2.0, 3.0]) {
+            assert!((ri - bi).abs() < 1e-14);
+        }
+        a[(2, 2)] = -1.0;
+        assert!(c.factor(a.as_ref()).is_err());
+    }
+
+    #[test]
+    fn symmetrize_and_quad_form() {
+        let mut a = zeros(2, 2);
+        a[(0, 1)] = 2.0;
+        symmetrize(a.as_mut());
+        assert_eq!(a[(1, 0)], 1.0);
+        assert_eq!(quad_form(&[1.0, 2.0], a.as_ref(), &[3.0, 4.0]), 1.0 * 4.0 + 2.0 * 3.0);
+    }
+}

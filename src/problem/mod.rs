@@ -1,0 +1,314 @@
+//! Shooting problems: `min Σ_t ℓ_t(x_t, u_t) + ℓ_T(x_T)` subject to
+//! `x_{t+1} = f_t(x_t, u_t)`, `x_0` given.
+//!
+//! The problem owns one [`Node`] per knot (model + preallocated data).
+//! `calc` and `calc_diff` evaluate the running knots in parallel with rayon
+//! (in the ambient thread pool); each knot writes only its own data and the
+//! cost is summed serially in knot order, so results are bit-identical for any
+//! number of threads.
+
+mod node;
+
+pub use node::Node;
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use crate::action::ActionModel;
+use node::TypedNode;
+
+/// Error in the definition of a shooting problem.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum ProblemError {
+    /// The initial state does not have the dimension of the first knot's state.
+    #[error("x0 has length {got}, but the state of knot 0 has nx = {expected}")]
+    InitialState {
+        /// Length of the given `x0`.
+        got: usize,
+        /// `nx` of the first knot.
+        expected: usize,
+    },
+    /// `x0` contains a NaN or an infinity.
+    #[error("x0 contains a non-finite value at index {index}")]
+    NonFiniteInitialState {
+        /// Index of the first bad entry.
+        index: usize,
+    },
+    /// Two consecutive knots have different state dimensions.
+    #[error("knot {knot} ({name}) has state dimensions (nx, ndx) = {got:?}, but knot 0 has {expected:?}")]
+    StateMismatch {
+        /// Index of the knot (the terminal knot has index T).
+        knot: usize,
+        /// The model's name.
+        name: String,
+        /// Its `(nx, ndx)`.
+        got: (usize, usize),
+        /// `(nx, ndx)` of knot 0.
+        expected: (usize, usize),
+    },
+    /// A trajectory passed to the problem has the wrong length or element size.
+    #[error("{what}: {detail}")]
+    Trajectory {
+        /// Which trajectory (`xs` or `us`).
+        what: &'static str,
+        /// What is wrong.
+        detail: String,
+    },
+}
+
+type KnotArgs<'a> = (&'a mut Box<dyn Node>, (&'a Vec<f64>, &'a Vec<f64>));
+
+/// An optimal-control problem in shooting form.
+pub struct ShootingProblem {
+    x0: Vec<f64>,
+    running: Vec<Box<dyn Node>>,
+    terminal: Box<dyn Node>,
+    parallel: bool,
+    nx: usize,
+    ndx: usize,
+    nu_max: usize,
+}
+
+/// Builds a [`ShootingProblem`] from heterogeneous knots.
+pub struct ProblemBuilder {
+    x0: Vec<f64>,
+    running: Vec<Box<dyn Node>>,
+}
+
+impl ProblemBuilder {
+    /// Appends a running knot.
+    pub fn running<M: ActionModel + 'static>(mut self, model: Arc<M>) -> Self {
+        self.running.push(Box::new(TypedNode::new(model)));
+        self
+    }
+
+    /// Appends `n` running knots sharing one model.
+    pub fn running_n<M: ActionModel + 'static>(mut self, model: Arc<M>, n: usize) -> Self {
+        for _ in 0..n {
+            self.running.push(Box::new(TypedNode::new(model.clone())));
+        }
+        self
+    }
+
+    /// Closes the problem with its terminal knot.
+    pub fn terminal<M: ActionModel + 'static>(self, model: Arc<M>) -> Result<ShootingProblem, ProblemError> {
+        ShootingProblem::from_nodes(self.x0, self.running, Box::new(TypedNode::new(model)))
+    }
+}
+
+impl ShootingProblem {
+    /// A problem whose running knots all share one model type (models may be
+    /// the same `Arc` or different instances).
+    pub fn new<M: ActionModel + 'static, MT: ActionModel + 'static>(
+        x0: Vec<f64>,
+        running: Vec<Arc<M>>,
+        terminal: Arc<MT>,
+    ) -> Result<Self, ProblemError> {
+        let nodes = running
+            .into_iter()
+            .map(|m| Box::new(TypedNode::new(m)) as Box<dyn Node>)
+            .collect();
+        Self::from_nodes(x0, nodes, Box::new(TypedNode::new(terminal)))
+    }
+
+    /// Starts a problem with knots of different model types.
+    pub fn builder(x0: Vec<f64>) -> ProblemBuilder {
+        ProblemBuilder {
+            x0,
+            running: Vec::new(),
+        }
+    }
+
+    fn from_nodes(x0: Vec<f64>, running: Vec<Box<dyn Node>>, terminal: Box<dyn Node>) -> Result<Self, ProblemError> {
+        let first = running.first().map(|n| n.state()).unwrap_or(terminal.state());
+        let (nx, ndx) = (first.nx(), first.ndx());
+        if x0.len() != nx {
+            return Err(ProblemError::InitialState {
+                got: x0.len(),
+                expected: nx,
+            });
+        }
+        if let Some(index) = x0.iter().position(|v| !v.is_finite()) {
+            return Err(ProblemError::NonFiniteInitialState { index });
+        }
+        for (knot, n) in running.iter().chain(std::iter::once(&terminal)).enumerate() {
+            let got = (n.state().nx(), n.state().ndx());
+            if got != (nx, ndx) {
+                return Err(ProblemError::StateMismatch {
+                    knot,
+                    name: n.name().to_string(),
+                    got,
+                    expected: (nx, ndx),
+                });
+            }
+        }
+        let nu_max = running.iter().map(|n| n.nu()).max().unwrap_or(0);
+        Ok(Self {
+            x0,
+            running,
+            terminal,
+            parallel: true,
+            nx,
+            ndx,
+            nu_max,
+        })
+    }
+
+    /// Number of running knots `T`.
+    pub fn horizon(&self) -> usize {
+        self.running.len()
+    }
+    /// The initial state.
+    pub fn x0(&self) -> &[f64] {
+        &self.x0
+    }
+    /// Replaces the initial state (same dimension; for MPC).
+    pub fn set_x0(&mut self, x0: &[f64]) -> Result<(), ProblemError> {
+        if x0.len() != self.nx {
+            return Err(ProblemError::InitialState {
+                got: x0.len(),
+                expected: self.nx,
+            });
+        }
+        if let Some(index) = x0.iter().position(|v| !v.is_finite()) {
+            return Err(ProblemError::NonFiniteInitialState { index });
+        }
+        self.x0.copy_from_slice(x0);
+        Ok(())
+    }
+    /// State dimension.
+    pub fn nx(&self) -> usize {
+        self.nx
+    }
+    /// Tangent dimension.
+    pub fn ndx(&self) -> usize {
+        self.ndx
+    }
+    /// Largest control dimension over the knots.
+    pub fn nu_max(&self) -> usize {
+        self.nu_max
+    }
+    /// Running knot `t`.
+    pub fn node(&self, t: usize) -> &dyn Node {
+        self.running[t].as_ref()
+    }
+    /// The terminal knot.
+    pub fn terminal(&self) -> &dyn Node {
+        self.terminal.as_ref()
+    }
+    /// Mutable access to running knot `t` (for the solvers' rollouts).
+    pub fn node_mut(&mut self, t: usize) -> &mut dyn Node {
+        self.running[t].as_mut()
+    }
+    /// Mutable access to the terminal knot.
+    pub fn terminal_mut(&mut self) -> &mut dyn Node {
+        self.terminal.as_mut()
+    }
+    /// Whether `calc`/`calc_diff` run the knots in parallel (default: yes).
+    pub fn parallel(&self) -> bool {
+        self.parallel
+    }
+    /// Turns the parallel evaluation of knots on or off.
+    pub fn set_parallel(&mut self, parallel: bool) {
+        self.parallel = parallel;
+    }
+
+    /// Checks that `xs` has `T + 1` states of size `nx` and `us` has `T` controls of the knots' sizes.
+    pub fn check_trajectory(&self, xs: &[Vec<f64>], us: &[Vec<f64>]) -> Result<(), ProblemError> {
+        let t = self.horizon();
+        if xs.len() != t + 1 {
+            return Err(ProblemError::Trajectory {
+                what: "xs",
+                detail: format!("expected {} states, got {}", t + 1, xs.len()),
+            });
+        }
+        if us.len() != t {
+            return Err(ProblemError::Trajectory {
+                what: "us",
+                detail: format!("expected {t} controls, got {}", us.len()),
+            });
+        }
+        if let Some((i, x)) = xs.iter().enumerate().find(|(_, x)| x.len() != self.nx) {
+            return Err(ProblemError::Trajectory {
+                what: "xs",
+                detail: format!("state {i} has length {}, expected nx = {}", x.len(), self.nx),
+            });
+        }
+        for (i, (u, n)) in us.iter().zip(&self.running).enumerate() {
+            if u.len() != n.nu() {
+                return Err(ProblemError::Trajectory {
+                    what: "us",
+                    detail: format!("control {i} has length {}, expected nu = {}", u.len(), n.nu()),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Evaluates every knot at `(xs, us)` and returns the total cost.
+    pub fn calc(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>]) -> f64 {
+        let t = self.horizon();
+        let run = |(n, (x, u)): KnotArgs<'_>| n.calc(x, u);
+        if self.parallel {
+            self.running
+                .par_iter_mut()
+                .zip(xs[..t].par_iter().zip(us.par_iter()))
+                .for_each(run);
+        } else {
+            self.running.iter_mut().zip(xs[..t].iter().zip(us.iter())).for_each(run);
+        }
+        self.terminal.calc_terminal(&xs[t]);
+        self.total_cost()
+    }
+
+    /// Evaluates the derivatives of every knot at `(xs, us)` (after `calc` at
+    /// the same point) and returns the total cost of that `calc`.
+    pub fn calc_diff(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>]) -> f64 {
+        let t = self.horizon();
+        let run = |(n, (x, u)): KnotArgs<'_>| n.calc_diff(x, u);
+        if self.parallel {
+            self.running
+                .par_iter_mut()
+                .zip(xs[..t].par_iter().zip(us.par_iter()))
+                .for_each(run);
+        } else {
+            self.running.iter_mut().zip(xs[..t].iter().zip(us.iter())).for_each(run);
+        }
+        self.terminal.calc_diff_terminal(&xs[t]);
+        self.total_cost()
+    }
+
+    /// The sum of the knots' last computed costs, in knot order.
+    pub fn total_cost(&self) -> f64 {
+        let mut c = 0.0;
+        for n in &self.running {
+            c += n.data().cost;
+        }
+        c + self.terminal.data().cost
+    }
+
+    /// Integrates the dynamics from `x0` under `us`, writing `xs` (which must
+    /// hold `T + 1` states of size `nx`), and evaluates every knot on the way.
+    /// Returns the total cost.
+    pub fn rollout(&mut self, us: &[Vec<f64>], xs: &mut [Vec<f64>]) -> f64 {
+        xs[0].copy_from_slice(&self.x0);
+        for (t, n) in self.running.iter_mut().enumerate() {
+            n.calc(&xs[t], &us[t]);
+            let (a, b) = xs.split_at_mut(t + 1);
+            let _ = a;
+            b[0].copy_from_slice(&n.data().xnext);
+        }
+        let last = xs.len() - 1;
+        self.terminal.calc_terminal(&xs[last]);
+        self.total_cost()
+    }
+
+    /// Allocates `T + 1` zero states (`State::zero`) and `T` zero controls.
+    pub fn zero_trajectory(&self) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+        let mut xs: Vec<Vec<f64>> = self.running.iter().map(|n| n.state().zero()).collect();
+        xs.push(self.terminal.state().zero());
+        let us = self.running.iter().map(|n| vec![0.0; n.nu()]).collect();
+        (xs, us)
+    }
+}

@@ -1,0 +1,71 @@
+//! Type erasure at the knot boundary: a model, its data and its workspace.
+
+use std::sync::Arc;
+
+use crate::action::{ActionData, ActionModel};
+use crate::state::State;
+
+/// One knot of a shooting problem: a shared model with the data it owns.
+///
+/// This is the only place where model types are erased; inside a knot every
+/// call is statically typed.
+pub trait Node: Send {
+    /// The knot's state space.
+    fn state(&self) -> &dyn State;
+    /// The knot's control dimension.
+    fn nu(&self) -> usize;
+    /// The model's name.
+    fn name(&self) -> &str;
+    /// The outputs of the last evaluation.
+    fn data(&self) -> &ActionData;
+    /// `calc` at `(x, u)`.
+    fn calc(&mut self, x: &[f64], u: &[f64]);
+    /// `calc_diff` at `(x, u)`.
+    fn calc_diff(&mut self, x: &[f64], u: &[f64]);
+    /// Terminal `calc` at `x`.
+    fn calc_terminal(&mut self, x: &[f64]);
+    /// Terminal `calc_diff` at `x`.
+    fn calc_diff_terminal(&mut self, x: &[f64]);
+}
+
+/// A [`Node`] for a concrete model type.
+pub(crate) struct TypedNode<M: ActionModel> {
+    model: Arc<M>,
+    data: ActionData,
+    workspace: M::Workspace,
+}
+
+impl<M: ActionModel> TypedNode<M> {
+    pub(crate) fn new(model: Arc<M>) -> Self {
+        let data = model.create_data();
+        let workspace = model.create_workspace();
+        Self { model, data, workspace }
+    }
+}
+
+impl<M: ActionModel> Node for TypedNode<M> {
+    fn state(&self) -> &dyn State {
+        self.model.state()
+    }
+    fn nu(&self) -> usize {
+        self.model.nu()
+    }
+    fn name(&self) -> &str {
+        self.model.name()
+    }
+    fn data(&self) -> &ActionData {
+        &self.data
+    }
+    fn calc(&mut self, x: &[f64], u: &[f64]) {
+        self.model.calc(&mut self.data, &mut self.workspace, x, u);
+    }
+    fn calc_diff(&mut self, x: &[f64], u: &[f64]) {
+        self.model.calc_diff(&mut self.data, &mut self.workspace, x, u);
+    }
+    fn calc_terminal(&mut self, x: &[f64]) {
+        self.model.calc_terminal(&mut self.data, &mut self.workspace, x);
+    }
+    fn calc_diff_terminal(&mut self, x: &[f64]) {
+        self.model.calc_diff_terminal(&mut self.data, &mut self.workspace, x);
+    }
+}

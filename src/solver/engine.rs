@@ -1,0 +1,353 @@
+//! The DDP-family iteration shared by DDP and FDDP: one Riccati sweep, one
+//! line search, one regularisation schedule; the two variants differ only in
+//! the forward pass, the expected improvement and the acceptance test.
+
+use super::callback::Callback;
+use super::options::SolverOptions;
+use super::report::{IterationRecord, SolveReport, SolveStatus, SolverError};
+use super::workspace::{BackwardFailure, Workspace};
+use crate::linalg::{dot, gemv, quad_form, Op};
+use crate::problem::ShootingProblem;
+
+/// A guess `(xs, us)`.
+pub(crate) type WarmStart<'a> = (&'a [Vec<f64>], &'a [Vec<f64>]);
+
+/// Which member of the family.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Variant {
+    /// Classical DDP: every trial is a full nonlinear rollout from `x0`.
+    Ddp,
+    /// Feasibility-driven DDP (Mastalli et al., ICRA 2020): gaps shrink by `(1 − α)`.
+    Fddp,
+}
+
+/// Why a forward pass was rejected.
+struct NonFinite {
+    node: usize,
+}
+
+pub(crate) struct Engine {
+    pub variant: Variant,
+    pub problem: ShootingProblem,
+    pub ws: Workspace,
+    pub options: SolverOptions,
+    pub callbacks: Vec<Box<dyn Callback>>,
+    pub history: Vec<IterationRecord>,
+}
+
+impl Engine {
+    pub(crate) fn new(variant: Variant, problem: ShootingProblem) -> Self {
+        let ws = Workspace::new(&problem);
+        let options = SolverOptions::default();
+        let history = Vec::with_capacity(options.max_iter);
+        Self {
+            variant,
+            problem,
+            ws,
+            options,
+            callbacks: Vec::new(),
+            history,
+        }
+    }
+
+    pub(crate) fn name(&self) -> &'static str {
+        match self.variant {
+            Variant::Ddp => "DDP",
+            Variant::Fddp => "FDDP",
+        }
+    }
+
+    /// Solves from `(xs, us)`, or from zero states and controls (Crocoddyl's
+    /// cold start) when `warm` is `None`.
+    pub(crate) fn solve(&mut self, warm: Option<WarmStart<'_>>, is_feasible: bool) -> Result<SolveReport, SolverError> {
+        self.options.validate().map_err(SolverError::InvalidOptions)?;
+        match warm {
+            Some((xs, us)) => {
+                self.problem.check_trajectory(xs, us)?;
+                for (a, b) in self.ws.xs.iter_mut().zip(xs) {
+                    a.copy_from_slice(b);
+                }
+                for (a, b) in self.ws.us.iter_mut().zip(us) {
+                    a.copy_from_slice(b);
+                }
+            }
+            None => {
+                let s = self.problem.terminal().state();
+                for x in self.ws.xs.iter_mut() {
+                    s.zero_into(x);
+                }
+                for u in self.ws.us.iter_mut() {
+                    u.fill(0.0);
+                }
+            }
+        }
+        self.ws.is_feasible = is_feasible;
+        self.history.clear();
+        self.history.reserve(self.options.max_iter);
+        for cb in self.callbacks.iter_mut() {
+            cb.on_start(match self.variant {
+                Variant::Ddp => "DDP",
+                Variant::Fddp => "FDDP",
+            });
+        }
+        let result = if self.problem.parallel() && rayon::current_thread_index().is_none() {
+            // Run the whole solve on a worker of the pool, so that the knots'
+            // parallel evaluation never injects jobs from outside (which would
+            // allocate); one injection per solve, at setup.
+            rayon::scope(|_| self.iterate())
+        } else {
+            self.iterate()
+        };
+        let report = result?;
+        for cb in self.callbacks.iter_mut() {
+            cb.on_finish(&report);
+        }
+        Ok(report)
+    }
+
+    fn report(&self, status: SolveStatus) -> SolveReport {
+        SolveReport {
+            status,
+            iter: self.ws.iter,
+            cost: self.ws.cost,
+            stop: self.ws.stop,
+            preg: self.ws.preg,
+            is_feasible: self.ws.is_feasible,
+            history: self.history.clone(),
+        }
+    }
+
+    fn iterate(&mut self) -> Result<SolveReport, SolverError> {
+        let o = self.options.clone();
+        let ws = &mut self.ws;
+        ws.xs_try[0].copy_from_slice(self.problem.x0());
+        ws.preg = o.reg_init.unwrap_or(o.reg_min);
+        ws.was_feasible = false;
+        let mut recalc = true;
+        ws.iter = 0;
+        while self.ws.iter < o.max_iter {
+            // Direction, with regularisation increased until the sweep succeeds.
+            loop {
+                match self.compute_direction(recalc) {
+                    Ok(()) => break,
+                    Err(DirectionError::Fatal(e)) => return Err(e),
+                    Err(DirectionError::Backward(f)) => {
+                        recalc = false;
+                        self.ws.increase_regularization(o.reg_inc_factor, o.reg_min, o.reg_max);
+                        if self.ws.preg >= o.reg_max {
+                            let (iter, preg) = (self.ws.iter, self.ws.preg);
+                            return Err(match f {
+                                BackwardFailure::NotPositiveDefinite(node) => {
+                                    SolverError::QuuNotPositiveDefinite { iter, node, preg }
+                                }
+                                BackwardFailure::NonFinite(node) => {
+                                    SolverError::NonFiniteValueFunction { iter, node, preg }
+                                }
+                            });
+                        }
+                    }
+                }
+            }
+            self.update_expected_improvement();
+            recalc = false;
+            let ffeas = self.ws.ffeas;
+            let mut accepted = false;
+            let mut last_nonfinite: Option<usize> = None;
+            let mut any_finite = false;
+            for &alpha in &o.alphas {
+                self.ws.steplength = alpha;
+                if let Err(NonFinite { node }) = self.forward_pass(alpha) {
+                    last_nonfinite = Some(node);
+                    continue;
+                }
+                any_finite = true;
+                let ws = &mut self.ws;
+                ws.dV = ws.cost - ws.cost_try;
+                if self.variant == Variant::Fddp {
+                    self.trial_expected_improvement();
+                }
+                let ws = &mut self.ws;
+                ws.dV_exp = alpha * (ws.d[0] + 0.5 * alpha * ws.d[1]);
+                if self.accepts(&o) {
+                    let ws = &mut self.ws;
+                    ws.was_feasible = ws.is_feasible;
+                    let feasible = match self.variant {
+                        Variant::Ddp => true,
+                        Variant::Fddp => ws.was_feasible || alpha == 1.0,
+                    };
+                    ws.accept_trial(feasible);
+                    ws.cost = ws.cost_try;
+                    recalc = true;
+                    accepted = true;
+                    break;
+                }
+            }
+            let ws = &mut self.ws;
+            if ws.steplength > o.th_stepdec {
+                ws.decrease_regularization(o.reg_dec_factor, o.reg_min);
+            }
+            if ws.steplength <= o.th_stepinc {
+                ws.increase_regularization(o.reg_inc_factor, o.reg_min, o.reg_max);
+                if ws.preg >= o.reg_max {
+                    return Err(match (any_finite, last_nonfinite) {
+                        (false, Some(node)) => SolverError::NonFiniteRollout { iter: ws.iter, node },
+                        _ => SolverError::RegularizationExhausted {
+                            iter: ws.iter,
+                            preg: ws.preg,
+                        },
+                    });
+                }
+            }
+            ws.stop = (ws.d[0] + 0.5 * ws.d[1]).abs();
+            let record = IterationRecord {
+                iter: ws.iter,
+                cost: ws.cost,
+                stop: ws.stop,
+                grad: ws.d[0].abs(),
+                preg: ws.preg,
+                step: ws.steplength,
+                ffeas,
+                dv_exp: ws.dV_exp,
+                dv: ws.dV,
+                accepted,
+            };
+            self.history.push(record);
+            for cb in self.callbacks.iter_mut() {
+                cb.on_iteration(&record);
+            }
+            let ws = &mut self.ws;
+            if ws.was_feasible && ws.stop < o.th_stop {
+                return Ok(self.report(SolveStatus::Converged));
+            }
+            ws.iter += 1;
+        }
+        Ok(self.report(SolveStatus::MaxIterations))
+    }
+
+    fn compute_direction(&mut self, recalc: bool) -> Result<(), DirectionError> {
+        if recalc {
+            let ws = &mut self.ws;
+            if ws.iter == 0 {
+                let cost = self.problem.calc(&ws.xs, &ws.us);
+                if !cost.is_finite() {
+                    let node = (0..self.problem.horizon())
+                        .find(|&t| !self.problem.node(t).data().cost.is_finite())
+                        .or(Some(self.problem.horizon()));
+                    return Err(DirectionError::Fatal(SolverError::NonFiniteInitialCost { cost, node }));
+                }
+            }
+            ws.cost = self.problem.calc_diff(&ws.xs, &ws.us);
+            ws.compute_gaps(&self.problem);
+        }
+        self.ws.backward_pass(&self.problem).map_err(DirectionError::Backward)
+    }
+
+    fn update_expected_improvement(&mut self) {
+        let ws = &mut self.ws;
+        match self.variant {
+            Variant::Ddp => ws.expected_improvement_ddp(),
+            Variant::Fddp => {
+                // dg = Σ Quᵀk − Σ Vxᵀf̄, dq = −Σ kᵀQuu k + Σ f̄ᵀVxx f̄ (Mastalli et al. 2020, eq. 19).
+                ws.expected_improvement_ddp();
+                let [mut dg, mut dq] = ws.d;
+                if !ws.is_feasible {
+                    for t in 0..ws.fs.len() {
+                        dg -= dot(&ws.Vx[t], &ws.fs[t]);
+                        dq += quad_form(&ws.fs[t], ws.Vxx[t].as_ref(), &ws.fs[t]);
+                    }
+                }
+                ws.dg = dg;
+                ws.dq = dq;
+                ws.d = [dg, dq];
+            }
+        }
+    }
+
+    /// FDDP: `dv = −Σ f̄ᵀVxx (x ⊖ x̂)`, `d₀ = dg + dv`, `d₁ = dq − 2dv`.
+    fn trial_expected_improvement(&mut self) {
+        let ws = &mut self.ws;
+        let mut dv = 0.0;
+        if !ws.is_feasible {
+            let horizon = self.problem.horizon();
+            for t in 0..=horizon {
+                let s = if t < horizon {
+                    self.problem.node(t).state()
+                } else {
+                    self.problem.terminal().state()
+                };
+                s.diff(&ws.xs_try[t], &ws.xs[t], &mut ws.dx[t]);
+                dv -= quad_form(&ws.fs[t], ws.Vxx[t].as_ref(), &ws.dx[t]);
+            }
+        }
+        ws.d = [ws.dg + dv, ws.dq - 2.0 * dv];
+    }
+
+    fn accepts(&self, o: &SolverOptions) -> bool {
+        let ws = &self.ws;
+        match self.variant {
+            Variant::Ddp => {
+                ws.dV_exp >= 0.0
+                    && (ws.d[0].abs() < o.th_grad || !ws.is_feasible || ws.dV > o.th_acceptstep * ws.dV_exp)
+            }
+            Variant::Fddp => {
+                if ws.dV_exp >= 0.0 {
+                    ws.d[0].abs() < o.th_grad || ws.dV > o.th_acceptstep * ws.dV_exp
+                } else {
+                    !ws.is_feasible && ws.dV > o.th_acceptnegstep * ws.dV_exp
+                }
+            }
+        }
+    }
+
+    /// The trial `û_t = u_t − αk_t − K_t(x̂_t ⊖ x_t)`, `x̂_{t+1} = f(x̂_t, û_t)`;
+    /// FDDP with gaps instead starts each knot at `f(x̂_{t−1}, û_{t−1}) ⊕ (α − 1)f̄_t`.
+    fn forward_pass(&mut self, alpha: f64) -> Result<(), NonFinite> {
+        let ws = &mut self.ws;
+        let horizon = self.problem.horizon();
+        let shrink_gaps = self.variant == Variant::Fddp && !(ws.is_feasible || alpha == 1.0);
+        ws.cost_try = 0.0;
+        ws.tmp_x.copy_from_slice(self.problem.x0());
+        for t in 0..=horizon {
+            if self.variant == Variant::Fddp || t > 0 {
+                let s = self.problem.terminal().state();
+                if shrink_gaps {
+                    for (a, f) in ws.tmp_dx.iter_mut().zip(&ws.fs[t]) {
+                        *a = (alpha - 1.0) * f;
+                    }
+                    s.integrate(&ws.tmp_x, &ws.tmp_dx, &mut ws.xs_try[t]);
+                } else {
+                    ws.xs_try[t].copy_from_slice(&ws.tmp_x);
+                }
+            }
+            if t == horizon {
+                let n = self.problem.terminal_mut();
+                n.calc_terminal(&ws.xs_try[t]);
+                ws.cost_try += n.data().cost;
+                if !ws.cost_try.is_finite() {
+                    return Err(NonFinite { node: t });
+                }
+                break;
+            }
+            let n = self.problem.node_mut(t);
+            n.state().diff(&ws.xs[t], &ws.xs_try[t], &mut ws.dx[t]);
+            let ut = &mut ws.us_try[t];
+            for ((a, b), c) in ut.iter_mut().zip(&ws.us[t]).zip(&ws.k[t]) {
+                *a = b - alpha * c;
+            }
+            gemv(ut, Op::Add, ws.K[t].as_ref(), &ws.dx[t], -1.0);
+            n.calc(&ws.xs_try[t], &ws.us_try[t]);
+            let d = n.data();
+            ws.cost_try += d.cost;
+            if !ws.cost_try.is_finite() || d.xnext.iter().any(|v| !v.is_finite()) {
+                return Err(NonFinite { node: t });
+            }
+            ws.tmp_x.copy_from_slice(&d.xnext);
+        }
+        Ok(())
+    }
+}
+
+enum DirectionError {
+    Backward(BackwardFailure),
+    Fatal(SolverError),
+}

@@ -1,0 +1,156 @@
+//! Solvers for shooting problems.
+//!
+//! [`Ddp`] and [`Fddp`] reproduce Crocoddyl's `SolverDDP` and `SolverFDDP`
+//! (3.x) detail for detail: the Riccati sweep with regularisation `μ` on
+//! `Quu` and `Vxx`, gains `K = Quu⁻¹Qxuᵀ`, `k = Quu⁻¹Qu`, the control update
+//! `û = u − αk − K(x̂ ⊖ x)`, step lengths 2⁻ⁿ, the acceptance tests, the
+//! regularisation schedule and the stopping test `|d₀ + ½d₁| < th_stop` on a
+//! feasible iterate. After setup, an iteration allocates nothing.
+
+mod callback;
+mod engine;
+mod options;
+mod report;
+mod workspace;
+
+pub use callback::{Callback, Logger, Sci, Verbose};
+pub use options::SolverOptions;
+pub use report::{IterationRecord, SolveReport, SolveStatus, SolverError};
+
+use crate::linalg::Mat;
+use crate::problem::ShootingProblem;
+use engine::{Engine, Variant};
+
+/// What every solver offers: solve, and read back the solution and its policy.
+#[allow(non_snake_case)]
+pub trait Solver {
+    /// The solver's name (`"DDP"`, `"FDDP"`, …).
+    fn name(&self) -> &'static str;
+    /// Solves from Crocoddyl's cold start: zero states (`State::zero`) and zero controls.
+    fn solve(&mut self) -> Result<SolveReport, SolverError>;
+    /// Solves from the guess `(xs, us)`; `is_feasible` says whether `xs` is a
+    /// rollout of `us` from `x0` (if unsure, pass `false`).
+    fn solve_from(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>], is_feasible: bool) -> Result<SolveReport, SolverError>;
+    /// The problem.
+    fn problem(&self) -> &ShootingProblem;
+    /// The problem, mutably (e.g. to change `x0` between MPC solves).
+    fn problem_mut(&mut self) -> &mut ShootingProblem;
+    /// The settings.
+    fn options(&self) -> &SolverOptions;
+    /// The settings, mutably.
+    fn options_mut(&mut self) -> &mut SolverOptions;
+    /// Adds a callback.
+    fn add_callback(&mut self, cb: Box<dyn Callback>);
+    /// Removes every callback.
+    fn clear_callbacks(&mut self);
+    /// The state trajectory (`T + 1` states).
+    fn xs(&self) -> &[Vec<f64>];
+    /// The control trajectory (`T` controls).
+    fn us(&self) -> &[Vec<f64>];
+    /// Feedback gains `K_t` (`nu × ndx`); the policy is `u = u_t − K_t (x ⊖ x_t)`.
+    fn K(&self) -> &[Mat<f64>];
+    /// Feed-forward terms `k_t` of the last backward pass.
+    fn k(&self) -> &[Vec<f64>];
+    /// Value-function gradients `Vx_t` of the last backward pass.
+    fn Vx(&self) -> &[Vec<f64>];
+    /// Value-function Hessians `Vxx_t` of the last backward pass.
+    fn Vxx(&self) -> &[Mat<f64>];
+    /// The gaps `f̄_t` of the iterate at the last derivative evaluation.
+    fn fs(&self) -> &[Vec<f64>];
+    /// Whether the current iterate is dynamically feasible.
+    fn is_feasible(&self) -> bool;
+}
+
+macro_rules! ddp_family {
+    ($(#[$doc:meta])* $name:ident, $variant:expr) => {
+        $(#[$doc])*
+        pub struct $name(Engine);
+
+        impl $name {
+            /// A solver for `problem`, with Crocoddyl's default settings.
+            pub fn new(problem: ShootingProblem) -> Self {
+                Self(Engine::new($variant, problem))
+            }
+            /// A solver with the given settings.
+            pub fn with_options(problem: ShootingProblem, options: SolverOptions) -> Self {
+                let mut s = Self::new(problem);
+                s.0.options = options;
+                s
+            }
+            /// Consumes the solver and returns its problem.
+            pub fn into_problem(self) -> ShootingProblem {
+                self.0.problem
+            }
+        }
+
+        #[allow(non_snake_case)]
+        impl Solver for $name {
+            fn name(&self) -> &'static str {
+                self.0.name()
+            }
+            fn solve(&mut self) -> Result<SolveReport, SolverError> {
+                self.0.solve(None, false)
+            }
+            fn solve_from(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>], is_feasible: bool) -> Result<SolveReport, SolverError> {
+                self.0.solve(Some((xs, us)), is_feasible)
+            }
+            fn problem(&self) -> &ShootingProblem {
+                &self.0.problem
+            }
+            fn problem_mut(&mut self) -> &mut ShootingProblem {
+                &mut self.0.problem
+            }
+            fn options(&self) -> &SolverOptions {
+                &self.0.options
+            }
+            fn options_mut(&mut self) -> &mut SolverOptions {
+                &mut self.0.options
+            }
+            fn add_callback(&mut self, cb: Box<dyn Callback>) {
+                self.0.callbacks.push(cb);
+            }
+            fn clear_callbacks(&mut self) {
+                self.0.callbacks.clear();
+            }
+            fn xs(&self) -> &[Vec<f64>] {
+                &self.0.ws.xs
+            }
+            fn us(&self) -> &[Vec<f64>] {
+                &self.0.ws.us
+            }
+            fn K(&self) -> &[Mat<f64>] {
+                &self.0.ws.K
+            }
+            fn k(&self) -> &[Vec<f64>] {
+                &self.0.ws.k
+            }
+            fn Vx(&self) -> &[Vec<f64>] {
+                &self.0.ws.Vx
+            }
+            fn Vxx(&self) -> &[Mat<f64>] {
+                &self.0.ws.Vxx
+            }
+            fn fs(&self) -> &[Vec<f64>] {
+                &self.0.ws.fs
+            }
+            fn is_feasible(&self) -> bool {
+                self.0.ws.is_feasible
+            }
+        }
+    };
+}
+
+ddp_family!(
+    /// Differential dynamic programming (Crocoddyl's `SolverDDP`): every trial
+    /// is a nonlinear rollout from `x0`, so the iterate is feasible after the first accepted step.
+    Ddp,
+    Variant::Ddp
+);
+
+ddp_family!(
+    /// Feasibility-driven DDP (Mastalli et al., ICRA 2020; Crocoddyl's
+    /// `SolverFDDP`): a step of length α closes the gaps by the factor `1 − α`,
+    /// so infeasible warm starts (multiple shooting) are handled gracefully.
+    Fddp,
+    Variant::Fddp
+);

@@ -1,0 +1,119 @@
+//! What a solve returns, and the typed ways it can fail.
+
+use crate::problem::ProblemError;
+
+/// One row of the iteration history (the columns of Crocoddyl's verbose table).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IterationRecord {
+    /// Iteration index (from 0).
+    pub iter: usize,
+    /// Total cost after the iteration's step.
+    pub cost: f64,
+    /// Stopping criterion `|d₀ + ½d₁|`.
+    pub stop: f64,
+    /// `|d₀|`, the first-order term of the expected improvement.
+    pub grad: f64,
+    /// Regularisation after the iteration.
+    pub preg: f64,
+    /// Step length of the last trial (the accepted one, if any).
+    pub step: f64,
+    /// `‖f̄‖∞`, the largest gap at the start of the iteration.
+    pub ffeas: f64,
+    /// Expected cost reduction of the last trial.
+    pub dv_exp: f64,
+    /// Actual cost reduction of the last trial.
+    pub dv: f64,
+    /// Whether a step was accepted.
+    pub accepted: bool,
+}
+
+/// How a solve ended without error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolveStatus {
+    /// The iterate is feasible and `stop < th_stop`.
+    Converged,
+    /// `max_iter` iterations ran without meeting the stopping test.
+    MaxIterations,
+}
+
+/// The outcome of a solve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolveReport {
+    /// How it ended.
+    pub status: SolveStatus,
+    /// Crocoddyl's `iter`: index of the iteration that met the stopping test,
+    /// or `max_iter` if none did.
+    pub iter: usize,
+    /// Final total cost.
+    pub cost: f64,
+    /// Final stopping criterion.
+    pub stop: f64,
+    /// Final regularisation.
+    pub preg: f64,
+    /// Whether the final iterate is dynamically feasible (all gaps closed).
+    pub is_feasible: bool,
+    /// One record per iteration.
+    pub history: Vec<IterationRecord>,
+}
+
+impl SolveReport {
+    /// Whether the stopping test was met.
+    pub fn converged(&self) -> bool {
+        self.status == SolveStatus::Converged
+    }
+}
+
+/// Why a solve failed.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum SolverError {
+    /// A solver setting is out of range.
+    #[error("invalid solver options: {0}")]
+    InvalidOptions(String),
+    /// The warm start does not fit the problem.
+    #[error("invalid warm start: {0}")]
+    WarmStart(#[from] ProblemError),
+    /// The problem's cost at the initial guess is NaN or infinite.
+    #[error("the cost at the initial guess is not finite ({cost}); first non-finite knot: {node:?}")]
+    NonFiniteInitialCost {
+        /// The total cost.
+        cost: f64,
+        /// The first knot whose cost is not finite (T = terminal).
+        node: Option<usize>,
+    },
+    /// `Quu` stayed non-positive-definite up to the largest regularisation.
+    #[error("Quu is not positive definite at knot {node} (iteration {iter}) even with regularisation {preg:e}")]
+    QuuNotPositiveDefinite {
+        /// Iteration index.
+        iter: usize,
+        /// Knot index.
+        node: usize,
+        /// Regularisation reached.
+        preg: f64,
+    },
+    /// The value function became NaN or infinite up to the largest regularisation.
+    #[error("the value function is not finite at knot {node} (iteration {iter}) even with regularisation {preg:e}")]
+    NonFiniteValueFunction {
+        /// Iteration index.
+        iter: usize,
+        /// Knot index.
+        node: usize,
+        /// Regularisation reached.
+        preg: f64,
+    },
+    /// Every trial of the line search produced a NaN or infinite rollout, up to the largest regularisation.
+    #[error("every line-search trial of iteration {iter} produced a non-finite rollout (first at knot {node})")]
+    NonFiniteRollout {
+        /// Iteration index.
+        iter: usize,
+        /// Knot where the last trial became non-finite (T = terminal).
+        node: usize,
+    },
+    /// The line search kept failing until the regularisation reached its maximum.
+    #[error("the line search failed at iteration {iter}: regularisation reached its maximum {preg:e}")]
+    RegularizationExhausted {
+        /// Iteration index.
+        iter: usize,
+        /// Regularisation reached.
+        preg: f64,
+    },
+}

@@ -1,0 +1,244 @@
+//! The shared state of the DDP-family solvers: iterate, trial, gaps, the
+//! quadratic model of the value function and the gains, all preallocated.
+#![allow(non_snake_case)]
+
+use crate::linalg::{
+    add_diagonal, all_finite, dot, gemm, gemv, gemv_t, norm_inf, symmetrize, zeros, Cholesky, Mat, Op,
+};
+use crate::problem::ShootingProblem;
+
+/// Why a backward pass failed at a knot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum BackwardFailure {
+    /// `Quu` is not positive definite.
+    NotPositiveDefinite(usize),
+    /// `Vx` or `Vxx` is not finite.
+    NonFinite(usize),
+}
+
+/// Buffers and scalars of one solver (Crocoddyl's `SolverDDP` members).
+pub(crate) struct Workspace {
+    pub xs: Vec<Vec<f64>>,
+    pub us: Vec<Vec<f64>>,
+    pub xs_try: Vec<Vec<f64>>,
+    pub us_try: Vec<Vec<f64>>,
+    /// Tangent deviations, one per knot including the terminal one.
+    pub dx: Vec<Vec<f64>>,
+    /// Gaps `f̄_0 = x0 ⊖ x_0`, `f̄_{t+1} = f(x_t, u_t) ⊖ x_{t+1}`.
+    pub fs: Vec<Vec<f64>>,
+    pub Vxx: Vec<Mat<f64>>,
+    pub Vx: Vec<Vec<f64>>,
+    pub Qxx: Vec<Mat<f64>>,
+    pub Qxu: Vec<Mat<f64>>,
+    pub Quu: Vec<Mat<f64>>,
+    pub Qx: Vec<Vec<f64>>,
+    pub Qu: Vec<Vec<f64>>,
+    pub K: Vec<Mat<f64>>,
+    pub k: Vec<Vec<f64>>,
+    pub Quuk: Vec<Vec<f64>>,
+    llt: Vec<Cholesky>,
+    FxTVxx: Mat<f64>,
+    FuTVxx: Vec<Mat<f64>>,
+    /// Scratch vectors of size ndx and nx.
+    pub tmp_dx: Vec<f64>,
+    pub tmp_x: Vec<f64>,
+
+    pub cost: f64,
+    pub cost_try: f64,
+    pub preg: f64,
+    pub stop: f64,
+    /// Expected improvement `(d₀, d₁)`: `ΔV(α) = α(d₀ + ½αd₁)`.
+    pub d: [f64; 2],
+    pub dV: f64,
+    pub dV_exp: f64,
+    pub steplength: f64,
+    pub ffeas: f64,
+    pub is_feasible: bool,
+    pub was_feasible: bool,
+    pub iter: usize,
+    /// FDDP's gap terms of the expected improvement.
+    pub dg: f64,
+    pub dq: f64,
+}
+
+impl Workspace {
+    pub(crate) fn new(problem: &ShootingProblem) -> Self {
+        let t = problem.horizon();
+        let (nx, ndx) = (problem.nx(), problem.ndx());
+        let nus: Vec<usize> = (0..t).map(|i| problem.node(i).nu()).collect();
+        let (xs, us) = problem.zero_trajectory();
+        Self {
+            xs_try: xs.clone(),
+            us_try: us.clone(),
+            xs,
+            us,
+            dx: vec![vec![0.0; ndx]; t + 1],
+            fs: vec![vec![0.0; ndx]; t + 1],
+            Vxx: vec![zeros(ndx, ndx); t + 1],
+            Vx: vec![vec![0.0; ndx]; t + 1],
+            Qxx: vec![zeros(ndx, ndx); t],
+            Qxu: nus.iter().map(|&nu| zeros(ndx, nu)).collect(),
+            Quu: nus.iter().map(|&nu| zeros(nu, nu)).collect(),
+            Qx: vec![vec![0.0; ndx]; t],
+            Qu: nus.iter().map(|&nu| vec![0.0; nu]).collect(),
+            K: nus.iter().map(|&nu| zeros(nu, ndx)).collect(),
+            k: nus.iter().map(|&nu| vec![0.0; nu]).collect(),
+            Quuk: nus.iter().map(|&nu| vec![0.0; nu]).collect(),
+            llt: nus.iter().map(|&nu| Cholesky::new(nu)).collect(),
+            FxTVxx: zeros(ndx, ndx),
+            FuTVxx: nus.iter().map(|&nu| zeros(nu, ndx)).collect(),
+            tmp_dx: vec![0.0; ndx],
+            tmp_x: vec![0.0; nx],
+            cost: 0.0,
+            cost_try: 0.0,
+            preg: 0.0,
+            stop: 0.0,
+            d: [0.0; 2],
+            dV: 0.0,
+            dV_exp: 0.0,
+            steplength: 1.0,
+            ffeas: 0.0,
+            is_feasible: false,
+            was_feasible: false,
+            iter: 0,
+            dg: 0.0,
+            dq: 0.0,
+        }
+    }
+
+    /// Copies the trial into the iterate (Crocoddyl's `setCandidate`).
+    pub(crate) fn accept_trial(&mut self, is_feasible: bool) {
+        for (a, b) in self.xs.iter_mut().zip(&self.xs_try) {
+            a.copy_from_slice(b);
+        }
+        for (a, b) in self.us.iter_mut().zip(&self.us_try) {
+            a.copy_from_slice(b);
+        }
+        self.is_feasible = is_feasible;
+    }
+
+    /// Gaps of the current iterate from the knots' last `calc`, and their largest ∞-norm.
+    pub(crate) fn compute_gaps(&mut self, problem: &ShootingProblem) {
+        let state = problem.terminal().state();
+        state.diff(&self.xs[0], problem.x0(), &mut self.fs[0]);
+        let mut ffeas = norm_inf(&self.fs[0]);
+        for t in 0..problem.horizon() {
+            let n = problem.node(t);
+            n.state().diff(&self.xs[t + 1], &n.data().xnext, &mut self.fs[t + 1]);
+            ffeas = ffeas.max(norm_inf(&self.fs[t + 1]));
+        }
+        self.ffeas = ffeas;
+    }
+
+    /// The Riccati sweep (Crocoddyl's `backwardPass`): the quadratic model of
+    /// the Q function at each knot,
+    /// `Qx = Lx + FxᵀV'x`, `Qu = Lu + FuᵀV'x`, `Qxx = Lxx + FxᵀV'xxFx`,
+    /// `Qxu = Lxu + FxᵀV'xxFu`, `Quu = Luu + FuᵀV'xxFu + μI`,
+    /// the gains `K = Quu⁻¹Qxuᵀ`, `k = Quu⁻¹Qu`, and the value function
+    /// `Vx = Qx − KᵀQu`, `Vxx = sym(Qxx − QxuK) + μI`, with `Vx += Vxx f̄`
+    /// when the iterate has gaps.
+    pub(crate) fn backward_pass(&mut self, problem: &ShootingProblem) -> Result<(), BackwardFailure> {
+        let horizon = problem.horizon();
+        let preg = self.preg;
+        let dt = problem.terminal().data();
+        self.Vxx[horizon].copy_from(&dt.Lxx);
+        add_diagonal(self.Vxx[horizon].as_mut(), preg);
+        self.Vx[horizon].copy_from_slice(&dt.Lx);
+        if !self.is_feasible {
+            gemv(
+                &mut self.Vx[horizon],
+                Op::Add,
+                self.Vxx[horizon].as_ref(),
+                &self.fs[horizon],
+                1.0,
+            );
+        }
+        for t in (0..horizon).rev() {
+            let node = problem.node(t);
+            let d = node.data();
+            let nu = node.nu();
+            let (vcur, vnext) = self.Vxx.split_at_mut(t + 1);
+            let Vxx_n = &vnext[0];
+            let (vxcur, vxnext) = self.Vx.split_at_mut(t + 1);
+            let Vx_n = &vxnext[0];
+
+            let Qxx = &mut self.Qxx[t];
+            let Qx = &mut self.Qx[t];
+            Qxx.copy_from(&d.Lxx);
+            Qx.copy_from_slice(&d.Lx);
+            gemm(self.FxTVxx.as_mut(), Op::Set, d.Fx.transpose(), Vxx_n.as_ref(), 1.0);
+            gemm(Qxx.as_mut(), Op::Add, self.FxTVxx.as_ref(), d.Fx.as_ref(), 1.0);
+            gemv_t(Qx, Op::Add, d.Fx.as_ref(), Vx_n, 1.0);
+
+            let Vxx = &mut vcur[t];
+            let Vx = &mut vxcur[t];
+            Vx.copy_from_slice(Qx);
+            Vxx.copy_from(&*Qxx);
+            if nu > 0 {
+                let Qxu = &mut self.Qxu[t];
+                let Quu = &mut self.Quu[t];
+                let Qu = &mut self.Qu[t];
+                Qxu.copy_from(&d.Lxu);
+                Quu.copy_from(&d.Luu);
+                Qu.copy_from_slice(&d.Lu);
+                let FuTVxx = &mut self.FuTVxx[t];
+                gemm(FuTVxx.as_mut(), Op::Set, d.Fu.transpose(), Vxx_n.as_ref(), 1.0);
+                gemm(Qxu.as_mut(), Op::Add, self.FxTVxx.as_ref(), d.Fu.as_ref(), 1.0);
+                gemm(Quu.as_mut(), Op::Add, FuTVxx.as_ref(), d.Fu.as_ref(), 1.0);
+                gemv_t(Qu, Op::Add, d.Fu.as_ref(), Vx_n, 1.0);
+                add_diagonal(Quu.as_mut(), preg);
+
+                // Gains.
+                let llt = &mut self.llt[t];
+                llt.factor(Quu.as_ref())
+                    .map_err(|_| BackwardFailure::NotPositiveDefinite(t))?;
+                let K = &mut self.K[t];
+                K.copy_from(Qxu.transpose());
+                llt.solve_in_place(K.as_mut());
+                let k = &mut self.k[t];
+                k.copy_from_slice(Qu);
+                llt.solve_vec_in_place(k);
+
+                // Value function.
+                gemv(&mut self.Quuk[t], Op::Set, Quu.as_ref(), k, 1.0);
+                gemv_t(Vx, Op::Add, K.as_ref(), Qu, -1.0);
+                gemm(Vxx.as_mut(), Op::Add, Qxu.as_ref(), K.as_ref(), -1.0);
+            }
+            symmetrize(Vxx.as_mut());
+            add_diagonal(Vxx.as_mut(), preg);
+            if !self.is_feasible {
+                gemv(Vx, Op::Add, Vxx.as_ref(), &self.fs[t], 1.0);
+            }
+            if !norm_inf(Vx).is_finite() || !all_finite(Vxx.as_ref()) {
+                return Err(BackwardFailure::NonFinite(t));
+            }
+        }
+        Ok(())
+    }
+
+    /// DDP's expected improvement `d₀ = Σ Quᵀk`, `d₁ = −Σ kᵀQuu k`.
+    pub(crate) fn expected_improvement_ddp(&mut self) {
+        let mut d0 = 0.0;
+        let mut d1 = 0.0;
+        for t in 0..self.k.len() {
+            d0 += dot(&self.Qu[t], &self.k[t]);
+            d1 -= dot(&self.k[t], &self.Quuk[t]);
+        }
+        self.d = [d0, d1];
+    }
+
+    /// `μ ← min(μ·factor, max)`; from `μ = 0` (allowed as initial value) it
+    /// jumps to `max(min, 1e-9)` so that the schedule can progress.
+    pub(crate) fn increase_regularization(&mut self, factor: f64, min: f64, max: f64) {
+        let base = if self.preg > 0.0 {
+            self.preg * factor
+        } else {
+            min.max(1e-9)
+        };
+        self.preg = base.min(max);
+    }
+
+    pub(crate) fn decrease_regularization(&mut self, factor: f64, min: f64) {
+        self.preg = (self.preg / factor).max(min);
+    }
+}

@@ -1,0 +1,77 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code, non_snake_case)]
+
+use crocus::action::numdiff::NumDiff;
+use crocus::action::{ActionData, ActionModel};
+use crocus::linalg::{Mat, MatRef};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+pub fn random_vec(rng: &mut ChaCha8Rng, n: usize, scale: f64) -> Vec<f64> {
+    (0..n).map(|_| scale * rng.random_range(-1.0..1.0)).collect()
+}
+
+/// max |a − b| ≤ tol · max(1, max |b|)
+pub fn assert_mat_close(what: &str, a: MatRef<'_, f64>, b: MatRef<'_, f64>, tol: f64) {
+    assert_eq!((a.nrows(), a.ncols()), (b.nrows(), b.ncols()), "{what}: shapes differ");
+    let mut scale: f64 = 1.0;
+    let mut err: f64 = 0.0;
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            scale = scale.max(b[(i, j)].abs());
+            err = err.max((a[(i, j)] - b[(i, j)]).abs());
+        }
+    }
+    assert!(
+        err <= tol * scale,
+        "{what}: max error {err:e} > {tol:e}·{scale:e}\nanalytic {a:?}\nnumeric {b:?}"
+    );
+}
+
+pub fn assert_vec_close(what: &str, a: &[f64], b: &[f64], tol: f64) {
+    let am = Mat::from_fn(a.len(), 1, |i, _| a[i]);
+    let bm = Mat::from_fn(b.len(), 1, |i, _| b[i]);
+    assert_mat_close(what, am.as_ref(), bm.as_ref(), tol);
+}
+
+/// Compares every derivative of `model` with the finite-difference wrapper at
+/// `(x, u)` (running) and at `x` (terminal).
+pub fn check_action_derivatives<M: ActionModel + Clone>(model: &M, x: &[f64], u: &[f64], tol: f64, hessians: bool) {
+    let nd = NumDiff::new(model.clone());
+    let mut da = model.create_data();
+    let mut wa = model.create_workspace();
+    let mut dn: ActionData = nd.create_data();
+    let mut wn = nd.create_workspace();
+    model.calc(&mut da, &mut wa, x, u);
+    model.calc_diff(&mut da, &mut wa, x, u);
+    nd.calc(&mut dn, &mut wn, x, u);
+    nd.calc_diff(&mut dn, &mut wn, x, u);
+    let name = model.name();
+    assert_vec_close(&format!("{name}: xnext"), &da.xnext, &dn.xnext, 1e-14);
+    assert_mat_close(&format!("{name}: Fx"), da.Fx.as_ref(), dn.Fx.as_ref(), tol);
+    assert_mat_close(&format!("{name}: Fu"), da.Fu.as_ref(), dn.Fu.as_ref(), tol);
+    assert_vec_close(&format!("{name}: Lx"), &da.Lx, &dn.Lx, tol);
+    assert_vec_close(&format!("{name}: Lu"), &da.Lu, &dn.Lu, tol);
+    if hessians {
+        assert_mat_close(&format!("{name}: Lxx"), da.Lxx.as_ref(), dn.Lxx.as_ref(), tol);
+        assert_mat_close(&format!("{name}: Lxu"), da.Lxu.as_ref(), dn.Lxu.as_ref(), tol);
+        assert_mat_close(&format!("{name}: Luu"), da.Luu.as_ref(), dn.Luu.as_ref(), tol);
+    }
+    // Terminal.
+    model.calc_terminal(&mut da, &mut wa, x);
+    model.calc_diff_terminal(&mut da, &mut wa, x);
+    nd.calc_terminal(&mut dn, &mut wn, x);
+    nd.calc_diff_terminal(&mut dn, &mut wn, x);
+    assert_mat_close(&format!("{name} (terminal): Fx"), da.Fx.as_ref(), dn.Fx.as_ref(), tol);
+    assert_vec_close(&format!("{name} (terminal): Lx"), &da.Lx, &dn.Lx, tol);
+    assert_mat_close(
+        &format!("{name} (terminal): Lxx"),
+        da.Lxx.as_ref(),
+        dn.Lxx.as_ref(),
+        tol,
+    );
+}
