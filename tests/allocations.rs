@@ -1,0 +1,203 @@
+//! A counting global allocator proves that `calc`, `calc_diff` and every solver
+//! iteration after the first allocate nothing.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+
+use crocus::action::integrator::{Euler, Rk4};
+use crocus::action::toy::{CartPole, CartPoleParams, Lqr, StateControlCost, Unicycle};
+use crocus::bundled;
+use crocus::problem::ShootingProblem;
+use crocus::solver::{Callback, Ddp, Fddp, IterationRecord, Solver};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// One 2-thread pool for the whole program, created before any measurement
+/// (thread start-up and tear-down allocate, so pools are never dropped here).
+static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
+
+fn pool() -> &'static rayon::ThreadPool {
+    POOL.get().expect("created in main")
+}
+
+fn count() -> usize {
+    ALLOCATIONS.load(Ordering::SeqCst)
+}
+
+/// Records the allocation counter after each iteration, into preallocated storage.
+struct Probe(Arc<Mutex<Vec<usize>>>);
+
+impl Callback for Probe {
+    fn on_iteration(&mut self, _: &IterationRecord) {
+        let mut v = self.0.lock().unwrap();
+        if v.len() < v.capacity() {
+            v.push(count());
+        }
+    }
+}
+
+fn check_solver(name: &str, mut solver: Box<dyn Solver>, guess: Option<bundled::Guess>) {
+    let marks = Arc::new(Mutex::new(Vec::with_capacity(1000)));
+    solver.add_callback(Box::new(Probe(marks.clone())));
+    let report = match &guess {
+        Some((xs, us, f)) => solver.solve_from(xs, us, *f),
+        None => solver.solve(),
+    }
+    .unwrap();
+    let marks = marks.lock().unwrap();
+    assert!(marks.len() >= 3, "{name}: want several iterations, got {}", marks.len());
+    assert_eq!(marks.len(), report.history.len());
+    for (i, w) in marks.windows(2).enumerate() {
+        assert_eq!(
+            w[1] - w[0],
+            0,
+            "{name}: iteration {} allocated {} times",
+            i + 1,
+            w[1] - w[0]
+        );
+    }
+}
+
+fn cartpole_rk4() -> ShootingProblem {
+    let cost = StateControlCost {
+        x_ref: vec![0.0; 4],
+        x_weights: vec![1.0; 4],
+        u_weight: 0.1,
+    };
+    let r = Arc::new(Rk4::new(CartPole::new(CartPoleParams::default(), cost.clone()).unwrap(), 0.02).unwrap());
+    ShootingProblem::new(vec![0.1, 0.3, 0.0, 0.0], vec![r.clone(); 40], r).unwrap()
+}
+
+fn run_all(parallel: bool) {
+    let mk = |mut p: ShootingProblem| {
+        p.set_parallel(parallel);
+        p
+    };
+    check_solver("DDP unicycle", Box::new(Ddp::new(mk(bundled::unicycle()))), None);
+    check_solver("FDDP unicycle", Box::new(Fddp::new(mk(bundled::unicycle()))), None);
+    let p = mk(bundled::cartpole());
+    let g = bundled::cartpole_guess(&p);
+    check_solver(
+        "FDDP cartpole (Euler, infeasible start)",
+        Box::new(Fddp::new(p)),
+        Some(g),
+    );
+    check_solver("DDP cartpole (RK4)", Box::new(Ddp::new(mk(cartpole_rk4()))), None);
+    let m = Arc::new(Lqr::random(10, 4, 3));
+    let mut ddp = Ddp::new(mk(ShootingProblem::new(vec![1.0; 10], vec![m.clone(); 30], m).unwrap()));
+    ddp.options_mut().th_stop = 1e-300; // keep iterating after convergence
+    ddp.options_mut().max_iter = 5;
+    check_solver("DDP lqr", Box::new(ddp), None);
+}
+
+fn solver_iterations_do_not_allocate_serial() {
+    run_all(false);
+}
+
+fn solver_iterations_do_not_allocate_parallel() {
+    pool().install(|| run_all(true));
+    // And from outside any pool: the solver enters the global pool once per solve.
+    run_all(true);
+}
+
+fn calc_and_calc_diff_do_not_allocate() {
+    let m = Arc::new(Unicycle::new());
+    let e = Arc::new(
+        Euler::new(
+            CartPole::new(
+                CartPoleParams::default(),
+                StateControlCost {
+                    x_ref: vec![0.0; 4],
+                    x_weights: vec![1.0; 4],
+                    u_weight: 1.0,
+                },
+            )
+            .unwrap(),
+            0.01,
+        )
+        .unwrap(),
+    );
+    let mut problems = vec![
+        ShootingProblem::new(vec![1.0, 0.0, 0.5], vec![m.clone(); 50], m).unwrap(),
+        ShootingProblem::new(vec![0.0, 0.1, 0.0, 0.0], vec![e.clone(); 50], e).unwrap(),
+        cartpole_rk4(),
+    ];
+    let pool = pool();
+    for (k, p) in problems.iter_mut().enumerate() {
+        for parallel in [false, true] {
+            p.set_parallel(parallel);
+            let (xs, us) = p.zero_trajectory();
+            pool.install(|| {
+                for _ in 0..3 {
+                    p.calc(&xs, &us);
+                    p.calc_diff(&xs, &us);
+                }
+                let before = count();
+                for _ in 0..10 {
+                    p.calc(&xs, &us);
+                    p.calc_diff(&xs, &us);
+                }
+                assert_eq!(
+                    count() - before,
+                    0,
+                    "problem {k}: calc/calc_diff allocated (parallel = {parallel})"
+                );
+            });
+        }
+    }
+}
+
+fn main() {
+    let tests: [(&str, fn()); 3] = [
+        ("calc_and_calc_diff_do_not_allocate", calc_and_calc_diff_do_not_allocate),
+        (
+            "solver_iterations_do_not_allocate_serial",
+            solver_iterations_do_not_allocate_serial,
+        ),
+        (
+            "solver_iterations_do_not_allocate_parallel",
+            solver_iterations_do_not_allocate_parallel,
+        ),
+    ];
+    POOL.set(rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap())
+        .ok();
+    rayon::ThreadPoolBuilder::new().num_threads(2).build_global().unwrap();
+    // Let the pools' threads finish starting up.
+    pool().install(|| rayon::join(|| (), || ()));
+    rayon::join(|| (), || ());
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    let mut failed = 0;
+    for (name, f) in tests {
+        match std::panic::catch_unwind(f) {
+            Ok(()) => println!("test {name} ... ok"),
+            Err(_) => {
+                println!("test {name} ... FAILED");
+                failed += 1;
+            }
+        }
+    }
+    println!("{} passed, {failed} failed", tests.len() - failed);
+    if failed > 0 {
+        std::process::exit(1);
+    }
+}
