@@ -24,9 +24,6 @@
 //! assert!(report.converged());
 //! ```
 
-// Index loops are the clearest way to write small dense numerics.
-#![allow(clippy::needless_range_loop)]
-
 pub mod action;
 pub mod bundled;
 pub mod linalg;
