@@ -137,7 +137,7 @@ fn calc_and_calc_diff_do_not_allocate() {
         )
         .unwrap(),
     );
-    let mut problems = vec![
+    let mut problems = [
         ShootingProblem::new(vec![1.0, 0.0, 0.5], vec![m.clone(); 50], m).unwrap(),
         ShootingProblem::new(vec![0.0, 0.1, 0.0, 0.0], vec![e.clone(); 50], e).unwrap(),
         cartpole_rk4(),
