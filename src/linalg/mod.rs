@@ -49,6 +49,35 @@ pub fn gemm(dst: MatMut<'_, f64>, op: Op, lhs: MatRef<'_, f64>, rhs: MatRef<'_, 
     matmul(dst, op.accum(), lhs, rhs, alpha, Par::Seq);
 }
 
+/// `dst (op)= alpha · lhs · rhs` on the lower triangle of `dst` only (diagonal
+/// included), for products known to be symmetric; the strict upper triangle is
+/// left untouched.
+#[inline]
+pub fn gemm_lower(dst: MatMut<'_, f64>, op: Op, lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>, alpha: f64) {
+    use faer::linalg::matmul::triangular::{matmul as tri, BlockStructure};
+    tri(
+        dst,
+        BlockStructure::TriangularLower,
+        op.accum(),
+        lhs,
+        BlockStructure::Rectangular,
+        rhs,
+        BlockStructure::Rectangular,
+        alpha,
+        Par::Seq,
+    );
+}
+
+/// Copies the strict lower triangle of a square matrix onto its upper triangle.
+pub fn mirror_lower(mut a: MatMut<'_, f64>) {
+    let n = a.nrows();
+    for j in 0..n {
+        for i in (j + 1)..n {
+            a[(j, i)] = a[(i, j)];
+        }
+    }
+}
+
 /// `dst (op)= alpha · a · x` for a vector `x`.
 #[inline]
 pub fn gemv(dst: &mut [f64], op: Op, a: MatRef<'_, f64>, x: &[f64], alpha: f64) {
@@ -97,9 +126,18 @@ pub fn norm_inf(a: &[f64]) -> f64 {
     m
 }
 
-/// Whether every entry of a matrix is finite.
+/// Whether every entry of a matrix is finite (a NaN or an infinity makes the
+/// sum of the entries non-finite; so does an overflow, which is as bad).
 pub fn all_finite(a: MatRef<'_, f64>) -> bool {
-    (0..a.ncols()).all(|j| (0..a.nrows()).all(|i| a[(i, j)].is_finite()))
+    let mut s = 0.0;
+    for j in 0..a.ncols() {
+        let c = a.col(j);
+        match c.try_as_col_major() {
+            Some(c) => s += c.as_slice().iter().sum::<f64>(),
+            None => s += (0..a.nrows()).map(|i| c[i]).sum::<f64>(),
+        }
+    }
+    s.is_finite()
 }
 
 /// Copies `src` into `dst` (shapes must agree).

@@ -62,15 +62,7 @@ impl Engine {
     pub(crate) fn solve(&mut self, warm: Option<WarmStart<'_>>, is_feasible: bool) -> Result<SolveReport, SolverError> {
         self.options.validate().map_err(SolverError::InvalidOptions)?;
         match warm {
-            Some((xs, us)) => {
-                self.problem.check_trajectory(xs, us)?;
-                for (a, b) in self.ws.xs.iter_mut().zip(xs) {
-                    a.copy_from_slice(b);
-                }
-                for (a, b) in self.ws.us.iter_mut().zip(us) {
-                    a.copy_from_slice(b);
-                }
-            }
+            Some((xs, us)) => self.set_candidate(xs, us, is_feasible)?,
             None => {
                 let s = self.problem.terminal().state();
                 for x in self.ws.xs.iter_mut() {
@@ -103,6 +95,51 @@ impl Engine {
             cb.on_finish(&report);
         }
         Ok(report)
+    }
+
+    /// Sets the iterate (Crocoddyl's `setCandidate`), checking its dimensions.
+    pub(crate) fn set_candidate(
+        &mut self,
+        xs: &[Vec<f64>],
+        us: &[Vec<f64>],
+        is_feasible: bool,
+    ) -> Result<(), SolverError> {
+        self.problem.check_trajectory(xs, us)?;
+        for (a, b) in self.ws.xs.iter_mut().zip(xs) {
+            a.copy_from_slice(b);
+        }
+        for (a, b) in self.ws.us.iter_mut().zip(us) {
+            a.copy_from_slice(b);
+        }
+        self.ws.is_feasible = is_feasible;
+        Ok(())
+    }
+
+    /// `calc` and `calc_diff` of every knot at the iterate, and its gaps; returns the cost.
+    pub(crate) fn calc_diff(&mut self) -> f64 {
+        let ws = &mut self.ws;
+        self.problem.calc(&ws.xs, &ws.us);
+        ws.cost = self.problem.calc_diff(&ws.xs, &ws.us);
+        ws.compute_gaps(&self.problem);
+        ws.cost
+    }
+
+    /// One Riccati sweep at the current derivatives and regularisation.
+    pub(crate) fn backward_pass(&mut self) -> Result<(), SolverError> {
+        let (iter, preg) = (self.ws.iter, self.ws.preg);
+        self.ws.backward_pass(&self.problem).map_err(|f| match f {
+            BackwardFailure::NotPositiveDefinite(node) => SolverError::QuuNotPositiveDefinite { iter, node, preg },
+            BackwardFailure::NonFinite(node) => SolverError::NonFiniteValueFunction { iter, node, preg },
+        })
+    }
+
+    /// Runs the forward pass with step `alpha` and returns `dV = cost − cost_try`
+    /// (NaN if the rollout is not finite); the trial is not accepted.
+    pub(crate) fn try_step(&mut self, alpha: f64) -> f64 {
+        match self.forward_pass(alpha) {
+            Ok(()) => self.ws.cost - self.ws.cost_try,
+            Err(_) => f64::NAN,
+        }
     }
 
     fn report(&self, status: SolveStatus) -> SolveReport {

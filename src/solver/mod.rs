@@ -77,6 +77,24 @@ macro_rules! ddp_family {
                 s.0.options = options;
                 s
             }
+            /// Sets the iterate `(xs, us)` without solving (Crocoddyl's `setCandidate`).
+            pub fn set_candidate(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>], is_feasible: bool) -> Result<(), SolverError> {
+                self.0.set_candidate(xs, us, is_feasible)
+            }
+            /// Evaluates the knots and their derivatives at the iterate, and its gaps; returns the cost.
+            pub fn calc_diff(&mut self) -> f64 {
+                self.0.calc_diff()
+            }
+            /// One Riccati sweep (Crocoddyl's `backwardPass`) at the current
+            /// derivatives; the regularisation is the solver's current one.
+            pub fn backward_pass(&mut self) -> Result<(), SolverError> {
+                self.0.backward_pass()
+            }
+            /// A forward pass of step length `alpha` from the current gains
+            /// (Crocoddyl's `tryStep`): returns the cost reduction, NaN if the rollout blew up.
+            pub fn try_step(&mut self, alpha: f64) -> f64 {
+                self.0.try_step(alpha)
+            }
             /// Consumes the solver and returns its problem.
             pub fn into_problem(self) -> ShootingProblem {
                 self.0.problem

@@ -3,7 +3,7 @@
 #![allow(non_snake_case)]
 
 use crate::linalg::{
-    add_diagonal, all_finite, dot, gemm, gemv, gemv_t, norm_inf, symmetrize, zeros, Cholesky, Mat, Op,
+    add_diagonal, all_finite, dot, gemm, gemm_lower, gemv, gemv_t, mirror_lower, norm_inf, zeros, Cholesky, Mat, Op,
 };
 use crate::problem::ShootingProblem;
 
@@ -136,7 +136,8 @@ impl Workspace {
     /// `Qxu = Lxu + FxᵀV'xxFu`, `Quu = Luu + FuᵀV'xxFu + μI`,
     /// the gains `K = Quu⁻¹Qxuᵀ`, `k = Quu⁻¹Qu`, and the value function
     /// `Vx = Qx − KᵀQu`, `Vxx = sym(Qxx − QxuK) + μI`, with `Vx += Vxx f̄`
-    /// when the iterate has gaps.
+    /// when the iterate has gaps. `Lxx` is taken as symmetric (its lower
+    /// triangle is read).
     pub(crate) fn backward_pass(&mut self, problem: &ShootingProblem) -> Result<(), BackwardFailure> {
         let horizon = problem.horizon();
         let preg = self.preg;
@@ -167,7 +168,7 @@ impl Workspace {
             Qxx.copy_from(&d.Lxx);
             Qx.copy_from_slice(&d.Lx);
             gemm(self.FxTVxx.as_mut(), Op::Set, d.Fx.transpose(), Vxx_n.as_ref(), 1.0);
-            gemm(Qxx.as_mut(), Op::Add, self.FxTVxx.as_ref(), d.Fx.as_ref(), 1.0);
+            gemm_lower(Qxx.as_mut(), Op::Add, self.FxTVxx.as_ref(), d.Fx.as_ref(), 1.0);
             gemv_t(Qx, Op::Add, d.Fx.as_ref(), Vx_n, 1.0);
 
             let Vxx = &mut vcur[t];
@@ -202,9 +203,12 @@ impl Workspace {
                 // Value function.
                 gemv(&mut self.Quuk[t], Op::Set, Quu.as_ref(), k, 1.0);
                 gemv_t(Vx, Op::Add, K.as_ref(), Qu, -1.0);
-                gemm(Vxx.as_mut(), Op::Add, Qxu.as_ref(), K.as_ref(), -1.0);
+                gemm_lower(Vxx.as_mut(), Op::Add, Qxu.as_ref(), K.as_ref(), -1.0);
             }
-            symmetrize(Vxx.as_mut());
+            // Qxx and Vxx are symmetric: only their lower triangles are
+            // computed, then mirrored (Crocoddyl computes both halves and
+            // averages them, which is the same up to rounding).
+            mirror_lower(Vxx.as_mut());
             add_diagonal(Vxx.as_mut(), preg);
             if !self.is_feasible {
                 gemv(Vx, Op::Add, Vxx.as_ref(), &self.fs[t], 1.0);
