@@ -126,18 +126,34 @@ pub fn norm_inf(a: &[f64]) -> f64 {
     m
 }
 
-/// Whether every entry of a matrix is finite (a NaN or an infinity makes the
-/// sum of the entries non-finite; so does an overflow, which is as bad).
+/// Whether every entry of a slice is finite: an integer test on the exponent
+/// bits, without early exit, so that the loop vectorises.
+#[inline]
+pub fn slice_finite(v: &[f64]) -> bool {
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    let mut bad = 0u64;
+    for x in v {
+        bad |= ((x.to_bits() & EXP) == EXP) as u64;
+    }
+    bad == 0
+}
+
+/// Whether every entry of an owned matrix is finite (fast path: contiguous columns).
+pub fn mat_finite(a: &Mat<f64>) -> bool {
+    (0..a.ncols()).fold(true, |ok, j| ok & slice_finite(a.col_as_slice(j)))
+}
+
+/// Whether every entry of a matrix is finite.
 pub fn all_finite(a: MatRef<'_, f64>) -> bool {
-    let mut s = 0.0;
+    let mut ok = true;
     for j in 0..a.ncols() {
         let c = a.col(j);
         match c.try_as_col_major() {
-            Some(c) => s += c.as_slice().iter().sum::<f64>(),
-            None => s += (0..a.nrows()).map(|i| c[i]).sum::<f64>(),
+            Some(c) => ok &= slice_finite(c.as_slice()),
+            None => ok &= (0..a.nrows()).all(|i| c[i].is_finite()),
         }
     }
-    s.is_finite()
+    ok
 }
 
 /// Copies `src` into `dst` (shapes must agree).

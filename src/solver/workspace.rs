@@ -3,7 +3,7 @@
 #![allow(non_snake_case)]
 
 use crate::linalg::{
-    add_diagonal, all_finite, dot, gemm, gemm_lower, gemv, gemv_t, mirror_lower, norm_inf, zeros, Cholesky, Mat, Op,
+    add_diagonal, dot, gemm, gemm_lower, gemv, gemv_t, mat_finite, mirror_lower, norm_inf, zeros, Cholesky, Mat, Op,
 };
 use crate::problem::ShootingProblem;
 
@@ -213,7 +213,7 @@ impl Workspace {
             if !self.is_feasible {
                 gemv(Vx, Op::Add, Vxx.as_ref(), &self.fs[t], 1.0);
             }
-            if !norm_inf(Vx).is_finite() || !all_finite(Vxx.as_ref()) {
+            if !norm_inf(Vx).is_finite() || !mat_finite(Vxx) {
                 return Err(BackwardFailure::NonFinite(t));
             }
         }
