@@ -65,8 +65,11 @@ fn main() -> ExitCode {
         } => {
             let Some(entry) = bundled::find(&problem) else {
                 let names: Vec<&str> = bundled::PROBLEMS.iter().map(|p| p.name).collect();
+                let hint = bundled::closest(&problem)
+                    .map(|n| format!(" (did you mean `{n}`?)"))
+                    .unwrap_or_default();
                 eprintln!(
-                    "error: unknown problem `{problem}`; bundled problems are: {}",
+                    "error: unknown problem `{problem}`{hint}; bundled problems are: {}",
                     names.join(", ")
                 );
                 return ExitCode::from(2);
