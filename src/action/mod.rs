@@ -38,7 +38,9 @@ pub trait ActionModel: Send + Sync {
     /// Creates the workspace of one knot.
     fn create_workspace(&self) -> Self::Workspace;
 
-    /// Creates the output data of one knot.
+    /// Creates the output data of one knot. Override it to write constant
+    /// derivatives once (e.g. the `Fx = A` of a linear model), so that
+    /// `calc_diff` only updates what changes.
     fn create_data(&self) -> ActionData {
         let s = self.state();
         ActionData::new(s.nx(), s.ndx(), self.nu())
@@ -50,7 +52,8 @@ pub trait ActionModel: Send + Sync {
     fn calc_diff(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64], u: &[f64]);
     /// Terminal evaluation: `xnext = x`, `cost = ℓ_T(x)`.
     fn calc_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]);
-    /// Terminal derivatives `Lx`, `Lxx` (and `Fx = I`).
+    /// Terminal derivatives: `Lx` and `Lxx` (a terminal knot's `Fx`, `Fu`,
+    /// `Lu`, `Lxu`, `Luu` are not read by the solvers).
     fn calc_diff_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]);
 
     /// A short name, used in error messages and reports.

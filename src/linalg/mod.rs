@@ -92,23 +92,40 @@ pub fn gemv_t(dst: &mut [f64], op: Op, a: MatRef<'_, f64>, x: &[f64], alpha: f64
     gemv(dst, op, a.transpose(), x, alpha);
 }
 
-/// Dot product of two slices of equal length.
+/// Dot product of two slices of equal length (eight independent partial
+/// sums, so that the loop vectorises and is not bound by the add latency).
 #[inline]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     debug_assert_eq!(a.len(), b.len());
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; 8];
+    let mut ca = a.chunks_exact(8);
+    let mut cb = b.chunks_exact(8);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut s = ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        s += x * y;
+    }
+    s
 }
 
-/// `xᵀ A y`.
+/// `xᵀ A y`, column by column (`Σ_j y_j · A[:, j]ᵀx`).
 #[inline]
 pub fn quad_form(x: &[f64], a: MatRef<'_, f64>, y: &[f64]) -> f64 {
+    debug_assert_eq!((a.nrows(), a.ncols()), (x.len(), y.len()));
     let mut s = 0.0;
     for (j, &yj) in y.iter().enumerate() {
-        let mut c = 0.0;
-        for (i, &xi) in x.iter().enumerate() {
-            c += xi * a[(i, j)];
-        }
-        s += c * yj;
+        let c = a.col(j);
+        let cj = match c.try_as_col_major() {
+            Some(c) => dot(c.as_slice(), x),
+            None => (0..x.len()).map(|i| c[i] * x[i]).sum(),
+        };
+        s += cj * yj;
     }
     s
 }

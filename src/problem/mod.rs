@@ -246,10 +246,10 @@ impl ShootingProblem {
         Ok(())
     }
 
-    /// Evaluates every knot at `(xs, us)` and returns the total cost.
-    pub fn calc(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>]) -> f64 {
+    /// Applies `f` to every running knot with its `(x_t, u_t)`, in parallel if enabled.
+    fn for_each_running(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>], f: impl Fn(&mut dyn Node, &[f64], &[f64]) + Sync) {
         let t = self.horizon();
-        let run = |(n, (x, u)): KnotArgs<'_>| n.calc(x, u);
+        let run = |(n, (x, u)): KnotArgs<'_>| f(n.as_mut(), x, u);
         if self.parallel {
             self.running
                 .par_iter_mut()
@@ -258,24 +258,20 @@ impl ShootingProblem {
         } else {
             self.running.iter_mut().zip(xs[..t].iter().zip(us.iter())).for_each(run);
         }
-        self.terminal.calc_terminal(&xs[t]);
+    }
+
+    /// Evaluates every knot at `(xs, us)` and returns the total cost.
+    pub fn calc(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>]) -> f64 {
+        self.for_each_running(xs, us, |n, x, u| n.calc(x, u));
+        self.terminal.calc_terminal(&xs[self.horizon()]);
         self.total_cost()
     }
 
     /// Evaluates the derivatives of every knot at `(xs, us)` (after `calc` at
     /// the same point) and returns the total cost of that `calc`.
     pub fn calc_diff(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>]) -> f64 {
-        let t = self.horizon();
-        let run = |(n, (x, u)): KnotArgs<'_>| n.calc_diff(x, u);
-        if self.parallel {
-            self.running
-                .par_iter_mut()
-                .zip(xs[..t].par_iter().zip(us.par_iter()))
-                .for_each(run);
-        } else {
-            self.running.iter_mut().zip(xs[..t].iter().zip(us.iter())).for_each(run);
-        }
-        self.terminal.calc_diff_terminal(&xs[t]);
+        self.for_each_running(xs, us, |n, x, u| n.calc_diff(x, u));
+        self.terminal.calc_diff_terminal(&xs[self.horizon()]);
         self.total_cost()
     }
 
@@ -295,9 +291,7 @@ impl ShootingProblem {
         xs[0].copy_from_slice(&self.x0);
         for (t, n) in self.running.iter_mut().enumerate() {
             n.calc(&xs[t], &us[t]);
-            let (a, b) = xs.split_at_mut(t + 1);
-            let _ = a;
-            b[0].copy_from_slice(&n.data().xnext);
+            xs[t + 1].copy_from_slice(&n.data().xnext);
         }
         let last = xs.len() - 1;
         self.terminal.calc_terminal(&xs[last]);

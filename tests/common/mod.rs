@@ -66,7 +66,6 @@ pub fn check_action_derivatives<M: ActionModel + Clone>(model: &M, x: &[f64], u:
     model.calc_diff_terminal(&mut da, &mut wa, x);
     nd.calc_terminal(&mut dn, &mut wn, x);
     nd.calc_diff_terminal(&mut dn, &mut wn, x);
-    assert_mat_close(&format!("{name} (terminal): Fx"), da.Fx.as_ref(), dn.Fx.as_ref(), tol);
     assert_vec_close(&format!("{name} (terminal): Lx"), &da.Lx, &dn.Lx, tol);
     assert_mat_close(
         &format!("{name} (terminal): Lxx"),

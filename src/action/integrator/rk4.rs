@@ -113,11 +113,8 @@ impl<D: DifferentialActionModel> ActionModel for Rk4<D> {
         w.y[0].copy_from_slice(x);
         for i in 0..4 {
             if i > 0 {
-                let (prev, cur) = w.k.split_at_mut(i);
-                let _ = cur;
-                scale_into(&mut w.inc[i], &prev[i - 1], C[i] * dt);
-                let (y0, yi) = w.y.split_at_mut(i);
-                s.integrate(&y0[0], &w.inc[i], &mut yi[0]);
+                scale_into(&mut w.inc[i], &w.k[i - 1], C[i] * dt);
+                s.integrate(x, &w.inc[i], &mut w.y[i]);
             }
             self.diff
                 .calc(&mut w.differential[i], &mut w.differential_workspace[i], &w.y[i], u);
@@ -156,11 +153,8 @@ impl<D: DifferentialActionModel> ActionModel for Rk4<D> {
                 fill_zero(w.dy_du[0].as_mut());
             } else {
                 let c = C[i] * dt;
-                let (prev, cur) = w.dk_dx.split_at_mut(i);
-                let _ = cur;
-                scale_mat_into(&mut w.dy_dx[i], &prev[i - 1], c);
-                let (prevu, _) = w.dk_du.split_at_mut(i);
-                scale_mat_into(&mut w.dy_du[i], &prevu[i - 1], c);
+                scale_mat_into(&mut w.dy_dx[i], &w.dk_dx[i - 1], c);
+                scale_mat_into(&mut w.dy_du[i], &w.dk_du[i - 1], c);
                 s.jintegrate_transport(x, &w.inc[i], w.dy_dx[i].as_mut(), Jacobian::Second);
                 s.jintegrate(x, &w.inc[i], Some(w.dy_dx[i].as_mut()), None, JacobianOp::Add);
                 s.jintegrate_transport(x, &w.inc[i], w.dy_du[i].as_mut(), Jacobian::Second);

@@ -3,7 +3,7 @@
 
 use super::{check_len, check_shape, QuadraticCost, SplitMix, ToyModelError};
 use crate::action::{DifferentialActionData, DifferentialActionModel};
-use crate::linalg::{gemv, Mat, Op};
+use crate::linalg::Mat;
 use crate::state::{State, StateVector};
 
 /// `a = A x + B u + f` (`A: nv × nx`, `x = (q, v)` with `nq = nv`) and a
@@ -78,9 +78,7 @@ impl DifferentialActionModel for LinearDifferential {
     fn create_workspace(&self) {}
 
     fn calc(&self, d: &mut DifferentialActionData, _: &mut (), x: &[f64], u: &[f64]) {
-        d.xout.copy_from_slice(&self.f);
-        gemv(&mut d.xout, Op::Add, self.A.as_ref(), x, 1.0);
-        gemv(&mut d.xout, Op::Add, self.B.as_ref(), u, 1.0);
+        super::quadratic::affine_into(&mut d.xout, &self.f, &self.A, x, &self.B, u);
         d.cost = self.cost.value(x, u);
     }
 

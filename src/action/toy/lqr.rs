@@ -3,7 +3,7 @@
 
 use super::{check_len, check_shape, QuadraticCost, SplitMix, ToyModelError};
 use crate::action::{ActionData, ActionModel};
-use crate::linalg::{gemv, Mat, Op};
+use crate::linalg::Mat;
 use crate::state::{State, StateVector};
 
 /// `x' = A x + B u + f`, `ℓ = ½ xᵀQx + ½ uᵀRu + xᵀNu + qᵀx + rᵀu`
@@ -77,18 +77,32 @@ impl ActionModel for Lqr {
     }
     fn create_workspace(&self) {}
 
+    /// The constant derivatives (`Fx = A`, `Fu = B`, `Lxx = Q`, `Lxu = N`,
+    /// `Luu = R`) are written once, here; `calc_diff` only updates `Lx`, `Lu`.
+    fn create_data(&self) -> ActionData {
+        let (nx, nu) = (self.A.nrows(), self.B.ncols());
+        let mut d = ActionData::new(nx, nx, nu);
+        d.Fx.copy_from(&self.A);
+        d.Fu.copy_from(&self.B);
+        self.cost.derivatives(
+            &vec![0.0; nx],
+            &vec![0.0; nu],
+            &mut d.Lx,
+            &mut d.Lu,
+            &mut d.Lxx,
+            &mut d.Lxu,
+            &mut d.Luu,
+        );
+        d
+    }
+
     fn calc(&self, d: &mut ActionData, _: &mut (), x: &[f64], u: &[f64]) {
-        d.xnext.copy_from_slice(&self.f);
-        gemv(&mut d.xnext, Op::Add, self.A.as_ref(), x, 1.0);
-        gemv(&mut d.xnext, Op::Add, self.B.as_ref(), u, 1.0);
+        super::quadratic::affine_into(&mut d.xnext, &self.f, &self.A, x, &self.B, u);
         d.cost = self.cost.value(x, u);
     }
 
     fn calc_diff(&self, d: &mut ActionData, _: &mut (), x: &[f64], u: &[f64]) {
-        d.Fx.copy_from(&self.A);
-        d.Fu.copy_from(&self.B);
-        self.cost
-            .derivatives(x, u, &mut d.Lx, &mut d.Lu, &mut d.Lxx, &mut d.Lxu, &mut d.Luu);
+        self.cost.gradients(x, u, &mut d.Lx, &mut d.Lu);
     }
 
     fn calc_terminal(&self, d: &mut ActionData, _: &mut (), x: &[f64]) {
@@ -97,11 +111,6 @@ impl ActionModel for Lqr {
     }
 
     fn calc_diff_terminal(&self, d: &mut ActionData, _: &mut (), x: &[f64]) {
-        let n = x.len();
-        crate::linalg::fill_zero(d.Fx.as_mut());
-        for i in 0..n {
-            d.Fx[(i, i)] = 1.0;
-        }
-        self.cost.derivatives_terminal(x, &mut d.Lx, &mut d.Lxx);
+        self.cost.gradient_terminal(x, &mut d.Lx);
     }
 }

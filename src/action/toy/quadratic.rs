@@ -92,23 +92,40 @@ impl QuadraticCost {
         lxu: &mut Mat<f64>,
         luu: &mut Mat<f64>,
     ) {
+        self.gradients(x, u, lx, lu);
+        sym_into(lxx, &self.Q);
+        lxu.copy_from(&self.N);
+        sym_into(luu, &self.R);
+    }
+
+    /// The gradients only (the Hessians are constant).
+    pub fn gradients(&self, x: &[f64], u: &[f64], lx: &mut [f64], lu: &mut [f64]) {
         lx.copy_from_slice(&self.q);
         sym_gemv(lx, &self.Q, x);
         gemv(lx, Op::Add, self.N.as_ref(), u, 1.0);
         lu.copy_from_slice(&self.r);
         sym_gemv(lu, &self.R, u);
         gemv_t(lu, Op::Add, self.N.as_ref(), x, 1.0);
-        sym_into(lxx, &self.Q);
-        lxu.copy_from(&self.N);
-        sym_into(luu, &self.R);
+    }
+
+    /// The terminal gradient only.
+    pub fn gradient_terminal(&self, x: &[f64], lx: &mut [f64]) {
+        lx.copy_from_slice(&self.q);
+        sym_gemv(lx, &self.Q, x);
     }
 
     /// Terminal gradient and Hessian.
     pub fn derivatives_terminal(&self, x: &[f64], lx: &mut [f64], lxx: &mut Mat<f64>) {
-        lx.copy_from_slice(&self.q);
-        sym_gemv(lx, &self.Q, x);
+        self.gradient_terminal(x, lx);
         sym_into(lxx, &self.Q);
     }
+}
+
+/// `out = f + A x + B u` (the affine dynamics of the linear toy models).
+pub(crate) fn affine_into(out: &mut [f64], f: &[f64], a: &Mat<f64>, x: &[f64], b: &Mat<f64>, u: &[f64]) {
+    out.copy_from_slice(f);
+    gemv(out, Op::Add, a.as_ref(), x, 1.0);
+    gemv(out, Op::Add, b.as_ref(), u, 1.0);
 }
 
 /// `y += ½(A + Aᵀ) x`.
