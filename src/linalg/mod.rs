@@ -116,16 +116,11 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// `xᵀ A y`, column by column (`Σ_j y_j · A[:, j]ᵀx`).
 #[inline]
-pub fn quad_form(x: &[f64], a: MatRef<'_, f64>, y: &[f64]) -> f64 {
+pub fn quad_form(x: &[f64], a: &Mat<f64>, y: &[f64]) -> f64 {
     debug_assert_eq!((a.nrows(), a.ncols()), (x.len(), y.len()));
     let mut s = 0.0;
     for (j, &yj) in y.iter().enumerate() {
-        let c = a.col(j);
-        let cj = match c.try_as_col_major() {
-            Some(c) => dot(c.as_slice(), x),
-            None => (0..x.len()).map(|i| c[i] * x[i]).sum(),
-        };
-        s += cj * yj;
+        s += dot(a.col_as_slice(j), x) * yj;
     }
     s
 }
@@ -303,6 +298,6 @@ mod tests {
         a[(0, 1)] = 2.0;
         symmetrize(a.as_mut());
         assert_eq!(a[(1, 0)], 1.0);
-        assert_eq!(quad_form(&[1.0, 2.0], a.as_ref(), &[3.0, 4.0]), 1.0 * 4.0 + 2.0 * 3.0);
+        assert_eq!(quad_form(&[1.0, 2.0], &a, &[3.0, 4.0]), 1.0 * 4.0 + 2.0 * 3.0);
     }
 }

@@ -6,7 +6,7 @@ use super::callback::Callback;
 use super::options::SolverOptions;
 use super::report::{IterationRecord, SolveReport, SolveStatus, SolverError};
 use super::workspace::{BackwardFailure, Workspace};
-use crate::linalg::{dot, gemv, quad_form, Op};
+use crate::linalg::{dot, gemv, Op};
 use crate::problem::ShootingProblem;
 
 /// A guess `(xs, us)`.
@@ -290,7 +290,8 @@ impl Engine {
                 if !ws.is_feasible {
                     for t in 0..ws.fs.len() {
                         dg -= dot(&ws.Vx[t], &ws.fs[t]);
-                        dq += quad_form(&ws.fs[t], ws.Vxx[t].as_ref(), &ws.fs[t]);
+                        gemv(&mut ws.tmp_dx, Op::Set, ws.Vxx[t].as_ref(), &ws.fs[t], 1.0);
+                        dq += dot(&ws.fs[t], &ws.tmp_dx);
                     }
                 }
                 ws.dg = dg;
@@ -313,7 +314,8 @@ impl Engine {
                     self.problem.terminal().state()
                 };
                 s.diff(&ws.xs_try[t], &ws.xs[t], &mut ws.dx[t]);
-                dv -= quad_form(&ws.fs[t], ws.Vxx[t].as_ref(), &ws.dx[t]);
+                gemv(&mut ws.tmp_dx, Op::Set, ws.Vxx[t].as_ref(), &ws.dx[t], 1.0);
+                dv -= dot(&ws.fs[t], &ws.tmp_dx);
             }
         }
         ws.d = [ws.dg + dv, ws.dq - 2.0 * dv];

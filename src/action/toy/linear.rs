@@ -1,6 +1,7 @@
 //! Linear continuous-time dynamics with a quadratic cost.
 #![allow(non_snake_case)]
 
+use super::quadratic::QuadraticScratch;
 use super::{check_len, check_shape, QuadraticCost, SplitMix, ToyModelError};
 use crate::action::{DifferentialActionData, DifferentialActionModel};
 use crate::linalg::Mat;
@@ -64,7 +65,7 @@ impl LinearDifferential {
 }
 
 impl DifferentialActionModel for LinearDifferential {
-    type Workspace = ();
+    type Workspace = QuadraticScratch;
 
     fn state(&self) -> &dyn State {
         &self.state
@@ -75,25 +76,27 @@ impl DifferentialActionModel for LinearDifferential {
     fn name(&self) -> &str {
         "linear"
     }
-    fn create_workspace(&self) {}
-
-    fn calc(&self, d: &mut DifferentialActionData, _: &mut (), x: &[f64], u: &[f64]) {
-        super::quadratic::affine_into(&mut d.xout, &self.f, &self.A, x, &self.B, u);
-        d.cost = self.cost.value(x, u);
+    fn create_workspace(&self) -> QuadraticScratch {
+        self.cost.scratch()
     }
 
-    fn calc_diff(&self, d: &mut DifferentialActionData, _: &mut (), x: &[f64], u: &[f64]) {
+    fn calc(&self, d: &mut DifferentialActionData, w: &mut QuadraticScratch, x: &[f64], u: &[f64]) {
+        super::quadratic::affine_into(&mut d.xout, &self.f, &self.A, x, &self.B, u);
+        d.cost = self.cost.value_with(w, x, u);
+    }
+
+    fn calc_diff(&self, d: &mut DifferentialActionData, _: &mut QuadraticScratch, x: &[f64], u: &[f64]) {
         d.Fx.copy_from(&self.A);
         d.Fu.copy_from(&self.B);
         self.cost
             .derivatives(x, u, &mut d.Lx, &mut d.Lu, &mut d.Lxx, &mut d.Lxu, &mut d.Luu);
     }
 
-    fn calc_terminal(&self, d: &mut DifferentialActionData, _: &mut (), x: &[f64]) {
-        d.cost = self.cost.value_terminal(x);
+    fn calc_terminal(&self, d: &mut DifferentialActionData, w: &mut QuadraticScratch, x: &[f64]) {
+        d.cost = self.cost.value_terminal_with(w, x);
     }
 
-    fn calc_diff_terminal(&self, d: &mut DifferentialActionData, _: &mut (), x: &[f64]) {
+    fn calc_diff_terminal(&self, d: &mut DifferentialActionData, _: &mut QuadraticScratch, x: &[f64]) {
         self.cost.derivatives_terminal(x, &mut d.Lx, &mut d.Lxx);
     }
 }

@@ -1,6 +1,7 @@
 //! Discrete linear-quadratic regulator.
 #![allow(non_snake_case)]
 
+use super::quadratic::QuadraticScratch;
 use super::{check_len, check_shape, QuadraticCost, SplitMix, ToyModelError};
 use crate::action::{ActionData, ActionModel};
 use crate::linalg::Mat;
@@ -64,7 +65,7 @@ impl Lqr {
 }
 
 impl ActionModel for Lqr {
-    type Workspace = ();
+    type Workspace = QuadraticScratch;
 
     fn state(&self) -> &dyn State {
         &self.state
@@ -75,7 +76,9 @@ impl ActionModel for Lqr {
     fn name(&self) -> &str {
         "lqr"
     }
-    fn create_workspace(&self) {}
+    fn create_workspace(&self) -> QuadraticScratch {
+        self.cost.scratch()
+    }
 
     /// The constant derivatives (`Fx = A`, `Fu = B`, `Lxx = Q`, `Lxu = N`,
     /// `Luu = R`) are written once, here; `calc_diff` only updates `Lx`, `Lu`.
@@ -96,21 +99,21 @@ impl ActionModel for Lqr {
         d
     }
 
-    fn calc(&self, d: &mut ActionData, _: &mut (), x: &[f64], u: &[f64]) {
+    fn calc(&self, d: &mut ActionData, w: &mut QuadraticScratch, x: &[f64], u: &[f64]) {
         super::quadratic::affine_into(&mut d.xnext, &self.f, &self.A, x, &self.B, u);
-        d.cost = self.cost.value(x, u);
+        d.cost = self.cost.value_with(w, x, u);
     }
 
-    fn calc_diff(&self, d: &mut ActionData, _: &mut (), x: &[f64], u: &[f64]) {
+    fn calc_diff(&self, d: &mut ActionData, _: &mut QuadraticScratch, x: &[f64], u: &[f64]) {
         self.cost.gradients(x, u, &mut d.Lx, &mut d.Lu);
     }
 
-    fn calc_terminal(&self, d: &mut ActionData, _: &mut (), x: &[f64]) {
+    fn calc_terminal(&self, d: &mut ActionData, w: &mut QuadraticScratch, x: &[f64]) {
         d.xnext.copy_from_slice(x);
-        d.cost = self.cost.value_terminal(x);
+        d.cost = self.cost.value_terminal_with(w, x);
     }
 
-    fn calc_diff_terminal(&self, d: &mut ActionData, _: &mut (), x: &[f64]) {
+    fn calc_diff_terminal(&self, d: &mut ActionData, _: &mut QuadraticScratch, x: &[f64]) {
         self.cost.gradient_terminal(x, &mut d.Lx);
     }
 }

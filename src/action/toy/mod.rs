@@ -15,7 +15,7 @@ mod unicycle;
 pub use cartpole::{CartPole, CartPoleParams, StateControlCost};
 pub use linear::LinearDifferential;
 pub use lqr::Lqr;
-pub use quadratic::QuadraticCost;
+pub use quadratic::{QuadraticCost, QuadraticScratch};
 pub use unicycle::Unicycle;
 
 /// A dimension or value error in a toy model's definition.

@@ -65,18 +65,44 @@ impl QuadraticCost {
         self.R.nrows()
     }
 
+    /// Scratch for [`QuadraticCost::value_with`].
+    pub fn scratch(&self) -> QuadraticScratch {
+        QuadraticScratch {
+            tx: vec![0.0; self.n()],
+            tu: vec![0.0; self.nu()],
+        }
+    }
+
+    /// The running cost at `(x, u)` without allocating:
+    /// `xᵀ(½Qx + Nu + q) + uᵀ(½Ru + r)`.
+    pub fn value_with(&self, s: &mut QuadraticScratch, x: &[f64], u: &[f64]) -> f64 {
+        s.tx.copy_from_slice(&self.q);
+        gemv(&mut s.tx, Op::Add, self.Q.as_ref(), x, 0.5);
+        gemv(&mut s.tx, Op::Add, self.N.as_ref(), u, 1.0);
+        s.tu.copy_from_slice(&self.r);
+        gemv(&mut s.tu, Op::Add, self.R.as_ref(), u, 0.5);
+        dot(x, &s.tx) + dot(u, &s.tu)
+    }
+
+    /// The terminal cost at `x` without allocating: `xᵀ(½Qx + q)`.
+    pub fn value_terminal_with(&self, s: &mut QuadraticScratch, x: &[f64]) -> f64 {
+        s.tx.copy_from_slice(&self.q);
+        gemv(&mut s.tx, Op::Add, self.Q.as_ref(), x, 0.5);
+        dot(x, &s.tx)
+    }
+
     /// The running cost at `(x, u)`.
     pub fn value(&self, x: &[f64], u: &[f64]) -> f64 {
-        0.5 * quad_form(x, self.Q.as_ref(), x)
-            + 0.5 * quad_form(u, self.R.as_ref(), u)
-            + quad_form(x, self.N.as_ref(), u)
+        0.5 * quad_form(x, &self.Q, x)
+            + 0.5 * quad_form(u, &self.R, u)
+            + quad_form(x, &self.N, u)
             + dot(&self.q, x)
             + dot(&self.r, u)
     }
 
     /// The terminal cost at `x`.
     pub fn value_terminal(&self, x: &[f64]) -> f64 {
-        0.5 * quad_form(x, self.Q.as_ref(), x) + dot(&self.q, x)
+        0.5 * quad_form(x, &self.Q, x) + dot(&self.q, x)
     }
 
     /// Gradients `Lx = Qx + Nu + q`, `Lu = Ru + Nᵀx + r`, Hessians `Lxx = Q`, `Lxu = N`, `Luu = R`
@@ -119,6 +145,13 @@ impl QuadraticCost {
         self.gradient_terminal(x, lx);
         sym_into(lxx, &self.Q);
     }
+}
+
+/// Scratch vectors of a [`QuadraticCost`] evaluation.
+#[derive(Clone, Debug)]
+pub struct QuadraticScratch {
+    tx: Vec<f64>,
+    tu: Vec<f64>,
 }
 
 /// `out = f + A x + B u` (the affine dynamics of the linear toy models).
