@@ -29,4 +29,5 @@ pub mod bundled;
 pub mod linalg;
 pub mod problem;
 pub mod solver;
+pub mod spatial;
 pub mod state;
