@@ -27,6 +27,7 @@
 pub mod action;
 pub mod bundled;
 pub mod linalg;
+pub mod multibody;
 pub mod problem;
 pub mod solver;
 pub mod spatial;

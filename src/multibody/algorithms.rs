@@ -1,0 +1,206 @@
+//! Kinematics and dynamics: forward kinematics, frame placements, RNEA, CRBA,
+//! ABA, centre of mass (Featherstone, *Rigid Body Dynamics Algorithms*, 2008;
+//! Pinocchio's conventions: local frames, `a_0 = −g`).
+#![allow(non_snake_case)]
+
+use nalgebra::{Matrix6, Vector6};
+
+use super::{Data, Model};
+use crate::spatial::{Force, Motion};
+
+/// Joint placements `oMi`, `liMi = jMi · M_J(q)` for configuration `q`.
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
+    for i in 1..model.njoints() {
+        let j = &model.joints[i];
+        let mj = j.kind.transform(&q[j.idx_q..j.idx_q + j.nq()]);
+        data.liMi[i] = j.placement.compose(&mj);
+        data.oMi[i] = data.oMi[j.parent].compose(&data.liMi[i]);
+    }
+}
+
+/// Placements, velocities `v_i = ⁱX_λ v_λ + S_i q̇_i` and accelerations
+/// `a_i = ⁱX_λ a_λ + S_i q̈_i + v_i × S_i q̇_i` (without gravity).
+pub fn forward_kinematics_va(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64]) {
+    forward_kinematics(model, data, q);
+    data.v[0] = Motion::zero();
+    data.a[0] = Motion::zero();
+    for i in 1..model.njoints() {
+        let j = &model.joints[i];
+        let vj = j.kind.motion(&v[j.idx_v..j.idx_v + j.nv()]);
+        let aj = j.kind.motion(&a[j.idx_v..j.idx_v + j.nv()]);
+        let lim = data.liMi[i];
+        data.v[i] = data.v[j.parent].act_inv(&lim) + vj;
+        data.a[i] = data.a[j.parent].act_inv(&lim) + aj + data.v[i].cross(&vj);
+    }
+}
+
+/// Frame placements `oMf = oMi · iMf` (after a forward kinematics).
+pub fn update_frame_placements(model: &Model, data: &mut Data) {
+    for (k, f) in model.frames.iter().enumerate() {
+        data.oMf[k] = data.oMi[f.parent_joint].compose(&f.placement);
+    }
+}
+
+/// Inverse dynamics `τ = M(q) q̈ + b(q, q̇)` by the recursive Newton–Euler
+/// algorithm; the result is in `data.tau` (and returned).
+pub fn rnea<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], a: &[f64]) -> &'a [f64] {
+    rnea_impl(model, data, q, v, Some(a))
+}
+
+fn rnea_impl<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], a: Option<&[f64]>) -> &'a [f64] {
+    forward_kinematics(model, data, q);
+    data.v[0] = Motion::zero();
+    data.a_gf[0] = -model.gravity;
+    for i in 1..model.njoints() {
+        let j = &model.joints[i];
+        let vj = j.kind.motion(&v[j.idx_v..j.idx_v + j.nv()]);
+        let aj = a.map_or(Motion::zero(), |a| j.kind.motion(&a[j.idx_v..j.idx_v + j.nv()]));
+        let lim = data.liMi[i];
+        data.v[i] = data.v[j.parent].act_inv(&lim) + vj;
+        data.a_gf[i] = data.a_gf[j.parent].act_inv(&lim) + aj + data.v[i].cross(&vj);
+        let iv = model.inertias[i].mul_motion(&data.v[i]);
+        data.f[i] = model.inertias[i].mul_motion(&data.a_gf[i]) + data.v[i].cross_force(&iv);
+    }
+    for i in (1..model.njoints()).rev() {
+        let j = &model.joints[i];
+        for k in 0..j.nv() {
+            data.tau[j.idx_v + k] = j.kind.subspace(k).dot(&data.f[i]);
+        }
+        if j.parent > 0 {
+            let fp = data.f[i].act(&data.liMi[i]);
+            data.f[j.parent] += fp;
+        }
+    }
+    &data.tau
+}
+
+/// Coriolis, centrifugal and gravity terms `b(q, q̇) = rnea(q, q̇, 0)`.
+pub fn nonlinear_effects<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64]) -> &'a [f64] {
+    rnea_impl(model, data, q, v, None)
+}
+
+/// The joint-space inertia matrix `M(q)` by the composite rigid-body
+/// algorithm, into `data.M` (both triangles).
+pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> &'a crate::linalg::Mat<f64> {
+    forward_kinematics(model, data, q);
+    for i in 0..model.njoints() {
+        data.Ycrb[i] = model.inertias[i];
+    }
+    for i in (1..model.njoints()).rev() {
+        let ji = &model.joints[i];
+        for k in 0..ji.nv() {
+            // F = Ycrb_i S_k, carried up the tree.
+            let mut f = data.Ycrb[i].mul_motion(&ji.kind.subspace(k));
+            let col = ji.idx_v + k;
+            let mut j = i;
+            loop {
+                let jj = &model.joints[j];
+                for r in 0..jj.nv() {
+                    let val = jj.kind.subspace(r).dot(&f);
+                    data.M[(jj.idx_v + r, col)] = val;
+                    data.M[(col, jj.idx_v + r)] = val;
+                }
+                if jj.parent == 0 {
+                    break;
+                }
+                f = f.act(&data.liMi[j]);
+                j = jj.parent;
+            }
+        }
+        if ji.parent > 0 {
+            let y = data.Ycrb[i].act(&data.liMi[i]);
+            data.Ycrb[ji.parent] = data.Ycrb[ji.parent].add(&y);
+        }
+    }
+    &data.M
+}
+
+/// Forward dynamics `q̈ = M⁻¹(τ − b)` by the articulated-body algorithm,
+/// into `data.ddq`.
+pub fn aba<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], tau: &[f64]) -> &'a [f64] {
+    forward_kinematics(model, data, q);
+    data.v[0] = Motion::zero();
+    let n = model.njoints();
+    for i in 1..n {
+        let j = &model.joints[i];
+        let vj = j.kind.motion(&v[j.idx_v..j.idx_v + j.nv()]);
+        let lim = data.liMi[i];
+        data.v[i] = data.v[j.parent].act_inv(&lim) + vj;
+        data.c[i] = data.v[i].cross(&vj);
+        data.IA[i] = model.inertias[i].matrix();
+        let iv = model.inertias[i].mul_motion(&data.v[i]);
+        data.pA[i] = data.v[i].cross_force(&iv);
+    }
+    for i in (1..n).rev() {
+        let j = &model.joints[i];
+        let nv = j.nv();
+        let ia = data.IA[i];
+        // U = IA S, D = Sᵀ U, u = τ − Sᵀ pA.
+        let mut u_mat = Matrix6::zeros();
+        for k in 0..nv {
+            u_mat.set_column(k, &(ia * j.kind.subspace(k).to_vector()));
+        }
+        let mut d = Matrix6::identity();
+        let pa = data.pA[i].to_vector();
+        let mut uu = [0.0; 6];
+        for r in 0..nv {
+            let sr = j.kind.subspace(r).to_vector();
+            for k in 0..nv {
+                d[(r, k)] = sr.dot(&u_mat.column(k));
+            }
+            uu[r] = tau[j.idx_v + r] - sr.dot(&pa);
+        }
+        let dinv = d.try_inverse().unwrap_or_else(|| Matrix6::from_element(f64::NAN));
+        data.U[i] = u_mat;
+        data.Dinv[i] = dinv;
+        data.u[i] = uu;
+        if j.parent > 0 {
+            // Ia = IA − U D⁻¹ Uᵀ, pa = pA + Ia c + U D⁻¹ u.
+            let udinv = u_mat * dinv;
+            let ia_art = ia - udinv * u_mat.transpose();
+            let uvec = Vector6::from_column_slice(&uu);
+            let pa_art = pa + ia_art * data.c[i].to_vector() + udinv * uvec;
+            let x = data.liMi[i];
+            let xd = x.dual_action_matrix();
+            let xi = x.action_matrix_inverse();
+            data.IA[j.parent] += xd * ia_art * xi;
+            let pf = Force::from_slice(pa_art.as_slice()).act(&x);
+            data.pA[j.parent] += pf;
+        }
+    }
+    data.a[0] = -model.gravity;
+    for i in 1..n {
+        let j = &model.joints[i];
+        let nv = j.nv();
+        let ap = data.a[j.parent].act_inv(&data.liMi[i]) + data.c[i];
+        let apv = ap.to_vector();
+        let mut rhs = Vector6::zeros();
+        for r in 0..nv {
+            rhs[r] = data.u[i][r] - data.U[i].column(r).dot(&apv);
+        }
+        let qdd = data.Dinv[i] * rhs;
+        let mut acc = ap;
+        for k in 0..nv {
+            data.ddq[j.idx_v + k] = qdd[k];
+            acc += j.kind.subspace(k) * qdd[k];
+        }
+        data.a[i] = acc;
+    }
+    &data.ddq
+}
+
+/// Centre of mass `Σ m_i c_i / Σ m_i` of the moving bodies (joints 1…, as
+/// Pinocchio: bodies fixed to the universe are excluded), in the world frame,
+/// into `data.com`.
+pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> nalgebra::Vector3<f64> {
+    forward_kinematics(model, data, q);
+    let mut s = nalgebra::Vector3::zeros();
+    let mut m = 0.0;
+    for i in 1..model.njoints() {
+        let y = &model.inertias[i];
+        s += data.oMi[i].act_point(&y.lever) * y.mass;
+        m += y.mass;
+    }
+    data.com = if m > 0.0 { s / m } else { s };
+    data.com
+}

@@ -1,0 +1,71 @@
+//! Per-evaluation storage of the multibody algorithms.
+#![allow(non_snake_case)]
+
+use nalgebra::{Matrix6, Vector3};
+
+use super::Model;
+use crate::linalg::{zeros, Mat};
+use crate::spatial::{Force, Inertia, Motion, Se3};
+
+/// Everything the algorithms compute, preallocated for one [`Model`]
+/// (Pinocchio's `Data`). Quantities indexed by joint are in the joint's local frame.
+#[derive(Clone, Debug)]
+pub struct Data {
+    /// Placement of each joint in the world.
+    pub oMi: Vec<Se3<f64>>,
+    /// Placement of each joint in its parent joint.
+    pub liMi: Vec<Se3<f64>>,
+    /// Placement of each frame in the world (after `update_frame_placements`).
+    pub oMf: Vec<Se3<f64>>,
+    /// Spatial velocity of each joint (local).
+    pub v: Vec<Motion<f64>>,
+    /// Spatial acceleration of each joint, without gravity (local).
+    pub a: Vec<Motion<f64>>,
+    /// Spatial acceleration of each joint, gravity included (`a − g`, local).
+    pub a_gf: Vec<Motion<f64>>,
+    /// Spatial force transmitted by each joint (local).
+    pub f: Vec<Force<f64>>,
+    /// Joint torques of the last RNEA.
+    pub tau: Vec<f64>,
+    /// Joint accelerations of the last ABA.
+    pub ddq: Vec<f64>,
+    /// Joint-space inertia matrix of the last CRBA (full, symmetric).
+    pub M: Mat<f64>,
+    /// Composite rigid-body inertias (local).
+    pub Ycrb: Vec<Inertia<f64>>,
+    /// Centre of mass of the last `center_of_mass`.
+    pub com: Vector3<f64>,
+    pub(crate) c: Vec<Motion<f64>>,
+    pub(crate) IA: Vec<Matrix6<f64>>,
+    pub(crate) pA: Vec<Force<f64>>,
+    pub(crate) U: Vec<Matrix6<f64>>,
+    pub(crate) Dinv: Vec<Matrix6<f64>>,
+    pub(crate) u: Vec<[f64; 6]>,
+}
+
+impl Data {
+    /// Storage for `model`.
+    pub fn new(model: &Model) -> Self {
+        let n = model.njoints();
+        Self {
+            oMi: vec![Se3::identity(); n],
+            liMi: vec![Se3::identity(); n],
+            oMf: vec![Se3::identity(); model.frames.len()],
+            v: vec![Motion::zero(); n],
+            a: vec![Motion::zero(); n],
+            a_gf: vec![Motion::zero(); n],
+            f: vec![Force::zero(); n],
+            tau: vec![0.0; model.nv],
+            ddq: vec![0.0; model.nv],
+            M: zeros(model.nv, model.nv),
+            Ycrb: vec![Inertia::zero(); n],
+            com: Vector3::zeros(),
+            c: vec![Motion::zero(); n],
+            IA: vec![Matrix6::zeros(); n],
+            pA: vec![Force::zero(); n],
+            U: vec![Matrix6::zeros(); n],
+            Dinv: vec![Matrix6::zeros(); n],
+            u: vec![[0.0; 6]; n],
+        }
+    }
+}

@@ -1,0 +1,151 @@
+//! Joint models: configuration, transform, motion subspace.
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use crate::spatial::{explog, Motion, Se3};
+
+/// The kinds of joints crocus supports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum JointKind {
+    /// A free-floating base: `q = (x, y, z, qx, qy, qz, qw)` (Pinocchio's
+    /// order), `v = (v, ω)` in the joint's local frame; nq 7, nv 6.
+    FreeFlyer,
+    /// Rotation by `q` about a unit axis (in the joint frame); nq 1, nv 1.
+    Revolute {
+        /// The unit axis.
+        axis: Vector3<f64>,
+    },
+    /// Unbounded rotation about a unit axis, `q = (cos θ, sin θ)`; nq 2, nv 1
+    /// (URDF `continuous`, Pinocchio's `RUB` joints).
+    RevoluteUnbounded {
+        /// The unit axis.
+        axis: Vector3<f64>,
+    },
+    /// Translation by `q` along a unit axis; nq 1, nv 1.
+    Prismatic {
+        /// The unit axis.
+        axis: Vector3<f64>,
+    },
+}
+
+impl JointKind {
+    /// Configuration dimension.
+    pub fn nq(&self) -> usize {
+        match self {
+            JointKind::FreeFlyer => 7,
+            JointKind::RevoluteUnbounded { .. } => 2,
+            _ => 1,
+        }
+    }
+
+    /// Velocity dimension.
+    pub fn nv(&self) -> usize {
+        match self {
+            JointKind::FreeFlyer => 6,
+            _ => 1,
+        }
+    }
+
+    /// The joint transform `M_J(q)` (joint frame after motion, in the joint frame before).
+    pub fn transform(&self, q: &[f64]) -> Se3<f64> {
+        match *self {
+            JointKind::FreeFlyer => {
+                let quat = nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]);
+                let uq = UnitQuaternion::from_quaternion(quat);
+                Se3::from_quaternion(&uq, Vector3::new(q[0], q[1], q[2]))
+            }
+            JointKind::Revolute { axis } => Se3::new(explog::exp3(&(axis * q[0])), Vector3::zeros()),
+            JointKind::RevoluteUnbounded { axis } => {
+                let angle = q[1].atan2(q[0]);
+                Se3::new(explog::exp3(&(axis * angle)), Vector3::zeros())
+            }
+            JointKind::Prismatic { axis } => Se3::new(nalgebra::Matrix3::identity(), axis * q[0]),
+        }
+    }
+
+    /// Column `k` of the motion subspace `S` (in the joint frame).
+    pub fn subspace(&self, k: usize) -> Motion<f64> {
+        match *self {
+            JointKind::FreeFlyer => {
+                let mut s = [0.0; 6];
+                s[k] = 1.0;
+                Motion::from_slice(&s)
+            }
+            JointKind::Revolute { axis } | JointKind::RevoluteUnbounded { axis } => Motion::new(Vector3::zeros(), axis),
+            JointKind::Prismatic { axis } => Motion::new(axis, Vector3::zeros()),
+        }
+    }
+
+    /// `S q̇` for the joint's velocity `v` (length nv).
+    pub fn motion(&self, v: &[f64]) -> Motion<f64> {
+        match *self {
+            JointKind::FreeFlyer => Motion::from_slice(v),
+            JointKind::Revolute { axis } | JointKind::RevoluteUnbounded { axis } => {
+                Motion::new(Vector3::zeros(), axis * v[0])
+            }
+            JointKind::Prismatic { axis } => Motion::new(axis * v[0], Vector3::zeros()),
+        }
+    }
+
+    /// Writes the neutral configuration into `q` (length nq).
+    pub fn neutral(&self, q: &mut [f64]) {
+        q.fill(0.0);
+        match self {
+            JointKind::FreeFlyer => q[6] = 1.0,
+            JointKind::RevoluteUnbounded { .. } => q[0] = 1.0,
+            _ => {}
+        }
+    }
+
+    /// `q ⊕ v`: the configuration reached from `q` with velocity `v` in unit time.
+    /// Free-flyer: `M(q) · exp6(v)` (the SE(3) exponential in the local frame).
+    pub fn integrate(&self, q: &[f64], v: &[f64], out: &mut [f64]) {
+        match *self {
+            JointKind::FreeFlyer => {
+                let m = self.transform(q).compose(&explog::exp6(&Motion::from_slice(v)));
+                write_free_flyer(&m, q, out);
+            }
+            JointKind::RevoluteUnbounded { .. } => {
+                let (s, c) = v[0].sin_cos();
+                let (c0, s0) = (q[0], q[1]);
+                let (c1, s1) = (c0 * c - s0 * s, s0 * c + c0 * s);
+                let n = (c1 * c1 + s1 * s1).sqrt();
+                out[0] = c1 / n;
+                out[1] = s1 / n;
+            }
+            _ => out[0] = q[0] + v[0],
+        }
+    }
+
+    /// `q1 ⊖ q0`: the velocity that takes `q0` to `q1` in unit time.
+    /// Free-flyer: `log6(M(q0)⁻¹ M(q1))`.
+    pub fn difference(&self, q0: &[f64], q1: &[f64], out: &mut [f64]) {
+        match *self {
+            JointKind::FreeFlyer => {
+                let m = self.transform(q0).inverse_compose(&self.transform(q1));
+                let xi = explog::log6(&m);
+                out[..3].copy_from_slice(xi.linear.as_slice());
+                out[3..6].copy_from_slice(xi.angular.as_slice());
+            }
+            JointKind::RevoluteUnbounded { .. } => {
+                // angle(q1) − angle(q0), wrapped: atan2(s1c0 − c1s0, c1c0 + s1s0).
+                out[0] = (q1[1] * q0[0] - q1[0] * q0[1]).atan2(q1[0] * q0[0] + q1[1] * q0[1]);
+            }
+            _ => out[0] = q1[0] - q0[0],
+        }
+    }
+}
+
+/// Writes `(p, quaternion xyzw)` of `m` into `out`, choosing the quaternion
+/// sign closest to the one of `q_ref` (so that small steps stay continuous).
+fn write_free_flyer(m: &Se3<f64>, q_ref: &[f64], out: &mut [f64]) {
+    let rot = nalgebra::Rotation3::from_matrix_unchecked(m.rotation);
+    let uq = UnitQuaternion::from_rotation_matrix(&rot);
+    let mut c = [uq.i, uq.j, uq.k, uq.w];
+    let dot = c[0] * q_ref[3] + c[1] * q_ref[4] + c[2] * q_ref[5] + c[3] * q_ref[6];
+    if dot < 0.0 {
+        c.iter_mut().for_each(|x| *x = -*x);
+    }
+    out[..3].copy_from_slice(m.translation.as_slice());
+    out[3..7].copy_from_slice(&c);
+}

@@ -1,0 +1,179 @@
+//! The kinematic tree: joints, bodies, frames.
+
+use nalgebra::Vector3;
+
+use super::joint::JointKind;
+use crate::spatial::{Inertia, Motion, Se3};
+
+/// A joint of the tree. Index 0 of [`Model::joints`] is the fixed `universe`.
+#[derive(Clone, Debug)]
+pub struct Joint {
+    /// Its name (the URDF joint name; `root_joint` for the free-flyer).
+    pub name: String,
+    /// Its kind.
+    pub kind: JointKind,
+    /// The parent joint's index (0 for the universe).
+    pub parent: usize,
+    /// Placement of this joint's frame in the parent joint's frame (at q = neutral).
+    pub placement: Se3<f64>,
+    /// Offset of its configuration in `q`.
+    pub idx_q: usize,
+    /// Offset of its velocity in `v`.
+    pub idx_v: usize,
+    /// Lower position limits (length nq; −∞ if none).
+    pub lower: Vec<f64>,
+    /// Upper position limits (length nq; +∞ if none).
+    pub upper: Vec<f64>,
+    /// Effort limits (length nv).
+    pub effort: Vec<f64>,
+    /// Velocity limits (length nv).
+    pub velocity: Vec<f64>,
+}
+
+impl Joint {
+    /// Configuration dimension.
+    pub fn nq(&self) -> usize {
+        self.kind.nq()
+    }
+    /// Velocity dimension.
+    pub fn nv(&self) -> usize {
+        self.kind.nv()
+    }
+}
+
+/// What a frame is attached to (Pinocchio's frame types).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameKind {
+    /// The universe (world) frame.
+    Universe,
+    /// A joint's frame.
+    Joint,
+    /// A fixed joint, merged into its parent body.
+    FixedJoint,
+    /// A link (body) frame.
+    Body,
+}
+
+/// A frame rigidly attached to a joint.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Its name (URDF link or joint name).
+    pub name: String,
+    /// The joint it moves with.
+    pub parent_joint: usize,
+    /// Its placement in that joint's frame.
+    pub placement: Se3<f64>,
+    /// Its kind.
+    pub kind: FrameKind,
+}
+
+/// A rigid-body model: immutable, shared by any number of [`super::Data`].
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// The robot's name.
+    pub name: String,
+    /// Joints in topological order (a parent before its children); 0 is the universe.
+    pub joints: Vec<Joint>,
+    /// The body inertia carried by each joint, in the joint frame (0: universe, zero).
+    pub inertias: Vec<Inertia<f64>>,
+    /// Frames; 0 is the universe.
+    pub frames: Vec<Frame>,
+    /// Configuration dimension.
+    pub nq: usize,
+    /// Velocity dimension.
+    pub nv: usize,
+    /// Gravity, as a spatial acceleration of the world (default `(0, 0, −9.81)`).
+    pub gravity: Motion<f64>,
+}
+
+impl Model {
+    /// An empty model (only the universe).
+    pub fn new(name: &str) -> Self {
+        Self {
+            name: name.to_string(),
+            joints: vec![Joint {
+                name: "universe".into(),
+                kind: JointKind::Revolute { axis: Vector3::z() },
+                parent: 0,
+                placement: Se3::identity(),
+                idx_q: 0,
+                idx_v: 0,
+                lower: vec![],
+                upper: vec![],
+                effort: vec![],
+                velocity: vec![],
+            }],
+            inertias: vec![Inertia::zero()],
+            frames: vec![Frame {
+                name: "universe".into(),
+                parent_joint: 0,
+                placement: Se3::identity(),
+                kind: FrameKind::Universe,
+            }],
+            nq: 0,
+            nv: 0,
+            gravity: Motion::new(Vector3::new(0.0, 0.0, -9.81), Vector3::zeros()),
+        }
+    }
+
+    /// Number of joints, the universe included (Pinocchio's `njoints`).
+    pub fn njoints(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Appends a joint and returns its index.
+    pub fn add_joint(&mut self, name: &str, kind: JointKind, parent: usize, placement: Se3<f64>) -> usize {
+        let (nq, nv) = (kind.nq(), kind.nv());
+        self.joints.push(Joint {
+            name: name.into(),
+            kind,
+            parent,
+            placement,
+            idx_q: self.nq,
+            idx_v: self.nv,
+            lower: vec![f64::NEG_INFINITY; nq],
+            upper: vec![f64::INFINITY; nq],
+            effort: vec![f64::INFINITY; nv],
+            velocity: vec![f64::INFINITY; nv],
+        });
+        self.inertias.push(Inertia::zero());
+        self.nq += nq;
+        self.nv += nv;
+        self.joints.len() - 1
+    }
+
+    /// Appends a frame and returns its index.
+    pub fn add_frame(&mut self, name: &str, parent_joint: usize, placement: Se3<f64>, kind: FrameKind) -> usize {
+        self.frames.push(Frame {
+            name: name.into(),
+            parent_joint,
+            placement,
+            kind,
+        });
+        self.frames.len() - 1
+    }
+
+    /// The index of the frame named `name`.
+    pub fn frame_id(&self, name: &str) -> Option<usize> {
+        self.frames.iter().position(|f| f.name == name)
+    }
+
+    /// The index of the joint named `name`.
+    pub fn joint_id(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    /// The neutral configuration (zero angles, identity base orientation).
+    pub fn neutral(&self) -> Vec<f64> {
+        let mut q = vec![0.0; self.nq];
+        for j in &self.joints[1..] {
+            j.kind.neutral(&mut q[j.idx_q..j.idx_q + j.nq()]);
+        }
+        q
+    }
+
+    /// Total mass.
+    pub fn mass(&self) -> f64 {
+        self.inertias.iter().map(|i| i.mass).sum()
+    }
+}

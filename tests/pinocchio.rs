@@ -1,0 +1,189 @@
+//! The multibody layer against Pinocchio 4.0.0 (fixtures from
+//! `tools/gen_pinocchio_fixture.py`): model structure, frame placements,
+//! RNEA, nonlinear effects, CRBA, ABA, centre of mass, integrate, difference.
+
+use crocus::multibody::algorithms::{
+    aba, center_of_mass, crba, forward_kinematics, nonlinear_effects, rnea, update_frame_placements,
+};
+use crocus::multibody::{configuration, from_urdf_file, Data, FrameKind, Model, RootJoint};
+use serde::Deserialize;
+
+#[derive(Deserialize)]
+struct Fixture {
+    pinocchio_version: String,
+    urdf: String,
+    free_flyer: bool,
+    nq: usize,
+    nv: usize,
+    mass: f64,
+    joints: Vec<JointRow>,
+    frames: Vec<FrameRow>,
+    points: Vec<Point>,
+}
+
+#[derive(Deserialize)]
+struct JointRow {
+    name: String,
+    idx_q: i64,
+    idx_v: i64,
+    parent: usize,
+}
+
+#[derive(Deserialize)]
+struct FrameRow {
+    name: String,
+    parent_joint: usize,
+    #[serde(rename = "type")]
+    kind: String,
+}
+
+#[derive(Deserialize)]
+struct Pose {
+    #[serde(rename = "R")]
+    r: Vec<Vec<f64>>,
+    p: Vec<f64>,
+}
+
+#[derive(Deserialize)]
+struct Point {
+    q: Vec<f64>,
+    q1: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    tau: Vec<f64>,
+    #[serde(rename = "oMf")]
+    omf: Vec<Pose>,
+    rnea: Vec<f64>,
+    nle: Vec<f64>,
+    crba: Vec<Vec<f64>>,
+    aba: Vec<f64>,
+    com: Vec<f64>,
+    integrate: Vec<f64>,
+    difference: Vec<f64>,
+}
+
+const TOL: f64 = 1e-9;
+
+fn load(name: &str) -> (Fixture, Model) {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let text = std::fs::read_to_string(format!("{root}/tests/fixtures/pinocchio_{name}.json")).unwrap();
+    let f: Fixture = serde_json::from_str(&text).unwrap();
+    let rj = if f.free_flyer {
+        RootJoint::FreeFlyer
+    } else {
+        RootJoint::Fixed
+    };
+    let m = from_urdf_file(format!("{root}/{}", f.urdf), rj).unwrap();
+    (f, m)
+}
+
+fn close(what: &str, a: &[f64], b: &[f64], scale: f64) {
+    assert_eq!(a.len(), b.len(), "{what}: lengths");
+    let e = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    assert!(
+        e <= TOL * scale.max(1.0),
+        "{what}: max error {e:e}\nours   {a:?}\ntheirs {b:?}"
+    );
+}
+
+fn check_structure(f: &Fixture, m: &Model) {
+    assert_eq!(f.pinocchio_version, "4.0.0");
+    assert_eq!((m.nq, m.nv), (f.nq, f.nv));
+    assert!((m.mass() - f.mass).abs() < 1e-12);
+    assert_eq!(m.njoints(), f.joints.len());
+    for (j, r) in m.joints.iter().zip(&f.joints).skip(1) {
+        assert_eq!(j.name, r.name);
+        assert_eq!(j.parent, r.parent, "{}", j.name);
+        assert_eq!(j.idx_q as i64, r.idx_q, "{}", j.name);
+        assert_eq!(j.idx_v as i64, r.idx_v, "{}", j.name);
+    }
+    assert_eq!(m.frames.len(), f.frames.len());
+    for (fr, r) in m.frames.iter().zip(&f.frames) {
+        assert_eq!(fr.name, r.name);
+        assert_eq!(fr.parent_joint, r.parent_joint, "{}", fr.name);
+        let kind = match fr.kind {
+            FrameKind::Universe | FrameKind::FixedJoint => "FIXED_JOINT",
+            FrameKind::Joint => "JOINT",
+            FrameKind::Body => "BODY",
+        };
+        assert_eq!(kind, r.kind, "{}", fr.name);
+    }
+}
+
+fn check_points(f: &Fixture, m: &Model) {
+    let mut d = Data::new(m);
+    for (k, p) in f.points.iter().enumerate() {
+        forward_kinematics(m, &mut d, &p.q);
+        update_frame_placements(m, &mut d);
+        for (i, pose) in p.omf.iter().enumerate() {
+            let o = &d.oMf[i];
+            let r: Vec<f64> = (0..3)
+                .flat_map(|a| (0..3).map(move |b| (a, b)))
+                .map(|(a, b)| o.rotation[(a, b)])
+                .collect();
+            let rr: Vec<f64> = pose.r.iter().flatten().copied().collect();
+            close(&format!("point {k}: oMf[{}].R", m.frames[i].name), &r, &rr, 1.0);
+            close(
+                &format!("point {k}: oMf[{}].p", m.frames[i].name),
+                o.translation.as_slice(),
+                &pose.p,
+                1.0,
+            );
+        }
+        let scale = p.rnea.iter().fold(1.0f64, |s, x| s.max(x.abs()));
+        close(
+            &format!("point {k}: rnea"),
+            rnea(m, &mut d, &p.q, &p.v, &p.a),
+            &p.rnea,
+            scale,
+        );
+        close(
+            &format!("point {k}: nle"),
+            nonlinear_effects(m, &mut d, &p.q, &p.v),
+            &p.nle,
+            scale,
+        );
+        let mm = crba(m, &mut d, &p.q);
+        let ours: Vec<f64> = (0..m.nv)
+            .flat_map(|i| (0..m.nv).map(move |j| (i, j)))
+            .map(|(i, j)| mm[(i, j)])
+            .collect();
+        let theirs: Vec<f64> = p.crba.iter().flatten().copied().collect();
+        close(&format!("point {k}: crba"), &ours, &theirs, 1.0);
+        let scale = p.aba.iter().fold(1.0f64, |s, x| s.max(x.abs()));
+        close(
+            &format!("point {k}: aba"),
+            aba(m, &mut d, &p.q, &p.v, &p.tau),
+            &p.aba,
+            scale,
+        );
+        close(
+            &format!("point {k}: com"),
+            center_of_mass(m, &mut d, &p.q).as_slice(),
+            &p.com,
+            1.0,
+        );
+        let mut qo = vec![0.0; m.nq];
+        configuration::integrate(m, &p.q, &p.v, &mut qo);
+        close(&format!("point {k}: integrate"), &qo, &p.integrate, 1.0);
+        let mut vo = vec![0.0; m.nv];
+        configuration::difference(m, &p.q, &p.q1, &mut vo);
+        close(&format!("point {k}: difference"), &vo, &p.difference, 1.0);
+    }
+}
+
+#[test]
+fn solo12_matches_pinocchio() {
+    let (f, m) = load("solo12");
+    check_structure(&f, &m);
+    assert_eq!(m.frame_id("FL_FOOT"), Some(10));
+    assert_eq!(m.frame_id("HR_FOOT"), Some(34));
+    check_points(&f, &m);
+}
+
+#[test]
+fn testbot_matches_pinocchio() {
+    let (f, m) = load("testbot");
+    check_structure(&f, &m);
+    check_points(&f, &m);
+}

@@ -1,0 +1,104 @@
+#!/usr/bin/env python3
+"""Generate tests/fixtures/pinocchio_*.json from the PyPI `pin` package.
+
+For each robot (Solo12 with a free-flyer root; the fixed-base test robot
+tests/fixtures/robots/testbot.urdf, which covers continuous, prismatic,
+unaligned revolute and fixed joints) the script records the model structure
+(joint and frame names in Pinocchio's order, idx_q, idx_v, nq, nv, mass) and,
+at seeded random points (q, v, a, tau): the frame placements oMf, RNEA,
+nonlinear effects, CRBA, ABA, the centre of mass, integrate and difference.
+
+Usage (see tools/README.md):
+    .venv/bin/python tools/gen_pinocchio_fixture.py
+"""
+import json
+import os
+
+import numpy as np
+import pinocchio as pin
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROBOTS = {
+    "solo12": (os.path.join(ROOT, "problems/robots/solo12/solo12.urdf"), True),
+    "testbot": (os.path.join(ROOT, "tests/fixtures/robots/testbot.urdf"), False),
+}
+POINTS = 5
+
+
+def random_q(model, rng):
+    v = rng.uniform(-1.0, 1.0, model.nv)
+    return pin.integrate(model, pin.neutral(model), v)
+
+
+def se3(m):
+    return {"R": m.rotation.tolist(), "p": m.translation.tolist()}
+
+
+def main():
+    for name, (path, free_flyer) in ROBOTS.items():
+        if free_flyer:
+            model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+        else:
+            model = pin.buildModelFromUrdf(path)
+        data = model.createData()
+        rng = np.random.default_rng(20261212)
+        points = []
+        for _ in range(POINTS):
+            q = random_q(model, rng)
+            q1 = random_q(model, rng)
+            v = rng.uniform(-2.0, 2.0, model.nv)
+            a = rng.uniform(-2.0, 2.0, model.nv)
+            tau = rng.uniform(-2.0, 2.0, model.nv)
+            pin.forwardKinematics(model, data, q)
+            pin.updateFramePlacements(model, data)
+            oMf = [se3(data.oMf[k]) for k in range(model.nframes)]
+            rnea = pin.rnea(model, data, q, v, a).copy()
+            nle = pin.nonLinearEffects(model, data, q, v).copy()
+            M = pin.crba(model, data, q)
+            M = np.triu(M) + np.triu(M, 1).T
+            ddq = pin.aba(model, data, q, v, tau).copy()
+            com = pin.centerOfMass(model, data, q).copy()
+            points.append(
+                {
+                    "q": q.tolist(),
+                    "q1": q1.tolist(),
+                    "v": v.tolist(),
+                    "a": a.tolist(),
+                    "tau": tau.tolist(),
+                    "oMf": oMf,
+                    "rnea": rnea.tolist(),
+                    "nle": nle.tolist(),
+                    "crba": M.tolist(),
+                    "aba": ddq.tolist(),
+                    "com": com.tolist(),
+                    "integrate": pin.integrate(model, q, v).tolist(),
+                    "difference": pin.difference(model, q, q1).tolist(),
+                }
+            )
+        out = {
+            "generator": "tools/gen_pinocchio_fixture.py",
+            "pinocchio_version": pin.__version__,
+            "urdf": os.path.relpath(path, ROOT),
+            "free_flyer": free_flyer,
+            "nq": model.nq,
+            "nv": model.nv,
+            "mass": float(sum(model.inertias[i].mass for i in range(model.njoints))),
+            "joints": [
+                {"name": model.names[i], "idx_q": model.idx_qs[i], "idx_v": model.idx_vs[i],
+                 "nq": model.nqs[i], "nv": model.nvs[i], "parent": model.parents[i]}
+                for i in range(model.njoints)
+            ],
+            "frames": [
+                {"name": f.name, "parent_joint": f.parentJoint, "type": str(f.type).split(".")[-1]}
+                for f in model.frames
+            ],
+            "points": points,
+        }
+        with open(os.path.join(ROOT, f"tests/fixtures/pinocchio_{name}.json"), "w") as fh:
+            json.dump(out, fh, indent=0)
+            fh.write("\n")
+        print(name, model.nq, model.nv, model.nframes)
+
+
+if __name__ == "__main__":
+    main()
