@@ -1,0 +1,182 @@
+//! Bad URDFs are clear errors naming the file and the offending link or joint; never panics.
+
+use crocus::multibody::{from_urdf_file, from_urdf_str, RootJoint, UrdfError};
+
+const LINK: &str =
+    r#"<inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>"#;
+
+fn robot(body: &str) -> String {
+    format!(r#"<?xml version="1.0"?><robot name="r">{body}</robot>"#)
+}
+
+fn link(name: &str) -> String {
+    format!(r#"<link name="{name}">{LINK}</link>"#)
+}
+
+fn joint(name: &str, kind: &str, parent: &str, child: &str, extra: &str) -> String {
+    format!(
+        r#"<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/><axis xyz="0 0 1"/>{extra}</joint>"#
+    )
+}
+
+const LIMIT: &str = r#"<limit lower="-1" upper="1" effort="1" velocity="1"/>"#;
+
+fn err(urdf: &str) -> String {
+    match from_urdf_str(urdf, RootJoint::Fixed) {
+        Ok(_) => panic!("accepted: {urdf}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn a_valid_minimal_robot_loads() {
+    let u = robot(&(link("a") + &link("b") + &joint("j", "revolute", "a", "b", LIMIT)));
+    let m = from_urdf_str(&u, RootJoint::Fixed).unwrap();
+    assert_eq!((m.nq, m.nv), (1, 1));
+    let m = from_urdf_str(&u, RootJoint::FreeFlyer).unwrap();
+    assert_eq!((m.nq, m.nv), (8, 7));
+}
+
+#[test]
+fn each_semantic_error_names_its_culprit() {
+    let cases: Vec<(String, &str)> = vec![
+        (robot(""), "no link"),
+        (
+            robot(&(link("a") + &joint("j", "revolute", "x", "a", LIMIT))),
+            "parent link `x`",
+        ),
+        (
+            robot(&(link("a") + &joint("j", "revolute", "a", "y", LIMIT))),
+            "child link `y`",
+        ),
+        (robot(&(link("a") + &link("b"))), "several root links (a, b)"),
+        (
+            robot(
+                &(link("a")
+                    + &link("b")
+                    + &joint("j1", "revolute", "a", "b", LIMIT)
+                    + &joint("j2", "revolute", "b", "a", LIMIT)),
+            ),
+            "cycle",
+        ),
+        (
+            robot(
+                &(link("a")
+                    + &link("b")
+                    + &link("c")
+                    + &joint("j1", "revolute", "a", "c", LIMIT)
+                    + &joint("j2", "revolute", "b", "c", LIMIT)),
+            ),
+            "link `c` is the child of two joints",
+        ),
+        (
+            robot(&(link("a") + r#"<link name="b"/>"# + &joint("j", "revolute", "a", "b", LIMIT))),
+            "joint `j` has no mass",
+        ),
+        (
+            robot(
+                &(link("a")
+                    + r#"<link name="b"><inertial><mass value="1"/><inertia ixx="-1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>"#
+                    + &joint("j", "revolute", "a", "b", LIMIT)),
+            ),
+            "link `b` has a non-positive-definite inertia",
+        ),
+        (
+            robot(&(link("a") + &link("b") + &joint("j", "revolute", "a", "b", ""))),
+            "joint `j` (Revolute) has no <limit>",
+        ),
+        (
+            robot(&(link("a") + &link("b") + &joint("j", "prismatic", "a", "b", ""))),
+            "joint `j` (Prismatic) has no <limit>",
+        ),
+        (
+            robot(
+                &(link("a")
+                    + &link("b")
+                    + &joint(
+                        "j",
+                        "revolute",
+                        "a",
+                        "b",
+                        r#"<limit lower="1" upper="-1" effort="1" velocity="1"/>"#,
+                    )),
+            ),
+            "lower limit",
+        ),
+        (
+            robot(&(link("a") + &link("b") + &joint("j", "planar", "a", "b", LIMIT))),
+            "joint `j` has type `planar`",
+        ),
+        (
+            robot(&(link("a") + &link("b") + &joint("j", "floating", "a", "b", LIMIT))),
+            "joint `j` has type `floating`",
+        ),
+        (
+            robot(
+                &(link("a")
+                    + &link("b")
+                    + &link("c")
+                    + &joint("j", "revolute", "a", "b", LIMIT)
+                    + &joint(
+                        "k",
+                        "revolute",
+                        "b",
+                        "c",
+                        &(LIMIT.to_string() + r#"<mimic joint="j"/>"#),
+                    )),
+            ),
+            "joint `k` is a mimic joint",
+        ),
+        (
+            robot(
+                &(link("a")
+                    + &link("b")
+                    + &format!(
+                        r#"<joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 0"/>{LIMIT}</joint>"#
+                    )),
+            ),
+            "joint `j` has a zero or non-finite axis",
+        ),
+        (robot(&(link("a") + r#"<link name="a"/>"#)), "link `a` is defined twice"),
+    ];
+    for (urdf, expected) in cases {
+        let e = err(&urdf);
+        assert!(e.contains(expected), "expected `{expected}` in: {e}");
+        assert!(e.starts_with("<string>:"), "names the source: {e}");
+    }
+}
+
+#[test]
+fn floating_base_without_root_inertial_is_rejected() {
+    let u = robot(&(r#"<link name="a"/>"#.to_string() + &link("b") + &joint("j", "revolute", "a", "b", LIMIT)));
+    assert!(from_urdf_str(&u, RootJoint::Fixed).is_ok());
+    let e = from_urdf_str(&u, RootJoint::FreeFlyer).unwrap_err().to_string();
+    assert!(e.contains("root link `a`"), "{e}");
+}
+
+#[test]
+fn missing_file_and_non_xml_are_reported_with_the_file_name() {
+    match from_urdf_file("/nonexistent/robot.urdf", RootJoint::Fixed) {
+        Err(UrdfError::Io { file, .. }) => assert_eq!(file, "/nonexistent/robot.urdf"),
+        other => panic!("{other:?}"),
+    }
+    let e = err("this is not xml");
+    assert!(e.contains("not a valid URDF"), "{e}");
+}
+
+#[test]
+fn truncated_urdfs_never_panic() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/robots/solo12/solo12.urdf"
+    ))
+    .unwrap();
+    let mut cut = 0;
+    while cut < text.len() {
+        if text.is_char_boundary(cut) {
+            let _ = std::panic::catch_unwind(|| from_urdf_str(&text[..cut], RootJoint::FreeFlyer))
+                .unwrap_or_else(|_| panic!("panicked on a URDF truncated at byte {cut}"));
+        }
+        cut += 97;
+    }
+}
