@@ -2,9 +2,11 @@
 //! `tools/gen_pinocchio_fixture.py`): model structure, frame placements,
 //! RNEA, nonlinear effects, CRBA, ABA, centre of mass, integrate, difference.
 
+use crocus::linalg::zeros;
 use crocus::multibody::algorithms::{
     aba, center_of_mass, crba, forward_kinematics, nonlinear_effects, rnea, update_frame_placements,
 };
+use crocus::multibody::configuration::Argument;
 use crocus::multibody::{configuration, from_urdf_file, Data, FrameKind, Model, RootJoint};
 use serde::Deserialize;
 
@@ -60,6 +62,10 @@ struct Point {
     com: Vec<f64>,
     integrate: Vec<f64>,
     difference: Vec<f64>,
+    dintegrate_dq: Vec<Vec<f64>>,
+    dintegrate_dv: Vec<Vec<f64>>,
+    ddifference_dq0: Vec<Vec<f64>>,
+    ddifference_dq1: Vec<Vec<f64>>,
 }
 
 const TOL: f64 = 1e-9;
@@ -169,6 +175,33 @@ fn check_points(f: &Fixture, m: &Model) {
         let mut vo = vec![0.0; m.nv];
         configuration::difference(m, &p.q, &p.q1, &mut vo);
         close(&format!("point {k}: difference"), &vo, &p.difference, 1.0);
+        let mut jm = zeros(m.nv, m.nv);
+        for (arg, which, theirs) in [
+            (0, Argument::First, &p.dintegrate_dq),
+            (0, Argument::Second, &p.dintegrate_dv),
+            (1, Argument::First, &p.ddifference_dq0),
+            (1, Argument::Second, &p.ddifference_dq1),
+        ] {
+            if arg == 0 {
+                configuration::d_integrate(m, &p.v, which, jm.as_mut());
+            } else {
+                configuration::d_difference(m, &p.q, &p.q1, which, jm.as_mut());
+            }
+            let ours: Vec<f64> = (0..m.nv)
+                .flat_map(|i| (0..m.nv).map(move |j| (i, j)))
+                .map(|(i, j)| jm[(i, j)])
+                .collect();
+            let theirs: Vec<f64> = theirs.iter().flatten().copied().collect();
+            close(
+                &format!(
+                    "point {k}: d{} {which:?}",
+                    if arg == 0 { "Integrate" } else { "Difference" }
+                ),
+                &ours,
+                &theirs,
+                1.0,
+            );
+        }
     }
 }
 

@@ -73,6 +73,10 @@ def main():
                     "com": com.tolist(),
                     "integrate": pin.integrate(model, q, v).tolist(),
                     "difference": pin.difference(model, q, q1).tolist(),
+                    "dintegrate_dq": pin.dIntegrate(model, q, v, pin.ARG0).tolist(),
+                    "dintegrate_dv": pin.dIntegrate(model, q, v, pin.ARG1).tolist(),
+                    "ddifference_dq0": pin.dDifference(model, q, q1, pin.ARG0).tolist(),
+                    "ddifference_dq1": pin.dDifference(model, q, q1, pin.ARG1).tolist(),
                 }
             )
         out = {

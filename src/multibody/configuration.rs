@@ -1,7 +1,18 @@
 //! The configuration manifold: `q ⊕ v` and `q1 ⊖ q0` joint by joint
 //! (Pinocchio's `integrate`, `difference`, `neutral`).
 
-use super::Model;
+use super::{JointKind, Model};
+use crate::linalg::MatMut;
+use crate::spatial::{explog, Motion};
+
+/// With respect to which argument a Jacobian is taken.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Argument {
+    /// The first (`q` of `q ⊕ v`, `q0` of `q1 ⊖ q0`).
+    First,
+    /// The second (`v` of `q ⊕ v`, `q1` of `q1 ⊖ q0`).
+    Second,
+}
 
 /// `qout = q ⊕ v`.
 pub fn integrate(model: &Model, q: &[f64], v: &[f64], qout: &mut [f64]) {
@@ -19,10 +30,68 @@ pub fn difference(model: &Model, q0: &[f64], q1: &[f64], vout: &mut [f64]) {
     }
 }
 
-/// `q0 ⊕ α (q1 ⊖ q0)`.
-pub fn interpolate(model: &Model, q0: &[f64], q1: &[f64], alpha: f64, qout: &mut [f64]) {
-    let mut v = vec![0.0; model.nv];
-    difference(model, q0, q1, &mut v);
-    v.iter_mut().for_each(|x| *x *= alpha);
-    integrate(model, q0, &v, qout);
+/// `q0 ⊕ α (q1 ⊖ q0)`; `scratch` holds nv values.
+pub fn interpolate(model: &Model, q0: &[f64], q1: &[f64], alpha: f64, scratch: &mut [f64], qout: &mut [f64]) {
+    difference(model, q0, q1, scratch);
+    scratch.iter_mut().for_each(|x| *x *= alpha);
+    integrate(model, q0, scratch, qout);
+}
+
+/// Jacobian of `q ⊕ v` (nv × nv, block diagonal, overwritten), in the tangent
+/// space at `q ⊕ v` (Pinocchio's `dIntegrate`). Free-flyer blocks:
+/// `∂/∂q = Ad(exp6(v))⁻¹`, `∂/∂v = Jexp6(v)`; 1 for the other joints.
+pub fn d_integrate(model: &Model, v: &[f64], arg: Argument, mut out: MatMut<'_, f64>) {
+    out.fill(0.0);
+    for j in &model.joints[1..] {
+        let iv = j.idx_v;
+        match j.kind {
+            JointKind::FreeFlyer => {
+                let xi = Motion::from_slice(&v[iv..iv + 6]);
+                let b = match arg {
+                    Argument::First => explog::exp6(&xi).action_matrix_inverse(),
+                    Argument::Second => explog::jexp6(&xi),
+                };
+                for r in 0..6 {
+                    for c in 0..6 {
+                        out[(iv + r, iv + c)] = b[(r, c)];
+                    }
+                }
+            }
+            _ => out[(iv, iv)] = 1.0,
+        }
+    }
+}
+
+/// Jacobian of `q1 ⊖ q0` (nv × nv, block diagonal, overwritten) with respect
+/// to `q0` or `q1` (Pinocchio's `dDifference`). Free-flyer blocks, with
+/// `M = M(q0)⁻¹M(q1)`: `∂/∂q1 = Jlog6(M)`, `∂/∂q0 = −Jlog6(M) Ad(M⁻¹)`.
+pub fn d_difference(model: &Model, q0: &[f64], q1: &[f64], arg: Argument, mut out: MatMut<'_, f64>) {
+    out.fill(0.0);
+    for j in &model.joints[1..] {
+        let (iq, iv) = (j.idx_q, j.idx_v);
+        match j.kind {
+            JointKind::FreeFlyer => {
+                let m = j
+                    .kind
+                    .transform(&q0[iq..iq + 7])
+                    .inverse_compose(&j.kind.transform(&q1[iq..iq + 7]));
+                let jl = explog::jlog6(&m);
+                let b = match arg {
+                    Argument::Second => jl,
+                    Argument::First => -(jl * m.action_matrix_inverse()),
+                };
+                for r in 0..6 {
+                    for c in 0..6 {
+                        out[(iv + r, iv + c)] = b[(r, c)];
+                    }
+                }
+            }
+            _ => {
+                out[(iv, iv)] = match arg {
+                    Argument::First => -1.0,
+                    Argument::Second => 1.0,
+                }
+            }
+        }
+    }
 }
