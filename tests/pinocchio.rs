@@ -4,9 +4,14 @@
 
 use crocus::linalg::zeros;
 use crocus::multibody::algorithms::{
-    aba, center_of_mass, crba, forward_kinematics, nonlinear_effects, rnea, update_frame_placements,
+    aba, center_of_mass, crba, forward_kinematics, forward_kinematics_va, nonlinear_effects, rnea,
+    update_frame_placements,
 };
 use crocus::multibody::configuration::Argument;
+use crocus::multibody::jacobians::{
+    com_jacobian, compute_joint_jacobians, compute_minverse, frame_acceleration, frame_classical_acceleration,
+    frame_jacobian, frame_velocity, ReferenceFrame,
+};
 use crocus::multibody::{configuration, from_urdf_file, Data, FrameKind, Model, RootJoint};
 use serde::Deserialize;
 
@@ -62,6 +67,11 @@ struct Point {
     com: Vec<f64>,
     integrate: Vec<f64>,
     difference: Vec<f64>,
+    #[serde(rename = "Jcom")]
+    jcom: Vec<Vec<f64>>,
+    #[serde(rename = "Minv")]
+    minv: Vec<Vec<f64>>,
+    frames: std::collections::BTreeMap<String, std::collections::BTreeMap<String, serde_json::Value>>,
     dintegrate_dq: Vec<Vec<f64>>,
     dintegrate_dv: Vec<Vec<f64>>,
     ddifference_dq0: Vec<Vec<f64>>,
@@ -90,6 +100,13 @@ fn close(what: &str, a: &[f64], b: &[f64], scale: f64) {
         e <= TOL * scale.max(1.0),
         "{what}: max error {e:e}\nours   {a:?}\ntheirs {b:?}"
     );
+}
+
+fn flat(m: &crocus::linalg::Mat<f64>) -> Vec<f64> {
+    (0..m.nrows())
+        .flat_map(|i| (0..m.ncols()).map(move |j| (i, j)))
+        .map(|(i, j)| m[(i, j)])
+        .collect()
 }
 
 fn check_structure(f: &Fixture, m: &Model) {
@@ -175,6 +192,57 @@ fn check_points(f: &Fixture, m: &Model) {
         let mut vo = vec![0.0; m.nv];
         configuration::difference(m, &p.q, &p.q1, &mut vo);
         close(&format!("point {k}: difference"), &vo, &p.difference, 1.0);
+        // Jacobians, frame kinematics, CoM Jacobian, M⁻¹.
+        com_jacobian(m, &mut d, &p.q);
+        close(&format!("point {k}: Jcom"), &flat(&d.Jcom), &p.jcom.concat(), 1.0);
+        compute_minverse(m, &mut d, &p.q).unwrap();
+        let scale = p.minv.iter().flatten().fold(1.0f64, |s, x| s.max(x.abs()));
+        close(&format!("point {k}: Minv"), &flat(&d.Minv), &p.minv.concat(), scale);
+        compute_joint_jacobians(m, &mut d, &p.q);
+        forward_kinematics_va(m, &mut d, &p.q, &p.v, &p.a);
+        let mut jf = zeros(6, m.nv);
+        assert_eq!(p.frames.len(), 3);
+        for (fname, entry) in &p.frames {
+            let fid = m.frame_id(fname).unwrap();
+            for (rname, rf) in [
+                ("LOCAL", ReferenceFrame::Local),
+                ("WORLD", ReferenceFrame::World),
+                ("LOCAL_WORLD_ALIGNED", ReferenceFrame::LocalWorldAligned),
+            ] {
+                frame_jacobian(m, &mut d, fid, rf, jf.as_mut());
+                let theirs: Vec<Vec<f64>> = serde_json::from_value(entry[&format!("J_{rname}")].clone()).unwrap();
+                close(
+                    &format!("point {k}: J {fname} {rname}"),
+                    &flat(&jf),
+                    &theirs.concat(),
+                    1.0,
+                );
+                let vec = |key: &str| -> Vec<f64> { serde_json::from_value(entry[key].clone()).unwrap() };
+                let v = frame_velocity(m, &d, fid, rf).to_vector();
+                close(
+                    &format!("point {k}: v {fname} {rname}"),
+                    v.as_slice(),
+                    &vec(&format!("v_{rname}")),
+                    1.0,
+                );
+                let a = frame_acceleration(m, &d, fid, rf).to_vector();
+                close(
+                    &format!("point {k}: a {fname} {rname}"),
+                    a.as_slice(),
+                    &vec(&format!("a_{rname}")),
+                    10.0,
+                );
+                if rf != ReferenceFrame::World {
+                    let ac = frame_classical_acceleration(m, &d, fid, rf).to_vector();
+                    close(
+                        &format!("point {k}: ac {fname} {rname}"),
+                        ac.as_slice(),
+                        &vec(&format!("ac_{rname}")),
+                        10.0,
+                    );
+                }
+            }
+        }
         let mut jm = zeros(m.nv, m.nv);
         for (arg, which, theirs) in [
             (0, Argument::First, &p.dintegrate_dq),

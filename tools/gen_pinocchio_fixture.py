@@ -22,6 +22,8 @@ ROBOTS = {
     "solo12": (os.path.join(ROOT, "problems/robots/solo12/solo12.urdf"), True),
     "testbot": (os.path.join(ROOT, "tests/fixtures/robots/testbot.urdf"), False),
 }
+FRAMES = {"solo12": ["FL_FOOT", "HR_FOOT", "base_link"], "testbot": ["tip", "side", "turret"]}
+RF = {"LOCAL": pin.LOCAL, "WORLD": pin.WORLD, "LOCAL_WORLD_ALIGNED": pin.LOCAL_WORLD_ALIGNED}
 POINTS = 5
 
 
@@ -58,6 +60,22 @@ def main():
             M = np.triu(M) + np.triu(M, 1).T
             ddq = pin.aba(model, data, q, v, tau).copy()
             com = pin.centerOfMass(model, data, q).copy()
+            Jcom = pin.jacobianCenterOfMass(model, data, q).copy()
+            Minv = pin.computeMinverse(model, data, q)
+            Minv = np.triu(Minv) + np.triu(Minv, 1).T
+            pin.computeJointJacobians(model, data, q)
+            pin.forwardKinematics(model, data, q, v, a)
+            frames = {}
+            for fname in FRAMES[name]:
+                fid = model.getFrameId(fname)
+                entry = {}
+                for rname, rf in RF.items():
+                    entry["J_" + rname] = pin.getFrameJacobian(model, data, fid, rf).tolist()
+                    entry["v_" + rname] = pin.getFrameVelocity(model, data, fid, rf).vector.tolist()
+                    entry["a_" + rname] = pin.getFrameAcceleration(model, data, fid, rf).vector.tolist()
+                    if rf != pin.WORLD:
+                        entry["ac_" + rname] = pin.getFrameClassicalAcceleration(model, data, fid, rf).vector.tolist()
+                frames[fname] = entry
             points.append(
                 {
                     "q": q.tolist(),
@@ -71,6 +89,9 @@ def main():
                     "crba": M.tolist(),
                     "aba": ddq.tolist(),
                     "com": com.tolist(),
+                    "Jcom": Jcom.tolist(),
+                    "Minv": Minv.tolist(),
+                    "frames": frames,
                     "integrate": pin.integrate(model, q, v).tolist(),
                     "difference": pin.difference(model, q, q1).tolist(),
                     "dintegrate_dq": pin.dIntegrate(model, q, v, pin.ARG0).tolist(),

@@ -9,7 +9,6 @@ use crate::spatial::{Force, Inertia, Motion, Se3};
 
 /// Everything the algorithms compute, preallocated for one [`Model`]
 /// (Pinocchio's `Data`). Quantities indexed by joint are in the joint's local frame.
-#[derive(Clone, Debug)]
 pub struct Data {
     /// Placement of each joint in the world.
     pub oMi: Vec<Se3<f64>>,
@@ -35,6 +34,13 @@ pub struct Data {
     pub Ycrb: Vec<Inertia<f64>>,
     /// Centre of mass of the last `center_of_mass`.
     pub com: Vector3<f64>,
+    /// Joint Jacobians in the world frame (6 × nv) of the last `compute_joint_jacobians`.
+    pub J: Mat<f64>,
+    /// Centre-of-mass Jacobian (3 × nv) of the last `com_jacobian`.
+    pub Jcom: Mat<f64>,
+    /// `M⁻¹` of the last `compute_minverse`.
+    pub Minv: Mat<f64>,
+    pub(crate) llt: crate::linalg::Cholesky,
     pub(crate) c: Vec<Motion<f64>>,
     pub(crate) IA: Vec<Matrix6<f64>>,
     pub(crate) pA: Vec<Force<f64>>,
@@ -60,6 +66,10 @@ impl Data {
             M: zeros(model.nv, model.nv),
             Ycrb: vec![Inertia::zero(); n],
             com: Vector3::zeros(),
+            J: zeros(6, model.nv),
+            Jcom: zeros(3, model.nv),
+            Minv: zeros(model.nv, model.nv),
+            llt: crate::linalg::Cholesky::new(model.nv),
             c: vec![Motion::zero(); n],
             IA: vec![Matrix6::zeros(); n],
             pA: vec![Force::zero(); n],

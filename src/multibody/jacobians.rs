@@ -1,0 +1,172 @@
+//! Jacobians and frame kinematics: joint and frame Jacobians in the three
+//! reference frames, frame velocities and accelerations, the centre-of-mass
+//! Jacobian, and `M⁻¹`.
+#![allow(non_snake_case)]
+
+use nalgebra::Vector3;
+
+use super::algorithms::{crba, forward_kinematics};
+use super::{Data, Model};
+use crate::linalg::{MatMut, NotPositiveDefinite};
+use crate::spatial::{Motion, Se3};
+
+/// In which frame a velocity, acceleration or Jacobian is expressed (Pinocchio's `ReferenceFrame`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReferenceFrame {
+    /// The frame itself: linear velocity of its origin and angular velocity, in its axes.
+    Local,
+    /// The world: spatial velocity at the world origin, in world axes.
+    World,
+    /// The frame's origin with the world's axes: linear velocity of the frame origin
+    /// and angular velocity, both in world axes.
+    LocalWorldAligned,
+}
+
+/// Joint Jacobians `J = [oMi_k · S_k]` in the world frame, into `data.J`
+/// (after forward kinematics at `q`).
+pub fn compute_joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) {
+    forward_kinematics(model, data, q);
+    for i in 1..model.njoints() {
+        let j = &model.joints[i];
+        for k in 0..j.nv() {
+            let col = j.kind.subspace(k).act(&data.oMi[i]).to_vector();
+            for r in 0..6 {
+                data.J[(r, j.idx_v + k)] = col[r];
+            }
+        }
+    }
+}
+
+/// Whether joint `k` supports joint `i` (is `i` or one of its ancestors).
+fn supports(model: &Model, mut i: usize, k: usize) -> bool {
+    while i != 0 {
+        if i == k {
+            return true;
+        }
+        i = model.joints[i].parent;
+    }
+    false
+}
+
+fn express(m: &Motion<f64>, frame: &Se3<f64>, rf: ReferenceFrame) -> Motion<f64> {
+    match rf {
+        ReferenceFrame::World => *m,
+        ReferenceFrame::Local => m.act_inv(frame),
+        ReferenceFrame::LocalWorldAligned => {
+            // Linear velocity of the frame origin: v₀ + ω × p.
+            Motion::new(m.linear + m.angular.cross(&frame.translation), m.angular)
+        }
+    }
+}
+
+/// The Jacobian (6 × nv) of frame `frame` in `rf`, into `out`, from the joint
+/// Jacobians and placements of the last `compute_joint_jacobians`.
+pub fn frame_jacobian(model: &Model, data: &mut Data, frame: usize, rf: ReferenceFrame, mut out: MatMut<'_, f64>) {
+    let f = &model.frames[frame];
+    let omf = data.oMi[f.parent_joint].compose(&f.placement);
+    data.oMf[frame] = omf;
+    out.fill(0.0);
+    for k in 1..model.njoints() {
+        if !supports(model, f.parent_joint, k) {
+            continue;
+        }
+        let j = &model.joints[k];
+        for c in 0..j.nv() {
+            let col = j.idx_v + c;
+            let m = Motion::new(
+                Vector3::new(data.J[(0, col)], data.J[(1, col)], data.J[(2, col)]),
+                Vector3::new(data.J[(3, col)], data.J[(4, col)], data.J[(5, col)]),
+            );
+            let e = express(&m, &omf, rf).to_vector();
+            for r in 0..6 {
+                out[(r, col)] = e[r];
+            }
+        }
+    }
+}
+
+/// The spatial velocity of frame `frame` in `rf` (after `forward_kinematics_va`).
+pub fn frame_velocity(model: &Model, data: &Data, frame: usize, rf: ReferenceFrame) -> Motion<f64> {
+    let f = &model.frames[frame];
+    let local = data.v[f.parent_joint].act_inv(&f.placement);
+    from_local(&local, &data.oMi[f.parent_joint].compose(&f.placement), rf)
+}
+
+/// The spatial acceleration of frame `frame` in `rf` (after `forward_kinematics_va`).
+pub fn frame_acceleration(model: &Model, data: &Data, frame: usize, rf: ReferenceFrame) -> Motion<f64> {
+    let f = &model.frames[frame];
+    let local = data.a[f.parent_joint].act_inv(&f.placement);
+    from_local(&local, &data.oMi[f.parent_joint].compose(&f.placement), rf)
+}
+
+/// The classical acceleration of the frame origin (`a + ω × v`, the second
+/// time derivative of its position) and the angular acceleration, in `Local`
+/// or `LocalWorldAligned` axes (in `World` it is given in world axes too).
+pub fn frame_classical_acceleration(model: &Model, data: &Data, frame: usize, rf: ReferenceFrame) -> Motion<f64> {
+    let f = &model.frames[frame];
+    let v = data.v[f.parent_joint].act_inv(&f.placement);
+    let a = data.a[f.parent_joint].act_inv(&f.placement);
+    let local = Motion::new(a.linear + v.angular.cross(&v.linear), a.angular);
+    let omf = data.oMi[f.parent_joint].compose(&f.placement);
+    match rf {
+        ReferenceFrame::Local => local,
+        _ => Motion::new(omf.rotation * local.linear, omf.rotation * local.angular),
+    }
+}
+
+fn from_local(local: &Motion<f64>, omf: &Se3<f64>, rf: ReferenceFrame) -> Motion<f64> {
+    match rf {
+        ReferenceFrame::Local => *local,
+        ReferenceFrame::World => local.act(omf),
+        ReferenceFrame::LocalWorldAligned => Motion::new(omf.rotation * local.linear, omf.rotation * local.angular),
+    }
+}
+
+/// The centre-of-mass Jacobian (3 × nv, world axes) into `data.Jcom`, and the
+/// centre of mass into `data.com`.
+pub fn com_jacobian(model: &Model, data: &mut Data, q: &[f64]) {
+    compute_joint_jacobians(model, data, q);
+    let mut total = 0.0;
+    let mut com = Vector3::zeros();
+    for i in 1..model.njoints() {
+        let y = &model.inertias[i];
+        total += y.mass;
+        com += data.oMi[i].act_point(&y.lever) * y.mass;
+    }
+    data.com = if total > 0.0 { com / total } else { com };
+    data.Jcom.fill(0.0);
+    // ∂c/∂q̇_k = Σ_{i supported by k} m_i (v_k + ω_k × c_i) / M.
+    for i in 1..model.njoints() {
+        let y = &model.inertias[i];
+        if y.mass == 0.0 {
+            continue;
+        }
+        let ci = data.oMi[i].act_point(&y.lever);
+        let mut k = i;
+        while k != 0 {
+            let j = &model.joints[k];
+            for c in 0..j.nv() {
+                let col = j.idx_v + c;
+                let v = Vector3::new(data.J[(0, col)], data.J[(1, col)], data.J[(2, col)]);
+                let w = Vector3::new(data.J[(3, col)], data.J[(4, col)], data.J[(5, col)]);
+                let d = (v + w.cross(&ci)) * (y.mass / total);
+                for r in 0..3 {
+                    data.Jcom[(r, col)] += d[r];
+                }
+            }
+            k = j.parent;
+        }
+    }
+}
+
+/// `M(q)⁻¹` into `data.Minv` (CRBA and an in-place Cholesky factorisation).
+pub fn compute_minverse(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), NotPositiveDefinite> {
+    crba(model, data, q);
+    data.llt.factor(data.M.as_ref())?;
+    data.Minv.fill(0.0);
+    for i in 0..model.nv {
+        data.Minv[(i, i)] = 1.0;
+    }
+    data.llt.solve_in_place(data.Minv.as_mut());
+    Ok(())
+}
