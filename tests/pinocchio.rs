@@ -8,6 +8,7 @@ use crocus::multibody::algorithms::{
     update_frame_placements,
 };
 use crocus::multibody::configuration::Argument;
+use crocus::multibody::derivatives::{aba_derivatives, rnea_derivatives, DerivativeData};
 use crocus::multibody::jacobians::{
     com_jacobian, compute_joint_jacobians, compute_minverse, frame_acceleration, frame_classical_acceleration,
     frame_jacobian, frame_velocity, ReferenceFrame,
@@ -72,6 +73,10 @@ struct Point {
     #[serde(rename = "Minv")]
     minv: Vec<Vec<f64>>,
     frames: std::collections::BTreeMap<String, std::collections::BTreeMap<String, serde_json::Value>>,
+    dtau_dq: Vec<Vec<f64>>,
+    dtau_dv: Vec<Vec<f64>>,
+    ddq_dq: Vec<Vec<f64>>,
+    ddq_dv: Vec<Vec<f64>>,
     dintegrate_dq: Vec<Vec<f64>>,
     dintegrate_dv: Vec<Vec<f64>>,
     ddifference_dq0: Vec<Vec<f64>>,
@@ -192,6 +197,35 @@ fn check_points(f: &Fixture, m: &Model) {
         let mut vo = vec![0.0; m.nv];
         configuration::difference(m, &p.q, &p.q1, &mut vo);
         close(&format!("point {k}: difference"), &vo, &p.difference, 1.0);
+        // Dynamics derivatives.
+        let mut dd = DerivativeData::new(m);
+        rnea_derivatives(m, &mut d, &mut dd, &p.q, &p.v, &p.a);
+        let sc = |x: &Vec<Vec<f64>>| x.iter().flatten().fold(1.0f64, |s, v| s.max(v.abs()));
+        close(
+            &format!("point {k}: dtau_dq"),
+            &flat(&dd.dtau_dq),
+            &p.dtau_dq.concat(),
+            sc(&p.dtau_dq),
+        );
+        close(
+            &format!("point {k}: dtau_dv"),
+            &flat(&dd.dtau_dv),
+            &p.dtau_dv.concat(),
+            sc(&p.dtau_dv),
+        );
+        aba_derivatives(m, &mut d, &mut dd, &p.q, &p.v, &p.tau).unwrap();
+        close(
+            &format!("point {k}: ddq_dq"),
+            &flat(&dd.ddq_dq),
+            &p.ddq_dq.concat(),
+            sc(&p.ddq_dq),
+        );
+        close(
+            &format!("point {k}: ddq_dv"),
+            &flat(&dd.ddq_dv),
+            &p.ddq_dv.concat(),
+            sc(&p.ddq_dv),
+        );
         // Jacobians, frame kinematics, CoM Jacobian, M⁻¹.
         com_jacobian(m, &mut d, &p.q);
         close(&format!("point {k}: Jcom"), &flat(&d.Jcom), &p.jcom.concat(), 1.0);

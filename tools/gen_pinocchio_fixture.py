@@ -63,6 +63,10 @@ def main():
             Jcom = pin.jacobianCenterOfMass(model, data, q).copy()
             Minv = pin.computeMinverse(model, data, q)
             Minv = np.triu(Minv) + np.triu(Minv, 1).T
+            dtau_dq, dtau_dv, dtau_da = pin.computeRNEADerivatives(model, data, q, v, a)
+            dtau_dq, dtau_dv = dtau_dq.copy(), dtau_dv.copy()
+            ddq_dq, ddq_dv, ddq_dtau = pin.computeABADerivatives(model, data, q, v, tau)
+            ddq_dq, ddq_dv = ddq_dq.copy(), ddq_dv.copy()
             pin.computeJointJacobians(model, data, q)
             pin.forwardKinematics(model, data, q, v, a)
             frames = {}
@@ -92,6 +96,10 @@ def main():
                     "Jcom": Jcom.tolist(),
                     "Minv": Minv.tolist(),
                     "frames": frames,
+                    "dtau_dq": dtau_dq.tolist(),
+                    "dtau_dv": dtau_dv.tolist(),
+                    "ddq_dq": ddq_dq.tolist(),
+                    "ddq_dv": ddq_dv.tolist(),
                     "integrate": pin.integrate(model, q, v).tolist(),
                     "difference": pin.difference(model, q, q1).tolist(),
                     "dintegrate_dq": pin.dIntegrate(model, q, v, pin.ARG0).tolist(),

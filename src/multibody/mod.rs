@@ -9,6 +9,7 @@
 pub mod algorithms;
 pub mod configuration;
 mod data;
+pub mod derivatives;
 pub mod jacobians;
 mod joint;
 mod model;
