@@ -1,0 +1,193 @@
+//! Every analytical multibody derivative against central finite differences
+//! in the tangent space, at random points, on Solo12 and the test robot.
+
+mod common;
+
+use common::{random_vec, rng};
+use crocus::linalg::{zeros, Mat};
+use crocus::multibody::algorithms::{aba, center_of_mass, forward_kinematics, rnea, update_frame_placements};
+use crocus::multibody::configuration::{self, Argument};
+use crocus::multibody::derivatives::{aba_derivatives, rnea_derivatives, DerivativeData};
+use crocus::multibody::jacobians::{com_jacobian, compute_joint_jacobians, frame_jacobian, ReferenceFrame};
+use crocus::multibody::{from_urdf_file, Data, Model, RootJoint};
+use crocus::spatial::explog::log6;
+
+const H: f64 = 1e-6;
+
+fn robots() -> Vec<Model> {
+    let root = env!("CARGO_MANIFEST_DIR");
+    vec![
+        from_urdf_file(
+            format!("{root}/problems/robots/solo12/solo12.urdf"),
+            RootJoint::FreeFlyer,
+        )
+        .unwrap(),
+        from_urdf_file(format!("{root}/tests/fixtures/robots/testbot.urdf"), RootJoint::Fixed).unwrap(),
+    ]
+}
+
+fn random_q(m: &Model, r: &mut rand_chacha::ChaCha8Rng) -> Vec<f64> {
+    let mut q = vec![0.0; m.nq];
+    configuration::integrate(m, &m.neutral(), &random_vec(r, m.nv, 1.0), &mut q);
+    q
+}
+
+fn perturb(m: &Model, q: &[f64], c: usize, h: f64) -> Vec<f64> {
+    let mut e = vec![0.0; m.nv];
+    e[c] = h;
+    let mut out = vec![0.0; m.nq];
+    configuration::integrate(m, q, &e, &mut out);
+    out
+}
+
+/// Central differences of `f: R^nv-tangent → R^n`, column by column.
+fn fd(n: usize, nv: usize, mut f: impl FnMut(usize, f64) -> Vec<f64>) -> Mat<f64> {
+    let mut j = zeros(n, nv);
+    for c in 0..nv {
+        let p = f(c, H);
+        let m = f(c, -H);
+        for r in 0..n {
+            j[(r, c)] = (p[r] - m[r]) / (2.0 * H);
+        }
+    }
+    j
+}
+
+fn assert_close(what: &str, a: &Mat<f64>, b: &Mat<f64>) {
+    let mut scale: f64 = 1.0;
+    let mut err: f64 = 0.0;
+    for i in 0..a.nrows() {
+        for j in 0..a.ncols() {
+            scale = scale.max(b[(i, j)].abs());
+            err = err.max((a[(i, j)] - b[(i, j)]).abs());
+        }
+    }
+    assert!(err < 1e-6 * scale, "{what}: error {err:e} (scale {scale:e})");
+}
+
+#[test]
+fn rnea_and_aba_derivatives_match_finite_differences() {
+    for m in robots() {
+        let mut r = rng(7);
+        let mut d = Data::new(&m);
+        let mut dd = DerivativeData::new(&m);
+        for _ in 0..5 {
+            let q = random_q(&m, &mut r);
+            let v = random_vec(&mut r, m.nv, 2.0);
+            let a = random_vec(&mut r, m.nv, 2.0);
+            let tau = random_vec(&mut r, m.nv, 2.0);
+            rnea_derivatives(&m, &mut d, &mut dd, &q, &v, &a);
+            let mut d2 = Data::new(&m);
+            let n_dq = fd(m.nv, m.nv, |c, h| {
+                rnea(&m, &mut d2, &perturb(&m, &q, c, h), &v, &a).to_vec()
+            });
+            assert_close(&format!("{}: dtau/dq", m.name), &dd.dtau_dq, &n_dq);
+            let n_dv = fd(m.nv, m.nv, |c, h| {
+                let mut vp = v.clone();
+                vp[c] += h;
+                rnea(&m, &mut d2, &q, &vp, &a).to_vec()
+            });
+            assert_close(&format!("{}: dtau/dv", m.name), &dd.dtau_dv, &n_dv);
+
+            aba_derivatives(&m, &mut d, &mut dd, &q, &v, &tau).unwrap();
+            let n_dq = fd(m.nv, m.nv, |c, h| {
+                aba(&m, &mut d2, &perturb(&m, &q, c, h), &v, &tau).to_vec()
+            });
+            assert_close(&format!("{}: dqdd/dq", m.name), &dd.ddq_dq, &n_dq);
+            let n_dv = fd(m.nv, m.nv, |c, h| {
+                let mut vp = v.clone();
+                vp[c] += h;
+                aba(&m, &mut d2, &q, &vp, &tau).to_vec()
+            });
+            assert_close(&format!("{}: dqdd/dv", m.name), &dd.ddq_dv, &n_dv);
+            let n_dt = fd(m.nv, m.nv, |c, h| {
+                let mut tp = tau.clone();
+                tp[c] += h;
+                aba(&m, &mut d2, &q, &v, &tp).to_vec()
+            });
+            assert_close(&format!("{}: dqdd/dtau", m.name), &dd.ddq_dtau, &n_dt);
+        }
+    }
+}
+
+#[test]
+fn configuration_jacobians_match_finite_differences() {
+    for m in robots() {
+        let mut r = rng(8);
+        for _ in 0..5 {
+            let q = random_q(&m, &mut r);
+            let q1 = random_q(&m, &mut r);
+            let v = random_vec(&mut r, m.nv, 1.0);
+            let mut qv = vec![0.0; m.nq];
+            configuration::integrate(&m, &q, &v, &mut qv);
+            let mut j = zeros(m.nv, m.nv);
+            // d(q ⊕ v)/dq, expressed at q ⊕ v: (q⊕v)(q ⊕ δ) ⊖ (q ⊕ v).
+            configuration::d_integrate(&m, &v, Argument::First, j.as_mut());
+            let n = fd(m.nv, m.nv, |c, h| {
+                let mut o = vec![0.0; m.nq];
+                configuration::integrate(&m, &perturb(&m, &q, c, h), &v, &mut o);
+                let mut dv = vec![0.0; m.nv];
+                configuration::difference(&m, &qv, &o, &mut dv);
+                dv
+            });
+            assert_close(&format!("{}: dIntegrate/dq", m.name), &j, &n);
+            configuration::d_integrate(&m, &v, Argument::Second, j.as_mut());
+            let n = fd(m.nv, m.nv, |c, h| {
+                let mut vp = v.clone();
+                vp[c] += h;
+                let mut o = vec![0.0; m.nq];
+                configuration::integrate(&m, &q, &vp, &mut o);
+                let mut dv = vec![0.0; m.nv];
+                configuration::difference(&m, &qv, &o, &mut dv);
+                dv
+            });
+            assert_close(&format!("{}: dIntegrate/dv", m.name), &j, &n);
+            for (arg, which) in [(Argument::First, 0), (Argument::Second, 1)] {
+                configuration::d_difference(&m, &q, &q1, arg, j.as_mut());
+                let n = fd(m.nv, m.nv, |c, h| {
+                    let (a, b) = if which == 0 {
+                        (perturb(&m, &q, c, h), q1.clone())
+                    } else {
+                        (q.clone(), perturb(&m, &q1, c, h))
+                    };
+                    let mut dv = vec![0.0; m.nv];
+                    configuration::difference(&m, &a, &b, &mut dv);
+                    dv
+                });
+                assert_close(&format!("{}: dDifference {arg:?}", m.name), &j, &n);
+            }
+        }
+    }
+}
+
+#[test]
+fn frame_and_com_jacobians_match_finite_differences() {
+    for m in robots() {
+        let mut r = rng(9);
+        let mut d = Data::new(&m);
+        let mut d2 = Data::new(&m);
+        for _ in 0..5 {
+            let q = random_q(&m, &mut r);
+            compute_joint_jacobians(&m, &mut d, &q);
+            let mut j = zeros(6, m.nv);
+            for frame in 0..m.frames.len() {
+                frame_jacobian(&m, &mut d, frame, ReferenceFrame::Local, j.as_mut());
+                let o0 = d.oMf[frame];
+                let n = fd(6, m.nv, |c, h| {
+                    forward_kinematics(&m, &mut d2, &perturb(&m, &q, c, h));
+                    update_frame_placements(&m, &mut d2);
+                    log6(&o0.inverse_compose(&d2.oMf[frame]))
+                        .to_vector()
+                        .as_slice()
+                        .to_vec()
+                });
+                assert_close(&format!("{}: J_local of {}", m.name, m.frames[frame].name), &j, &n);
+            }
+            com_jacobian(&m, &mut d, &q);
+            let n = fd(3, m.nv, |c, h| {
+                center_of_mass(&m, &mut d2, &perturb(&m, &q, c, h)).as_slice().to_vec()
+            });
+            assert_close(&format!("{}: Jcom", m.name), &d.Jcom, &n);
+        }
+    }
+}
