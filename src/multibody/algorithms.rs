@@ -135,31 +135,46 @@ pub fn aba<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], tau: &[f
         let j = &model.joints[i];
         let nv = j.nv();
         let ia = data.IA[i];
+        let pa = data.pA[i].to_vector();
         // U = IA S, D = Sᵀ U, u = τ − Sᵀ pA.
         let mut u_mat = Matrix6::zeros();
-        for k in 0..nv {
-            u_mat.set_column(k, &(ia * j.kind.subspace(k).to_vector()));
-        }
-        let mut d = Matrix6::identity();
-        let pa = data.pA[i].to_vector();
         let mut uu = [0.0; 6];
-        for r in 0..nv {
-            let sr = j.kind.subspace(r).to_vector();
+        let dinv = if nv == 1 {
+            let s = j.kind.subspace(0).to_vector();
+            let u0 = ia * s;
+            u_mat.set_column(0, &u0);
+            uu[0] = tau[j.idx_v] - s.dot(&pa);
+            let mut m = Matrix6::zeros();
+            m[(0, 0)] = 1.0 / s.dot(&u0);
+            m
+        } else {
+            let mut d = Matrix6::identity();
             for k in 0..nv {
-                d[(r, k)] = sr.dot(&u_mat.column(k));
+                u_mat.set_column(k, &(ia * j.kind.subspace(k).to_vector()));
             }
-            uu[r] = tau[j.idx_v + r] - sr.dot(&pa);
-        }
-        let dinv = d.try_inverse().unwrap_or_else(|| Matrix6::from_element(f64::NAN));
+            for r in 0..nv {
+                let sr = j.kind.subspace(r).to_vector();
+                for k in 0..nv {
+                    d[(r, k)] = sr.dot(&u_mat.column(k));
+                }
+                uu[r] = tau[j.idx_v + r] - sr.dot(&pa);
+            }
+            d.try_inverse().unwrap_or_else(|| Matrix6::from_element(f64::NAN))
+        };
         data.U[i] = u_mat;
         data.Dinv[i] = dinv;
         data.u[i] = uu;
         if j.parent > 0 {
-            // Ia = IA − U D⁻¹ Uᵀ, pa = pA + Ia c + U D⁻¹ u.
-            let udinv = u_mat * dinv;
-            let ia_art = ia - udinv * u_mat.transpose();
-            let uvec = Vector6::from_column_slice(&uu);
-            let pa_art = pa + ia_art * data.c[i].to_vector() + udinv * uvec;
+            // Ia = IA − U D⁻¹ Uᵀ, pa = pA + Ia c + U D⁻¹ u (1-dof: rank-one update).
+            let (ia_art, udu) = if nv == 1 {
+                let u0 = u_mat.column(0).into_owned();
+                let d = dinv[(0, 0)];
+                (ia - u0 * u0.transpose() * d, u0 * (d * uu[0]))
+            } else {
+                let udinv = u_mat * dinv;
+                (ia - udinv * u_mat.transpose(), udinv * Vector6::from_column_slice(&uu))
+            };
+            let pa_art = pa + ia_art * data.c[i].to_vector() + udu;
             let x = data.liMi[i];
             let xd = x.dual_action_matrix();
             let xi = x.action_matrix_inverse();
@@ -178,7 +193,11 @@ pub fn aba<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], tau: &[f
         for r in 0..nv {
             rhs[r] = data.u[i][r] - data.U[i].column(r).dot(&apv);
         }
-        let qdd = data.Dinv[i] * rhs;
+        let qdd = if nv == 1 {
+            Vector6::new(data.Dinv[i][(0, 0)] * rhs[0], 0.0, 0.0, 0.0, 0.0, 0.0)
+        } else {
+            data.Dinv[i] * rhs
+        };
         let mut acc = ap;
         for k in 0..nv {
             data.ddq[j.idx_v + k] = qdd[k];

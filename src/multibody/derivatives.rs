@@ -70,16 +70,13 @@ impl DerivativeData {
 /// results afterwards.
 pub fn rnea_derivatives(model: &Model, data: &mut Data, dd: &mut DerivativeData, q: &[f64], v: &[f64], a: &[f64]) {
     let n = model.njoints();
-    let nv = model.nv;
     forward_kinematics(model, data, q);
     data.v[0] = Motion::zero();
     data.a_gf[0] = -model.gravity;
-    for c in 0..nv {
-        dd.dv_dq[0][c] = Motion::zero();
-        dd.dv_dv[0][c] = Motion::zero();
-        dd.da_dq[0][c] = Motion::zero();
-        dd.da_dv[0][c] = Motion::zero();
-    }
+    dd.dtau_dq.fill(0.0);
+    dd.dtau_dv.fill(0.0);
+    // Only the columns of the support (ancestors, the joint itself) and of the
+    // subtree are non-zero for a joint; the others are never read.
     for i in 1..n {
         let j = &model.joints[i];
         let (p, iv, nvj) = (j.parent, j.idx_v, j.nv());
@@ -94,15 +91,17 @@ pub fn rnea_derivatives(model: &Model, data: &mut Data, dd: &mut DerivativeData,
         let inertia = &model.inertias[i];
         let iv_i = inertia.mul_motion(&vi);
         data.f[i] = inertia.mul_motion(&data.a_gf[i]) + vi.cross_force(&iv_i);
-        for c in 0..nv {
-            // Ancestors' columns propagate; the joint's own columns get the local terms.
-            let own = c >= iv && c < iv + nvj;
-            let s = if own { j.kind.subspace(c - iv) } else { Motion::zero() };
-            let mut dvq = dd.dv_dq[p][c].act_inv(&lim);
-            let mut dvv = dd.dv_dv[p][c].act_inv(&lim);
-            let mut daq = dd.da_dq[p][c].act_inv(&lim);
-            let mut dav = dd.da_dv[p][c].act_inv(&lim);
-            if own {
+        let mut column = |c: usize, own: Option<Motion<f64>>, dd: &mut DerivativeData| {
+            let (mut dvq, mut dvv, mut daq, mut dav) = match own {
+                Some(_) => (Motion::zero(), Motion::zero(), Motion::zero(), Motion::zero()),
+                None => (
+                    dd.dv_dq[p][c].act_inv(&lim),
+                    dd.dv_dv[p][c].act_inv(&lim),
+                    dd.da_dq[p][c].act_inv(&lim),
+                    dd.da_dv[p][c].act_inv(&lim),
+                ),
+            };
+            if let Some(s) = own {
                 dvq -= s.cross(&xv);
                 dvv += s;
                 daq -= s.cross(&xa);
@@ -118,32 +117,63 @@ pub fn rnea_derivatives(model: &Model, data: &mut Data, dd: &mut DerivativeData,
                 inertia.mul_motion(&daq) + dvq.cross_force(&iv_i) + vi.cross_force(&inertia.mul_motion(&dvq));
             dd.df_dv[i][c] =
                 inertia.mul_motion(&dav) + dvv.cross_force(&iv_i) + vi.cross_force(&inertia.mul_motion(&dvv));
+        };
+        let mut anc = p;
+        while anc != 0 {
+            let ja = &model.joints[anc];
+            for c in ja.idx_v..ja.idx_v + ja.nv() {
+                column(c, None, dd);
+            }
+            anc = ja.parent;
+        }
+        for k in 0..nvj {
+            column(iv + k, Some(j.kind.subspace(k)), dd);
+        }
+        for c in iv + nvj..iv + j.nv_subtree {
+            dd.df_dq[i][c] = Force::zero();
+            dd.df_dv[i][c] = Force::zero();
         }
     }
     for i in (1..n).rev() {
         let j = &model.joints[i];
         let (p, iv, nvj) = (j.parent, j.idx_v, j.nv());
-        for k in 0..nvj {
-            let s = j.kind.subspace(k);
-            data.tau[iv + k] = s.dot(&data.f[i]);
-            for c in 0..nv {
+        let lim = data.liMi[i];
+        let fi = data.f[i];
+        let mut column = |c: usize, own: Option<Motion<f64>>, dd: &mut DerivativeData| {
+            for k in 0..nvj {
+                let s = j.kind.subspace(k);
                 dd.dtau_dq[(iv + k, c)] = s.dot(&dd.df_dq[i][c]);
                 dd.dtau_dv[(iv + k, c)] = s.dot(&dd.df_dv[i][c]);
             }
-        }
-        if p > 0 {
-            let lim = data.liMi[i];
-            let fi = data.f[i];
-            for c in 0..nv {
+            if p > 0 {
                 let mut gq = dd.df_dq[i][c];
-                if c >= iv && c < iv + nvj {
-                    gq += j.kind.subspace(c - iv).cross_force(&fi);
+                if let Some(s) = own {
+                    gq += s.cross_force(&fi);
                 }
                 let gq = gq.act(&lim);
                 let gv = dd.df_dv[i][c].act(&lim);
                 dd.df_dq[p][c] += gq;
                 dd.df_dv[p][c] += gv;
             }
+        };
+        let mut anc = p;
+        while anc != 0 {
+            let ja = &model.joints[anc];
+            for c in ja.idx_v..ja.idx_v + ja.nv() {
+                column(c, None, dd);
+            }
+            anc = ja.parent;
+        }
+        for k in 0..nvj {
+            column(iv + k, Some(j.kind.subspace(k)), dd);
+        }
+        for c in iv + nvj..iv + j.nv_subtree {
+            column(c, None, dd);
+        }
+        for k in 0..nvj {
+            data.tau[iv + k] = j.kind.subspace(k).dot(&fi);
+        }
+        if p > 0 {
             data.f[p] += fi.act(&lim);
         }
     }

@@ -28,6 +28,10 @@ pub struct Joint {
     pub effort: Vec<f64>,
     /// Velocity limits (length nv).
     pub velocity: Vec<f64>,
+    /// Number of velocity dofs of the subtree rooted here (itself included);
+    /// the subtree's dofs are `idx_v .. idx_v + nv_subtree` (joints are in
+    /// depth-first order).
+    pub nv_subtree: usize,
 }
 
 impl Joint {
@@ -102,6 +106,7 @@ impl Model {
                 upper: vec![],
                 effort: vec![],
                 velocity: vec![],
+                nv_subtree: 0,
             }],
             inertias: vec![Inertia::zero()],
             frames: vec![Frame {
@@ -121,7 +126,8 @@ impl Model {
         self.joints.len()
     }
 
-    /// Appends a joint and returns its index.
+    /// Appends a joint and returns its index. Joints must be added in
+    /// depth-first order (a parent, then its whole subtree).
     pub fn add_joint(&mut self, name: &str, kind: JointKind, parent: usize, placement: Se3<f64>) -> usize {
         let (nq, nv) = (kind.nq(), kind.nv());
         self.joints.push(Joint {
@@ -135,7 +141,13 @@ impl Model {
             upper: vec![f64::INFINITY; nq],
             effort: vec![f64::INFINITY; nv],
             velocity: vec![f64::INFINITY; nv],
+            nv_subtree: nv,
         });
+        let mut a = parent;
+        while a != 0 {
+            self.joints[a].nv_subtree += nv;
+            a = self.joints[a].parent;
+        }
         self.inertias.push(Inertia::zero());
         self.nq += nq;
         self.nv += nv;
