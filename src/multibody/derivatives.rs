@@ -91,7 +91,7 @@ pub fn rnea_derivatives(model: &Model, data: &mut Data, dd: &mut DerivativeData,
         let inertia = &model.inertias[i];
         let iv_i = inertia.mul_motion(&vi);
         data.f[i] = inertia.mul_motion(&data.a_gf[i]) + vi.cross_force(&iv_i);
-        let mut column = |c: usize, own: Option<Motion<f64>>, dd: &mut DerivativeData| {
+        let column = |c: usize, own: Option<Motion<f64>>, dd: &mut DerivativeData| {
             let (mut dvq, mut dvv, mut daq, mut dav) = match own {
                 Some(_) => (Motion::zero(), Motion::zero(), Motion::zero(), Motion::zero()),
                 None => (
@@ -139,7 +139,7 @@ pub fn rnea_derivatives(model: &Model, data: &mut Data, dd: &mut DerivativeData,
         let (p, iv, nvj) = (j.parent, j.idx_v, j.nv());
         let lim = data.liMi[i];
         let fi = data.f[i];
-        let mut column = |c: usize, own: Option<Motion<f64>>, dd: &mut DerivativeData| {
+        let column = |c: usize, own: Option<Motion<f64>>, dd: &mut DerivativeData| {
             for k in 0..nvj {
                 let s = j.kind.subspace(k);
                 dd.dtau_dq[(iv + k, c)] = s.dot(&dd.df_dq[i][c]);
