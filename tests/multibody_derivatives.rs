@@ -191,3 +191,77 @@ fn frame_and_com_jacobians_match_finite_differences() {
         }
     }
 }
+
+#[test]
+fn frame_velocity_and_acceleration_derivatives_match_finite_differences() {
+    use crocus::multibody::algorithms::forward_kinematics_va;
+    use crocus::multibody::derivatives::{
+        forward_kinematics_derivatives, frame_acceleration_derivatives, frame_velocity_derivatives,
+    };
+    use crocus::multibody::jacobians::{frame_acceleration, frame_classical_acceleration, frame_velocity};
+    for m in robots() {
+        let mut r = rng(10);
+        let mut d = Data::new(&m);
+        let mut d2 = Data::new(&m);
+        let mut dd = DerivativeData::new(&m);
+        let frames: Vec<usize> = (0..m.frames.len()).step_by(3).collect();
+        for _ in 0..3 {
+            let q = random_q(&m, &mut r);
+            let v = random_vec(&mut r, m.nv, 1.5);
+            let a = random_vec(&mut r, m.nv, 1.5);
+            forward_kinematics_derivatives(&m, &mut d, &mut dd, &q, &v, &a);
+            let (mut vq, mut vv) = (zeros(6, m.nv), zeros(6, m.nv));
+            let (mut aq, mut av, mut aa) = (zeros(6, m.nv), zeros(6, m.nv), zeros(6, m.nv));
+            for &frame in &frames {
+                for rf in [ReferenceFrame::Local, ReferenceFrame::LocalWorldAligned] {
+                    let name = format!("{} {} {rf:?}", m.name, m.frames[frame].name);
+                    frame_velocity_derivatives(&m, &d, &dd, frame, rf, vq.as_mut(), vv.as_mut());
+                    let mut eval = |qq: &[f64], vvv: &[f64], aaa: &[f64], what: u8| -> Vec<f64> {
+                        forward_kinematics_va(&m, &mut d2, qq, vvv, aaa);
+                        let x = match what {
+                            0 => frame_velocity(&m, &d2, frame, rf),
+                            1 => frame_acceleration(&m, &d2, frame, rf),
+                            _ => frame_classical_acceleration(&m, &d2, frame, rf),
+                        };
+                        x.to_vector().as_slice().to_vec()
+                    };
+                    let nq = fd(6, m.nv, |c, h| eval(&perturb(&m, &q, c, h), &v, &a, 0));
+                    assert_close(&format!("{name}: dv/dq"), &vq, &nq);
+                    let nv_ = fd(6, m.nv, |c, h| {
+                        let mut vp = v.clone();
+                        vp[c] += h;
+                        eval(&q, &vp, &a, 0)
+                    });
+                    assert_close(&format!("{name}: dv/dv"), &vv, &nv_);
+                    for (classical, what) in [(false, 1u8), (true, 2u8)] {
+                        frame_acceleration_derivatives(
+                            &m,
+                            &d,
+                            &dd,
+                            frame,
+                            rf,
+                            classical,
+                            aq.as_mut(),
+                            av.as_mut(),
+                            aa.as_mut(),
+                        );
+                        let n1 = fd(6, m.nv, |c, h| eval(&perturb(&m, &q, c, h), &v, &a, what));
+                        assert_close(&format!("{name} classical={classical}: da/dq"), &aq, &n1);
+                        let n2 = fd(6, m.nv, |c, h| {
+                            let mut vp = v.clone();
+                            vp[c] += h;
+                            eval(&q, &vp, &a, what)
+                        });
+                        assert_close(&format!("{name} classical={classical}: da/dv"), &av, &n2);
+                        let n3 = fd(6, m.nv, |c, h| {
+                            let mut ap = a.clone();
+                            ap[c] += h;
+                            eval(&q, &v, &ap, what)
+                        });
+                        assert_close(&format!("{name} classical={classical}: da/da"), &aa, &n3);
+                    }
+                }
+            }
+        }
+    }
+}

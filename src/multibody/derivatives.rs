@@ -17,8 +17,9 @@
 
 use super::algorithms::{aba, forward_kinematics};
 use super::jacobians::compute_minverse;
+use super::jacobians::ReferenceFrame;
 use super::{Data, Model};
-use crate::linalg::{gemm, zeros, Mat, NotPositiveDefinite, Op};
+use crate::linalg::{gemm, zeros, Mat, MatMut, NotPositiveDefinite, Op};
 use crate::spatial::{Force, Motion};
 
 /// Buffers of the dynamics derivatives (one per model, reused).
@@ -65,16 +66,24 @@ impl DerivativeData {
     }
 }
 
-/// `∂τ/∂q` and `∂τ/∂v` of `τ = RNEA(q, v, a)` into `dd.dtau_dq`, `dd.dtau_dv`
-/// (`∂τ/∂a = M`, see [`super::algorithms::crba`]); `data` holds the RNEA
-/// results afterwards.
-pub fn rnea_derivatives(model: &Model, data: &mut Data, dd: &mut DerivativeData, q: &[f64], v: &[f64], a: &[f64]) {
+/// The forward tangent sweep: velocities, accelerations (from `a0` at the
+/// root: `−g` for dynamics, 0 for kinematics) and, if `forces`, body forces,
+/// with their derivatives with respect to `q` and `v`.
+#[allow(clippy::too_many_arguments)]
+fn forward_sweep(
+    model: &Model,
+    data: &mut Data,
+    dd: &mut DerivativeData,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+    a0: Motion<f64>,
+    forces: bool,
+) {
     let n = model.njoints();
     forward_kinematics(model, data, q);
     data.v[0] = Motion::zero();
-    data.a_gf[0] = -model.gravity;
-    dd.dtau_dq.fill(0.0);
-    dd.dtau_dv.fill(0.0);
+    data.a_gf[0] = a0;
     // Only the columns of the support (ancestors, the joint itself) and of the
     // subtree are non-zero for a joint; the others are never read.
     for i in 1..n {
@@ -113,10 +122,12 @@ pub fn rnea_derivatives(model: &Model, data: &mut Data, dd: &mut DerivativeData,
             dd.dv_dv[i][c] = dvv;
             dd.da_dq[i][c] = daq;
             dd.da_dv[i][c] = dav;
-            dd.df_dq[i][c] =
-                inertia.mul_motion(&daq) + dvq.cross_force(&iv_i) + vi.cross_force(&inertia.mul_motion(&dvq));
-            dd.df_dv[i][c] =
-                inertia.mul_motion(&dav) + dvv.cross_force(&iv_i) + vi.cross_force(&inertia.mul_motion(&dvv));
+            if forces {
+                dd.df_dq[i][c] =
+                    inertia.mul_motion(&daq) + dvq.cross_force(&iv_i) + vi.cross_force(&inertia.mul_motion(&dvq));
+                dd.df_dv[i][c] =
+                    inertia.mul_motion(&dav) + dvv.cross_force(&iv_i) + vi.cross_force(&inertia.mul_motion(&dvv));
+            }
         };
         let mut anc = p;
         while anc != 0 {
@@ -129,11 +140,176 @@ pub fn rnea_derivatives(model: &Model, data: &mut Data, dd: &mut DerivativeData,
         for k in 0..nvj {
             column(iv + k, Some(j.kind.subspace(k)), dd);
         }
-        for c in iv + nvj..iv + j.nv_subtree {
-            dd.df_dq[i][c] = Force::zero();
-            dd.df_dv[i][c] = Force::zero();
+        if forces {
+            for c in iv + nvj..iv + j.nv_subtree {
+                dd.df_dq[i][c] = Force::zero();
+                dd.df_dv[i][c] = Force::zero();
+            }
         }
     }
+}
+
+/// Derivatives of the joint velocities and accelerations (without gravity)
+/// with respect to `q` and `v` (Pinocchio's `computeForwardKinematicsDerivatives`);
+/// `data.v`, `data.a` hold the kinematics afterwards. Needed by the frame
+/// velocity and acceleration derivatives.
+pub fn forward_kinematics_derivatives(
+    model: &Model,
+    data: &mut Data,
+    dd: &mut DerivativeData,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+) {
+    forward_sweep(model, data, dd, q, v, a, Motion::zero(), false);
+    for i in 0..model.njoints() {
+        data.a[i] = data.a_gf[i];
+    }
+}
+
+/// Derivatives of the velocity of frame `frame` in `rf` (`Local` or
+/// `LocalWorldAligned`) after [`forward_kinematics_derivatives`]:
+/// `v_dq = ∂v_f/∂q`, `v_dv = ∂v_f/∂v` (the frame Jacobian), each 6 × nv.
+pub fn frame_velocity_derivatives(
+    model: &Model,
+    data: &Data,
+    dd: &DerivativeData,
+    frame: usize,
+    rf: ReferenceFrame,
+    mut v_dq: MatMut<'_, f64>,
+    mut v_dv: MatMut<'_, f64>,
+) {
+    let f = &model.frames[frame];
+    let i = f.parent_joint;
+    let vf = data.v[i].act_inv(&f.placement);
+    let rot = data.oMi[i].rotation * f.placement.rotation;
+    v_dq.fill(0.0);
+    v_dv.fill(0.0);
+    for_support(model, i, |c| {
+        let dq = dd.dv_dq[i][c].act_inv(&f.placement);
+        let dv = dd.dv_dv[i][c].act_inv(&f.placement);
+        let (dq, dv) = match rf {
+            ReferenceFrame::Local => (dq, dv),
+            _ => (
+                // ∂(R v)/∂q_c = R (∂v + ω_c × v) with ω_c the Jacobian's angular column.
+                Motion::new(
+                    rot * (dq.linear + dv.angular.cross(&vf.linear)),
+                    rot * (dq.angular + dv.angular.cross(&vf.angular)),
+                ),
+                Motion::new(rot * dv.linear, rot * dv.angular),
+            ),
+        };
+        write_col(&mut v_dq, c, &dq);
+        write_col(&mut v_dv, c, &dv);
+    });
+}
+
+/// Derivatives of the acceleration of frame `frame` in `rf` (`Local` or
+/// `LocalWorldAligned`; spatial, or classical `a + ω × v` if `classical`) after
+/// [`forward_kinematics_derivatives`]: `a_dq`, `a_dv`, `a_da` (6 × nv each;
+/// `a_da` is the frame Jacobian).
+#[allow(clippy::too_many_arguments)]
+pub fn frame_acceleration_derivatives(
+    model: &Model,
+    data: &Data,
+    dd: &DerivativeData,
+    frame: usize,
+    rf: ReferenceFrame,
+    classical: bool,
+    mut a_dq: MatMut<'_, f64>,
+    mut a_dv: MatMut<'_, f64>,
+    mut a_da: MatMut<'_, f64>,
+) {
+    let f = &model.frames[frame];
+    let i = f.parent_joint;
+    let vf = data.v[i].act_inv(&f.placement);
+    let af = data.a[i].act_inv(&f.placement);
+    let rot = data.oMi[i].rotation * f.placement.rotation;
+    // The local quantity whose derivatives are taken.
+    let val = if classical {
+        Motion::new(af.linear + vf.angular.cross(&vf.linear), af.angular)
+    } else {
+        af
+    };
+    a_dq.fill(0.0);
+    a_dv.fill(0.0);
+    a_da.fill(0.0);
+    for_support(model, i, |c| {
+        let dvq = dd.dv_dq[i][c].act_inv(&f.placement);
+        let dvv = dd.dv_dv[i][c].act_inv(&f.placement);
+        let mut daq = dd.da_dq[i][c].act_inv(&f.placement);
+        let mut dav = dd.da_dv[i][c].act_inv(&f.placement);
+        let daa = dvv; // ∂a/∂a = ∂v/∂v = J.
+        if classical {
+            daq.linear += dvq.angular.cross(&vf.linear) + vf.angular.cross(&dvq.linear);
+            dav.linear += dvv.angular.cross(&vf.linear) + vf.angular.cross(&dvv.linear);
+        }
+        let (daq, dav, daa) = match rf {
+            ReferenceFrame::Local => (daq, dav, daa),
+            _ => {
+                let w = dvv.angular;
+                (
+                    Motion::new(
+                        rot * (daq.linear + w.cross(&val.linear)),
+                        rot * (daq.angular + w.cross(&val.angular)),
+                    ),
+                    Motion::new(rot * dav.linear, rot * dav.angular),
+                    Motion::new(rot * daa.linear, rot * daa.angular),
+                )
+            }
+        };
+        write_col(&mut a_dq, c, &daq);
+        write_col(&mut a_dv, c, &dav);
+        write_col(&mut a_da, c, &daa);
+    });
+}
+
+/// Calls `f` for every velocity dof of joint `i` and its ancestors.
+fn for_support(model: &Model, mut i: usize, mut f: impl FnMut(usize)) {
+    while i != 0 {
+        let j = &model.joints[i];
+        for c in j.idx_v..j.idx_v + j.nv() {
+            f(c);
+        }
+        i = j.parent;
+    }
+}
+
+fn write_col(m: &mut MatMut<'_, f64>, c: usize, x: &Motion<f64>) {
+    let v = x.to_vector();
+    for r in 0..6 {
+        m[(r, c)] = v[r];
+    }
+}
+
+/// `∂τ/∂q` and `∂τ/∂v` of `τ = RNEA(q, v, a)` into `dd.dtau_dq`, `dd.dtau_dv`
+/// (`∂τ/∂a = M`, see [`super::algorithms::crba`]); `data` holds the RNEA
+/// results afterwards.
+pub fn rnea_derivatives(model: &Model, data: &mut Data, dd: &mut DerivativeData, q: &[f64], v: &[f64], a: &[f64]) {
+    rnea_derivatives_with_forces(model, data, dd, q, v, a, None)
+}
+
+/// [`rnea_derivatives`] with external forces `fext` (one per joint, in the
+/// joint's local frame, held constant in that frame): `τ = RNEA(q, v, a) − Σ Jᵢᵀ fextᵢ`.
+pub fn rnea_derivatives_with_forces(
+    model: &Model,
+    data: &mut Data,
+    dd: &mut DerivativeData,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+    fext: Option<&[Force<f64>]>,
+) {
+    let n = model.njoints();
+    forward_sweep(model, data, dd, q, v, a, -model.gravity, true);
+    if let Some(fext) = fext {
+        for i in 1..n {
+            data.f[i] -= fext[i];
+        }
+    }
+    dd.dtau_dq.fill(0.0);
+    dd.dtau_dv.fill(0.0);
+
     for i in (1..n).rev() {
         let j = &model.joints[i];
         let (p, iv, nvj) = (j.parent, j.idx_v, j.nv());
