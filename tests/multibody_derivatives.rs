@@ -41,13 +41,19 @@ fn perturb(m: &Model, q: &[f64], c: usize, h: f64) -> Vec<f64> {
 }
 
 /// Central differences of `f: R^nv-tangent → R^n`, column by column.
-fn fd(n: usize, nv: usize, mut f: impl FnMut(usize, f64) -> Vec<f64>) -> Mat<f64> {
+fn fd(n: usize, nv: usize, f: impl FnMut(usize, f64) -> Vec<f64>) -> Mat<f64> {
+    fd_step(n, nv, H, f)
+}
+
+/// The same with step `h` (the KKT solves are worse conditioned: round-off
+/// dominates below h = 1e-5 there).
+fn fd_step(n: usize, nv: usize, h: f64, mut f: impl FnMut(usize, f64) -> Vec<f64>) -> Mat<f64> {
     let mut j = zeros(n, nv);
     for c in 0..nv {
-        let p = f(c, H);
-        let m = f(c, -H);
+        let p = f(c, h);
+        let m = f(c, -h);
         for r in 0..n {
-            j[(r, c)] = (p[r] - m[r]) / (2.0 * H);
+            j[(r, c)] = (p[r] - m[r]) / (2.0 * h);
         }
     }
     j
@@ -261,6 +267,117 @@ fn frame_velocity_and_acceleration_derivatives_match_finite_differences() {
                         assert_close(&format!("{name} classical={classical}: da/da"), &aa, &n3);
                     }
                 }
+            }
+        }
+    }
+}
+
+fn contact_sets(m: &Model) -> Vec<Vec<crocus::multibody::contact::Contact>> {
+    use crocus::multibody::contact::{Contact, ContactKind};
+    let c = |n: &str, kind| Contact {
+        frame: m.frame_id(n).unwrap(),
+        kind,
+    };
+    if m.frame_id("FL_FOOT").is_some() {
+        vec![
+            vec![c("FL_FOOT", ContactKind::Point3D)],
+            vec![c("FL_FOOT", ContactKind::Point3D), c("HR_FOOT", ContactKind::Point3D)],
+            ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
+                .iter()
+                .map(|n| c(n, ContactKind::Point3D))
+                .collect(),
+            vec![c("FR_FOOT", ContactKind::Frame6D)],
+            vec![c("FR_FOOT", ContactKind::Frame6D), c("HL_FOOT", ContactKind::Frame6D)],
+        ]
+    } else {
+        vec![vec![c("tip", ContactKind::Point3D)]]
+    }
+}
+
+#[test]
+fn contact_and_impulse_dynamics_derivatives_match_finite_differences() {
+    use crocus::multibody::contact::{
+        contact_dynamics, contact_dynamics_derivatives, impulse_dynamics, impulse_dynamics_derivatives,
+        ContactDynamicsData,
+    };
+    for m in robots() {
+        let mut r = rng(11);
+        let mut d = Data::new(&m);
+        let mut d2 = Data::new(&m);
+        for contacts in contact_sets(&m) {
+            let mut cd = ContactDynamicsData::new(&m, &contacts);
+            let mut cd2 = ContactDynamicsData::new(&m, &contacts);
+            let nc = cd.nc();
+            let name = format!("{} with {} constraint rows", m.name, nc);
+            for _ in 0..3 {
+                let q = random_q(&m, &mut r);
+                let v = random_vec(&mut r, m.nv, 1.0);
+                let tau = random_vec(&mut r, m.nv, 1.0);
+                contact_dynamics(&m, &mut d, &mut cd, &q, &v, &tau, 0.0).unwrap();
+                contact_dynamics_derivatives(&m, &mut d, &mut cd, &q, &v);
+                let mut both = |qq: &[f64], vv: &[f64], tt: &[f64]| -> Vec<f64> {
+                    contact_dynamics(&m, &mut d2, &mut cd2, qq, vv, tt, 0.0).unwrap();
+                    cd2.out.iter().chain(&cd2.lambda).copied().collect()
+                };
+                let stack = |a: &Mat<f64>, b: &Mat<f64>| {
+                    Mat::from_fn(a.nrows() + b.nrows(), a.ncols(), |i, j| {
+                        if i < a.nrows() {
+                            a[(i, j)]
+                        } else {
+                            b[(i - a.nrows(), j)]
+                        }
+                    })
+                };
+                let n = fd_step(m.nv + nc, m.nv, 1e-5, |c, h| both(&perturb(&m, &q, c, h), &v, &tau));
+                assert_close(
+                    &format!("{name}: contact d/dq"),
+                    &stack(&cd.dout_dq, &cd.dlambda_dq),
+                    &n,
+                );
+                let n = fd_step(m.nv + nc, m.nv, 1e-5, |c, h| {
+                    let mut vp = v.clone();
+                    vp[c] += h;
+                    both(&q, &vp, &tau)
+                });
+                assert_close(
+                    &format!("{name}: contact d/dv"),
+                    &stack(&cd.dout_dv, &cd.dlambda_dv),
+                    &n,
+                );
+                let n = fd_step(m.nv + nc, m.nv, 1e-5, |c, h| {
+                    let mut tp = tau.clone();
+                    tp[c] += h;
+                    both(&q, &v, &tp)
+                });
+                assert_close(
+                    &format!("{name}: contact d/dtau"),
+                    &stack(&cd.dout_dtau, &cd.dlambda_dtau),
+                    &n,
+                );
+
+                let e = 0.4;
+                impulse_dynamics(&m, &mut d, &mut cd, &q, &v, e, 0.0).unwrap();
+                impulse_dynamics_derivatives(&m, &mut d, &mut cd, &q, &v, e);
+                let mut imp = |qq: &[f64], vv: &[f64]| -> Vec<f64> {
+                    impulse_dynamics(&m, &mut d2, &mut cd2, qq, vv, e, 0.0).unwrap();
+                    cd2.out.iter().chain(&cd2.lambda).copied().collect()
+                };
+                let n = fd_step(m.nv + nc, m.nv, 1e-5, |c, h| imp(&perturb(&m, &q, c, h), &v));
+                assert_close(
+                    &format!("{name}: impulse d/dq"),
+                    &stack(&cd.dout_dq, &cd.dlambda_dq),
+                    &n,
+                );
+                let n = fd_step(m.nv + nc, m.nv, 1e-5, |c, h| {
+                    let mut vp = v.clone();
+                    vp[c] += h;
+                    imp(&q, &vp)
+                });
+                assert_close(
+                    &format!("{name}: impulse d/dv"),
+                    &stack(&cd.dout_dv, &cd.dlambda_dv),
+                    &n,
+                );
             }
         }
     }

@@ -8,6 +8,7 @@ use crocus::multibody::algorithms::{
     update_frame_placements,
 };
 use crocus::multibody::configuration::Argument;
+use crocus::multibody::contact::{contact_dynamics, impulse_dynamics, Contact, ContactDynamicsData, ContactKind};
 use crocus::multibody::derivatives::{aba_derivatives, rnea_derivatives, DerivativeData};
 use crocus::multibody::jacobians::{
     com_jacobian, compute_joint_jacobians, compute_minverse, frame_acceleration, frame_classical_acceleration,
@@ -25,6 +26,7 @@ struct Fixture {
     nv: usize,
     mass: f64,
     joints: Vec<JointRow>,
+    contacts: Vec<String>,
     frames: Vec<FrameRow>,
     points: Vec<Point>,
 }
@@ -73,6 +75,10 @@ struct Point {
     #[serde(rename = "Minv")]
     minv: Vec<Vec<f64>>,
     frames: std::collections::BTreeMap<String, std::collections::BTreeMap<String, serde_json::Value>>,
+    contact_ddq: Vec<f64>,
+    contact_lambda: Vec<f64>,
+    impulse_v_after: Vec<f64>,
+    impulse_lambda: Vec<f64>,
     dtau_dq: Vec<Vec<f64>>,
     dtau_dv: Vec<Vec<f64>>,
     ddq_dq: Vec<Vec<f64>>,
@@ -197,6 +203,24 @@ fn check_points(f: &Fixture, m: &Model) {
         let mut vo = vec![0.0; m.nv];
         configuration::difference(m, &p.q, &p.q1, &mut vo);
         close(&format!("point {k}: difference"), &vo, &p.difference, 1.0);
+        // Contact and impulse dynamics (point contacts, LOCAL; restitution 0.3).
+        let contacts: Vec<Contact> = f
+            .contacts
+            .iter()
+            .map(|n| Contact {
+                frame: m.frame_id(n).unwrap(),
+                kind: ContactKind::Point3D,
+            })
+            .collect();
+        let mut cd = ContactDynamicsData::new(m, &contacts);
+        contact_dynamics(m, &mut d, &mut cd, &p.q, &p.v, &p.tau, 0.0).unwrap();
+        let s1 = p.contact_ddq.iter().fold(1.0f64, |s, x| s.max(x.abs()));
+        close(&format!("point {k}: contact ddq"), &cd.out, &p.contact_ddq, s1);
+        let s2 = p.contact_lambda.iter().fold(1.0f64, |s, x| s.max(x.abs()));
+        close(&format!("point {k}: contact lambda"), &cd.lambda, &p.contact_lambda, s2);
+        impulse_dynamics(m, &mut d, &mut cd, &p.q, &p.v, 0.3, 0.0).unwrap();
+        close(&format!("point {k}: impulse v+"), &cd.out, &p.impulse_v_after, 1.0);
+        close(&format!("point {k}: impulse"), &cd.lambda, &p.impulse_lambda, 1.0);
         // Dynamics derivatives.
         let mut dd = DerivativeData::new(m);
         rnea_derivatives(m, &mut d, &mut dd, &p.q, &p.v, &p.a);

@@ -22,6 +22,7 @@ ROBOTS = {
     "solo12": (os.path.join(ROOT, "problems/robots/solo12/solo12.urdf"), True),
     "testbot": (os.path.join(ROOT, "tests/fixtures/robots/testbot.urdf"), False),
 }
+CONTACTS = {"solo12": ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"], "testbot": ["tip"]}
 FRAMES = {"solo12": ["FL_FOOT", "HR_FOOT", "base_link"], "testbot": ["tip", "side", "turret"]}
 RF = {"LOCAL": pin.LOCAL, "WORLD": pin.WORLD, "LOCAL_WORLD_ALIGNED": pin.LOCAL_WORLD_ALIGNED}
 POINTS = 5
@@ -63,6 +64,18 @@ def main():
             Jcom = pin.jacobianCenterOfMass(model, data, q).copy()
             Minv = pin.computeMinverse(model, data, q)
             Minv = np.triu(Minv) + np.triu(Minv, 1).T
+            # Point contacts (LOCAL) at the CONTACTS frames: Jacobian rows, classical drift.
+            pin.computeJointJacobians(model, data, q)
+            pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+            Jc = np.vstack([pin.getFrameJacobian(model, data, model.getFrameId(f), pin.LOCAL)[:3] for f in CONTACTS[name]])
+            gamma = np.concatenate([
+                pin.getFrameClassicalAcceleration(model, data, model.getFrameId(f), pin.LOCAL).linear
+                for f in CONTACTS[name]
+            ])
+            ddq_c = pin.forwardDynamics(model, data, q, v, tau, Jc, gamma, 0.0).copy()
+            lambda_c = data.lambda_c.copy()
+            v_after = pin.impulseDynamics(model, data, q, v, Jc, 0.3, 0.0).copy()
+            impulse_c = data.impulse_c.copy()
             dtau_dq, dtau_dv, dtau_da = pin.computeRNEADerivatives(model, data, q, v, a)
             dtau_dq, dtau_dv = dtau_dq.copy(), dtau_dv.copy()
             ddq_dq, ddq_dv, ddq_dtau = pin.computeABADerivatives(model, data, q, v, tau)
@@ -96,6 +109,10 @@ def main():
                     "Jcom": Jcom.tolist(),
                     "Minv": Minv.tolist(),
                     "frames": frames,
+                    "contact_ddq": ddq_c.tolist(),
+                    "contact_lambda": lambda_c.tolist(),
+                    "impulse_v_after": v_after.tolist(),
+                    "impulse_lambda": impulse_c.tolist(),
                     "dtau_dq": dtau_dq.tolist(),
                     "dtau_dv": dtau_dv.tolist(),
                     "ddq_dq": ddq_dq.tolist(),
@@ -125,6 +142,7 @@ def main():
                 {"name": f.name, "parent_joint": f.parentJoint, "type": str(f.type).split(".")[-1]}
                 for f in model.frames
             ],
+            "contacts": CONTACTS[name],
             "points": points,
         }
         with open(os.path.join(ROOT, f"tests/fixtures/pinocchio_{name}.json"), "w") as fh:

@@ -300,8 +300,24 @@ pub fn rnea_derivatives_with_forces(
     a: &[f64],
     fext: Option<&[Force<f64>]>,
 ) {
+    rnea_derivatives_impl(model, data, dd, q, v, a, fext, -model.gravity)
+}
+
+/// The RNEA derivatives with the root acceleration `a0` (`−g`, or 0 for
+/// impulse dynamics, where gravity plays no role).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn rnea_derivatives_impl(
+    model: &Model,
+    data: &mut Data,
+    dd: &mut DerivativeData,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+    fext: Option<&[Force<f64>]>,
+    a0: Motion<f64>,
+) {
     let n = model.njoints();
-    forward_sweep(model, data, dd, q, v, a, -model.gravity, true);
+    forward_sweep(model, data, dd, q, v, a, a0, true);
     if let Some(fext) = fext {
         for i in 1..n {
             data.f[i] -= fext[i];

@@ -8,6 +8,7 @@
 
 pub mod algorithms;
 pub mod configuration;
+pub mod contact;
 mod data;
 pub mod derivatives;
 pub mod jacobians;

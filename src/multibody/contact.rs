@@ -1,0 +1,443 @@
+//! Rigid contacts: constrained forward dynamics (KKT) and impulse dynamics,
+//! with their analytical derivatives.
+//!
+//! Contacts are point (3D) or frame (6D) constraints expressed in the
+//! contact frame (`LOCAL`). With `J` the stacked contact Jacobians, `γ` the
+//! acceleration drift `J̇q̇` (classical for 3D, spatial for 6D) and damping `μ`:
+//!
+//! - dynamics: `[M Jᵀ; J −μI] [q̈; −λ] = [τ − b; −γ]`, solved through
+//!   `S = J M⁻¹ Jᵀ + μI`: `λ = −S⁻¹(γ + J M⁻¹(τ − b))`, `q̈ = M⁻¹(τ − b + Jᵀλ)`;
+//! - impulses: `[M Jᵀ; J −μI] [v⁺; −Λ] = [M v; −e J v]` with restitution `e`:
+//!   `Λ = −(1 + e) S⁻¹ J v`, `v⁺ = v + M⁻¹ JᵀΛ`.
+//!
+//! Derivatives by the implicit function theorem on the KKT system, with the
+//! RNEA derivatives (external forces `λ` held in the contact frames) and the
+//! frame acceleration (velocity, for impulses) derivatives:
+//! `[∂q̈; −∂λ] = −K⁻¹ [∂ID/∂x; ∂g/∂x]` (Crocoddyl's contact dynamics, eq. of
+//! `DifferentialActionModelContactFwdDynamics::calcDiff`).
+#![allow(non_snake_case)]
+
+use super::algorithms::{forward_kinematics_va, nonlinear_effects};
+use super::derivatives::{
+    forward_kinematics_derivatives, frame_acceleration_derivatives, frame_velocity_derivatives, rnea_derivatives_impl,
+    DerivativeData,
+};
+use super::jacobians::{
+    compute_joint_jacobians, compute_minverse, frame_acceleration, frame_classical_acceleration, frame_jacobian,
+    ReferenceFrame,
+};
+use super::{Data, Model};
+use crate::linalg::{gemm, gemv, zeros, Cholesky, Mat, Op};
+use crate::spatial::{Force, Motion};
+
+/// The kind of a rigid contact.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ContactKind {
+    /// A point contact: the frame origin does not accelerate (3 constraints).
+    Point3D,
+    /// A frame contact: the frame does not accelerate nor rotate (6 constraints).
+    Frame6D,
+}
+
+/// A rigid contact on a frame of the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Contact {
+    /// The frame index.
+    pub frame: usize,
+    /// Its kind.
+    pub kind: ContactKind,
+}
+
+impl Contact {
+    /// Number of constraint rows.
+    pub fn dim(&self) -> usize {
+        match self.kind {
+            ContactKind::Point3D => 3,
+            ContactKind::Frame6D => 6,
+        }
+    }
+}
+
+/// Why a constrained dynamics could not be solved.
+#[derive(Debug, thiserror::Error, Clone, Copy, PartialEq, Eq)]
+pub enum ContactError {
+    /// `M(q)` is not positive definite.
+    #[error("the mass matrix is not positive definite")]
+    MassMatrix,
+    /// `J M⁻¹ Jᵀ + μI` is singular: redundant contacts need a positive damping.
+    #[error("the contact Jacobians are rank deficient (redundant contacts): use a positive damping")]
+    RankDeficient,
+}
+
+/// Buffers and results of the contact and impulse dynamics for one set of contacts.
+pub struct ContactDynamicsData {
+    contacts: Vec<Contact>,
+    nc: usize,
+    /// Stacked contact Jacobians (nc × nv, LOCAL).
+    pub J: Mat<f64>,
+    /// Acceleration drift `γ = J̇q̇` (nc).
+    pub gamma: Vec<f64>,
+    /// Contact forces `λ` (dynamics) or impulses `Λ` (impulse dynamics), in the contact frames.
+    pub lambda: Vec<f64>,
+    /// Joint accelerations (dynamics) or post-impact velocities (impulse dynamics).
+    pub out: Vec<f64>,
+    /// `∂q̈/∂q` or `∂v⁺/∂q` (nv × nv).
+    pub dout_dq: Mat<f64>,
+    /// `∂q̈/∂v` or `∂v⁺/∂v` (nv × nv).
+    pub dout_dv: Mat<f64>,
+    /// `∂q̈/∂τ` (nv × nv; dynamics only).
+    pub dout_dtau: Mat<f64>,
+    /// `∂λ/∂q` (nc × nv).
+    pub dlambda_dq: Mat<f64>,
+    /// `∂λ/∂v` (nc × nv).
+    pub dlambda_dv: Mat<f64>,
+    /// `∂λ/∂τ` (nc × nv; dynamics only).
+    pub dlambda_dtau: Mat<f64>,
+    /// `K⁻¹` blocks: `K⁻¹_aa` (nv × nv), `K⁻¹_aλ` (nv × nc), `K⁻¹_λa` (nc × nv), `K⁻¹_λλ` (nc × nc).
+    pub kinv_aa: Mat<f64>,
+    /// See `kinv_aa`.
+    pub kinv_al: Mat<f64>,
+    /// See `kinv_aa`.
+    pub kinv_la: Mat<f64>,
+    /// See `kinv_aa`.
+    pub kinv_ll: Mat<f64>,
+    dd: DerivativeData,
+    jm: Mat<f64>,
+    s: Mat<f64>,
+    s_llt: Cholesky,
+    frame_j: Mat<f64>,
+    fa: Mat<f64>,
+    fb: Mat<f64>,
+    fc: Mat<f64>,
+    dg_dq: Mat<f64>,
+    dg_dv: Mat<f64>,
+    fext: Vec<Force<f64>>,
+    rhs: Vec<f64>,
+    rhs_c: Vec<f64>,
+    w: Vec<f64>,
+}
+
+impl ContactDynamicsData {
+    /// Buffers for `contacts` on `model`.
+    pub fn new(model: &Model, contacts: &[Contact]) -> Self {
+        let nv = model.nv;
+        let nc: usize = contacts.iter().map(Contact::dim).sum();
+        Self {
+            contacts: contacts.to_vec(),
+            nc,
+            J: zeros(nc, nv),
+            gamma: vec![0.0; nc],
+            lambda: vec![0.0; nc],
+            out: vec![0.0; nv],
+            dout_dq: zeros(nv, nv),
+            dout_dv: zeros(nv, nv),
+            dout_dtau: zeros(nv, nv),
+            dlambda_dq: zeros(nc, nv),
+            dlambda_dv: zeros(nc, nv),
+            dlambda_dtau: zeros(nc, nv),
+            kinv_aa: zeros(nv, nv),
+            kinv_al: zeros(nv, nc),
+            kinv_la: zeros(nc, nv),
+            kinv_ll: zeros(nc, nc),
+            dd: DerivativeData::new(model),
+            jm: zeros(nc, nv),
+            s: zeros(nc, nc),
+            s_llt: Cholesky::new(nc),
+            frame_j: zeros(6, nv),
+            fa: zeros(6, nv),
+            fb: zeros(6, nv),
+            fc: zeros(6, nv),
+            dg_dq: zeros(nc, nv),
+            dg_dv: zeros(nc, nv),
+            fext: vec![Force::zero(); model.njoints()],
+            rhs: vec![0.0; nv],
+            rhs_c: vec![0.0; nc],
+            w: vec![0.0; nv],
+        }
+    }
+
+    /// Total number of constraint rows.
+    pub fn nc(&self) -> usize {
+        self.nc
+    }
+
+    /// Stacks the contact Jacobians (after `compute_joint_jacobians`), factorises
+    /// `M` and `S = J M⁻¹ Jᵀ + μI`, and fills the `K⁻¹` blocks.
+    fn factor(&mut self, model: &Model, data: &mut Data, q: &[f64], damping: f64) -> Result<(), ContactError> {
+        compute_joint_jacobians(model, data, q);
+        let mut row = 0;
+        for c in &self.contacts {
+            frame_jacobian(model, data, c.frame, ReferenceFrame::Local, self.frame_j.as_mut());
+            for r in 0..c.dim() {
+                for k in 0..model.nv {
+                    self.J[(row + r, k)] = self.frame_j[(r, k)];
+                }
+            }
+            row += c.dim();
+        }
+        compute_minverse(model, data, q).map_err(|_| ContactError::MassMatrix)?;
+        gemm(self.jm.as_mut(), Op::Set, self.J.as_ref(), data.Minv.as_ref(), 1.0);
+        gemm(self.s.as_mut(), Op::Set, self.jm.as_ref(), self.J.transpose(), 1.0);
+        for i in 0..self.nc {
+            self.s[(i, i)] += damping;
+        }
+        self.s_llt
+            .factor(self.s.as_ref())
+            .map_err(|_| ContactError::RankDeficient)?;
+        // K⁻¹_λa = S⁻¹ J M⁻¹, K⁻¹_aλ = its transpose, K⁻¹_λλ = −S⁻¹, K⁻¹_aa = M⁻¹ − (JM⁻¹)ᵀ S⁻¹ JM⁻¹.
+        self.kinv_la.copy_from(&self.jm);
+        self.s_llt.solve_in_place(self.kinv_la.as_mut());
+        self.kinv_al.copy_from(self.kinv_la.transpose());
+        self.kinv_ll.fill(0.0);
+        for i in 0..self.nc {
+            self.kinv_ll[(i, i)] = -1.0;
+        }
+        self.s_llt.solve_in_place(self.kinv_ll.as_mut());
+        self.kinv_aa.copy_from(&data.Minv);
+        gemm(
+            self.kinv_aa.as_mut(),
+            Op::Add,
+            self.jm.transpose(),
+            self.kinv_la.as_ref(),
+            -1.0,
+        );
+        Ok(())
+    }
+}
+
+/// Constrained forward dynamics: `q̈` into `cd.out`, contact forces `λ` into
+/// `cd.lambda`, drift into `cd.gamma`.
+#[allow(clippy::too_many_arguments)]
+pub fn contact_dynamics(
+    model: &Model,
+    data: &mut Data,
+    cd: &mut ContactDynamicsData,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    damping: f64,
+) -> Result<(), ContactError> {
+    cd.factor(model, data, q, damping)?;
+    // Drift: the contact acceleration at q̈ = 0.
+    cd.w.fill(0.0);
+    forward_kinematics_va(model, data, q, v, &cd.w);
+    let mut row = 0;
+    for c in &cd.contacts {
+        let g = match c.kind {
+            ContactKind::Point3D => frame_classical_acceleration(model, data, c.frame, ReferenceFrame::Local),
+            ContactKind::Frame6D => frame_acceleration(model, data, c.frame, ReferenceFrame::Local),
+        }
+        .to_vector();
+        for r in 0..c.dim() {
+            cd.gamma[row + r] = g[r];
+        }
+        row += c.dim();
+    }
+    // rhs = τ − b; λ = −S⁻¹(γ + J M⁻¹ rhs); q̈ = M⁻¹(rhs + Jᵀλ).
+    let b = nonlinear_effects(model, data, q, v);
+    for k in 0..model.nv {
+        cd.rhs[k] = tau[k] - b[k];
+    }
+    cd.rhs_c.copy_from_slice(&cd.gamma);
+    gemv(&mut cd.rhs_c, Op::Add, cd.jm.as_ref(), &cd.rhs, 1.0);
+    gemv(&mut cd.lambda, Op::Set, cd.kinv_ll.as_ref(), &cd.rhs_c, 1.0);
+    gemv(&mut cd.rhs, Op::Add, cd.J.transpose(), &cd.lambda, 1.0);
+    gemv(&mut cd.out, Op::Set, data.Minv.as_ref(), &cd.rhs, 1.0);
+    data.ddq.copy_from_slice(&cd.out);
+    Ok(())
+}
+
+/// Derivatives of [`contact_dynamics`] (call it first with the same arguments).
+pub fn contact_dynamics_derivatives(
+    model: &Model,
+    data: &mut Data,
+    cd: &mut ContactDynamicsData,
+    q: &[f64],
+    v: &[f64],
+) {
+    // ∂ID/∂x with the contact forces held in their frames.
+    fill_fext(model, cd);
+    let a = std::mem::take(&mut cd.out);
+    rnea_derivatives_impl(model, data, &mut cd.dd, q, v, &a, Some(&cd.fext), -model.gravity);
+    // ∂g/∂x: the contact accelerations at the solution.
+    forward_kinematics_derivatives(model, data, &mut cd.dd, q, v, &a);
+    cd.out = a;
+    let mut row = 0;
+    for c in &cd.contacts {
+        let classical = c.kind == ContactKind::Point3D;
+        frame_acceleration_derivatives(
+            model,
+            data,
+            &cd.dd,
+            c.frame,
+            ReferenceFrame::Local,
+            classical,
+            cd.fa.as_mut(),
+            cd.fb.as_mut(),
+            cd.fc.as_mut(),
+        );
+        for r in 0..c.dim() {
+            for k in 0..model.nv {
+                cd.dg_dq[(row + r, k)] = cd.fa[(r, k)];
+                cd.dg_dv[(row + r, k)] = cd.fb[(r, k)];
+            }
+        }
+        row += c.dim();
+    }
+    // ∂q̈ = −(K⁻¹_aa ∂ID + K⁻¹_aλ ∂g), ∂λ = K⁻¹_λa ∂ID + K⁻¹_λλ ∂g.
+    for (dout, dl, did, dg) in [
+        (&mut cd.dout_dq, &mut cd.dlambda_dq, &cd.dd.dtau_dq, &cd.dg_dq),
+        (&mut cd.dout_dv, &mut cd.dlambda_dv, &cd.dd.dtau_dv, &cd.dg_dv),
+    ] {
+        gemm(dout.as_mut(), Op::Set, cd.kinv_aa.as_ref(), did.as_ref(), -1.0);
+        gemm(dout.as_mut(), Op::Add, cd.kinv_al.as_ref(), dg.as_ref(), -1.0);
+        gemm(dl.as_mut(), Op::Set, cd.kinv_la.as_ref(), did.as_ref(), 1.0);
+        gemm(dl.as_mut(), Op::Add, cd.kinv_ll.as_ref(), dg.as_ref(), 1.0);
+    }
+    cd.dout_dtau.copy_from(&cd.kinv_aa);
+    cd.dlambda_dtau.copy_from(&cd.kinv_la);
+    for j in 0..model.nv {
+        for i in 0..cd.nc {
+            cd.dlambda_dtau[(i, j)] = -cd.dlambda_dtau[(i, j)];
+        }
+    }
+}
+
+/// The contact forces (or impulses) as external forces in the joint frames.
+fn fill_fext(model: &Model, cd: &mut ContactDynamicsData) {
+    for f in cd.fext.iter_mut() {
+        *f = Force::zero();
+    }
+    let mut row = 0;
+    for c in &cd.contacts {
+        let fr = &model.frames[c.frame];
+        let l = &cd.lambda[row..row + c.dim()];
+        let local = match c.kind {
+            ContactKind::Point3D => Force::new(nalgebra::Vector3::new(l[0], l[1], l[2]), nalgebra::Vector3::zeros()),
+            ContactKind::Frame6D => Force::from_slice(l),
+        };
+        cd.fext[fr.parent_joint] += local.act(&fr.placement);
+        row += c.dim();
+    }
+}
+
+/// Impulse dynamics with restitution `e`: post-impact velocities `v⁺` into
+/// `cd.out` and impulses `Λ` into `cd.lambda`.
+#[allow(clippy::too_many_arguments)]
+pub fn impulse_dynamics(
+    model: &Model,
+    data: &mut Data,
+    cd: &mut ContactDynamicsData,
+    q: &[f64],
+    v: &[f64],
+    restitution: f64,
+    damping: f64,
+) -> Result<(), ContactError> {
+    cd.factor(model, data, q, damping)?;
+    // Λ = −(1 + e) S⁻¹ J v = (1 + e) K⁻¹_λλ J v; v⁺ = v + M⁻¹JᵀΛ.
+    gemv(&mut cd.rhs_c, Op::Set, cd.J.as_ref(), v, 1.0 + restitution);
+    gemv(&mut cd.lambda, Op::Set, cd.kinv_ll.as_ref(), &cd.rhs_c, 1.0);
+    gemv(&mut cd.rhs, Op::Set, cd.J.transpose(), &cd.lambda, 1.0);
+    cd.out.copy_from_slice(v);
+    gemv(&mut cd.out, Op::Add, data.Minv.as_ref(), &cd.rhs, 1.0);
+    Ok(())
+}
+
+/// Derivatives of [`impulse_dynamics`] (call it first with the same arguments):
+/// `∂v⁺/∂q`, `∂v⁺/∂v`, `∂Λ/∂q`, `∂Λ/∂v`.
+pub fn impulse_dynamics_derivatives(
+    model: &Model,
+    data: &mut Data,
+    cd: &mut ContactDynamicsData,
+    q: &[f64],
+    v: &[f64],
+    restitution: f64,
+) {
+    let nv = model.nv;
+    // ∂/∂q of M(q)(v⁺ − v) − J(q)ᵀΛ: RNEA(q, 0, v⁺ − v) without gravity, impulses as forces.
+    fill_fext(model, cd);
+    for k in 0..nv {
+        cd.w[k] = cd.out[k] - v[k];
+    }
+    cd.rhs.fill(0.0);
+    let dv = std::mem::take(&mut cd.w);
+    let zero_v = std::mem::take(&mut cd.rhs);
+    rnea_derivatives_impl(model, data, &mut cd.dd, q, &zero_v, &dv, Some(&cd.fext), Motion::zero());
+    // ∂/∂q of J(q)(v⁺ + e v): frame velocity derivatives at that velocity.
+    let mut w = dv;
+    for k in 0..nv {
+        w[k] = cd.out[k] + restitution * v[k];
+    }
+    forward_kinematics_derivatives(model, data, &mut cd.dd, q, &w, &zero_v);
+    cd.w = w;
+    cd.rhs = zero_v;
+    let mut row = 0;
+    for c in &cd.contacts {
+        frame_velocity_derivatives(
+            model,
+            data,
+            &cd.dd,
+            c.frame,
+            ReferenceFrame::Local,
+            cd.fa.as_mut(),
+            cd.fb.as_mut(),
+        );
+        for r in 0..c.dim() {
+            for k in 0..nv {
+                cd.dg_dq[(row + r, k)] = cd.fa[(r, k)];
+            }
+        }
+        row += c.dim();
+    }
+    gemm(
+        cd.dout_dq.as_mut(),
+        Op::Set,
+        cd.kinv_aa.as_ref(),
+        cd.dd.dtau_dq.as_ref(),
+        -1.0,
+    );
+    gemm(
+        cd.dout_dq.as_mut(),
+        Op::Add,
+        cd.kinv_al.as_ref(),
+        cd.dg_dq.as_ref(),
+        -1.0,
+    );
+    gemm(
+        cd.dlambda_dq.as_mut(),
+        Op::Set,
+        cd.kinv_la.as_ref(),
+        cd.dd.dtau_dq.as_ref(),
+        1.0,
+    );
+    gemm(
+        cd.dlambda_dq.as_mut(),
+        Op::Add,
+        cd.kinv_ll.as_ref(),
+        cd.dg_dq.as_ref(),
+        1.0,
+    );
+    // ∂v⁺/∂v = K⁻¹_aa M − e K⁻¹_aλ J, ∂Λ/∂v = −(K⁻¹_λa M − e K⁻¹_λλ J).
+    gemm(cd.dout_dv.as_mut(), Op::Set, cd.kinv_aa.as_ref(), data.M.as_ref(), 1.0);
+    gemm(
+        cd.dout_dv.as_mut(),
+        Op::Add,
+        cd.kinv_al.as_ref(),
+        cd.J.as_ref(),
+        -restitution,
+    );
+    gemm(
+        cd.dlambda_dv.as_mut(),
+        Op::Set,
+        cd.kinv_la.as_ref(),
+        data.M.as_ref(),
+        -1.0,
+    );
+    gemm(
+        cd.dlambda_dv.as_mut(),
+        Op::Add,
+        cd.kinv_ll.as_ref(),
+        cd.J.as_ref(),
+        restitution,
+    );
+}
