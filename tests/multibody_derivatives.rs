@@ -23,6 +23,12 @@ fn robots() -> Vec<Model> {
         )
         .unwrap(),
         from_urdf_file(format!("{root}/tests/fixtures/robots/testbot.urdf"), RootJoint::Fixed).unwrap(),
+        from_urdf_file(format!("{root}/tests/fixtures/robots/arm7.urdf"), RootJoint::Fixed).unwrap(),
+        from_urdf_file(
+            format!("{root}/tests/fixtures/robots/branched.urdf"),
+            RootJoint::FreeFlyer,
+        )
+        .unwrap(),
     ]
 }
 
@@ -289,8 +295,21 @@ fn contact_sets(m: &Model) -> Vec<Vec<crocus::multibody::contact::Contact>> {
             vec![c("FR_FOOT", ContactKind::Frame6D)],
             vec![c("FR_FOOT", ContactKind::Frame6D), c("HL_FOOT", ContactKind::Frame6D)],
         ]
-    } else {
+    } else if m.frame_id("tip").is_some() {
         vec![vec![c("tip", ContactKind::Point3D)]]
+    } else if m.frame_id("tool0").is_some() {
+        vec![
+            vec![c("tool0", ContactKind::Point3D)],
+            vec![c("tool0", ContactKind::Frame6D)],
+        ]
+    } else {
+        vec![
+            vec![
+                c("left_sole", ContactKind::Point3D),
+                c("right_sole", ContactKind::Point3D),
+            ],
+            vec![c("left_sole", ContactKind::Frame6D)],
+        ]
     }
 }
 

@@ -260,6 +260,7 @@ fn check_points(f: &Fixture, m: &Model) {
         forward_kinematics_va(m, &mut d, &p.q, &p.v, &p.a);
         let mut jf = zeros(6, m.nv);
         assert_eq!(p.frames.len(), 3);
+        assert!(f.points.len() >= 20);
         for (fname, entry) in &p.frames {
             let fid = m.frame_id(fname).unwrap();
             for (rname, rf) in [
@@ -343,6 +344,20 @@ fn solo12_matches_pinocchio() {
 #[test]
 fn testbot_matches_pinocchio() {
     let (f, m) = load("testbot");
+    check_structure(&f, &m);
+    check_points(&f, &m);
+}
+
+#[test]
+fn arm7_matches_pinocchio() {
+    let (f, m) = load("arm7");
+    check_structure(&f, &m);
+    check_points(&f, &m);
+}
+
+#[test]
+fn branched_tree_matches_pinocchio() {
+    let (f, m) = load("branched");
     check_structure(&f, &m);
     check_points(&f, &m);
 }

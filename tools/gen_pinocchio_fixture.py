@@ -21,11 +21,23 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ROBOTS = {
     "solo12": (os.path.join(ROOT, "problems/robots/solo12/solo12.urdf"), True),
     "testbot": (os.path.join(ROOT, "tests/fixtures/robots/testbot.urdf"), False),
+    "arm7": (os.path.join(ROOT, "tests/fixtures/robots/arm7.urdf"), False),
+    "branched": (os.path.join(ROOT, "tests/fixtures/robots/branched.urdf"), True),
 }
-CONTACTS = {"solo12": ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"], "testbot": ["tip"]}
-FRAMES = {"solo12": ["FL_FOOT", "HR_FOOT", "base_link"], "testbot": ["tip", "side", "turret"]}
+CONTACTS = {
+    "solo12": ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"],
+    "testbot": ["tip"],
+    "arm7": ["tool0"],
+    "branched": ["left_sole", "right_sole"],
+}
+FRAMES = {
+    "solo12": ["FL_FOOT", "HR_FOOT", "base_link"],
+    "testbot": ["tip", "side", "turret"],
+    "arm7": ["tool0", "link3", "j5"],
+    "branched": ["left_sole", "right_ankle_mount", "antenna_link"],
+}
 RF = {"LOCAL": pin.LOCAL, "WORLD": pin.WORLD, "LOCAL_WORLD_ALIGNED": pin.LOCAL_WORLD_ALIGNED}
-POINTS = 5
+POINTS = 20
 
 
 def random_q(model, rng):
