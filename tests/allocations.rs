@@ -167,8 +167,110 @@ fn calc_and_calc_diff_do_not_allocate() {
     }
 }
 
+fn multibody_algorithms_do_not_allocate() {
+    use crocus::multibody::algorithms::*;
+    use crocus::multibody::configuration::{self, Argument};
+    use crocus::multibody::contact::*;
+    use crocus::multibody::derivatives::*;
+    use crocus::multibody::jacobians::*;
+    use crocus::multibody::{from_urdf_file, Data, RootJoint};
+    let m = from_urdf_file(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/problems/robots/solo12/solo12.urdf"),
+        RootJoint::FreeFlyer,
+    )
+    .unwrap();
+    let feet: Vec<Contact> = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
+        .iter()
+        .map(|n| Contact {
+            frame: m.frame_id(n).unwrap(),
+            kind: ContactKind::Point3D,
+        })
+        .collect();
+    let mut d = Data::new(&m);
+    let mut dd = DerivativeData::new(&m);
+    let mut cd = ContactDynamicsData::new(&m, &feet);
+    let mut j6 = crocus::linalg::zeros(6, m.nv);
+    let mut j6b = crocus::linalg::zeros(6, m.nv);
+    let mut j6c = crocus::linalg::zeros(6, m.nv);
+    let mut jn = crocus::linalg::zeros(m.nv, m.nv);
+    let dv: Vec<f64> = (0..m.nv).map(|i| (i as f64).sin() * 0.3).collect();
+    let mut q = vec![0.0; m.nq];
+    configuration::integrate(&m, &m.neutral(), &dv, &mut q);
+    let v: Vec<f64> = (0..m.nv).map(|i| (i as f64).cos()).collect();
+    let mut qo = vec![0.0; m.nq];
+    let mut vo = vec![0.0; m.nv];
+    let mut scratch = vec![0.0; m.nv];
+    let mut qi = vec![0.0; m.nq];
+    let fid = m.frame_id("FL_FOOT").unwrap();
+    let mut run = || {
+        forward_kinematics_va(&m, &mut d, &q, &v, &v);
+        update_frame_placements(&m, &mut d);
+        rnea(&m, &mut d, &q, &v, &v);
+        nonlinear_effects(&m, &mut d, &q, &v);
+        crba(&m, &mut d, &q);
+        aba(&m, &mut d, &q, &v, &v);
+        center_of_mass(&m, &mut d, &q);
+        com_jacobian(&m, &mut d, &q);
+        compute_minverse(&m, &mut d, &q).unwrap();
+        compute_joint_jacobians(&m, &mut d, &q);
+        for rf in [
+            ReferenceFrame::Local,
+            ReferenceFrame::World,
+            ReferenceFrame::LocalWorldAligned,
+        ] {
+            frame_jacobian(&m, &mut d, fid, rf, j6.as_mut());
+        }
+        rnea_derivatives(&m, &mut d, &mut dd, &q, &v, &v);
+        aba_derivatives(&m, &mut d, &mut dd, &q, &v, &v).unwrap();
+        forward_kinematics_derivatives(&m, &mut d, &mut dd, &q, &v, &v);
+        frame_velocity_derivatives(
+            &m,
+            &d,
+            &dd,
+            fid,
+            ReferenceFrame::LocalWorldAligned,
+            j6.as_mut(),
+            j6b.as_mut(),
+        );
+        frame_acceleration_derivatives(
+            &m,
+            &d,
+            &dd,
+            fid,
+            ReferenceFrame::Local,
+            true,
+            j6.as_mut(),
+            j6b.as_mut(),
+            j6c.as_mut(),
+        );
+        contact_dynamics(&m, &mut d, &mut cd, &q, &v, &v, 0.0).unwrap();
+        contact_dynamics_derivatives(&m, &mut d, &mut cd, &q, &v);
+        impulse_dynamics(&m, &mut d, &mut cd, &q, &v, 0.2, 0.0).unwrap();
+        impulse_dynamics_derivatives(&m, &mut d, &mut cd, &q, &v, 0.2);
+        configuration::integrate(&m, &q, &v, &mut qo);
+        configuration::difference(&m, &q, &qo, &mut vo);
+        configuration::interpolate(&m, &q, &qo, 0.3, &mut scratch, &mut qi);
+        configuration::d_integrate(&m, &v, Argument::First, jn.as_mut());
+        configuration::d_difference(&m, &q, &qo, Argument::Second, jn.as_mut());
+    };
+    run();
+    let before = count();
+    run();
+    let after = count();
+    assert_eq!(
+        after - before,
+        0,
+        "multibody algorithms allocated {} times",
+        after - before
+    );
+}
+
 fn main() {
-    let tests: [(&str, fn()); 3] = [
+    let tests: [(&str, fn()); 4] = [
+        (
+            "multibody_algorithms_do_not_allocate",
+            multibody_algorithms_do_not_allocate,
+        ),
         ("calc_and_calc_diff_do_not_allocate", calc_and_calc_diff_do_not_allocate),
         (
             "solver_iterations_do_not_allocate_serial",
