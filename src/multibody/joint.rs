@@ -54,10 +54,13 @@ impl JointKind {
                 let uq = UnitQuaternion::from_quaternion(quat);
                 Se3::from_quaternion(&uq, Vector3::new(q[0], q[1], q[2]))
             }
-            JointKind::Revolute { axis } => Se3::new(explog::exp3(&(axis * q[0])), Vector3::zeros()),
+            JointKind::Revolute { axis } => {
+                let (s, c) = q[0].sin_cos();
+                Se3::new(axis_rotation(&axis, c, s), Vector3::zeros())
+            }
             JointKind::RevoluteUnbounded { axis } => {
-                let angle = q[1].atan2(q[0]);
-                Se3::new(explog::exp3(&(axis * angle)), Vector3::zeros())
+                let n = (q[0] * q[0] + q[1] * q[1]).sqrt();
+                Se3::new(axis_rotation(&axis, q[0] / n, q[1] / n), Vector3::zeros())
             }
             JointKind::Prismatic { axis } => Se3::new(nalgebra::Matrix3::identity(), axis * q[0]),
         }
@@ -134,6 +137,25 @@ impl JointKind {
             _ => out[0] = q1[0] - q0[0],
         }
     }
+}
+
+/// Rodrigues' formula for a unit axis `a` and angle with cosine `c`, sine `s`:
+/// `R = c I + s [a]× + (1 − c) a aᵀ`.
+#[inline]
+fn axis_rotation(a: &Vector3<f64>, c: f64, s: f64) -> nalgebra::Matrix3<f64> {
+    let t = 1.0 - c;
+    let (x, y, z) = (a.x, a.y, a.z);
+    nalgebra::Matrix3::new(
+        t * x * x + c,
+        t * x * y - s * z,
+        t * x * z + s * y,
+        t * x * y + s * z,
+        t * y * y + c,
+        t * y * z - s * x,
+        t * x * z - s * y,
+        t * y * z + s * x,
+        t * z * z + c,
+    )
 }
 
 /// Writes `(p, quaternion xyzw)` of `m` into `out`, choosing the quaternion
