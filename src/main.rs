@@ -4,6 +4,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
+mod cli;
+
 use crocus::bundled;
 use crocus::solver::{Ddp, Fddp, Sci, Solver, Verbose};
 
@@ -39,6 +41,33 @@ enum Command {
     },
     /// List the bundled problems.
     List,
+    /// Print the dynamics of a robot model at one state (M, nle, rnea, aba, their
+    /// derivatives, the CoM, frame placements and Jacobians).
+    Inspect {
+        /// The URDF file.
+        model: String,
+        /// Add a free-flyer root joint (nq 7, nv 6; q = x y z qx qy qz qw).
+        #[arg(long)]
+        free_flyer: bool,
+        /// Configuration (nq numbers, comma- or space-separated); default: neutral.
+        #[arg(long, allow_hyphen_values = true)]
+        q: Option<String>,
+        /// Velocity (nv numbers); default: zero.
+        #[arg(long, allow_hyphen_values = true)]
+        v: Option<String>,
+        /// Acceleration for rnea (nv numbers); default: zero.
+        #[arg(long, allow_hyphen_values = true)]
+        a: Option<String>,
+        /// Torque for aba (nv numbers); default: zero.
+        #[arg(long, allow_hyphen_values = true)]
+        tau: Option<String>,
+        /// Frames whose placement and LOCAL_WORLD_ALIGNED Jacobian to print (comma-separated).
+        #[arg(long)]
+        frames: Option<String>,
+        /// Print JSON (row-major nested arrays).
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -50,6 +79,37 @@ enum SolverKind {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Command::Inspect {
+            model,
+            free_flyer,
+            q,
+            v,
+            a,
+            tau,
+            frames,
+            json,
+        } => {
+            let args = cli::inspect::Args {
+                urdf: model,
+                free_flyer,
+                q,
+                v,
+                a,
+                tau,
+                frames,
+                json,
+            };
+            match cli::inspect::run(&args) {
+                Ok(out) => {
+                    println!("{out}");
+                    ExitCode::SUCCESS
+                }
+                Err(cli::inspect::UsageError(msg)) => {
+                    eprintln!("error: {msg}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         Command::List => {
             for p in bundled::PROBLEMS {
                 println!("{:<10} {}", p.name, p.description);

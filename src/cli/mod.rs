@@ -1,0 +1,3 @@
+//! Subcommands of the `crocus` binary.
+
+pub mod inspect;
