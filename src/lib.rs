@@ -6,6 +6,8 @@
 //! | module | layer |
 //! |---|---|
 //! | [`linalg`] | dense kernels (faer) used by every layer |
+//! | [`spatial`] | SE3, motions, forces, inertias, exp/log and their Jacobians |
+//! | [`multibody`] | rigid-body models from URDF, kinematics, dynamics, contacts and derivatives |
 //! | [`state`] | states on manifolds: `⊕`, `⊖` and their Jacobians |
 //! | [`action`] | action models (discrete, differential), integrators, toy models, finite differences |
 //! | [`problem`] | shooting problems: knots, `calc`, `calc_diff`, rollout |
