@@ -38,115 +38,6 @@ fn a_valid_minimal_robot_loads() {
 }
 
 #[test]
-fn each_semantic_error_names_its_culprit() {
-    let cases: Vec<(String, &str)> = vec![
-        (robot(""), "no link"),
-        (
-            robot(&(link("a") + &joint("j", "revolute", "x", "a", LIMIT))),
-            "parent link `x`",
-        ),
-        (
-            robot(&(link("a") + &joint("j", "revolute", "a", "y", LIMIT))),
-            "child link `y`",
-        ),
-        (robot(&(link("a") + &link("b"))), "several root links (a, b)"),
-        (
-            robot(
-                &(link("a")
-                    + &link("b")
-                    + &joint("j1", "revolute", "a", "b", LIMIT)
-                    + &joint("j2", "revolute", "b", "a", LIMIT)),
-            ),
-            "cycle",
-        ),
-        (
-            robot(
-                &(link("a")
-                    + &link("b")
-                    + &link("c")
-                    + &joint("j1", "revolute", "a", "c", LIMIT)
-                    + &joint("j2", "revolute", "b", "c", LIMIT)),
-            ),
-            "link `c` is the child of two joints",
-        ),
-        (
-            robot(&(link("a") + r#"<link name="b"/>"# + &joint("j", "revolute", "a", "b", LIMIT))),
-            "joint `j` has no mass",
-        ),
-        (
-            robot(
-                &(link("a")
-                    + r#"<link name="b"><inertial><mass value="1"/><inertia ixx="-1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>"#
-                    + &joint("j", "revolute", "a", "b", LIMIT)),
-            ),
-            "link `b` has a non-positive-definite inertia",
-        ),
-        (
-            robot(&(link("a") + &link("b") + &joint("j", "revolute", "a", "b", ""))),
-            "joint `j` (Revolute) has no <limit>",
-        ),
-        (
-            robot(&(link("a") + &link("b") + &joint("j", "prismatic", "a", "b", ""))),
-            "joint `j` (Prismatic) has no <limit>",
-        ),
-        (
-            robot(
-                &(link("a")
-                    + &link("b")
-                    + &joint(
-                        "j",
-                        "revolute",
-                        "a",
-                        "b",
-                        r#"<limit lower="1" upper="-1" effort="1" velocity="1"/>"#,
-                    )),
-            ),
-            "lower limit",
-        ),
-        (
-            robot(&(link("a") + &link("b") + &joint("j", "planar", "a", "b", LIMIT))),
-            "joint `j` has type `planar`",
-        ),
-        (
-            robot(&(link("a") + &link("b") + &joint("j", "floating", "a", "b", LIMIT))),
-            "joint `j` has type `floating`",
-        ),
-        (
-            robot(
-                &(link("a")
-                    + &link("b")
-                    + &link("c")
-                    + &joint("j", "revolute", "a", "b", LIMIT)
-                    + &joint(
-                        "k",
-                        "revolute",
-                        "b",
-                        "c",
-                        &(LIMIT.to_string() + r#"<mimic joint="j"/>"#),
-                    )),
-            ),
-            "joint `k` is a mimic joint",
-        ),
-        (
-            robot(
-                &(link("a")
-                    + &link("b")
-                    + &format!(
-                        r#"<joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 0"/>{LIMIT}</joint>"#
-                    )),
-            ),
-            "joint `j` has a zero or non-finite axis",
-        ),
-        (robot(&(link("a") + r#"<link name="a"/>"#)), "link `a` is defined twice"),
-    ];
-    for (urdf, expected) in cases {
-        let e = err(&urdf);
-        assert!(e.contains(expected), "expected `{expected}` in: {e}");
-        assert!(e.starts_with("<string>:"), "names the source: {e}");
-    }
-}
-
-#[test]
 fn floating_base_without_root_inertial_is_rejected() {
     let u = robot(&(r#"<link name="a"/>"#.to_string() + &link("b") + &joint("j", "revolute", "a", "b", LIMIT)));
     assert!(from_urdf_str(&u, RootJoint::Fixed).is_ok());
@@ -179,4 +70,30 @@ fn truncated_urdfs_never_panic() {
         }
         cut += 97;
     }
+}
+
+#[test]
+fn every_malformed_urdf_file_gives_its_expected_message() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/bad_urdf");
+    let mut n = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let expect = text
+            .split("<!-- expect: ")
+            .nth(1)
+            .and_then(|s| s.split(" -->").next())
+            .unwrap_or_else(|| panic!("{}: no expect comment", path.display()));
+        let e = match from_urdf_file(&path, RootJoint::Fixed) {
+            Ok(_) => panic!("{} was accepted", path.display()),
+            Err(e) => e.to_string(),
+        };
+        assert!(e.contains(expect), "{}: expected `{expect}` in `{e}`", path.display());
+        assert!(
+            e.starts_with(&path.display().to_string()),
+            "the message names the file: {e}"
+        );
+        n += 1;
+    }
+    assert!(n >= 12, "only {n} malformed files");
 }
