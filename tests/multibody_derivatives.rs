@@ -401,3 +401,39 @@ fn contact_and_impulse_dynamics_derivatives_match_finite_differences() {
         }
     }
 }
+
+#[test]
+fn frame_jacobian_time_variation_matches_finite_differences_along_v() {
+    use crocus::multibody::jacobians::{compute_joint_jacobians_time_variation, frame_jacobian_time_variation};
+    for m in robots() {
+        let mut r = rng(12);
+        let mut d = Data::new(&m);
+        let mut d2 = Data::new(&m);
+        for _ in 0..5 {
+            let q = random_q(&m, &mut r);
+            let v = random_vec(&mut r, m.nv, 1.0);
+            compute_joint_jacobians_time_variation(&m, &mut d, &q, &v);
+            let mut dj = zeros(6, m.nv);
+            let (mut jp, mut jm) = (zeros(6, m.nv), zeros(6, m.nv));
+            for frame in (0..m.frames.len()).step_by(2) {
+                for rf in [
+                    ReferenceFrame::Local,
+                    ReferenceFrame::World,
+                    ReferenceFrame::LocalWorldAligned,
+                ] {
+                    frame_jacobian_time_variation(&m, &d, frame, rf, dj.as_mut());
+                    // J(q ⊕ hv) − J(q ⊕ −hv), over 2h.
+                    for (sign, out) in [(1.0, &mut jp), (-1.0, &mut jm)] {
+                        let step: Vec<f64> = v.iter().map(|x| sign * H * x).collect();
+                        let mut qs = vec![0.0; m.nq];
+                        configuration::integrate(&m, &q, &step, &mut qs);
+                        compute_joint_jacobians(&m, &mut d2, &qs);
+                        frame_jacobian(&m, &mut d2, frame, rf, out.as_mut());
+                    }
+                    let n = Mat::from_fn(6, m.nv, |i, j| (jp[(i, j)] - jm[(i, j)]) / (2.0 * H));
+                    assert_close(&format!("{} {} {rf:?}: dJ/dt", m.name, m.frames[frame].name), &dj, &n);
+                }
+            }
+        }
+    }
+}

@@ -11,8 +11,9 @@ use crocus::multibody::configuration::Argument;
 use crocus::multibody::contact::{contact_dynamics, impulse_dynamics, Contact, ContactDynamicsData, ContactKind};
 use crocus::multibody::derivatives::{aba_derivatives, rnea_derivatives, DerivativeData};
 use crocus::multibody::jacobians::{
-    com_jacobian, compute_joint_jacobians, compute_minverse, frame_acceleration, frame_classical_acceleration,
-    frame_jacobian, frame_velocity, ReferenceFrame,
+    com_jacobian, compute_joint_jacobians, compute_joint_jacobians_time_variation, compute_minverse,
+    frame_acceleration, frame_classical_acceleration, frame_jacobian, frame_jacobian_time_variation, frame_velocity,
+    ReferenceFrame,
 };
 use crocus::multibody::{configuration, from_urdf_file, Data, FrameKind, Model, RootJoint};
 use serde::Deserialize;
@@ -268,6 +269,17 @@ fn check_points(f: &Fixture, m: &Model) {
                 ("WORLD", ReferenceFrame::World),
                 ("LOCAL_WORLD_ALIGNED", ReferenceFrame::LocalWorldAligned),
             ] {
+                compute_joint_jacobians_time_variation(m, &mut d, &p.q, &p.v);
+                frame_jacobian_time_variation(m, &d, fid, rf, jf.as_mut());
+                let theirs: Vec<Vec<f64>> = serde_json::from_value(entry[&format!("dJ_{rname}")].clone()).unwrap();
+                close(
+                    &format!("point {k}: dJ {fname} {rname}"),
+                    &flat(&jf),
+                    &theirs.concat(),
+                    10.0,
+                );
+                compute_joint_jacobians(m, &mut d, &p.q);
+                forward_kinematics_va(m, &mut d, &p.q, &p.v, &p.a);
                 frame_jacobian(m, &mut d, fid, rf, jf.as_mut());
                 let theirs: Vec<Vec<f64>> = serde_json::from_value(entry[&format!("J_{rname}")].clone()).unwrap();
                 close(

@@ -92,6 +92,11 @@ def main():
             dtau_dq, dtau_dv = dtau_dq.copy(), dtau_dv.copy()
             ddq_dq, ddq_dv, ddq_dtau = pin.computeABADerivatives(model, data, q, v, tau)
             ddq_dq, ddq_dv = ddq_dq.copy(), ddq_dv.copy()
+            pin.computeJointJacobiansTimeVariation(model, data, q, v)
+            dJ = {}
+            for fname in FRAMES[name]:
+                fid = model.getFrameId(fname)
+                dJ[fname] = {r: pin.getFrameJacobianTimeVariation(model, data, fid, rf).tolist() for r, rf in RF.items()}
             pin.computeJointJacobians(model, data, q)
             pin.forwardKinematics(model, data, q, v, a)
             frames = {}
@@ -99,6 +104,7 @@ def main():
                 fid = model.getFrameId(fname)
                 entry = {}
                 for rname, rf in RF.items():
+                    entry["dJ_" + rname] = dJ[fname][rname]
                     entry["J_" + rname] = pin.getFrameJacobian(model, data, fid, rf).tolist()
                     entry["v_" + rname] = pin.getFrameVelocity(model, data, fid, rf).vector.tolist()
                     entry["a_" + rname] = pin.getFrameAcceleration(model, data, fid, rf).vector.tolist()

@@ -36,6 +36,8 @@ pub struct Data {
     pub com: Vector3<f64>,
     /// Joint Jacobians in the world frame (6 × nv) of the last `compute_joint_jacobians`.
     pub J: Mat<f64>,
+    /// Time derivative of `J` (6 × nv, world) of the last `compute_joint_jacobians_time_variation`.
+    pub dJ: Mat<f64>,
     /// Centre-of-mass Jacobian (3 × nv) of the last `com_jacobian`.
     pub Jcom: Mat<f64>,
     /// `M⁻¹` of the last `compute_minverse`.
@@ -67,6 +69,7 @@ impl Data {
             Ycrb: vec![Inertia::zero(); n],
             com: Vector3::zeros(),
             J: zeros(6, model.nv),
+            dJ: zeros(6, model.nv),
             Jcom: zeros(3, model.nv),
             Minv: zeros(model.nv, model.nv),
             llt: crate::linalg::Cholesky::new(model.nv),

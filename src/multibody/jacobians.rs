@@ -37,6 +37,76 @@ pub fn compute_joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) {
     }
 }
 
+/// Joint Jacobians `J` and their time derivatives `J̇` in the world frame, into
+/// `data.J`, `data.dJ`: `J̇_k = v_k ×ₘ J_k` with `v_k` the world spatial velocity
+/// of joint k (Pinocchio's `computeJointJacobiansTimeVariation`); also leaves
+/// `data.v` at `v`.
+pub fn compute_joint_jacobians_time_variation(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    forward_kinematics(model, data, q);
+    data.v[0] = Motion::zero();
+    for i in 1..model.njoints() {
+        let j = &model.joints[i];
+        let vj = j.kind.motion(&v[j.idx_v..j.idx_v + j.nv()]);
+        data.v[i] = data.v[j.parent].act_inv(&data.liMi[i]) + vj;
+        let ov = data.v[i].act(&data.oMi[i]);
+        for k in 0..j.nv() {
+            let col = j.kind.subspace(k).act(&data.oMi[i]);
+            let dcol = ov.cross(&col).to_vector();
+            let col = col.to_vector();
+            for r in 0..6 {
+                data.J[(r, j.idx_v + k)] = col[r];
+                data.dJ[(r, j.idx_v + k)] = dcol[r];
+            }
+        }
+    }
+}
+
+/// The time derivative of the Jacobian of frame `frame` in `rf` (6 × nv), into
+/// `out`, after [`compute_joint_jacobians_time_variation`]:
+/// `World`: `J̇`; `Local`: `X_f⁻¹J̇ − v_f ×ₘ J_local`; `LocalWorldAligned`:
+/// `J̇` shifted to the frame origin plus `(ω_k × ṗ_f, 0)`.
+pub fn frame_jacobian_time_variation(
+    model: &Model,
+    data: &Data,
+    frame: usize,
+    rf: ReferenceFrame,
+    mut out: MatMut<'_, f64>,
+) {
+    let f = &model.frames[frame];
+    let omf = data.oMi[f.parent_joint].compose(&f.placement);
+    let vf_local = data.v[f.parent_joint].act_inv(&f.placement);
+    let pdot = omf.rotation * vf_local.linear;
+    out.fill(0.0);
+    let col = |m: &crate::linalg::Mat<f64>, c: usize| {
+        Motion::new(
+            Vector3::new(m[(0, c)], m[(1, c)], m[(2, c)]),
+            Vector3::new(m[(3, c)], m[(4, c)], m[(5, c)]),
+        )
+    };
+    for k in 1..model.njoints() {
+        if !supports(model, f.parent_joint, k) {
+            continue;
+        }
+        let j = &model.joints[k];
+        for c in j.idx_v..j.idx_v + j.nv() {
+            let jw = col(&data.J, c);
+            let djw = col(&data.dJ, c);
+            let e = match rf {
+                ReferenceFrame::World => djw,
+                ReferenceFrame::Local => djw.act_inv(&omf) - vf_local.cross(&jw.act_inv(&omf)),
+                ReferenceFrame::LocalWorldAligned => Motion::new(
+                    djw.linear + djw.angular.cross(&omf.translation) + jw.angular.cross(&pdot),
+                    djw.angular,
+                ),
+            }
+            .to_vector();
+            for r in 0..6 {
+                out[(r, c)] = e[r];
+            }
+        }
+    }
+}
+
 /// Whether joint `k` supports joint `i` (is `i` or one of its ancestors).
 fn supports(model: &Model, mut i: usize, k: usize) -> bool {
     while i != 0 {
