@@ -12,7 +12,7 @@ use crocus::multibody::{from_urdf_file, Data, RootJoint};
 
 fn bench(c: &mut Criterion) {
     let m = from_urdf_file(
-        concat!(env!("CARGO_MANIFEST_DIR"), "/problems/robots/solo12/solo12.urdf"),
+        concat!(env!("CARGO_MANIFEST_DIR"), "/problems/robots/solo12.urdf"),
         RootJoint::FreeFlyer,
     )
     .unwrap();

@@ -9,11 +9,11 @@ use crocus::multibody::contact::{
     contact_dynamics, contact_dynamics_derivatives, Contact, ContactDynamicsData, ContactKind,
 };
 use crocus::multibody::derivatives::{rnea_derivatives, DerivativeData};
-use crocus::multibody::{from_urdf_file, Data, RootJoint};
+use crocus::multibody::{from_urdf_file, srdf, Data, RootJoint};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     // A free-flyer root makes the base floating: q = (x, y, z, qx, qy, qz, qw, joints…).
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/robots/solo12/solo12.urdf");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/robots/solo12.urdf");
     let model = from_urdf_file(path, RootJoint::FreeFlyer)?;
     println!(
         "{}: nq = {}, nv = {}, mass = {:.4} kg",

@@ -175,7 +175,7 @@ fn multibody_algorithms_do_not_allocate() {
     use crocus::multibody::jacobians::*;
     use crocus::multibody::{from_urdf_file, Data, RootJoint};
     let m = from_urdf_file(
-        concat!(env!("CARGO_MANIFEST_DIR"), "/problems/robots/solo12/solo12.urdf"),
+        concat!(env!("CARGO_MANIFEST_DIR"), "/problems/robots/solo12.urdf"),
         RootJoint::FreeFlyer,
     )
     .unwrap();

@@ -75,7 +75,7 @@ fn inspect_json_matches_pinocchio() {
             .unwrap();
     let p = &fx["points"][0];
     let vec = |k: &str| -> Vec<f64> { serde_json::from_value(p[k].clone()).unwrap() };
-    let urdf = format!("{root}/problems/robots/solo12/solo12.urdf");
+    let urdf = format!("{root}/problems/robots/solo12.urdf");
     let (code, out, err) = crocus(&[
         "inspect",
         &urdf,
@@ -132,7 +132,7 @@ fn flatten(v: &serde_json::Value) -> Vec<f64> {
 
 #[test]
 fn inspect_rejects_bad_input_with_exit_code_2() {
-    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/robots/solo12/solo12.urdf");
+    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/robots/solo12.urdf");
     let q_bad = "0 0 0.235 0 0 0 1.1 0.1 0.8 -1.6 -0.1 0.8 -1.6 0.1 -0.8 1.6 -0.1 -0.8 1.6";
     let cases: [(&[&str], &str); 6] = [
         (&["--frames", "FL_FOT"], "did you mean `FL_FOOT`"),

@@ -17,11 +17,7 @@ const H: f64 = 1e-6;
 fn robots() -> Vec<Model> {
     let root = env!("CARGO_MANIFEST_DIR");
     vec![
-        from_urdf_file(
-            format!("{root}/problems/robots/solo12/solo12.urdf"),
-            RootJoint::FreeFlyer,
-        )
-        .unwrap(),
+        from_urdf_file(format!("{root}/problems/robots/solo12.urdf"), RootJoint::FreeFlyer).unwrap(),
         from_urdf_file(format!("{root}/tests/fixtures/robots/testbot.urdf"), RootJoint::Fixed).unwrap(),
         from_urdf_file(format!("{root}/tests/fixtures/robots/arm7.urdf"), RootJoint::Fixed).unwrap(),
         from_urdf_file(

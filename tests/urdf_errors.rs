@@ -57,11 +57,7 @@ fn missing_file_and_non_xml_are_reported_with_the_file_name() {
 
 #[test]
 fn truncated_urdfs_never_panic() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/problems/robots/solo12/solo12.urdf"
-    ))
-    .unwrap();
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/robots/solo12.urdf")).unwrap();
     let mut cut = 0;
     while cut < text.len() {
         if text.is_char_boundary(cut) {

@@ -19,7 +19,7 @@ import pinocchio as pin
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ROBOTS = {
-    "solo12": (os.path.join(ROOT, "problems/robots/solo12/solo12.urdf"), True),
+    "solo12": (os.path.join(ROOT, "problems/robots/solo12.urdf"), True),
     "testbot": (os.path.join(ROOT, "tests/fixtures/robots/testbot.urdf"), False),
     "arm7": (os.path.join(ROOT, "tests/fixtures/robots/arm7.urdf"), False),
     "branched": (os.path.join(ROOT, "tests/fixtures/robots/branched.urdf"), True),

@@ -14,6 +14,7 @@ pub mod derivatives;
 pub mod jacobians;
 mod joint;
 mod model;
+pub mod srdf;
 pub mod urdf;
 
 pub use data::Data;
