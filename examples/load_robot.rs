@@ -23,10 +23,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         model.mass()
     );
 
-    // The standing posture of Solo12's SRDF.
-    let q = vec![
-        0.0, 0.0, 0.235, 0.0, 0.0, 0.0, 1.0, 0.1, 0.8, -1.6, -0.1, 0.8, -1.6, 0.1, -0.8, 1.6, -0.1, -0.8, 1.6,
-    ];
+    // Named postures come from the SRDF: the standing posture.
+    let srdf = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/robots/solo12.srdf");
+    let postures = srdf::read_postures(&model, srdf)?;
+    let q = postures
+        .iter()
+        .find(|(name, _)| name == "standing")
+        .ok_or("no standing posture")?
+        .1
+        .clone();
     let v = vec![0.0; model.nv];
 
     // One Data per thread or per knot; algorithms are free functions.
