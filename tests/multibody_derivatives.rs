@@ -433,3 +433,37 @@ fn frame_jacobian_time_variation_matches_finite_differences_along_v() {
         }
     }
 }
+
+#[test]
+fn interpolation_jacobians_match_finite_differences() {
+    for m in robots() {
+        let mut r = rng(13);
+        for _ in 0..5 {
+            let q0 = random_q(&m, &mut r);
+            let q1 = random_q(&m, &mut r);
+            let alpha = 0.37;
+            let mut scratch = vec![0.0; m.nv];
+            let mut work = zeros(m.nv, m.nv);
+            let mut j = zeros(m.nv, m.nv);
+            let mut qa = vec![0.0; m.nq];
+            configuration::interpolate(&m, &q0, &q1, alpha, &mut scratch, &mut qa);
+            for (arg, which) in [(Argument::First, 0), (Argument::Second, 1)] {
+                configuration::d_interpolate(&m, &q0, &q1, alpha, arg, &mut scratch, &mut work, j.as_mut());
+                let n = fd(m.nv, m.nv, |c, h| {
+                    let (a, b) = if which == 0 {
+                        (perturb(&m, &q0, c, h), q1.clone())
+                    } else {
+                        (q0.clone(), perturb(&m, &q1, c, h))
+                    };
+                    let mut s = vec![0.0; m.nv];
+                    let mut o = vec![0.0; m.nq];
+                    configuration::interpolate(&m, &a, &b, alpha, &mut s, &mut o);
+                    let mut dv = vec![0.0; m.nv];
+                    configuration::difference(&m, &qa, &o, &mut dv);
+                    dv
+                });
+                assert_close(&format!("{}: dInterpolate {arg:?}", m.name), &j, &n);
+            }
+        }
+    }
+}

@@ -10,6 +10,7 @@ use faer::linalg::cholesky::llt;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, ColMut, ColRef, Par};
 
+pub use faer::reborrow::{Reborrow, ReborrowMut};
 pub use faer::{Mat, MatMut, MatRef};
 
 /// Whether a kernel overwrites its destination or accumulates into it.

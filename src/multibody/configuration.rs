@@ -3,6 +3,7 @@
 
 use super::{JointKind, Model};
 use crate::linalg::MatMut;
+use crate::linalg::ReborrowMut;
 use crate::spatial::{explog, Motion};
 
 /// With respect to which argument a Jacobian is taken.
@@ -91,6 +92,60 @@ pub fn d_difference(model: &Model, q0: &[f64], q1: &[f64], arg: Argument, mut ou
                     Argument::First => -1.0,
                     Argument::Second => 1.0,
                 }
+            }
+        }
+    }
+}
+
+/// Jacobian of `q0 ⊕ α(q1 ⊖ q0)` with respect to `q0` (`Argument::First`) or
+/// `q1` (`Argument::Second`), into `out` (nv × nv), by the chain rule:
+/// `∂/∂q0 = J₁ + α J₂ D₀`, `∂/∂q1 = α J₂ D₁` with `J₁, J₂` the Jacobians of
+/// `⊕` at `(q0, αd)` and `D₀, D₁` those of `⊖`. `scratch` holds nv values and
+/// `work` is an nv × nv buffer.
+#[allow(clippy::too_many_arguments)]
+pub fn d_interpolate(
+    model: &Model,
+    q0: &[f64],
+    q1: &[f64],
+    alpha: f64,
+    arg: Argument,
+    scratch: &mut [f64],
+    work: &mut crate::linalg::Mat<f64>,
+    mut out: MatMut<'_, f64>,
+) {
+    difference(model, q0, q1, scratch);
+    scratch.iter_mut().for_each(|x| *x *= alpha);
+    // work = J₂ (∂/∂v of q0 ⊕ αd).
+    d_integrate(model, scratch, Argument::Second, work.as_mut());
+    let nv = model.nv;
+    // out = α J₂ D, accumulated column by column without extra buffers:
+    // D is block diagonal, so (J₂ D) only mixes columns within each joint block.
+    d_difference(model, q0, q1, arg, out.rb_mut());
+    for j in &model.joints[1..] {
+        let (b, n) = (j.idx_v, j.nv());
+        // Block: out[b..b+n, b..b+n] = α · work[b..b+n, b..b+n] · out[b..b+n, b..b+n].
+        let mut blk = [[0.0f64; 6]; 6];
+        for r in 0..n {
+            for c in 0..n {
+                let mut s = 0.0;
+                for k in 0..n {
+                    s += work[(b + r, b + k)] * out[(b + k, b + c)];
+                }
+                blk[r][c] = alpha * s;
+            }
+        }
+        for r in 0..n {
+            for c in 0..n {
+                out[(b + r, b + c)] = blk[r][c];
+            }
+        }
+    }
+    if arg == Argument::First {
+        // + J₁ = ∂/∂q of q0 ⊕ αd.
+        d_integrate(model, scratch, Argument::First, work.as_mut());
+        for r in 0..nv {
+            for c in 0..nv {
+                out[(r, c)] += work[(r, c)];
             }
         }
     }
