@@ -11,15 +11,15 @@
 //! - `∂τ_i = S_iᵀ ∂F_i`.
 //!
 //! ABA derivatives follow from them (Carpentier & Mansard, eq. 11):
-//! `∂q̈/∂q = −M⁻¹ ∂τ/∂q`, `∂q̈/∂v = −M⁻¹ ∂τ/∂v` at `q̈ = ABA(q, v, τ)`, and
-//! `∂q̈/∂τ = M⁻¹`.
+//! `∂q̈/∂q = −M⁻¹ ∂τ/∂q`, `∂q̈/∂v = −M⁻¹ ∂τ/∂v` at `q̈ = M⁻¹(τ − b)` (the
+//! forward dynamics, computed with the same `M⁻¹`), and `∂q̈/∂τ = M⁻¹`.
 #![allow(non_snake_case)]
 
-use super::algorithms::{aba, forward_kinematics};
+use super::algorithms::{forward_kinematics, nonlinear_effects};
 use super::jacobians::compute_minverse;
 use super::jacobians::ReferenceFrame;
 use super::{Data, Model};
-use crate::linalg::{gemm, zeros, Mat, MatMut, NotPositiveDefinite, Op};
+use crate::linalg::{gemm, gemv, zeros, Mat, MatMut, NotPositiveDefinite, Op};
 use crate::spatial::{Force, Motion};
 
 /// Buffers of the dynamics derivatives (one per model, reused).
@@ -381,12 +381,17 @@ pub fn aba_derivatives(
     v: &[f64],
     tau: &[f64],
 ) -> Result<(), NotPositiveDefinite> {
-    aba(model, data, q, v, tau);
+    // q̈ = M⁻¹(τ − b), with the M⁻¹ the derivatives need anyway.
+    compute_minverse(model, data, q)?;
     let mut acc = std::mem::take(&mut dd.acc);
+    let b = nonlinear_effects(model, data, q, v);
+    for k in 0..model.nv {
+        acc[k] = tau[k] - b[k];
+    }
+    gemv(&mut data.ddq, Op::Set, data.Minv.as_ref(), &acc, 1.0);
     acc.copy_from_slice(&data.ddq);
     rnea_derivatives(model, data, dd, q, v, &acc);
     dd.acc = acc;
-    compute_minverse(model, data, q)?;
     dd.ddq_dtau.copy_from(&data.Minv);
     gemm(
         dd.ddq_dq.as_mut(),
