@@ -69,6 +69,31 @@ pub enum ContactError {
     RankDeficient,
 }
 
+/// The blocks of the inverse of the KKT matrix `K = [M Jᵀ; J −μI]`:
+/// `aa = M⁻¹ − (JM⁻¹)ᵀS⁻¹JM⁻¹` (nv × nv), `al = (JM⁻¹)ᵀS⁻¹` (nv × nc),
+/// `la = S⁻¹JM⁻¹` (nc × nv), `ll = −S⁻¹` (nc × nc).
+pub struct KktInverse {
+    /// `K⁻¹_aa`.
+    pub aa: Mat<f64>,
+    /// `K⁻¹_aλ`.
+    pub al: Mat<f64>,
+    /// `K⁻¹_λa`.
+    pub la: Mat<f64>,
+    /// `K⁻¹_λλ`.
+    pub ll: Mat<f64>,
+}
+
+impl KktInverse {
+    /// The implicit-function step `[∂out; −∂λ] = −K⁻¹ [∂ID; ∂g]`:
+    /// `∂out = −(K⁻¹_aa ∂ID + K⁻¹_aλ ∂g)`, `∂λ = K⁻¹_λa ∂ID + K⁻¹_λλ ∂g`.
+    pub fn solve(&self, did: &Mat<f64>, dg: &Mat<f64>, dout: &mut Mat<f64>, dl: &mut Mat<f64>) {
+        gemm(dout.as_mut(), Op::Set, self.aa.as_ref(), did.as_ref(), -1.0);
+        gemm(dout.as_mut(), Op::Add, self.al.as_ref(), dg.as_ref(), -1.0);
+        gemm(dl.as_mut(), Op::Set, self.la.as_ref(), did.as_ref(), 1.0);
+        gemm(dl.as_mut(), Op::Add, self.ll.as_ref(), dg.as_ref(), 1.0);
+    }
+}
+
 /// Buffers and results of the contact and impulse dynamics for one set of contacts.
 pub struct ContactDynamicsData {
     contacts: Vec<Contact>,
@@ -93,14 +118,8 @@ pub struct ContactDynamicsData {
     pub dlambda_dv: Mat<f64>,
     /// `∂λ/∂τ` (nc × nv; dynamics only).
     pub dlambda_dtau: Mat<f64>,
-    /// `K⁻¹` blocks: `K⁻¹_aa` (nv × nv), `K⁻¹_aλ` (nv × nc), `K⁻¹_λa` (nc × nv), `K⁻¹_λλ` (nc × nc).
-    pub kinv_aa: Mat<f64>,
-    /// See `kinv_aa`.
-    pub kinv_al: Mat<f64>,
-    /// See `kinv_aa`.
-    pub kinv_la: Mat<f64>,
-    /// See `kinv_aa`.
-    pub kinv_ll: Mat<f64>,
+    /// The blocks of `K⁻¹`.
+    pub kinv: KktInverse,
     dd: DerivativeData,
     jm: Mat<f64>,
     s: Mat<f64>,
@@ -135,10 +154,12 @@ impl ContactDynamicsData {
             dlambda_dq: zeros(nc, nv),
             dlambda_dv: zeros(nc, nv),
             dlambda_dtau: zeros(nc, nv),
-            kinv_aa: zeros(nv, nv),
-            kinv_al: zeros(nv, nc),
-            kinv_la: zeros(nc, nv),
-            kinv_ll: zeros(nc, nc),
+            kinv: KktInverse {
+                aa: zeros(nv, nv),
+                al: zeros(nv, nc),
+                la: zeros(nc, nv),
+                ll: zeros(nc, nc),
+            },
             dd: DerivativeData::new(model),
             jm: zeros(nc, nv),
             s: zeros(nc, nc),
@@ -185,20 +206,20 @@ impl ContactDynamicsData {
             .factor(self.s.as_ref())
             .map_err(|_| ContactError::RankDeficient)?;
         // K⁻¹_λa = S⁻¹ J M⁻¹, K⁻¹_aλ = its transpose, K⁻¹_λλ = −S⁻¹, K⁻¹_aa = M⁻¹ − (JM⁻¹)ᵀ S⁻¹ JM⁻¹.
-        self.kinv_la.copy_from(&self.jm);
-        self.s_llt.solve_in_place(self.kinv_la.as_mut());
-        self.kinv_al.copy_from(self.kinv_la.transpose());
-        self.kinv_ll.fill(0.0);
+        self.kinv.la.copy_from(&self.jm);
+        self.s_llt.solve_in_place(self.kinv.la.as_mut());
+        self.kinv.al.copy_from(self.kinv.la.transpose());
+        self.kinv.ll.fill(0.0);
         for i in 0..self.nc {
-            self.kinv_ll[(i, i)] = -1.0;
+            self.kinv.ll[(i, i)] = -1.0;
         }
-        self.s_llt.solve_in_place(self.kinv_ll.as_mut());
-        self.kinv_aa.copy_from(&data.Minv);
+        self.s_llt.solve_in_place(self.kinv.ll.as_mut());
+        self.kinv.aa.copy_from(&data.Minv);
         gemm(
-            self.kinv_aa.as_mut(),
+            self.kinv.aa.as_mut(),
             Op::Add,
             self.jm.transpose(),
-            self.kinv_la.as_ref(),
+            self.kinv.la.as_ref(),
             -1.0,
         );
         Ok(())
@@ -240,7 +261,7 @@ pub fn contact_dynamics(
     }
     cd.rhs_c.copy_from_slice(&cd.gamma);
     gemv(&mut cd.rhs_c, Op::Add, cd.jm.as_ref(), &cd.rhs, 1.0);
-    gemv(&mut cd.lambda, Op::Set, cd.kinv_ll.as_ref(), &cd.rhs_c, 1.0);
+    gemv(&mut cd.lambda, Op::Set, cd.kinv.ll.as_ref(), &cd.rhs_c, 1.0);
     gemv(&mut cd.rhs, Op::Add, cd.J.transpose(), &cd.lambda, 1.0);
     gemv(&mut cd.out, Op::Set, data.Minv.as_ref(), &cd.rhs, 1.0);
     data.ddq.copy_from_slice(&cd.out);
@@ -284,18 +305,12 @@ pub fn contact_dynamics_derivatives(
         }
         row += c.dim();
     }
-    // ∂q̈ = −(K⁻¹_aa ∂ID + K⁻¹_aλ ∂g), ∂λ = K⁻¹_λa ∂ID + K⁻¹_λλ ∂g.
-    for (dout, dl, did, dg) in [
-        (&mut cd.dout_dq, &mut cd.dlambda_dq, &cd.dd.dtau_dq, &cd.dg_dq),
-        (&mut cd.dout_dv, &mut cd.dlambda_dv, &cd.dd.dtau_dv, &cd.dg_dv),
-    ] {
-        gemm(dout.as_mut(), Op::Set, cd.kinv_aa.as_ref(), did.as_ref(), -1.0);
-        gemm(dout.as_mut(), Op::Add, cd.kinv_al.as_ref(), dg.as_ref(), -1.0);
-        gemm(dl.as_mut(), Op::Set, cd.kinv_la.as_ref(), did.as_ref(), 1.0);
-        gemm(dl.as_mut(), Op::Add, cd.kinv_ll.as_ref(), dg.as_ref(), 1.0);
-    }
-    cd.dout_dtau.copy_from(&cd.kinv_aa);
-    cd.dlambda_dtau.copy_from(&cd.kinv_la);
+    cd.kinv
+        .solve(&cd.dd.dtau_dq, &cd.dg_dq, &mut cd.dout_dq, &mut cd.dlambda_dq);
+    cd.kinv
+        .solve(&cd.dd.dtau_dv, &cd.dg_dv, &mut cd.dout_dv, &mut cd.dlambda_dv);
+    cd.dout_dtau.copy_from(&cd.kinv.aa);
+    cd.dlambda_dtau.copy_from(&cd.kinv.la);
     for j in 0..model.nv {
         for i in 0..cd.nc {
             cd.dlambda_dtau[(i, j)] = -cd.dlambda_dtau[(i, j)];
@@ -336,7 +351,7 @@ pub fn impulse_dynamics(
     cd.factor(model, data, q, damping)?;
     // Λ = −(1 + e) S⁻¹ J v = (1 + e) K⁻¹_λλ J v; v⁺ = v + M⁻¹JᵀΛ.
     gemv(&mut cd.rhs_c, Op::Set, cd.J.as_ref(), v, 1.0 + restitution);
-    gemv(&mut cd.lambda, Op::Set, cd.kinv_ll.as_ref(), &cd.rhs_c, 1.0);
+    gemv(&mut cd.lambda, Op::Set, cd.kinv.ll.as_ref(), &cd.rhs_c, 1.0);
     gemv(&mut cd.rhs, Op::Set, cd.J.transpose(), &cd.lambda, 1.0);
     cd.out.copy_from_slice(v);
     gemv(&mut cd.out, Op::Add, data.Minv.as_ref(), &cd.rhs, 1.0);
@@ -389,54 +404,28 @@ pub fn impulse_dynamics_derivatives(
         }
         row += c.dim();
     }
-    gemm(
-        cd.dout_dq.as_mut(),
-        Op::Set,
-        cd.kinv_aa.as_ref(),
-        cd.dd.dtau_dq.as_ref(),
-        -1.0,
-    );
-    gemm(
-        cd.dout_dq.as_mut(),
-        Op::Add,
-        cd.kinv_al.as_ref(),
-        cd.dg_dq.as_ref(),
-        -1.0,
-    );
-    gemm(
-        cd.dlambda_dq.as_mut(),
-        Op::Set,
-        cd.kinv_la.as_ref(),
-        cd.dd.dtau_dq.as_ref(),
-        1.0,
-    );
-    gemm(
-        cd.dlambda_dq.as_mut(),
-        Op::Add,
-        cd.kinv_ll.as_ref(),
-        cd.dg_dq.as_ref(),
-        1.0,
-    );
+    cd.kinv
+        .solve(&cd.dd.dtau_dq, &cd.dg_dq, &mut cd.dout_dq, &mut cd.dlambda_dq);
     // ∂v⁺/∂v = K⁻¹_aa M − e K⁻¹_aλ J, ∂Λ/∂v = −(K⁻¹_λa M − e K⁻¹_λλ J).
-    gemm(cd.dout_dv.as_mut(), Op::Set, cd.kinv_aa.as_ref(), data.M.as_ref(), 1.0);
+    gemm(cd.dout_dv.as_mut(), Op::Set, cd.kinv.aa.as_ref(), data.M.as_ref(), 1.0);
     gemm(
         cd.dout_dv.as_mut(),
         Op::Add,
-        cd.kinv_al.as_ref(),
+        cd.kinv.al.as_ref(),
         cd.J.as_ref(),
         -restitution,
     );
     gemm(
         cd.dlambda_dv.as_mut(),
         Op::Set,
-        cd.kinv_la.as_ref(),
+        cd.kinv.la.as_ref(),
         data.M.as_ref(),
         -1.0,
     );
     gemm(
         cd.dlambda_dv.as_mut(),
         Op::Add,
-        cd.kinv_ll.as_ref(),
+        cd.kinv.ll.as_ref(),
         cd.J.as_ref(),
         restitution,
     );

@@ -129,14 +129,7 @@ fn forward_sweep(
                     inertia.mul_motion(&dav) + dvv.cross_force(&iv_i) + vi.cross_force(&inertia.mul_motion(&dvv));
             }
         };
-        let mut anc = p;
-        while anc != 0 {
-            let ja = &model.joints[anc];
-            for c in ja.idx_v..ja.idx_v + ja.nv() {
-                column(c, None, dd);
-            }
-            anc = ja.parent;
-        }
+        for_support(model, p, |c| column(c, None, dd));
         for k in 0..nvj {
             column(iv + k, Some(j.kind.subspace(k)), dd);
         }
@@ -348,14 +341,7 @@ pub(crate) fn rnea_derivatives_impl(
                 dd.df_dv[p][c] += gv;
             }
         };
-        let mut anc = p;
-        while anc != 0 {
-            let ja = &model.joints[anc];
-            for c in ja.idx_v..ja.idx_v + ja.nv() {
-                column(c, None, dd);
-            }
-            anc = ja.parent;
-        }
+        for_support(model, p, |c| column(c, None, dd));
         for k in 0..nvj {
             column(iv + k, Some(j.kind.subspace(k)), dd);
         }
