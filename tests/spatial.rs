@@ -197,3 +197,31 @@ fn exp3_is_exact_on_dual_numbers() {
         }
     }
 }
+
+#[test]
+fn origin_form_inertia_matches_the_centre_of_mass_form() {
+    use crocus::spatial::OriginInertia;
+    let mut r = rng(7);
+    for _ in 0..50 {
+        let a = random_vec(&mut r, 6, 1.0);
+        let l = Matrix3::new(
+            a[0].abs() + 0.5,
+            0.0,
+            0.0,
+            a[1],
+            a[2].abs() + 0.5,
+            0.0,
+            a[3],
+            a[4],
+            a[5].abs() + 0.5,
+        );
+        let i = Inertia::new(0.7, v3(&mut r, 0.4), l * l.transpose());
+        let j = Inertia::new(1.9, v3(&mut r, 0.4), Matrix3::identity() * 0.02);
+        let (oi, oj) = (OriginInertia::from_inertia(&i), OriginInertia::from_inertia(&j));
+        let v = motion(&mut r, 1.0);
+        assert!((oi.mul_motion(&v).to_vector() - i.mul_motion(&v).to_vector()).norm() < 1e-12);
+        let m = se3(&mut r);
+        close6(&oi.act(&m).to_inertia().matrix(), &i.act(&m).matrix(), 1e-12, "act");
+        close6(&oi.add(&oj).to_inertia().matrix(), &i.add(&j).matrix(), 1e-12, "add");
+    }
+}

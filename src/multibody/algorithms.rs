@@ -6,7 +6,7 @@
 use nalgebra::{Matrix6, Vector6};
 
 use super::{Data, Model};
-use crate::spatial::{Force, Motion};
+use crate::spatial::{Force, Motion, OriginInertia, Se3};
 
 /// Joint placements `oMi`, `liMi = jMi · M_J(q)` for configuration `q`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
@@ -36,8 +36,14 @@ pub fn forward_kinematics_va(model: &Model, data: &mut Data, q: &[f64], v: &[f64
 
 /// Frame placements `oMf = oMi · iMf` (after a forward kinematics).
 pub fn update_frame_placements(model: &Model, data: &mut Data) {
+    let identity = Se3::identity();
     for (k, f) in model.frames.iter().enumerate() {
-        data.oMf[k] = data.oMi[f.parent_joint].compose(&f.placement);
+        // Joint and body frames of moving joints sit at the joint: no product.
+        data.oMf[k] = if f.placement == identity {
+            data.oMi[f.parent_joint]
+        } else {
+            data.oMi[f.parent_joint].compose(&f.placement)
+        };
     }
 }
 
@@ -84,7 +90,7 @@ pub fn nonlinear_effects<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[
 pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> &'a crate::linalg::Mat<f64> {
     forward_kinematics(model, data, q);
     for i in 0..model.njoints() {
-        data.Ycrb[i] = model.inertias[i];
+        data.Ycrb[i] = OriginInertia::from_inertia(&model.inertias[i]);
     }
     for i in (1..model.njoints()).rev() {
         let ji = &model.joints[i];

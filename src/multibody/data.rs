@@ -5,7 +5,7 @@ use nalgebra::{Matrix6, Vector3};
 
 use super::Model;
 use crate::linalg::{zeros, Mat};
-use crate::spatial::{Force, Inertia, Motion, Se3};
+use crate::spatial::{Force, Inertia, Motion, OriginInertia, Se3};
 
 /// Everything the algorithms compute, preallocated for one [`Model`]
 /// (Pinocchio's `Data`). Quantities indexed by joint are in the joint's local frame.
@@ -30,8 +30,8 @@ pub struct Data {
     pub ddq: Vec<f64>,
     /// Joint-space inertia matrix of the last CRBA (full, symmetric).
     pub M: Mat<f64>,
-    /// Composite rigid-body inertias (local).
-    pub Ycrb: Vec<Inertia<f64>>,
+    /// Composite rigid-body inertias of the last CRBA (local, origin form).
+    pub Ycrb: Vec<OriginInertia<f64>>,
     /// Centre of mass of the last `center_of_mass`.
     pub com: Vector3<f64>,
     /// Joint Jacobians in the world frame (6 × nv) of the last `compute_joint_jacobians`.
@@ -66,7 +66,7 @@ impl Data {
             tau: vec![0.0; model.nv],
             ddq: vec![0.0; model.nv],
             M: zeros(model.nv, model.nv),
-            Ycrb: vec![Inertia::zero(); n],
+            Ycrb: vec![OriginInertia::from_inertia(&Inertia::zero()); n],
             com: Vector3::zeros(),
             J: zeros(6, model.nv),
             dJ: zeros(6, model.nv),

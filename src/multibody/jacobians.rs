@@ -30,9 +30,7 @@ pub fn compute_joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) {
         let j = &model.joints[i];
         for k in 0..j.nv() {
             let col = j.kind.subspace(k).act(&data.oMi[i]).to_vector();
-            for r in 0..6 {
-                data.J[(r, j.idx_v + k)] = col[r];
-            }
+            data.J.col_as_slice_mut(j.idx_v + k).copy_from_slice(col.as_slice());
         }
     }
 }

@@ -78,3 +78,76 @@ impl<T: RealField + Copy> Inertia<T> {
         out
     }
 }
+
+/// A spatial inertia in origin form: mass `m`, first moment `h = m c` and
+/// rotational inertia `I_o = I_c + m [c]×ᵀ[c]×` about the frame origin. Sums
+/// of bodies are plain sums in this form, which makes it the cheap
+/// representation for composite inertias.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OriginInertia<T: RealField + Copy> {
+    /// Mass.
+    pub mass: T,
+    /// First moment of mass `m c`.
+    pub h: Vector3<T>,
+    /// Rotational inertia about the origin.
+    pub inertia: Matrix3<T>,
+}
+
+impl<T: RealField + Copy> OriginInertia<T> {
+    /// From the centre-of-mass form.
+    pub fn from_inertia(y: &Inertia<T>) -> Self {
+        let s = skew(&y.lever);
+        Self {
+            mass: y.mass,
+            h: y.lever * y.mass,
+            inertia: y.inertia - s * s * y.mass,
+        }
+    }
+
+    /// Back to the centre-of-mass form (zero for a zero mass).
+    pub fn to_inertia(&self) -> Inertia<T> {
+        if self.mass == T::zero() {
+            return Inertia::zero();
+        }
+        let c = self.h / self.mass;
+        let s = skew(&c);
+        Inertia::new(self.mass, c, self.inertia + s * s * self.mass)
+    }
+
+    /// `I·m = (m v − h × ω, I_o ω + h × v)`.
+    #[inline]
+    pub fn mul_motion(&self, v: &Motion<T>) -> Force<T> {
+        Force::new(
+            v.linear * self.mass - self.h.cross(&v.angular),
+            self.inertia * v.angular + self.h.cross(&v.linear),
+        )
+    }
+
+    /// The inertia expressed in the parent frame of `m = (R, p)`:
+    /// `h' = Rh + m p`, `I' = R I_o Rᵀ + m(|p|²I − p pᵀ) + 2(p·Rh) I − (Rh pᵀ + p (Rh)ᵀ)`.
+    pub fn act(&self, m: &Se3<T>) -> Self {
+        let rh = m.rotation * self.h;
+        let p = m.translation;
+        let two = T::one() + T::one();
+        let pp = p.dot(&p);
+        let prh = p.dot(&rh);
+        let mut i = m.rotation * self.inertia * m.rotation.transpose();
+        i += (Matrix3::identity() * pp - p * p.transpose()) * self.mass;
+        i += Matrix3::identity() * (two * prh) - (rh * p.transpose() + p * rh.transpose());
+        Self {
+            mass: self.mass,
+            h: rh + p * self.mass,
+            inertia: i,
+        }
+    }
+
+    /// The sum of two inertias expressed in the same frame.
+    #[inline]
+    pub fn add(&self, o: &Self) -> Self {
+        Self {
+            mass: self.mass + o.mass,
+            h: self.h + o.h,
+            inertia: self.inertia + o.inertia,
+        }
+    }
+}
