@@ -17,6 +17,24 @@ fn motion(r: &mut rand_chacha::ChaCha8Rng, s: f64) -> Motion<f64> {
     Motion::new(v3(r, s), v3(r, s))
 }
 
+/// A random inertia of mass `m`, centre of mass within `c`, and a
+/// positive-definite rotational inertia `L Lᵀ`.
+fn random_inertia(r: &mut rand_chacha::ChaCha8Rng, m: f64, c: f64) -> Inertia<f64> {
+    let a = random_vec(r, 6, 1.0);
+    let l = Matrix3::new(
+        a[0].abs() + 0.5,
+        0.0,
+        0.0,
+        a[1],
+        a[2].abs() + 0.5,
+        0.0,
+        a[3],
+        a[4],
+        a[5].abs() + 0.5,
+    );
+    Inertia::new(m, v3(r, c), l * l.transpose())
+}
+
 fn se3(r: &mut rand_chacha::ChaCha8Rng) -> Se3<f64> {
     Se3::new(exp3(&v3(r, 2.0)), v3(r, 1.0))
 }
@@ -63,19 +81,7 @@ fn actions_match_their_matrices() {
 fn inertia_operations_match_the_6x6_matrix() {
     let mut r = rng(2);
     for _ in 0..50 {
-        let a = random_vec(&mut r, 6, 1.0);
-        let l = Matrix3::new(
-            a[0].abs() + 0.5,
-            0.0,
-            0.0,
-            a[1],
-            a[2].abs() + 0.5,
-            0.0,
-            a[3],
-            a[4],
-            a[5].abs() + 0.5,
-        );
-        let i = Inertia::new(1.3, v3(&mut r, 0.3), l * l.transpose());
+        let i = random_inertia(&mut r, 1.3, 0.3);
         let v = motion(&mut r, 1.0);
         assert!((i.matrix() * v.to_vector() - i.mul_motion(&v).to_vector()).norm() < 1e-12);
         let m = se3(&mut r);
@@ -203,19 +209,7 @@ fn origin_form_inertia_matches_the_centre_of_mass_form() {
     use crocus::spatial::OriginInertia;
     let mut r = rng(7);
     for _ in 0..50 {
-        let a = random_vec(&mut r, 6, 1.0);
-        let l = Matrix3::new(
-            a[0].abs() + 0.5,
-            0.0,
-            0.0,
-            a[1],
-            a[2].abs() + 0.5,
-            0.0,
-            a[3],
-            a[4],
-            a[5].abs() + 0.5,
-        );
-        let i = Inertia::new(0.7, v3(&mut r, 0.4), l * l.transpose());
+        let i = random_inertia(&mut r, 0.7, 0.4);
         let j = Inertia::new(1.9, v3(&mut r, 0.4), Matrix3::identity() * 0.02);
         let (oi, oj) = (OriginInertia::from_inertia(&i), OriginInertia::from_inertia(&j));
         let v = motion(&mut r, 1.0);
