@@ -7,7 +7,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use crocus::multibody::algorithms::{aba, crba, forward_kinematics, rnea, update_frame_placements};
 use crocus::multibody::configuration;
 use crocus::multibody::derivatives::{aba_derivatives, rnea_derivatives, DerivativeData};
-use crocus::multibody::jacobians::compute_joint_jacobians;
+use crocus::multibody::jacobians::{compute_joint_jacobians, compute_minverse};
 use crocus::multibody::{from_urdf_file, Data, RootJoint};
 
 fn bench(c: &mut Criterion) {
@@ -33,6 +33,8 @@ fn bench(c: &mut Criterion) {
     g.bench_function("aba_derivatives", |b| {
         b.iter(|| aba_derivatives(&m, &mut d, &mut dd, &q, &v, &a).unwrap())
     });
+    g.bench_function("minverse", |b| b.iter(|| compute_minverse(&m, &mut d, &q).unwrap()));
+    g.bench_function("fk", |b| b.iter(|| forward_kinematics(&m, &mut d, &q)));
     g.bench_function("fk_and_frames", |b| {
         b.iter(|| {
             forward_kinematics(&m, &mut d, &q);

@@ -6,15 +6,18 @@
 use nalgebra::{Matrix6, Vector6};
 
 use super::{Data, Model};
-use crate::spatial::{Force, Motion, OriginInertia, Se3};
+use crate::spatial::{Force, Motion, OriginInertia};
 
 /// Joint placements `oMi`, `liMi = jMi · M_J(q)` for configuration `q`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     for i in 1..model.njoints() {
         let j = &model.joints[i];
-        let mj = j.kind.transform(&q[j.idx_q..j.idx_q + j.nq()]);
-        data.liMi[i] = j.placement.compose(&mj);
-        data.oMi[i] = data.oMi[j.parent].compose(&data.liMi[i]);
+        let (li, o, shape) = j
+            .kind
+            .placements(&j.placement, &data.oMi[j.parent], &q[j.idx_q..j.idx_q + j.nq()]);
+        data.liMi[i] = li;
+        data.oMi[i] = o;
+        data.shape[i] = shape;
     }
 }
 
@@ -36,10 +39,9 @@ pub fn forward_kinematics_va(model: &Model, data: &mut Data, q: &[f64], v: &[f64
 
 /// Frame placements `oMf = oMi · iMf` (after a forward kinematics).
 pub fn update_frame_placements(model: &Model, data: &mut Data) {
-    let identity = Se3::identity();
     for (k, f) in model.frames.iter().enumerate() {
         // Joint and body frames of moving joints sit at the joint: no product.
-        data.oMf[k] = if f.placement == identity {
+        data.oMf[k] = if f.at_joint {
             data.oMi[f.parent_joint]
         } else {
             data.oMi[f.parent_joint].compose(&f.placement)
@@ -61,9 +63,9 @@ fn rnea_impl<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], a: Opt
         let j = &model.joints[i];
         let vj = j.kind.motion(&v[j.idx_v..j.idx_v + j.nv()]);
         let aj = a.map_or(Motion::zero(), |a| j.kind.motion(&a[j.idx_v..j.idx_v + j.nv()]));
-        let lim = data.liMi[i];
-        data.v[i] = data.v[j.parent].act_inv(&lim) + vj;
-        data.a_gf[i] = data.a_gf[j.parent].act_inv(&lim) + aj + data.v[i].cross(&vj);
+        let (lim, shape) = (&data.liMi[i], data.shape[i]);
+        data.v[i] = shape.motion_act_inv(lim, &data.v[j.parent]) + vj;
+        data.a_gf[i] = shape.motion_act_inv(lim, &data.a_gf[j.parent]) + aj + data.v[i].cross(&vj);
         let iv = model.inertias[i].mul_motion(&data.v[i]);
         data.f[i] = model.inertias[i].mul_motion(&data.a_gf[i]) + data.v[i].cross_force(&iv);
     }
@@ -73,7 +75,7 @@ fn rnea_impl<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], a: Opt
             data.tau[j.idx_v + k] = j.kind.subspace(k).dot(&data.f[i]);
         }
         if j.parent > 0 {
-            let fp = data.f[i].act(&data.liMi[i]);
+            let fp = data.shape[i].force_act(&data.liMi[i], &data.f[i]);
             data.f[j.parent] += fp;
         }
     }
@@ -89,36 +91,41 @@ pub fn nonlinear_effects<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[
 /// algorithm, into `data.M` (both triangles).
 pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> &'a crate::linalg::Mat<f64> {
     forward_kinematics(model, data, q);
+    crba_placed(model, data);
+    &data.M
+}
+
+/// [`crba`] at the placements of the last forward kinematics.
+pub(crate) fn crba_placed(model: &Model, data: &mut Data) {
     for i in 0..model.njoints() {
         data.Ycrb[i] = OriginInertia::from_inertia(&model.inertias[i]);
     }
     for i in (1..model.njoints()).rev() {
         let ji = &model.joints[i];
         for k in 0..ji.nv() {
-            // F = Ycrb_i S_k, carried up the tree.
+            // F = Ycrb_i S_k, carried up the tree: M[r, col] = S_rᵀ F.
             let mut f = data.Ycrb[i].mul_motion(&ji.kind.subspace(k));
             let col = ji.idx_v + k;
             let mut j = i;
             loop {
                 let jj = &model.joints[j];
                 for r in 0..jj.nv() {
-                    let val = jj.kind.subspace(r).dot(&f);
+                    let val = jj.kind.project(r, &f);
                     data.M[(jj.idx_v + r, col)] = val;
                     data.M[(col, jj.idx_v + r)] = val;
                 }
                 if jj.parent == 0 {
                     break;
                 }
-                f = f.act(&data.liMi[j]);
+                f = data.shape[j].force_act(&data.liMi[j], &f);
                 j = jj.parent;
             }
         }
         if ji.parent > 0 {
-            let y = data.Ycrb[i].act(&data.liMi[i]);
+            let y = data.shape[i].inertia_act(&data.liMi[i], &data.Ycrb[i]);
             data.Ycrb[ji.parent] = data.Ycrb[ji.parent].add(&y);
         }
     }
-    &data.M
 }
 
 /// Forward dynamics `q̈ = M⁻¹(τ − b)` by the articulated-body algorithm,

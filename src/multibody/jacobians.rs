@@ -227,14 +227,8 @@ pub fn com_jacobian(model: &Model, data: &mut Data, q: &[f64]) {
     }
 }
 
-/// `M(q)⁻¹` into `data.Minv` (CRBA and an in-place Cholesky factorisation).
+/// `M(q)⁻¹` into `data.Minv` (CRBA and the tree-sparse `M = LᵀDL`, see `ltdl`).
 pub fn compute_minverse(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), NotPositiveDefinite> {
     crba(model, data, q);
-    data.llt.factor(data.M.as_ref())?;
-    data.Minv.fill(0.0);
-    for i in 0..model.nv {
-        data.Minv[(i, i)] = 1.0;
-    }
-    data.llt.solve_in_place(data.Minv.as_mut());
-    Ok(())
+    super::ltdl::inverse(&mut data.tree, &data.M, &mut data.Minv)
 }

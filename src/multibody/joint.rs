@@ -2,6 +2,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
+use super::link::LinkShape;
 use crate::spatial::{explog, Motion, Se3};
 
 /// The kinds of joints crocus supports.
@@ -66,7 +67,66 @@ impl JointKind {
         }
     }
 
+    /// The joint's placements for configuration `q`: `liMi = jMi · M_J(q)`
+    /// (with `jMi` = `placement`) and `oMi = oMλ · liMi`. Rotations about a
+    /// principal axis behind a pure-translation placement, the common case of
+    /// URDF robots, take the sparse path (a column rotation, 12 products
+    /// instead of 63); the result equals the general formula.
+    #[inline]
+    pub(crate) fn placements(
+        &self,
+        placement: &Se3<f64>,
+        omp: &Se3<f64>,
+        q: &[f64],
+    ) -> (Se3<f64>, Se3<f64>, LinkShape) {
+        let (axis, c, s) = match *self {
+            JointKind::Revolute { axis } => {
+                let (s, c) = q[0].sin_cos();
+                (axis, c, s)
+            }
+            JointKind::RevoluteUnbounded { axis } => {
+                let n = (q[0] * q[0] + q[1] * q[1]).sqrt();
+                (axis, q[0] / n, q[1] / n)
+            }
+            _ => {
+                let li = placement.compose(&self.transform(q));
+                return (li, omp.compose(&li), LinkShape::General);
+            }
+        };
+        match principal_axis(&axis) {
+            Some((k, sign)) => {
+                let s = s * sign;
+                let pure = placement.rotation == nalgebra::Matrix3::identity();
+                let li_rot = if pure {
+                    rotate_columns(&nalgebra::Matrix3::identity(), k, c, s)
+                } else {
+                    rotate_columns(&placement.rotation, k, c, s)
+                };
+                let li = Se3::new(li_rot, placement.translation);
+                let o = if pure {
+                    Se3::new(
+                        rotate_columns(&omp.rotation, k, c, s),
+                        omp.rotation * placement.translation + omp.translation,
+                    )
+                } else {
+                    omp.compose(&li)
+                };
+                let shape = if pure {
+                    LinkShape::Axis { k, c, s }
+                } else {
+                    LinkShape::General
+                };
+                (li, o, shape)
+            }
+            None => {
+                let li = Se3::new(placement.rotation * axis_rotation(&axis, c, s), placement.translation);
+                (li, omp.compose(&li), LinkShape::General)
+            }
+        }
+    }
+
     /// Column `k` of the motion subspace `S` (in the joint frame).
+    #[inline]
     pub fn subspace(&self, k: usize) -> Motion<f64> {
         match *self {
             JointKind::FreeFlyer => {
@@ -76,6 +136,23 @@ impl JointKind {
             }
             JointKind::Revolute { axis } | JointKind::RevoluteUnbounded { axis } => Motion::new(Vector3::zeros(), axis),
             JointKind::Prismatic { axis } => Motion::new(axis, Vector3::zeros()),
+        }
+    }
+
+    /// `S_kᵀ f`: the generalised force of dof `k` for the spatial force `f`
+    /// (in the joint frame).
+    #[inline]
+    pub fn project(&self, k: usize, f: &crate::spatial::Force<f64>) -> f64 {
+        match *self {
+            JointKind::FreeFlyer => {
+                if k < 3 {
+                    f.linear[k]
+                } else {
+                    f.angular[k - 3]
+                }
+            }
+            JointKind::Revolute { axis } | JointKind::RevoluteUnbounded { axis } => axis.dot(&f.angular),
+            JointKind::Prismatic { axis } => axis.dot(&f.linear),
         }
     }
 
@@ -156,6 +233,36 @@ fn axis_rotation(a: &Vector3<f64>, c: f64, s: f64) -> nalgebra::Matrix3<f64> {
         t * y * z + s * x,
         t * z * z + c,
     )
+}
+
+/// `Some((k, ±1))` if `a` is `±e_k`.
+#[inline]
+fn principal_axis(a: &Vector3<f64>) -> Option<(usize, f64)> {
+    let z = [a.x == 0.0, a.y == 0.0, a.z == 0.0];
+    match z {
+        [false, true, true] => Some((0, a.x.signum())),
+        [true, false, true] => Some((1, a.y.signum())),
+        [true, true, false] => Some((2, a.z.signum())),
+        _ => None,
+    }
+}
+
+/// `R · R_k(θ)` for the rotation `R_k` about the principal axis `e_k` with
+/// cosine `c`, sine `s`: with `(a, b)` the two other axes in cyclic order,
+/// column a becomes `c R_a + s R_b` and column b `c R_b − s R_a`.
+#[inline]
+fn rotate_columns(r: &nalgebra::Matrix3<f64>, k: usize, c: f64, s: f64) -> nalgebra::Matrix3<f64> {
+    let (r0, r1, r2) = (
+        r.column(0).into_owned(),
+        r.column(1).into_owned(),
+        r.column(2).into_owned(),
+    );
+    // Fixed column indices: no run-time indexing through memory.
+    match k {
+        0 => nalgebra::Matrix3::from_columns(&[r0, r1 * c + r2 * s, r2 * c - r1 * s]),
+        1 => nalgebra::Matrix3::from_columns(&[r0 * c - r2 * s, r1, r2 * c + r0 * s]),
+        _ => nalgebra::Matrix3::from_columns(&[r0 * c + r1 * s, r1 * c - r0 * s, r2]),
+    }
 }
 
 /// Writes `(p, quaternion xyzw)` of `m` into `out`, choosing the quaternion

@@ -13,6 +13,8 @@ mod data;
 pub mod derivatives;
 pub mod jacobians;
 mod joint;
+mod link;
+mod ltdl;
 mod model;
 pub mod srdf;
 pub mod urdf;

@@ -65,10 +65,14 @@ pub struct Frame {
     pub name: String,
     /// The joint it moves with.
     pub parent_joint: usize,
-    /// Its placement in that joint's frame.
+    /// Its placement in that joint's frame. Fixed once the frame exists (the
+    /// algorithms cache whether it is the identity); change it with
+    /// [`Model::set_frame_placement`].
     pub placement: Se3<f64>,
     /// Its kind.
     pub kind: FrameKind,
+    /// `placement` is the identity: the frame sits at its joint.
+    pub(crate) at_joint: bool,
 }
 
 /// A rigid-body model: immutable, shared by any number of [`super::Data`].
@@ -114,6 +118,7 @@ impl Model {
                 parent_joint: 0,
                 placement: Se3::identity(),
                 kind: FrameKind::Universe,
+                at_joint: true,
             }],
             nq: 0,
             nv: 0,
@@ -161,8 +166,16 @@ impl Model {
             parent_joint,
             placement,
             kind,
+            at_joint: placement == Se3::identity(),
         });
         self.frames.len() - 1
+    }
+
+    /// Moves frame `frame` to `placement` in its joint's frame.
+    pub fn set_frame_placement(&mut self, frame: usize, placement: Se3<f64>) {
+        let f = &mut self.frames[frame];
+        f.placement = placement;
+        f.at_joint = placement == Se3::identity();
     }
 
     /// The index of the frame named `name`.

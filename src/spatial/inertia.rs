@@ -96,11 +96,17 @@ pub struct OriginInertia<T: RealField + Copy> {
 impl<T: RealField + Copy> OriginInertia<T> {
     /// From the centre-of-mass form.
     pub fn from_inertia(y: &Inertia<T>) -> Self {
-        let s = skew(&y.lever);
+        // [c]×ᵀ[c]× = |c|² 1 − c cᵀ.
+        let c = y.lever;
+        let mut inertia = y.inertia - c * c.transpose() * y.mass;
+        let cc = c.dot(&c) * y.mass;
+        for d in 0..3 {
+            inertia[(d, d)] += cc;
+        }
         Self {
             mass: y.mass,
-            h: y.lever * y.mass,
-            inertia: y.inertia - s * s * y.mass,
+            h: c * y.mass,
+            inertia,
         }
     }
 

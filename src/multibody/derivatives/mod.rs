@@ -1,0 +1,89 @@
+//! Analytical derivatives of kinematics and dynamics.
+//!
+//! - [`kinematics`]: joint velocities and accelerations and the frame
+//!   velocity and acceleration derivatives (local coordinates);
+//! - [`dynamics`]: `∂τ/∂q`, `∂τ/∂v` of the RNEA and `∂q̈/∂(q, v, τ)` of the
+//!   forward dynamics (world coordinates).
+//!
+//! Derivatives with respect to `q` are taken in the tangent space, as in
+//! Pinocchio: column `k` is `d/dε f(q ⊕ ε e_k)` at `ε = 0`.
+#![allow(non_snake_case)]
+
+mod dynamics;
+mod kinematics;
+
+pub(crate) use dynamics::rnea_derivatives_impl;
+pub use dynamics::{aba_derivatives, rnea_derivatives, rnea_derivatives_with_forces};
+pub use kinematics::{forward_kinematics_derivatives, frame_acceleration_derivatives, frame_velocity_derivatives};
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::Model;
+use crate::linalg::{zeros, Mat};
+use crate::spatial::{Force, Inertia, Motion, OriginInertia};
+
+/// Buffers of the kinematics and dynamics derivatives (one per model, reused).
+pub struct DerivativeData {
+    // Kinematics (local), per joint and dof column.
+    pub(super) dv_dq: Vec<Vec<Motion<f64>>>,
+    pub(super) dv_dv: Vec<Vec<Motion<f64>>>,
+    pub(super) da_dq: Vec<Vec<Motion<f64>>>,
+    pub(super) da_dv: Vec<Vec<Motion<f64>>>,
+    // Dynamics (world), per dof column.
+    pub(super) J: Vec<Motion<f64>>,
+    pub(super) dVdq: Vec<Motion<f64>>,
+    pub(super) dAdq: Vec<Motion<f64>>,
+    pub(super) dAdv: Vec<Motion<f64>>,
+    pub(super) dFdq: Vec<Force<f64>>,
+    pub(super) dFdv: Vec<Force<f64>>,
+    // Dynamics (world), per joint.
+    pub(super) ov: Vec<Motion<f64>>,
+    pub(super) oa: Vec<Motion<f64>>,
+    pub(super) oYcrb: Vec<OriginInertia<f64>>,
+    pub(super) oF: Vec<Force<f64>>,
+    pub(super) Pc: Vec<Vector3<f64>>,
+    pub(super) Wc: Vec<Matrix3<f64>>,
+    /// `∂τ/∂q` (nv × nv).
+    pub dtau_dq: Mat<f64>,
+    /// `∂τ/∂v` (nv × nv).
+    pub dtau_dv: Mat<f64>,
+    /// `∂q̈/∂q` (nv × nv).
+    pub ddq_dq: Mat<f64>,
+    /// `∂q̈/∂v` (nv × nv).
+    pub ddq_dv: Mat<f64>,
+    /// `∂q̈/∂τ = M⁻¹` (nv × nv).
+    pub ddq_dtau: Mat<f64>,
+    pub(super) acc: Vec<f64>,
+}
+
+impl DerivativeData {
+    /// Buffers for `model`.
+    pub fn new(model: &Model) -> Self {
+        let (n, nv) = (model.njoints(), model.nv);
+        let m = || vec![vec![Motion::zero(); nv]; n];
+        Self {
+            dv_dq: m(),
+            dv_dv: m(),
+            da_dq: m(),
+            da_dv: m(),
+            J: vec![Motion::zero(); nv],
+            dVdq: vec![Motion::zero(); nv],
+            dAdq: vec![Motion::zero(); nv],
+            dAdv: vec![Motion::zero(); nv],
+            dFdq: vec![Force::zero(); nv],
+            dFdv: vec![Force::zero(); nv],
+            ov: vec![Motion::zero(); n],
+            oa: vec![Motion::zero(); n],
+            oYcrb: vec![OriginInertia::from_inertia(&Inertia::zero()); n],
+            oF: vec![Force::zero(); n],
+            Pc: vec![Vector3::zeros(); n],
+            Wc: vec![Matrix3::zeros(); n],
+            dtau_dq: zeros(nv, nv),
+            dtau_dv: zeros(nv, nv),
+            ddq_dq: zeros(nv, nv),
+            ddq_dv: zeros(nv, nv),
+            ddq_dtau: zeros(nv, nv),
+            acc: vec![0.0; nv],
+        }
+    }
+}
