@@ -57,6 +57,11 @@ pub fn rnea<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], a: &[f6
 
 fn rnea_impl<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], a: Option<&[f64]>) -> &'a [f64] {
     forward_kinematics(model, data, q);
+    rnea_placed(model, data, v, a)
+}
+
+/// The RNEA (`a = None`: with `q̈ = 0`) at the placements of the last forward kinematics.
+pub(crate) fn rnea_placed<'a>(model: &Model, data: &'a mut Data, v: &[f64], a: Option<&[f64]>) -> &'a [f64] {
     data.v[0] = Motion::zero();
     data.a_gf[0] = -model.gravity;
     for i in 1..model.njoints() {

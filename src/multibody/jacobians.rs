@@ -29,8 +29,10 @@ pub fn compute_joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) {
     for i in 1..model.njoints() {
         let j = &model.joints[i];
         for k in 0..j.nv() {
-            let col = j.kind.subspace(k).act(&data.oMi[i]).to_vector();
-            data.J.col_as_slice_mut(j.idx_v + k).copy_from_slice(col.as_slice());
+            let col = j.kind.subspace_act(k, &data.oMi[i]);
+            let out = data.J.col_as_slice_mut(j.idx_v + k);
+            out[..3].copy_from_slice(col.linear.as_slice());
+            out[3..].copy_from_slice(col.angular.as_slice());
         }
     }
 }

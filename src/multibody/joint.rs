@@ -139,6 +139,27 @@ impl JointKind {
         }
     }
 
+    /// `m.act(S_k)`: column `k` of the motion subspace expressed through the
+    /// placement `m` (with `m = oMi`, the world Jacobian column of the dof).
+    #[inline]
+    pub fn subspace_act(&self, k: usize, m: &Se3<f64>) -> Motion<f64> {
+        match *self {
+            JointKind::FreeFlyer => {
+                let col = m.rotation.column(k % 3).into_owned();
+                if k < 3 {
+                    Motion::new(col, Vector3::zeros())
+                } else {
+                    Motion::new(m.translation.cross(&col), col)
+                }
+            }
+            JointKind::Revolute { axis } | JointKind::RevoluteUnbounded { axis } => {
+                let w = m.rotation * axis;
+                Motion::new(m.translation.cross(&w), w)
+            }
+            JointKind::Prismatic { axis } => Motion::new(m.rotation * axis, Vector3::zeros()),
+        }
+    }
+
     /// `S_kᵀ f`: the generalised force of dof `k` for the spatial force `f`
     /// (in the joint frame).
     #[inline]

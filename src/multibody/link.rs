@@ -33,28 +33,30 @@ pub(crate) fn rotate(k: usize, c: f64, s: f64, x: &Vector3<f64>) -> Vector3<f64>
     }
 }
 
-/// `R_k(θ) I R_k(θ)ᵀ` for a symmetric `I`.
+/// `R_k(θ) I R_k(θ)ᵀ` for a symmetric `I`. Only the plane `(a, b)` turns:
+/// `I'_ka = c I_ka − s I_kb`, `I'_kb = s I_ka + c I_kb`, and the 2 × 2 block
+/// `[[c, −s], [s, c]] I_ab [[c, −s], [s, c]]ᵀ`. Indices are spelled out per axis
+/// (no run-time indexing through memory).
 #[inline]
 fn rotate_symmetric(k: usize, c: f64, s: f64, i: &Matrix3<f64>) -> Matrix3<f64> {
-    let (a, b) = ((k + 1) % 3, (k + 2) % 3);
-    let (iaa, ibb, iab, ika, ikb) = (i[(a, a)], i[(b, b)], i[(a, b)], i[(k, a)], i[(k, b)]);
+    let m = |r: usize, q: usize| i[(r, q)];
+    // (I_kk, I_aa, I_bb, I_ab, I_ka, I_kb) for (a, b) the axes after k.
+    let (ikk, iaa, ibb, iab, ika, ikb) = match k {
+        0 => (m(0, 0), m(1, 1), m(2, 2), m(1, 2), m(0, 1), m(0, 2)),
+        1 => (m(1, 1), m(2, 2), m(0, 0), m(2, 0), m(1, 2), m(1, 0)),
+        _ => (m(2, 2), m(0, 0), m(1, 1), m(0, 1), m(2, 0), m(2, 1)),
+    };
     let (cc, ss, cs) = (c * c, s * s, c * s);
-    let mut out = Matrix3::zeros();
-    out[(k, k)] = i[(k, k)];
     let ka = c * ika - s * ikb;
     let kb = s * ika + c * ikb;
     let aa = cc * iaa - 2.0 * cs * iab + ss * ibb;
     let bb = ss * iaa + 2.0 * cs * iab + cc * ibb;
     let ab = cs * (iaa - ibb) + (cc - ss) * iab;
-    out[(k, a)] = ka;
-    out[(a, k)] = ka;
-    out[(k, b)] = kb;
-    out[(b, k)] = kb;
-    out[(a, a)] = aa;
-    out[(b, b)] = bb;
-    out[(a, b)] = ab;
-    out[(b, a)] = ab;
-    out
+    match k {
+        0 => Matrix3::new(ikk, ka, kb, ka, aa, ab, kb, ab, bb),
+        1 => Matrix3::new(bb, kb, ab, kb, ikk, ka, ab, ka, aa),
+        _ => Matrix3::new(aa, ab, ka, ab, bb, kb, ka, kb, ikk),
+    }
 }
 
 /// The origin-form inertia `(m, h, I)` expressed in a frame whose origin is

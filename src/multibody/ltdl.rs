@@ -126,3 +126,29 @@ pub(crate) fn inverse(tf: &mut TreeFactor, m: &Mat<f64>, minv: &mut Mat<f64>) ->
     }
     Ok(())
 }
+
+/// `out = α A X` for a dense `A` and an `X` with the pattern of `M` (column
+/// `c` non-zero only on the ancestors of `c` and on its subtree, as `∂τ/∂q`
+/// and `∂τ/∂v`): a sum of whole columns of `A`, skipping the structural zeros.
+pub(crate) fn times_tree_sparse(tf: &TreeFactor, a: &Mat<f64>, x: &Mat<f64>, alpha: f64, out: &mut Mat<f64>) {
+    let nv = a.nrows();
+    for c in 0..nv {
+        let xc = x.col_as_slice(c);
+        let oc = out.col_as_slice_mut(c);
+        oc.fill(0.0);
+        let mut axpy = |m: usize| {
+            let t = alpha * xc[m];
+            for (o, y) in oc.iter_mut().zip(a.col_as_slice(m)) {
+                *o += t * y;
+            }
+        };
+        let mut m = tf.parent[c];
+        while m != NONE {
+            axpy(m);
+            m = tf.parent[m];
+        }
+        for m in c..tf.end[c] {
+            axpy(m);
+        }
+    }
+}

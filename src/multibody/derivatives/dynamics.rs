@@ -37,11 +37,10 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::super::algorithms::{forward_kinematics, nonlinear_effects};
-use super::super::jacobians::compute_minverse;
-use super::super::{Data, Model};
+use super::super::algorithms::{crba_placed, forward_kinematics, rnea_placed};
+use super::super::{ltdl, Data, Model};
 use super::DerivativeData;
-use crate::linalg::{gemm, gemv, NotPositiveDefinite, Op};
+use crate::linalg::{gemv, NotPositiveDefinite, Op};
 use crate::spatial::{skew, Force, Inertia, Motion, OriginInertia, Se3};
 
 /// `∂τ/∂q` and `∂τ/∂v` of `τ = RNEA(q, v, a)` into `dd.dtau_dq`, `dd.dtau_dv`
@@ -116,8 +115,21 @@ pub(crate) fn rnea_derivatives_impl(
     fext: Option<&[Force<f64>]>,
     a0: Motion<f64>,
 ) {
-    let n = model.njoints();
     forward_kinematics(model, data, q);
+    rnea_derivatives_placed(model, data, dd, v, a, fext, a0);
+}
+
+/// The RNEA derivatives at the placements of the last forward kinematics.
+fn rnea_derivatives_placed(
+    model: &Model,
+    data: &mut Data,
+    dd: &mut DerivativeData,
+    v: &[f64],
+    a: &[f64],
+    fext: Option<&[Force<f64>]>,
+    a0: Motion<f64>,
+) {
+    let n = model.njoints();
     dd.ov[0] = Motion::zero();
     dd.oa[0] = a0;
     for i in 1..n {
@@ -129,7 +141,7 @@ pub(crate) fn rnea_derivatives_impl(
         let mut ov = ovp;
         let mut jqdd = Motion::zero();
         for k in 0..nvj {
-            let jk = j.kind.subspace(k).act(&omi);
+            let jk = j.kind.subspace_act(k, &omi);
             dd.J[iv + k] = jk;
             ov += jk * v[iv + k];
             jqdd += jk * a[iv + k];
@@ -200,7 +212,7 @@ pub(crate) fn rnea_derivatives_impl(
 }
 
 /// `∂q̈/∂q`, `∂q̈/∂v`, `∂q̈/∂τ` of `q̈ = ABA(q, v, τ)` into `dd`; `data.ddq`
-/// holds `q̈` afterwards.
+/// holds `q̈` and `data.Minv` holds `M⁻¹` afterwards.
 pub fn aba_derivatives(
     model: &Model,
     data: &mut Data,
@@ -209,31 +221,22 @@ pub fn aba_derivatives(
     v: &[f64],
     tau: &[f64],
 ) -> Result<(), NotPositiveDefinite> {
-    // q̈ = M⁻¹(τ − b), with the M⁻¹ the derivatives need anyway.
-    compute_minverse(model, data, q)?;
+    // One forward kinematics for M, b and the derivatives.
+    forward_kinematics(model, data, q);
+    crba_placed(model, data);
+    ltdl::inverse(&mut data.tree, &data.M, &mut data.Minv)?;
+    // q̈ = M⁻¹(τ − b).
     let mut acc = std::mem::take(&mut dd.acc);
-    let b = nonlinear_effects(model, data, q, v);
+    let b = rnea_placed(model, data, v, None);
     for k in 0..model.nv {
         acc[k] = tau[k] - b[k];
     }
     gemv(&mut data.ddq, Op::Set, data.Minv.as_ref(), &acc, 1.0);
     acc.copy_from_slice(&data.ddq);
-    rnea_derivatives(model, data, dd, q, v, &acc);
+    rnea_derivatives_placed(model, data, dd, v, &acc, None, -model.gravity);
     dd.acc = acc;
     dd.ddq_dtau.copy_from(&data.Minv);
-    gemm(
-        dd.ddq_dq.as_mut(),
-        Op::Set,
-        data.Minv.as_ref(),
-        dd.dtau_dq.as_ref(),
-        -1.0,
-    );
-    gemm(
-        dd.ddq_dv.as_mut(),
-        Op::Set,
-        data.Minv.as_ref(),
-        dd.dtau_dv.as_ref(),
-        -1.0,
-    );
+    ltdl::times_tree_sparse(&data.tree, &data.Minv, &dd.dtau_dq, -1.0, &mut dd.ddq_dq);
+    ltdl::times_tree_sparse(&data.tree, &data.Minv, &dd.dtau_dv, -1.0, &mut dd.ddq_dv);
     Ok(())
 }
