@@ -3,7 +3,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::link::LinkShape;
-use crate::spatial::{explog, Motion, Se3};
+use crate::spatial::{explog, trig, Motion, Se3};
 
 /// The kinds of joints crocus supports.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,7 +56,7 @@ impl JointKind {
                 Se3::from_quaternion(&uq, Vector3::new(q[0], q[1], q[2]))
             }
             JointKind::Revolute { axis } => {
-                let (s, c) = q[0].sin_cos();
+                let (s, c) = trig::sin_cos(q[0]);
                 Se3::new(axis_rotation(&axis, c, s), Vector3::zeros())
             }
             JointKind::RevoluteUnbounded { axis } => {
@@ -81,7 +81,7 @@ impl JointKind {
     ) -> (Se3<f64>, Se3<f64>, LinkShape) {
         let (axis, c, s) = match *self {
             JointKind::Revolute { axis } => {
-                let (s, c) = q[0].sin_cos();
+                let (s, c) = trig::sin_cos(q[0]);
                 (axis, c, s)
             }
             JointKind::RevoluteUnbounded { axis } => {

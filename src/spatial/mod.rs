@@ -7,14 +7,16 @@
 //! - [`Inertia`] `(m, c, I_c)`: mass, centre of mass and rotational inertia at
 //!   the centre of mass.
 //! - [`explog`]: `exp`/`log` on SO(3) and SE(3) and their (right) Jacobians.
+//! - [`trig::sin_cos`]: a fast sine–cosine pair for joint angles (`f64`).
 //!
-//! Everything is generic over `T: RealField + Copy` so that tests can run the
-//! same code on dual numbers.
+//! Everything else is generic over `T: RealField + Copy` so that tests can run
+//! the same code on dual numbers.
 
 pub mod explog;
 mod inertia;
 mod motion;
 mod se3;
+pub mod trig;
 
 pub use inertia::{Inertia, OriginInertia};
 pub use motion::{Force, Motion};
