@@ -8,7 +8,8 @@
 //! | [`linalg`] | dense kernels (faer) used by every layer |
 //! | [`spatial`] | SE3, motions, forces, inertias, exp/log and their Jacobians |
 //! | [`multibody`] | rigid-body models from URDF, kinematics, dynamics, contacts and derivatives |
-//! | [`state`] | states on manifolds: `⊕`, `⊖` and their Jacobians |
+//! | [`state`] | states on manifolds: `⊕`, `⊖` and their Jacobians (Euclidean, multibody) |
+//! | [`pieces`] | what multibody action models are built from: actuation, activations |
 //! | [`action`] | action models (discrete, differential), integrators, toy models, finite differences |
 //! | [`problem`] | shooting problems: knots, `calc`, `calc_diff`, rollout |
 //! | [`solver`] | DDP and FDDP on one Riccati / line-search / regularisation core |
@@ -30,6 +31,7 @@ pub mod action;
 pub mod bundled;
 pub mod linalg;
 pub mod multibody;
+pub mod pieces;
 pub mod problem;
 pub mod solver;
 pub mod spatial;

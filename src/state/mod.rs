@@ -12,9 +12,11 @@
 //! last `nv` entries of `x` and of `dx` are the (Euclidean) velocity, which is
 //! what the integrators of differential models rely on.
 
+mod multibody;
 pub mod numdiff;
 mod vector;
 
+pub use multibody::StateMultibody;
 pub use vector::StateVector;
 
 use crate::linalg::MatMut;

@@ -1,0 +1,181 @@
+//! The state of a rigid-body system: `x = (q, v)`, `q` on the configuration
+//! manifold of a [`Model`], `v ∈ ℝ^nv` (Crocoddyl's `StateMultibody`).
+//!
+//! `x1 ⊖ x0 = (q1 ⊖ q0, v1 − v0)` and `x ⊕ dx = (q ⊕ dq, v + dv)`, with the
+//! free-flyer's SE(3) exponential in the local frame (Pinocchio's
+//! `difference` and `integrate`). All Jacobians are block diagonal: an
+//! `nv × nv` configuration block (itself block diagonal by joint: 6 × 6 for a
+//! free-flyer, 1 otherwise) and `±I` on the velocity.
+
+use std::sync::Arc;
+
+use nalgebra::Matrix6;
+
+use super::{Jacobian, JacobianOp, State};
+use crate::linalg::{MatMut, ReborrowMut};
+use crate::multibody::configuration::{self, Argument};
+use crate::multibody::{JointKind, Model};
+use crate::spatial::{explog, Motion};
+
+/// `x = (q, v)` for a rigid-body model; `nx = nq + nv`, `ndx = 2 nv`.
+#[derive(Clone, Debug)]
+pub struct StateMultibody {
+    model: Arc<Model>,
+}
+
+impl StateMultibody {
+    /// The state space of `model`.
+    pub fn new(model: Arc<Model>) -> Self {
+        Self { model }
+    }
+
+    /// The rigid-body model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The shared rigid-body model.
+    pub fn model_arc(&self) -> &Arc<Model> {
+        &self.model
+    }
+}
+
+/// Writes `s · b` into the block `(r0, r0)` of `j` according to `op`.
+fn put_block(j: &mut MatMut<'_, f64>, r0: usize, b: &Matrix6<f64>, n: usize, op: JacobianOp) {
+    for c in 0..n {
+        for r in 0..n {
+            let x = b[(r, c)];
+            let e = &mut j[(r0 + r, r0 + c)];
+            match op {
+                JacobianOp::Set => *e = x,
+                JacobianOp::Add => *e += x,
+                JacobianOp::Remove => *e -= x,
+            }
+        }
+    }
+}
+
+impl StateMultibody {
+    /// The free-flyer block of `∂(q ⊕ dq)/∂(q or dq)` (the other joints: 1).
+    fn integrate_block(dq: &[f64], which: Jacobian) -> Matrix6<f64> {
+        let xi = Motion::from_slice(dq);
+        match which {
+            Jacobian::First => explog::exp6(&xi).action_matrix_inverse(),
+            Jacobian::Second => explog::jexp6(&xi),
+        }
+    }
+
+    /// Writes `∂(x ⊕ dx)/∂(x or dx)` into `j` (2nv × 2nv) according to `op`.
+    fn write_jintegrate(&self, dx: &[f64], mut j: MatMut<'_, f64>, which: Jacobian, op: JacobianOp) {
+        let nv = self.model.nv;
+        if op == JacobianOp::Set {
+            j.fill(0.0);
+        }
+        let one = Matrix6::identity();
+        for joint in &self.model.joints[1..] {
+            let iv = joint.idx_v;
+            match joint.kind {
+                JointKind::FreeFlyer => {
+                    let b = Self::integrate_block(&dx[iv..iv + 6], which);
+                    put_block(&mut j, iv, &b, 6, op);
+                }
+                _ => put_block(&mut j, iv, &one, 1, op),
+            }
+        }
+        for k in nv..2 * nv {
+            put_block(&mut j, k, &one, 1, op);
+        }
+    }
+}
+
+impl State for StateMultibody {
+    fn nx(&self) -> usize {
+        self.model.nq + self.model.nv
+    }
+    fn ndx(&self) -> usize {
+        2 * self.model.nv
+    }
+    fn nq(&self) -> usize {
+        self.model.nq
+    }
+    fn nv(&self) -> usize {
+        self.model.nv
+    }
+
+    fn zero_into(&self, x: &mut [f64]) {
+        x.fill(0.0);
+        for j in &self.model.joints[1..] {
+            j.kind.neutral(&mut x[j.idx_q..j.idx_q + j.nq()]);
+        }
+    }
+
+    fn diff(&self, x0: &[f64], x1: &[f64], dxout: &mut [f64]) {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        configuration::difference(&self.model, &x0[..nq], &x1[..nq], &mut dxout[..nv]);
+        for k in 0..nv {
+            dxout[nv + k] = x1[nq + k] - x0[nq + k];
+        }
+    }
+
+    fn integrate(&self, x: &[f64], dx: &[f64], xout: &mut [f64]) {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        configuration::integrate(&self.model, &x[..nq], &dx[..nv], &mut xout[..nq]);
+        for k in 0..nv {
+            xout[nq + k] = x[nq + k] + dx[nv + k];
+        }
+    }
+
+    fn jdiff(&self, x0: &[f64], x1: &[f64], jfirst: Option<MatMut<'_, f64>>, jsecond: Option<MatMut<'_, f64>>) {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (q0, q1) = (&x0[..nq], &x1[..nq]);
+        for (j, arg, sign) in [(jfirst, Argument::First, -1.0), (jsecond, Argument::Second, 1.0)] {
+            if let Some(mut j) = j {
+                j.fill(0.0);
+                configuration::d_difference(&self.model, q0, q1, arg, j.rb_mut().submatrix_mut(0, 0, nv, nv));
+                for k in nv..2 * nv {
+                    j[(k, k)] = sign;
+                }
+            }
+        }
+    }
+
+    fn jintegrate(
+        &self,
+        _x: &[f64],
+        dx: &[f64],
+        jfirst: Option<MatMut<'_, f64>>,
+        jsecond: Option<MatMut<'_, f64>>,
+        op: JacobianOp,
+    ) {
+        if let Some(j) = jfirst {
+            self.write_jintegrate(dx, j, Jacobian::First, op);
+        }
+        if let Some(j) = jsecond {
+            self.write_jintegrate(dx, j, Jacobian::Second, op);
+        }
+    }
+
+    fn jintegrate_transport(&self, _x: &[f64], dx: &[f64], mut jin: MatMut<'_, f64>, which: Jacobian) {
+        // Only the free-flyer rows change: rows iv..iv+6 ← B · rows iv..iv+6.
+        for joint in &self.model.joints[1..] {
+            if joint.kind != JointKind::FreeFlyer {
+                continue;
+            }
+            let iv = joint.idx_v;
+            let b = Self::integrate_block(&dx[iv..iv + 6], which);
+            for c in 0..jin.ncols() {
+                let mut col = [0.0; 6];
+                for r in 0..6 {
+                    col[r] = jin[(iv + r, c)];
+                }
+                for r in 0..6 {
+                    let mut s = 0.0;
+                    for k in 0..6 {
+                        s += b[(r, k)] * col[k];
+                    }
+                    jin[(iv + r, c)] = s;
+                }
+            }
+        }
+    }
+}
