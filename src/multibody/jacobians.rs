@@ -131,10 +131,21 @@ fn express(m: &Motion<f64>, frame: &Se3<f64>, rf: ReferenceFrame) -> Motion<f64>
 
 /// The Jacobian (6 × nv) of frame `frame` in `rf`, into `out`, from the joint
 /// Jacobians and placements of the last `compute_joint_jacobians`.
-pub fn frame_jacobian(model: &Model, data: &mut Data, frame: usize, rf: ReferenceFrame, mut out: MatMut<'_, f64>) {
+pub fn frame_jacobian(model: &Model, data: &mut Data, frame: usize, rf: ReferenceFrame, out: MatMut<'_, f64>) {
     let f = &model.frames[frame];
-    let omf = data.oMi[f.parent_joint].compose(&f.placement);
-    data.oMf[frame] = omf;
+    data.oMf[frame] = data.oMi[f.parent_joint].compose(&f.placement);
+    get_frame_jacobian(model, data, frame, rf, out);
+}
+
+/// [`frame_jacobian`] without updating `data.oMf` (Pinocchio's
+/// `getFrameJacobian`): reads the joint Jacobians and placements only.
+pub fn get_frame_jacobian(model: &Model, data: &Data, frame: usize, rf: ReferenceFrame, mut out: MatMut<'_, f64>) {
+    let f = &model.frames[frame];
+    let omf = if f.at_joint {
+        data.oMi[f.parent_joint]
+    } else {
+        data.oMi[f.parent_joint].compose(&f.placement)
+    };
     out.fill(0.0);
     for k in 1..model.njoints() {
         if !supports(model, f.parent_joint, k) {

@@ -8,3 +8,5 @@
 
 pub mod activation;
 pub mod actuation;
+pub mod cost;
+pub mod residual;

@@ -1,0 +1,126 @@
+//! Residuals `r(x, u) ∈ ℝ^nr` and their Jacobians `Rx = ∂r/∂x` (nr × ndx,
+//! tangent space) and `Ru = ∂r/∂u` (nr × nu) (Crocoddyl's residual models).
+//!
+//! A residual reads the knot's shared evaluation through a [`Collector`]:
+//! the multibody data (placements, frame placements, joint Jacobians, centre
+//! of mass and its Jacobian), the state and control, and at contact knots the
+//! contact forces with their derivatives. The action model fills the
+//! collector once per knot; residuals never run a multibody algorithm
+//! themselves, so a knot with ten frame costs pays for one kinematics pass.
+//!
+//! Residuals are trait objects: users add their own by implementing
+//! [`Residual`].
+#![allow(non_snake_case)]
+
+mod com;
+mod contact;
+mod frame;
+mod state;
+
+pub use com::CoMPosition;
+pub use contact::{ContactForce, FrictionCone, FrictionConeResidual};
+pub use frame::{FramePlacement, FrameRotation, FrameTranslation};
+pub use state::{Control, StateResidual};
+
+use crate::linalg::{zeros, Mat, MatRef};
+use crate::multibody::{Data, Model};
+
+/// Which parts of `(q, v, u)` a residual depends on. The cost sum restricts
+/// its products to the matching columns of `Rx` and `Ru`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Dependence {
+    /// On the configuration `q` (columns `0..nv` of `Rx`).
+    pub q: bool,
+    /// On the velocity `v` (columns `nv..2nv` of `Rx`).
+    pub v: bool,
+    /// On the control `u`.
+    pub u: bool,
+}
+
+/// The contact forces of a contact knot and their derivatives, stacked in
+/// the order of the knot's active contacts.
+#[derive(Clone, Copy)]
+pub struct ContactView<'a> {
+    /// The frame of each active contact.
+    pub frames: &'a [usize],
+    /// The first row of each contact in the stacked force (one more entry at the end: nc).
+    pub offsets: &'a [usize],
+    /// The stacked contact forces `λ` (nc).
+    pub force: &'a [f64],
+    /// `∂λ/∂x` (nc × ndx).
+    pub dforce_dx: MatRef<'a, f64>,
+    /// `∂λ/∂u` (nc × nu).
+    pub dforce_du: MatRef<'a, f64>,
+}
+
+impl ContactView<'_> {
+    /// The rows `start..end` of the contact at `frame`, if it is active.
+    pub fn rows_of(&self, frame: usize) -> Option<(usize, usize)> {
+        let k = self.frames.iter().position(|&f| f == frame)?;
+        Some((self.offsets[k], self.offsets[k + 1]))
+    }
+}
+
+/// What residuals read at one knot (Crocoddyl's data collector).
+///
+/// Before `calc`, `data` holds the placements (`oMi`, `oMf`) and the centre of
+/// mass at `q`; before `calc_diff`, also the world joint Jacobians `J` and the
+/// centre-of-mass Jacobian `Jcom`.
+#[derive(Clone, Copy)]
+pub struct Collector<'a> {
+    /// The rigid-body model.
+    pub model: &'a Model,
+    /// Its evaluation at `q`.
+    pub data: &'a Data,
+    /// The state `(q, v)`.
+    pub x: &'a [f64],
+    /// The control (empty at terminal and impulse knots).
+    pub u: &'a [f64],
+    /// The contact forces, at contact knots.
+    pub contacts: Option<ContactView<'a>>,
+    /// Whether this is a terminal evaluation (no control, no dynamics).
+    pub terminal: bool,
+}
+
+/// What a residual computes, preallocated once per cost term.
+#[derive(Clone, Debug)]
+pub struct ResidualData {
+    /// `r` (nr).
+    pub r: Vec<f64>,
+    /// `∂r/∂x` (nr × ndx).
+    pub Rx: Mat<f64>,
+    /// `∂r/∂u` (nr × nu).
+    pub Ru: Mat<f64>,
+    /// A 6 × nv scratch (frame Jacobians).
+    pub J: Mat<f64>,
+}
+
+impl ResidualData {
+    /// Buffers for a residual of dimension `nr` on a model with `nv` dofs and `nu` controls.
+    pub fn new(nr: usize, nv: usize, nu: usize) -> Self {
+        Self {
+            r: vec![0.0; nr],
+            Rx: zeros(nr, 2 * nv),
+            Ru: zeros(nr, nu),
+            J: zeros(6, nv),
+        }
+    }
+}
+
+/// A residual model.
+///
+/// `calc_diff` follows `calc` at the same point and may reuse what `calc`
+/// left in the data. Columns of `Rx`/`Ru` outside [`Residual::dependence`]
+/// are never read, and neither method may allocate.
+pub trait Residual: Send + Sync + std::fmt::Debug {
+    /// Residual dimension.
+    fn nr(&self) -> usize;
+    /// What it depends on.
+    fn dependence(&self) -> Dependence;
+    /// `r` into `d.r`.
+    fn calc(&self, d: &mut ResidualData, c: &Collector<'_>);
+    /// `Rx`, `Ru` into `d`.
+    fn calc_diff(&self, d: &mut ResidualData, c: &Collector<'_>);
+    /// The class name (Crocoddyl's, for reports).
+    fn name(&self) -> &str;
+}
