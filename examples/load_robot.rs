@@ -59,10 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // frame) and the constrained accelerations of the collapsing legs.
     let feet: Vec<Contact> = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
         .iter()
-        .map(|n| Contact {
-            frame: model.frame_id(n).unwrap(),
-            kind: ContactKind::Point3D,
-        })
+        .map(|n| Contact::new(model.frame_id(n).unwrap(), ContactKind::Point3D))
         .collect();
     let mut cd = ContactDynamicsData::new(&model, &feet);
     contact_dynamics(&model, &mut data, &mut cd, &q, &v, &zero, 0.0)?;

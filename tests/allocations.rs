@@ -181,10 +181,7 @@ fn multibody_algorithms_do_not_allocate() {
     .unwrap();
     let feet: Vec<Contact> = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
         .iter()
-        .map(|n| Contact {
-            frame: m.frame_id(n).unwrap(),
-            kind: ContactKind::Point3D,
-        })
+        .map(|n| Contact::new(m.frame_id(n).unwrap(), ContactKind::Point3D))
         .collect();
     let mut d = Data::new(&m);
     let mut dd = DerivativeData::new(&m);

@@ -276,10 +276,8 @@ fn frame_velocity_and_acceleration_derivatives_match_finite_differences() {
 
 fn contact_sets(m: &Model) -> Vec<Vec<crocus::multibody::contact::Contact>> {
     use crocus::multibody::contact::{Contact, ContactKind};
-    let c = |n: &str, kind| Contact {
-        frame: m.frame_id(n).unwrap(),
-        kind,
-    };
+    let c = |n: &str, kind| Contact::new(m.frame_id(n).unwrap(), kind);
+    let reference = crocus::spatial::Se3::from_rpy_xyz([0.3, -0.2, 0.5], [0.1, 0.2, -0.1]);
     if m.frame_id("FL_FOOT").is_some() {
         vec![
             vec![c("FL_FOOT", ContactKind::Point3D)],
@@ -290,6 +288,11 @@ fn contact_sets(m: &Model) -> Vec<Vec<crocus::multibody::contact::Contact>> {
                 .collect(),
             vec![c("FR_FOOT", ContactKind::Frame6D)],
             vec![c("FR_FOOT", ContactKind::Frame6D), c("HL_FOOT", ContactKind::Frame6D)],
+            // Baumgarte stabilisation, position and velocity gains.
+            vec![
+                c("FL_FOOT", ContactKind::Point3D).with_baumgarte([30.0, 50.0], reference),
+                c("HR_FOOT", ContactKind::Frame6D).with_baumgarte([20.0, 10.0], reference),
+            ],
         ]
     } else if m.frame_id("tip").is_some() {
         vec![vec![c("tip", ContactKind::Point3D)]]
@@ -297,6 +300,7 @@ fn contact_sets(m: &Model) -> Vec<Vec<crocus::multibody::contact::Contact>> {
         vec![
             vec![c("tool0", ContactKind::Point3D)],
             vec![c("tool0", ContactKind::Frame6D)],
+            vec![c("tool0", ContactKind::Frame6D).with_baumgarte([15.0, 4.0], reference)],
         ]
     } else {
         vec![

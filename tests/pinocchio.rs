@@ -208,10 +208,7 @@ fn check_points(f: &Fixture, m: &Model) {
         let contacts: Vec<Contact> = f
             .contacts
             .iter()
-            .map(|n| Contact {
-                frame: m.frame_id(n).unwrap(),
-                kind: ContactKind::Point3D,
-            })
+            .map(|n| Contact::new(m.frame_id(n).unwrap(), ContactKind::Point3D))
             .collect();
         let mut cd = ContactDynamicsData::new(m, &contacts);
         contact_dynamics(m, &mut d, &mut cd, &p.q, &p.v, &p.tau, 0.0).unwrap();

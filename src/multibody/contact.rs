@@ -24,11 +24,11 @@ use super::derivatives::{
 };
 use super::jacobians::{
     compute_joint_jacobians, compute_minverse, frame_acceleration, frame_classical_acceleration, frame_jacobian,
-    ReferenceFrame,
+    frame_velocity, ReferenceFrame,
 };
 use super::{Data, Model};
 use crate::linalg::{gemm, gemv, zeros, Cholesky, Mat, Op};
-use crate::spatial::{Force, Motion};
+use crate::spatial::{explog, skew, Force, Motion, Se3};
 
 /// The kind of a rigid contact.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -39,16 +39,44 @@ pub enum ContactKind {
     Frame6D,
 }
 
-/// A rigid contact on a frame of the model.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// A rigid contact on a frame of the model, with optional Baumgarte
+/// stabilisation: the constraint is `J q̈ + γ = 0` with the drift
+///
+/// - 3D: `γ = a_f(q, v, 0) + Kp R_fᵀ(p_f − p_ref) + Kd v_f` (linear parts,
+///   classical acceleration, contact axes);
+/// - 6D: `γ = a_f(q, v, 0) + Kp log6(M_ref⁻¹ oMf) + Kd v_f` (spatial),
+///
+/// with `gains = [Kp, Kd]` (Crocoddyl's `ContactModel3D`/`6D`).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Contact {
     /// The frame index.
     pub frame: usize,
     /// Its kind.
     pub kind: ContactKind,
+    /// Baumgarte gains `[Kp, Kd]` (position, velocity).
+    pub gains: [f64; 2],
+    /// The reference placement of the position term (its translation for 3D).
+    pub reference: Se3<f64>,
 }
 
 impl Contact {
+    /// A contact of `kind` at `frame`, without stabilisation.
+    pub fn new(frame: usize, kind: ContactKind) -> Self {
+        Self {
+            frame,
+            kind,
+            gains: [0.0, 0.0],
+            reference: Se3::identity(),
+        }
+    }
+
+    /// The same contact with Baumgarte gains `[Kp, Kd]` and reference `reference`.
+    pub fn with_baumgarte(mut self, gains: [f64; 2], reference: Se3<f64>) -> Self {
+        self.gains = gains;
+        self.reference = reference;
+        self
+    }
+
     /// Number of constraint rows.
     pub fn dim(&self) -> usize {
         match self.kind {
@@ -128,6 +156,8 @@ pub struct ContactDynamicsData {
     fa: Mat<f64>,
     fb: Mat<f64>,
     fc: Mat<f64>,
+    fv: Mat<f64>,
+    fw: Mat<f64>,
     dg_dq: Mat<f64>,
     dg_dv: Mat<f64>,
     fext: Vec<Force<f64>>,
@@ -168,6 +198,8 @@ impl ContactDynamicsData {
             fa: zeros(6, nv),
             fb: zeros(6, nv),
             fc: zeros(6, nv),
+            fv: zeros(6, nv),
+            fw: zeros(6, nv),
             dg_dq: zeros(nc, nv),
             dg_dv: zeros(nc, nv),
             fext: vec![Force::zero(); model.njoints()],
@@ -244,11 +276,26 @@ pub fn contact_dynamics(
     forward_kinematics_va(model, data, q, v, &cd.w);
     let mut row = 0;
     for c in &cd.contacts {
-        let g = match c.kind {
+        let mut g = match c.kind {
             ContactKind::Point3D => frame_classical_acceleration(model, data, c.frame, ReferenceFrame::Local),
             ContactKind::Frame6D => frame_acceleration(model, data, c.frame, ReferenceFrame::Local),
+        };
+        let [kp, kd] = c.gains;
+        if kp != 0.0 || kd != 0.0 {
+            let fr = &model.frames[c.frame];
+            let omf = data.oMi[fr.parent_joint].compose(&fr.placement);
+            let vf = frame_velocity(model, data, c.frame, ReferenceFrame::Local);
+            match c.kind {
+                ContactKind::Point3D => {
+                    let e = omf.rotation.transpose() * (omf.translation - c.reference.translation);
+                    g.linear += e * kp + vf.linear * kd;
+                }
+                ContactKind::Frame6D => {
+                    g += explog::log6(&c.reference.inverse_compose(&omf)) * kp + vf * kd;
+                }
+            }
         }
-        .to_vector();
+        let g = g.to_vector();
         for r in 0..c.dim() {
             cd.gamma[row + r] = g[r];
         }
@@ -284,7 +331,8 @@ pub fn contact_dynamics_derivatives(
     forward_kinematics_derivatives(model, data, &mut cd.dd, q, v, &a);
     cd.out = a;
     let mut row = 0;
-    for c in &cd.contacts {
+    for ci in 0..cd.contacts.len() {
+        let c = cd.contacts[ci];
         let classical = c.kind == ContactKind::Point3D;
         frame_acceleration_derivatives(
             model,
@@ -297,6 +345,7 @@ pub fn contact_dynamics_derivatives(
             cd.fb.as_mut(),
             cd.fc.as_mut(),
         );
+        add_baumgarte_derivatives(model, data, cd, &c);
         for r in 0..c.dim() {
             for k in 0..model.nv {
                 cd.dg_dq[(row + r, k)] = cd.fa[(r, k)];
@@ -314,6 +363,62 @@ pub fn contact_dynamics_derivatives(
     for j in 0..model.nv {
         for i in 0..cd.nc {
             cd.dlambda_dtau[(i, j)] = -cd.dlambda_dtau[(i, j)];
+        }
+    }
+}
+
+/// Adds the derivatives of the Baumgarte terms of `c` to `cd.fa` (∂/∂q) and
+/// `cd.fb` (∂/∂v), with `cd.fc` the contact's LOCAL Jacobian:
+/// `Kd ∂v_f/∂(q, v)`; 3D: `Kp (J_lin + [e]× J_ang)` with `e = R_fᵀ(p_f − p_ref)`;
+/// 6D: `Kp Jlog6(M_ref⁻¹ oMf) J`.
+fn add_baumgarte_derivatives(model: &Model, data: &Data, cd: &mut ContactDynamicsData, c: &Contact) {
+    let [kp, kd] = c.gains;
+    let nv = model.nv;
+    if kd != 0.0 {
+        frame_velocity_derivatives(
+            model,
+            data,
+            &cd.dd,
+            c.frame,
+            ReferenceFrame::Local,
+            cd.fv.as_mut(),
+            cd.fw.as_mut(),
+        );
+        for k in 0..nv {
+            for r in 0..6 {
+                cd.fa[(r, k)] += kd * cd.fv[(r, k)];
+                cd.fb[(r, k)] += kd * cd.fw[(r, k)];
+            }
+        }
+    }
+    if kp != 0.0 {
+        let fr = &model.frames[c.frame];
+        let omf = data.oMi[fr.parent_joint].compose(&fr.placement);
+        match c.kind {
+            ContactKind::Point3D => {
+                let e = omf.rotation.transpose() * (omf.translation - c.reference.translation);
+                let ex = skew(&e);
+                for k in 0..nv {
+                    let jl = nalgebra::Vector3::new(cd.fc[(0, k)], cd.fc[(1, k)], cd.fc[(2, k)]);
+                    let ja = nalgebra::Vector3::new(cd.fc[(3, k)], cd.fc[(4, k)], cd.fc[(5, k)]);
+                    let d = (jl + ex * ja) * kp;
+                    for r in 0..3 {
+                        cd.fa[(r, k)] += d[r];
+                    }
+                }
+            }
+            ContactKind::Frame6D => {
+                let jl = explog::jlog6(&c.reference.inverse_compose(&omf));
+                for k in 0..nv {
+                    for r in 0..6 {
+                        let mut s = 0.0;
+                        for i in 0..6 {
+                            s += jl[(r, i)] * cd.fc[(i, k)];
+                        }
+                        cd.fa[(r, k)] += kp * s;
+                    }
+                }
+            }
         }
     }
 }
