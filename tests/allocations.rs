@@ -262,8 +262,113 @@ fn multibody_algorithms_do_not_allocate() {
     );
 }
 
+fn multibody_action_models_do_not_allocate() {
+    use crocus::action::multibody::{ContactFwdDynamics, ContactItem, ImpulseFwdDynamics};
+    use crocus::multibody::contact::{Contact, ContactKind};
+    use crocus::multibody::jacobians::ReferenceFrame;
+    use crocus::pieces::activation::Activation;
+    use crocus::pieces::actuation::Actuation;
+    use crocus::pieces::cost::CostSum;
+    use crocus::pieces::residual::{
+        CoMPosition, Control, FrameTranslation, FrictionCone, FrictionConeResidual, StateResidual,
+    };
+    use crocus::state::{State, StateMultibody};
+    let m = crocus::multibody::from_urdf_file(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/problems/robots/solo12.urdf"),
+        crocus::multibody::RootJoint::FreeFlyer,
+    )
+    .unwrap();
+    let s = Arc::new(StateMultibody::new(Arc::new(m)));
+    let model = s.model();
+    let feet = ["FR_FOOT", "HL_FOOT"];
+    let items: Vec<ContactItem> = feet
+        .iter()
+        .map(|n| ContactItem {
+            name: n.to_string(),
+            contact: Contact::new(model.frame_id(n).unwrap(), ContactKind::Point3D)
+                .with_baumgarte([0.0, 50.0], crocus::spatial::Se3::identity()),
+            frame: ReferenceFrame::LocalWorldAligned,
+        })
+        .collect();
+    let mut x0 = s.zero();
+    x0[2] = 0.2;
+    let cone_frame = items[0].contact.frame;
+    let costs = |nu: usize| {
+        let mut c = CostSum::new(18, nu);
+        c.add(
+            "stateReg",
+            StateResidual::new(s.clone(), x0.clone()).unwrap(),
+            Activation::Quad { nr: 36 },
+            1.0,
+        )
+        .unwrap();
+        c.add(
+            "com",
+            CoMPosition::new(nalgebra::Vector3::new(0.0, 0.0, 0.2)),
+            Activation::Quad { nr: 3 },
+            1.0,
+        )
+        .unwrap();
+        c.add(
+            "foot",
+            FrameTranslation::new(model.frame_id("FL_FOOT").unwrap(), nalgebra::Vector3::zeros()),
+            Activation::Quad { nr: 3 },
+            1.0,
+        )
+        .unwrap();
+        if nu > 0 {
+            c.add("ctrl", Control::new(vec![0.0; nu]), Activation::Quad { nr: nu }, 1.0)
+                .unwrap();
+            let cone = FrictionCone::new(&nalgebra::Matrix3::identity(), 0.7, 4, false, 0.0, f64::INFINITY).unwrap();
+            c.add(
+                "cone",
+                FrictionConeResidual::new(cone_frame, &cone),
+                Activation::quadratic_barrier(&cone.lb, &cone.ub).unwrap(),
+                1.0,
+            )
+            .unwrap();
+        }
+        c
+    };
+    let act = Actuation::floating_base(model).unwrap();
+    let running = Arc::new(
+        Euler::new(
+            ContactFwdDynamics::new(s.clone(), act, items.clone(), costs(12), 0.0).unwrap(),
+            1e-2,
+        )
+        .unwrap(),
+    );
+    let impulse = Arc::new(ImpulseFwdDynamics::new(s.clone(), items, costs(0), 0.0, 1e-12).unwrap());
+    let mut p = ShootingProblem::builder(x0.clone())
+        .running_n(running.clone(), 5)
+        .running(impulse)
+        .running_n(running.clone(), 3)
+        .terminal(running)
+        .unwrap();
+    let pool = pool();
+    for parallel in [false, true] {
+        p.set_parallel(parallel);
+        let xs = vec![x0.clone(); p.horizon() + 1];
+        let us: Vec<Vec<f64>> = (0..p.horizon()).map(|t| vec![0.1; p.node(t).nu()]).collect();
+        pool.install(|| {
+            p.calc(&xs, &us);
+            p.calc_diff(&xs, &us);
+            let before = count();
+            for _ in 0..5 {
+                p.calc(&xs, &us);
+                p.calc_diff(&xs, &us);
+            }
+            assert_eq!(count() - before, 0, "multibody knots allocated (parallel = {parallel})");
+        });
+    }
+}
+
 fn main() {
-    let tests: [(&str, fn()); 4] = [
+    let tests: [(&str, fn()); 5] = [
+        (
+            "multibody_action_models_do_not_allocate",
+            multibody_action_models_do_not_allocate,
+        ),
         (
             "multibody_algorithms_do_not_allocate",
             multibody_algorithms_do_not_allocate,

@@ -9,6 +9,7 @@
 mod data;
 mod differential;
 pub mod integrator;
+pub mod multibody;
 pub mod numdiff;
 pub mod toy;
 

@@ -1,0 +1,95 @@
+//! Action models of rigid-body systems (Crocoddyl's multibody actions):
+//!
+//! - [`ContactFwdDynamics`]: contact-constrained forward dynamics (a
+//!   differential model, integrated by [`crate::action::integrator`]);
+//! - [`ImpulseFwdDynamics`]: the discrete impact map at a touchdown.
+//!
+//! Both evaluate a [`crate::pieces::cost::CostSum`] on the knot's shared
+//! multibody evaluation.
+
+mod contact_fwddyn;
+mod impulse;
+
+pub use contact_fwddyn::{ContactFwdDynamics, ContactFwdDynamicsWorkspace, ContactItem};
+pub use impulse::{ImpulseFwdDynamics, ImpulseFwdDynamicsWorkspace};
+
+use nalgebra::Vector3;
+
+use crate::linalg::{zeros, Mat};
+use crate::multibody::contact::Contact;
+use crate::multibody::{Data, Model};
+use crate::pieces::residual::ContactView;
+
+/// The contact forces of a knot in the contacts' reference frames, with
+/// their derivatives: what the force residuals read.
+pub struct ForceBuffers {
+    /// The frame of each contact.
+    pub frames: Vec<usize>,
+    /// The first row of each contact (and nc at the end).
+    pub offsets: Vec<usize>,
+    /// The stacked forces (nc).
+    pub force: Vec<f64>,
+    /// `∂λ/∂x` (nc × ndx).
+    pub dforce_dx: Mat<f64>,
+    /// `∂λ/∂u` (nc × nu).
+    pub dforce_du: Mat<f64>,
+}
+
+impl ForceBuffers {
+    pub(crate) fn new(model: &Model, contacts: &[Contact], nu: usize) -> Self {
+        let mut offsets = vec![0];
+        for c in contacts {
+            offsets.push(offsets.last().unwrap() + c.dim());
+        }
+        let nc = *offsets.last().unwrap();
+        Self {
+            frames: contacts.iter().map(|c| c.frame).collect(),
+            offsets,
+            force: vec![0.0; nc],
+            dforce_dx: zeros(nc, 2 * model.nv),
+            dforce_du: zeros(nc, nu),
+        }
+    }
+
+    /// The view the residuals read.
+    pub fn view(&self) -> ContactView<'_> {
+        ContactView {
+            frames: &self.frames,
+            offsets: &self.offsets,
+            force: &self.force,
+            dforce_dx: self.dforce_dx.as_ref(),
+            dforce_du: self.dforce_du.as_ref(),
+        }
+    }
+}
+
+/// Errors building a multibody action model.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum MultibodyModelError {
+    /// Sizes that do not fit together.
+    #[error("{0}")]
+    Dimension(String),
+    /// A frame index outside the model.
+    #[error("frame index {0} is not in the model")]
+    UnknownFrame(usize),
+    /// Two contacts with one name.
+    #[error("contact '{0}' is defined twice")]
+    Duplicate(String),
+}
+
+/// The centre of mass of the moving bodies from the placements in `data`
+/// (Pinocchio's convention: bodies fixed to the universe are excluded).
+pub(crate) fn com_at_placements(model: &Model, data: &Data) -> Vector3<f64> {
+    let mut s = Vector3::zeros();
+    let mut m = 0.0;
+    for i in 1..model.njoints() {
+        let y = &model.inertias[i];
+        s += data.oMi[i].act_point(&y.lever) * y.mass;
+        m += y.mass;
+    }
+    if m > 0.0 {
+        s / m
+    } else {
+        s
+    }
+}

@@ -1,0 +1,206 @@
+//! Multibody action models on Solo12 against finite differences (the
+//! `NumDiff` wrapper): contact forward dynamics integrated by Euler, with 1 to
+//! 4 feet in contact in LOCAL and LOCAL_WORLD_ALIGNED frames, and the impulse
+//! map; dynamics (`Fx`, `Fu`) and cost gradients (`Lx`, `Lu`). The cost
+//! Hessians are Gauss–Newton by design and are checked in `tests/residuals.rs`.
+
+mod common;
+
+use std::sync::Arc;
+
+use common::{assert_mat_close, assert_vec_close, random_vec, rng};
+use crocus::action::integrator::Euler;
+use crocus::action::multibody::{ContactFwdDynamics, ContactItem, ImpulseFwdDynamics};
+use crocus::action::numdiff::NumDiff;
+use crocus::action::ActionModel;
+use crocus::multibody::contact::{Contact, ContactKind};
+use crocus::multibody::jacobians::ReferenceFrame;
+use crocus::multibody::{from_urdf_file, RootJoint};
+use crocus::pieces::activation::Activation;
+use crocus::pieces::actuation::Actuation;
+use crocus::pieces::cost::CostSum;
+use crocus::pieces::residual::{
+    CoMPosition, ContactForce, Control, FrameTranslation, FrictionCone, FrictionConeResidual, StateResidual,
+};
+use crocus::state::{State, StateMultibody};
+use nalgebra::{Matrix3, Vector3};
+
+const FEET: [&str; 4] = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"];
+
+fn state() -> Arc<StateMultibody> {
+    let m = from_urdf_file(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/problems/robots/solo12.urdf"),
+        RootJoint::FreeFlyer,
+    )
+    .unwrap();
+    Arc::new(StateMultibody::new(Arc::new(m)))
+}
+
+fn contacts(s: &StateMultibody, feet: &[&str]) -> Vec<ContactItem> {
+    feet.iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let frame = s.model().frame_id(n).unwrap();
+            ContactItem {
+                name: format!("{n}_contact"),
+                contact: Contact::new(frame, ContactKind::Point3D)
+                    .with_baumgarte([0.0, 50.0], crocus::spatial::Se3::identity()),
+                frame: if i % 2 == 0 {
+                    ReferenceFrame::LocalWorldAligned
+                } else {
+                    ReferenceFrame::Local
+                },
+            }
+        })
+        .collect()
+}
+
+fn costs(s: &Arc<StateMultibody>, feet: &[&str], nu: usize) -> CostSum {
+    let model = s.model();
+    let mut c = CostSum::new(model.nv, nu);
+    let mut x0 = s.zero();
+    x0[2] = 0.2;
+    let w: Vec<f64> = (0..36).map(|i| 1.0 + (i % 5) as f64).collect();
+    c.add(
+        "stateReg",
+        StateResidual::new(s.clone(), x0).unwrap(),
+        Activation::weighted_quad(w).unwrap(),
+        0.1,
+    )
+    .unwrap();
+    if nu > 0 {
+        c.add(
+            "ctrlReg",
+            Control::new(vec![0.0; nu]),
+            Activation::Quad { nr: nu },
+            1e-2,
+        )
+        .unwrap();
+    }
+    c.add(
+        "comTrack",
+        CoMPosition::new(Vector3::new(0.05, 0.0, 0.2)),
+        Activation::Quad { nr: 3 },
+        10.0,
+    )
+    .unwrap();
+    c.add(
+        "swingTrack",
+        FrameTranslation::new(model.frame_id("HR_FOOT").unwrap(), Vector3::new(-0.2, -0.15, 0.05)),
+        Activation::Quad { nr: 3 },
+        100.0,
+    )
+    .unwrap();
+    let cone = FrictionCone::new(&Matrix3::identity(), 0.7, 4, false, 0.0, f64::INFINITY).unwrap();
+    for (i, n) in feet.iter().enumerate() {
+        let frame = model.frame_id(n).unwrap();
+        c.add(
+            &format!("{n}_frictionCone"),
+            FrictionConeResidual::new(frame, &cone),
+            // A narrow band so that the barrier is active at random states.
+            Activation::quadratic_barrier(&[-1.0; 5], &[1.0; 5]).unwrap(),
+            10.0,
+        )
+        .unwrap();
+        if i == 0 {
+            c.add(
+                &format!("{n}_force"),
+                ContactForce::new(frame, vec![0.0, 0.0, 20.0]),
+                Activation::Quad { nr: 3 },
+                1e-3,
+            )
+            .unwrap();
+        }
+    }
+    c
+}
+
+fn contact_model(feet: &[&str]) -> Euler<ContactFwdDynamics> {
+    let s = state();
+    let act = Actuation::floating_base(s.model()).unwrap();
+    let items = contacts(&s, feet);
+    let c = costs(&s, feet, act.nu());
+    Euler::new(ContactFwdDynamics::new(s, act, items, c, 0.0).unwrap(), 1e-2).unwrap()
+}
+
+fn random_state(s: &StateMultibody, r: &mut rand_chacha::ChaCha8Rng) -> Vec<f64> {
+    let mut x = vec![0.0; s.nx()];
+    let mut dx = random_vec(r, s.ndx(), 0.4);
+    dx[2] += 0.2;
+    s.integrate(&s.zero(), &dx, &mut x);
+    x
+}
+
+fn check<M: ActionModel>(model: &M, nd: &NumDiff<M>, x: &[f64], u: &[f64], tol: f64) {
+    let (mut da, mut wa) = (model.create_data(), model.create_workspace());
+    let (mut dn, mut wn) = (nd.create_data(), nd.create_workspace());
+    model.calc(&mut da, &mut wa, x, u);
+    model.calc_diff(&mut da, &mut wa, x, u);
+    nd.calc(&mut dn, &mut wn, x, u);
+    nd.calc_diff(&mut dn, &mut wn, x, u);
+    assert!(da.cost.is_finite() && da.xnext.iter().all(|e| e.is_finite()));
+    assert_vec_close("xnext", &da.xnext, &dn.xnext, 1e-14);
+    assert_mat_close("Fx", da.Fx.as_ref(), dn.Fx.as_ref(), tol);
+    assert_mat_close("Fu", da.Fu.as_ref(), dn.Fu.as_ref(), tol);
+    assert_vec_close("Lx", &da.Lx, &dn.Lx, tol);
+    assert_vec_close("Lu", &da.Lu, &dn.Lu, tol);
+    model.calc_terminal(&mut da, &mut wa, x);
+    model.calc_diff_terminal(&mut da, &mut wa, x);
+    nd.calc_terminal(&mut dn, &mut wn, x);
+    nd.calc_diff_terminal(&mut dn, &mut wn, x);
+    assert_vec_close("terminal Lx", &da.Lx, &dn.Lx, tol);
+}
+
+#[test]
+fn contact_forward_dynamics_matches_finite_differences() {
+    let mut r = rng(3);
+    for n in 1..=4 {
+        let feet = &FEET[..n];
+        let model = contact_model(feet);
+        let nd = NumDiff::new(contact_model(feet));
+        let s = state();
+        for _ in 0..3 {
+            let x = random_state(&s, &mut r);
+            let u = random_vec(&mut r, 12, 2.0);
+            check(&model, &nd, &x, &u, 1e-4);
+        }
+    }
+}
+
+fn impulse_model(feet: &[&str]) -> ImpulseFwdDynamics {
+    let s = state();
+    let items = contacts(&s, feet);
+    let c = costs(&s, feet, 0);
+    ImpulseFwdDynamics::new(s, items, c, 0.0, 1e-12).unwrap()
+}
+
+#[test]
+fn impulse_dynamics_matches_finite_differences() {
+    let mut r = rng(4);
+    for n in 1..=4 {
+        let feet = &FEET[..n];
+        let model = impulse_model(feet);
+        let nd = NumDiff::new(impulse_model(feet));
+        let s = state();
+        for _ in 0..3 {
+            let x = random_state(&s, &mut r);
+            check(&model, &nd, &x, &[], 1e-4);
+        }
+    }
+}
+
+#[test]
+fn model_definition_errors() {
+    let s = state();
+    let act = Actuation::floating_base(s.model()).unwrap();
+    let mut items = contacts(&s, &FEET[..2]);
+    items[1].name = items[0].name.clone();
+    let e = ContactFwdDynamics::new(s.clone(), act.clone(), items, CostSum::new(18, 12), 0.0).unwrap_err();
+    assert!(e.to_string().contains("defined twice"), "{e}");
+    let e = ContactFwdDynamics::new(s.clone(), act, vec![], CostSum::new(18, 18), 0.0).unwrap_err();
+    assert!(e.to_string().contains("nu = 18"), "{e}");
+    let e = ImpulseFwdDynamics::new(s.clone(), vec![], CostSum::new(18, 12), 0.0, 0.0).unwrap_err();
+    assert!(e.to_string().contains("no control"), "{e}");
+    let e = ImpulseFwdDynamics::new(s, vec![], CostSum::new(18, 0), 1.5, 0.0).unwrap_err();
+    assert!(e.to_string().contains("restitution"), "{e}");
+}
