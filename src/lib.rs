@@ -12,6 +12,7 @@
 //! | [`pieces`] | what multibody action models are built from: actuation, activations |
 //! | [`action`] | action models (discrete, differential), integrators, toy models, finite differences |
 //! | [`problem`] | shooting problems: knots, `calc`, `calc_diff`, rollout |
+//! | [`gait`] | quadruped gait problems (trot, jump, swing) as Crocoddyl builds them |
 //! | [`solver`] | DDP and FDDP on one Riccati / line-search / regularisation core |
 //!
 //! ```
@@ -29,6 +30,7 @@
 
 pub mod action;
 pub mod bundled;
+pub mod gait;
 pub mod linalg;
 pub mod multibody;
 pub mod pieces;

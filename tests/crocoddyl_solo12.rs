@@ -255,14 +255,16 @@ fn check_solve(name: &str, solver: &str) {
         "DDP" => Box::new(Ddp::new(p)),
         _ => Box::new(Fddp::new(p)),
     };
+    let t = std::time::Instant::now();
     let report = s.solve_from(&xs, &us, false).unwrap();
+    let ms = t.elapsed().as_secs_f64() * 1e3;
     let reference = &r["solvers"][solver];
     let expected = num(&reference["final_cost"]);
     // Crocoddyl's reference counts callback calls: iter + 1 at convergence.
     let iterations = reference["iterations"].as_u64().unwrap() as i64;
     let rel = (report.cost - expected).abs() / expected;
     eprintln!(
-        "{name}/{solver}: {} iterations (Crocoddyl {}), cost {} (Crocoddyl {expected}, rel {rel:.1e}), stop {:.1e}",
+        "{name}/{solver}: {} iterations (Crocoddyl {}), cost {} (Crocoddyl {expected}, rel {rel:.1e}), stop {:.1e}, {ms:.1} ms (informative; see the benchmarks)",
         report.iter + 1,
         iterations,
         report.cost,
