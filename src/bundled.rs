@@ -44,7 +44,68 @@ pub const PROBLEMS: &[Bundled] = &[
         build: lqr,
         guess: None,
     },
+    Bundled {
+        name: "solo12-trot",
+        description: "Solo12 trotting, 2 cycles of 25-knot steps (Crocoddyl's reference `trot`, 125 knots)",
+        build: || solo12_problem("trot"),
+        guess: Some(|_| solo12_guess("trot")),
+    },
+    Bundled {
+        name: "solo12-jump",
+        description: "Solo12 forward jump of 0.3 m, 0.15 m high (Crocoddyl's reference `jump`, 61 knots)",
+        build: || solo12_problem("jump"),
+        guess: Some(|_| solo12_guess("jump")),
+    },
+    Bundled {
+        name: "solo12-swing",
+        description: "Solo12 front-left leg swing, 8 cm forward, 10 cm apex (Crocoddyl's reference `swing`, 62 knots)",
+        build: || solo12_problem("swing"),
+        guess: Some(|_| solo12_guess("swing")),
+    },
 ];
+
+/// The Solo12 model (free-flyer) bundled in the binary, and its standing state.
+pub fn solo12() -> (crate::gait::QuadrupedGait, Vec<f64>) {
+    use crate::multibody::{from_urdf_str, srdf, RootJoint};
+    const URDF: &str = include_str!("../problems/robots/solo12.urdf");
+    const SRDF: &str = include_str!("../problems/robots/solo12.srdf");
+    let model = from_urdf_str(URDF, RootJoint::FreeFlyer).expect("the bundled Solo12 URDF is valid");
+    let postures = srdf::postures_from_str(&model, SRDF, "solo12.srdf").expect("the bundled SRDF is valid");
+    let mut x0 = postures
+        .into_iter()
+        .find(|(n, _)| n == "standing")
+        .expect("the bundled SRDF has `standing`")
+        .1;
+    x0.extend(std::iter::repeat_n(0.0, model.nv));
+    let state = Arc::new(crate::state::StateMultibody::new(Arc::new(model)));
+    let gait = crate::gait::QuadrupedGait::new(state, ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"], x0.clone())
+        .expect("Solo12 has these feet");
+    (gait, x0)
+}
+
+/// The knots of a Solo12 reference problem (`trot`, `trot_stock`, `jump`, `swing`).
+pub fn solo12_gait(name: &str) -> (crate::gait::QuadrupedGait, crate::gait::GaitProblem) {
+    let (g, x0) = solo12();
+    let dt = 1e-2;
+    let p = match name {
+        "trot" => g.trotting(&x0, 0.15, 0.1, dt, 25, 5, 2),
+        "trot_stock" => g.trotting(&x0, 0.15, 0.1, dt, 25, 5, 1),
+        "jump" => g.jumping(&x0, 0.15, nalgebra::Vector3::new(0.3, 0.0, 0.0), dt, 10, 20),
+        _ => g.single_leg_swing(&x0, 0, 0.08, 0.10, dt, 50, 5),
+    }
+    .expect("the Solo12 gaits are well defined");
+    (g, p)
+}
+
+fn solo12_problem(name: &str) -> ShootingProblem {
+    solo12_gait(name).1.build().expect("the Solo12 gaits are well defined")
+}
+
+fn solo12_guess(name: &str) -> Guess {
+    let (g, p) = solo12_gait(name);
+    let (xs, us) = p.initial_guess(&g);
+    (xs, us, false)
+}
 
 /// Looks a bundled problem up by name.
 pub fn find(name: &str) -> Option<&'static Bundled> {
