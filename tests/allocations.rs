@@ -108,6 +108,18 @@ fn run_all(parallel: bool) {
     ddp.options_mut().th_stop = 1e-300; // keep iterating after convergence
     ddp.options_mut().max_iter = 5;
     check_solver("DDP lqr", Box::new(ddp), None);
+    // The Solo12 trot: contact and impulse knots, friction cones, 125 knots.
+    for solver in ["DDP", "FDDP"] {
+        let (gait, gp) = bundled::solo12_gait("trot");
+        let (xs, us) = gp.initial_guess(&gait);
+        let p = mk(gp.build().unwrap());
+        let s: Box<dyn Solver> = if solver == "DDP" {
+            Box::new(Ddp::new(p))
+        } else {
+            Box::new(Fddp::new(p))
+        };
+        check_solver(&format!("{solver} Solo12 trot"), s, Some((xs, us, false)));
+    }
 }
 
 fn solver_iterations_do_not_allocate_serial() {

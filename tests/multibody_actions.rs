@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use common::{assert_mat_close, assert_vec_close, random_vec, rng};
 use crocus::action::integrator::Euler;
-use crocus::action::multibody::{ContactFwdDynamics, ContactItem, ImpulseFwdDynamics};
+use crocus::action::multibody::{ContactFwdDynamics, ContactItem, FreeFwdDynamics, ImpulseFwdDynamics};
 use crocus::action::numdiff::NumDiff;
 use crocus::action::ActionModel;
 use crocus::multibody::contact::{Contact, ContactKind};
@@ -203,4 +203,31 @@ fn model_definition_errors() {
     assert!(e.to_string().contains("no control"), "{e}");
     let e = ImpulseFwdDynamics::new(s, vec![], CostSum::new(18, 0), 1.5, 0.0).unwrap_err();
     assert!(e.to_string().contains("restitution"), "{e}");
+}
+
+fn free_model(floating: bool) -> Euler<FreeFwdDynamics> {
+    let s = state();
+    let act = if floating {
+        Actuation::floating_base(s.model()).unwrap()
+    } else {
+        Actuation::full(s.model())
+    };
+    let c = costs(&s, &[], act.nu());
+    Euler::new(FreeFwdDynamics::new(s, act, c).unwrap(), 1e-2).unwrap()
+}
+
+#[test]
+fn free_forward_dynamics_matches_finite_differences() {
+    let mut r = rng(5);
+    for floating in [true, false] {
+        let model = free_model(floating);
+        let nd = NumDiff::new(free_model(floating));
+        let s = state();
+        let nu = if floating { 12 } else { 18 };
+        for _ in 0..3 {
+            let x = random_state(&s, &mut r);
+            let u = random_vec(&mut r, nu, 2.0);
+            check(&model, &nd, &x, &u, 1e-4);
+        }
+    }
 }

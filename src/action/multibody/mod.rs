@@ -2,15 +2,18 @@
 //!
 //! - [`ContactFwdDynamics`]: contact-constrained forward dynamics (a
 //!   differential model, integrated by [`crate::action::integrator`]);
+//! - [`FreeFwdDynamics`]: unconstrained forward dynamics (ABA);
 //! - [`ImpulseFwdDynamics`]: the discrete impact map at a touchdown.
 //!
 //! Both evaluate a [`crate::pieces::cost::CostSum`] on the knot's shared
 //! multibody evaluation.
 
 mod contact_fwddyn;
+mod free_fwddyn;
 mod impulse;
 
 pub use contact_fwddyn::{ContactFwdDynamics, ContactFwdDynamicsWorkspace, ContactItem};
+pub use free_fwddyn::{FreeFwdDynamics, FreeFwdDynamicsWorkspace};
 pub use impulse::{ImpulseFwdDynamics, ImpulseFwdDynamicsWorkspace};
 
 use nalgebra::Vector3;

@@ -1,0 +1,170 @@
+//! Unconstrained forward dynamics as a differential action model
+//! (Crocoddyl's `DifferentialActionModelFreeFwdDynamics`): `q̈ = ABA(q, v, τ(u))`
+//! with its analytical derivatives, and a cost sum.
+#![allow(non_snake_case)]
+
+use std::sync::Arc;
+
+use crate::action::{DifferentialActionData, DifferentialActionModel};
+use crate::multibody::algorithms::{forward_kinematics, update_frame_placements};
+use crate::multibody::derivatives::{aba_derivatives, DerivativeData};
+use crate::multibody::jacobians::com_jacobian;
+use crate::multibody::{Data, Model};
+use crate::pieces::actuation::Actuation;
+use crate::pieces::cost::{CostSum, CostSumData};
+use crate::pieces::residual::Collector;
+use crate::state::{State, StateMultibody};
+
+use super::contact_fwddyn::copy_cost_derivatives;
+use super::{com_at_placements, MultibodyModelError};
+
+/// Free forward dynamics with a cost sum.
+#[derive(Debug)]
+pub struct FreeFwdDynamics {
+    state: Arc<StateMultibody>,
+    actuation: Actuation,
+    costs: CostSum,
+}
+
+/// Per-knot workspace of [`FreeFwdDynamics`].
+pub struct FreeFwdDynamicsWorkspace {
+    /// The multibody evaluation.
+    pub data: Data,
+    /// The ABA derivatives.
+    pub derivatives: DerivativeData,
+    /// The cost terms.
+    pub costs: CostSumData,
+    tau: Vec<f64>,
+}
+
+impl FreeFwdDynamics {
+    /// The model; `costs` must be sized for this state and actuation.
+    pub fn new(state: Arc<StateMultibody>, actuation: Actuation, costs: CostSum) -> Result<Self, MultibodyModelError> {
+        if actuation.nv() != state.model().nv || costs.nu() != actuation.nu() {
+            return Err(MultibodyModelError::Dimension(format!(
+                "the actuation has nv = {}, nu = {}; the model nv = {}, the costs nu = {}",
+                actuation.nv(),
+                actuation.nu(),
+                state.model().nv,
+                costs.nu()
+            )));
+        }
+        Ok(Self {
+            state,
+            actuation,
+            costs,
+        })
+    }
+
+    fn model(&self) -> &Model {
+        self.state.model()
+    }
+}
+
+impl DifferentialActionModel for FreeFwdDynamics {
+    type Workspace = FreeFwdDynamicsWorkspace;
+
+    fn state(&self) -> &dyn State {
+        self.state.as_ref()
+    }
+    fn nu(&self) -> usize {
+        self.actuation.nu()
+    }
+    fn name(&self) -> &str {
+        "free forward dynamics"
+    }
+
+    fn create_workspace(&self) -> Self::Workspace {
+        let model = self.model();
+        FreeFwdDynamicsWorkspace {
+            data: Data::new(model),
+            derivatives: DerivativeData::new(model),
+            costs: self.costs.create_data(),
+            tau: vec![0.0; model.nv],
+        }
+    }
+
+    fn calc(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64], u: &[f64]) {
+        let model = self.model();
+        let (q, v) = x.split_at(model.nq);
+        self.actuation.calc(&mut w.tau, u);
+        let a = crate::multibody::algorithms::aba(model, &mut w.data, q, v, &w.tau);
+        d.xout.copy_from_slice(a);
+        update_frame_placements(model, &mut w.data);
+        w.data.com = com_at_placements(model, &w.data);
+        let c = Collector {
+            model,
+            data: &w.data,
+            x,
+            u,
+            contacts: None,
+            terminal: false,
+        };
+        d.cost = self.costs.calc(&mut w.costs, &c);
+    }
+
+    fn calc_diff(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64], u: &[f64]) {
+        let model = self.model();
+        let (nq, nv, nu) = (model.nq, model.nv, self.actuation.nu());
+        let (q, v) = x.split_at(nq);
+        if aba_derivatives(model, &mut w.data, &mut w.derivatives, q, v, &w.tau).is_err() {
+            d.Fx.fill(f64::NAN);
+            return;
+        }
+        let o = nv - nu;
+        let dd = &w.derivatives;
+        for r in 0..nv {
+            for k in 0..nv {
+                d.Fx[(r, k)] = dd.ddq_dq[(r, k)];
+                d.Fx[(r, nv + k)] = dd.ddq_dv[(r, k)];
+            }
+            for k in 0..nu {
+                d.Fu[(r, k)] = dd.ddq_dtau[(r, o + k)];
+            }
+        }
+        com_jacobian(model, &mut w.data, q);
+        update_frame_placements(model, &mut w.data);
+        let c = Collector {
+            model,
+            data: &w.data,
+            x,
+            u,
+            contacts: None,
+            terminal: false,
+        };
+        self.costs.calc_diff(&mut w.costs, &c);
+        copy_cost_derivatives(d, &w.costs);
+    }
+
+    fn calc_terminal(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64]) {
+        let model = self.model();
+        forward_kinematics(model, &mut w.data, &x[..model.nq]);
+        update_frame_placements(model, &mut w.data);
+        w.data.com = com_at_placements(model, &w.data);
+        let c = Collector {
+            model,
+            data: &w.data,
+            x,
+            u: &[],
+            contacts: None,
+            terminal: true,
+        };
+        d.cost = self.costs.calc(&mut w.costs, &c);
+    }
+
+    fn calc_diff_terminal(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64]) {
+        let model = self.model();
+        com_jacobian(model, &mut w.data, &x[..model.nq]);
+        update_frame_placements(model, &mut w.data);
+        let c = Collector {
+            model,
+            data: &w.data,
+            x,
+            u: &[],
+            contacts: None,
+            terminal: true,
+        };
+        self.costs.calc_diff(&mut w.costs, &c);
+        copy_cost_derivatives(d, &w.costs);
+    }
+}
