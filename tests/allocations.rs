@@ -363,8 +363,12 @@ fn multibody_action_models_do_not_allocate() {
         let xs = vec![x0.clone(); p.horizon() + 1];
         let us: Vec<Vec<f64>> = (0..p.horizon()).map(|t| vec![0.1; p.node(t).nu()]).collect();
         pool.install(|| {
-            p.calc(&xs, &us);
-            p.calc_diff(&xs, &us);
+            // Warm up every worker (faer's per-thread packing buffers grow on
+            // a thread's first products): which worker runs which knot varies.
+            for _ in 0..5 {
+                p.calc(&xs, &us);
+                p.calc_diff(&xs, &us);
+            }
             let before = count();
             for _ in 0..5 {
                 p.calc(&xs, &us);

@@ -21,30 +21,9 @@ use crocus::state::StateMultibody;
 use nalgebra::Vector3;
 use serde_json::Value;
 
-fn num(v: &Value) -> f64 {
-    match v {
-        Value::Number(n) => n.as_f64().unwrap(),
-        Value::String(s) => match s.as_str() {
-            "inf" => f64::INFINITY,
-            "-inf" => f64::NEG_INFINITY,
-            "nan" => f64::NAN,
-            _ => panic!("not a number: {s}"),
-        },
-        _ => panic!("not a number: {v}"),
-    }
-}
+mod common;
 
-fn nums(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(num).collect()
-}
-
-fn load(name: &str) -> Value {
-    let path = format!(
-        "{}/tests/fixtures/crocoddyl_solo12/{name}.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+use common::{json_num as num, json_nums as nums, solo12_reference as load};
 
 fn state() -> Arc<StateMultibody> {
     let m = from_urdf_file(

@@ -11,26 +11,10 @@ use crocus::multibody::{from_urdf_file, srdf, RootJoint};
 use crocus::solver::{Ddp, Fddp, Solver};
 use crocus::state::StateMultibody;
 use nalgebra::Vector3;
-use serde_json::Value;
 
-fn num(v: &Value) -> f64 {
-    match v {
-        Value::Number(n) => n.as_f64().unwrap(),
-        _ => panic!("not a number: {v}"),
-    }
-}
+mod common;
 
-fn nums(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(num).collect()
-}
-
-fn load(name: &str) -> Value {
-    let path = format!(
-        "{}/tests/fixtures/crocoddyl_solo12/{name}.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+use common::{json_num as num, json_nums as nums, solo12_reference as load};
 
 fn gait() -> (QuadrupedGait, Vec<f64>) {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/robots");

@@ -65,6 +65,9 @@ pub struct ShootingProblem {
     running: Vec<Box<dyn Node>>,
     terminal: Box<dyn Node>,
     parallel: bool,
+    /// Whether the threads of the pool in use have their linear-algebra
+    /// buffers (see [`crate::linalg::warm_up_threads`]).
+    warmed: bool,
     nx: usize,
     ndx: usize,
     nu_max: usize,
@@ -149,6 +152,7 @@ impl ShootingProblem {
             running,
             terminal,
             parallel: true,
+            warmed: false,
             nx,
             ndx,
             nu_max,
@@ -212,6 +216,7 @@ impl ShootingProblem {
     /// Turns the parallel evaluation of knots on or off.
     pub fn set_parallel(&mut self, parallel: bool) {
         self.parallel = parallel;
+        self.warmed = false;
     }
 
     /// Checks that `xs` has `T + 1` states of size `nx` and `us` has `T` controls of the knots' sizes.
@@ -250,6 +255,12 @@ impl ShootingProblem {
     fn for_each_running(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>], f: impl Fn(&mut dyn Node, &[f64], &[f64]) + Sync) {
         let t = self.horizon();
         let run = |(n, (x, u)): KnotArgs<'_>| f(n.as_mut(), x, u);
+        if !self.warmed {
+            // Setup, once: per-thread buffers of the matrix kernels, on every
+            // thread that may evaluate a knot, so that no later pass allocates.
+            crate::linalg::warm_up_threads(self.parallel);
+            self.warmed = true;
+        }
         if self.parallel {
             self.running
                 .par_iter_mut()

@@ -74,3 +74,32 @@ pub fn check_action_derivatives<M: ActionModel + Clone>(model: &M, x: &[f64], u:
         tol,
     );
 }
+
+/// A number of a reference fixture: a JSON number or one of the strings
+/// `"inf"`, `"-inf"`, `"nan"` (how the references store non-finite values).
+pub fn json_num(v: &serde_json::Value) -> f64 {
+    match v {
+        serde_json::Value::Number(n) => n.as_f64().unwrap(),
+        serde_json::Value::String(s) => match s.as_str() {
+            "inf" => f64::INFINITY,
+            "-inf" => f64::NEG_INFINITY,
+            "nan" => f64::NAN,
+            _ => panic!("not a number: {s}"),
+        },
+        _ => panic!("not a number: {v}"),
+    }
+}
+
+/// An array of [`json_num`]s.
+pub fn json_nums(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().map(json_num).collect()
+}
+
+/// A Crocoddyl Solo12 reference (`tests/fixtures/crocoddyl_solo12/<name>.json`).
+pub fn solo12_reference(name: &str) -> serde_json::Value {
+    let path = format!(
+        "{}/tests/fixtures/crocoddyl_solo12/{name}.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}

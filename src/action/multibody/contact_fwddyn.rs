@@ -26,7 +26,7 @@ use crate::pieces::cost::{CostSum, CostSumData};
 use crate::pieces::residual::Collector;
 use crate::state::{State, StateMultibody};
 
-use super::{com_at_placements, ForceBuffers, MultibodyModelError};
+use super::{com_at_placements, terminal_cost, terminal_cost_diff, ForceBuffers, MultibodyModelError};
 
 /// A named contact with the frame its force is expressed in.
 #[derive(Clone, Debug, PartialEq)]
@@ -282,36 +282,11 @@ impl DifferentialActionModel for ContactFwdDynamics {
     }
 
     fn calc_terminal(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64]) {
-        let model = self.model();
-        let q = &x[..model.nq];
-        crate::multibody::algorithms::forward_kinematics(model, &mut w.data, q);
-        update_frame_placements(model, &mut w.data);
-        w.data.com = com_at_placements(model, &w.data);
-        let c = Collector {
-            model,
-            data: &w.data,
-            x,
-            u: &[],
-            contacts: None,
-            terminal: true,
-        };
-        d.cost = self.costs.calc(&mut w.costs, &c);
+        d.cost = terminal_cost(self.model(), &mut w.data, &self.costs, &mut w.costs, x);
     }
 
     fn calc_diff_terminal(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64]) {
-        let model = self.model();
-        let q = &x[..model.nq];
-        com_jacobian(model, &mut w.data, q);
-        update_frame_placements(model, &mut w.data);
-        let c = Collector {
-            model,
-            data: &w.data,
-            x,
-            u: &[],
-            contacts: None,
-            terminal: true,
-        };
-        self.costs.calc_diff(&mut w.costs, &c);
+        terminal_cost_diff(self.model(), &mut w.data, &self.costs, &mut w.costs, x);
         copy_cost_derivatives(d, &w.costs);
     }
 }

@@ -6,7 +6,7 @@
 use std::sync::Arc;
 
 use crate::action::{DifferentialActionData, DifferentialActionModel};
-use crate::multibody::algorithms::{forward_kinematics, update_frame_placements};
+use crate::multibody::algorithms::update_frame_placements;
 use crate::multibody::derivatives::{aba_derivatives, DerivativeData};
 use crate::multibody::jacobians::com_jacobian;
 use crate::multibody::{Data, Model};
@@ -16,7 +16,7 @@ use crate::pieces::residual::Collector;
 use crate::state::{State, StateMultibody};
 
 use super::contact_fwddyn::copy_cost_derivatives;
-use super::{com_at_placements, MultibodyModelError};
+use super::{com_at_placements, terminal_cost, terminal_cost_diff, MultibodyModelError};
 
 /// Free forward dynamics with a cost sum.
 #[derive(Debug)]
@@ -137,34 +137,11 @@ impl DifferentialActionModel for FreeFwdDynamics {
     }
 
     fn calc_terminal(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64]) {
-        let model = self.model();
-        forward_kinematics(model, &mut w.data, &x[..model.nq]);
-        update_frame_placements(model, &mut w.data);
-        w.data.com = com_at_placements(model, &w.data);
-        let c = Collector {
-            model,
-            data: &w.data,
-            x,
-            u: &[],
-            contacts: None,
-            terminal: true,
-        };
-        d.cost = self.costs.calc(&mut w.costs, &c);
+        d.cost = terminal_cost(self.model(), &mut w.data, &self.costs, &mut w.costs, x);
     }
 
     fn calc_diff_terminal(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64]) {
-        let model = self.model();
-        com_jacobian(model, &mut w.data, &x[..model.nq]);
-        update_frame_placements(model, &mut w.data);
-        let c = Collector {
-            model,
-            data: &w.data,
-            x,
-            u: &[],
-            contacts: None,
-            terminal: true,
-        };
-        self.costs.calc_diff(&mut w.costs, &c);
+        terminal_cost_diff(self.model(), &mut w.data, &self.costs, &mut w.costs, x);
         copy_cost_derivatives(d, &w.costs);
     }
 }

@@ -12,7 +12,7 @@ use nalgebra::Vector3;
 
 use crate::action::{ActionData, ActionModel};
 use crate::linalg::{zeros, Mat};
-use crate::multibody::algorithms::{forward_kinematics, update_frame_placements};
+use crate::multibody::algorithms::update_frame_placements;
 use crate::multibody::contact::{impulse_dynamics, impulse_dynamics_derivatives, Contact, ContactDynamicsData};
 use crate::multibody::jacobians::{com_jacobian, get_frame_jacobian, ReferenceFrame};
 use crate::multibody::{Data, Model};
@@ -20,7 +20,7 @@ use crate::pieces::cost::{CostSum, CostSumData};
 use crate::pieces::residual::Collector;
 use crate::state::{State, StateMultibody};
 
-use super::{com_at_placements, ContactItem, ForceBuffers, MultibodyModelError};
+use super::{com_at_placements, terminal_cost, terminal_cost_diff, ContactItem, ForceBuffers, MultibodyModelError};
 
 /// The impact map of a set of impulses, with a cost sum.
 #[derive(Debug)]
@@ -221,35 +221,12 @@ impl ActionModel for ImpulseFwdDynamics {
     }
 
     fn calc_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]) {
-        let model = self.model();
-        forward_kinematics(model, &mut w.data, &x[..model.nq]);
-        update_frame_placements(model, &mut w.data);
-        w.data.com = com_at_placements(model, &w.data);
         d.xnext.copy_from_slice(x);
-        let c = Collector {
-            model,
-            data: &w.data,
-            x,
-            u: &[],
-            contacts: None,
-            terminal: true,
-        };
-        d.cost = self.costs.calc(&mut w.costs, &c);
+        d.cost = terminal_cost(self.model(), &mut w.data, &self.costs, &mut w.costs, x);
     }
 
     fn calc_diff_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]) {
-        let model = self.model();
-        com_jacobian(model, &mut w.data, &x[..model.nq]);
-        update_frame_placements(model, &mut w.data);
-        let c = Collector {
-            model,
-            data: &w.data,
-            x,
-            u: &[],
-            contacts: None,
-            terminal: true,
-        };
-        self.costs.calc_diff(&mut w.costs, &c);
+        terminal_cost_diff(self.model(), &mut w.data, &self.costs, &mut w.costs, x);
         d.Lx.copy_from_slice(&w.costs.Lx);
         d.Lxx.copy_from(&w.costs.Lxx);
     }

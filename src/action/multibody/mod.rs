@@ -19,9 +19,12 @@ pub use impulse::{ImpulseFwdDynamics, ImpulseFwdDynamicsWorkspace};
 use nalgebra::Vector3;
 
 use crate::linalg::{zeros, Mat};
+use crate::multibody::algorithms::{forward_kinematics, update_frame_placements};
 use crate::multibody::contact::Contact;
+use crate::multibody::jacobians::com_jacobian;
 use crate::multibody::{Data, Model};
-use crate::pieces::residual::ContactView;
+use crate::pieces::cost::{CostSum, CostSumData};
+use crate::pieces::residual::{Collector, ContactView};
 
 /// The contact forces of a knot in the contacts' reference frames, with
 /// their derivatives: what the force residuals read.
@@ -94,5 +97,32 @@ pub(crate) fn com_at_placements(model: &Model, data: &Data) -> Vector3<f64> {
         s / m
     } else {
         s
+    }
+}
+
+/// The terminal cost of a multibody knot at `x` (no control, no dynamics, no
+/// forces): kinematics, frame placements and CoM, then the cost sum.
+pub(crate) fn terminal_cost(model: &Model, data: &mut Data, costs: &CostSum, cd: &mut CostSumData, x: &[f64]) -> f64 {
+    forward_kinematics(model, data, &x[..model.nq]);
+    update_frame_placements(model, data);
+    data.com = com_at_placements(model, data);
+    costs.calc(cd, &terminal_collector(model, data, x))
+}
+
+/// The derivatives of [`terminal_cost`] into `cd` (joint Jacobians and the CoM Jacobian first).
+pub(crate) fn terminal_cost_diff(model: &Model, data: &mut Data, costs: &CostSum, cd: &mut CostSumData, x: &[f64]) {
+    com_jacobian(model, data, &x[..model.nq]);
+    update_frame_placements(model, data);
+    costs.calc_diff(cd, &terminal_collector(model, data, x));
+}
+
+fn terminal_collector<'a>(model: &'a Model, data: &'a Data, x: &'a [f64]) -> Collector<'a> {
+    Collector {
+        model,
+        data,
+        x,
+        u: &[],
+        contacts: None,
+        terminal: true,
     }
 }
