@@ -267,6 +267,22 @@ impl Cholesky {
     }
 }
 
+/// Gives the calling thread (and, if `pool`, every thread of the current
+/// rayon pool) the per-thread packing buffers that faer's larger matrix
+/// products allocate on first use, by running one such product there. Called
+/// once at setup so that no later evaluation allocates.
+pub fn warm_up_threads(pool: bool) {
+    fn one() {
+        let a = zeros(96, 96);
+        let mut c = zeros(96, 96);
+        gemm(c.as_mut(), Op::Set, a.as_ref(), a.as_ref(), 1.0);
+    }
+    one();
+    if pool {
+        rayon::broadcast(|_| one());
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -300,21 +316,5 @@ mod tests {
         symmetrize(a.as_mut());
         assert_eq!(a[(1, 0)], 1.0);
         assert_eq!(quad_form(&[1.0, 2.0], &a, &[3.0, 4.0]), 1.0 * 4.0 + 2.0 * 3.0);
-    }
-}
-
-/// Gives the calling thread (and, if `pool`, every thread of the current
-/// rayon pool) the per-thread packing buffers that faer's larger matrix
-/// products allocate on first use, by running one such product there. Called
-/// once at setup so that no later evaluation allocates.
-pub fn warm_up_threads(pool: bool) {
-    fn one() {
-        let a = zeros(96, 96);
-        let mut c = zeros(96, 96);
-        gemm(c.as_mut(), Op::Set, a.as_ref(), a.as_ref(), 1.0);
-    }
-    one();
-    if pool {
-        rayon::broadcast(|_| one());
     }
 }
