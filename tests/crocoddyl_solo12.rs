@@ -249,17 +249,7 @@ fn check_solve(name: &str, solver: &str) {
         report.cost,
         report.stop
     );
-    assert!(report.converged(), "{name}/{solver} did not converge: {report:?}");
-    assert!(
-        rel < 1e-6,
-        "{name}/{solver}: final cost {} vs Crocoddyl {expected}",
-        report.cost
-    );
-    assert!(
-        (report.iter as i64 + 1 - iterations).abs() <= 1,
-        "{name}/{solver}: {} iterations vs Crocoddyl's {iterations}",
-        report.iter + 1
-    );
+    common::assert_matches_crocoddyl(&format!("{name}/{solver}"), &report, reference);
 }
 
 #[test]

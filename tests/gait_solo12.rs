@@ -87,20 +87,7 @@ fn check(name: &str) {
             Box::new(Fddp::new(problem))
         };
         let report = s.solve_from(&xs, &us, false).unwrap();
-        let reference = &r["solvers"][solver];
-        let cost = num(&reference["final_cost"]);
-        let iterations = reference["iterations"].as_u64().unwrap() as i64;
-        assert!(report.converged(), "{name}/{solver}: {report:?}");
-        assert!(
-            (report.cost - cost).abs() / cost < 1e-6,
-            "{name}/{solver}: {} vs {cost}",
-            report.cost
-        );
-        assert!(
-            (report.iter as i64 + 1 - iterations).abs() <= 1,
-            "{name}/{solver}: {} iterations vs {iterations}",
-            report.iter + 1
-        );
+        common::assert_matches_crocoddyl(&format!("{name}/{solver}"), &report, &r["solvers"][solver]);
     }
 }
 

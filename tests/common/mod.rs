@@ -103,3 +103,22 @@ pub fn solo12_reference(name: &str) -> serde_json::Value {
     );
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
+
+/// Asserts that a solve matches a Crocoddyl reference entry (`final_cost`,
+/// `iterations` = callback calls = iter + 1 at convergence): converged, cost
+/// to 1e-6 relative, iterations ±1.
+pub fn assert_matches_crocoddyl(what: &str, report: &crocus::solver::SolveReport, reference: &serde_json::Value) {
+    let cost = json_num(&reference["final_cost"]);
+    let iterations = reference["iterations"].as_u64().unwrap() as i64;
+    assert!(report.converged(), "{what} did not converge: {report:?}");
+    assert!(
+        (report.cost - cost).abs() / cost < 1e-6,
+        "{what}: final cost {} vs Crocoddyl {cost}",
+        report.cost
+    );
+    assert!(
+        (report.iter as i64 + 1 - iterations).abs() <= 1,
+        "{what}: {} iterations vs Crocoddyl's {iterations}",
+        report.iter + 1
+    );
+}

@@ -19,14 +19,16 @@ use crate::action::{DifferentialActionData, DifferentialActionModel};
 use crate::linalg::{zeros, Mat};
 use crate::multibody::algorithms::update_frame_placements;
 use crate::multibody::contact::{contact_dynamics, contact_dynamics_derivatives, Contact, ContactDynamicsData};
-use crate::multibody::jacobians::{com_jacobian, get_frame_jacobian, ReferenceFrame};
+use crate::multibody::jacobians::{get_frame_jacobian, ReferenceFrame};
 use crate::multibody::{Data, Model};
 use crate::pieces::actuation::Actuation;
 use crate::pieces::cost::{CostSum, CostSumData};
 use crate::pieces::residual::Collector;
 use crate::state::{State, StateMultibody};
 
-use super::{com_at_placements, terminal_cost, terminal_cost_diff, ForceBuffers, MultibodyModelError};
+use super::{
+    com_at_placements, running_cost_diff, terminal_cost, terminal_cost_diff, ForceBuffers, MultibodyModelError,
+};
 
 /// A named contact with the frame its force is expressed in.
 #[derive(Clone, Debug, PartialEq)]
@@ -267,17 +269,15 @@ impl DifferentialActionModel for ContactFwdDynamics {
             }
         }
         self.express_force_derivatives(w);
-        com_jacobian(model, &mut w.data, q);
-        update_frame_placements(model, &mut w.data);
-        let c = Collector {
+        running_cost_diff(
             model,
-            data: &w.data,
+            &mut w.data,
+            &self.costs,
+            &mut w.costs,
             x,
             u,
-            contacts: Some(w.forces.view()),
-            terminal: false,
-        };
-        self.costs.calc_diff(&mut w.costs, &c);
+            Some(w.forces.view()),
+        );
         copy_cost_derivatives(d, &w.costs);
     }
 

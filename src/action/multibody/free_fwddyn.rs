@@ -8,7 +8,6 @@ use std::sync::Arc;
 use crate::action::{DifferentialActionData, DifferentialActionModel};
 use crate::multibody::algorithms::update_frame_placements;
 use crate::multibody::derivatives::{aba_derivatives, DerivativeData};
-use crate::multibody::jacobians::com_jacobian;
 use crate::multibody::{Data, Model};
 use crate::pieces::actuation::Actuation;
 use crate::pieces::cost::{CostSum, CostSumData};
@@ -16,7 +15,7 @@ use crate::pieces::residual::Collector;
 use crate::state::{State, StateMultibody};
 
 use super::contact_fwddyn::copy_cost_derivatives;
-use super::{com_at_placements, terminal_cost, terminal_cost_diff, MultibodyModelError};
+use super::{com_at_placements, running_cost_diff, terminal_cost, terminal_cost_diff, MultibodyModelError};
 
 /// Free forward dynamics with a cost sum.
 #[derive(Debug)]
@@ -122,17 +121,7 @@ impl DifferentialActionModel for FreeFwdDynamics {
                 d.Fu[(r, k)] = dd.ddq_dtau[(r, o + k)];
             }
         }
-        com_jacobian(model, &mut w.data, q);
-        update_frame_placements(model, &mut w.data);
-        let c = Collector {
-            model,
-            data: &w.data,
-            x,
-            u,
-            contacts: None,
-            terminal: false,
-        };
-        self.costs.calc_diff(&mut w.costs, &c);
+        running_cost_diff(model, &mut w.data, &self.costs, &mut w.costs, x, u, None);
         copy_cost_derivatives(d, &w.costs);
     }
 

@@ -116,6 +116,31 @@ pub(crate) fn terminal_cost_diff(model: &Model, data: &mut Data, costs: &CostSum
     costs.calc_diff(cd, &terminal_collector(model, data, x));
 }
 
+/// The cost derivatives of a running multibody knot at `(x, u)`, after its
+/// dynamics derivatives: joint and CoM Jacobians, frame placements, then the cost sum.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn running_cost_diff(
+    model: &Model,
+    data: &mut Data,
+    costs: &CostSum,
+    cd: &mut CostSumData,
+    x: &[f64],
+    u: &[f64],
+    contacts: Option<ContactView<'_>>,
+) {
+    com_jacobian(model, data, &x[..model.nq]);
+    update_frame_placements(model, data);
+    let c = Collector {
+        model,
+        data,
+        x,
+        u,
+        contacts,
+        terminal: false,
+    };
+    costs.calc_diff(cd, &c);
+}
+
 fn terminal_collector<'a>(model: &'a Model, data: &'a Data, x: &'a [f64]) -> Collector<'a> {
     Collector {
         model,
