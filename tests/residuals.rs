@@ -241,157 +241,162 @@ fn the_friction_cone_matches_crocoddyls_rows() {
 
 #[test]
 fn cost_sum_gradient_and_gauss_newton_hessian() {
+    // Each residual under each activation kind: the structured products
+    // (block-diagonal state, identity control, gathered barrier rows) against
+    // finite differences and full unrestricted products.
     let fx = Fixture::new();
-    let mut costs = CostSum::new(18, 12);
-    let acts = |nr: usize, i: usize| -> Activation {
-        match i % 4 {
-            0 => Activation::Quad { nr },
-            1 => Activation::weighted_quad((0..nr).map(|k| 1.0 + k as f64).collect()).unwrap(),
-            2 => Activation::smooth_2norm(nr, 0.5).unwrap(),
-            _ => Activation::quadratic_barrier(&vec![-0.05; nr], &vec![0.05; nr]).unwrap(),
-        }
-    };
-    for (i, res) in catalogue(&fx).into_iter().enumerate() {
-        let nr = res.nr();
-        costs
-            .add_boxed(&format!("term{i}"), res, acts(nr, i), 0.5 + i as f64)
-            .unwrap();
-    }
-    // Errors: duplicates, dimensions, weights, unknown names.
-    assert!(matches!(
-        costs.add("term0", Control::new(vec![0.0; 12]), Activation::Quad { nr: 12 }, 1.0),
-        Err(CostError::Duplicate(_))
-    ));
-    assert!(matches!(
-        costs.add("bad", Control::new(vec![0.0; 12]), Activation::Quad { nr: 3 }, 1.0),
-        Err(CostError::Dimension { nr: 12, na: 3, .. })
-    ));
-    assert!(matches!(
-        costs.add("neg", Control::new(vec![0.0; 12]), Activation::Quad { nr: 12 }, -1.0),
-        Err(CostError::Weight { .. })
-    ));
-    assert!(matches!(costs.set_active("nope", false), Err(CostError::Unknown(_))));
-    costs.set_active("term4", false).unwrap();
-    let names: Vec<&str> = costs.terms().iter().map(|t| t.name.as_str()).collect();
-    assert_eq!(names[..3], ["term0", "term1", "term2"]);
-
-    let mut g = rng(33);
-    let (x, u) = random_point(&fx, &mut g);
-    let mut d = costs.create_data();
-    with_collector(&fx, &x, &u, |c| {
-        costs.calc(&mut d, c);
-        costs.calc_diff(&mut d, c);
-    });
-    assert_eq!(d.terms[4].cost, 0.0, "an inactive term costs nothing");
-    let total: f64 = d.terms.iter().map(|t| t.cost).sum();
-    assert_eq!(d.cost, total);
-    let cost_at = |x: &[f64], u: &[f64]| {
-        let mut e = costs.create_data();
-        with_collector(&fx, x, u, |c| costs.calc(&mut e, c))
-    };
-    for k in 0..36 {
-        let (mut dp, mut xp, mut xm) = (vec![0.0; 36], vec![0.0; 37], vec![0.0; 37]);
-        dp[k] = H;
-        fx.state.integrate(&x, &dp, &mut xp);
-        dp[k] = -H;
-        fx.state.integrate(&x, &dp, &mut xm);
-        let fd = (cost_at(&xp, &u) - cost_at(&xm, &u)) / (2.0 * H);
-        assert!(
-            (fd - d.Lx[k]).abs() < 1e-5 * (1.0 + fd.abs()),
-            "Lx[{k}] {} vs {fd}",
-            d.Lx[k]
-        );
-    }
-    for k in 0..12 {
-        let (mut up, mut um) = (u.clone(), u.clone());
-        up[k] += H;
-        um[k] -= H;
-        let fd = (cost_at(&x, &up) - cost_at(&x, &um)) / (2.0 * H);
-        assert!(
-            (fd - d.Lu[k]).abs() < 1e-5 * (1.0 + fd.abs()),
-            "Lu[{k}] {} vs {fd}",
-            d.Lu[k]
-        );
-    }
-    // The Gauss–Newton Hessian, term by term, with full (unrestricted) products.
-    let mut lxx = zeros(36, 36);
-    let mut lxu = zeros(36, 12);
-    let mut luu = zeros(12, 12);
-    for (t, td) in costs.terms().iter().zip(&d.terms) {
-        if !t.active {
-            continue;
-        }
-        let nr = t.residual.nr();
-        let h = |i: usize, j: usize| {
-            if t.activation.hessian_is_diagonal() {
-                if i == j {
-                    td.activation.Arr_diag[i]
-                } else {
-                    0.0
-                }
-            } else {
-                td.activation.Arr[(i, j)]
+    for shift in 0..4 {
+        let mut costs = CostSum::new(18, 12);
+        let acts = |nr: usize, i: usize| -> Activation {
+            match (i + shift) % 4 {
+                0 => Activation::Quad { nr },
+                1 => Activation::weighted_quad((0..nr).map(|k| 1.0 + k as f64).collect()).unwrap(),
+                2 => Activation::smooth_2norm(nr, 0.5).unwrap(),
+                _ => Activation::quadratic_barrier(&vec![-0.05; nr], &vec![0.05; nr]).unwrap(),
             }
         };
-        let (rx, ru) = (&td.residual.Rx, &td.residual.Ru);
-        let dep = t.residual.dependence();
-        let colx = |k: usize| if k < 18 { dep.q } else { dep.v };
-        for a in 0..36 {
-            for b in 0..36 {
-                if !(colx(a) && colx(b)) {
-                    continue;
-                }
-                let mut s = 0.0;
-                for i in 0..nr {
-                    for j in 0..nr {
-                        s += rx[(i, a)] * h(i, j) * rx[(j, b)];
-                    }
-                }
-                lxx[(a, b)] += t.weight * s;
-            }
-            for b in 0..12 {
-                if !(colx(a) && dep.u) {
-                    continue;
-                }
-                let mut s = 0.0;
-                for i in 0..nr {
-                    for j in 0..nr {
-                        s += rx[(i, a)] * h(i, j) * ru[(j, b)];
-                    }
-                }
-                lxu[(a, b)] += t.weight * s;
-            }
+        for (i, res) in catalogue(&fx).into_iter().enumerate() {
+            let nr = res.nr();
+            costs
+                .add_boxed(&format!("term{i}"), res, acts(nr, i), 0.5 + i as f64)
+                .unwrap();
         }
-        if dep.u {
-            for a in 0..12 {
-                for b in 0..12 {
+        // Errors: duplicates, dimensions, weights, unknown names.
+        assert!(matches!(
+            costs.add("term0", Control::new(vec![0.0; 12]), Activation::Quad { nr: 12 }, 1.0),
+            Err(CostError::Duplicate(_))
+        ));
+        assert!(matches!(
+            costs.add("bad", Control::new(vec![0.0; 12]), Activation::Quad { nr: 3 }, 1.0),
+            Err(CostError::Dimension { nr: 12, na: 3, .. })
+        ));
+        assert!(matches!(
+            costs.add("neg", Control::new(vec![0.0; 12]), Activation::Quad { nr: 12 }, -1.0),
+            Err(CostError::Weight { .. })
+        ));
+        assert!(matches!(costs.set_active("nope", false), Err(CostError::Unknown(_))));
+        costs.set_active("term4", false).unwrap();
+        let names: Vec<&str> = costs.terms().iter().map(|t| t.name.as_str()).collect();
+        assert_eq!(names[..3], ["term0", "term1", "term2"]);
+
+        let mut g = rng(33);
+        let (x, u) = random_point(&fx, &mut g);
+        let mut d = costs.create_data();
+        with_collector(&fx, &x, &u, |c| {
+            costs.calc(&mut d, c);
+            costs.calc_diff(&mut d, c);
+        });
+        assert_eq!(d.terms[4].cost, 0.0, "an inactive term costs nothing");
+        let total: f64 = d.terms.iter().map(|t| t.cost).sum();
+        assert_eq!(d.cost, total);
+        let cost_at = |x: &[f64], u: &[f64]| {
+            let mut e = costs.create_data();
+            with_collector(&fx, x, u, |c| costs.calc(&mut e, c))
+        };
+        for k in 0..36 {
+            let (mut dp, mut xp, mut xm) = (vec![0.0; 36], vec![0.0; 37], vec![0.0; 37]);
+            dp[k] = H;
+            fx.state.integrate(&x, &dp, &mut xp);
+            dp[k] = -H;
+            fx.state.integrate(&x, &dp, &mut xm);
+            let fd = (cost_at(&xp, &u) - cost_at(&xm, &u)) / (2.0 * H);
+            assert!(
+                (fd - d.Lx[k]).abs() < 1e-5 * (1.0 + fd.abs()),
+                "Lx[{k}] {} vs {fd}",
+                d.Lx[k]
+            );
+        }
+        for k in 0..12 {
+            let (mut up, mut um) = (u.clone(), u.clone());
+            up[k] += H;
+            um[k] -= H;
+            let fd = (cost_at(&x, &up) - cost_at(&x, &um)) / (2.0 * H);
+            assert!(
+                (fd - d.Lu[k]).abs() < 1e-5 * (1.0 + fd.abs()),
+                "Lu[{k}] {} vs {fd}",
+                d.Lu[k]
+            );
+        }
+        // The Gauss–Newton Hessian, term by term, with full (unrestricted) products.
+        let mut lxx = zeros(36, 36);
+        let mut lxu = zeros(36, 12);
+        let mut luu = zeros(12, 12);
+        for (t, td) in costs.terms().iter().zip(&d.terms) {
+            if !t.active {
+                continue;
+            }
+            let nr = t.residual.nr();
+            let h = |i: usize, j: usize| {
+                if t.activation.hessian_is_diagonal() {
+                    if i == j {
+                        td.activation.Arr_diag[i]
+                    } else {
+                        0.0
+                    }
+                } else {
+                    td.activation.Arr[(i, j)]
+                }
+            };
+            let (rx, ru) = (&td.residual.Rx, &td.residual.Ru);
+            let dep = t.residual.dependence();
+            let colx = |k: usize| if k < 18 { dep.q } else { dep.v };
+            for a in 0..36 {
+                for b in 0..36 {
+                    if !(colx(a) && colx(b)) {
+                        continue;
+                    }
                     let mut s = 0.0;
                     for i in 0..nr {
                         for j in 0..nr {
-                            s += ru[(i, a)] * h(i, j) * ru[(j, b)];
+                            s += rx[(i, a)] * h(i, j) * rx[(j, b)];
                         }
                     }
-                    luu[(a, b)] += t.weight * s;
+                    lxx[(a, b)] += t.weight * s;
+                }
+                for b in 0..12 {
+                    if !(colx(a) && dep.u) {
+                        continue;
+                    }
+                    let mut s = 0.0;
+                    for i in 0..nr {
+                        for j in 0..nr {
+                            s += rx[(i, a)] * h(i, j) * ru[(j, b)];
+                        }
+                    }
+                    lxu[(a, b)] += t.weight * s;
+                }
+            }
+            if dep.u {
+                for a in 0..12 {
+                    for b in 0..12 {
+                        let mut s = 0.0;
+                        for i in 0..nr {
+                            for j in 0..nr {
+                                s += ru[(i, a)] * h(i, j) * ru[(j, b)];
+                            }
+                        }
+                        luu[(a, b)] += t.weight * s;
+                    }
                 }
             }
         }
-    }
-    common::assert_mat_close("Lxx", d.Lxx.as_ref(), lxx.as_ref(), 1e-9);
-    common::assert_mat_close("Lxu", d.Lxu.as_ref(), lxu.as_ref(), 1e-9);
-    common::assert_mat_close("Luu", d.Luu.as_ref(), luu.as_ref(), 1e-9);
+        common::assert_mat_close("Lxx", d.Lxx.as_ref(), lxx.as_ref(), 1e-9);
+        common::assert_mat_close("Lxu", d.Lxu.as_ref(), lxu.as_ref(), 1e-9);
+        common::assert_mat_close("Luu", d.Luu.as_ref(), luu.as_ref(), 1e-9);
 
-    // At a terminal knot, control terms vanish.
-    let mut dt = costs.create_data();
-    let data = fx.data_at(&x);
-    let c = Collector {
-        model: &fx.model,
-        data: &data,
-        x: &x,
-        u: &[],
-        contacts: None,
-        terminal: true,
-    };
-    costs.calc(&mut dt, &c);
-    assert_eq!(dt.terms[1].cost, 0.0);
-    assert!(dt.terms[0].cost > 0.0);
+        // At a terminal knot, control terms vanish.
+        let mut dt = costs.create_data();
+        let data = fx.data_at(&x);
+        let c = Collector {
+            model: &fx.model,
+            data: &data,
+            x: &x,
+            u: &[],
+            contacts: None,
+            terminal: true,
+        };
+        costs.calc(&mut dt, &c);
+        assert_eq!(dt.terms[1].cost, 0.0);
+        assert!(dt.terms[0].cost > 0.0);
+    }
 }

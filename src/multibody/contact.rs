@@ -19,7 +19,7 @@
 
 use super::algorithms::{forward_kinematics_va, nonlinear_effects};
 use super::derivatives::{
-    forward_kinematics_derivatives, frame_acceleration_derivatives, frame_velocity_derivatives, rnea_derivatives_impl,
+    forward_kinematics_derivatives, frame_derivatives_from_rnea, frame_velocity_derivatives, rnea_derivatives_impl,
     DerivativeData,
 };
 use super::jacobians::{
@@ -157,7 +157,6 @@ pub struct ContactDynamicsData {
     fb: Mat<f64>,
     fc: Mat<f64>,
     fv: Mat<f64>,
-    fw: Mat<f64>,
     dg_dq: Mat<f64>,
     dg_dv: Mat<f64>,
     fext: Vec<Force<f64>>,
@@ -199,7 +198,6 @@ impl ContactDynamicsData {
             fb: zeros(6, nv),
             fc: zeros(6, nv),
             fv: zeros(6, nv),
-            fw: zeros(6, nv),
             dg_dq: zeros(nc, nv),
             dg_dv: zeros(nc, nv),
             fext: vec![Force::zero(); model.njoints()],
@@ -327,20 +325,22 @@ pub fn contact_dynamics_derivatives(
     fill_fext(model, cd);
     let a = std::mem::take(&mut cd.out);
     rnea_derivatives_impl(model, data, &mut cd.dd, q, v, &a, Some(&cd.fext), -model.gravity);
-    // ∂g/∂x: the contact accelerations at the solution.
-    forward_kinematics_derivatives(model, data, &mut cd.dd, q, v, &a);
     cd.out = a;
+    // ∂g/∂x: the contact accelerations at the solution, from the same world-frame pass.
     let mut row = 0;
     for ci in 0..cd.contacts.len() {
         let c = cd.contacts[ci];
         let classical = c.kind == ContactKind::Point3D;
-        frame_acceleration_derivatives(
+        for m in [&mut cd.fa, &mut cd.fb, &mut cd.fc, &mut cd.fv] {
+            m.fill(0.0);
+        }
+        frame_derivatives_from_rnea(
             model,
             data,
             &cd.dd,
             c.frame,
-            ReferenceFrame::Local,
             classical,
+            cd.fv.as_mut(),
             cd.fa.as_mut(),
             cd.fb.as_mut(),
             cd.fc.as_mut(),
@@ -368,26 +368,18 @@ pub fn contact_dynamics_derivatives(
 }
 
 /// Adds the derivatives of the Baumgarte terms of `c` to `cd.fa` (∂/∂q) and
-/// `cd.fb` (∂/∂v), with `cd.fc` the contact's LOCAL Jacobian:
+/// `cd.fb` (∂/∂v), with `cd.fc` the contact's LOCAL Jacobian (= `∂v_f/∂v`) and
+/// `cd.fv` = `∂v_f/∂q`:
 /// `Kd ∂v_f/∂(q, v)`; 3D: `Kp (J_lin + [e]× J_ang)` with `e = R_fᵀ(p_f − p_ref)`;
 /// 6D: `Kp Jlog6(M_ref⁻¹ oMf) J`.
 fn add_baumgarte_derivatives(model: &Model, data: &Data, cd: &mut ContactDynamicsData, c: &Contact) {
     let [kp, kd] = c.gains;
     let nv = model.nv;
     if kd != 0.0 {
-        frame_velocity_derivatives(
-            model,
-            data,
-            &cd.dd,
-            c.frame,
-            ReferenceFrame::Local,
-            cd.fv.as_mut(),
-            cd.fw.as_mut(),
-        );
         for k in 0..nv {
             for r in 0..6 {
                 cd.fa[(r, k)] += kd * cd.fv[(r, k)];
-                cd.fb[(r, k)] += kd * cd.fw[(r, k)];
+                cd.fb[(r, k)] += kd * cd.fc[(r, k)];
             }
         }
     }

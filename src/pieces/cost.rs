@@ -10,7 +10,7 @@
 #![allow(non_snake_case)]
 
 use super::activation::{Activation, ActivationData};
-use super::residual::{Collector, Dependence, Residual, ResidualData};
+use super::residual::{Collector, Dependence, Residual, ResidualData, Structure};
 use crate::linalg::{gemm, zeros, Mat, MatRef, Op};
 
 /// Errors assembling a cost sum.
@@ -95,6 +95,8 @@ pub struct CostSumData {
     pub Luu: Mat<f64>,
     wx: Mat<f64>,
     wu: Mat<f64>,
+    rx: Mat<f64>,
+    ru: Mat<f64>,
 }
 
 /// The columns of `Rx` a dependence touches.
@@ -205,6 +207,8 @@ impl CostSum {
             Luu: zeros(nu, nu),
             wx: zeros(nr_max, 2 * nv),
             wu: zeros(nr_max, nu),
+            rx: zeros(nr_max, 2 * nv),
+            ru: zeros(nr_max, nu),
         }
     }
 
@@ -233,6 +237,11 @@ impl CostSum {
     }
 
     /// The derivatives into `d` (after [`CostSum::calc`] at the same point).
+    ///
+    /// Structural zeros are skipped: block-diagonal state Jacobians
+    /// ([`Structure::BlockDiagonalX`]), identity control Jacobians, and the
+    /// rows of a diagonal activation Hessian that vanish (inactive barrier
+    /// rows).
     pub fn calc_diff(&self, d: &mut CostSumData, c: &Collector<'_>) {
         d.Lx.fill(0.0);
         d.Lu.fill(0.0);
@@ -240,60 +249,167 @@ impl CostSum {
         d.Lxu.fill(0.0);
         d.Luu.fill(0.0);
         let nu = if c.terminal { 0 } else { self.nu.min(c.u.len()) };
-        for (t, td) in self.terms.iter().zip(&mut d.terms) {
+        // The term data moves out while the sums accumulate (no allocation).
+        let mut terms = std::mem::take(&mut d.terms);
+        for (t, td) in self.terms.iter().zip(&mut terms) {
             if !Self::counts(t, c) {
                 continue;
             }
-            let dep = t.residual.dependence();
-            let nr = t.residual.nr();
             t.residual.calc_diff(&mut td.residual, c);
             t.activation.calc_diff(&mut td.activation, &td.residual.r);
-            let (w, ar) = (t.weight, &td.activation.Ar);
-            let (c0, nc) = x_columns(dep, self.nv);
-            let use_u = dep.u && nu > 0;
-            let rx = td.residual.Rx.as_ref().subcols(c0, nc);
-            let ru = td.residual.Ru.as_ref().subcols(0, nu);
-            // Gradients.
-            for k in 0..nc {
-                d.Lx[c0 + k] += w * dot_col(rx, k, ar);
-            }
-            if use_u {
-                for k in 0..nu {
-                    d.Lu[k] += w * dot_col(ru, k, ar);
+            let diagonal = t.activation.hessian_is_diagonal();
+            match t.residual.structure() {
+                Structure::BlockDiagonalX(blocks) if diagonal => {
+                    add_block_diagonal(d, blocks, td, t.weight);
                 }
+                Structure::IdentityU if t.residual.nr() == nu => add_identity_u(d, td, t.weight, diagonal),
+                Structure::IdentityU if nu == 0 => {}
+                _ => self.add_dense(d, t, td, nu, diagonal),
             }
-            // W = A_rr R (rows of R scaled, or the full A_rr product).
-            let (mut wx, mut wu) = (
-                d.wx.as_mut().submatrix_mut(0, 0, nr, nc),
-                d.wu.as_mut().submatrix_mut(0, 0, nr, nu),
-            );
-            if t.activation.hessian_is_diagonal() {
-                let h = &td.activation.Arr_diag;
+        }
+        d.terms = terms;
+    }
+
+    /// `w Rxᵀ A_r`, `w Rxᵀ A_rr Rx` and the control blocks for a residual
+    /// without known structure (restricted to its dependence columns and, for
+    /// a diagonal `A_rr`, to its non-zero rows).
+    fn add_dense(&self, d: &mut CostSumData, t: &CostTerm, td: &TermData, nu: usize, diagonal: bool) {
+        let dep = t.residual.dependence();
+        let nr = t.residual.nr();
+        let (w, ar) = (t.weight, &td.activation.Ar);
+        let (c0, nc) = x_columns(dep, self.nv);
+        let use_u = dep.u && nu > 0;
+        let rx = td.residual.Rx.as_ref().subcols(c0, nc);
+        let ru = td.residual.Ru.as_ref().subcols(0, nu);
+        for k in 0..nc {
+            d.Lx[c0 + k] += w * dot_col(rx, k, ar);
+        }
+        if use_u {
+            for k in 0..nu {
+                d.Lu[k] += w * dot_col(ru, k, ar);
+            }
+        }
+        if diagonal {
+            // Gather the rows with a non-zero Hessian entry: W = A_rr R on them.
+            let h = &td.activation.Arr_diag;
+            let mut m = 0;
+            for i in 0..nr {
+                if h[i] == 0.0 {
+                    continue;
+                }
                 for k in 0..nc {
-                    for i in 0..nr {
-                        wx[(i, k)] = h[i] * rx[(i, k)];
-                    }
+                    d.rx[(m, k)] = rx[(i, k)];
+                    d.wx[(m, k)] = h[i] * rx[(i, k)];
                 }
                 if use_u {
                     for k in 0..nu {
-                        for i in 0..nr {
-                            wu[(i, k)] = h[i] * ru[(i, k)];
-                        }
+                        d.ru[(m, k)] = ru[(i, k)];
+                        d.wu[(m, k)] = h[i] * ru[(i, k)];
                     }
                 }
-            } else {
-                let h = td.activation.Arr.as_ref();
-                gemm(wx.as_mut(), Op::Set, h, rx, 1.0);
-                if use_u {
-                    gemm(wu.as_mut(), Op::Set, h, ru, 1.0);
-                }
+                m += 1;
             }
-            let lxx = d.Lxx.as_mut().submatrix_mut(c0, c0, nc, nc);
-            gemm(lxx, Op::Add, rx.transpose(), wx.as_ref(), w);
+            if m == 0 {
+                return;
+            }
+            let (rx, wx) = (
+                d.rx.as_ref().submatrix(0, 0, m, nc),
+                d.wx.as_ref().submatrix(0, 0, m, nc),
+            );
+            gemm(
+                d.Lxx.as_mut().submatrix_mut(c0, c0, nc, nc),
+                Op::Add,
+                rx.transpose(),
+                wx,
+                w,
+            );
             if use_u {
-                let lxu = d.Lxu.as_mut().submatrix_mut(c0, 0, nc, nu);
-                gemm(lxu, Op::Add, rx.transpose(), wu.as_ref(), w);
+                let (ru, wu) = (
+                    d.ru.as_ref().submatrix(0, 0, m, nu),
+                    d.wu.as_ref().submatrix(0, 0, m, nu),
+                );
+                gemm(
+                    d.Lxu.as_mut().submatrix_mut(c0, 0, nc, nu),
+                    Op::Add,
+                    rx.transpose(),
+                    wu,
+                    w,
+                );
+                gemm(d.Luu.as_mut(), Op::Add, ru.transpose(), wu, w);
+            }
+        } else {
+            let h = td.activation.Arr.as_ref();
+            let mut wx = d.wx.as_mut().submatrix_mut(0, 0, nr, nc);
+            gemm(wx.as_mut(), Op::Set, h, rx, 1.0);
+            gemm(
+                d.Lxx.as_mut().submatrix_mut(c0, c0, nc, nc),
+                Op::Add,
+                rx.transpose(),
+                wx.as_ref(),
+                w,
+            );
+            if use_u {
+                let mut wu = d.wu.as_mut().submatrix_mut(0, 0, nr, nu);
+                gemm(wu.as_mut(), Op::Set, h, ru, 1.0);
+                gemm(
+                    d.Lxu.as_mut().submatrix_mut(c0, 0, nc, nu),
+                    Op::Add,
+                    rx.transpose(),
+                    wu.as_ref(),
+                    w,
+                );
                 gemm(d.Luu.as_mut(), Op::Add, ru.transpose(), wu.as_ref(), w);
+            }
+        }
+    }
+}
+
+/// A block-diagonal `Rx` with a diagonal `A_rr`: per block `B`,
+/// `ℓ_x += w Bᵀ A_r`, `ℓ_xx += w Bᵀ diag(h) B`; blocks whose activation
+/// gradient and Hessian vanish are skipped.
+fn add_block_diagonal(d: &mut CostSumData, blocks: &[(usize, usize)], td: &TermData, w: f64) {
+    let (rx, ar, h) = (&td.residual.Rx, &td.activation.Ar, &td.activation.Arr_diag);
+    for &(o, n) in blocks {
+        if n == 1 {
+            let r = rx[(o, o)];
+            d.Lx[o] += w * r * ar[o];
+            d.Lxx[(o, o)] += w * h[o] * r * r;
+            continue;
+        }
+        if (o..o + n).all(|i| h[i] == 0.0 && ar[i] == 0.0) {
+            continue;
+        }
+        for a in 0..n {
+            let mut g = 0.0;
+            for i in 0..n {
+                g += rx[(o + i, o + a)] * ar[o + i];
+            }
+            d.Lx[o + a] += w * g;
+            for b in 0..n {
+                let mut s = 0.0;
+                for i in 0..n {
+                    s += rx[(o + i, o + a)] * h[o + i] * rx[(o + i, o + b)];
+                }
+                d.Lxx[(o + a, o + b)] += w * s;
+            }
+        }
+    }
+}
+
+/// `Ru = I`: `ℓ_u += w A_r`, `ℓ_uu += w A_rr`.
+fn add_identity_u(d: &mut CostSumData, td: &TermData, w: f64, diagonal: bool) {
+    let a = &td.activation;
+    for k in 0..a.Ar.len() {
+        d.Lu[k] += w * a.Ar[k];
+    }
+    if diagonal {
+        for k in 0..a.Ar.len() {
+            d.Luu[(k, k)] += w * a.Arr_diag[k];
+        }
+    } else {
+        for j in 0..a.Ar.len() {
+            for i in 0..a.Ar.len() {
+                d.Luu[(i, j)] += w * a.Arr[(i, j)];
             }
         }
     }

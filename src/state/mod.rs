@@ -88,4 +88,13 @@ pub trait State: Send + Sync {
     /// `jin ← J · jin` where `J` is the Jacobian of `x ⊕ dx` selected by `which`
     /// (parallel transport of the columns of `jin`).
     fn jintegrate_transport(&self, x: &[f64], dx: &[f64], jin: MatMut<'_, f64>, which: Jacobian);
+
+    /// The block-diagonal pattern of the `jdiff` and `jintegrate` Jacobians:
+    /// square blocks `(offset, size)` along the diagonal, covering `0..ndx`
+    /// in order, with zeros outside them. Costs use it to skip structural
+    /// zeros (a state regularisation on a free-flyer robot touches one 6 × 6
+    /// block and a diagonal). The default, one dense block, is always valid.
+    fn tangent_blocks(&self) -> Vec<(usize, usize)> {
+        vec![(0, self.ndx())]
+    }
 }

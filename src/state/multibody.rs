@@ -101,6 +101,12 @@ impl State for StateMultibody {
     fn nv(&self) -> usize {
         self.model.nv
     }
+    /// One block per joint (its `nv` velocity coordinates) for `q`, the identity for `v`.
+    fn tangent_blocks(&self) -> Vec<(usize, usize)> {
+        let nv = self.model.nv;
+        let joints = self.model.joints[1..].iter().map(|j| (j.idx_v, j.nv()));
+        joints.filter(|b| b.1 > 0).chain((0..nv).map(|k| (nv + k, 1))).collect()
+    }
 
     fn zero_into(&self, x: &mut [f64]) {
         x.fill(0.0);

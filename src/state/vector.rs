@@ -53,6 +53,9 @@ impl State for StateVector {
     fn nv(&self) -> usize {
         self.nx / 2
     }
+    fn tangent_blocks(&self) -> Vec<(usize, usize)> {
+        (0..self.nx).map(|k| (k, 1)).collect()
+    }
 
     fn zero_into(&self, x: &mut [f64]) {
         x.fill(0.0);

@@ -194,3 +194,63 @@ fn write_col(m: &mut MatMut<'_, f64>, c: usize, x: &Motion<f64>) {
         m[(r, c)] = v[r];
     }
 }
+
+/// The LOCAL velocity and acceleration derivatives of frame `frame` read
+/// from the world-frame buffers of the RNEA derivatives pass
+/// (`rnea_derivatives_impl` at the same `q`, `v`, `a`), without a kinematics
+/// sweep of their own. With `S_k` the world column of dof `k`, `λ` the parent
+/// body of its joint, `b` its own body, `i` the frame's body, `V`, `A` world
+/// spatial velocities and accelerations (without gravity) and `X = oMf`:
+///
+/// - `∂v_f/∂q_k = X⁻¹(V_λ × S_k)`, `∂v_f/∂v_k = X⁻¹ S_k` (the LOCAL Jacobian);
+/// - `∂a_f/∂q_k = X⁻¹(A_λ × S_k + (V_λ × S_k) × (V_i − V_λ))`;
+/// - `∂a_f/∂v_k = X⁻¹(V_b × S_k + S_k × (V_i − V_λ))`,
+///
+/// which follow from `∂S_l/∂q_k = S_k × S_l` for every column `l` below
+/// joint k, and the motion `−S_k ×` of the frame itself. With `classical`,
+/// `a_dq`/`a_dv` are those of `a_f + ω_f × v_f` (linear part). Columns
+/// outside the frame's support are left untouched (callers zero them once).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn frame_derivatives_from_rnea(
+    model: &Model,
+    data: &Data,
+    dd: &DerivativeData,
+    frame: usize,
+    classical: bool,
+    mut v_dq: MatMut<'_, f64>,
+    mut a_dq: MatMut<'_, f64>,
+    mut a_dv: MatMut<'_, f64>,
+    mut jac: MatMut<'_, f64>,
+) {
+    let f = &model.frames[frame];
+    let i = f.parent_joint;
+    let omf = data.oMi[i].compose(&f.placement);
+    let a0 = dd.oa[0];
+    let vi = dd.ov[i];
+    let vf = vi.act_inv(&omf);
+    let mut k = i;
+    while k != 0 {
+        let j = &model.joints[k];
+        let p = j.parent;
+        let (vl, al) = (dd.ov[p], dd.oa[p] - a0);
+        let dvi = vi - vl;
+        let vb = dd.ov[k];
+        for c in j.idx_v..j.idx_v + j.nv() {
+            let s = dd.J[c];
+            let vs = dd.dVdq[c];
+            let dvq = vs.act_inv(&omf);
+            let dvv = s.act_inv(&omf);
+            let mut daq = (al.cross(&s) + vs.cross(&dvi)).act_inv(&omf);
+            let mut dav = (vb.cross(&s) + s.cross(&dvi)).act_inv(&omf);
+            if classical {
+                daq.linear += dvq.angular.cross(&vf.linear) + vf.angular.cross(&dvq.linear);
+                dav.linear += dvv.angular.cross(&vf.linear) + vf.angular.cross(&dvv.linear);
+            }
+            write_col(&mut v_dq, c, &dvq);
+            write_col(&mut a_dq, c, &daq);
+            write_col(&mut a_dv, c, &dav);
+            write_col(&mut jac, c, &dvv);
+        }
+        k = p;
+    }
+}

@@ -14,6 +14,7 @@ mod kinematics;
 
 pub(crate) use dynamics::rnea_derivatives_impl;
 pub use dynamics::{aba_derivatives, rnea_derivatives, rnea_derivatives_with_forces};
+pub(crate) use kinematics::frame_derivatives_from_rnea;
 pub use kinematics::{forward_kinematics_derivatives, frame_acceleration_derivatives, frame_velocity_derivatives};
 
 use nalgebra::{Matrix3, Vector3};

@@ -107,6 +107,18 @@ impl ResidualData {
     }
 }
 
+/// Structural zeros of a residual's Jacobians, which the cost sum skips.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Structure<'a> {
+    /// Nothing assumed beyond [`Dependence`].
+    Dense,
+    /// `nr = ndx`; `Rx` is block diagonal with these square blocks
+    /// `(offset, size)` (in order, covering `0..ndx`) and `Ru = 0`.
+    BlockDiagonalX(&'a [(usize, usize)]),
+    /// `nr = nu`; `Ru = I` and `Rx = 0`.
+    IdentityU,
+}
+
 /// A residual model.
 ///
 /// `calc_diff` follows `calc` at the same point and may reuse what `calc`
@@ -123,4 +135,9 @@ pub trait Residual: Send + Sync + std::fmt::Debug {
     fn calc_diff(&self, d: &mut ResidualData, c: &Collector<'_>);
     /// The class name (Crocoddyl's, for reports).
     fn name(&self) -> &str;
+    /// The structure of `Rx` and `Ru` (default: dense). A residual that
+    /// claims a structure must fill the blocks it names.
+    fn structure(&self) -> Structure<'_> {
+        Structure::Dense
+    }
 }

@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use super::{Collector, Dependence, Residual, ResidualData};
+use super::{Collector, Dependence, Residual, ResidualData, Structure};
 use crate::linalg::ReborrowMut;
 use crate::state::State;
 
@@ -11,6 +11,7 @@ use crate::state::State;
 pub struct StateResidual {
     state: Arc<dyn State>,
     xref: Vec<f64>,
+    blocks: Vec<(usize, usize)>,
 }
 
 impl std::fmt::Debug for StateResidual {
@@ -29,7 +30,9 @@ impl StateResidual {
                 state.nx()
             ));
         }
-        Ok(Self { state, xref })
+        let mut blocks = state.tangent_blocks();
+        blocks.sort_unstable();
+        Ok(Self { state, xref, blocks })
     }
 
     /// The reference state.
@@ -57,6 +60,9 @@ impl Residual for StateResidual {
     }
     fn name(&self) -> &str {
         "ResidualModelState"
+    }
+    fn structure(&self) -> Structure<'_> {
+        Structure::BlockDiagonalX(&self.blocks)
     }
 }
 
@@ -102,5 +108,8 @@ impl Residual for Control {
     }
     fn name(&self) -> &str {
         "ResidualModelControl"
+    }
+    fn structure(&self) -> Structure<'_> {
+        Structure::IdentityU
     }
 }
