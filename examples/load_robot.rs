@@ -63,7 +63,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect();
     let mut cd = ContactDynamicsData::new(&model, &feet);
     contact_dynamics(&model, &mut data, &mut cd, &q, &v, &zero, 0.0)?;
-    contact_dynamics_derivatives(&model, &mut data, &mut cd, &q, &v);
+    contact_dynamics_derivatives(&model, &mut data, &mut cd, &v);
     let fz: f64 = (0..4).map(|k| cd.lambda[3 * k + 2]).sum();
     println!(
         "zero torque: Σ λz = {fz:.3} N (weight {:.3} N), base acceleration z {:.3} m/s²",

@@ -253,7 +253,7 @@ fn multibody_algorithms_do_not_allocate() {
             j6c.as_mut(),
         );
         contact_dynamics(&m, &mut d, &mut cd, &q, &v, &v, 0.0).unwrap();
-        contact_dynamics_derivatives(&m, &mut d, &mut cd, &q, &v);
+        contact_dynamics_derivatives(&m, &mut d, &mut cd, &v);
         impulse_dynamics(&m, &mut d, &mut cd, &q, &v, 0.2, 0.0).unwrap();
         impulse_dynamics_derivatives(&m, &mut d, &mut cd, &q, &v, 0.2);
         configuration::integrate(&m, &q, &v, &mut qo);

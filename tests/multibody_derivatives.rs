@@ -333,7 +333,7 @@ fn contact_and_impulse_dynamics_derivatives_match_finite_differences() {
                 let v = random_vec(&mut r, m.nv, 1.0);
                 let tau = random_vec(&mut r, m.nv, 1.0);
                 contact_dynamics(&m, &mut d, &mut cd, &q, &v, &tau, 0.0).unwrap();
-                contact_dynamics_derivatives(&m, &mut d, &mut cd, &q, &v);
+                contact_dynamics_derivatives(&m, &mut d, &mut cd, &v);
                 let mut both = |qq: &[f64], vv: &[f64], tt: &[f64]| -> Vec<f64> {
                     contact_dynamics(&m, &mut d2, &mut cd2, qq, vv, tt, 0.0).unwrap();
                     cd2.out.iter().chain(&cd2.lambda).copied().collect()

@@ -17,16 +17,16 @@
 //! `DifferentialActionModelContactFwdDynamics::calcDiff`).
 #![allow(non_snake_case)]
 
-use super::algorithms::{forward_kinematics_va, nonlinear_effects};
+use super::algorithms::{crba_placed, forward_kinematics, forward_kinematics_va, rnea_placed};
 use super::derivatives::{
     forward_kinematics_derivatives, frame_derivatives_from_rnea, frame_velocity_derivatives, rnea_derivatives_impl,
-    DerivativeData,
+    rnea_derivatives_placed, DerivativeData,
 };
 use super::jacobians::{
-    compute_joint_jacobians, compute_minverse, frame_acceleration, frame_classical_acceleration, frame_jacobian,
-    frame_velocity, ReferenceFrame,
+    frame_acceleration, frame_classical_acceleration, frame_velocity, get_frame_jacobian, joint_jacobians_placed,
+    ReferenceFrame,
 };
-use super::{Data, Model};
+use super::{ltdl, Data, Model};
 use crate::linalg::{gemm, gemv, zeros, Cholesky, Mat, Op};
 use crate::spatial::{explog, skew, Force, Motion, Se3};
 
@@ -212,13 +212,14 @@ impl ContactDynamicsData {
         self.nc
     }
 
-    /// Stacks the contact Jacobians (after `compute_joint_jacobians`), factorises
-    /// `M` and `S = J M⁻¹ Jᵀ + μI`, and fills the `K⁻¹` blocks.
-    fn factor(&mut self, model: &Model, data: &mut Data, q: &[f64], damping: f64) -> Result<(), ContactError> {
-        compute_joint_jacobians(model, data, q);
+    /// At the placements of the last forward kinematics: the joint and stacked
+    /// contact Jacobians, `M` (CRBA) and `M⁻¹`, `S = J M⁻¹ Jᵀ + μI` factorised,
+    /// and the `K⁻¹` blocks.
+    fn factor(&mut self, model: &Model, data: &mut Data, damping: f64) -> Result<(), ContactError> {
+        joint_jacobians_placed(model, data);
         let mut row = 0;
         for c in &self.contacts {
-            frame_jacobian(model, data, c.frame, ReferenceFrame::Local, self.frame_j.as_mut());
+            get_frame_jacobian(model, data, c.frame, ReferenceFrame::Local, self.frame_j.as_mut());
             for r in 0..c.dim() {
                 for k in 0..model.nv {
                     self.J[(row + r, k)] = self.frame_j[(r, k)];
@@ -226,7 +227,8 @@ impl ContactDynamicsData {
             }
             row += c.dim();
         }
-        compute_minverse(model, data, q).map_err(|_| ContactError::MassMatrix)?;
+        crba_placed(model, data);
+        ltdl::inverse(&mut data.tree, &data.M, &mut data.Minv).map_err(|_| ContactError::MassMatrix)?;
         gemm(self.jm.as_mut(), Op::Set, self.J.as_ref(), data.Minv.as_ref(), 1.0);
         gemm(self.s.as_mut(), Op::Set, self.jm.as_ref(), self.J.transpose(), 1.0);
         for i in 0..self.nc {
@@ -235,7 +237,13 @@ impl ContactDynamicsData {
         self.s_llt
             .factor(self.s.as_ref())
             .map_err(|_| ContactError::RankDeficient)?;
-        // K⁻¹_λa = S⁻¹ J M⁻¹, K⁻¹_aλ = its transpose, K⁻¹_λλ = −S⁻¹, K⁻¹_aa = M⁻¹ − (JM⁻¹)ᵀ S⁻¹ JM⁻¹.
+        Ok(())
+    }
+
+    /// The `K⁻¹` blocks from the factors of the last [`Self::factor`] (only
+    /// the derivatives need them): `K⁻¹_λa = S⁻¹ J M⁻¹`, `K⁻¹_aλ` its
+    /// transpose, `K⁻¹_λλ = −S⁻¹`, `K⁻¹_aa = M⁻¹ − (JM⁻¹)ᵀ S⁻¹ JM⁻¹`.
+    fn kkt_blocks(&mut self, data: &Data) {
         self.kinv.la.copy_from(&self.jm);
         self.s_llt.solve_in_place(self.kinv.la.as_mut());
         self.kinv.al.copy_from(self.kinv.la.transpose());
@@ -252,7 +260,6 @@ impl ContactDynamicsData {
             self.kinv.la.as_ref(),
             -1.0,
         );
-        Ok(())
     }
 }
 
@@ -268,10 +275,10 @@ pub fn contact_dynamics(
     tau: &[f64],
     damping: f64,
 ) -> Result<(), ContactError> {
-    cd.factor(model, data, q, damping)?;
-    // Drift: the contact acceleration at q̈ = 0.
+    // One kinematics pass: placements, velocities and the drift (q̈ = 0).
     cd.w.fill(0.0);
     forward_kinematics_va(model, data, q, v, &cd.w);
+    cd.factor(model, data, damping)?;
     let mut row = 0;
     for c in &cd.contacts {
         let mut g = match c.kind {
@@ -300,31 +307,39 @@ pub fn contact_dynamics(
         row += c.dim();
     }
     // rhs = τ − b; λ = −S⁻¹(γ + J M⁻¹ rhs); q̈ = M⁻¹(rhs + Jᵀλ).
-    let b = nonlinear_effects(model, data, q, v);
+    let b = rnea_placed(model, data, v, None);
     for k in 0..model.nv {
         cd.rhs[k] = tau[k] - b[k];
     }
     cd.rhs_c.copy_from_slice(&cd.gamma);
     gemv(&mut cd.rhs_c, Op::Add, cd.jm.as_ref(), &cd.rhs, 1.0);
-    gemv(&mut cd.lambda, Op::Set, cd.kinv.ll.as_ref(), &cd.rhs_c, 1.0);
+    solve_s(cd, -1.0);
     gemv(&mut cd.rhs, Op::Add, cd.J.transpose(), &cd.lambda, 1.0);
     gemv(&mut cd.out, Op::Set, data.Minv.as_ref(), &cd.rhs, 1.0);
     data.ddq.copy_from_slice(&cd.out);
     Ok(())
 }
 
-/// Derivatives of [`contact_dynamics`] (call it first with the same arguments).
-pub fn contact_dynamics_derivatives(
-    model: &Model,
-    data: &mut Data,
-    cd: &mut ContactDynamicsData,
-    q: &[f64],
-    v: &[f64],
-) {
+/// `λ = α S⁻¹ rhs_c`.
+fn solve_s(cd: &mut ContactDynamicsData, alpha: f64) {
+    for (l, r) in cd.lambda.iter_mut().zip(&cd.rhs_c) {
+        *l = alpha * r;
+    }
+    let n = cd.nc;
+    cd.s_llt
+        .solve_in_place(crate::linalg::MatMut::from_column_major_slice_mut(&mut cd.lambda, n, 1));
+}
+
+/// Derivatives of [`contact_dynamics`] at the point of its last call (its
+/// placements, velocities, forces and `K⁻¹` are reused; nothing else may
+/// touch `data` in between).
+pub fn contact_dynamics_derivatives(model: &Model, data: &mut Data, cd: &mut ContactDynamicsData, v: &[f64]) {
+    cd.kkt_blocks(data);
     // ∂ID/∂x with the contact forces held in their frames.
     fill_fext(model, cd);
     let a = std::mem::take(&mut cd.out);
-    rnea_derivatives_impl(model, data, &mut cd.dd, q, v, &a, Some(&cd.fext), -model.gravity);
+    // The placements are those of `contact_dynamics` at this `q`.
+    rnea_derivatives_placed(model, data, &mut cd.dd, v, &a, Some(&cd.fext), -model.gravity);
     cd.out = a;
     // ∂g/∂x: the contact accelerations at the solution, from the same world-frame pass.
     let mut row = 0;
@@ -445,10 +460,11 @@ pub fn impulse_dynamics(
     restitution: f64,
     damping: f64,
 ) -> Result<(), ContactError> {
-    cd.factor(model, data, q, damping)?;
+    forward_kinematics(model, data, q);
+    cd.factor(model, data, damping)?;
     // Λ = −(1 + e) S⁻¹ J v = (1 + e) K⁻¹_λλ J v; v⁺ = v + M⁻¹JᵀΛ.
     gemv(&mut cd.rhs_c, Op::Set, cd.J.as_ref(), v, 1.0 + restitution);
-    gemv(&mut cd.lambda, Op::Set, cd.kinv.ll.as_ref(), &cd.rhs_c, 1.0);
+    solve_s(cd, -1.0);
     gemv(&mut cd.rhs, Op::Set, cd.J.transpose(), &cd.lambda, 1.0);
     cd.out.copy_from_slice(v);
     gemv(&mut cd.out, Op::Add, data.Minv.as_ref(), &cd.rhs, 1.0);
@@ -466,6 +482,7 @@ pub fn impulse_dynamics_derivatives(
     restitution: f64,
 ) {
     let nv = model.nv;
+    cd.kkt_blocks(data);
     // ∂/∂q of M(q)(v⁺ − v) − J(q)ᵀΛ: RNEA(q, 0, v⁺ − v) without gravity, impulses as forces.
     fill_fext(model, cd);
     for k in 0..nv {

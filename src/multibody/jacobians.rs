@@ -26,6 +26,11 @@ pub enum ReferenceFrame {
 /// (after forward kinematics at `q`).
 pub fn compute_joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) {
     forward_kinematics(model, data, q);
+    joint_jacobians_placed(model, data);
+}
+
+/// [`compute_joint_jacobians`] at the placements of the last forward kinematics.
+pub(crate) fn joint_jacobians_placed(model: &Model, data: &mut Data) {
     for i in 1..model.njoints() {
         let j = &model.joints[i];
         for k in 0..j.nv() {
@@ -147,22 +152,18 @@ pub fn get_frame_jacobian(model: &Model, data: &Data, frame: usize, rf: Referenc
         data.oMi[f.parent_joint].compose(&f.placement)
     };
     out.fill(0.0);
-    for k in 1..model.njoints() {
-        if !supports(model, f.parent_joint, k) {
-            continue;
-        }
+    let mut k = f.parent_joint;
+    while k != 0 {
         let j = &model.joints[k];
-        for c in 0..j.nv() {
-            let col = j.idx_v + c;
-            let m = Motion::new(
-                Vector3::new(data.J[(0, col)], data.J[(1, col)], data.J[(2, col)]),
-                Vector3::new(data.J[(3, col)], data.J[(4, col)], data.J[(5, col)]),
-            );
+        for col in j.idx_v..j.idx_v + j.nv() {
+            let c = data.J.col_as_slice(col);
+            let m = Motion::new(Vector3::new(c[0], c[1], c[2]), Vector3::new(c[3], c[4], c[5]));
             let e = express(&m, &omf, rf).to_vector();
             for r in 0..6 {
                 out[(r, col)] = e[r];
             }
         }
+        k = j.parent;
     }
 }
 
@@ -207,6 +208,11 @@ fn from_local(local: &Motion<f64>, omf: &Se3<f64>, rf: ReferenceFrame) -> Motion
 /// centre of mass into `data.com`.
 pub fn com_jacobian(model: &Model, data: &mut Data, q: &[f64]) {
     compute_joint_jacobians(model, data, q);
+    com_jacobian_placed(model, data);
+}
+
+/// [`com_jacobian`] from the placements and joint Jacobians already in `data`.
+pub(crate) fn com_jacobian_placed(model: &Model, data: &mut Data) {
     let mut total = 0.0;
     let mut com = Vector3::zeros();
     for i in 1..model.njoints() {

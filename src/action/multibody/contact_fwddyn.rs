@@ -256,8 +256,8 @@ impl DifferentialActionModel for ContactFwdDynamics {
     fn calc_diff(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64], u: &[f64]) {
         let model = self.model();
         let (nq, nv, nu) = (model.nq, model.nv, self.actuation.nu());
-        let (q, v) = x.split_at(nq);
-        contact_dynamics_derivatives(model, &mut w.data, &mut w.contact, q, v);
+        let v = &x[nq..];
+        contact_dynamics_derivatives(model, &mut w.data, &mut w.contact, v);
         let o = nv - nu;
         for r in 0..nv {
             for k in 0..nv {
@@ -277,6 +277,7 @@ impl DifferentialActionModel for ContactFwdDynamics {
             x,
             u,
             Some(w.forces.view()),
+            true,
         );
         copy_cost_derivatives(d, &w.costs);
     }

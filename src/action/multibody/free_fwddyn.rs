@@ -121,7 +121,7 @@ impl DifferentialActionModel for FreeFwdDynamics {
                 d.Fu[(r, k)] = dd.ddq_dtau[(r, o + k)];
             }
         }
-        running_cost_diff(model, &mut w.data, &self.costs, &mut w.costs, x, u, None);
+        running_cost_diff(model, &mut w.data, &self.costs, &mut w.costs, x, u, None, false);
         copy_cost_derivatives(d, &w.costs);
     }
 

@@ -14,7 +14,7 @@ use crate::action::{ActionData, ActionModel};
 use crate::linalg::{zeros, Mat};
 use crate::multibody::algorithms::update_frame_placements;
 use crate::multibody::contact::{impulse_dynamics, impulse_dynamics_derivatives, Contact, ContactDynamicsData};
-use crate::multibody::jacobians::{com_jacobian, get_frame_jacobian, ReferenceFrame};
+use crate::multibody::jacobians::{com_jacobian_placed, get_frame_jacobian, ReferenceFrame};
 use crate::multibody::{Data, Model};
 use crate::pieces::cost::{CostSum, CostSumData};
 use crate::pieces::residual::Collector;
@@ -205,8 +205,8 @@ impl ActionModel for ImpulseFwdDynamics {
             }
         }
         self.express(w, true);
-        com_jacobian(model, &mut w.data, q);
-        update_frame_placements(model, &mut w.data);
+        // The joint Jacobians and frame placements are those of `calc`.
+        com_jacobian_placed(model, &mut w.data);
         let c = Collector {
             model,
             data: &w.data,

@@ -21,7 +21,7 @@ use nalgebra::Vector3;
 use crate::linalg::{zeros, Mat};
 use crate::multibody::algorithms::{forward_kinematics, update_frame_placements};
 use crate::multibody::contact::Contact;
-use crate::multibody::jacobians::com_jacobian;
+use crate::multibody::jacobians::{com_jacobian_placed, joint_jacobians_placed};
 use crate::multibody::{Data, Model};
 use crate::pieces::cost::{CostSum, CostSumData};
 use crate::pieces::residual::{Collector, ContactView};
@@ -109,15 +109,18 @@ pub(crate) fn terminal_cost(model: &Model, data: &mut Data, costs: &CostSum, cd:
     costs.calc(cd, &terminal_collector(model, data, x))
 }
 
-/// The derivatives of [`terminal_cost`] into `cd` (joint Jacobians and the CoM Jacobian first).
+/// The derivatives of [`terminal_cost`] into `cd`, at the placements its
+/// `calc` left (joint Jacobians and the CoM Jacobian first).
 pub(crate) fn terminal_cost_diff(model: &Model, data: &mut Data, costs: &CostSum, cd: &mut CostSumData, x: &[f64]) {
-    com_jacobian(model, data, &x[..model.nq]);
-    update_frame_placements(model, data);
+    joint_jacobians_placed(model, data);
+    com_jacobian_placed(model, data);
     costs.calc_diff(cd, &terminal_collector(model, data, x));
 }
 
 /// The cost derivatives of a running multibody knot at `(x, u)`, after its
-/// dynamics derivatives: joint and CoM Jacobians, frame placements, then the cost sum.
+/// dynamics derivatives, at the placements and frame placements its `calc`
+/// left: the joint Jacobians (unless `jacobians_current`), the CoM Jacobian,
+/// then the cost sum.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn running_cost_diff(
     model: &Model,
@@ -127,9 +130,12 @@ pub(crate) fn running_cost_diff(
     x: &[f64],
     u: &[f64],
     contacts: Option<ContactView<'_>>,
+    jacobians_current: bool,
 ) {
-    com_jacobian(model, data, &x[..model.nq]);
-    update_frame_placements(model, data);
+    if !jacobians_current {
+        joint_jacobians_placed(model, data);
+    }
+    com_jacobian_placed(model, data);
     let c = Collector {
         model,
         data,

@@ -120,7 +120,7 @@ pub(crate) fn rnea_derivatives_impl(
 }
 
 /// The RNEA derivatives at the placements of the last forward kinematics.
-fn rnea_derivatives_placed(
+pub(crate) fn rnea_derivatives_placed(
     model: &Model,
     data: &mut Data,
     dd: &mut DerivativeData,

@@ -12,8 +12,8 @@
 mod dynamics;
 mod kinematics;
 
-pub(crate) use dynamics::rnea_derivatives_impl;
 pub use dynamics::{aba_derivatives, rnea_derivatives, rnea_derivatives_with_forces};
+pub(crate) use dynamics::{rnea_derivatives_impl, rnea_derivatives_placed};
 pub(crate) use kinematics::frame_derivatives_from_rnea;
 pub use kinematics::{forward_kinematics_derivatives, frame_acceleration_derivatives, frame_velocity_derivatives};
 
