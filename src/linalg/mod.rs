@@ -169,10 +169,24 @@ pub fn all_finite(a: MatRef<'_, f64>) -> bool {
     ok
 }
 
-/// Copies `src` into `dst` (shapes must agree).
+/// Copies `src` into `dst` (shapes must agree): column by column with
+/// `memcpy` when both are column-major (faer's generic `copy_from` costs
+/// several times more on the small matrices of a knot).
 #[inline]
 pub fn copy(mut dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
-    dst.copy_from(src);
+    assert!(dst.nrows() == src.nrows() && dst.ncols() == src.ncols());
+    for j in 0..src.ncols() {
+        match (
+            src.col(j).try_as_col_major(),
+            dst.rb_mut().col_mut(j).try_as_col_major_mut(),
+        ) {
+            (Some(s), Some(d)) => d.as_slice_mut().copy_from_slice(s.as_slice()),
+            _ => {
+                dst.copy_from(src);
+                return;
+            }
+        }
+    }
 }
 
 /// Adds `s` to every diagonal entry of a square matrix.

@@ -68,6 +68,12 @@ pub fn d_integrate(model: &Model, v: &[f64], arg: Argument, mut out: MatMut<'_, 
 /// `M = M(q0)⁻¹M(q1)`: `∂/∂q1 = Jlog6(M)`, `∂/∂q0 = −Jlog6(M) Ad(M⁻¹)`.
 pub fn d_difference(model: &Model, q0: &[f64], q1: &[f64], arg: Argument, mut out: MatMut<'_, f64>) {
     out.fill(0.0);
+    d_difference_blocks(model, q0, q1, arg, out);
+}
+
+/// [`d_difference`] written only on the joints' diagonal blocks (the rest of
+/// `out` is left as it is).
+pub(crate) fn d_difference_blocks(model: &Model, q0: &[f64], q1: &[f64], arg: Argument, mut out: MatMut<'_, f64>) {
     for j in &model.joints[1..] {
         let (iq, iv) = (j.idx_q, j.idx_v);
         match j.kind {

@@ -27,7 +27,7 @@ use super::jacobians::{
     ReferenceFrame,
 };
 use super::{ltdl, Data, Model};
-use crate::linalg::{gemm, gemv, zeros, Cholesky, Mat, Op};
+use crate::linalg::{copy, gemm, gemv, zeros, Cholesky, Mat, Op};
 use crate::spatial::{explog, skew, Force, Motion, Se3};
 
 /// The kind of a rigid contact.
@@ -244,15 +244,15 @@ impl ContactDynamicsData {
     /// the derivatives need them): `K⁻¹_λa = S⁻¹ J M⁻¹`, `K⁻¹_aλ` its
     /// transpose, `K⁻¹_λλ = −S⁻¹`, `K⁻¹_aa = M⁻¹ − (JM⁻¹)ᵀ S⁻¹ JM⁻¹`.
     fn kkt_blocks(&mut self, data: &Data) {
-        self.kinv.la.copy_from(&self.jm);
+        copy(self.kinv.la.as_mut(), self.jm.as_ref());
         self.s_llt.solve_in_place(self.kinv.la.as_mut());
-        self.kinv.al.copy_from(self.kinv.la.transpose());
+        copy(self.kinv.al.as_mut(), self.kinv.la.transpose());
         self.kinv.ll.fill(0.0);
         for i in 0..self.nc {
             self.kinv.ll[(i, i)] = -1.0;
         }
         self.s_llt.solve_in_place(self.kinv.ll.as_mut());
-        self.kinv.aa.copy_from(&data.Minv);
+        copy(self.kinv.aa.as_mut(), data.Minv.as_ref());
         gemm(
             self.kinv.aa.as_mut(),
             Op::Add,
@@ -373,8 +373,8 @@ pub fn contact_dynamics_derivatives(model: &Model, data: &mut Data, cd: &mut Con
         .solve(&cd.dd.dtau_dq, &cd.dg_dq, &mut cd.dout_dq, &mut cd.dlambda_dq);
     cd.kinv
         .solve(&cd.dd.dtau_dv, &cd.dg_dv, &mut cd.dout_dv, &mut cd.dlambda_dv);
-    cd.dout_dtau.copy_from(&cd.kinv.aa);
-    cd.dlambda_dtau.copy_from(&cd.kinv.la);
+    copy(cd.dout_dtau.as_mut(), cd.kinv.aa.as_ref());
+    copy(cd.dlambda_dtau.as_mut(), cd.kinv.la.as_ref());
     for j in 0..model.nv {
         for i in 0..cd.nc {
             cd.dlambda_dtau[(i, j)] = -cd.dlambda_dtau[(i, j)];

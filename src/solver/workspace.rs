@@ -3,7 +3,8 @@
 #![allow(non_snake_case)]
 
 use crate::linalg::{
-    add_diagonal, dot, gemm, gemm_lower, gemv, gemv_t, mat_finite, mirror_lower, norm_inf, zeros, Cholesky, Mat, Op,
+    add_diagonal, copy, dot, gemm, gemm_lower, gemv, gemv_t, mat_finite, mirror_lower, norm_inf, zeros, Cholesky, Mat,
+    Op,
 };
 use crate::problem::ShootingProblem;
 
@@ -142,7 +143,7 @@ impl Workspace {
         let horizon = problem.horizon();
         let preg = self.preg;
         let dt = problem.terminal().data();
-        self.Vxx[horizon].copy_from(&dt.Lxx);
+        copy(self.Vxx[horizon].as_mut(), dt.Lxx.as_ref());
         add_diagonal(self.Vxx[horizon].as_mut(), preg);
         self.Vx[horizon].copy_from_slice(&dt.Lx);
         if !self.is_feasible {
@@ -165,7 +166,7 @@ impl Workspace {
 
             let Qxx = &mut self.Qxx[t];
             let Qx = &mut self.Qx[t];
-            Qxx.copy_from(&d.Lxx);
+            copy(Qxx.as_mut(), d.Lxx.as_ref());
             Qx.copy_from_slice(&d.Lx);
             gemm(self.FxTVxx.as_mut(), Op::Set, d.Fx.transpose(), Vxx_n.as_ref(), 1.0);
             gemm_lower(Qxx.as_mut(), Op::Add, self.FxTVxx.as_ref(), d.Fx.as_ref(), 1.0);
@@ -174,13 +175,13 @@ impl Workspace {
             let Vxx = &mut vcur[t];
             let Vx = &mut vxcur[t];
             Vx.copy_from_slice(Qx);
-            Vxx.copy_from(&*Qxx);
+            copy(Vxx.as_mut(), Qxx.as_ref());
             if nu > 0 {
                 let Qxu = &mut self.Qxu[t];
                 let Quu = &mut self.Quu[t];
                 let Qu = &mut self.Qu[t];
-                Qxu.copy_from(&d.Lxu);
-                Quu.copy_from(&d.Luu);
+                copy(Qxu.as_mut(), d.Lxu.as_ref());
+                copy(Quu.as_mut(), d.Luu.as_ref());
                 Qu.copy_from_slice(&d.Lu);
                 let FuTVxx = &mut self.FuTVxx[t];
                 gemm(FuTVxx.as_mut(), Op::Set, d.Fu.transpose(), Vxx_n.as_ref(), 1.0);
@@ -194,7 +195,7 @@ impl Workspace {
                 llt.factor(Quu.as_ref())
                     .map_err(|_| BackwardFailure::NotPositiveDefinite(t))?;
                 let K = &mut self.K[t];
-                K.copy_from(Qxu.transpose());
+                copy(K.as_mut(), Qxu.transpose());
                 llt.solve_in_place(K.as_mut());
                 let k = &mut self.k[t];
                 k.copy_from_slice(Qu);

@@ -97,4 +97,11 @@ pub trait State: Send + Sync {
     fn tangent_blocks(&self) -> Vec<(usize, usize)> {
         vec![(0, self.ndx())]
     }
+
+    /// `∂(x1 ⊖ x0)/∂x1` written only inside the [`State::tangent_blocks`]
+    /// (the other entries of `j` are left as they are: zeros, for a buffer
+    /// that only ever receives this). The default writes the whole matrix.
+    fn jdiff_second_blocks(&self, x0: &[f64], x1: &[f64], j: MatMut<'_, f64>) {
+        self.jdiff(x0, x1, None, Some(j));
+    }
 }

@@ -101,6 +101,19 @@ impl State for StateMultibody {
     fn nv(&self) -> usize {
         self.model.nv
     }
+    fn jdiff_second_blocks(&self, x0: &[f64], x1: &[f64], mut j: MatMut<'_, f64>) {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        configuration::d_difference_blocks(
+            &self.model,
+            &x0[..nq],
+            &x1[..nq],
+            Argument::Second,
+            j.rb_mut().submatrix_mut(0, 0, nv, nv),
+        );
+        for k in nv..2 * nv {
+            j[(k, k)] = 1.0;
+        }
+    }
     /// One block per joint (its `nv` velocity coordinates) for `q`, the identity for `v`.
     fn tangent_blocks(&self) -> Vec<(usize, usize)> {
         let nv = self.model.nv;

@@ -2,7 +2,7 @@
 
 use super::{check_dt, IntegratorError};
 use crate::action::{ActionData, ActionModel, DifferentialActionData, DifferentialActionModel};
-use crate::linalg::fill_zero;
+use crate::linalg::{copy, fill_zero};
 use crate::state::{Jacobian, JacobianOp, State};
 
 /// Semi-implicit Euler: `v' = v + a·dt`, `q' = q ⊕ v'·dt`, i.e.
@@ -91,21 +91,25 @@ impl<D: DifferentialActionModel> ActionModel for Euler<D> {
         self.diff
             .calc_diff(&mut w.differential, &mut w.differential_workspace, x, u);
         let dd = &w.differential;
+        // Fx = [dt² a_x + (0 dt I); dt a_x] + ∂(x ⊕ dx)/∂x, Fu = [dt² a_u; dt a_u]
+        // (column by column: contiguous slices).
         for j in 0..ndx {
-            for i in 0..nv {
-                let a = dd.Fx[(i, j)];
-                d.Fx[(i, j)] = a * dt2;
-                d.Fx[(nv + i, j)] = a * dt;
+            let (a, f) = (dd.Fx.col_as_slice(j), d.Fx.col_as_slice_mut(j));
+            let (top, bottom) = f.split_at_mut(nv);
+            for ((t, b), &a) in top.iter_mut().zip(bottom.iter_mut()).zip(&a[..nv]) {
+                *t = a * dt2;
+                *b = a * dt;
+            }
+            if j >= ndx - nv {
+                top[j - (ndx - nv)] += dt;
             }
         }
-        for i in 0..nv {
-            d.Fx[(i, ndx - nv + i)] += dt;
-        }
         for j in 0..nu {
-            for i in 0..nv {
-                let b = dd.Fu[(i, j)];
-                d.Fu[(i, j)] = b * dt2;
-                d.Fu[(nv + i, j)] = b * dt;
+            let (a, f) = (dd.Fu.col_as_slice(j), d.Fu.col_as_slice_mut(j));
+            let (top, bottom) = f.split_at_mut(nv);
+            for ((t, b), &a) in top.iter_mut().zip(bottom.iter_mut()).zip(&a[..nv]) {
+                *t = a * dt2;
+                *b = a * dt;
             }
         }
         s.jintegrate_transport(x, &w.dx, d.Fx.as_mut(), Jacobian::Second);
@@ -135,7 +139,7 @@ impl<D: DifferentialActionModel> ActionModel for Euler<D> {
         fill_zero(d.Fu.as_mut());
         let dd = &w.differential;
         d.Lx.copy_from_slice(&dd.Lx);
-        d.Lxx.copy_from(&dd.Lxx);
+        copy(d.Lxx.as_mut(), dd.Lxx.as_ref());
         d.Lu.fill(0.0);
         fill_zero(d.Lxu.as_mut());
         fill_zero(d.Luu.as_mut());
@@ -150,8 +154,6 @@ pub(super) fn scale_into(dst: &mut [f64], src: &[f64], s: f64) {
 
 pub(super) fn scale_mat_into(dst: &mut crate::linalg::Mat<f64>, src: &crate::linalg::Mat<f64>, s: f64) {
     for j in 0..dst.ncols() {
-        for i in 0..dst.nrows() {
-            dst[(i, j)] = s * src[(i, j)];
-        }
+        scale_into(dst.col_as_slice_mut(j), src.col_as_slice(j), s);
     }
 }

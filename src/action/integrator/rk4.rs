@@ -3,7 +3,7 @@
 use super::euler::{scale_into, scale_mat_into};
 use super::{check_dt, IntegratorError};
 use crate::action::{ActionData, ActionModel, DifferentialActionData, DifferentialActionModel};
-use crate::linalg::{fill_zero, gemm, gemv_t, zeros, Mat, Op};
+use crate::linalg::{copy, fill_zero, gemm, gemv_t, zeros, Mat, Op};
 use crate::state::{Jacobian, JacobianOp, State};
 
 const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
@@ -183,7 +183,7 @@ impl<D: DifferentialActionModel> ActionModel for Rk4<D> {
                     }
                 }
                 let mut lower = dku.as_mut().subrows_mut(nq_t, nv);
-                lower.copy_from(&dd.Fu);
+                copy(lower.as_mut(), dd.Fu.as_ref());
                 gemm(lower, Op::Add, dd.Fx.as_ref(), w.dy_du[i].as_ref(), 1.0);
             }
             let wi = h * B[i];
@@ -211,7 +211,7 @@ impl<D: DifferentialActionModel> ActionModel for Rk4<D> {
                 w.lxx_dy_dx.as_ref(),
                 wi,
             );
-            w.lxx_dy_du.copy_from(&dd.Lxu);
+            copy(w.lxx_dy_du.as_mut(), dd.Lxu.as_ref());
             gemm(w.lxx_dy_du.as_mut(), Op::Add, dd.Lxx.as_ref(), w.dy_du[i].as_ref(), 1.0);
             gemm(
                 d.Lxu.as_mut(),
@@ -235,10 +235,10 @@ impl<D: DifferentialActionModel> ActionModel for Rk4<D> {
             }
         }
         // Fx = J₁ + J₂·∂dx/∂x, Fu = J₂·∂dx/∂u.
-        d.Fx.copy_from(&w.ddx_dx);
+        copy(d.Fx.as_mut(), w.ddx_dx.as_ref());
         s.jintegrate_transport(x, &w.dx, d.Fx.as_mut(), Jacobian::Second);
         s.jintegrate(x, &w.dx, Some(d.Fx.as_mut()), None, JacobianOp::Add);
-        d.Fu.copy_from(&w.ddx_du);
+        copy(d.Fu.as_mut(), w.ddx_du.as_ref());
         s.jintegrate_transport(x, &w.dx, d.Fu.as_mut(), Jacobian::Second);
     }
 
@@ -259,7 +259,7 @@ impl<D: DifferentialActionModel> ActionModel for Rk4<D> {
         fill_zero(d.Fu.as_mut());
         let dd = &w.differential[0];
         d.Lx.copy_from_slice(&dd.Lx);
-        d.Lxx.copy_from(&dd.Lxx);
+        copy(d.Lxx.as_mut(), dd.Lxx.as_ref());
         d.Lu.fill(0.0);
         fill_zero(d.Lxu.as_mut());
         fill_zero(d.Luu.as_mut());

@@ -16,7 +16,7 @@ use std::sync::Arc;
 use nalgebra::Vector3;
 
 use crate::action::{DifferentialActionData, DifferentialActionModel};
-use crate::linalg::{zeros, Mat};
+use crate::linalg::{copy, zeros, Mat};
 use crate::multibody::algorithms::update_frame_placements;
 use crate::multibody::contact::{contact_dynamics, contact_dynamics_derivatives, Contact, ContactDynamicsData};
 use crate::multibody::jacobians::{get_frame_jacobian, ReferenceFrame};
@@ -297,7 +297,7 @@ pub(super) fn copy_cost_derivatives(d: &mut DifferentialActionData, c: &CostSumD
     d.Lx.copy_from_slice(&c.Lx);
     let nu = d.Lu.len();
     d.Lu.copy_from_slice(&c.Lu[..nu]);
-    d.Lxx.copy_from(&c.Lxx);
-    d.Lxu.copy_from(&c.Lxu);
-    d.Luu.copy_from(&c.Luu);
+    copy(d.Lxx.as_mut(), c.Lxx.as_ref());
+    copy(d.Lxu.as_mut(), c.Lxu.as_ref());
+    copy(d.Luu.as_mut(), c.Luu.as_ref());
 }

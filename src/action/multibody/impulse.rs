@@ -11,7 +11,7 @@ use std::sync::Arc;
 use nalgebra::Vector3;
 
 use crate::action::{ActionData, ActionModel};
-use crate::linalg::{zeros, Mat};
+use crate::linalg::{copy, zeros, Mat};
 use crate::multibody::algorithms::update_frame_placements;
 use crate::multibody::contact::{impulse_dynamics, impulse_dynamics_derivatives, Contact, ContactDynamicsData};
 use crate::multibody::jacobians::{com_jacobian_placed, get_frame_jacobian, ReferenceFrame};
@@ -217,7 +217,7 @@ impl ActionModel for ImpulseFwdDynamics {
         };
         self.costs.calc_diff(&mut w.costs, &c);
         d.Lx.copy_from_slice(&w.costs.Lx);
-        d.Lxx.copy_from(&w.costs.Lxx);
+        copy(d.Lxx.as_mut(), w.costs.Lxx.as_ref());
     }
 
     fn calc_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]) {
@@ -228,6 +228,6 @@ impl ActionModel for ImpulseFwdDynamics {
     fn calc_diff_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]) {
         terminal_cost_diff(self.model(), &mut w.data, &self.costs, &mut w.costs, x);
         d.Lx.copy_from_slice(&w.costs.Lx);
-        d.Lxx.copy_from(&w.costs.Lxx);
+        copy(d.Lxx.as_mut(), w.costs.Lxx.as_ref());
     }
 }

@@ -40,7 +40,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::super::algorithms::{crba_placed, forward_kinematics, rnea_placed};
 use super::super::{ltdl, Data, Model};
 use super::DerivativeData;
-use crate::linalg::{gemv, NotPositiveDefinite, Op};
+use crate::linalg::{copy, gemv, NotPositiveDefinite, Op};
 use crate::spatial::{skew, Force, Inertia, Motion, OriginInertia, Se3};
 
 /// `∂τ/∂q` and `∂τ/∂v` of `τ = RNEA(q, v, a)` into `dd.dtau_dq`, `dd.dtau_dv`
@@ -235,7 +235,7 @@ pub fn aba_derivatives(
     acc.copy_from_slice(&data.ddq);
     rnea_derivatives_placed(model, data, dd, v, &acc, None, -model.gravity);
     dd.acc = acc;
-    dd.ddq_dtau.copy_from(&data.Minv);
+    copy(dd.ddq_dtau.as_mut(), data.Minv.as_ref());
     ltdl::times_tree_sparse(&data.tree, &data.Minv, &dd.dtau_dq, -1.0, &mut dd.ddq_dq);
     ltdl::times_tree_sparse(&data.tree, &data.Minv, &dd.dtau_dv, -1.0, &mut dd.ddq_dv);
     Ok(())

@@ -56,7 +56,8 @@ impl Residual for StateResidual {
         self.state.diff(&self.xref, c.x, &mut d.r);
     }
     fn calc_diff(&self, d: &mut ResidualData, c: &Collector<'_>) {
-        self.state.jdiff(&self.xref, c.x, None, Some(d.Rx.rb_mut()));
+        // Only the blocks change; the rest of Rx stays at its initial zeros.
+        self.state.jdiff_second_blocks(&self.xref, c.x, d.Rx.rb_mut());
     }
     fn name(&self) -> &str {
         "ResidualModelState"
