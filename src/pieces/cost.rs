@@ -241,7 +241,9 @@ impl CostSum {
     /// Structural zeros are skipped: block-diagonal state Jacobians
     /// ([`Structure::BlockDiagonalX`]), identity control Jacobians, and the
     /// rows of a diagonal activation Hessian that vanish (inactive barrier
-    /// rows).
+    /// rows). A term whose activation gradient and Hessian vanish altogether
+    /// (a barrier inside its bounds) contributes nothing and does not
+    /// evaluate its residual Jacobians (its `Rx`, `Ru` keep older values).
     pub fn calc_diff(&self, d: &mut CostSumData, c: &Collector<'_>) {
         d.Lx.fill(0.0);
         d.Lu.fill(0.0);
@@ -255,9 +257,21 @@ impl CostSum {
             if !Self::counts(t, c) {
                 continue;
             }
-            t.residual.calc_diff(&mut td.residual, c);
             t.activation.calc_diff(&mut td.activation, &td.residual.r);
             let diagonal = t.activation.hessian_is_diagonal();
+            if diagonal
+                && td
+                    .activation
+                    .Ar
+                    .iter()
+                    .chain(&td.activation.Arr_diag)
+                    .all(|&a| a == 0.0)
+            {
+                // A flat activation (e.g. a barrier inside its bounds): the
+                // term adds nothing, and its Jacobians are not needed.
+                continue;
+            }
+            t.residual.calc_diff(&mut td.residual, c);
             match t.residual.structure() {
                 Structure::BlockDiagonalX(blocks) if diagonal => {
                     add_block_diagonal(d, blocks, td, t.weight);
