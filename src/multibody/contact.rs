@@ -23,12 +23,12 @@ use super::derivatives::{
     rnea_derivatives_placed, DerivativeData,
 };
 use super::jacobians::{
-    frame_acceleration, frame_classical_acceleration, frame_velocity, get_frame_jacobian, joint_jacobians_placed,
-    ReferenceFrame,
+    frame_acceleration, frame_classical_acceleration, frame_velocity, joint_jacobians_placed, ReferenceFrame,
 };
 use super::{ltdl, Data, Model};
 use crate::linalg::{copy, gemm, gemv, zeros, Cholesky, Mat, Op};
 use crate::spatial::{explog, skew, Force, Motion, Se3};
+use nalgebra::Vector3;
 
 /// The kind of a rigid contact.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -152,7 +152,6 @@ pub struct ContactDynamicsData {
     jm: Mat<f64>,
     s: Mat<f64>,
     s_llt: Cholesky,
-    frame_j: Mat<f64>,
     fa: Mat<f64>,
     fb: Mat<f64>,
     fc: Mat<f64>,
@@ -193,7 +192,6 @@ impl ContactDynamicsData {
             jm: zeros(nc, nv),
             s: zeros(nc, nc),
             s_llt: Cholesky::new(nc),
-            frame_j: zeros(6, nv),
             fa: zeros(6, nv),
             fb: zeros(6, nv),
             fc: zeros(6, nv),
@@ -217,13 +215,25 @@ impl ContactDynamicsData {
     /// and the `K⁻¹` blocks.
     fn factor(&mut self, model: &Model, data: &mut Data, damping: f64) -> Result<(), ContactError> {
         joint_jacobians_placed(model, data);
+        // The LOCAL contact Jacobian rows, `X_f⁻¹ S_k` on the support columns
+        // (the other entries of J stay at their initial zeros).
         let mut row = 0;
         for c in &self.contacts {
-            get_frame_jacobian(model, data, c.frame, ReferenceFrame::Local, self.frame_j.as_mut());
-            for r in 0..c.dim() {
-                for k in 0..model.nv {
-                    self.J[(row + r, k)] = self.frame_j[(r, k)];
+            let f = &model.frames[c.frame];
+            let omf = data.oMi[f.parent_joint].compose(&f.placement);
+            let mut i = f.parent_joint;
+            while i != 0 {
+                let j = &model.joints[i];
+                for col in j.idx_v..j.idx_v + j.nv() {
+                    let s = data.J.col_as_slice(col);
+                    let m = Motion::new(Vector3::new(s[0], s[1], s[2]), Vector3::new(s[3], s[4], s[5])).act_inv(&omf);
+                    let jc = self.J.col_as_slice_mut(col);
+                    jc[row..row + 3].copy_from_slice(m.linear.as_slice());
+                    if c.kind == ContactKind::Frame6D {
+                        jc[row + 3..row + 6].copy_from_slice(m.angular.as_slice());
+                    }
                 }
+                i = j.parent;
             }
             row += c.dim();
         }
