@@ -1,7 +1,8 @@
-//! Solo12 reference problems (Crocoddyl's `trot`, `jump`, `swing`): problem
-//! `calc` + `calc_diff` at the initial guess and one FDDP solve, on one and
-//! two threads, for the ratios against Crocoddyl's figures in the shared
-//! reference `results.md`.
+//! Solo12 reference problems (Crocoddyl's `trot`, `trot_stock`, `jump`,
+//! `swing`): problem `calc` + `calc_diff` at the initial guess and one FDDP
+//! solve, on one and two threads, for the ratios against Crocoddyl's figures
+//! in the shared reference `results.md`. The number of iterations of each
+//! solve is printed once, for the time per iteration.
 //!
 //! `cargo bench --bench solo12`
 
@@ -12,7 +13,7 @@ use crocus::solver::{Fddp, Solver};
 fn bench(c: &mut Criterion) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
     let mut g = c.benchmark_group("solo12");
-    for name in ["trot", "jump", "swing"] {
+    for name in ["trot", "trot_stock", "jump", "swing"] {
         let (gait, gp) = solo12_gait(name);
         let (xs, us) = gp.initial_guess(&gait);
         for (threads, parallel) in [(1, false), (2, true)] {
@@ -30,6 +31,8 @@ fn bench(c: &mut Criterion) {
             let mut p = gp.build().unwrap();
             p.set_parallel(parallel);
             let mut s = Fddp::new(p);
+            let iters = pool.install(|| s.solve_from(&xs, &us, false).unwrap().iter);
+            eprintln!("solo12/{name}/fddp_solve/{threads}t: {iters} iterations");
             g.bench_function(format!("{name}/fddp_solve/{threads}t"), |b| {
                 b.iter(|| pool.install(|| s.solve_from(&xs, &us, false).unwrap().iter))
             });

@@ -127,12 +127,11 @@ pub(crate) fn inverse(tf: &mut TreeFactor, m: &Mat<f64>, minv: &mut Mat<f64>) ->
     Ok(())
 }
 
-/// `out = α A X` for a dense `A` and an `X` with the pattern of `M` (column
+/// `out = α A X` for a dense `A` (any number of rows) and an `X` with the pattern of `M` (column
 /// `c` non-zero only on the ancestors of `c` and on its subtree, as `∂τ/∂q`
 /// and `∂τ/∂v`): a sum of whole columns of `A`, skipping the structural zeros.
 pub(crate) fn times_tree_sparse(tf: &TreeFactor, a: &Mat<f64>, x: &Mat<f64>, alpha: f64, out: &mut Mat<f64>) {
-    let nv = a.nrows();
-    for c in 0..nv {
+    for c in 0..x.ncols() {
         let xc = x.col_as_slice(c);
         let oc = out.col_as_slice_mut(c);
         oc.fill(0.0);
@@ -149,6 +148,47 @@ pub(crate) fn times_tree_sparse(tf: &TreeFactor, a: &Mat<f64>, x: &Mat<f64>, alp
         }
         for m in c..tf.end[c] {
             axpy(m);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::multibody::algorithms::crba;
+    use crate::multibody::{configuration, Data};
+
+    /// `M M⁻¹ = I`, and the tree-sparse product equals the dense one on a
+    /// matrix with `M`'s pattern, for a tall and a wide left factor.
+    #[test]
+    fn inverse_and_tree_sparse_products() {
+        let (gait, _) = crate::bundled::solo12();
+        let model = gait.state().model().clone();
+        let nv = model.nv;
+        let mut d = Data::new(&model);
+        let dq: Vec<f64> = (0..nv).map(|i| (1.7 * i as f64).sin()).collect();
+        let mut q = vec![0.0; model.nq];
+        configuration::integrate(&model, &model.neutral(), &dq, &mut q);
+        crba(&model, &mut d, &q);
+        let mut minv = crate::linalg::zeros(nv, nv);
+        inverse(&mut d.tree, &d.M, &mut minv).unwrap();
+        for r in 0..nv {
+            for c in 0..nv {
+                let e: f64 = (0..nv).map(|k| d.M[(r, k)] * minv[(k, c)]).sum();
+                let want = if r == c { 1.0 } else { 0.0 };
+                assert!((e - want).abs() < 1e-10, "(M M⁻¹)[{r}, {c}] = {e}");
+            }
+        }
+        for rows in [nv, 5] {
+            let a = crate::linalg::Mat::from_fn(rows, nv, |i, j| ((i * nv + j) as f64 * 0.37).sin());
+            let mut out = crate::linalg::zeros(rows, nv);
+            times_tree_sparse(&d.tree, &a, &d.M, 2.0, &mut out);
+            for i in 0..rows {
+                for j in 0..nv {
+                    let e: f64 = (0..nv).map(|k| 2.0 * a[(i, k)] * d.M[(k, j)]).sum();
+                    assert!((out[(i, j)] - e).abs() < 1e-10, "row {i} col {j}");
+                }
+            }
         }
     }
 }
