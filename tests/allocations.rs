@@ -212,6 +212,7 @@ fn multibody_algorithms_do_not_allocate() {
     let mut qi = vec![0.0; m.nq];
     let fid = m.frame_id("FL_FOOT").unwrap();
     let mut run = || {
+        forward_kinematics_v(&m, &mut d, &q, &v);
         forward_kinematics_va(&m, &mut d, &q, &v, &v);
         update_frame_placements(&m, &mut d);
         rnea(&m, &mut d, &q, &v, &v);
@@ -220,6 +221,7 @@ fn multibody_algorithms_do_not_allocate() {
         aba(&m, &mut d, &q, &v, &v);
         center_of_mass(&m, &mut d, &q);
         com_jacobian(&m, &mut d, &q);
+        com_velocity_derivatives(&m, &d, &v, j6.as_mut().subrows_mut(0, 3));
         compute_minverse(&m, &mut d, &q).unwrap();
         compute_joint_jacobians(&m, &mut d, &q);
         for rf in [
@@ -282,7 +284,8 @@ fn multibody_action_models_do_not_allocate() {
     use crocus::pieces::actuation::Actuation;
     use crocus::pieces::cost::CostSum;
     use crocus::pieces::residual::{
-        CoMPosition, Control, FrameTranslation, FrictionCone, FrictionConeResidual, StateResidual,
+        CentroidalMomentum, CoMPosition, Control, FrameTranslation, FrameVelocity, FrictionCone, FrictionConeResidual,
+        ImpulseCoM, StateResidual,
     };
     use crocus::state::{State, StateMultibody};
     let m = crocus::multibody::from_urdf_file(
@@ -328,6 +331,25 @@ fn multibody_action_models_do_not_allocate() {
             1.0,
         )
         .unwrap();
+        for (name, rf) in [
+            ("footVelocityLocal", ReferenceFrame::Local),
+            ("footVelocityWorld", ReferenceFrame::World),
+            ("footVelocityAligned", ReferenceFrame::LocalWorldAligned),
+        ] {
+            let frame = model.frame_id("HR_FOOT").unwrap();
+            let v = crocus::spatial::Motion::zero();
+            c.add(
+                name,
+                FrameVelocity::new(model, frame, v, rf).unwrap(),
+                Activation::Quad { nr: 6 },
+                1.0,
+            )
+            .unwrap();
+        }
+        let h = CentroidalMomentum::new(nalgebra::Vector6::zeros()).unwrap();
+        c.add("momentum", h, Activation::Quad { nr: 6 }, 1.0).unwrap();
+        c.add("impulseCoM", ImpulseCoM::new(), Activation::Quad { nr: 3 }, 1.0)
+            .unwrap();
         if nu > 0 {
             c.add("ctrl", Control::new(vec![0.0; nu]), Activation::Quad { nr: nu }, 1.0)
                 .unwrap();

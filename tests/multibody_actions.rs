@@ -1,7 +1,10 @@
 //! Multibody action models on Solo12 against finite differences (the
 //! `NumDiff` wrapper): contact forward dynamics integrated by Euler, with 1 to
 //! 4 feet in contact in LOCAL and LOCAL_WORLD_ALIGNED frames, and the impulse
-//! map; dynamics (`Fx`, `Fu`) and cost gradients (`Lx`, `Lu`). The cost
+//! map; dynamics (`Fx`, `Fu`) and cost gradients (`Lx`, `Lu`), with velocity
+//! costs (frame velocities in the three reference frames, centroidal
+//! momentum; the impulse CoM jump at impulse knots) that read the knot's joint
+//! velocities and post-impact velocity. The cost
 //! Hessians are Gauss–Newton by design and are checked in `tests/residuals.rs`.
 
 mod common;
@@ -20,10 +23,12 @@ use crocus::pieces::activation::Activation;
 use crocus::pieces::actuation::Actuation;
 use crocus::pieces::cost::CostSum;
 use crocus::pieces::residual::{
-    CoMPosition, ContactForce, Control, FrameTranslation, FrictionCone, FrictionConeResidual, StateResidual,
+    CentroidalMomentum, CoMPosition, ContactForce, Control, FrameTranslation, FrameVelocity, FrictionCone,
+    FrictionConeResidual, ImpulseCoM, StateResidual,
 };
+use crocus::spatial::Motion;
 use crocus::state::{State, StateMultibody};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector3, Vector6};
 
 const FEET: [&str; 4] = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"];
 
@@ -91,6 +96,30 @@ fn costs(s: &Arc<StateMultibody>, feet: &[&str], nu: usize) -> CostSum {
         100.0,
     )
     .unwrap();
+    let vref = Motion::new(Vector3::new(0.1, 0.0, -0.2), Vector3::new(0.0, 0.3, 0.0));
+    for (name, frame, rf) in [
+        ("swingVelocity", "HR_FOOT", ReferenceFrame::LocalWorldAligned),
+        ("kneeVelocity", "FL_LOWER_LEG", ReferenceFrame::Local),
+        ("hindKneeVelocity", "HL_LOWER_LEG", ReferenceFrame::World),
+    ] {
+        c.add(
+            name,
+            FrameVelocity::new(model, model.frame_id(frame).unwrap(), vref, rf).unwrap(),
+            Activation::Quad { nr: 6 },
+            1.0,
+        )
+        .unwrap();
+    }
+    c.add(
+        "centroidalMomentum",
+        CentroidalMomentum::new(Vector6::new(0.5, 0.0, 0.1, 0.0, 0.2, 0.0)).unwrap(),
+        Activation::weighted_quad(vec![1.0, 1.0, 1.0, 10.0, 10.0, 10.0]).unwrap(),
+        1.0,
+    )
+    .unwrap();
+    // Zero but at impulse knots.
+    c.add("impulseCoM", ImpulseCoM::new(), Activation::Quad { nr: 3 }, 10.0)
+        .unwrap();
     let cone = FrictionCone::new(&Matrix3::identity(), 0.7, 4, false, 0.0, f64::INFINITY).unwrap();
     for (i, n) in feet.iter().enumerate() {
         let frame = model.frame_id(n).unwrap();
@@ -182,9 +211,17 @@ fn impulse_dynamics_matches_finite_differences() {
         let model = impulse_model(feet);
         let nd = NumDiff::new(impulse_model(feet));
         let s = state();
+        let terms = costs(&s, feet, 0);
+        let term = |name: &str| terms.terms().iter().position(|t| t.name == name).unwrap();
         for _ in 0..3 {
             let x = random_state(&s, &mut r);
             check(&model, &nd, &x, &[], 1e-4);
+            // The velocity terms are live at this knot.
+            let (mut d, mut w) = (model.create_data(), model.create_workspace());
+            model.calc(&mut d, &mut w, &x, &[]);
+            for name in ["impulseCoM", "centroidalMomentum", "swingVelocity", "kneeVelocity"] {
+                assert!(w.costs.terms[term(name)].cost > 1e-6, "{name} vanishes");
+            }
         }
     }
 }

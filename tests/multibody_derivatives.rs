@@ -8,7 +8,9 @@ use crocus::linalg::{zeros, Mat};
 use crocus::multibody::algorithms::{aba, center_of_mass, forward_kinematics, rnea, update_frame_placements};
 use crocus::multibody::configuration::{self, Argument};
 use crocus::multibody::derivatives::{aba_derivatives, rnea_derivatives, DerivativeData};
-use crocus::multibody::jacobians::{com_jacobian, compute_joint_jacobians, frame_jacobian, ReferenceFrame};
+use crocus::multibody::jacobians::{
+    com_jacobian, com_velocity_derivatives, compute_joint_jacobians, frame_jacobian, ReferenceFrame,
+};
 use crocus::multibody::{from_urdf_file, Data, Model, RootJoint};
 use crocus::spatial::explog::log6;
 
@@ -196,6 +198,30 @@ fn frame_and_com_jacobians_match_finite_differences() {
                 center_of_mass(&m, &mut d2, &perturb(&m, &q, c, h)).as_slice().to_vec()
             });
             assert_close(&format!("{}: Jcom", m.name), &d.Jcom, &n);
+        }
+    }
+}
+
+#[test]
+fn com_velocity_derivatives_match_finite_differences() {
+    // ∂(J_com(q) w)/∂q at a fixed joint velocity w.
+    for m in robots() {
+        let mut r = rng(10);
+        let mut d = Data::new(&m);
+        let mut d2 = Data::new(&m);
+        let mut out = zeros(3, m.nv);
+        for _ in 0..5 {
+            let q = random_q(&m, &mut r);
+            let w = random_vec(&mut r, m.nv, 2.0);
+            com_jacobian(&m, &mut d, &q);
+            com_velocity_derivatives(&m, &d, &w, out.as_mut());
+            let n = fd(3, m.nv, |c, h| {
+                com_jacobian(&m, &mut d2, &perturb(&m, &q, c, h));
+                (0..3)
+                    .map(|i| (0..m.nv).map(|k| d2.Jcom[(i, k)] * w[k]).sum())
+                    .collect()
+            });
+            assert_close(&format!("{}: ∂(Jcom w)/∂q", m.name), &out, &n);
         }
     }
 }

@@ -1,6 +1,7 @@
 //! Residuals and cost sums on Solo12: Jacobians against central differences
 //! in the tangent space at random states, contact-force residuals on a
-//! synthetic force field with known derivatives, and the cost sum's
+//! synthetic force field and the impulse CoM residual on a synthetic
+//! post-impact velocity, both with known derivatives, and the cost sum's
 //! gradient (finite differences) and Gauss–Newton Hessian (dense formula).
 
 mod common;
@@ -9,18 +10,19 @@ use std::sync::Arc;
 
 use common::{random_vec, rng};
 use crocus::linalg::{zeros, Mat};
-use crocus::multibody::algorithms::{forward_kinematics, update_frame_placements};
-use crocus::multibody::jacobians::com_jacobian;
+use crocus::multibody::algorithms::{forward_kinematics_va, update_frame_placements};
+use crocus::multibody::jacobians::{com_jacobian, ReferenceFrame};
 use crocus::multibody::{from_urdf_file, Data, Model, RootJoint};
 use crocus::pieces::activation::Activation;
 use crocus::pieces::cost::{CostError, CostSum};
 use crocus::pieces::residual::{
-    CoMPosition, Collector, ContactForce, ContactView, Control, FramePlacement, FrameRotation, FrameTranslation,
-    FrictionCone, FrictionConeResidual, Residual, ResidualData, StateResidual,
+    CentroidalMomentum, CoMPosition, Collector, ContactForce, ContactView, Control, FramePlacement, FrameRotation,
+    FrameTranslation, FrameVelocity, FrictionCone, FrictionConeResidual, ImpulseCoM, ImpulseView, Residual,
+    ResidualData, StateResidual,
 };
-use crocus::spatial::Se3;
+use crocus::spatial::{Motion, Se3};
 use crocus::state::{State, StateMultibody};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector3, Vector6};
 
 const H: f64 = 1e-6;
 
@@ -31,6 +33,9 @@ struct Fixture {
     l: Mat<f64>,
     n: Mat<f64>,
     lambda0: Vec<f64>,
+    /// A synthetic post-impact velocity v⁺(x) = P (x ⊖ x0) + w0.
+    p: Mat<f64>,
+    w0: Vec<f64>,
     x0: Vec<f64>,
     frames: Vec<usize>,
 }
@@ -58,9 +63,17 @@ impl Fixture {
             }
         }
         let frames = vec![model.frame_id("FR_FOOT").unwrap(), model.frame_id("HL_FOOT").unwrap()];
+        let mut p = zeros(18, 36);
+        for i in 0..18 {
+            for (k, e) in random_vec(&mut g, 36, 1.0).into_iter().enumerate() {
+                p[(i, k)] = e;
+            }
+        }
         Self {
             x0: state.zero(),
             lambda0: random_vec(&mut g, nc, 5.0),
+            w0: random_vec(&mut g, 18, 1.0),
+            p,
             model,
             state,
             l,
@@ -90,9 +103,27 @@ impl Fixture {
         out
     }
 
+    fn vnext(&self, x: &[f64]) -> Vec<f64> {
+        let mut dx = vec![0.0; 36];
+        self.state.diff(&self.x0, x, &mut dx);
+        (0..18)
+            .map(|i| self.w0[i] + (0..36).map(|k| self.p[(i, k)] * dx[k]).sum::<f64>())
+            .collect()
+    }
+
+    /// ∂v⁺/∂x = P · ∂(x ⊖ x0)/∂x.
+    fn dvnext_dx(&self, x: &[f64]) -> Mat<f64> {
+        let mut j = zeros(36, 36);
+        self.state.jdiff(&self.x0, x, None, Some(j.as_mut()));
+        let mut out = zeros(18, 36);
+        crocus::linalg::gemm(out.as_mut(), crocus::linalg::Op::Set, self.p.as_ref(), j.as_ref(), 1.0);
+        out
+    }
+
+    /// Placements, joint velocities at `v`, frame placements, joint and CoM Jacobians.
     fn data_at(&self, x: &[f64]) -> Data {
         let mut d = Data::new(&self.model);
-        forward_kinematics(&self.model, &mut d, &x[..19]);
+        forward_kinematics_va(&self.model, &mut d, &x[..19], &x[19..], &[0.0; 18]);
         update_frame_placements(&self.model, &mut d);
         com_jacobian(&self.model, &mut d, &x[..19]);
         d
@@ -104,6 +135,8 @@ fn with_collector<T>(fx: &Fixture, x: &[f64], u: &[f64], f: impl FnOnce(&Collect
     let data = fx.data_at(x);
     let force = fx.forces(x, u);
     let dfdx = fx.dforces_dx(x);
+    let vnext = fx.vnext(x);
+    let dvdx = fx.dvnext_dx(x);
     let offsets = [0, 3, 6];
     let c = Collector {
         model: &fx.model,
@@ -116,6 +149,11 @@ fn with_collector<T>(fx: &Fixture, x: &[f64], u: &[f64], f: impl FnOnce(&Collect
             force: &force,
             dforce_dx: dfdx.as_ref(),
             dforce_du: fx.n.as_ref(),
+        }),
+        impulse: Some(ImpulseView {
+            vnext: &vnext,
+            dvnext_dq: dvdx.as_ref().subcols(0, 18),
+            dvnext_dv: dvdx.as_ref().subcols(18, 18),
         }),
         terminal: false,
     };
@@ -195,6 +233,7 @@ fn catalogue(fx: &Fixture) -> Vec<Box<dyn Residual>> {
     fx.state.integrate(&fx.x0, &random_vec(&mut g, 36, 0.3), &mut xref);
     let mref = Se3::from_rpy_xyz([0.1, -0.2, 0.3], [0.2, 0.1, 0.05]);
     let cone = FrictionCone::new(&Matrix3::identity(), 0.7, 4, false, 0.0, f64::INFINITY).unwrap();
+    let vref = Motion::new(Vector3::new(0.3, -0.1, 0.2), Vector3::new(-0.5, 0.4, 0.1));
     vec![
         Box::new(StateResidual::new(fx.state.clone(), xref).unwrap()),
         Box::new(Control::new(random_vec(&mut g, 12, 1.0))),
@@ -204,6 +243,11 @@ fn catalogue(fx: &Fixture) -> Vec<Box<dyn Residual>> {
         Box::new(CoMPosition::new(Vector3::new(0.0, 0.0, 0.2))),
         Box::new(ContactForce::new(fx.frames[1], vec![1.0, -2.0, 30.0])),
         Box::new(FrictionConeResidual::new(fx.frames[0], &cone)),
+        Box::new(FrameVelocity::new(&fx.model, foot, vref, ReferenceFrame::Local).unwrap()),
+        Box::new(FrameVelocity::new(&fx.model, knee, vref, ReferenceFrame::World).unwrap()),
+        Box::new(FrameVelocity::new(&fx.model, fx.frames[0], vref, ReferenceFrame::LocalWorldAligned).unwrap()),
+        Box::new(CentroidalMomentum::new(Vector6::new(0.1, -0.2, 0.3, 0.05, 0.0, -0.1)).unwrap()),
+        Box::new(ImpulseCoM::new()),
     ]
 }
 
@@ -393,10 +437,49 @@ fn cost_sum_gradient_and_gauss_newton_hessian() {
             x: &x,
             u: &[],
             contacts: None,
+            impulse: None,
             terminal: true,
         };
         costs.calc(&mut dt, &c);
         assert_eq!(dt.terms[1].cost, 0.0);
         assert!(dt.terms[0].cost > 0.0);
     }
+}
+
+#[test]
+fn new_residuals_validate_and_impulse_com_vanishes_off_impulse_knots() {
+    let fx = Fixture::new();
+    let nf = fx.model.frames.len();
+    let v0 = Motion::zero();
+    assert!(FrameVelocity::new(&fx.model, nf, v0, ReferenceFrame::Local)
+        .unwrap_err()
+        .contains("not in the model"));
+    let nan = Motion::new(Vector3::new(f64::NAN, 0.0, 0.0), Vector3::zeros());
+    assert!(FrameVelocity::new(&fx.model, 0, nan, ReferenceFrame::World).is_err());
+    assert!(CentroidalMomentum::new(Vector6::new(0.0, 0.0, f64::INFINITY, 0.0, 0.0, 0.0)).is_err());
+
+    // Without an impulse view: r = 0, Rx = 0, whatever the buffers held.
+    let mut g = rng(41);
+    let (x, u) = random_point(&fx, &mut g);
+    let res = ImpulseCoM::new();
+    let mut d = ResidualData::new(3, 18, 12);
+    with_collector(&fx, &x, &u, |c| {
+        res.calc(&mut d, c);
+        res.calc_diff(&mut d, c);
+    });
+    assert!(d.r.iter().any(|e| *e != 0.0));
+    let data = fx.data_at(&x);
+    let c = Collector {
+        model: &fx.model,
+        data: &data,
+        x: &x,
+        u: &u,
+        contacts: None,
+        impulse: None,
+        terminal: false,
+    };
+    res.calc(&mut d, &c);
+    res.calc_diff(&mut d, &c);
+    assert!(d.r.iter().all(|e| *e == 0.0));
+    assert!((0..3).all(|i| (0..36).all(|k| d.Rx[(i, k)] == 0.0)));
 }

@@ -37,6 +37,24 @@ pub fn forward_kinematics_va(model: &Model, data: &mut Data, q: &[f64], v: &[f64
     }
 }
 
+/// Placements and velocities `v_i = ⁱX_λ v_λ + S_i q̇_i` (local) for `(q, v)`
+/// (Pinocchio's `forwardKinematics(model, data, q, v)`).
+pub fn forward_kinematics_v(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    forward_kinematics(model, data, q);
+    velocities_placed(model, data, v);
+}
+
+/// The joint velocities `data.v` at `v`, from the placements of the last
+/// forward kinematics (one cheap forward pass).
+pub(crate) fn velocities_placed(model: &Model, data: &mut Data, v: &[f64]) {
+    data.v[0] = Motion::zero();
+    for i in 1..model.njoints() {
+        let j = &model.joints[i];
+        let vj = j.kind.motion(&v[j.idx_v..j.idx_v + j.nv()]);
+        data.v[i] = data.shape[i].motion_act_inv(&data.liMi[i], &data.v[j.parent]) + vj;
+    }
+}
+
 /// Frame placements `oMf = oMi · iMf` (after a forward kinematics).
 pub fn update_frame_placements(model: &Model, data: &mut Data) {
     for (k, f) in model.frames.iter().enumerate() {

@@ -246,6 +246,69 @@ pub(crate) fn com_jacobian_placed(model: &Model, data: &mut Data) {
     }
 }
 
+/// Column `c` of the world joint Jacobian `data.J` as a motion.
+#[inline]
+fn jacobian_column(data: &Data, c: usize) -> Motion<f64> {
+    Motion::from_slice(data.J.col_as_slice(c))
+}
+
+/// `∂(J_com(q) w)/∂q` (3 × nv, world axes) for a joint velocity `w` held
+/// fixed, into `out`, from the placements and joint Jacobians in `data`
+/// (Pinocchio's `getCenterOfMassVelocityDerivatives`, at `v = w`).
+///
+/// With `W_i = Σ_{l ⪯ i} S_l w_l` the world velocity of body `i` at `w`,
+/// `c_i` its centre of mass, `X(p) = X_lin + X_ang × p` the velocity of the
+/// point `p` under the motion `X` and `M` the total mass,
+/// `ċ = Σ_i m_i W_i(c_i) / M`. A tangent step along dof `k` moves the subtree
+/// of its joint by `S_k`: `∂c_i/∂q_k = S_k(c_i)`, `∂W_i/∂q_k = S_k × (W_i − W_λ)`
+/// (`λ` the parent of the joint of `k`). With `(A × B)(p) = ω_A × B(p) − ω_B × A(p)`:
+///
+/// `∂ċ/∂q_k = Σ_{i ⪰ k} m_i (ω_k × (W_i − W_λ)(c_i) + ω_λ × S_k(c_i)) / M`.
+pub fn com_velocity_derivatives(model: &Model, data: &Data, w: &[f64], mut out: MatMut<'_, f64>) {
+    out.fill(0.0);
+    let total: f64 = model.inertias[1..].iter().map(|y| y.mass).sum();
+    if total <= 0.0 {
+        return;
+    }
+    for i in 1..model.njoints() {
+        let y = &model.inertias[i];
+        if y.mass == 0.0 {
+            continue;
+        }
+        let ci = data.oMi[i].act_point(&y.lever);
+        let mut wi = Motion::zero();
+        let mut k = i;
+        while k != 0 {
+            let j = &model.joints[k];
+            for c in j.idx_v..j.idx_v + j.nv() {
+                wi += jacobian_column(data, c) * w[c];
+            }
+            k = j.parent;
+        }
+        let scale = y.mass / total;
+        // `rel` = W_i − W_λ for the joint being visited.
+        let mut rel = Motion::zero();
+        let mut k = i;
+        while k != 0 {
+            let j = &model.joints[k];
+            for c in j.idx_v..j.idx_v + j.nv() {
+                rel += jacobian_column(data, c) * w[c];
+            }
+            let w_parent = (wi - rel).angular;
+            let rel_at_c = rel.linear + rel.angular.cross(&ci);
+            for c in j.idx_v..j.idx_v + j.nv() {
+                let s = jacobian_column(data, c);
+                let s_at_c = s.linear + s.angular.cross(&ci);
+                let d = (s.angular.cross(&rel_at_c) + w_parent.cross(&s_at_c)) * scale;
+                for r in 0..3 {
+                    out[(r, c)] += d[r];
+                }
+            }
+            k = j.parent;
+        }
+    }
+}
+
 /// `M(q)⁻¹` into `data.Minv` (CRBA and the tree-sparse `M = LᵀDL`, see `ltdl`).
 pub fn compute_minverse(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), NotPositiveDefinite> {
     crba(model, data, q);

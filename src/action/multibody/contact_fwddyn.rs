@@ -248,6 +248,7 @@ impl DifferentialActionModel for ContactFwdDynamics {
             x,
             u,
             contacts: Some(w.forces.view()),
+            impulse: None,
             terminal: false,
         };
         d.cost = self.costs.calc(&mut w.costs, &c);

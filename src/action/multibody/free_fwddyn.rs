@@ -97,6 +97,7 @@ impl DifferentialActionModel for FreeFwdDynamics {
             x,
             u,
             contacts: None,
+            impulse: None,
             terminal: false,
         };
         d.cost = self.costs.calc(&mut w.costs, &c);

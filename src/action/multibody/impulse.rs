@@ -2,8 +2,10 @@
 //!
 //! A discrete model without control: `M (v⁺ − v) = J_cᵀ Λ`, `J_c v⁺ = −e J_c v`
 //! (restitution `e`, optional damping `μ` on `J_c M⁻¹ J_cᵀ`), `x' = (q, v⁺)`.
-//! The cost sum is evaluated at the pre-impact state `x` and is not scaled by
-//! a time step. `Fx = [[1, 0], [∂v⁺/∂q, ∂v⁺/∂v]]`.
+//! The cost sum is evaluated at the pre-impact state `x` (placements and joint
+//! velocities of `(q, v)`, as Crocoddyl) and is not scaled by a time step; its
+//! residuals see `v⁺` and its derivatives through [`ImpulseView`].
+//! `Fx = [[1, 0], [∂v⁺/∂q, ∂v⁺/∂v]]`.
 #![allow(non_snake_case)]
 
 use std::sync::Arc;
@@ -12,15 +14,15 @@ use nalgebra::Vector3;
 
 use crate::action::{ActionData, ActionModel};
 use crate::linalg::{copy, zeros, Mat};
-use crate::multibody::algorithms::update_frame_placements;
+use crate::multibody::algorithms::{update_frame_placements, velocities_placed};
 use crate::multibody::contact::{impulse_dynamics, impulse_dynamics_derivatives, Contact, ContactDynamicsData};
 use crate::multibody::jacobians::{com_jacobian_placed, get_frame_jacobian, ReferenceFrame};
 use crate::multibody::{Data, Model};
 use crate::pieces::cost::{CostSum, CostSumData};
-use crate::pieces::residual::Collector;
+use crate::pieces::residual::{Collector, ImpulseView};
 use crate::state::{State, StateMultibody};
 
-use super::{com_at_placements, terminal_cost, terminal_cost_diff, ContactItem, ForceBuffers, MultibodyModelError};
+use super::{terminal_cost, terminal_cost_diff, ContactItem, ForceBuffers, MultibodyModelError};
 
 /// The impact map of a set of impulses, with a cost sum.
 #[derive(Debug)]
@@ -140,6 +142,15 @@ impl ImpulseFwdDynamics {
     }
 }
 
+/// What the residuals read of the impulse solve.
+fn impulse_view(cd: &ContactDynamicsData) -> ImpulseView<'_> {
+    ImpulseView {
+        vnext: &cd.out,
+        dvnext_dq: cd.dout_dq.as_ref(),
+        dvnext_dv: cd.dout_dv.as_ref(),
+    }
+}
+
 impl ActionModel for ImpulseFwdDynamics {
     type Workspace = ImpulseFwdDynamicsWorkspace;
 
@@ -178,14 +189,18 @@ impl ActionModel for ImpulseFwdDynamics {
         d.xnext[..nq].copy_from_slice(q);
         d.xnext[nq..nq + nv].copy_from_slice(&w.impulse.out);
         self.express(w, false);
+        // The joint Jacobians are those of the impulse solve; the residuals
+        // read the pre-impact velocities and, already in calc, Jcom.
+        velocities_placed(model, &mut w.data, v);
         update_frame_placements(model, &mut w.data);
-        w.data.com = com_at_placements(model, &w.data);
+        com_jacobian_placed(model, &mut w.data);
         let c = Collector {
             model,
             data: &w.data,
             x,
             u: &[],
             contacts: Some(w.forces.view()),
+            impulse: Some(impulse_view(&w.impulse)),
             terminal: false,
         };
         d.cost = self.costs.calc(&mut w.costs, &c);
@@ -205,14 +220,16 @@ impl ActionModel for ImpulseFwdDynamics {
             }
         }
         self.express(w, true);
-        // The joint Jacobians and frame placements are those of `calc`.
-        com_jacobian_placed(model, &mut w.data);
+        // The joint Jacobians, frame placements and Jcom are those of `calc`;
+        // the derivative sweep left `data.v` at `v⁺ + e v`: back to `v`.
+        velocities_placed(model, &mut w.data, v);
         let c = Collector {
             model,
             data: &w.data,
             x,
             u: &[],
             contacts: Some(w.forces.view()),
+            impulse: Some(impulse_view(&w.impulse)),
             terminal: false,
         };
         self.costs.calc_diff(&mut w.costs, &c);

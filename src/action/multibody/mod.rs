@@ -19,7 +19,7 @@ pub use impulse::{ImpulseFwdDynamics, ImpulseFwdDynamicsWorkspace};
 use nalgebra::Vector3;
 
 use crate::linalg::{zeros, Mat};
-use crate::multibody::algorithms::{forward_kinematics, update_frame_placements};
+use crate::multibody::algorithms::{forward_kinematics, update_frame_placements, velocities_placed};
 use crate::multibody::contact::Contact;
 use crate::multibody::jacobians::{com_jacobian_placed, joint_jacobians_placed};
 use crate::multibody::{Data, Model};
@@ -101,16 +101,18 @@ pub(crate) fn com_at_placements(model: &Model, data: &Data) -> Vector3<f64> {
 }
 
 /// The terminal cost of a multibody knot at `x` (no control, no dynamics, no
-/// forces): kinematics, frame placements and CoM, then the cost sum.
+/// forces): kinematics (placements and velocities), frame placements and CoM,
+/// then the cost sum.
 pub(crate) fn terminal_cost(model: &Model, data: &mut Data, costs: &CostSum, cd: &mut CostSumData, x: &[f64]) -> f64 {
     forward_kinematics(model, data, &x[..model.nq]);
+    velocities_placed(model, data, &x[model.nq..]);
     update_frame_placements(model, data);
     data.com = com_at_placements(model, data);
     costs.calc(cd, &terminal_collector(model, data, x))
 }
 
-/// The derivatives of [`terminal_cost`] into `cd`, at the placements its
-/// `calc` left (joint Jacobians and the CoM Jacobian first).
+/// The derivatives of [`terminal_cost`] into `cd`, at the placements and
+/// velocities its `calc` left (joint Jacobians and the CoM Jacobian first).
 pub(crate) fn terminal_cost_diff(model: &Model, data: &mut Data, costs: &CostSum, cd: &mut CostSumData, x: &[f64]) {
     joint_jacobians_placed(model, data);
     com_jacobian_placed(model, data);
@@ -142,6 +144,7 @@ pub(crate) fn running_cost_diff(
         x,
         u,
         contacts,
+        impulse: None,
         terminal: false,
     };
     costs.calc_diff(cd, &c);
@@ -154,6 +157,7 @@ fn terminal_collector<'a>(model: &'a Model, data: &'a Data, x: &'a [f64]) -> Col
         x,
         u: &[],
         contacts: None,
+        impulse: None,
         terminal: true,
     }
 }

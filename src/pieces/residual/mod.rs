@@ -2,28 +2,37 @@
 //! tangent space) and `Ru = ∂r/∂u` (nr × nu) (Crocoddyl's residual models).
 //!
 //! A residual reads the knot's shared evaluation through a [`Collector`]:
-//! the multibody data (placements, frame placements, joint Jacobians, centre
-//! of mass and its Jacobian), the state and control, and at contact knots the
-//! contact forces with their derivatives. The action model fills the
-//! collector once per knot; residuals never run a multibody algorithm
-//! themselves, so a knot with ten frame costs pays for one kinematics pass.
+//! the multibody data (placements, frame placements, joint velocities, joint
+//! Jacobians, centre of mass and its Jacobian), the state and control, at
+//! contact knots the contact forces with their derivatives, and at impulse
+//! knots the post-impact velocity with its derivatives. The action model
+//! fills the collector once per knot; residuals never run a multibody
+//! algorithm themselves, so a knot with ten frame costs pays for one
+//! kinematics pass.
 //!
 //! Residuals are trait objects: users add their own by implementing
 //! [`Residual`].
 #![allow(non_snake_case)]
 
+mod centroidal;
 mod com;
 mod contact;
 mod frame;
+mod frame_velocity;
+mod impulse_com;
 mod state;
 
+pub use centroidal::CentroidalMomentum;
 pub use com::CoMPosition;
 pub use contact::{ContactForce, FrictionCone, FrictionConeResidual};
 pub use frame::{FramePlacement, FrameRotation, FrameTranslation};
+pub use frame_velocity::FrameVelocity;
+pub use impulse_com::ImpulseCoM;
 pub use state::{Control, StateResidual};
 
 use crate::linalg::{zeros, Mat, MatRef};
 use crate::multibody::{Data, Model};
+use crate::spatial::Motion;
 
 /// Which parts of `(q, v, u)` a residual depends on. The cost sum restricts
 /// its products to the matching columns of `Rx` and `Ru`.
@@ -61,11 +70,26 @@ impl ContactView<'_> {
     }
 }
 
+/// The post-impact velocity of an impulse knot and its derivatives
+/// (`x = (q, v)` the pre-impact state).
+#[derive(Clone, Copy)]
+pub struct ImpulseView<'a> {
+    /// `v⁺` (nv).
+    pub vnext: &'a [f64],
+    /// `∂v⁺/∂q` (nv × nv); current before `calc_diff` only.
+    pub dvnext_dq: MatRef<'a, f64>,
+    /// `∂v⁺/∂v` (nv × nv); current before `calc_diff` only.
+    pub dvnext_dv: MatRef<'a, f64>,
+}
+
 /// What residuals read at one knot (Crocoddyl's data collector).
 ///
-/// Before `calc`, `data` holds the placements (`oMi`, `oMf`) and the centre of
-/// mass at `q`; before `calc_diff`, also the world joint Jacobians `J` and the
-/// centre-of-mass Jacobian `Jcom`.
+/// Before `calc`, `data` holds at `x = (q, v)` the placements (`oMi`, `oMf`),
+/// the joint velocities `v` (local spatial velocities, Pinocchio's
+/// convention; at impulse knots those of the pre-impact `v`, as in
+/// Crocoddyl) and the centre of mass; before `calc_diff`, also the world
+/// joint Jacobians `J` and the centre-of-mass Jacobian `Jcom`. At impulse
+/// knots `J` and `Jcom` are current before `calc` already.
 #[derive(Clone, Copy)]
 pub struct Collector<'a> {
     /// The rigid-body model.
@@ -78,8 +102,22 @@ pub struct Collector<'a> {
     pub u: &'a [f64],
     /// The contact forces, at contact knots.
     pub contacts: Option<ContactView<'a>>,
+    /// The post-impact velocity, at impulse knots (`None` elsewhere).
+    pub impulse: Option<ImpulseView<'a>>,
     /// Whether this is a terminal evaluation (no control, no dynamics).
     pub terminal: bool,
+}
+
+impl Collector<'_> {
+    /// The world spatial velocity `oMi · v_i` of joint `i` (zero for the universe).
+    #[inline]
+    pub fn world_velocity(&self, i: usize) -> Motion<f64> {
+        if i == 0 {
+            Motion::zero()
+        } else {
+            self.data.v[i].act(&self.data.oMi[i])
+        }
+    }
 }
 
 /// What a residual computes, preallocated once per cost term.
@@ -93,6 +131,8 @@ pub struct ResidualData {
     pub Ru: Mat<f64>,
     /// A 6 × nv scratch (frame Jacobians).
     pub J: Mat<f64>,
+    /// An nv scratch (joint velocities).
+    pub w: Vec<f64>,
 }
 
 impl ResidualData {
@@ -103,6 +143,7 @@ impl ResidualData {
             Rx: zeros(nr, 2 * nv),
             Ru: zeros(nr, nu),
             J: zeros(6, nv),
+            w: vec![0.0; nv],
         }
     }
 }
