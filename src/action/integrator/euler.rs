@@ -117,9 +117,23 @@ impl<D: DifferentialActionModel> ActionModel for Euler<D> {
         s.jintegrate_transport(x, &w.dx, d.Fu.as_mut(), Jacobian::Second);
         scale_into(&mut d.Lx, &dd.Lx, dt);
         scale_into(&mut d.Lu, &dd.Lu, dt);
-        scale_mat_into(&mut d.Lxx, &dd.Lxx, dt);
-        scale_mat_into(&mut d.Lxu, &dd.Lxu, dt);
-        scale_mat_into(&mut d.Luu, &dd.Luu, dt);
+        // The Hessians move out of the differential data (buffer swap, then
+        // an in-place scaling): `w.differential`'s are stale afterwards.
+        let dd = &mut w.differential;
+        for (a, b) in [
+            (&mut d.Lxx, &mut dd.Lxx),
+            (&mut d.Lxu, &mut dd.Lxu),
+            (&mut d.Luu, &mut dd.Luu),
+        ] {
+            if a.nrows() == b.nrows() && a.ncols() == b.ncols() {
+                std::mem::swap(a, b);
+                for j in 0..a.ncols() {
+                    a.col_as_slice_mut(j).iter_mut().for_each(|x| *x *= dt);
+                }
+            } else {
+                scale_mat_into(a, b, dt);
+            }
+        }
     }
 
     fn calc_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]) {

@@ -260,14 +260,15 @@ impl DifferentialActionModel for ContactFwdDynamics {
         let v = &x[nq..];
         contact_dynamics_derivatives(model, &mut w.data, &mut w.contact, v);
         let o = nv - nu;
-        for r in 0..nv {
-            for k in 0..nv {
-                d.Fx[(r, k)] = w.contact.dout_dq[(r, k)];
-                d.Fx[(r, nv + k)] = w.contact.dout_dv[(r, k)];
-            }
-            for k in 0..nu {
-                d.Fu[(r, k)] = w.contact.dout_dtau[(r, o + k)];
-            }
+        for k in 0..nv {
+            d.Fx.col_as_slice_mut(k)
+                .copy_from_slice(w.contact.dout_dq.col_as_slice(k));
+            d.Fx.col_as_slice_mut(nv + k)
+                .copy_from_slice(w.contact.dout_dv.col_as_slice(k));
+        }
+        for k in 0..nu {
+            d.Fu.col_as_slice_mut(k)
+                .copy_from_slice(w.contact.dout_dtau.col_as_slice(o + k));
         }
         self.express_force_derivatives(w);
         running_cost_diff(
@@ -280,7 +281,7 @@ impl DifferentialActionModel for ContactFwdDynamics {
             Some(w.forces.view()),
             true,
         );
-        copy_cost_derivatives(d, &w.costs);
+        move_cost_derivatives(d, &mut w.costs);
     }
 
     fn calc_terminal(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64]) {
@@ -289,16 +290,27 @@ impl DifferentialActionModel for ContactFwdDynamics {
 
     fn calc_diff_terminal(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64]) {
         terminal_cost_diff(self.model(), &mut w.data, &self.costs, &mut w.costs, x);
-        copy_cost_derivatives(d, &w.costs);
+        move_cost_derivatives(d, &mut w.costs);
     }
 }
 
-/// The cost sum's derivatives into the action data.
-pub(super) fn copy_cost_derivatives(d: &mut DifferentialActionData, c: &CostSumData) {
+/// The cost sum's derivatives into the action data: the gradients copied,
+/// the Hessian buffers swapped (no copy; the cost sum refills its own at
+/// every `calc_diff`, so its `Lxx`, `Lxu`, `Luu` are stale afterwards).
+pub(super) fn move_cost_derivatives(d: &mut DifferentialActionData, c: &mut CostSumData) {
     d.Lx.copy_from_slice(&c.Lx);
     let nu = d.Lu.len();
     d.Lu.copy_from_slice(&c.Lu[..nu]);
-    copy(d.Lxx.as_mut(), c.Lxx.as_ref());
-    copy(d.Lxu.as_mut(), c.Lxu.as_ref());
-    copy(d.Luu.as_mut(), c.Luu.as_ref());
+    swap_or_copy(&mut d.Lxx, &mut c.Lxx);
+    swap_or_copy(&mut d.Lxu, &mut c.Lxu);
+    swap_or_copy(&mut d.Luu, &mut c.Luu);
+}
+
+/// `dst ← src` by swapping the buffers when the shapes agree.
+pub(crate) fn swap_or_copy(dst: &mut Mat<f64>, src: &mut Mat<f64>) {
+    if dst.nrows() == src.nrows() && dst.ncols() == src.ncols() {
+        std::mem::swap(dst, src);
+    } else {
+        copy(dst.as_mut(), src.as_ref());
+    }
 }

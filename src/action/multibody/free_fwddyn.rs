@@ -14,7 +14,7 @@ use crate::pieces::cost::{CostSum, CostSumData};
 use crate::pieces::residual::Collector;
 use crate::state::{State, StateMultibody};
 
-use super::contact_fwddyn::copy_cost_derivatives;
+use super::contact_fwddyn::move_cost_derivatives;
 use super::{com_at_placements, running_cost_diff, terminal_cost, terminal_cost_diff, MultibodyModelError};
 
 /// Free forward dynamics with a cost sum.
@@ -123,7 +123,7 @@ impl DifferentialActionModel for FreeFwdDynamics {
             }
         }
         running_cost_diff(model, &mut w.data, &self.costs, &mut w.costs, x, u, None, false);
-        copy_cost_derivatives(d, &w.costs);
+        move_cost_derivatives(d, &mut w.costs);
     }
 
     fn calc_terminal(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64]) {
@@ -132,6 +132,6 @@ impl DifferentialActionModel for FreeFwdDynamics {
 
     fn calc_diff_terminal(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64]) {
         terminal_cost_diff(self.model(), &mut w.data, &self.costs, &mut w.costs, x);
-        copy_cost_derivatives(d, &w.costs);
+        move_cost_derivatives(d, &mut w.costs);
     }
 }

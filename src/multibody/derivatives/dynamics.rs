@@ -168,8 +168,8 @@ pub(crate) fn rnea_derivatives_placed(
         dd.oF[i] = f;
     }
 
-    dd.dtau_dq.fill(0.0);
-    dd.dtau_dv.fill(0.0);
+    // Entries outside the tree pattern (support and subtree columns of each
+    // row) are never written: they keep the zeros of `DerivativeData::new`.
     for i in (1..n).rev() {
         let j = &model.joints[i];
         let (p, iv, nvj) = (j.parent, j.idx_v, j.nv());
