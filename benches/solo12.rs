@@ -32,7 +32,11 @@ fn bench(c: &mut Criterion) {
             p.set_parallel(parallel);
             let mut s = Fddp::new(p);
             let iters = pool.install(|| s.solve_from(&xs, &us, false).unwrap().iter);
-            eprintln!("solo12/{name}/fddp_solve/{threads}t: {iters} iterations");
+            // Crocoddyl's `results.md` counts callback calls: iterations + 1.
+            eprintln!(
+                "solo12/{name}/fddp_solve/{threads}t: {iters} iterations, {} evaluations (Crocoddyl's count)",
+                iters + 1
+            );
             g.bench_function(format!("{name}/fddp_solve/{threads}t"), |b| {
                 b.iter(|| pool.install(|| s.solve_from(&xs, &us, false).unwrap().iter))
             });
