@@ -268,3 +268,92 @@ fn free_forward_dynamics_matches_finite_differences() {
         }
     }
 }
+
+/// Without contact-force derivatives (Crocoddyl's `enable_force = false`) the
+/// dynamics derivatives and the costs that do not read forces are unchanged,
+/// and a force cost is refused.
+#[test]
+fn contact_model_without_force_derivatives() {
+    let s = state();
+    let act = Actuation::floating_base(s.model()).unwrap();
+    let feet = &FEET[..3];
+    let mut c = CostSum::new(18, 12);
+    let n = s.ndx();
+    c.add(
+        "state",
+        StateResidual::new(s.clone(), s.zero()).unwrap(),
+        Activation::Quad { nr: n },
+        1.0,
+    )
+    .unwrap();
+    c.add("ctrl", Control::new(vec![0.0; 12]), Activation::Quad { nr: 12 }, 1e-2)
+        .unwrap();
+    let foot = s.model().frame_id("HR_FOOT").unwrap();
+    c.add(
+        "foot",
+        FrameTranslation::new(foot, Vector3::new(0.1, -0.1, 0.05)),
+        Activation::Quad { nr: 3 },
+        10.0,
+    )
+    .unwrap();
+    let with = ContactFwdDynamics::new(s.clone(), act.clone(), contacts(&s, feet), c, 0.0).unwrap();
+    assert!(with.force_derivatives());
+    let mut c2 = CostSum::new(18, 12);
+    c2.add(
+        "state",
+        StateResidual::new(s.clone(), s.zero()).unwrap(),
+        Activation::Quad { nr: n },
+        1.0,
+    )
+    .unwrap();
+    c2.add("ctrl", Control::new(vec![0.0; 12]), Activation::Quad { nr: 12 }, 1e-2)
+        .unwrap();
+    c2.add(
+        "foot",
+        FrameTranslation::new(foot, Vector3::new(0.1, -0.1, 0.05)),
+        Activation::Quad { nr: 3 },
+        10.0,
+    )
+    .unwrap();
+    let without = ContactFwdDynamics::new(s.clone(), act.clone(), contacts(&s, feet), c2, 0.0)
+        .unwrap()
+        .without_force_derivatives()
+        .unwrap();
+    assert!(!without.force_derivatives());
+    let (a, b) = (Euler::new(with, 1e-2).unwrap(), Euler::new(without, 1e-2).unwrap());
+    let mut r = rng(17);
+    for _ in 0..3 {
+        let x = random_state(&s, &mut r);
+        let u = random_vec(&mut r, 12, 2.0);
+        let (mut da, mut wa, mut db, mut wb) = (
+            a.create_data(),
+            a.create_workspace(),
+            b.create_data(),
+            b.create_workspace(),
+        );
+        a.calc(&mut da, &mut wa, &x, &u);
+        a.calc_diff(&mut da, &mut wa, &x, &u);
+        b.calc(&mut db, &mut wb, &x, &u);
+        b.calc_diff(&mut db, &mut wb, &x, &u);
+        assert_eq!(da.cost, db.cost);
+        assert_mat_close("Fx", db.Fx.as_ref(), da.Fx.as_ref(), 1e-14);
+        assert_mat_close("Fu", db.Fu.as_ref(), da.Fu.as_ref(), 1e-14);
+        assert_vec_close("Lx", &db.Lx, &da.Lx, 1e-14);
+        assert_mat_close("Lxx", db.Lxx.as_ref(), da.Lxx.as_ref(), 1e-14);
+    }
+    // A friction cone reads the forces: refused.
+    let mut c3 = CostSum::new(18, 12);
+    let cone = FrictionCone::new(&Matrix3::identity(), 0.7, 4, false, 0.0, f64::INFINITY).unwrap();
+    c3.add(
+        "cone",
+        FrictionConeResidual::new(s.model().frame_id(FEET[0]).unwrap(), &cone),
+        Activation::Quad { nr: 5 },
+        1.0,
+    )
+    .unwrap();
+    let e = ContactFwdDynamics::new(s.clone(), act, contacts(&s, feet), c3, 0.0)
+        .unwrap()
+        .without_force_derivatives()
+        .unwrap_err();
+    assert!(e.to_string().contains("cone"), "{e}");
+}

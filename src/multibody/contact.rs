@@ -115,10 +115,15 @@ impl KktInverse {
     /// The implicit-function step `[∂out; −∂λ] = −K⁻¹ [∂ID; ∂g]`:
     /// `∂out = −(K⁻¹_aa ∂ID + K⁻¹_aλ ∂g)`, `∂λ = K⁻¹_λa ∂ID + K⁻¹_λλ ∂g`.
     pub fn solve(&self, did: &Mat<f64>, dg: &Mat<f64>, dout: &mut Mat<f64>, dl: &mut Mat<f64>) {
-        gemm(dout.as_mut(), Op::Set, self.aa.as_ref(), did.as_ref(), -1.0);
-        gemm(dout.as_mut(), Op::Add, self.al.as_ref(), dg.as_ref(), -1.0);
+        self.solve_acceleration(did, dg, dout);
         gemm(dl.as_mut(), Op::Set, self.la.as_ref(), did.as_ref(), 1.0);
         gemm(dl.as_mut(), Op::Add, self.ll.as_ref(), dg.as_ref(), 1.0);
+    }
+
+    /// Only the `∂out` part of [`KktInverse::solve`].
+    pub fn solve_acceleration(&self, did: &Mat<f64>, dg: &Mat<f64>, dout: &mut Mat<f64>) {
+        gemm(dout.as_mut(), Op::Set, self.aa.as_ref(), did.as_ref(), -1.0);
+        gemm(dout.as_mut(), Op::Add, self.al.as_ref(), dg.as_ref(), -1.0);
     }
 }
 
@@ -162,6 +167,7 @@ pub struct ContactDynamicsData {
     rhs: Vec<f64>,
     rhs_c: Vec<f64>,
     w: Vec<f64>,
+    force_derivatives: bool,
 }
 
 impl ContactDynamicsData {
@@ -202,7 +208,16 @@ impl ContactDynamicsData {
             rhs: vec![0.0; nv],
             rhs_c: vec![0.0; nc],
             w: vec![0.0; nv],
+            force_derivatives: true,
         }
+    }
+
+    /// Whether [`contact_dynamics_derivatives`] computes `∂λ/∂(q, v, τ)`
+    /// (default: yes; Crocoddyl's `enable_force`). Without them only the
+    /// acceleration derivatives are formed, and the `dlambda_*` buffers keep
+    /// their previous values.
+    pub fn set_force_derivatives(&mut self, on: bool) {
+        self.force_derivatives = on;
     }
 
     /// Total number of constraint rows.
@@ -378,6 +393,12 @@ pub fn contact_dynamics_derivatives(model: &Model, data: &mut Data, cd: &mut Con
             }
         }
         row += c.dim();
+    }
+    if !cd.force_derivatives {
+        cd.kinv.solve_acceleration(&cd.dd.dtau_dq, &cd.dg_dq, &mut cd.dout_dq);
+        cd.kinv.solve_acceleration(&cd.dd.dtau_dv, &cd.dg_dv, &mut cd.dout_dv);
+        copy(cd.dout_dtau.as_mut(), cd.kinv.aa.as_ref());
+        return;
     }
     cd.kinv
         .solve(&cd.dd.dtau_dq, &cd.dg_dq, &mut cd.dout_dq, &mut cd.dlambda_dq);

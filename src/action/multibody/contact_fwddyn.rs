@@ -49,6 +49,7 @@ pub struct ContactFwdDynamics {
     contacts: Vec<ContactItem>,
     costs: CostSum,
     damping: f64,
+    force_derivatives: bool,
     name: String,
 }
 
@@ -109,8 +110,29 @@ impl ContactFwdDynamics {
             contacts,
             costs,
             damping,
+            force_derivatives: true,
             name: "contact forward dynamics".into(),
         })
+    }
+
+    /// The same model without contact-force derivatives (Crocoddyl's
+    /// `enable_force = false`): `calc_diff` skips `∂λ/∂(x, u)`. The forces
+    /// themselves are still computed; a cost term that reads them
+    /// ([`crate::pieces::residual::Residual::reads_contact_forces`]) is an error.
+    pub fn without_force_derivatives(mut self) -> Result<Self, MultibodyModelError> {
+        if let Some(t) = self.costs.terms().iter().find(|t| t.residual.reads_contact_forces()) {
+            return Err(MultibodyModelError::Dimension(format!(
+                "cost '{}' reads the contact forces: the model needs its force derivatives",
+                t.name
+            )));
+        }
+        self.force_derivatives = false;
+        Ok(self)
+    }
+
+    /// Whether `calc_diff` computes the contact-force derivatives.
+    pub fn force_derivatives(&self) -> bool {
+        self.force_derivatives
     }
 
     /// The contacts.
@@ -217,7 +239,8 @@ impl DifferentialActionModel for ContactFwdDynamics {
     fn create_workspace(&self) -> Self::Workspace {
         let model = self.model();
         let contacts: Vec<Contact> = self.contacts.iter().map(|c| c.contact).collect();
-        let contact = ContactDynamicsData::new(model, &contacts);
+        let mut contact = ContactDynamicsData::new(model, &contacts);
+        contact.set_force_derivatives(self.force_derivatives);
         ContactFwdDynamicsWorkspace {
             data: Data::new(model),
             costs: self.costs.create_data(),
@@ -270,7 +293,9 @@ impl DifferentialActionModel for ContactFwdDynamics {
             d.Fu.col_as_slice_mut(k)
                 .copy_from_slice(w.contact.dout_dtau.col_as_slice(o + k));
         }
-        self.express_force_derivatives(w);
+        if self.force_derivatives {
+            self.express_force_derivatives(w);
+        }
         running_cost_diff(
             model,
             &mut w.data,

@@ -74,6 +74,9 @@ impl Residual for ContactForce {
             }
         }
     }
+    fn reads_contact_forces(&self) -> bool {
+        true
+    }
     fn name(&self) -> &str {
         "ResidualModelContactForce"
     }
@@ -193,6 +196,9 @@ impl Residual for FrictionConeResidual {
                 d.Ru.fill(0.0);
             }
         }
+    }
+    fn reads_contact_forces(&self) -> bool {
+        true
     }
     fn name(&self) -> &str {
         "ResidualModelContactFrictionCone"

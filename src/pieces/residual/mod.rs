@@ -181,4 +181,10 @@ pub trait Residual: Send + Sync + std::fmt::Debug {
     fn structure(&self) -> Structure<'_> {
         Structure::Dense
     }
+    /// Whether it reads the contact forces of the collector (and their
+    /// derivatives). A contact model built without force derivatives
+    /// refuses cost terms that do. Default: no.
+    fn reads_contact_forces(&self) -> bool {
+        false
+    }
 }
