@@ -1,7 +1,7 @@
 //! Multibody action models on Solo12 against finite differences (the
 //! `NumDiff` wrapper): contact forward dynamics integrated by Euler, with 1 to
-//! 4 feet in contact in LOCAL and LOCAL_WORLD_ALIGNED frames, and the impulse
-//! map; dynamics (`Fx`, `Fu`) and cost gradients (`Lx`, `Lu`), with velocity
+//! 4 feet in contact in LOCAL and LOCAL_WORLD_ALIGNED frames (point contacts;
+//! frame contacts on 1 and 2 feet), and the impulse map; dynamics (`Fx`, `Fu`) and cost gradients (`Lx`, `Lu`), with velocity
 //! costs (frame velocities in the three reference frames, centroidal
 //! momentum; the impulse CoM jump at impulse knots) that read the knot's joint
 //! velocities and post-impact velocity. The cost
@@ -356,4 +356,45 @@ fn contact_model_without_force_derivatives() {
         .without_force_derivatives()
         .unwrap_err();
     assert!(e.to_string().contains("cone"), "{e}");
+}
+
+/// 6D (frame) contacts and impulses on one and two feet, with forces in
+/// LOCAL and LOCAL_WORLD_ALIGNED (wrenches), against finite differences.
+#[test]
+fn frame_contacts_and_impulses_match_finite_differences() {
+    let six_d = |s: &StateMultibody, feet: &[&str]| -> Vec<ContactItem> {
+        contacts(s, feet)
+            .into_iter()
+            .map(|mut c| {
+                c.contact.kind = ContactKind::Frame6D;
+                c
+            })
+            .collect()
+    };
+    let contact = |feet: &[&str]| {
+        let s = state();
+        let act = Actuation::floating_base(s.model()).unwrap();
+        let items = six_d(&s, feet);
+        let c = costs(&s, feet, act.nu());
+        Euler::new(ContactFwdDynamics::new(s, act, items, c, 0.0).unwrap(), 1e-2).unwrap()
+    };
+    let impulse = |feet: &[&str]| {
+        let s = state();
+        let items = six_d(&s, feet);
+        let c = costs(&s, feet, 0);
+        ImpulseFwdDynamics::new(s, items, c, 0.0, 1e-12).unwrap()
+    };
+    let mut r = rng(8);
+    let s = state();
+    for n in 1..=2 {
+        let feet = &FEET[..n];
+        let (m, nd) = (contact(feet), NumDiff::new(contact(feet)));
+        let (mi, ndi) = (impulse(feet), NumDiff::new(impulse(feet)));
+        for _ in 0..2 {
+            let x = random_state(&s, &mut r);
+            let u = random_vec(&mut r, 12, 2.0);
+            check(&m, &nd, &x, &u, 1e-4);
+            check(&mi, &ndi, &x, &[], 1e-4);
+        }
+    }
 }
