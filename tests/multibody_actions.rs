@@ -1,11 +1,12 @@
 //! Multibody action models on Solo12 against finite differences (the
 //! `NumDiff` wrapper): contact forward dynamics integrated by Euler, with 1 to
 //! 4 feet in contact in LOCAL and LOCAL_WORLD_ALIGNED frames (point contacts;
-//! frame contacts on 1 and 2 feet), and the impulse map; dynamics (`Fx`, `Fu`) and cost gradients (`Lx`, `Lu`), with velocity
-//! costs (frame velocities in the three reference frames, centroidal
-//! momentum; the impulse CoM jump at impulse knots) that read the knot's joint
-//! velocities and post-impact velocity. The cost
-//! Hessians are Gauss–Newton by design and are checked in `tests/residuals.rs`.
+//! frame contacts on 1 and 2 feet), and the impulse map; dynamics (`Fx`,
+//! `Fu`) and cost gradients (`Lx`, `Lu`), with velocity costs (frame
+//! velocities in the three reference frames, centroidal momentum; the impulse
+//! CoM jump at impulse knots) that read the knot's joint velocities and
+//! post-impact velocity. The cost Hessians are Gauss–Newton by design and are
+//! checked in `tests/residuals.rs`.
 
 mod common;
 
