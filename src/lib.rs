@@ -30,6 +30,7 @@
 
 pub mod action;
 pub mod bundled;
+pub mod dsl;
 pub mod gait;
 pub mod linalg;
 pub mod multibody;
