@@ -226,8 +226,8 @@ impl ContactDynamicsData {
     }
 
     /// At the placements of the last forward kinematics: the joint and stacked
-    /// contact Jacobians, `M` (CRBA) and `M⁻¹`, `S = J M⁻¹ Jᵀ + μI` factorised,
-    /// and the `K⁻¹` blocks.
+    /// contact Jacobians, `M` (CRBA) and `M⁻¹`, `J M⁻¹`, and `S = J M⁻¹ Jᵀ + μI`
+    /// factorised (the `K⁻¹` blocks wait for [`Self::kkt_blocks`]).
     fn factor(&mut self, model: &Model, data: &mut Data, damping: f64) -> Result<(), ContactError> {
         joint_jacobians_placed(model, data);
         // The LOCAL contact Jacobian rows, `X_f⁻¹ S_k` on the support columns
