@@ -150,7 +150,7 @@ mod tests {
         x0: Spanned<StateSpec>,
     }
 
-    /// A problem file `name` placed in the crate's `problems/` directory.
+    /// A problem file in the crate's `problems/` directory (never read: the text is given).
     fn source(text: &str) -> Source {
         Source::from_text(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/test.yaml"), text)
     }
@@ -170,8 +170,7 @@ mod tests {
         let (r, x0) = load(&format!("{SOLO}x0: standing\n")).unwrap();
         assert_eq!((r.model.nq, r.model.nv), (19, 18));
         assert_eq!(x0.len(), 37);
-        let (gait, standing) = crate::bundled::solo12();
-        let _ = gait;
+        let (_, standing) = crate::bundled::solo12();
         assert_eq!(x0, standing);
         let values: Vec<String> = standing.iter().map(|v| format!("{v:?}")).collect();
         let (_, x1) = load(&format!("{SOLO}x0: [{}]\n", values.join(", "))).unwrap();
