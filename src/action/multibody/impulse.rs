@@ -151,6 +151,26 @@ fn impulse_view(cd: &ContactDynamicsData) -> ImpulseView<'_> {
     }
 }
 
+/// What the costs of an impulse knot read: the pre-impact evaluation, the
+/// impulses and the post-impact velocity.
+fn collector<'a>(
+    model: &'a Model,
+    data: &'a Data,
+    forces: &'a ForceBuffers,
+    impulse: &'a ContactDynamicsData,
+    x: &'a [f64],
+) -> Collector<'a> {
+    Collector {
+        model,
+        data,
+        x,
+        u: &[],
+        contacts: Some(forces.view()),
+        impulse: Some(impulse_view(impulse)),
+        terminal: false,
+    }
+}
+
 impl ActionModel for ImpulseFwdDynamics {
     type Workspace = ImpulseFwdDynamicsWorkspace;
 
@@ -194,15 +214,7 @@ impl ActionModel for ImpulseFwdDynamics {
         velocities_placed(model, &mut w.data, v);
         update_frame_placements(model, &mut w.data);
         com_jacobian_placed(model, &mut w.data);
-        let c = Collector {
-            model,
-            data: &w.data,
-            x,
-            u: &[],
-            contacts: Some(w.forces.view()),
-            impulse: Some(impulse_view(&w.impulse)),
-            terminal: false,
-        };
+        let c = collector(model, &w.data, &w.forces, &w.impulse, x);
         d.cost = self.costs.calc(&mut w.costs, &c);
     }
 
@@ -223,15 +235,7 @@ impl ActionModel for ImpulseFwdDynamics {
         // The joint Jacobians, frame placements and Jcom are those of `calc`;
         // the derivative sweep left `data.v` at `v⁺ + e v`: back to `v`.
         velocities_placed(model, &mut w.data, v);
-        let c = Collector {
-            model,
-            data: &w.data,
-            x,
-            u: &[],
-            contacts: Some(w.forces.view()),
-            impulse: Some(impulse_view(&w.impulse)),
-            terminal: false,
-        };
+        let c = collector(model, &w.data, &w.forces, &w.impulse, x);
         self.costs.calc_diff(&mut w.costs, &c);
         d.Lx.copy_from_slice(&w.costs.Lx);
         copy(d.Lxx.as_mut(), w.costs.Lxx.as_ref());
