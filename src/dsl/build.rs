@@ -125,21 +125,31 @@ pub fn build(spec: &Spec, src: &Source, registry: &Registry) -> Result<Problem, 
     let mut running: Vec<Built> = Vec::new();
     let mut phases = Vec::new();
     let mut prev_contacts: Option<Vec<usize>> = None;
+    // The first knot of each phase, for messages about knots.
+    let mut starts: Vec<(usize, Pos, String)> = Vec::new();
     for (i, phase) in spec.phases.iter().enumerate() {
-        let label = phase
-            .name
-            .as_ref()
-            .map_or_else(|| format!("phase {i}"), |n| n.value.clone());
-        b.phase(phase, &label, false, &mut prev_contacts, &mut running, &mut phases)?;
+        let name = Names {
+            label: phase
+                .name
+                .as_ref()
+                .map_or_else(|| format!("phase {i}"), |n| n.value.clone()),
+            path: format!("phases[{i}]"),
+        };
+        starts.push((running.len(), phase.pos, name.path.clone()));
+        b.phase(phase, &name, false, &mut prev_contacts, &mut running, &mut phases)?;
     }
     let terminal = match &spec.terminal {
         Some(t) => {
             let mut knots = Vec::new();
-            let label = t
-                .name
-                .as_ref()
-                .map_or_else(|| "terminal".to_string(), |n| n.value.clone());
-            b.phase(t, &label, true, &mut prev_contacts, &mut running, &mut phases)?;
+            let name = Names {
+                label: t
+                    .name
+                    .as_ref()
+                    .map_or_else(|| "terminal".to_string(), |n| n.value.clone()),
+                path: "terminal".to_string(),
+            };
+            starts.push((running.len(), t.pos, name.path.clone()));
+            b.phase(t, &name, true, &mut prev_contacts, &mut running, &mut phases)?;
             std::mem::swap(&mut knots, &mut b.terminal_knot);
             knots
                 .pop()
@@ -151,16 +161,49 @@ pub fn build(spec: &Spec, src: &Source, registry: &Registry) -> Result<Problem, 
             .ok_or_else(|| src.error_at(Pos::default(), "the problem has no knots"))?,
     };
     let x0 = b.x0.clone();
-    if let Some(k) = running.iter().chain([&terminal]).find(|k| k.model().nx() != x0.len()) {
-        return Err(src.error_at(
-            spec.x0.pos,
-            format!(
-                "x0 has {} entries but the model '{}' has nx = {}",
-                x0.len(),
-                k.model().name(),
-                k.model().nx()
-            ),
-        ));
+    // Every knot has the state space of x0 (nx) and of the first knot (ndx).
+    let ndx = running.first().unwrap_or(&terminal).model().ndx();
+    let mut knots = running.iter().chain([&terminal]).enumerate();
+    if let Some((k, m)) = knots.find(|(_, k)| k.model().nx() != x0.len() || k.model().ndx() != ndx) {
+        let m = m.model();
+        let (_, pos, path) = starts
+            .iter()
+            .rev()
+            .find(|(first, ..)| *first <= k)
+            .unwrap_or(&starts[0]);
+        return Err(if m.nx() != x0.len() && b.robot.is_some() {
+            // x0 was checked against the robot: the phase is the odd one.
+            src.error_at(
+                *pos,
+                format!(
+                    "{path}: the model '{}' has nx = {}, but x0 (the robot's state) has {} entries; \
+                     all knots share the state of x0",
+                    m.name(),
+                    m.nx(),
+                    x0.len()
+                ),
+            )
+        } else if m.nx() != x0.len() {
+            src.error_at(
+                spec.x0.pos,
+                format!(
+                    "x0 has {} entries, but the model '{}' of {path} has nx = {}",
+                    x0.len(),
+                    m.name(),
+                    m.nx()
+                ),
+            )
+        } else {
+            src.error_at(
+                *pos,
+                format!(
+                    "{path}: the model '{}' has a state of tangent dimension ndx = {}, the knots before it {ndx}; \
+                     all knots share one state space",
+                    m.name(),
+                    m.ndx()
+                ),
+            )
+        });
     }
     let mut pb = ShootingProblem::builder(x0.clone());
     for k in &running {
@@ -220,6 +263,14 @@ pub fn build(spec: &Spec, src: &Source, registry: &Registry) -> Result<Problem, 
     })
 }
 
+/// How a phase is named: in the summary (its `name:`, or `phase N`) and in
+/// messages (its key path: `phases[2]`, `terminal`, `impact`; phases are
+/// counted after repetitions are unrolled, as in the schema's messages).
+struct Names {
+    label: String,
+    path: String,
+}
+
 /// The robot-dependent context of the build and the generated references' state.
 struct Builder<'a> {
     spec: &'a Spec,
@@ -261,6 +312,13 @@ impl<'a> Builder<'a> {
                 let mut d = Data::new(model);
                 forward_kinematics(model, &mut d, &x0[..model.nq]);
                 update_frame_placements(model, &mut d);
+                let finite = |m: &Se3<f64>| m.translation.iter().chain(m.rotation.iter()).all(|v| v.is_finite());
+                if !d.oMf.iter().all(finite) {
+                    return Err(src.error_at(
+                        spec.x0.pos,
+                        "x0: the robot's kinematics at this state are not finite; are its numbers too large?",
+                    ));
+                }
                 let state = Arc::new(StateMultibody::new(model.clone()));
                 (Some(state), Some(actuation), x0, Some(d))
             }
@@ -374,7 +432,7 @@ impl<'a> Builder<'a> {
     fn phase(
         &mut self,
         phase: &PhaseSpec,
-        label: &str,
+        name: &Names,
         terminal: bool,
         prev_contacts: &mut Option<Vec<usize>>,
         running: &mut Vec<Built>,
@@ -382,14 +440,14 @@ impl<'a> Builder<'a> {
     ) -> Result<(), SpecError> {
         match &phase.kind {
             PhaseKind::Model(m) => {
-                let built = self.model_phase(m, terminal, phase.pos)?;
+                let built = self.model_phase(m, terminal, &name.path)?;
                 let n = if terminal {
                     1
                 } else {
                     m.knots.as_ref().map_or(1, |k| k.value)
                 };
                 phases.push(PhaseSummary {
-                    name: label.to_string(),
+                    name: name.label.clone(),
                     kind: if terminal { "terminal" } else { "model" },
                     first: self.knot,
                     knots: n,
@@ -401,28 +459,26 @@ impl<'a> Builder<'a> {
                 *prev_contacts = None;
             }
             PhaseKind::Impulse(p) => {
-                let frames: Vec<usize> = p
-                    .frames
-                    .iter()
-                    .map(|f| self.frame(f, &format!("{label}: impulse")))
-                    .collect::<Result<_, _>>()?;
-                self.impulse(p, &frames, label, running, phases)?;
+                let mut frames: Vec<usize> = Vec::with_capacity(p.frames.len());
+                for (i, f) in p.frames.iter().enumerate() {
+                    frames.push(self.frame(f, &format!("{}.impulse[{i}]", name.path))?);
+                }
+                self.impulse(p, &frames, name, running, phases)?;
                 *prev_contacts = Some(frames);
             }
             PhaseKind::Contact(c) => {
-                self.robot(phase.pos, "a multibody phase")?;
-                let contacts: Vec<usize> = c
-                    .contacts
-                    .iter()
-                    .map(|s| self.frame(&s.frame, &format!("{label}: contacts")))
-                    .collect::<Result<_, _>>()?;
+                self.robot(phase.pos, &format!("{}: a multibody phase", name.path))?;
+                let mut contacts: Vec<usize> = Vec::with_capacity(c.contacts.len());
                 for (i, s) in c.contacts.iter().enumerate() {
-                    if contacts[..i].contains(&contacts[i]) {
+                    let what = format!("{}.contacts[{i}]", name.path);
+                    let f = self.frame(&s.frame, &what)?;
+                    if contacts.contains(&f) {
                         return Err(self.err(
                             s.frame.pos,
-                            format!("{label}: the contact '{}' is listed twice", s.frame.value),
+                            format!("{what}: the contact '{}' is listed twice", s.frame.value),
                         ));
                     }
+                    contacts.push(f);
                 }
                 if let (Some(impact), Some(prev)) = (&self.spec.impact, prev_contacts.as_ref()) {
                     let landing: Vec<usize> = contacts.iter().copied().filter(|f| !prev.contains(f)).collect();
@@ -433,10 +489,14 @@ impl<'a> Builder<'a> {
                             restitution: impact.restitution.clone(),
                             damping: impact.damping.clone(),
                         };
-                        self.impulse(&p, &landing, &format!("impact before {label}"), running, phases)?;
+                        let impact = Names {
+                            label: format!("impact before {}", name.label),
+                            path: "impact".to_string(),
+                        };
+                        self.impulse(&p, &landing, &impact, running, phases)?;
                     }
                 }
-                self.contact_phase(c, &contacts, label, terminal, phase.pos, running, phases)?;
+                self.contact_phase(c, &contacts, name, terminal, phase.pos, running, phases)?;
                 *prev_contacts = Some(contacts);
             }
         }
@@ -454,13 +514,15 @@ impl<'a> Builder<'a> {
         }
     }
 
-    fn model_phase(&self, m: &ModelPhase, terminal: bool, pos: Pos) -> Result<KnotModel, SpecError> {
+    fn model_phase(&self, m: &ModelPhase, terminal: bool, path: &str) -> Result<KnotModel, SpecError> {
         let Some(builder) = self.registry.get(&m.model.value) else {
             let names = self.registry.names();
             let hint = hint_or_list(&m.model.value, &names).replace("known keys", "registered models");
-            return Err(self.err(m.model.pos, format!("no model named '{}'{hint}", m.model.value)));
+            return Err(self.err(
+                m.model.pos,
+                format!("{path}.model: no model named '{}'{hint}", m.model.value),
+            ));
         };
-        let _ = pos;
         let args = ModelArgs {
             params: &m.params,
             terminal,
@@ -473,16 +535,16 @@ impl<'a> Builder<'a> {
         &mut self,
         p: &ImpulsePhase,
         frames: &[usize],
-        label: &str,
+        name: &Names,
         running: &mut Vec<Built>,
         phases: &mut Vec<PhaseSummary>,
     ) -> Result<(), SpecError> {
-        let (_, state) = self.robot(Pos::default(), "an impulse")?;
+        let (_, state) = self.robot(Pos::default(), &format!("{}: an impulse", name.path))?;
         let state = state.clone();
         let nv = self.model().nv;
         let mut costs = CostSum::new(nv, 0);
         let ctx = Knot {
-            label,
+            path: &name.path,
             contacts: frames,
             contact_dims: frames.iter().map(|_| 3).collect(),
             swing: &[],
@@ -492,9 +554,9 @@ impl<'a> Builder<'a> {
         let names = self.add_costs(&mut costs, &p.costs, &ctx)?;
         let items = self.items(frames, &vec![None; frames.len()], "impulse");
         let model = ImpulseFwdDynamics::new(state, items, costs, p.restitution.value, p.damping.value)
-            .map_err(|e| self.err(p.restitution.pos, format!("{label}: {e}")))?;
+            .map_err(|e| self.err(p.restitution.pos, format!("{}: {e}", name.path)))?;
         phases.push(PhaseSummary {
-            name: label.to_string(),
+            name: name.label.clone(),
             kind: "impulse",
             first: self.knot,
             knots: 1,
@@ -550,7 +612,7 @@ impl<'a> Builder<'a> {
         &mut self,
         c: &ContactPhase,
         contacts: &[usize],
-        label: &str,
+        names: &Names,
         terminal: bool,
         pos: Pos,
         running: &mut Vec<Built>,
@@ -563,21 +625,25 @@ impl<'a> Builder<'a> {
         };
         let dt = match (&c.dt, &self.spec.dt) {
             (Some(d), _) | (None, Some(d)) => d.value,
-            (None, None) => return Err(self.err(pos, format!("{label}: no time step (`dt:`)"))),
+            (None, None) => return Err(self.err(pos, format!("{}: no time step (`dt:`)", names.path))),
         };
+        let path = names.path.as_str();
         // Swing plans.
         let mut plans: Vec<SwingPlan> = Vec::new();
         for s in &c.swing {
             for name in &s.frames {
-                let f = self.frame(name, &format!("{label}: swing"))?;
+                let f = self.frame(name, &format!("{path}.swing"))?;
                 if contacts.contains(&f) {
                     return Err(self.err(
                         name.pos,
-                        format!("{label}: '{}' is both in contact and swinging", name.value),
+                        format!(
+                            "{path}.swing: '{}' is also in the phase's contacts; a frame either stands or swings",
+                            name.value
+                        ),
                     ));
                 }
                 if plans.iter().any(|p| p.frame == f) {
-                    return Err(self.err(name.pos, format!("{label}: '{}' swings twice", name.value)));
+                    return Err(self.err(name.pos, format!("{path}.swing: '{}' swings twice", name.value)));
                 }
                 let a = self.anchor(f);
                 let mut step = Vector3::from(s.step.value);
@@ -637,7 +703,7 @@ impl<'a> Builder<'a> {
                 _ => None,
             };
             let ctx = Knot {
-                label,
+                path,
                 contacts,
                 contact_dims: dims.clone(),
                 swing: &swing_targets,
@@ -657,20 +723,20 @@ impl<'a> Builder<'a> {
                 costs,
                 self.spec.contact.damping.value,
             )
-            .map_err(|e| self.err(pos, format!("{label}: {e}")))?;
+            .map_err(|e| self.err(pos, format!("{path}: {e}")))?;
             let model = match self.spec.integrator {
                 Integrator::Euler => KnotModel::new(Arc::new(
-                    Euler::new(dynamics, dt).map_err(|e| self.err(pos, format!("{label}: {e}")))?,
+                    Euler::new(dynamics, dt).map_err(|e| self.err(pos, format!("{path}: {e}")))?,
                 )),
                 Integrator::Rk4 => KnotModel::new(Arc::new(
-                    Rk4::new(dynamics, dt).map_err(|e| self.err(pos, format!("{label}: {e}")))?,
+                    Rk4::new(dynamics, dt).map_err(|e| self.err(pos, format!("{path}: {e}")))?,
                 )),
             };
             built.push(Built::Contact(model, items.clone()));
             last_targets = swing_targets;
         }
         phases.push(PhaseSummary {
-            name: label.to_string(),
+            name: names.label.clone(),
             kind: if terminal { "terminal" } else { "contact" },
             first: self.knot,
             knots: n,
@@ -709,41 +775,43 @@ impl<'a> Builder<'a> {
     /// Adds the terms of `specs` at knot `ctx` to `costs`; returns their names.
     fn add_costs(&mut self, costs: &mut CostSum, specs: &[CostSpec], ctx: &Knot<'_>) -> Result<Vec<String>, SpecError> {
         let mut names = Vec::new();
-        for c in specs {
-            let frames: Vec<(Option<usize>, String)> = match frame_sel(&c.residual.value) {
-                None => vec![(None, c.name.value.clone())],
-                Some(FrameSel::Named(f)) => {
-                    vec![(
-                        Some(self.frame(f, &format!("{}: cost '{}'", ctx.label, c.name.value))?),
-                        c.name.value.clone(),
-                    )]
-                }
+        for (j, c) in specs.iter().enumerate() {
+            // Messages name the cost by its key path and its name (a cost of
+            // the library is written elsewhere: the name finds it).
+            let what = format!("{}.costs[{j}] ('{}')", ctx.path, c.name.value);
+            // The frames, each with its term's name and where it is named.
+            let frames: Vec<(Option<usize>, String, Pos)> = match frame_sel(&c.residual.value) {
+                None => vec![(None, c.name.value.clone(), c.residual.pos)],
+                Some(FrameSel::Named(f)) => vec![(Some(self.frame(f, &what)?), c.name.value.clone(), f.pos)],
                 Some(FrameSel::EachContact) => ctx
                     .contacts
                     .iter()
-                    .map(|&f| (Some(f), format!("{}_{}", self.model().frames[f].name, c.name.value)))
+                    .map(|&f| {
+                        let name = format!("{}_{}", self.model().frames[f].name, c.name.value);
+                        (Some(f), name, c.residual.pos)
+                    })
                     .collect(),
                 Some(FrameSel::EachSwing) => {
                     if ctx.impulse {
                         return Err(self.err(
                             c.residual.pos,
-                            format!(
-                                "{}: cost '{}': an impulse has no swinging frames",
-                                ctx.label, c.name.value
-                            ),
+                            format!("{what}: `for_each: swing` in an impulse, which has no swinging frames"),
                         ));
                     }
                     ctx.swing
                         .iter()
-                        .map(|&(f, _)| (Some(f), format!("{}_{}", self.model().frames[f].name, c.name.value)))
+                        .map(|&(f, _)| {
+                            let name = format!("{}_{}", self.model().frames[f].name, c.name.value);
+                            (Some(f), name, c.residual.pos)
+                        })
                         .collect()
                 }
             };
-            for (frame, name) in frames {
-                let (residual, default_activation) = self.residual(c, frame, ctx)?;
+            for (frame, name, at) in frames {
+                let (residual, default_activation) = self.residual(c, frame, at, &what, ctx)?;
                 let nr = residual.nr();
                 let activation = match &c.activation {
-                    Some(a) => self.activation(a, c, nr, ctx)?,
+                    Some(a) => self.activation(a, c, nr, &what)?,
                     None => match default_activation {
                         Some(a) => a,
                         None => Activation::Quad { nr },
@@ -751,7 +819,7 @@ impl<'a> Builder<'a> {
                 };
                 costs
                     .add_boxed(&name, residual, activation, c.weight.value)
-                    .map_err(|e| self.err(c.name.pos, format!("{}: {e}", ctx.label)))?;
+                    .map_err(|e| self.err(c.name.pos, format!("{what}: {e}")))?;
                 names.push(name);
             }
         }
@@ -762,9 +830,10 @@ impl<'a> Builder<'a> {
         &mut self,
         c: &CostSpec,
         frame: Option<usize>,
+        frame_pos: Pos,
+        what: &str,
         ctx: &Knot<'_>,
     ) -> Result<(Box<dyn Residual>, Option<Activation>), SpecError> {
-        let what = format!("{}: cost '{}'", ctx.label, c.name.value);
         let pos = c.residual.pos;
         let state: Arc<dyn State> = self.state.clone().expect("multibody");
         let nu = self.actuation.as_ref().map_or(0, Actuation::nu);
@@ -776,7 +845,7 @@ impl<'a> Builder<'a> {
                 let r = self.robot.as_ref().expect("multibody");
                 let xref = match reference {
                     None => self.x0.clone(),
-                    Some(s) => r.state(s, Some(&self.x0), &format!("{what}: reference"), self.src)?,
+                    Some(s) => r.state(s, Some(&self.x0), &format!("{what}: the reference"), self.src)?,
                 };
                 (Box::new(StateResidual::new(state, xref).map_err(fail)?), None)
             }
@@ -791,7 +860,7 @@ impl<'a> Builder<'a> {
                         return Err(self.err(
                             u.pos,
                             format!(
-                                "{what}: the reference has {} entries; the robot has nu = {nu}",
+                                "{what}: the reference has {} entries; expected nu = {nu}, one per actuated joint",
                                 u.value.len()
                             ),
                         ))
@@ -860,7 +929,7 @@ impl<'a> Builder<'a> {
                 (Box::new(CoMPosition::new(p)), None)
             }
             ResidualSpec::ContactForce { reference, .. } => {
-                let k = self.active(f, ctx, &what, pos)?;
+                let k = self.active(f, ctx, what, frame_pos)?;
                 let dim = ctx.contact_dims[k];
                 let fref = match reference {
                     None => vec![0.0; dim],
@@ -884,7 +953,7 @@ impl<'a> Builder<'a> {
                 normal_force,
                 ..
             } => {
-                self.active(f, ctx, &what, pos)?;
+                self.active(f, ctx, what, frame_pos)?;
                 let cone = FrictionCone::new(
                     &Matrix3::identity(),
                     mu.value,
@@ -933,14 +1002,7 @@ impl<'a> Builder<'a> {
         })
     }
 
-    fn activation(
-        &self,
-        a: &At<ActivationSpec>,
-        c: &CostSpec,
-        nr: usize,
-        ctx: &Knot<'_>,
-    ) -> Result<Activation, SpecError> {
-        let what = format!("{}: cost '{}'", ctx.label, c.name.value);
+    fn activation(&self, a: &At<ActivationSpec>, c: &CostSpec, nr: usize, what: &str) -> Result<Activation, SpecError> {
         let is_state = matches!(c.residual.value, ResidualSpec::State { .. });
         let weights = |w: &At<Weights>| -> Result<Vec<f64>, SpecError> {
             let v = match &w.value {
@@ -949,13 +1011,16 @@ impl<'a> Builder<'a> {
                     if !is_state {
                         return Err(self.err(w.pos, format!("{what}: grouped weights are for state residuals")));
                     }
-                    self.state_weights(groups, &what, w.pos)?
+                    self.state_weights(groups, what, w.pos)?
                 }
             };
             if v.len() != nr {
                 return Err(self.err(
                     w.pos,
-                    format!("{what}: {} weights for a residual of dimension {nr}", v.len()),
+                    format!(
+                        "{what}: {} weights for a residual of dimension {nr}; give one per residual row",
+                        v.len()
+                    ),
                 ));
             }
             Ok(v)
@@ -977,7 +1042,10 @@ impl<'a> Builder<'a> {
             if lb.len() != nr {
                 return Err(self.err(
                     b.pos,
-                    format!("{what}: {} bounds for a residual of dimension {nr}", lb.len()),
+                    format!(
+                        "{what}: {} bounds for a residual of dimension {nr}; give one per residual row",
+                        lb.len()
+                    ),
                 ));
             }
             Ok((lb, ub))
@@ -1087,7 +1155,8 @@ impl<'a> Builder<'a> {
 
 /// What the costs of one knot are built against.
 struct Knot<'a> {
-    label: &'a str,
+    /// The phase's key path (`phases[2]`, `terminal`, `impact`).
+    path: &'a str,
     contacts: &'a [usize],
     contact_dims: Vec<usize>,
     swing: &'a [(usize, Vector3<f64>)],

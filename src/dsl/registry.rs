@@ -112,10 +112,23 @@ fn unicycle(args: &ModelArgs<'_>) -> Read<KnotModel> {
     Ok(KnotModel::new(Arc::new(Unicycle::new())))
 }
 
+/// The largest `nx` and `nu` of the built-in random LQR.
+const MAX_LQR_DIM: usize = 1000;
+
 fn lqr(args: &ModelArgs<'_>) -> Read<KnotModel> {
     let f = args.fields(&["nx", "nu", "seed"])?;
     let nx = f.with("nx", |n, w| n.positive_count(w))?;
     let nu = f.with("nu", |n, w| n.positive_count(w))?;
+    // Dense random matrices: a guard against sizes that would exhaust the memory.
+    for (key, n) in [("nx", &nx), ("nu", &nu)] {
+        if n.value > MAX_LQR_DIM {
+            return n.error(format!(
+                "{}: {} is too large for a random LQR (at most {MAX_LQR_DIM})",
+                f.name(key),
+                n.value
+            ));
+        }
+    }
     let seed = f.opt("seed", |n, w| n.count(w))?.map_or(0, |s| s.value);
     Ok(KnotModel::new(Arc::new(Lqr::random(nx.value, nu.value, seed as u64))))
 }

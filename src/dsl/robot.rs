@@ -17,7 +17,7 @@ use std::sync::Arc;
 use super::source::{Source, SpecError};
 use super::spec::{Base, RobotSpec, StateRef};
 use super::tree::{hint_or_list, At};
-use crate::multibody::{from_urdf_file, srdf, Model, RootJoint};
+use crate::multibody::{from_urdf_file, srdf, JointKind, Model, RootJoint};
 
 /// The loaded robot: its model and postures.
 #[derive(Debug)]
@@ -32,21 +32,21 @@ pub struct Robot {
 pub fn load(spec: &RobotSpec, src: &Source) -> Result<Robot, SpecError> {
     let urdf = src.resolve(&spec.urdf.value);
     if !urdf.is_file() {
-        return Err(src.error_at(spec.urdf.pos, format!("no URDF file at {}", urdf.display())));
+        return Err(src.error_at(spec.urdf.pos, format!("robot.urdf: no URDF file at {}", urdf.display())));
     }
     let root = match spec.base {
         Base::Fixed => RootJoint::Fixed,
         Base::FreeFlyer => RootJoint::FreeFlyer,
     };
-    let model = from_urdf_file(&urdf, root).map_err(|e| src.error_at(spec.urdf.pos, e.to_string()))?;
+    let model = from_urdf_file(&urdf, root).map_err(|e| src.error_at(spec.urdf.pos, format!("robot.urdf: {e}")))?;
     let postures = match &spec.srdf {
         None => Vec::new(),
         Some(s) => {
             let path = src.resolve(&s.value);
             if !path.is_file() {
-                return Err(src.error_at(s.pos, format!("no SRDF file at {}", path.display())));
+                return Err(src.error_at(s.pos, format!("robot.srdf: no SRDF file at {}", path.display())));
             }
-            srdf::read_postures(&model, &path).map_err(|e| src.error_at(s.pos, e.to_string()))?
+            srdf::read_postures(&model, &path).map_err(|e| src.error_at(s.pos, format!("robot.srdf: {e}")))?
         }
     };
     Ok(Robot {
@@ -99,6 +99,25 @@ impl Robot {
                             nq + nv
                         ),
                     ));
+                }
+                // Orientations are unit quaternions (and unit circles): the
+                // kinematics of anything else are not finite, or meaningless.
+                for j in &self.model.joints[1..] {
+                    let (part, of) = match j.kind {
+                        JointKind::FreeFlyer => (j.idx_q + 3..j.idx_q + 7, "orientation quaternion (qx, qy, qz, qw)"),
+                        JointKind::RevoluteUnbounded { .. } => (j.idx_q..j.idx_q + 2, "angle (cos θ, sin θ)"),
+                        _ => continue,
+                    };
+                    let norm = x[part.clone()].iter().map(|v| v * v).sum::<f64>().sqrt();
+                    if (norm - 1.0).abs() > 1e-6 {
+                        return Err(src.error_at(
+                            spec.pos,
+                            format!(
+                                "{what}[{}..{}]: the {of} of the joint '{}' has norm {norm}; it must be 1",
+                                part.start, part.end, j.name
+                            ),
+                        ));
+                    }
                 }
                 Ok(x.clone())
             }

@@ -122,7 +122,8 @@ impl Source {
             let position = e
                 .location()
                 .and_then(|l| (l.line() > 0).then(|| Pos::new(l.line() as u32, (l.column() as u32).max(1))));
-            self.error(position, first_line(&e.to_string()))
+            let (position, message) = explain(&self.text, position, first_line(&e.to_string()));
+            self.error(position, message)
         })?;
         let mut node = into_node(root);
         if matches!(node.value, Value::Null) {
@@ -172,6 +173,150 @@ fn first_line(message: &str) -> String {
         }
     }
     line.to_string()
+}
+
+/// The parser's message made clearer where it is terse, and moved to the
+/// cause where the parser notices a problem later than it is made: a tab
+/// is reported where it is, an unclosed bracket where it opens, a
+/// duplicate key with the line of its first occurrence.
+fn explain(text: &str, pos: Option<Pos>, message: String) -> (Option<Pos>, String) {
+    let Some(p) = pos else { return (pos, message) };
+    if message.contains("tab") {
+        // The parser reports the scalar before the tab, or the column after it.
+        let first = text
+            .lines()
+            .enumerate()
+            .skip(p.line as usize - 1)
+            .take(2)
+            .find_map(|(i, l)| {
+                l.chars()
+                    .position(|c| c == '\t')
+                    .map(|c| Pos::new(i as u32 + 1, c as u32 + 1))
+            });
+        if let Some(t) = first {
+            return (Some(t), "a tab character: YAML indents with spaces only".to_string());
+        }
+    }
+    if let Some(rest) = message.strip_prefix("duplicate mapping key: ") {
+        let key = rest.split(", set DuplicateKeyPolicy").next().unwrap_or(rest);
+        let first = first_occurrence(text, p, key).map_or_else(String::new, |l| format!(" (first at line {l})"));
+        return (pos, format!("the key '{key}' is given twice{first}"));
+    }
+    let bracket_error = message.starts_with("unclosed bracket") || message.starts_with("mismatched bracket");
+    if let Some((open, at)) = unclosed_bracket(text, p).filter(|_| !bracket_error) {
+        let (kind, close) = if open == '[' { ("list", ']') } else { ("mapping", '}') };
+        let message = format!(
+            "unclosed '{open}': this {kind} has no closing '{close}' (the parser stopped at line {}, column {}: {message})",
+            p.line, p.column
+        );
+        return (Some(at), message);
+    }
+    let hint = if message.contains("did not find expected key") || message.contains("expected '-' indicator") {
+        "; check the indentation of this line (the keys of a mapping, and the items of a list, line up)"
+    } else if message.contains("mapping values are not allowed") {
+        "; check the indentation of this line, or quote a value that contains ': '"
+    } else {
+        ""
+    };
+    (pos, format!("{message}{hint}"))
+}
+
+/// The line of the first `key:` of the block mapping that repeats it at `dup`
+/// (same indentation, no shallower line between them).
+fn first_occurrence(text: &str, dup: Pos, key: &str) -> Option<usize> {
+    let lines: Vec<&str> = text.lines().collect();
+    let line = lines.get((dup.line as usize).checked_sub(1)?)?;
+    let indent = line.len() - line.trim_start_matches(' ').len();
+    if line.trim_start().starts_with('{') || dup.column as usize != indent + 1 {
+        return None; // a flow mapping: no line to give
+    }
+    for i in (0..dup.line as usize - 1).rev() {
+        let l = lines[i];
+        let t = l.trim_start_matches(' ');
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let d = l.len() - t.len();
+        if d < indent {
+            return None;
+        }
+        if d == indent && t.strip_prefix(key).is_some_and(|r| r.starts_with(':')) {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
+/// The innermost flow bracket opened before `before` and never closed in
+/// `text`, if any: its character and position. An approximate scan of YAML's
+/// flow syntax: brackets count where a node starts (and everywhere inside
+/// flow collections); quoted scalars, comments and block scalars are skipped.
+fn unclosed_bracket(text: &str, before: Pos) -> Option<(char, Pos)> {
+    let mut stack: Vec<(char, Pos)> = Vec::new();
+    let mut unclosed: Vec<(char, Pos)> = Vec::new();
+    let mut node_start = true;
+    let mut block_scalar: Option<usize> = None;
+    let mut quote: Option<char> = None;
+    for (i, line) in text.lines().enumerate() {
+        let indent = line.len() - line.trim_start_matches(' ').len();
+        if let Some(d) = block_scalar {
+            if line.trim().is_empty() || indent > d {
+                continue;
+            }
+            block_scalar = None;
+        }
+        if stack.is_empty() && quote.is_none() {
+            node_start = true;
+        }
+        let chars: Vec<char> = line.chars().collect();
+        let mut j = 0;
+        while j < chars.len() {
+            let c = chars[j];
+            let pos = Pos::new(i as u32 + 1, j as u32 + 1);
+            let next = chars.get(j + 1).copied();
+            if let Some(q) = quote {
+                if c == '\\' && q == '"' {
+                    j += 1;
+                } else if c == q && !(q == '\'' && next == Some('\'')) {
+                    quote = None;
+                    node_start = false;
+                } else if c == q {
+                    j += 1;
+                }
+                j += 1;
+                continue;
+            }
+            let flow = !stack.is_empty();
+            match c {
+                ' ' | '\t' => {}
+                '#' if j == 0 || chars[j - 1] == ' ' || chars[j - 1] == '\t' => break,
+                '[' | '{' if node_start || flow => stack.push((c, pos)),
+                ']' | '}' if flow => {
+                    if let Some((open, at)) = stack.pop() {
+                        if (open == '[') != (c == ']') {
+                            unclosed.push((open, at));
+                        }
+                    }
+                    node_start = false;
+                }
+                ',' if flow => node_start = true,
+                ':' if next.is_none_or(|n| n == ' ' || (flow && ",]}".contains(n))) => node_start = true,
+                '-' | '?' if node_start && !flow && next.is_none_or(|n| n == ' ') => {}
+                '\'' | '"' if node_start => quote = Some(c),
+                '|' | '>' if node_start && !flow => {
+                    block_scalar = Some(indent);
+                    break;
+                }
+                _ => node_start = false,
+            }
+            j += 1;
+        }
+    }
+    unclosed.extend(stack);
+    unclosed
+        .into_iter()
+        .filter(|(_, at)| *at < before)
+        .max_by_key(|(_, at)| *at)
 }
 
 /// The parser's view of a node: what serde-saphyr hands to a visitor,
@@ -333,8 +478,8 @@ mod tests {
     fn syntax_errors_have_positions() {
         let cases: [(&str, u32, &str); 3] = [
             ("dt: 0.01\nsolver:\n  kind: fddp\n   max_iter: 3\n", 4, ""),
-            ("a: 1\nb: 2\na: 3\n", 3, "duplicate"),
-            ("a: [1, 2\nb: 3\n", 2, ""),
+            ("a: 1\nb: 2\na: 3\n", 3, "the key 'a' is given twice (first at line 1)"),
+            ("a: [1, 2\nb: 3\n", 1, "unclosed '['"),
         ];
         for (text, line, word) in cases {
             let e = tree(text).unwrap_err();
@@ -348,6 +493,44 @@ mod tests {
             e.to_string().starts_with("/no/such/file.yaml: cannot read the file"),
             "{e}"
         );
+    }
+
+    /// The parser's terse messages, explained at their cause.
+    #[test]
+    fn syntax_errors_are_explained() {
+        let cases: [(&str, (u32, u32), &str); 7] = [
+            ("a: 1\n\tb: 2\n", (2, 1), "a tab character"),
+            ("a:\n\tb: 2\n", (2, 1), "a tab character"),
+            (
+                "a: {x: 1\nb: 3\n",
+                (1, 4),
+                "unclosed '{': this mapping has no closing '}'",
+            ),
+            ("a: [1, 'x]'\n  , [2]\nb: 3\n", (1, 4), "unclosed '['"),
+            (
+                "x:\n  a: 1\n  b: 2\n  a: 3\n",
+                (4, 3),
+                "the key 'a' is given twice (first at line 2)",
+            ),
+            ("k: {a: 1, a: 2}\n", (1, 11), "the key 'a' is given twice"),
+            ("a:\n  b: 1\n c: 2\n", (3, 2), "check the indentation"),
+        ];
+        for (text, (line, column), fragment) in cases {
+            let e = tree(text).unwrap_err();
+            assert_eq!(e.position, Some(Pos::new(line, column)), "{text:?}: {e}");
+            assert!(e.message.contains(fragment), "{text:?}: {e}");
+        }
+        // Brackets inside plain and quoted scalars, comments and block scalars are text.
+        for text in [
+            "a: x[1\nb: [1, 2\n",
+            "a: 'x[1'\nb: [1, 2\n",
+            "a: 1 # [\nb: [1, 2\n",
+            "a: |\n  [x\nb: [1, 2\n",
+        ] {
+            let e = tree(text).unwrap_err();
+            let last = text.lines().count() as u32;
+            assert_eq!(e.position, Some(Pos::new(last, 4)), "{text:?}: {e}");
+        }
     }
 
     /// Deleting or duplicating any character or line of a valid document

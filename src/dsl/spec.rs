@@ -11,7 +11,7 @@
 //! book's *Problem file reference*; `tests/dsl_schema.rs` checks that the
 //! two agree.
 
-use super::tree::{error, hint_or_list, At, Fields, Key, Node, Pos, Read, Value};
+use super::tree::{error, hint_or_list, At, Fields, Key, Node, Pos, Read, Value, ROOT};
 
 /// A whole problem.
 #[derive(Clone, Debug, PartialEq)]
@@ -548,7 +548,7 @@ pub struct OutputSpec {
 impl Spec {
     /// Reads a specification from its tree.
     pub fn from_tree(root: &Node) -> Read<Spec> {
-        let f = root.fields("the problem", TOP_KEYS)?;
+        let f = root.fields(ROOT, TOP_KEYS)?;
         let name = f.opt("name", |n, w| n.string(w))?;
         let description = f.opt("description", |n, w| n.string(w))?.map(|s| s.value);
         let robot = f.opt("robot", robot)?;
@@ -601,15 +601,30 @@ impl Spec {
             return error(f.req("phases")?.pos, "phases: the problem has no phases");
         }
         let mut phases = Vec::with_capacity(expanded.len());
+        let mut horizon = 0usize;
         for (i, n) in expanded.iter().enumerate() {
-            phases.push(ctx.phase(n, &format!("phases[{i}]"), false)?);
+            let p = ctx.phase(n, &format!("phases[{i}]"), false)?;
+            let knots = match &p.kind {
+                PhaseKind::Contact(ContactPhase { knots: Some(k), .. })
+                | PhaseKind::Model(ModelPhase { knots: Some(k), .. }) => k.clone(),
+                _ => At::new(1, p.pos),
+            };
+            horizon = horizon.saturating_add(knots.value);
+            if horizon > MAX_KNOTS {
+                return knots.error(format!(
+                    "phases[{i}]: the horizon reaches {horizon} knots here; a problem has at most {MAX_KNOTS}"
+                ));
+            }
+            phases.push(p);
         }
         if impact.is_some() {
-            if let Some(p) = phases.iter().find(|p| matches!(p.kind, PhaseKind::Impulse(_))) {
+            if let Some(i) = phases.iter().position(|p| matches!(p.kind, PhaseKind::Impulse(_))) {
                 return error(
-                    p.pos,
-                    "this explicit impulse phase conflicts with the `impact:` section, which inserts \
-                     impulses automatically; remove one of them",
+                    phases[i].pos,
+                    format!(
+                        "phases[{i}]: an explicit impulse phase conflicts with the `impact:` section, \
+                         which inserts impulses automatically; remove one of them"
+                    ),
                 );
             }
         }
@@ -720,8 +735,14 @@ fn contact_type(n: &Node, what: &str) -> Read<ContactType> {
 
 fn gains(n: &Node, what: &str) -> Read<At<[f64; 2]>> {
     let g = n.fixed::<2>(what)?;
-    if g.value.iter().any(|&x| x < 0.0) {
-        return g.error(format!("{what}: Baumgarte gains must be ≥ 0, found {:?}", g.value));
+    if let Some(i) = g.value.iter().position(|&x| x < 0.0) {
+        return error(
+            n.seq(what)?[i].pos,
+            format!(
+                "{what}[{i}]: {} is negative; the Baumgarte gains [kp, kd] must be ≥ 0",
+                g.value[i]
+            ),
+        );
     }
     Ok(g)
 }
@@ -798,6 +819,16 @@ struct Context<'a> {
 /// How deep templates may refer to templates.
 const MAX_DEPTH: usize = 16;
 
+/// The longest horizon (and the most phases) a file may ask for: a guard
+/// against sizes no one means, such as `knots: 1.0e7` for `1.0e-7`, which
+/// would exhaust the memory instead of being reported (a Solo12 knot takes
+/// about 0.3 MB).
+pub const MAX_KNOTS: usize = 100_000;
+
+/// The most facets of a linearised friction cone (each knot of each contact
+/// holds a row per facet; Crocoddyl's examples use 4 to 16).
+pub const MAX_FACETS: usize = 100;
+
 /// `base`'s entries overridden by `over`'s (without the key `skip`).
 fn merge(base: &Node, over: &[(Key, Node)], skip: &str, pos: Pos) -> Node {
     let mut entries: Vec<(Key, Node)> = match &base.value {
@@ -867,6 +898,15 @@ impl Context<'_> {
                     let body = self.expand(inner, &f.name("phases"), depth + 1)?;
                     if body.is_empty() {
                         return error(item.pos, format!("{w}: a repetition of no phases"));
+                    }
+                    let total = times.value.saturating_mul(body.len()).saturating_add(out.len());
+                    if total > MAX_KNOTS {
+                        return times.error(format!(
+                            "{}: {} repetitions of {} phases make {total} phases; a problem has at most {MAX_KNOTS} knots",
+                            f.name("repeat"),
+                            times.value,
+                            body.len()
+                        ));
                     }
                     for _ in 0..times.value {
                         out.extend(body.iter().cloned());
@@ -1053,9 +1093,13 @@ impl Context<'_> {
                     format!("{w}: expected a cost name or a cost (a mapping), found {}", item.kind()),
                 );
             };
-            let c = cost(&node, &w, name)?;
-            if let Some(prev) = out.iter().find(|p| p.name.value == c.name.value) {
-                let _ = prev;
+            // A cost of the library is read (and its errors are named) where it is written.
+            let cw = match &name {
+                Some(n) if item.is_str() => format!("costs.{}", n.value),
+                _ => w.clone(),
+            };
+            let c = cost(&node, &cw, name)?;
+            if out.iter().any(|p| p.name.value == c.name.value) {
                 return error(
                     item.pos,
                     format!(
@@ -1213,9 +1257,9 @@ fn cost(n: &Node, what: &str, library_name: Option<At<String>>) -> Read<CostSpec
         },
         "friction_cone" => {
             let facets = f.opt("facets", |n, w| n.count(w))?.unwrap_or(At::unplaced(4));
-            if facets.value < 2 || facets.value % 2 != 0 {
+            if facets.value < 2 || facets.value % 2 != 0 || facets.value > MAX_FACETS {
                 return facets.error(format!(
-                    "{}: {} facets; the cone needs an even number, at least 2",
+                    "{}: {} facets; the cone needs an even number, at least 2 and at most {MAX_FACETS}",
                     f.name("facets"),
                     facets.value
                 ));

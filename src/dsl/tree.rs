@@ -90,6 +90,10 @@ impl fmt::Display for TreeError {
     }
 }
 
+/// What the whole document is called in messages. Keys read from it are
+/// named by themselves (`dt`, not `the problem.dt`).
+pub const ROOT: &str = "the problem";
+
 /// Results of reading the tree.
 pub type Read<T> = Result<T, TreeError>;
 
@@ -221,7 +225,7 @@ impl Node {
     pub fn positive_count(&self, what: &str) -> Read<At<usize>> {
         let n = self.count(what)?;
         if n.value == 0 {
-            return error(self.pos, format!("{what}: must be at least 1"));
+            return error(self.pos, format!("{what}: must be at least 1, found 0"));
         }
         Ok(n)
     }
@@ -385,9 +389,14 @@ impl<'a> Fields<'a> {
         })
     }
 
-    /// `"what.key"` for messages about the value of `key`.
+    /// `"what.key"` for messages about the value of `key` (`"key"` at the
+    /// top level, [`ROOT`]).
     pub fn name(&self, key: &str) -> String {
-        format!("{}.{key}", self.what)
+        if self.what == ROOT {
+            key.to_string()
+        } else {
+            format!("{}.{key}", self.what)
+        }
     }
 
     /// Reads `key` with `f` when given.
@@ -536,6 +545,9 @@ mod tests {
         assert_eq!(f.with("knots", |n, w| n.count(w)).unwrap().value, 3);
         assert!(f.req("x").unwrap_err().message.contains("the key 'x' is missing"));
         assert!(f.exclusive(&["knots", "cost"]).is_err());
+        assert_eq!(f.name("knots"), "phase.knots");
+        let root = map.fields(ROOT, &["knots", "cost"]).unwrap();
+        assert_eq!(root.name("knots"), "knots");
         assert_eq!(closest("fl_foot", &["FL_FOOT", "FR_FOOT"]), Some("FL_FOOT"));
         assert_eq!(closest("banana", &["FL_FOOT"]), None);
         assert_eq!(one_of(&["a", "b", "c"]), "one of 'a', 'b' or 'c'");
