@@ -259,11 +259,52 @@ fn a_bad_problem_file_is_reported_at_its_line() {
         assert_eq!(code, 2, "{out}{err}");
         assert!(err.contains(&format!("{path}:6:16:")), "{err}");
         assert!(
-            err.contains("no frame named 'FL_FOT'; did you mean 'FL_FOOT'?"),
+            err.contains("phases[0].contacts[0]: the robot has no frame named 'FL_FOT'; did you mean 'FL_FOOT'?"),
             "{err}"
         );
         assert!(err.contains("6 |     contacts: [FL_FOT]"), "{err}");
         assert!(err.contains('^'), "{err}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Every malformed file of `tests/fixtures/bad_yaml/` (positions checked in
+/// `tests/dsl_errors.rs`), through both commands: exit code 2, nothing on
+/// stdout, and on stderr `error: FILE:LINE:COLUMN: message` followed by the
+/// offending line and a caret.
+#[test]
+fn every_bad_fixture_exits_with_2_and_a_positioned_message() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/bad_yaml");
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "yaml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 60, "only {} fixtures", files.len());
+    for file in &files {
+        let path = file.display().to_string();
+        for cmd in ["check", "solve"] {
+            let (code, out, err) = crocus(&[cmd, &path]);
+            assert_eq!(code, 2, "crocus {cmd} {path}: exit {code}\n{out}{err}");
+            assert!(out.is_empty(), "crocus {cmd} {path} printed on stdout:\n{out}");
+            let first = err.lines().next().unwrap_or_default();
+            let rest = first
+                .strip_prefix(&format!("error: {path}:"))
+                .unwrap_or_else(|| panic!("crocus {cmd} {path}: first line {first:?}"));
+            // LINE:COLUMN: message
+            let mut parts = rest.splitn(3, ':');
+            let line: u32 = parts.next().unwrap().parse().unwrap_or_else(|_| panic!("{first}"));
+            let column: u32 = parts.next().unwrap_or("").parse().unwrap_or_else(|_| panic!("{first}"));
+            assert!(line >= 1 && column >= 1, "{first}");
+            assert!(parts.next().is_some_and(|m| m.len() > 3), "{first}");
+            let shown = format!("{line} | ");
+            assert!(err.contains(&shown), "crocus {cmd} {path}: no source line\n{err}");
+            assert!(
+                err.lines()
+                    .any(|l| l.trim_start().starts_with("| ") && l.ends_with('^')),
+                "{err}"
+            );
+        }
+    }
 }

@@ -172,7 +172,7 @@ fn build_errors_point_at_the_token() {
     assert_eq!(
         e.to_string(),
         format!(
-            "tests/dsl_macro.rs:{line}:37: phase 0: contacts: the robot has no frame named 'FR_FOTO'; \
+            "tests/dsl_macro.rs:{line}:37: phases[0].contacts[1]: the robot has no frame named 'FR_FOTO'; \
              did you mean 'FR_FOOT'?"
         )
     );

@@ -110,3 +110,23 @@ fn jump() {
 fn swing() {
     check("swing");
 }
+
+/// A non-finite state gives NaN quasi-static controls (which the solver
+/// reports as a typed error) instead of hanging in the SVD.
+#[test]
+fn quasi_static_at_a_non_finite_state_is_nan() {
+    let (g, x0) = gait();
+    let gp = build("swing", &g, &x0);
+    let mut x = x0.clone();
+    x[3..7].copy_from_slice(&[0.0; 4]); // a zero quaternion: NaN rotations
+    x[0] = f64::NAN;
+    let us = g.quasi_static(&gp.knots[..3], &x);
+    assert_eq!(us.len(), 3);
+    for u in &us {
+        assert_eq!(u.len(), 12);
+        assert!(u.iter().all(|v| v.is_nan()), "{u:?}");
+    }
+    // At a finite state the same call gives finite controls.
+    let us = g.quasi_static(&gp.knots[..3], &x0);
+    assert!(us.iter().flatten().all(|v| v.is_finite()));
+}

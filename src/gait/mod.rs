@@ -524,10 +524,20 @@ pub fn quasi_static(model: &Model, nu: usize, knots: &[Option<&[ContactItem]>], 
                     }
                     col += c.contact.dim();
                 }
-                let z = a.svd(true, true).pseudo_inverse(1e-12).map(|p| p * &g);
+                // Non-finite input has no pseudo-inverse (and nalgebra's SVD
+                // iterates forever on NaN); the bounded SVD (with `svd`'s
+                // tolerance, 5ε) stops on any other non-convergence. Both
+                // give NaN controls, which the solver reports as an error.
+                if !a.iter().chain(g.iter()).all(|v| v.is_finite()) {
+                    return vec![f64::NAN; nu];
+                }
+                let z = a
+                    .try_svd(true, true, 5.0 * f64::EPSILON, 10_000)
+                    .and_then(|svd| svd.pseudo_inverse(1e-12).ok())
+                    .map(|p| p * &g);
                 match z {
-                    Ok(z) => z.as_slice()[..nu].to_vec(),
-                    Err(_) => vec![f64::NAN; nu],
+                    Some(z) => z.as_slice()[..nu].to_vec(),
+                    None => vec![f64::NAN; nu],
                 }
             }
         })
