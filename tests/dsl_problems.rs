@@ -5,6 +5,8 @@
 //! that `examples/custom_model.rs` registers.
 
 use crocus::dsl::spec::{Init, SolverKind};
+use crocus::multibody::algorithms::center_of_mass;
+use crocus::multibody::Data;
 use crocus::problem::ShootingProblem;
 use crocus::solver::{BoxFddp, Ddp, Fddp, SolveReport, Solver};
 
@@ -214,12 +216,12 @@ fn point_mass_parameters_are_checked_where_written() {
     }
 }
 
-/// Every YAML problem of `problems/` outside `solo12/` is one of these tests'.
+/// Every YAML problem of `problems/` is tested (here or in `dsl_solo12.rs`)..
 #[test]
 fn every_problem_is_tested() {
     let dir = format!("{}/problems", env!("CARGO_MANIFEST_DIR"));
     let mut found = Vec::new();
-    for sub in ["", "/examples"] {
+    for sub in ["", "/examples", "/solo12"] {
         for e in std::fs::read_dir(format!("{dir}{sub}")).unwrap() {
             let p = e.unwrap().path();
             if p.extension().is_some_and(|x| x == "yaml") {
@@ -230,6 +232,65 @@ fn every_problem_is_tested() {
     found.sort();
     assert_eq!(
         found,
-        ["examples/point_mass.yaml", "lqr.yaml", "pendulum.yaml", "unicycle.yaml"]
+        [
+            "examples/point_mass.yaml",
+            "lqr.yaml",
+            "pendulum.yaml",
+            "solo12/jump.yaml",       // dsl_solo12.rs
+            "solo12/swing.yaml",      // dsl_solo12.rs
+            "solo12/trot.yaml",       // dsl_solo12.rs
+            "solo12/trot_long.yaml",  // here
+            "solo12/trot_stock.yaml", // dsl_solo12.rs
+            "unicycle.yaml",
+        ]
+    );
+}
+
+/// `solo12/trot_long.yaml`: a 3 s trot written with `repeat:` — 300 contact
+/// knots, 14 contact switches (7 lift-offs, 7 touch-downs, each with its
+/// impulse knot) — converges, and its CoM follows the feet.
+#[test]
+fn long_trot_has_14_switches_and_converges() {
+    let y = yaml("solo12/trot_long");
+    let contact: usize = y.phases.iter().filter(|p| p.kind == "contact").map(|p| p.knots).sum();
+    let impulses = y.phases.iter().filter(|p| p.kind == "impulse").count();
+    assert_eq!((contact, impulses), (300, 7));
+    assert_eq!(y.problem.horizon(), 307);
+    // Contact switches: changes of the contact set between consecutive
+    // contact phases.
+    let sets: Vec<&Vec<String>> = y
+        .phases
+        .iter()
+        .filter(|p| p.kind == "contact")
+        .map(|p| &p.contacts)
+        .collect();
+    let switches: usize = sets
+        .windows(2)
+        .map(|w| {
+            w[0].iter().filter(|f| !w[1].contains(f)).count().min(1)
+                + w[1].iter().filter(|f| !w[0].contains(f)).count().min(1)
+        })
+        .sum();
+    assert_eq!(switches, 14, "{sets:?}");
+    // Touch-down knots of the steps.
+    let touchdowns: Vec<usize> = y
+        .phases
+        .iter()
+        .filter(|p| p.swing.len() == 2)
+        .map(|p| p.first + p.knots)
+        .collect();
+    assert_eq!(touchdowns.len(), 7);
+    let model = y.model.clone().unwrap();
+    let mut data = Data::new(&model);
+    let mut com = |x: &[f64]| center_of_mass(&model, &mut data, &x[..model.nq]);
+    let (s, r) = solve(y);
+    assert!(r.converged(), "trot_long: {r:?}");
+    // Over the last gait cycle (two steps) the CoM targets advance by
+    // 0.15 m: half of each step (two of the four feet move 0.15 m); the
+    // CoM follows them within millimetres (observed 3 mm).
+    let advance = com(&s.xs()[touchdowns[6]]) - com(&s.xs()[touchdowns[4]]);
+    assert!(
+        (advance.x - 0.15).abs() < 5e-3 && advance.y.abs() < 5e-3 && advance.z.abs() < 5e-3,
+        "over the last cycle the CoM moved by {advance:?}, its targets by [0.15, 0, 0]"
     );
 }
