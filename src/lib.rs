@@ -13,7 +13,8 @@
 //! | [`action`] | action models (discrete, differential), integrators, toy models, finite differences |
 //! | [`problem`](mod@problem) | shooting problems: knots, `calc`, `calc_diff`, rollout |
 //! | [`gait`] | quadruped gait problems (trot, jump, swing) as Crocoddyl builds them |
-//! | [`solver`] | DDP and FDDP on one Riccati / line-search / regularisation core |
+//! | [`noise`] | process and measurement noise, initial-state uncertainty, per knot |
+//! | [`solver`] | DDP, FDDP, Box-FDDP and the risk-sensitive solver on one Riccati / line-search core |
 //!
 //! ```
 //! use std::sync::Arc;
@@ -34,6 +35,7 @@ pub mod dsl;
 pub mod gait;
 pub mod linalg;
 pub mod multibody;
+pub mod noise;
 pub mod pieces;
 pub mod problem;
 pub mod report;

@@ -270,6 +270,43 @@ impl Cholesky {
         llt::solve::solve_in_place(self.l.as_ref(), b, Par::Seq, stack);
     }
 
+    /// The factor `L` (lower triangle; the strict upper triangle is not
+    /// meaningful).
+    pub fn lower(&self) -> MatRef<'_, f64> {
+        self.l.as_ref()
+    }
+
+    /// Solves `L X = B` in place (forward substitution with the factor).
+    pub fn solve_lower_in_place(&self, b: MatMut<'_, f64>) {
+        if self.l.nrows() == 0 {
+            return;
+        }
+        faer::linalg::triangular_solve::solve_lower_triangular_in_place(self.l.as_ref(), b, Par::Seq);
+    }
+
+    /// Solves `L x = b` in place for a vector.
+    pub fn solve_lower_vec_in_place(&self, b: &mut [f64]) {
+        let b = ColMut::from_slice_mut(b);
+        self.solve_lower_in_place(b.as_mat_mut());
+    }
+
+    /// `log det A = 2 Σ log Lᵢᵢ` for `A = I + E`, accurate also when `E` is
+    /// tiny: with `δᵢ = Lᵢᵢ² − 1 = Eᵢᵢ − Σ_{k<i} Lᵢₖ²` (from the diagonal of
+    /// `E` and the off-diagonal entries of `L`, both small and exact to
+    /// rounding), `log det A = Σ log1p(δᵢ)`. `e_diag` is the diagonal of `E`.
+    pub fn log_det_identity_plus(&self, e_diag: impl Iterator<Item = f64>) -> f64 {
+        let l = self.l.as_ref();
+        let mut sum = 0.0;
+        for (i, eii) in e_diag.enumerate().take(l.nrows()) {
+            let mut d = eii;
+            for k in 0..i {
+                d -= l[(i, k)] * l[(i, k)];
+            }
+            sum += d.ln_1p();
+        }
+        sum
+    }
+
     /// Solves `A x = b` in place for a vector.
     pub fn solve_vec_in_place(&mut self, b: &mut [f64]) {
         if self.l.nrows() == 0 {

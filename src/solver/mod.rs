@@ -15,12 +15,14 @@ mod callback;
 mod engine;
 mod options;
 mod report;
+mod risk;
 mod workspace;
 
 pub use boxqp::{BoxQp, BoxQpNotPositiveDefinite, BoxQpOptions, BoxQpStatus};
 pub use callback::{Callback, Logger, Sci, Verbose};
 pub use options::SolverOptions;
 pub use report::{IterationRecord, SolveReport, SolveStatus, SolverError};
+pub use risk::RiskSensitive;
 
 use crate::linalg::Mat;
 use crate::problem::ShootingProblem;

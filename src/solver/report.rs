@@ -108,6 +108,27 @@ pub enum SolverError {
         /// Knot where the last trial became non-finite (T = terminal).
         node: usize,
     },
+    /// The risk-sensitive expectation does not exist: `I − σL̃ᵀS'L̃` is not
+    /// positive definite at a knot, or at the initial-state uncertainty
+    /// (`knot: None`). σ is too large for this noise.
+    #[error("risk breakdown at {}: σ = {sigma} is too large for the noise (I − σ·L̃ᵀS'L̃ is not positive definite; iteration {iter})", match knot { Some(k) => format!("knot {k}"), None => "the initial-state uncertainty".to_string() })]
+    RiskBreakdown {
+        /// Iteration index.
+        iter: usize,
+        /// Knot index (`None`: the initial state).
+        knot: Option<usize>,
+        /// The sensitivity.
+        sigma: f64,
+    },
+    /// The estimator's innovation covariance is singular at a knot (no
+    /// measurement noise on a direction the error covariance also lacks).
+    #[error("the innovation covariance of the estimator is not positive definite at knot {knot} (iteration {iter}): give the measurement some noise")]
+    SingularInnovation {
+        /// Iteration index.
+        iter: usize,
+        /// Knot index.
+        knot: usize,
+    },
     /// The line search kept failing until the regularisation reached its maximum.
     #[error("the line search failed at iteration {iter}: regularisation reached its maximum {preg:e}")]
     RegularizationExhausted {

@@ -1,0 +1,184 @@
+//! The estimator on the nominal trajectory (paper §III-B, eqs. 19–20, with
+//! the measurement forms of [`MeasurementForm`]), and the noise channels of
+//! the augmented system it defines.
+//!
+//! With the innovation written `y − ŷ = Mx e_t + Mw ω_t + D γ_t` (`e_t =
+//! δx_t − δx̂_t`; predictor: `Mx = F_t`, `Mw = 0`; filtered: `Mx = H A_t`,
+//! `Mw = H C_t`), the gain and the error covariance are
+//! `G = (A Σ Mxᵀ + C Ω Mwᵀ) S_y⁻¹`, `S_y = Mx Σ Mxᵀ + Mw Ω Mwᵀ + D Γ Dᵀ`,
+//! `Σ⁺ = (A − G Mx) Σ (A − G Mx)ᵀ + (C − G Mw) Ω (C − G Mw)ᵀ + G DΓDᵀ Gᵀ`
+//! (Joseph form; eq. 20 is the predictor case), from `Σ_0 = P_0`.
+//!
+//! In the coordinates `z = (δx̂, e)` of the backward pass the augmented
+//! system is `z⁺ = Ã z + B̃ δu + f̃ + L̃ ξ`, `ξ ~ N(0, I)`, with
+//! `Ã = [[A, G Mx], [0, A − G Mx]]`, `B̃ = [B; 0]`, `f̃ = [f; 0]` and
+//! `L̃ = [[G Mw_f, G D_f], [C_f − G Mw_f, −G D_f]]` (`C_f = C Ω^{1/2}`,
+//! `D_f = D Γ^{1/2}`, `Mw_f = Mw Ω^{1/2}`): the corrected eq. (14) (the
+//! estimate moves with the innovation, not with `A δx`), and for the
+//! filtered form the process noise in the innovation (pitfalls §1–2).
+#![allow(non_snake_case)]
+
+use crate::linalg::{copy, gemm, gemm_lower, mirror_lower, zeros, Cholesky, Mat, Op, ReborrowMut};
+use crate::noise::{MeasurementForm, Noise};
+use crate::problem::ShootingProblem;
+
+/// The estimator's quantities of one knot.
+pub(crate) struct KnotFilter {
+    /// Kalman gain `G_t` (`ndx × ny`).
+    pub G: Mat<f64>,
+    /// `G Mx` (`ndx × ndx`).
+    pub GM: Mat<f64>,
+    /// `A − G Mx`, the error dynamics (`ndx × ndx`).
+    pub Ae: Mat<f64>,
+    /// The augmented noise factor `L̃` (`nz × nξ`, rows `δx̂` then `e`).
+    pub L: Mat<f64>,
+    chol: Cholesky,
+    /// `Mx` and `Mw_f` (`ny × ndx`, `ny × nω`).
+    mx: Mat<f64>,
+    mw: Mat<f64>,
+    /// `Σ Mxᵀ`, `S_y`, `(A Σ Mxᵀ + C_f Mw_fᵀ)ᵀ` scratch.
+    sig_mxt: Mat<f64>,
+    sy: Mat<f64>,
+    xt: Mat<f64>,
+}
+
+/// The filter pass's storage: one [`KnotFilter`] per running knot and the
+/// error covariances `Σ_0 … Σ_T`.
+pub(crate) struct Filter {
+    pub knots: Vec<KnotFilter>,
+    pub sigma: Vec<Mat<f64>>,
+    /// `nz`: `2·ndx` with a measurement, `ndx` without.
+    pub nz: usize,
+    tmp: Mat<f64>,
+}
+
+/// The innovation covariance `S_y` of a knot is not positive definite.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct SingularInnovation(pub usize);
+
+impl Filter {
+    pub(crate) fn new(problem: &ShootingProblem, noise: &Noise) -> Self {
+        let n = problem.ndx();
+        let horizon = problem.horizon();
+        let nz = if noise.measurement.is_some() { 2 * n } else { n };
+        let knots = (0..horizon)
+            .map(|t| {
+                let nw = noise.process[t].sources();
+                let (ny, ng) = match &noise.measurement {
+                    Some((_, ms)) => (ms[t].jacobian.nrows(), ms[t].noise.sources()),
+                    None => (0, 0),
+                };
+                KnotFilter {
+                    G: zeros(n, ny),
+                    GM: zeros(n, n),
+                    Ae: zeros(n, n),
+                    L: zeros(nz, nw + ng),
+                    chol: Cholesky::new(ny),
+                    mx: zeros(ny, n),
+                    mw: zeros(ny, nw),
+                    sig_mxt: zeros(n, ny),
+                    sy: zeros(ny, ny),
+                    xt: zeros(ny, n),
+                }
+            })
+            .collect();
+        let mut sigma = vec![zeros(n, n); horizon + 1];
+        let l0 = noise.initial.factor();
+        gemm(sigma[0].as_mut(), Op::Set, l0.as_ref(), l0.transpose(), 1.0);
+        Self {
+            knots,
+            sigma,
+            nz,
+            tmp: zeros(n, n),
+        }
+    }
+
+    /// Runs the estimator along the knots' current derivatives (`Fx`).
+    pub(crate) fn run(&mut self, problem: &ShootingProblem, noise: &Noise) -> Result<(), SingularInnovation> {
+        let n = problem.ndx();
+        let Some((form, ms)) = &noise.measurement else {
+            // The state is measured exactly: only the process noise remains.
+            for (t, kf) in self.knots.iter_mut().enumerate() {
+                copy(kf.L.as_mut(), noise.process[t].factor().as_ref());
+            }
+            return Ok(());
+        };
+        for t in 0..problem.horizon() {
+            let A = &problem.node(t).data().Fx;
+            let cw = noise.process[t].factor();
+            let m = &ms[t];
+            let dg = m.noise.factor();
+            let (nw, ng) = (cw.ncols(), dg.ncols());
+            let (sig, rest) = self.sigma.split_at_mut(t + 1);
+            let sig = &sig[t];
+            let kf = &mut self.knots[t];
+            match form {
+                MeasurementForm::Predictor => {
+                    copy(kf.mx.as_mut(), m.jacobian.as_ref());
+                    kf.mw.fill(0.0);
+                }
+                MeasurementForm::Filtered => {
+                    gemm(kf.mx.as_mut(), Op::Set, m.jacobian.as_ref(), A.as_ref(), 1.0);
+                    gemm(kf.mw.as_mut(), Op::Set, m.jacobian.as_ref(), cw.as_ref(), 1.0);
+                }
+            }
+            // S_y = Mx Σ Mxᵀ + Mw Mwᵀ + D Dᵀ (lower triangle).
+            gemm(kf.sig_mxt.as_mut(), Op::Set, sig.as_ref(), kf.mx.transpose(), 1.0);
+            gemm_lower(kf.sy.as_mut(), Op::Set, kf.mx.as_ref(), kf.sig_mxt.as_ref(), 1.0);
+            gemm_lower(kf.sy.as_mut(), Op::Add, kf.mw.as_ref(), kf.mw.transpose(), 1.0);
+            gemm_lower(kf.sy.as_mut(), Op::Add, dg.as_ref(), dg.transpose(), 1.0);
+            kf.chol.factor(kf.sy.as_ref()).map_err(|_| SingularInnovation(t))?;
+            // Gᵀ = S_y⁻¹ (A Σ Mxᵀ + C Mwᵀ)ᵀ.
+            gemm(kf.xt.as_mut(), Op::Set, kf.sig_mxt.transpose(), A.transpose(), 1.0);
+            gemm(kf.xt.as_mut(), Op::Add, kf.mw.as_ref(), cw.transpose(), 1.0);
+            kf.chol.solve_in_place(kf.xt.as_mut());
+            copy(kf.G.as_mut(), kf.xt.transpose());
+            gemm(kf.GM.as_mut(), Op::Set, kf.G.as_ref(), kf.mx.as_ref(), 1.0);
+            copy(kf.Ae.as_mut(), A.as_ref());
+            for j in 0..n {
+                for i in 0..n {
+                    kf.Ae[(i, j)] -= kf.GM[(i, j)];
+                }
+            }
+            // L̃ = [[G Mw, G D], [C − G Mw, −G D]].
+            let mut l = kf.L.as_mut();
+            gemm(
+                l.rb_mut().submatrix_mut(0, 0, n, nw),
+                Op::Set,
+                kf.G.as_ref(),
+                kf.mw.as_ref(),
+                1.0,
+            );
+            gemm(
+                l.rb_mut().submatrix_mut(0, nw, n, ng),
+                Op::Set,
+                kf.G.as_ref(),
+                dg.as_ref(),
+                1.0,
+            );
+            copy(l.rb_mut().submatrix_mut(n, 0, n, nw), cw.as_ref());
+            gemm(
+                l.rb_mut().submatrix_mut(n, 0, n, nw),
+                Op::Add,
+                kf.G.as_ref(),
+                kf.mw.as_ref(),
+                -1.0,
+            );
+            gemm(
+                l.rb_mut().submatrix_mut(n, nw, n, ng),
+                Op::Set,
+                kf.G.as_ref(),
+                dg.as_ref(),
+                -1.0,
+            );
+            // Σ⁺ = Ae Σ Aeᵀ + L̃_e L̃_eᵀ.
+            let next = &mut rest[0];
+            gemm(self.tmp.as_mut(), Op::Set, kf.Ae.as_ref(), sig.as_ref(), 1.0);
+            gemm_lower(next.as_mut(), Op::Set, self.tmp.as_ref(), kf.Ae.transpose(), 1.0);
+            let le = kf.L.as_ref().submatrix(n, 0, n, nw + ng);
+            gemm_lower(next.as_mut(), Op::Add, le, le.transpose(), 1.0);
+            mirror_lower(next.as_mut());
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,471 @@
+//! The exact risk-sensitive backward pass on the augmented system of
+//! [`super::filter`] (discrete LEQG, Jacobson 1973; with measurement noise
+//! through the estimator, Ponton et al., paper §II-D).
+//!
+//! The cost-to-go is `J_t(z) = (1/σ) log E exp(σ·(cost from t))` for the
+//! applied policy, quadratic in `z = (δx̂, e)`: `J_t(z) = ½zᵀS_t z + s_tᵀz +
+//! c_t`. One step back from `(S', s', c')` at `t + 1`:
+//!
+//! 1. The expectation over `ξ ~ N(0, I)` of the next state `μ + L̃ξ`
+//!    (paper eq. 12): with `P = S'L̃`, `RRᵀ = I − σL̃ᵀS'L̃` (Cholesky; its
+//!    failure is the risk breakdown: the expectation is infinite) and
+//!    `Z = P R⁻ᵀ`, `w = R⁻¹L̃ᵀs'`,
+//!    `Ŝ = S' + σZZᵀ`, `ŝ = s' + σZw`,
+//!    `ĉ = c' + (σ/2)‖w‖² − (1/2σ) log det(I − σL̃ᵀS'L̃)`
+//!    (this is `Ŝ = S' + σS'L̃WL̃ᵀS'`, `W = (I − σL̃ᵀS'L̃)⁻¹`; the log-det is
+//!    taken from the factor without cancellation; at `σ = 0`,
+//!    `ĉ = c' + ½ tr L̃ᵀS'L̃`).
+//! 2. The Q function of `μ = Ãz + B̃δu + f̃`: `Quu = Luu + BᵀŜ₁₁B`,
+//!    `Qu = Lu + Bᵀŝ_f`, `Quz = [Lux + BᵀŜ₁₁A, Lux + Bᵀ(ŜÃ)₁₂]`, `Qzz =
+//!    Q̃ + ÃᵀŜÃ` with `ŝ_f = ŝ + Ŝf̃` (gaps, as FDDP) and the cost
+//!    `Q̃ = [I I]ᵀLxx[I I]` (the cost sees `δx = δx̂ + e`).
+//! 3. The policy of eq. (16): `δu = −k − K δx̂` with `K = Quu⁻¹Qu,x̂`,
+//!    `k = Quu⁻¹Qu` (Crocoddyl's signs; regularisation `μ` on `Quu`). In
+//!    the paper's coordinates `(δx, δx̂)` this is `K = Kˣ + Kˣ̂`: the
+//!    `δx̂` column of `Quz` here is the sum of the two columns there.
+//! 4. The value of that policy (not of the unconstrained minimiser):
+//!    `S = Qzz − K̃ᵀQuz − QuzᵀK̃ + K̃ᵀQuuK̃`, `s = Qz − K̃ᵀQu − Quzᵀk +
+//!    K̃ᵀQuu k`, `c = Q₀ − Quᵀk + ½kᵀQuu k`, `K̃ = [K, 0]`; the block
+//!    `S₁₂` is not symmetric and is kept whole (pitfalls §6).
+//!
+//! Without a measurement (`nz = ndx`) the same recursion is iterative LEQG
+//! on `δx` alone. A second linear recursion `(s⁰, c⁰)` evaluates the same
+//! feedback without the feed-forward step: the objective of the current
+//! nominal trajectory, the line search's merit.
+#![allow(non_snake_case)]
+
+use super::filter::Filter;
+use crate::linalg::{
+    add_diagonal, copy, dot, gemm, gemm_lower, gemv, gemv_t, mat_finite, mirror_lower, slice_finite, zeros, Cholesky,
+    Mat, MatMut, MatRef, Op, Reborrow, ReborrowMut,
+};
+use crate::noise::Noise;
+use crate::problem::ShootingProblem;
+use crate::solver::workspace::Workspace;
+
+/// Why a risk-sensitive sweep failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum SweepFailure {
+    /// `I − σL̃ᵀS'L̃` is not positive definite at this knot (`None`: at the
+    /// initial-state uncertainty).
+    Breakdown(Option<usize>),
+    /// `Quu` is not positive definite.
+    NotPositiveDefinite(usize),
+    /// The value function is not finite.
+    NonFinite(usize),
+}
+
+/// The objective of the local model: `merit` for the nominal trajectory
+/// under the feedback, `predicted` after the full feed-forward step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Objective {
+    pub merit: f64,
+    pub predicted: f64,
+}
+
+pub(crate) struct Sweep {
+    pub S: Vec<Mat<f64>>,
+    pub s: Vec<Vec<f64>>,
+    pub c: Vec<f64>,
+    s0: Vec<Vec<f64>>,
+    c0: Vec<f64>,
+    /// `Quz` per knot (`nu × nz`).
+    pub Quz: Vec<Mat<f64>>,
+    chol_xi: Vec<Cholesky>,
+    chol_u: Vec<Cholesky>,
+    chol_0: Cholesky,
+    // Scratch.
+    sh: Mat<f64>,
+    t_: Mat<f64>,
+    p: Mat<f64>,
+    zt: Mat<f64>,
+    wm: Mat<f64>,
+    w: Vec<f64>,
+    diag: Vec<f64>,
+    qu0: Vec<f64>,
+    quu_kv: Vec<f64>,
+    sv: [Vec<f64>; 4],
+    quu: Mat<f64>,
+    fut_sh: Mat<f64>,
+    quu_k: Mat<f64>,
+    p0: Mat<f64>,
+    g0: Vec<f64>,
+}
+
+impl Sweep {
+    pub(crate) fn new(problem: &ShootingProblem, filter: &Filter, noise: &Noise) -> Self {
+        let n = problem.ndx();
+        let nz = filter.nz;
+        let horizon = problem.horizon();
+        let nxi_max = filter.knots.iter().map(|k| k.L.ncols()).max().unwrap_or(0);
+        let nu_max = problem.nu_max();
+        let n0 = noise.initial.sources();
+        Self {
+            S: vec![zeros(nz, nz); horizon + 1],
+            s: vec![vec![0.0; nz]; horizon + 1],
+            c: vec![0.0; horizon + 1],
+            s0: vec![vec![0.0; nz]; horizon + 1],
+            c0: vec![0.0; horizon + 1],
+            Quz: (0..horizon).map(|t| zeros(problem.node(t).nu(), nz)).collect(),
+            chol_xi: filter.knots.iter().map(|k| Cholesky::new(k.L.ncols())).collect(),
+            chol_u: (0..horizon).map(|t| Cholesky::new(problem.node(t).nu())).collect(),
+            chol_0: Cholesky::new(n0),
+            sh: zeros(nz, nz),
+            t_: zeros(nz, nz),
+            p: zeros(nz, nxi_max.max(n0)),
+            zt: zeros(nxi_max.max(n0), nz),
+            wm: zeros(nxi_max.max(n0), nxi_max.max(n0)),
+            w: vec![0.0; nxi_max.max(n0)],
+            diag: vec![0.0; nxi_max.max(n0)],
+            qu0: vec![0.0; nu_max],
+            quu_kv: vec![0.0; nu_max],
+            sv: std::array::from_fn(|_| vec![0.0; nz]),
+            quu: zeros(nu_max, nu_max),
+            fut_sh: zeros(nu_max, n),
+            quu_k: zeros(nu_max, n),
+            p0: zeros(n, n0),
+            g0: vec![0.0; n],
+        }
+    }
+
+    /// One backward pass at the knots' current derivatives, the filter's
+    /// channels and the gaps `ws.fs` (if `!ws.is_feasible`); writes the
+    /// gains and the DDP-shaped quantities (`Qu`, `Quu`, `Quu k`, `Vx = s₁ +
+    /// S₁₁f`, `Vxx = S₁₁`) into `ws`.
+    pub(crate) fn run(
+        &mut self,
+        problem: &ShootingProblem,
+        filter: &Filter,
+        noise: &Noise,
+        ws: &mut Workspace,
+        sigma: f64,
+        preg: f64,
+    ) -> Result<Objective, SweepFailure> {
+        let n = problem.ndx();
+        let nz = filter.nz;
+        let ne = nz - n;
+        let horizon = problem.horizon();
+        let gaps = !ws.is_feasible;
+
+        // Terminal: J_T(z) = l_T(δx̂ + e).
+        let dt = problem.terminal().data();
+        {
+            let S = &mut self.S[horizon];
+            cost_blocks(S.as_mut(), dt.Lxx.as_ref(), ne, n);
+            lower_to_full(S.as_mut());
+            for part in self.s[horizon].chunks_mut(n) {
+                part.copy_from_slice(&dt.Lx);
+            }
+            self.s0[horizon].copy_from_slice(&self.s[horizon]);
+            self.c[horizon] = dt.cost;
+            self.c0[horizon] = dt.cost;
+        }
+
+        for t in (0..horizon).rev() {
+            let node = problem.node(t);
+            let d = node.data();
+            let nu = node.nu();
+            let kf = &filter.knots[t];
+            let (A, B) = (&d.Fx, &d.Fu);
+            let (Sc, Sn) = self.S.split_at_mut(t + 1);
+            let (S, Sn) = (&mut Sc[t], &Sn[0]);
+            let (sc, sn) = self.s.split_at_mut(t + 1);
+            let (s, sn) = (&mut sc[t], &sn[0]);
+            let (s0c, s0n) = self.s0.split_at_mut(t + 1);
+            let (s0, s0n) = (&mut s0c[t], &s0n[0]);
+            let [sh, sh0, shf, shf0] = &mut self.sv;
+
+            // 1. Expectation over the noise.
+            let l = kf.L.as_ref();
+            let nxi = l.ncols();
+            let mut ch = self.c[t + 1];
+            let mut ch0 = self.c0[t + 1];
+            copy(self.sh.as_mut(), Sn.as_ref());
+            sh.copy_from_slice(sn);
+            sh0.copy_from_slice(s0n);
+            if nxi > 0 {
+                let mut p = self.p.as_mut().submatrix_mut(0, 0, nz, nxi);
+                gemm(p.rb_mut(), Op::Set, Sn.as_ref(), l, 1.0);
+                if sigma == 0.0 {
+                    let mut tr = 0.0;
+                    for j in 0..nxi {
+                        for i in 0..nz {
+                            tr += l[(i, j)] * p[(i, j)];
+                        }
+                    }
+                    ch += 0.5 * tr;
+                    ch0 += 0.5 * tr;
+                } else {
+                    let mut wm = self.wm.as_mut().submatrix_mut(0, 0, nxi, nxi);
+                    gemm_lower(wm.rb_mut(), Op::Set, l.transpose(), p.rb(), -sigma);
+                    let chol = &mut self.chol_xi[t];
+                    // log det uses the diagonal of −σL̃ᵀS'L̃, read before adding I.
+                    for i in 0..nxi {
+                        self.diag[i] = wm[(i, i)];
+                    }
+                    add_diagonal(wm.rb_mut(), 1.0);
+                    chol.factor(wm.rb()).map_err(|_| SweepFailure::Breakdown(Some(t)))?;
+                    let ld = chol.log_det_identity_plus(self.diag[..nxi].iter().copied());
+                    let mut zt = self.zt.as_mut().submatrix_mut(0, 0, nxi, nz);
+                    copy(zt.rb_mut(), p.rb().transpose());
+                    chol.solve_lower_in_place(zt.rb_mut());
+                    gemm_lower(self.sh.as_mut(), Op::Add, zt.rb().transpose(), zt.rb(), sigma);
+                    lower_to_full(self.sh.as_mut());
+                    for (acc, sv, cc) in [(&mut *sh, sn, &mut ch), (&mut *sh0, s0n, &mut ch0)] {
+                        let w = &mut self.w[..nxi];
+                        gemv_t(w, Op::Set, l, sv, 1.0);
+                        chol.solve_lower_vec_in_place(w);
+                        gemv(acc, Op::Add, zt.rb().transpose(), w, sigma);
+                        *cc += 0.5 * sigma * dot(w, w) - ld / (2.0 * sigma);
+                    }
+                }
+            }
+            let Sh = self.sh.as_ref();
+            let sh11 = Sh.submatrix(0, 0, n, n);
+
+            // 2. Gap shift and the Q function.
+            shf.copy_from_slice(sh);
+            shf0.copy_from_slice(sh0);
+            let mut q0 = d.cost + ch;
+            let mut q00 = d.cost + ch0;
+            if gaps {
+                let f = &ws.fs[t + 1];
+                let fsf = {
+                    gemv(&mut self.g0, Op::Set, sh11, f, 1.0);
+                    dot(f, &self.g0)
+                };
+                q0 += dot(f, &sh[..n]) + 0.5 * fsf;
+                q00 += dot(f, &sh0[..n]) + 0.5 * fsf;
+                gemv(shf, Op::Add, Sh.submatrix(0, 0, nz, n), f, 1.0);
+                gemv(shf0, Op::Add, Sh.submatrix(0, 0, nz, n), f, 1.0);
+            }
+            // T = Ŝ Ã.
+            let mut tm = self.t_.as_mut();
+            gemm(
+                tm.rb_mut().submatrix_mut(0, 0, nz, n),
+                Op::Set,
+                Sh.submatrix(0, 0, nz, n),
+                A.as_ref(),
+                1.0,
+            );
+            if ne > 0 {
+                let mut t2 = tm.rb_mut().submatrix_mut(0, n, nz, n);
+                gemm(t2.rb_mut(), Op::Set, Sh.submatrix(0, 0, nz, n), kf.GM.as_ref(), 1.0);
+                gemm(t2.rb_mut(), Op::Add, Sh.submatrix(0, n, nz, n), kf.Ae.as_ref(), 1.0);
+            }
+            let T = self.t_.as_ref();
+            // Qzz = Q̃ + ÃᵀT (into S; lower triangles of the diagonal blocks,
+            // the whole block S₁₂).
+            cost_blocks(S.as_mut(), d.Lxx.as_ref(), ne, n);
+            gemm_lower(
+                S.as_mut().submatrix_mut(0, 0, n, n),
+                Op::Add,
+                A.transpose(),
+                T.submatrix(0, 0, n, n),
+                1.0,
+            );
+            if ne > 0 {
+                gemm(
+                    S.as_mut().submatrix_mut(0, n, n, n),
+                    Op::Add,
+                    A.transpose(),
+                    T.submatrix(0, n, n, n),
+                    1.0,
+                );
+                let mut s22 = S.as_mut().submatrix_mut(n, n, n, n);
+                gemm_lower(s22.rb_mut(), Op::Add, kf.GM.transpose(), T.submatrix(0, n, n, n), 1.0);
+                gemm_lower(s22.rb_mut(), Op::Add, kf.Ae.transpose(), T.submatrix(n, n, n, n), 1.0);
+            }
+            // Qz = q̃ + Ãᵀŝ_f (into s, s0).
+            for (q, sf) in [(&mut *s, &*shf), (&mut *s0, &*shf0)] {
+                q[..n].copy_from_slice(&d.Lx);
+                gemv_t(&mut q[..n], Op::Add, A.as_ref(), &sf[..n], 1.0);
+                if ne > 0 {
+                    q[n..].copy_from_slice(&d.Lx);
+                    gemv_t(&mut q[n..], Op::Add, kf.GM.as_ref(), &sf[..n], 1.0);
+                    gemv_t(&mut q[n..], Op::Add, kf.Ae.as_ref(), &sf[n..], 1.0);
+                }
+            }
+            let mut c = q0;
+            let c0 = q00;
+
+            if nu > 0 {
+                // Quu, Qu, Quz.
+                let mut quu = self.quu.as_mut().submatrix_mut(0, 0, nu, nu);
+                let mut fut_sh = self.fut_sh.as_mut().submatrix_mut(0, 0, nu, n);
+                gemm(fut_sh.rb_mut(), Op::Set, B.transpose(), sh11, 1.0);
+                copy(quu.rb_mut(), d.Luu.as_ref());
+                gemm(quu.rb_mut(), Op::Add, fut_sh.rb(), B.as_ref(), 1.0);
+                let Qu = &mut ws.Qu[t];
+                Qu.copy_from_slice(&d.Lu);
+                gemv_t(Qu, Op::Add, B.as_ref(), &shf[..n], 1.0);
+                let qu0 = &mut self.qu0[..nu];
+                qu0.copy_from_slice(&d.Lu);
+                gemv_t(qu0, Op::Add, B.as_ref(), &shf0[..n], 1.0);
+                let Quz = &mut self.Quz[t];
+                for j0 in (0..nz).step_by(n) {
+                    copy(Quz.as_mut().submatrix_mut(0, j0, nu, n), d.Lxu.transpose());
+                }
+                gemm(Quz.as_mut(), Op::Add, B.transpose(), T.submatrix(0, 0, n, nz), 1.0);
+                // The gains, with μ on Quu.
+                let Quu = &mut ws.Quu[t];
+                copy(Quu.as_mut(), quu.rb());
+                add_diagonal(Quu.as_mut(), preg);
+                let chol = &mut self.chol_u[t];
+                chol.factor(Quu.as_ref())
+                    .map_err(|_| SweepFailure::NotPositiveDefinite(t))?;
+                let K = &mut ws.K[t];
+                copy(K.as_mut(), Quz.as_ref().submatrix(0, 0, nu, n));
+                chol.solve_in_place(K.as_mut());
+                let k = &mut ws.k[t];
+                k.copy_from_slice(Qu);
+                chol.solve_vec_in_place(k);
+                gemv(&mut ws.Quuk[t], Op::Set, Quu.as_ref(), k, 1.0);
+                // The value of δu = −k − K δx̂ (with the true Quu).
+                let qux = Quz.as_ref().submatrix(0, 0, nu, n);
+                let mut quu_k = self.quu_k.as_mut().submatrix_mut(0, 0, nu, n);
+                gemm(quu_k.rb_mut(), Op::Set, quu.rb(), K.as_ref(), 1.0);
+                let mut s11 = S.as_mut().submatrix_mut(0, 0, n, n);
+                gemm_lower(s11.rb_mut(), Op::Add, K.transpose(), quu_k.rb(), 1.0);
+                gemm_lower(s11.rb_mut(), Op::Add, K.transpose(), qux, -1.0);
+                gemm_lower(s11.rb_mut(), Op::Add, qux.transpose(), K.as_ref(), -1.0);
+                if ne > 0 {
+                    let que = Quz.as_ref().submatrix(0, n, nu, n);
+                    gemm(S.as_mut().submatrix_mut(0, n, n, n), Op::Add, K.transpose(), que, -1.0);
+                    gemv_t(&mut s[n..], Op::Add, que, k, -1.0);
+                }
+                // s₁ = Qz₁ − KᵀQu − Qu,x̂ᵀk + KᵀQuu k; s⁰₁ = Qz⁰₁ − KᵀQu⁰.
+                gemv_t(&mut s[..n], Op::Add, K.as_ref(), Qu, -1.0);
+                gemv_t(&mut s[..n], Op::Add, qux, k, -1.0);
+                let quu_kv = &mut self.quu_kv[..nu];
+                gemv(quu_kv, Op::Set, quu.rb(), k, 1.0);
+                gemv_t(&mut s[..n], Op::Add, K.as_ref(), quu_kv, 1.0);
+                gemv_t(&mut s0[..n], Op::Add, K.as_ref(), qu0, -1.0);
+                c += -dot(Qu, k) + 0.5 * dot(k, quu_kv);
+            }
+            // Full symmetric S from its lower diagonal blocks and S₁₂.
+            lower_to_full_block(S.as_mut(), 0, n);
+            if ne > 0 {
+                lower_to_full_block(S.as_mut(), n, n);
+                copy_t(S.as_mut(), n, 0, n);
+            }
+            self.c[t] = c;
+            self.c0[t] = c0;
+            // What the DDP-family line search reads.
+            copy(ws.Vxx[t].as_mut(), S.as_ref().submatrix(0, 0, n, n));
+            ws.Vx[t].copy_from_slice(&s[..n]);
+            if gaps {
+                gemv(&mut ws.Vx[t], Op::Add, ws.Vxx[t].as_ref(), &ws.fs[t], 1.0);
+            }
+            if !slice_finite(s) || !mat_finite(S) || !c.is_finite() {
+                return Err(SweepFailure::NonFinite(t));
+            }
+        }
+        copy(ws.Vxx[horizon].as_mut(), self.S[horizon].as_ref().submatrix(0, 0, n, n));
+        ws.Vx[horizon].copy_from_slice(&self.s[horizon][..n]);
+        if gaps {
+            gemv(
+                &mut ws.Vx[horizon],
+                Op::Add,
+                ws.Vxx[horizon].as_ref(),
+                &ws.fs[horizon],
+                1.0,
+            );
+        }
+
+        // The initial state: z₀ = (f̄₀, e₀) with e₀ ~ N(0, P₀) (without a
+        // measurement, δx₀ ~ N(f̄₀, P₀), known to the policy).
+        let f0: &[f64] = &ws.fs[0];
+        let S = self.S[0].as_ref();
+        let mut merit = self.c0[0];
+        let mut predicted = self.c[0];
+        if gaps {
+            gemv(&mut self.g0, Op::Set, S.submatrix(0, 0, n, n), f0, 1.0);
+            let q = 0.5 * dot(f0, &self.g0);
+            merit += dot(f0, &self.s0[0][..n]) + q;
+            predicted += dot(f0, &self.s[0][..n]) + q;
+        }
+        let l0 = noise.initial.factor();
+        let n0 = l0.ncols();
+        if n0 > 0 {
+            // The uncertain block (e, or δx without a measurement) and its
+            // linear term g = S_{u,1} f̄₀ + s_u.
+            let u0 = ne; // rows n..2n with a measurement, 0..n without
+            let suu = S.submatrix(u0, u0, n, n);
+            let mut p0 = self.p0.as_mut();
+            gemm(p0.rb_mut(), Op::Set, suu, l0.as_ref(), 1.0);
+            let mut wm = self.wm.as_mut().submatrix_mut(0, 0, n0, n0);
+            gemm_lower(wm.rb_mut(), Op::Set, l0.transpose(), p0.rb(), -sigma);
+            for (which, sv) in [(0, &self.s0[0]), (1, &self.s[0])] {
+                let g = &mut self.g0;
+                g.copy_from_slice(&sv[u0..u0 + n]);
+                if gaps {
+                    gemv(g, Op::Add, S.submatrix(u0, 0, n, n), f0, 1.0);
+                }
+                let term = if sigma == 0.0 {
+                    let mut tr = 0.0;
+                    for j in 0..n0 {
+                        for i in 0..n {
+                            tr += l0[(i, j)] * p0[(i, j)];
+                        }
+                    }
+                    0.5 * tr
+                } else {
+                    let mut m = self.zt.as_mut().submatrix_mut(0, 0, n0, n0);
+                    copy(m.rb_mut(), wm.rb());
+                    for i in 0..n0 {
+                        self.diag[i] = m[(i, i)];
+                    }
+                    add_diagonal(m.rb_mut(), 1.0);
+                    self.chol_0.factor(m.rb()).map_err(|_| SweepFailure::Breakdown(None))?;
+                    let ld = self.chol_0.log_det_identity_plus(self.diag[..n0].iter().copied());
+                    let w = &mut self.w[..n0];
+                    gemv_t(w, Op::Set, l0.as_ref(), g, 1.0);
+                    self.chol_0.solve_lower_vec_in_place(w);
+                    0.5 * sigma * dot(w, w) - ld / (2.0 * sigma)
+                };
+                if which == 0 {
+                    merit += term;
+                } else {
+                    predicted += term;
+                }
+            }
+        }
+        Ok(Objective { merit, predicted })
+    }
+}
+
+/// The cost's Hessian in `z = (δx̂, e)`: `Lxx` (symmetric; its lower
+/// triangle is read) in every `n × n` block, lower triangle of the diagonal
+/// blocks and the whole block `(0, n)`.
+fn cost_blocks(mut a: MatMut<'_, f64>, lxx: MatRef<'_, f64>, ne: usize, n: usize) {
+    copy(a.rb_mut().submatrix_mut(0, 0, n, n), lxx);
+    mirror_lower(a.rb_mut().submatrix_mut(0, 0, n, n));
+    if ne > 0 {
+        for to in [(0, n), (n, 0), (n, n)] {
+            for j in 0..n {
+                for i in 0..n {
+                    a[(to.0 + i, to.1 + j)] = a[(i, j)];
+                }
+            }
+        }
+    }
+}
+
+fn lower_to_full(a: MatMut<'_, f64>) {
+    mirror_lower(a);
+}
+
+/// Mirrors the lower triangle of the diagonal block at `(o, o)` of size `n`.
+fn lower_to_full_block(mut a: MatMut<'_, f64>, o: usize, n: usize) {
+    mirror_lower(a.rb_mut().submatrix_mut(o, o, n, n));
+}
+
+/// Block `(i0, j0)` := transpose of block `(j0, i0)` (both `n × n`).
+fn copy_t(mut a: MatMut<'_, f64>, i0: usize, j0: usize, n: usize) {
+    for j in 0..n {
+        for i in 0..n {
+            a[(i0 + i, j0 + j)] = a[(j0 + j, i0 + i)];
+        }
+    }
+}

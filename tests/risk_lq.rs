@@ -1,0 +1,704 @@
+//! The risk-sensitive backward pass on linear-quadratic problems, against
+//! independent dense computations written here with plain matrix algebra
+//! and explicit inverses (nalgebra):
+//!
+//! - the exact recursion on the EKF-augmented system in the paper's
+//!   coordinates `(δx, δx̂)` (eq. 14 corrected, `W = (Ξ⁻¹ − σC̃ᵀS'C̃)⁻¹`),
+//!   for both measurement forms, with gaps and initial-state uncertainty;
+//! - classical discrete LEQG (Jacobson 1973) for process noise only;
+//! - DDP at σ → 0;
+//! - a seeded Monte Carlo estimate of `(1/σ) log E exp(σL)` of the closed
+//!   loop (plant, estimator, policy).
+#![allow(non_snake_case)]
+
+use std::sync::Arc;
+
+use crocus::action::toy::{Lqr, QuadraticCost};
+use crocus::linalg::Mat;
+use crocus::noise::{Channel, Measurement, MeasurementForm, Noise};
+use crocus::problem::ShootingProblem;
+use crocus::solver::{Ddp, RiskSensitive, Solver, SolverError};
+use nalgebra::{DMatrix, DVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+type M = DMatrix<f64>;
+type V = DVector<f64>;
+
+/// A time-varying linear-quadratic problem and its noise, as plain matrices.
+struct Lq {
+    n: usize,
+    m: usize,
+    A: Vec<M>,
+    B: Vec<M>,
+    f: Vec<V>,
+    Q: Vec<M>,
+    R: Vec<M>,
+    N: Vec<M>,
+    q: Vec<V>,
+    r: Vec<V>,
+    QT: M,
+    qT: V,
+    x0: V,
+    // Noise: process C Ω Cᵀ, measurement jacobian J (F_t or H_{t+1}), D Γ Dᵀ, P0.
+    C: Vec<M>,
+    Om: Vec<M>,
+    J: Vec<M>,
+    D: Vec<M>,
+    Ga: Vec<M>,
+    P0: M,
+}
+
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    // Box–Muller.
+    let u1: f64 = rng.random::<f64>().max(1e-300);
+    let u2: f64 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+}
+
+fn rand_mat(rng: &mut ChaCha8Rng, r: usize, c: usize, scale: f64) -> M {
+    M::from_fn(r, c, |_, _| scale * (2.0 * rng.random::<f64>() - 1.0))
+}
+
+fn rand_pd(rng: &mut ChaCha8Rng, n: usize, scale: f64) -> M {
+    let a = rand_mat(rng, n, n, 1.0);
+    (&a * a.transpose() / n as f64 + M::identity(n, n) * 0.2) * scale
+}
+
+fn rand_vec(rng: &mut ChaCha8Rng, n: usize, scale: f64) -> V {
+    V::from_fn(n, |_, _| scale * (2.0 * rng.random::<f64>() - 1.0))
+}
+
+fn to_mat(a: &M) -> Mat<f64> {
+    Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)])
+}
+
+fn to_dm(a: &Mat<f64>) -> M {
+    M::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)])
+}
+
+impl Lq {
+    fn random(seed: u64, n: usize, m: usize, ny: usize, horizon: usize, noise_scale: f64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut lq = Lq {
+            n,
+            m,
+            A: vec![],
+            B: vec![],
+            f: vec![],
+            Q: vec![],
+            R: vec![],
+            N: vec![],
+            q: vec![],
+            r: vec![],
+            QT: rand_pd(&mut rng, n, 1.0),
+            qT: rand_vec(&mut rng, n, 0.3),
+            x0: rand_vec(&mut rng, n, 0.5),
+            C: vec![],
+            Om: vec![],
+            J: vec![],
+            D: vec![],
+            Ga: vec![],
+            P0: rand_pd(&mut rng, n, 0.1 * noise_scale),
+        };
+        for _ in 0..horizon {
+            lq.A.push(M::identity(n, n) + rand_mat(&mut rng, n, n, 0.2));
+            lq.B.push(rand_mat(&mut rng, n, m, 0.5));
+            lq.f.push(rand_vec(&mut rng, n, 0.1));
+            lq.Q.push(rand_pd(&mut rng, n, 1.0));
+            lq.R.push(rand_pd(&mut rng, m, 0.5));
+            lq.N.push(rand_mat(&mut rng, n, m, 0.05));
+            lq.q.push(rand_vec(&mut rng, n, 0.2));
+            lq.r.push(rand_vec(&mut rng, m, 0.2));
+            lq.C.push(M::identity(n, n) + rand_mat(&mut rng, n, n, 0.3));
+            lq.Om.push(rand_pd(&mut rng, n, 0.05 * noise_scale));
+            lq.J.push(rand_mat(&mut rng, ny, n, 1.0) + M::identity(ny, n));
+            lq.D.push(M::identity(ny, ny) + rand_mat(&mut rng, ny, ny, 0.2));
+            lq.Ga.push(rand_pd(&mut rng, ny, 0.1 * noise_scale));
+        }
+        lq
+    }
+
+    fn horizon(&self) -> usize {
+        self.A.len()
+    }
+
+    fn problem(&self) -> ShootingProblem {
+        let (n, m) = (self.n, self.m);
+        let running: Vec<Arc<Lqr>> = (0..self.horizon())
+            .map(|t| {
+                let cost = QuadraticCost::new(
+                    to_mat(&self.Q[t]),
+                    to_mat(&self.R[t]),
+                    to_mat(&self.N[t]),
+                    self.q[t].as_slice().to_vec(),
+                    self.r[t].as_slice().to_vec(),
+                )
+                .unwrap();
+                Arc::new(
+                    Lqr::new(
+                        to_mat(&self.A[t]),
+                        to_mat(&self.B[t]),
+                        self.f[t].as_slice().to_vec(),
+                        cost,
+                    )
+                    .unwrap(),
+                )
+            })
+            .collect();
+        let cost = QuadraticCost::new(
+            to_mat(&self.QT),
+            to_mat(&M::identity(m, m)),
+            to_mat(&M::zeros(n, m)),
+            self.qT.as_slice().to_vec(),
+            vec![0.0; m],
+        )
+        .unwrap();
+        let terminal =
+            Arc::new(Lqr::new(to_mat(&M::identity(n, n)), to_mat(&M::zeros(n, m)), vec![0.0; n], cost).unwrap());
+        ShootingProblem::new(self.x0.as_slice().to_vec(), running, terminal).unwrap()
+    }
+
+    fn noise(&self, form: Option<MeasurementForm>, initial: bool) -> Noise {
+        let t = self.horizon();
+        let process: Vec<Channel> = (0..t)
+            .map(|i| Channel::new("process", &to_mat(&self.C[i]), &to_mat(&self.Om[i])).unwrap())
+            .collect();
+        let measurement = form.map(|form| {
+            let ms = (0..t)
+                .map(|i| {
+                    let ch = Channel::new("measurement", &to_mat(&self.D[i]), &to_mat(&self.Ga[i])).unwrap();
+                    Measurement::new(to_mat(&self.J[i]), ch).unwrap()
+                })
+                .collect();
+            (form, ms)
+        });
+        let initial = if initial {
+            Channel::covariance("P0", &to_mat(&self.P0)).unwrap()
+        } else {
+            Channel::none(self.n)
+        };
+        Noise {
+            process,
+            measurement,
+            initial,
+        }
+    }
+
+    /// The solver after one filter pass and backward pass at the zero
+    /// trajectory (gaps: `x0` and the `f_t`).
+    fn solve(&self, form: Option<MeasurementForm>, initial: bool, sigma: f64) -> Result<RiskSensitive, SolverError> {
+        let problem = self.problem();
+        let (xs, us) = problem.zero_trajectory();
+        let mut rs = RiskSensitive::new(problem, self.noise(form, initial), sigma).unwrap();
+        rs.set_candidate(&xs, &us, false)?;
+        rs.calc_diff();
+        rs.backward_pass()?;
+        Ok(rs)
+    }
+}
+
+/// What the dense reference computes.
+struct Dense {
+    K: Vec<M>,
+    k: Vec<V>,
+    G: Vec<M>,
+    Sigma: Vec<M>,
+    S: Vec<M>,
+    s: Vec<V>,
+    c: Vec<f64>,
+    J: f64,
+}
+
+fn blockdiag(a: &M, b: &M) -> M {
+    let mut out = M::zeros(a.nrows() + b.nrows(), a.ncols() + b.ncols());
+    out.view_mut((0, 0), a.shape()).copy_from(a);
+    out.view_mut(a.shape(), b.shape()).copy_from(b);
+    out
+}
+
+fn stack2(a: &M, b: &M, c: &M, d: &M) -> M {
+    let (r1, c1) = a.shape();
+    let (r2, c2) = d.shape();
+    let mut out = M::zeros(r1 + r2, c1 + c2);
+    out.view_mut((0, 0), (r1, c1)).copy_from(a);
+    out.view_mut((0, c1), (r1, c2)).copy_from(b);
+    out.view_mut((r1, 0), (r2, c1)).copy_from(c);
+    out.view_mut((r1, c1), (r2, c2)).copy_from(d);
+    out
+}
+
+fn inv(a: &M) -> M {
+    a.clone().try_inverse().expect("invertible")
+}
+
+/// `(1/σ) log E exp(σ(½ξᵀSξ + gᵀξ))`, `ξ = Lη`… written with `W = (Σ⁻¹ − σ S)⁻¹`
+/// for `ξ ~ N(0, Σ)`: `(σ/2) gᵀWg + (1/2σ) log(det W / det Σ)` (σ → 0: `½ tr SΣ`).
+fn gauss_term(sigma: f64, s: &M, g: &V, cov: &M) -> f64 {
+    if sigma == 0.0 {
+        return 0.5 * (s * cov).trace();
+    }
+    let w = inv(&(inv(cov) - s * sigma));
+    0.5 * sigma * (g.transpose() * &w * g)[(0, 0)] + (w.determinant().ln() - cov.determinant().ln()) / (2.0 * sigma)
+}
+
+/// The exact recursion in the paper's coordinates `z = (δx, δx̂)`, with the
+/// policy `δu = −k − K δx̂`, `K = Kˣ + Kˣ̂` (eq. 16); `use_k = false`
+/// evaluates the same feedback without the feed-forward term.
+fn dense(lq: &Lq, form: Option<MeasurementForm>, initial: bool, sigma: f64, use_k: bool) -> Dense {
+    let (n, m, horizon) = (lq.n, lq.m, lq.horizon());
+    let z = |r: usize, c: usize| M::zeros(r, c);
+    let eye = |k: usize| M::identity(k, k);
+    // The filter.
+    let mut G = vec![];
+    let mut Sigma = vec![if initial { lq.P0.clone() } else { z(n, n) }];
+    let mut At = vec![];
+    let mut Ct = vec![];
+    let mut Xi = vec![];
+    for t in 0..horizon {
+        let (A, C, Om) = (&lq.A[t], &lq.C[t], &lq.Om[t]);
+        let sig = &Sigma[t];
+        match form {
+            None => {
+                At.push(A.clone());
+                Ct.push(C.clone());
+                Xi.push(Om.clone());
+                Sigma.push(z(n, n));
+                G.push(z(n, 0));
+            }
+            Some(form) => {
+                let (J, D, Ga) = (&lq.J[t], &lq.D[t], &lq.Ga[t]);
+                let dgd = D * Ga * D.transpose();
+                let (g, next, a_aug, c_aug) = match form {
+                    MeasurementForm::Predictor => {
+                        let g = A * sig * J.transpose() * inv(&(J * sig * J.transpose() + &dgd));
+                        let ae = A - &g * J;
+                        let next = &ae * sig * ae.transpose() + C * Om * C.transpose() + &g * &dgd * g.transpose();
+                        let a_aug = stack2(A, &z(n, n), &(&g * J), &ae);
+                        let c_aug = blockdiag(C, &(&g * D));
+                        (g, next, a_aug, c_aug)
+                    }
+                    MeasurementForm::Filtered => {
+                        let pm = A * sig * A.transpose() + C * Om * C.transpose();
+                        let g = &pm * J.transpose() * inv(&(J * &pm * J.transpose() + &dgd));
+                        let next = (eye(n) - &g * J) * &pm;
+                        let gha = &g * J * A;
+                        let a_aug = stack2(A, &z(n, n), &gha, &(A - &gha));
+                        let c_aug = stack2(C, &z(n, D.ncols()), &(&g * J * C), &(&g * D));
+                        (g, next, a_aug, c_aug)
+                    }
+                };
+                G.push(g);
+                Sigma.push(0.5 * (&next + next.transpose()));
+                At.push(a_aug);
+                Ct.push(c_aug);
+                Xi.push(blockdiag(Om, Ga));
+            }
+        }
+    }
+    let nz = if form.is_some() { 2 * n } else { n };
+    // Embeddings: δx = Px z (first block); the estimate is the last block.
+    let px = M::from_fn(n, nz, |i, j| if i == j { 1.0 } else { 0.0 });
+    let pe = M::from_fn(n, nz, |i, j| if j == nz - n + i { 1.0 } else { 0.0 });
+    let mut S = vec![z(nz, nz); horizon + 1];
+    let mut s = vec![V::zeros(nz); horizon + 1];
+    let mut c = vec![0.0; horizon + 1];
+    let mut K = vec![z(m, n); horizon];
+    let mut k = vec![V::zeros(m); horizon];
+    S[horizon] = px.transpose() * &lq.QT * &px;
+    s[horizon] = px.transpose() * &lq.qT;
+    for t in (0..horizon).rev() {
+        let (Sn, sn, cn) = (S[t + 1].clone(), s[t + 1].clone(), c[t + 1]);
+        let (a, cm, xi) = (&At[t], &Ct[t], &Xi[t]);
+        let b = if form.is_some() {
+            let mut b = z(nz, m);
+            b.view_mut((0, 0), (n, m)).copy_from(&lq.B[t]);
+            b.view_mut((n, 0), (n, m)).copy_from(&lq.B[t]);
+            b
+        } else {
+            lq.B[t].clone()
+        };
+        let f = if form.is_some() {
+            let mut f = V::zeros(nz);
+            f.rows_mut(0, n).copy_from(&lq.f[t]);
+            f.rows_mut(n, n).copy_from(&lq.f[t]);
+            f
+        } else {
+            lq.f[t].clone()
+        };
+        let (sh, shv, ch) = if sigma == 0.0 {
+            (
+                Sn.clone(),
+                sn.clone(),
+                cn + 0.5 * (cm.transpose() * &Sn * cm * xi).trace(),
+            )
+        } else {
+            let w = inv(&(inv(xi) - cm.transpose() * &Sn * cm * sigma));
+            let sh = &Sn + &Sn * cm * &w * cm.transpose() * &Sn * sigma;
+            let shv = &sn + &Sn * cm * &w * cm.transpose() * &sn * sigma;
+            let ch = cn
+                + 0.5 * sigma * (sn.transpose() * cm * &w * cm.transpose() * &sn)[(0, 0)]
+                + (w.determinant().ln() - xi.determinant().ln()) / (2.0 * sigma);
+            (sh, shv, ch)
+        };
+        let shf = &shv + &sh * &f;
+        let q0 = ch + (f.transpose() * &shv)[(0, 0)] + 0.5 * (f.transpose() * &sh * &f)[(0, 0)];
+        let qzz = px.transpose() * &lq.Q[t] * &px + a.transpose() * &sh * a;
+        let qz = px.transpose() * &lq.q[t] + a.transpose() * &shf;
+        let quu = &lq.R[t] + b.transpose() * &sh * &b;
+        let qu = &lq.r[t] + b.transpose() * &shf;
+        let quz = lq.N[t].transpose() * &px + b.transpose() * &sh * a;
+        let quu_inv = inv(&quu);
+        let kt = &quu_inv * &quz; // [Kˣ, Kˣ̂] (or K without a measurement)
+        let kk = if form.is_some() {
+            kt.view((0, 0), (m, n)) + kt.view((0, n), (m, n))
+        } else {
+            kt.clone()
+        };
+        let kf = if use_k { &quu_inv * &qu } else { V::zeros(m) };
+        let h = &kk * &pe; // δu = −k − H z
+        S[t] = &qzz - h.transpose() * &quz - quz.transpose() * &h + h.transpose() * &quu * &h;
+        s[t] = &qz - h.transpose() * &qu - quz.transpose() * &kf + h.transpose() * &quu * &kf;
+        c[t] = q0 - (qu.transpose() * &kf)[(0, 0)] + 0.5 * (kf.transpose() * &quu * &kf)[(0, 0)];
+        K[t] = kk;
+        k[t] = if use_k { kf } else { &quu_inv * &qu };
+    }
+    // The initial state: δx₀ = f̄₀ + e₀, δx̂₀ = f̄₀.
+    let zbar = if form.is_some() {
+        let mut v = V::zeros(nz);
+        v.rows_mut(0, n).copy_from(&lq.x0);
+        v.rows_mut(n, n).copy_from(&lq.x0);
+        v
+    } else {
+        lq.x0.clone()
+    };
+    let mut J = 0.5 * (zbar.transpose() * &S[0] * &zbar)[(0, 0)] + (s[0].transpose() * &zbar)[(0, 0)] + c[0];
+    if initial {
+        let g = &px * (&S[0] * &zbar + &s[0]);
+        J += gauss_term(sigma, &(&px * &S[0] * px.transpose()), &g, &lq.P0);
+    }
+    Dense {
+        K,
+        k,
+        G,
+        Sigma,
+        S,
+        s,
+        c,
+        J,
+    }
+}
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * a.abs().max(b.abs()).max(1.0)
+}
+
+fn assert_mat(what: &str, a: &M, b: &M, tol: f64) {
+    assert_eq!(a.shape(), b.shape(), "{what}: shapes");
+    for i in 0..a.nrows() {
+        for j in 0..a.ncols() {
+            assert!(
+                close(a[(i, j)], b[(i, j)], tol),
+                "{what}[{i},{j}]: {} vs {} (diff {:e})\n{a}\n{b}",
+                a[(i, j)],
+                b[(i, j)],
+                a[(i, j)] - b[(i, j)]
+            );
+        }
+    }
+}
+
+/// `T` with `(δx̂, e) = T (δx, δx̂)`.
+fn to_estimate_coords(n: usize) -> M {
+    let z = M::zeros(n, n);
+    let i = M::identity(n, n);
+    stack2(&z, &i, &i, &(-&i))
+}
+
+fn compare(lq: &Lq, form: Option<MeasurementForm>, initial: bool, sigma: f64) {
+    let what = format!("{form:?}, initial {initial}, σ = {sigma}");
+    let rs = lq.solve(form, initial, sigma).unwrap_or_else(|e| panic!("{what}: {e}"));
+    let d = dense(lq, form, initial, sigma, true);
+    let d0 = dense(lq, form, initial, sigma, false);
+    let n = lq.n;
+    let tm = if form.is_some() {
+        to_estimate_coords(n)
+    } else {
+        M::identity(n, n)
+    };
+    for t in 0..lq.horizon() {
+        assert_mat(&format!("{what}: K[{t}]"), &to_dm(&rs.K()[t]), &d.K[t], 1e-9);
+        assert_mat(
+            &format!("{what}: k[{t}]"),
+            &M::from_column_slice(lq.m, 1, &rs.k()[t]),
+            &M::from_column_slice(lq.m, 1, d.k[t].as_slice()),
+            1e-9,
+        );
+        if form.is_some() {
+            let g: Vec<&Mat<f64>> = rs.filter_gains().collect();
+            assert_mat(&format!("{what}: G[{t}]"), &to_dm(g[t]), &d.G[t], 1e-9);
+        }
+    }
+    for t in 0..=lq.horizon() {
+        if form.is_some() {
+            assert_mat(
+                &format!("{what}: Σ[{t}]"),
+                &to_dm(&rs.covariances()[t]),
+                &d.Sigma[t],
+                1e-9,
+            );
+        }
+        let s_orig = tm.transpose() * to_dm(&rs.value_hessians()[t]) * &tm;
+        assert_mat(&format!("{what}: S[{t}]"), &s_orig, &d.S[t], 1e-9);
+        let sv = tm.transpose() * V::from_column_slice(&rs.value_gradients()[t]);
+        assert_mat(
+            &format!("{what}: s[{t}]"),
+            &M::from_column_slice(sv.len(), 1, sv.as_slice()),
+            &M::from_column_slice(d.s[t].len(), 1, d.s[t].as_slice()),
+            1e-9,
+        );
+        assert!(
+            close(rs.value_constants()[t], d.c[t], 1e-9),
+            "{what}: c[{t}] {} vs {}",
+            rs.value_constants()[t],
+            d.c[t]
+        );
+    }
+    assert!(
+        close(rs.predicted_objective(), d.J, 1e-9),
+        "{what}: predicted objective {} vs {}",
+        rs.predicted_objective(),
+        d.J
+    );
+    assert!(
+        close(rs.objective(), d0.J, 1e-9),
+        "{what}: objective of the nominal {} vs {}",
+        rs.objective(),
+        d0.J
+    );
+}
+
+/// The exact augmented recursion equals the dense one in the paper's
+/// coordinates: gains, filter, value functions (the non-symmetric cross
+/// block included) and objective, for both measurement forms, risk-averse,
+/// risk-seeking and risk-neutral.
+#[test]
+fn output_feedback_equals_the_dense_augmented_recursion() {
+    let lq = Lq::random(7, 4, 2, 3, 6, 1.0);
+    for form in [MeasurementForm::Predictor, MeasurementForm::Filtered] {
+        for initial in [false, true] {
+            for sigma in [0.7, -0.7, 0.0] {
+                compare(&lq, Some(form), initial, sigma);
+            }
+        }
+    }
+}
+
+/// Without a measurement (perfect state information) the recursion is
+/// iterative LEQG; it equals the dense recursion on `δx` alone.
+#[test]
+fn process_noise_only_equals_the_dense_recursion() {
+    let lq = Lq::random(11, 5, 2, 5, 7, 1.0);
+    for initial in [false, true] {
+        for sigma in [1.3, -0.9, 0.0] {
+            compare(&lq, None, initial, sigma);
+        }
+    }
+}
+
+/// Classical discrete LEQG (Jacobson 1973) for `x⁺ = Ax + Bu + Cω`, cost
+/// `½xᵀQx + ½uᵀRu`: `P̃ = (P'⁻¹ − σCΩCᵀ)⁻¹`, `K = (R + BᵀP̃B)⁻¹BᵀP̃A`,
+/// `P = Q + AᵀP̃(A − BK)`, and the objective `½x₀ᵀP₀x₀ − Σ (1/2σ) log det(I −
+/// σCΩCᵀP')`, computed here with explicit inverses.
+#[test]
+fn process_noise_only_is_jacobson_leqg() {
+    let mut lq = Lq::random(3, 4, 3, 4, 8, 2.0);
+    for t in 0..lq.horizon() {
+        lq.f[t].fill(0.0);
+        lq.q[t].fill(0.0);
+        lq.r[t].fill(0.0);
+        lq.N[t].fill(0.0);
+    }
+    lq.qT.fill(0.0);
+    for sigma in [0.5, -0.5] {
+        let rs = lq.solve(None, false, sigma).unwrap();
+        let mut p = lq.QT.clone();
+        let mut constant = 0.0;
+        let mut gains = vec![];
+        for t in (0..lq.horizon()).rev() {
+            let (a, b, c) = (&lq.A[t], &lq.B[t], &lq.C[t]);
+            let noise = c * &lq.Om[t] * c.transpose();
+            constant -= (M::identity(lq.n, lq.n) - &noise * &p * sigma).determinant().ln() / (2.0 * sigma);
+            let pt = inv(&(inv(&p) - &noise * sigma));
+            let k = inv(&(&lq.R[t] + b.transpose() * &pt * b)) * b.transpose() * &pt * a;
+            p = &lq.Q[t] + a.transpose() * &pt * (a - b * &k);
+            p = 0.5 * (&p + p.transpose());
+            gains.push(k);
+        }
+        gains.reverse();
+        for (t, k) in gains.iter().enumerate() {
+            assert_mat(&format!("σ = {sigma}: K[{t}]"), &to_dm(&rs.K()[t]), k, 1e-9);
+        }
+        assert_mat(&format!("σ = {sigma}: P[0]"), &to_dm(&rs.value_hessians()[0]), &p, 1e-9);
+        let x0 = &lq.x0;
+        let j = 0.5 * (x0.transpose() * &p * x0)[(0, 0)] + constant;
+        assert!(
+            close(rs.predicted_objective(), j, 1e-9),
+            "σ = {sigma}: objective {} vs Jacobson {j}",
+            rs.predicted_objective()
+        );
+    }
+}
+
+/// At σ = 0 the gains are DDP's whatever the noise (certainty equivalence,
+/// separation); at σ = 1e-8 they differ from them by O(σ).
+#[test]
+fn small_sigma_gives_the_ddp_gains() {
+    let lq = Lq::random(5, 4, 2, 4, 10, 1.0);
+    let problem = lq.problem();
+    let mut ddp = Ddp::new(problem);
+    // Without regularisation, which DDP also adds to Vxx.
+    ddp.options_mut().reg_min = 0.0;
+    ddp.solve().unwrap();
+    let (xs, us) = (ddp.xs().to_vec(), ddp.us().to_vec());
+    for (form, sigma, tol) in [
+        (Some(MeasurementForm::Predictor), 0.0, 1e-12),
+        (Some(MeasurementForm::Filtered), 0.0, 1e-12),
+        (None, 0.0, 1e-12),
+        (Some(MeasurementForm::Predictor), 1e-8, 1e-6),
+        (Some(MeasurementForm::Filtered), 1e-8, 1e-6),
+        (None, 1e-8, 1e-6),
+    ] {
+        let mut rs = RiskSensitive::new(lq.problem(), lq.noise(form, true), sigma).unwrap();
+        rs.set_candidate(&xs, &us, true).unwrap();
+        rs.calc_diff();
+        rs.backward_pass().unwrap();
+        for t in 0..lq.horizon() {
+            assert_mat(
+                &format!("{form:?} σ = {sigma}: K[{t}]"),
+                &to_dm(&rs.K()[t]),
+                &to_dm(&ddp.K()[t]),
+                tol,
+            );
+            let k = V::from_column_slice(&rs.k()[t]);
+            assert!(k.amax() < 1e-9, "{form:?} σ = {sigma}: k[{t}] = {k} at DDP's optimum");
+        }
+    }
+}
+
+/// A σ large enough makes `I − σL̃ᵀS'L̃` indefinite: a `RiskBreakdown`
+/// naming the knot, never NaN or a panic; and with a large initial-state
+/// uncertainty the breakdown can come from the initial state alone.
+#[test]
+fn large_sigma_is_a_risk_breakdown() {
+    let lq = Lq::random(9, 4, 2, 3, 6, 1.0);
+    for form in [Some(MeasurementForm::Predictor), Some(MeasurementForm::Filtered), None] {
+        match lq.solve(form, false, 1e4) {
+            Err(SolverError::RiskBreakdown {
+                knot: Some(k), sigma, ..
+            }) => {
+                assert!(k < lq.horizon());
+                assert_eq!(sigma, 1e4);
+            }
+            Err(e) => panic!("{form:?}: {e}"),
+            Ok(_) => panic!("{form:?}: no breakdown at σ = 1e4"),
+        }
+    }
+    let mut lq = Lq::random(9, 4, 2, 3, 6, 1e-6);
+    lq.P0 *= 1e8;
+    // Knots: noise ~1e-7, fine at σ = 2; the initial state: P0 ~ 10.
+    let e = lq.solve(Some(MeasurementForm::Predictor), true, 2.0).err();
+    assert!(
+        matches!(e, Some(SolverError::RiskBreakdown { knot: None, .. })),
+        "{e:?}"
+    );
+    let msg = e.unwrap().to_string();
+    assert!(msg.contains("initial-state uncertainty"), "{msg}");
+    assert!(lq.solve(Some(MeasurementForm::Predictor), false, 2.0).is_ok());
+}
+
+/// The objective the solver predicts for its policy, `(1/σ) log E
+/// exp(σL)` of the closed loop — the plant with its noise, the estimator
+/// with its gains, `u = −k − K x̂` — agrees with a seeded Monte Carlo
+/// estimate within its statistical error (σ kept well below the breakdown,
+/// pitfalls §10), for both measurement forms and for perfect state
+/// information.
+#[test]
+fn predicted_objective_matches_monte_carlo() {
+    let lq = Lq::random(21, 3, 1, 2, 8, 1.0);
+    let samples = 200_000;
+    for (form, sigma) in [
+        (Some(MeasurementForm::Predictor), 0.3),
+        (Some(MeasurementForm::Filtered), 0.3),
+        (None, 0.3),
+        (Some(MeasurementForm::Predictor), -0.3),
+    ] {
+        let rs = lq.solve(form, true, sigma).unwrap();
+        let predicted = rs.predicted_objective();
+        let gains: Vec<M> = rs.filter_gains().map(to_dm).collect();
+        let K: Vec<M> = rs.K().iter().map(to_dm).collect();
+        let k: Vec<V> = rs.k().iter().map(|v| V::from_column_slice(v)).collect();
+        let chol = |a: &M| a.clone().cholesky().unwrap().l();
+        let lp0 = chol(&lq.P0);
+        let lom: Vec<M> = lq.Om.iter().map(chol).collect();
+        let lga: Vec<M> = lq.Ga.iter().map(chol).collect();
+        let mut rng = ChaCha8Rng::seed_from_u64(1234);
+        let draw = |rng: &mut ChaCha8Rng, l: &M| l * V::from_fn(l.ncols(), |_, _| normal(rng));
+        // exp(σ(L − shift)) for numerical range; shift = predicted.
+        let (mut sum, mut sum2) = (0.0, 0.0);
+        for _ in 0..samples {
+            let mut x = &lq.x0 + draw(&mut rng, &lp0);
+            let mut xh = lq.x0.clone();
+            let mut cost = 0.0;
+            for t in 0..lq.horizon() {
+                let est = if form.is_some() { &xh } else { &x };
+                let u = -&k[t] - &K[t] * est;
+                cost += 0.5 * (x.transpose() * &lq.Q[t] * &x)[(0, 0)]
+                    + 0.5 * (u.transpose() * &lq.R[t] * &u)[(0, 0)]
+                    + (x.transpose() * &lq.N[t] * &u)[(0, 0)]
+                    + lq.q[t].dot(&x)
+                    + lq.r[t].dot(&u);
+                let w = &lq.C[t] * draw(&mut rng, &lom[t]);
+                let g = &lq.D[t] * draw(&mut rng, &lga[t]);
+                let xn = &lq.A[t] * &x + &lq.B[t] * &u + &lq.f[t] + &w;
+                if let Some(form) = form {
+                    let prior = &lq.A[t] * &xh + &lq.B[t] * &u + &lq.f[t];
+                    let innovation = match form {
+                        MeasurementForm::Predictor => &lq.J[t] * (&x - &xh) + &g,
+                        MeasurementForm::Filtered => &lq.J[t] * (&xn - &prior) + &g,
+                    };
+                    xh = prior + &gains[t] * innovation;
+                }
+                x = xn;
+            }
+            cost += 0.5 * (x.transpose() * &lq.QT * &x)[(0, 0)] + lq.qT.dot(&x);
+            let e = (sigma * (cost - predicted)).exp();
+            sum += e;
+            sum2 += e * e;
+        }
+        let mean = sum / samples as f64;
+        let var = sum2 / samples as f64 - mean * mean;
+        let rel_sd = var.sqrt() / mean;
+        assert!(
+            rel_sd < 3.0,
+            "{form:?}: exp(σL) too spread (relative sd {rel_sd}) for a Monte Carlo check"
+        );
+        let estimate = predicted + mean.ln() / sigma;
+        let se = rel_sd / (samples as f64).sqrt() / sigma.abs();
+        eprintln!(
+            "{form:?} σ = {sigma}: Monte Carlo {estimate} ± {se} vs predicted {predicted} (relative sd {rel_sd})"
+        );
+        assert!(
+            (estimate - predicted).abs() < 4.0 * se,
+            "{form:?} σ = {sigma}: Monte Carlo {estimate} ± {se} vs predicted {predicted}"
+        );
+        // The check is sharp: the risk-neutral objective of the same policy
+        // (its expected cost) is many standard errors away.
+        let expected = lq.solve(form, true, 0.0).unwrap().predicted_objective();
+        assert!(
+            (expected - predicted).abs() > 10.0 * se,
+            "{form:?} σ = {sigma}: the risk term {} is within 10 standard errors ({se})",
+            predicted - expected
+        );
+    }
+}
