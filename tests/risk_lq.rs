@@ -702,3 +702,34 @@ fn predicted_objective_matches_monte_carlo() {
         );
     }
 }
+
+/// The whole solver on a linear-quadratic problem from an infeasible zero
+/// guess: it converges to a feasible trajectory whose feed-forward steps
+/// vanish, with a lower risk-sensitive objective than the guess's.
+#[test]
+fn solve_converges_on_a_linear_quadratic_problem() {
+    let lq = Lq::random(13, 4, 2, 3, 12, 1.0);
+    for (form, sigma) in [
+        (Some(MeasurementForm::Predictor), 0.5),
+        (Some(MeasurementForm::Filtered), -0.5),
+        (None, 1.0),
+    ] {
+        let start = lq.solve(form, true, sigma).unwrap().objective();
+        let mut rs = RiskSensitive::new(lq.problem(), lq.noise(form, true), sigma).unwrap();
+        let report = rs.solve().unwrap_or_else(|e| panic!("{form:?}: {e}"));
+        assert!(report.converged(), "{form:?}: {report:?}");
+        assert!(report.is_feasible);
+        assert!(report.iter <= 10, "{form:?}: {} iterations", report.iter);
+        // The objective at the solution, with its own gains.
+        rs.calc_diff();
+        rs.backward_pass().unwrap();
+        for (t, k) in rs.k().iter().enumerate() {
+            assert!(k.iter().all(|v| v.abs() < 1e-6), "{form:?}: k[{t}] = {k:?}");
+        }
+        assert!(
+            rs.objective() < start,
+            "{form:?}: objective {} at the solution, {start} at the guess",
+            rs.objective()
+        );
+    }
+}

@@ -6,6 +6,7 @@
 use super::callback::Callback;
 use super::options::SolverOptions;
 use super::report::{IterationRecord, SolveReport, SolveStatus, SolverError};
+use super::risk::{RiskFailure, RiskPart};
 use super::workspace::{BackwardFailure, Workspace};
 use crate::action::{clamp_controls, has_control_limits};
 use crate::linalg::{dot, gemv, Op};
@@ -24,6 +25,8 @@ pub(crate) enum Variant {
     /// FDDP with control bounds (Mastalli et al., 2022): box-QP gains at a
     /// feasible iterate, trial controls clamped to the bounds.
     BoxFddp,
+    /// FDDP's iteration on the risk-sensitive backward pass ([`super::risk`]).
+    RiskSensitive,
 }
 
 impl Variant {
@@ -33,19 +36,20 @@ impl Variant {
             Variant::Ddp => "DDP",
             Variant::Fddp => "FDDP",
             Variant::BoxFddp => "BoxFDDP",
+            Variant::RiskSensitive => "RiskSensitive",
         }
     }
 
     /// Whether the iteration is FDDP's (gap-closing rollout, its expected
     /// improvement and acceptance test).
     fn feasibility_driven(self) -> bool {
-        matches!(self, Variant::Fddp | Variant::BoxFddp)
+        matches!(self, Variant::Fddp | Variant::BoxFddp | Variant::RiskSensitive)
     }
 }
 
 /// Why a forward pass was rejected.
-struct NonFinite {
-    node: usize,
+pub(crate) struct NonFinite {
+    pub node: usize,
 }
 
 pub(crate) struct Engine {
@@ -55,6 +59,8 @@ pub(crate) struct Engine {
     pub options: SolverOptions,
     pub callbacks: Vec<Box<dyn Callback>>,
     pub history: Vec<IterationRecord>,
+    /// The risk-sensitive variant's noise, filter and backward pass.
+    pub risk: Option<Box<RiskPart>>,
 }
 
 impl Engine {
@@ -75,6 +81,7 @@ impl Engine {
             options,
             callbacks: Vec::new(),
             history,
+            risk: None,
         }
     }
 
@@ -167,7 +174,7 @@ impl Engine {
         }
     }
 
-    fn report(&self, status: SolveStatus) -> SolveReport {
+    pub(crate) fn report(&self, status: SolveStatus) -> SolveReport {
         SolveReport {
             status,
             iter: self.ws.iter,
@@ -235,7 +242,7 @@ impl Engine {
                     ws.was_feasible = ws.is_feasible;
                     let feasible = match self.variant {
                         Variant::Ddp => true,
-                        Variant::Fddp | Variant::BoxFddp => ws.was_feasible || alpha == 1.0,
+                        Variant::Fddp | Variant::BoxFddp | Variant::RiskSensitive => ws.was_feasible || alpha == 1.0,
                     };
                     ws.accept_trial(feasible);
                     ws.cost = ws.cost_try;
@@ -300,15 +307,24 @@ impl Engine {
             }
             ws.cost = self.problem.calc_diff(&ws.xs, &ws.us);
             ws.compute_gaps(&self.problem);
+            if let Some(r) = self.risk.as_mut() {
+                r.filter(&self.problem, ws.iter).map_err(DirectionError::Fatal)?;
+            }
         }
-        self.ws.backward_pass(&self.problem).map_err(DirectionError::Backward)
+        match self.risk.as_mut() {
+            None => self.ws.backward_pass(&self.problem).map_err(DirectionError::Backward),
+            Some(r) => r.sweep(&self.problem, &mut self.ws).map_err(|f| match f {
+                RiskFailure::Fatal(e) => DirectionError::Fatal(e),
+                RiskFailure::Backward(b) => DirectionError::Backward(b),
+            }),
+        }
     }
 
-    fn update_expected_improvement(&mut self) {
+    pub(crate) fn update_expected_improvement(&mut self) {
         let ws = &mut self.ws;
         match self.variant {
             Variant::Ddp => ws.expected_improvement_ddp(),
-            Variant::Fddp | Variant::BoxFddp => {
+            Variant::Fddp | Variant::BoxFddp | Variant::RiskSensitive => {
                 // dg = Σ Quᵀk − Σ Vxᵀf̄, dq = −Σ kᵀQuu k + Σ f̄ᵀVxx f̄ (Mastalli et al. 2020, eq. 19).
                 ws.expected_improvement_ddp();
                 let [mut dg, mut dq] = ws.d;
@@ -327,7 +343,7 @@ impl Engine {
     }
 
     /// FDDP: `dv = −Σ f̄ᵀVxx (x ⊖ x̂)`, `d₀ = dg + dv`, `d₁ = dq − 2dv`.
-    fn trial_expected_improvement(&mut self) {
+    pub(crate) fn trial_expected_improvement(&mut self) {
         let ws = &mut self.ws;
         let mut dv = 0.0;
         if !ws.is_feasible {
@@ -346,14 +362,14 @@ impl Engine {
         ws.d = [ws.dg + dv, ws.dq - 2.0 * dv];
     }
 
-    fn accepts(&self, o: &SolverOptions) -> bool {
+    pub(crate) fn accepts(&self, o: &SolverOptions) -> bool {
         let ws = &self.ws;
         match self.variant {
             Variant::Ddp => {
                 ws.dV_exp >= 0.0
                     && (ws.d[0].abs() < o.th_grad || !ws.is_feasible || ws.dV > o.th_acceptstep * ws.dV_exp)
             }
-            Variant::Fddp | Variant::BoxFddp => {
+            Variant::Fddp | Variant::BoxFddp | Variant::RiskSensitive => {
                 if ws.dV_exp >= 0.0 {
                     ws.d[0].abs() < o.th_grad || ws.dV > o.th_acceptstep * ws.dV_exp
                 } else {
@@ -366,7 +382,7 @@ impl Engine {
     /// The trial `û_t = u_t − αk_t − K_t(x̂_t ⊖ x_t)`, `x̂_{t+1} = f(x̂_t, û_t)`;
     /// FDDP with gaps instead starts each knot at `f(x̂_{t−1}, û_{t−1}) ⊕ (α − 1)f̄_t`;
     /// Box-FDDP clamps `û_t` to the knot's control bounds.
-    fn forward_pass(&mut self, alpha: f64) -> Result<(), NonFinite> {
+    pub(crate) fn forward_pass(&mut self, alpha: f64) -> Result<(), NonFinite> {
         let ws = &mut self.ws;
         let horizon = self.problem.horizon();
         let fddp = self.variant.feasibility_driven();

@@ -12,29 +12,75 @@
 //! distinct from a non-positive-definite `Quu`. `σ > 0` is risk-averse,
 //! `σ < 0` risk-seeking, `σ = 0` the risk-neutral (LQG) limit; without a
 //! measurement the state is known and the recursion is iterative LEQG.
+//!
+//! The iteration is FDDP's (Mastalli et al. 2020; the shared engine of
+//! [`super::Fddp`]): gap-closing rollouts, step lengths 2⁻ⁿ, the
+//! regularisation schedule on `Quu`, the acceptance test on the
+//! deterministic cost against the expected improvement `α(d₀ + ½αd₁)`, here
+//! from the risk-sensitive Q function, and the stopping test `|d₀ + ½d₁| <
+//! th_stop` at a feasible iterate: the risk-sensitive gradient along the
+//! feed-forward step vanishes. At σ → 0 it is FDDP. The risk-sensitive
+//! objective of the iterate (deterministic cost plus the noise's
+//! contribution) is [`RiskSensitive::objective`].
 
 mod filter;
 mod sweep;
 
+use super::callback::Callback;
 use super::engine::{Engine, Variant};
-use super::report::SolverError;
+use super::options::SolverOptions;
+use super::report::{SolveReport, SolverError};
+use super::workspace::{BackwardFailure, Workspace};
+use super::Solver;
 use crate::linalg::Mat;
 use crate::noise::{Noise, NoiseError};
 use crate::problem::ShootingProblem;
 use filter::{Filter, SingularInnovation};
 use sweep::{Objective, Sweep, SweepFailure};
 
-/// The risk-sensitive solver.
-pub struct RiskSensitive {
-    engine: Engine,
+/// What the risk-sensitive variant adds to the engine: the noise, the
+/// estimator and the backward pass, and the objective of the last pass.
+pub(crate) struct RiskPart {
     noise: Noise,
+    sigma: f64,
     filter: Filter,
     sweep: Sweep,
-    sigma: f64,
     objective: Objective,
 }
 
-#[allow(non_snake_case)]
+/// How the risk-sensitive direction failed: fatally (breakdown, singular
+/// innovation) or in a way more regularisation may cure.
+pub(crate) enum RiskFailure {
+    Fatal(SolverError),
+    Backward(BackwardFailure),
+}
+
+impl RiskPart {
+    /// The filter pass at the knots' current derivatives.
+    pub(crate) fn filter(&mut self, problem: &ShootingProblem, iter: usize) -> Result<(), SolverError> {
+        self.filter
+            .run(problem, &self.noise)
+            .map_err(|SingularInnovation(knot)| SolverError::SingularInnovation { iter, knot })
+    }
+
+    /// The backward pass, writing the gains into `ws`.
+    pub(crate) fn sweep(&mut self, problem: &ShootingProblem, ws: &mut Workspace) -> Result<(), RiskFailure> {
+        let (iter, preg, sigma) = (ws.iter, ws.preg, self.sigma);
+        self.objective = self
+            .sweep
+            .run(problem, &self.filter, &self.noise, ws, sigma, preg)
+            .map_err(|f| match f {
+                SweepFailure::Breakdown(knot) => RiskFailure::Fatal(SolverError::RiskBreakdown { iter, knot, sigma }),
+                SweepFailure::NotPositiveDefinite(t) => RiskFailure::Backward(BackwardFailure::NotPositiveDefinite(t)),
+                SweepFailure::NonFinite(t) => RiskFailure::Backward(BackwardFailure::NonFinite(t)),
+            })?;
+        Ok(())
+    }
+}
+
+/// The risk-sensitive solver (see the module documentation).
+pub struct RiskSensitive(Engine);
+
 impl RiskSensitive {
     /// A solver for `problem` with the uncertainty `noise` and sensitivity
     /// `sigma`; the noise must fit the problem's horizon and tangent space.
@@ -46,122 +92,165 @@ impl RiskSensitive {
                 why: format!("{sigma} is not finite"),
             });
         }
-        let engine = Engine::new(Variant::Fddp, problem);
+        let mut engine = Engine::new(Variant::RiskSensitive, problem);
         let filter = Filter::new(&engine.problem, &noise);
         let sweep = Sweep::new(&engine.problem, &filter, &noise);
-        Ok(Self {
-            engine,
+        engine.risk = Some(Box::new(RiskPart {
             noise,
+            sigma,
             filter,
             sweep,
-            sigma,
             objective: Objective::default(),
-        })
+        }));
+        Ok(Self(engine))
+    }
+
+    /// A solver with the given settings.
+    pub fn with_options(
+        problem: ShootingProblem,
+        noise: Noise,
+        sigma: f64,
+        options: SolverOptions,
+    ) -> Result<Self, NoiseError> {
+        let mut s = Self::new(problem, noise, sigma)?;
+        s.0.options = options;
+        Ok(s)
+    }
+
+    fn part(&self) -> &RiskPart {
+        self.0.risk.as_deref().expect("the risk-sensitive engine has its part")
     }
 
     /// The risk sensitivity σ.
     pub fn sigma(&self) -> f64 {
-        self.sigma
+        self.part().sigma
     }
 
-    /// Sets the iterate `(xs, us)`.
+    /// The noise.
+    pub fn noise(&self) -> &Noise {
+        &self.part().noise
+    }
+
+    /// Sets the iterate `(xs, us)` without solving.
     pub fn set_candidate(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>], is_feasible: bool) -> Result<(), SolverError> {
-        self.engine.set_candidate(xs, us, is_feasible)
+        self.0.set_candidate(xs, us, is_feasible)
     }
 
     /// Evaluates the knots and their derivatives at the iterate, and its gaps; returns the cost.
     pub fn calc_diff(&mut self) -> f64 {
-        self.engine.calc_diff()
+        self.0.calc_diff()
     }
 
     /// The filter pass and one risk-sensitive backward pass at the current
     /// derivatives (with the solver's current regularisation).
     pub fn backward_pass(&mut self) -> Result<(), SolverError> {
-        let iter = self.engine.ws.iter;
-        self.filter
-            .run(&self.engine.problem, &self.noise)
-            .map_err(|SingularInnovation(knot)| SolverError::SingularInnovation { iter, knot })?;
-        let preg = self.engine.ws.preg;
-        let sigma = self.sigma;
-        self.objective = self
-            .sweep
-            .run(
-                &self.engine.problem,
-                &self.filter,
-                &self.noise,
-                &mut self.engine.ws,
-                sigma,
-                preg,
-            )
-            .map_err(|f| match f {
-                SweepFailure::Breakdown(knot) => SolverError::RiskBreakdown { iter, knot, sigma },
-                SweepFailure::NotPositiveDefinite(node) => SolverError::QuuNotPositiveDefinite { iter, node, preg },
-                SweepFailure::NonFinite(node) => SolverError::NonFiniteValueFunction { iter, node, preg },
-            })?;
-        Ok(())
+        let e = &mut self.0;
+        let (iter, preg) = (e.ws.iter, e.ws.preg);
+        let r = e.risk.as_mut().expect("the risk-sensitive engine has its part");
+        r.filter(&e.problem, iter)?;
+        r.sweep(&e.problem, &mut e.ws).map_err(|f| match f {
+            RiskFailure::Fatal(err) => err,
+            RiskFailure::Backward(BackwardFailure::NotPositiveDefinite(node)) => {
+                SolverError::QuuNotPositiveDefinite { iter, node, preg }
+            }
+            RiskFailure::Backward(BackwardFailure::NonFinite(node)) => {
+                SolverError::NonFiniteValueFunction { iter, node, preg }
+            }
+        })
     }
 
-    /// The risk-sensitive objective of the current iterate under its
-    /// feedback (the deterministic cost included), from the last backward pass.
+    /// The risk-sensitive objective `(1/σ) log E exp(σL)` of the iterate of
+    /// the last backward pass under its feedback, for the local model (the
+    /// deterministic cost plus the noise's contribution).
     pub fn objective(&self) -> f64 {
-        self.objective.merit
+        self.part().objective.merit
     }
 
     /// The objective the last backward pass predicts after its full
     /// feed-forward step.
     pub fn predicted_objective(&self) -> f64 {
-        self.objective.predicted
-    }
-
-    /// Feedback gains `K_t` (`nu × ndx`) on the estimate:
-    /// `u = u_t − k_t − K_t (x̂ ⊖ x_t)`.
-    pub fn K(&self) -> &[Mat<f64>] {
-        &self.engine.ws.K
-    }
-
-    /// Feed-forward terms `k_t`.
-    pub fn k(&self) -> &[Vec<f64>] {
-        &self.engine.ws.k
+        self.part().objective.predicted
     }
 
     /// The Kalman gains `G_t` of the last filter pass (`ndx × ny`; empty without a measurement).
     pub fn filter_gains(&self) -> impl ExactSizeIterator<Item = &Mat<f64>> {
-        self.filter.knots.iter().map(|k| &k.G)
+        self.part().filter.knots.iter().map(|k| &k.G)
     }
 
     /// The estimation-error covariances `Σ_0 … Σ_T` of the last filter pass
     /// (zero without a measurement).
     pub fn covariances(&self) -> &[Mat<f64>] {
-        &self.filter.sigma
+        &self.part().filter.sigma
     }
 
-    /// The quadratic value functions `S_t` in `(δx̂, e)` (`2ndx` square; `ndx` without a measurement).
+    /// The quadratic value functions `S_t` in `(δx̂, e)` (`2ndx` square;
+    /// `ndx` without a measurement).
     pub fn value_hessians(&self) -> &[Mat<f64>] {
-        &self.sweep.S
+        &self.part().sweep.S
     }
 
     /// Their linear terms `s_t`.
     pub fn value_gradients(&self) -> &[Vec<f64>] {
-        &self.sweep.s
+        &self.part().sweep.s
     }
 
     /// Their constant terms `c_t`.
     pub fn value_constants(&self) -> &[f64] {
-        &self.sweep.c
+        &self.part().sweep.c
     }
+}
 
-    /// The problem.
-    pub fn problem(&self) -> &ShootingProblem {
-        &self.engine.problem
+#[allow(non_snake_case)]
+impl Solver for RiskSensitive {
+    fn name(&self) -> &'static str {
+        self.0.name()
     }
-
-    /// The state trajectory.
-    pub fn xs(&self) -> &[Vec<f64>] {
-        &self.engine.ws.xs
+    fn solve(&mut self) -> Result<SolveReport, SolverError> {
+        self.0.solve(None, false)
     }
-
-    /// The control trajectory.
-    pub fn us(&self) -> &[Vec<f64>] {
-        &self.engine.ws.us
+    fn solve_from(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>], is_feasible: bool) -> Result<SolveReport, SolverError> {
+        self.0.solve(Some((xs, us)), is_feasible)
+    }
+    fn problem(&self) -> &ShootingProblem {
+        &self.0.problem
+    }
+    fn problem_mut(&mut self) -> &mut ShootingProblem {
+        &mut self.0.problem
+    }
+    fn options(&self) -> &SolverOptions {
+        &self.0.options
+    }
+    fn options_mut(&mut self) -> &mut SolverOptions {
+        &mut self.0.options
+    }
+    fn add_callback(&mut self, cb: Box<dyn Callback>) {
+        self.0.callbacks.push(cb);
+    }
+    fn clear_callbacks(&mut self) {
+        self.0.callbacks.clear();
+    }
+    fn xs(&self) -> &[Vec<f64>] {
+        &self.0.ws.xs
+    }
+    fn us(&self) -> &[Vec<f64>] {
+        &self.0.ws.us
+    }
+    fn K(&self) -> &[Mat<f64>] {
+        &self.0.ws.K
+    }
+    fn k(&self) -> &[Vec<f64>] {
+        &self.0.ws.k
+    }
+    fn Vx(&self) -> &[Vec<f64>] {
+        &self.0.ws.Vx
+    }
+    fn Vxx(&self) -> &[Mat<f64>] {
+        &self.0.ws.Vxx
+    }
+    fn fs(&self) -> &[Vec<f64>] {
+        &self.0.ws.fs
+    }
+    fn is_feasible(&self) -> bool {
+        self.0.ws.is_feasible
     }
 }
