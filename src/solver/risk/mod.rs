@@ -159,6 +159,13 @@ impl RiskSensitive {
         })
     }
 
+    /// A forward pass of step length `alpha` from the current gains
+    /// (Crocoddyl's `tryStep`): returns the reduction of the deterministic
+    /// cost, NaN if the rollout blew up.
+    pub fn try_step(&mut self, alpha: f64) -> f64 {
+        self.0.try_step(alpha)
+    }
+
     /// The risk-sensitive objective `(1/σ) log E exp(σL)` of the iterate of
     /// the last backward pass under its feedback, for the local model (the
     /// deterministic cost plus the noise's contribution).
