@@ -114,27 +114,7 @@ pub fn find(name: &str) -> Option<&'static Bundled> {
 
 /// The bundled name closest to `name` (edit distance at most 3), for "did you mean" hints.
 pub fn closest(name: &str) -> Option<&'static str> {
-    PROBLEMS
-        .iter()
-        .map(|p| (edit_distance(name, p.name), p.name))
-        .filter(|&(d, _)| d <= 3)
-        .min()
-        .map(|(_, n)| n)
-}
-
-/// Levenshtein distance between two strings (by characters).
-pub fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut cur = vec![i + 1; b.len() + 1];
-        for (j, &cb) in b.iter().enumerate() {
-            let sub = prev[j] + usize::from(ca != cb);
-            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
-        }
-        prev = cur;
-    }
-    prev[b.len()]
+    crate::dsl::tree::nearest(name, PROBLEMS.iter().map(|p| p.name), 3)
 }
 
 /// Crocoddyl's unicycle example.

@@ -7,7 +7,6 @@ use clap::{Parser, Subcommand, ValueEnum};
 mod cli;
 
 use crocus::bundled;
-use crocus::solver::{BoxFddp, Ddp, Fddp, Sci, Solver, Verbose};
 
 #[derive(Parser)]
 #[command(
@@ -86,6 +85,16 @@ enum SolverKind {
     BoxFddp,
 }
 
+impl From<SolverKind> for crocus::dsl::spec::SolverKind {
+    fn from(kind: SolverKind) -> Self {
+        match kind {
+            SolverKind::Ddp => Self::Ddp,
+            SolverKind::Fddp => Self::Fddp,
+            SolverKind::BoxFddp => Self::BoxFddp,
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
@@ -138,11 +147,7 @@ fn main() -> ExitCode {
             if cli::problem_file::is_file(&problem) {
                 return cli::problem_file::solve(&cli::problem_file::SolveArgs {
                     file: &problem,
-                    solver: solver.map(|s| match s {
-                        SolverKind::Ddp => crocus::dsl::spec::SolverKind::Ddp,
-                        SolverKind::Fddp => crocus::dsl::spec::SolverKind::Fddp,
-                        SolverKind::BoxFddp => crocus::dsl::spec::SolverKind::BoxFddp,
-                    }),
+                    solver: solver.map(Into::into),
                     max_iter,
                     out,
                     quiet,
@@ -167,47 +172,10 @@ fn main() -> ExitCode {
             };
             let mut p = (entry.build)();
             p.set_parallel(!serial);
-            println!(
-                "problem `{}`: T = {}, nx = {}, ndx = {}, nu = {}",
-                entry.name,
-                p.horizon(),
-                p.nx(),
-                p.ndx(),
-                p.nu_max()
-            );
-            let mut s: Box<dyn Solver> = match solver {
-                SolverKind::Ddp => Box::new(Ddp::new(p)),
-                SolverKind::Fddp => Box::new(Fddp::new(p)),
-                SolverKind::BoxFddp => Box::new(BoxFddp::new(p)),
-            };
-            s.options_mut().max_iter = max_iter;
-            if !quiet {
-                s.add_callback(Box::new(Verbose::new()));
-            }
-            let start = std::time::Instant::now();
-            let result = match entry.guess {
-                Some(g) => {
-                    let (xs, us, feasible) = g(s.problem());
-                    s.solve_from(&xs, &us, feasible)
-                }
-                None => s.solve(),
-            };
-            match result {
+            cli::solve::print_sizes(entry.name, &p);
+            let mut s = cli::solve::solver(solver.into(), p, |o| o.max_iter = max_iter, quiet);
+            match cli::solve::run(s.as_mut(), |p| entry.guess.map(|g| g(p))) {
                 Ok(report) => {
-                    let elapsed = start.elapsed();
-                    println!(
-                        "{}: {} in {} iterations ({:.3} ms), cost {}, stop {}",
-                        s.name(),
-                        if report.converged() {
-                            "converged"
-                        } else {
-                            "not converged"
-                        },
-                        report.history.len(),
-                        elapsed.as_secs_f64() * 1e3,
-                        Sci(report.cost, 6),
-                        Sci(report.stop, 3)
-                    );
                     let xt = s.xs().last().map(|x| x.as_slice()).unwrap_or(&[]);
                     println!("final state: {xt:.4?}");
                     if report.converged() {

@@ -185,11 +185,7 @@ fn check_initial_costs(name: &str) {
     assert_eq!(expected.len(), p.horizon() + 1);
     let mut worst: f64 = 0.0;
     for (k, e) in expected.iter().enumerate() {
-        let got = if k < p.horizon() {
-            p.node(k).data().cost
-        } else {
-            p.terminal().data().cost
-        };
+        let got = common::knot(&p, k).data().cost;
         let rel = (got - e).abs() / e.abs().max(1.0);
         worst = worst.max(rel);
         assert!(

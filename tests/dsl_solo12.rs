@@ -8,6 +8,8 @@
 use crocus::bundled::solo12_gait;
 use crocus::solver::{Fddp, Solver};
 
+mod common;
+
 fn yaml(name: &str) -> crocus::dsl::Problem {
     let path = format!("{}/problems/solo12/{name}.yaml", env!("CARGO_MANIFEST_DIR"));
     crocus::dsl::load(&path).unwrap_or_else(|e| panic!("{e}"))
@@ -27,26 +29,14 @@ fn check(name: &str) {
     let (yxs, yus) = y.guess.clone().expect("quasi-static guess");
     assert_eq!(yxs, xs, "{name}: initial states");
     assert_eq!(yus.len(), us.len());
-    for (k, (a, b)) in yus.iter().zip(&us).enumerate() {
-        assert_eq!(a.len(), b.len(), "{name}: knot {k} nu");
-        for (x, z) in a.iter().zip(b) {
-            assert!(
-                close(*x, *z, 1e-12),
-                "{name}: quasi-static u at knot {k}: {a:?} vs {b:?}"
-            );
-        }
-    }
+    common::assert_quasi_static_controls(name, &yus, &us, |x, z| close(x, z, 1e-12));
     let cy = y.problem.calc(&xs, &us);
     let cg = p.calc(&xs, &us);
     y.problem.calc_diff(&xs, &us);
     p.calc_diff(&xs, &us);
     assert!(close(cy, cg, 1e-12), "{name}: total cost {cy} vs {cg}");
     for k in 0..=p.horizon() {
-        let (a, b) = if k < p.horizon() {
-            (y.problem.node(k), p.node(k))
-        } else {
-            (y.problem.terminal(), p.terminal())
-        };
+        let (a, b) = (common::knot(&y.problem, k), common::knot(&p, k));
         assert_eq!(a.nu(), b.nu(), "{name}: knot {k} nu");
         let (da, db) = (a.data(), b.data());
         assert!(
@@ -81,25 +71,7 @@ fn check(name: &str) {
     }
 }
 
-#[test]
-fn trot() {
-    check("trot");
-}
-
-#[test]
-fn trot_stock() {
-    check("trot_stock");
-}
-
-#[test]
-fn jump() {
-    check("jump");
-}
-
-#[test]
-fn swing() {
-    check("swing");
-}
+solo12_tests!(check);
 
 /// The phase summary of the trot: 4 support phases + terminal, 4 steps, 4 impacts.
 #[test]

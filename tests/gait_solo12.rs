@@ -52,24 +52,12 @@ fn check(name: &str) {
     // Quasi-static controls.
     let us_ref: Vec<Vec<f64>> = r["us_init"].as_array().unwrap().iter().map(nums).collect();
     assert_eq!(us.len(), us_ref.len(), "{name}: horizon");
-    for (k, (a, b)) in us.iter().zip(&us_ref).enumerate() {
-        assert_eq!(a.len(), b.len(), "{name}: knot {k} nu");
-        for (x, y) in a.iter().zip(b) {
-            assert!(
-                (x - y).abs() < 1e-9 * (1.0 + y.abs()),
-                "{name}: quasi-static u at knot {k}: {a:?} vs {b:?}"
-            );
-        }
-    }
+    common::assert_quasi_static_controls(name, &us, &us_ref, |x, y| (x - y).abs() < 1e-9 * (1.0 + y.abs()));
     // Knot costs at the initial guess.
     let total = p.calc(&xs, &us_ref);
     let expected = nums(&r["knot_costs_at_init"]);
     for (k, e) in expected.iter().enumerate() {
-        let got = if k < p.horizon() {
-            p.node(k).data().cost
-        } else {
-            p.terminal().data().cost
-        };
+        let got = common::knot(&p, k).data().cost;
         let rel = (got - e).abs() / e.abs().max(1.0);
         assert!(rel < 1e-9, "{name}, knot {k}: {got} vs Crocoddyl {e} (rel {rel:.2e})");
     }
@@ -91,25 +79,7 @@ fn check(name: &str) {
     }
 }
 
-#[test]
-fn trot() {
-    check("trot");
-}
-
-#[test]
-fn trot_stock() {
-    check("trot_stock");
-}
-
-#[test]
-fn jump() {
-    check("jump");
-}
-
-#[test]
-fn swing() {
-    check("swing");
-}
+solo12_tests!(check);
 
 /// A non-finite state gives NaN quasi-static controls (which the solver
 /// reports as a typed error) instead of hanging in the SVD.

@@ -2,6 +2,7 @@
 
 use std::fmt::Write as _;
 
+use crocus::dsl::tree::nearest;
 use crocus::linalg::{zeros, Mat};
 use crocus::multibody::algorithms::{aba, center_of_mass, crba, nonlinear_effects, rnea, update_frame_placements};
 use crocus::multibody::derivatives::{aba_derivatives, rnea_derivatives, DerivativeData};
@@ -125,13 +126,8 @@ pub fn run(args: &Args) -> Result<String, UsageError> {
             match model.frame_id(name) {
                 Some(id) => frames.push((name.to_string(), id)),
                 None => {
-                    let hint = model
-                        .frames
-                        .iter()
-                        .map(|f| (crocus::bundled::edit_distance(name, &f.name), &f.name))
-                        .filter(|(d, _)| *d <= 3)
-                        .min()
-                        .map(|(_, n)| format!(" (did you mean `{n}`?)"))
+                    let hint = nearest(name, model.frames.iter().map(|f| f.name.as_str()), 3)
+                        .map(|n| format!(" (did you mean `{n}`?)"))
                         .unwrap_or_default();
                     return Err(UsageError(format!("--frames: the model has no frame `{name}`{hint}")));
                 }

@@ -2,3 +2,4 @@
 
 pub mod inspect;
 pub mod problem_file;
+pub mod solve;

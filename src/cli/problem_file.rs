@@ -7,7 +7,9 @@ use std::process::ExitCode;
 use crocus::dsl::spec::{Init, SolverKind};
 use crocus::dsl::{Document, Problem};
 use crocus::report::Solution;
-use crocus::solver::{BoxFddp, Ddp, Fddp, Sci, Solver, Verbose};
+use crocus::solver::SolverOptions;
+
+use super::solve;
 
 /// Whether a `solve` argument names a problem file rather than a bundled problem.
 pub fn is_file(target: &str) -> bool {
@@ -60,54 +62,21 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
     } = built;
     problem.set_parallel(!args.serial);
     let kind = args.solver.unwrap_or(spec.kind.value);
-    println!(
-        "problem `{name}`: T = {}, nx = {}, ndx = {}, nu = {}",
-        problem.horizon(),
-        problem.nx(),
-        problem.ndx(),
-        problem.nu_max()
-    );
-    let mut s: Box<dyn Solver> = match kind {
-        SolverKind::Ddp => Box::new(Ddp::new(problem)),
-        SolverKind::Fddp => Box::new(Fddp::new(problem)),
-        SolverKind::BoxFddp => Box::new(BoxFddp::new(problem)),
-    };
-    {
-        let o = s.options_mut();
+    solve::print_sizes(&name, &problem);
+    let options = |o: &mut SolverOptions| {
         *o = built_options;
         if let Some(m) = args.max_iter {
             o.max_iter = m;
         }
-    }
-    if !args.quiet {
-        s.add_callback(Box::new(Verbose::new()));
-    }
-    let start = std::time::Instant::now();
-    let result = match &guess {
-        Some((xs, us)) => s.solve_from(xs, us, false),
-        None => s.solve(),
     };
-    let report = match result {
+    let mut s = solve::solver(kind, problem, options, args.quiet);
+    let report = match solve::run(s.as_mut(), |_| guess.map(|(xs, us)| (xs, us, false))) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {} failed on `{name}`: {e}", s.name());
             return ExitCode::from(1);
         }
     };
-    let elapsed = start.elapsed();
-    println!(
-        "{}: {} in {} iterations ({:.3} ms), cost {}, stop {}",
-        s.name(),
-        if report.converged() {
-            "converged"
-        } else {
-            "not converged"
-        },
-        report.history.len(),
-        elapsed.as_secs_f64() * 1e3,
-        Sci(report.cost, 6),
-        Sci(report.stop, 3)
-    );
     let dir = args.out.clone().or(output_dir);
     match dir {
         Some(dir) => {

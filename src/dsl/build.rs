@@ -381,6 +381,12 @@ impl<'a> Builder<'a> {
         self.src.error_at(pos, message)
     }
 
+    /// For `map_err`: an error `e` becomes "{what}: {e}" at `pos`.
+    fn fail<'w, E: std::fmt::Display>(&self, pos: Pos, what: &'w str) -> impl Fn(E) -> SpecError + use<'a, 'w, E> {
+        let src = self.src;
+        move |e| src.error_at(pos, format!("{what}: {e}"))
+    }
+
     fn robot(&self, pos: Pos, what: &str) -> Result<(&Robot, &Arc<StateMultibody>), SpecError> {
         match (&self.robot, &self.state) {
             (Some(r), Some(s)) => Ok((r, s)),
@@ -583,7 +589,7 @@ impl<'a> Builder<'a> {
         let (names, terms) = self.add_costs(&mut costs, &p.costs, &ctx)?;
         let items = self.items(frames, &vec![None; frames.len()], "impulse");
         let model = ImpulseFwdDynamics::new(state, items, costs, p.restitution.value, p.damping.value)
-            .map_err(|e| self.err(p.restitution.pos, format!("{}: {e}", name.path)))?;
+            .map_err(self.fail(p.restitution.pos, &name.path))?;
         phases.push(PhaseSummary {
             name: name.label.clone(),
             kind: "impulse",
@@ -755,14 +761,10 @@ impl<'a> Builder<'a> {
                 costs,
                 self.spec.contact.damping.value,
             )
-            .map_err(|e| self.err(pos, format!("{path}: {e}")))?;
+            .map_err(self.fail(pos, path))?;
             let model = match self.spec.integrator {
-                Integrator::Euler => KnotModel::new(Arc::new(
-                    Euler::new(dynamics, dt).map_err(|e| self.err(pos, format!("{path}: {e}")))?,
-                )),
-                Integrator::Rk4 => KnotModel::new(Arc::new(
-                    Rk4::new(dynamics, dt).map_err(|e| self.err(pos, format!("{path}: {e}")))?,
-                )),
+                Integrator::Euler => KnotModel::new(Arc::new(Euler::new(dynamics, dt).map_err(self.fail(pos, path))?)),
+                Integrator::Rk4 => KnotModel::new(Arc::new(Rk4::new(dynamics, dt).map_err(self.fail(pos, path))?)),
             };
             built.push(Built::Contact(model, items.clone()));
             last_targets = swing_targets;
@@ -855,7 +857,7 @@ impl<'a> Builder<'a> {
                 };
                 costs
                     .add_boxed(&name, residual, activation, c.weight.value)
-                    .map_err(|e| self.err(c.name.pos, format!("{what}: {e}")))?;
+                    .map_err(self.fail(c.name.pos, &what))?;
                 names.push(name);
             }
         }
@@ -874,7 +876,6 @@ impl<'a> Builder<'a> {
         let state: Arc<dyn State> = self.state.clone().expect("multibody");
         let nu = self.actuation.as_ref().map_or(0, Actuation::nu);
         let f = frame.unwrap_or(0);
-        let fail = |e: String| self.err(pos, format!("{what}: {e}"));
         let data0 = self.data0.as_ref().expect("multibody");
         Ok(match &c.residual.value {
             ResidualSpec::State { reference } => {
@@ -883,7 +884,10 @@ impl<'a> Builder<'a> {
                     None => self.x0.clone(),
                     Some(s) => r.state(s, Some(&self.x0), &format!("{what}: the reference"), self.src)?,
                 };
-                (Box::new(StateResidual::new(state, xref).map_err(fail)?), None)
+                (
+                    Box::new(StateResidual::new(state, xref).map_err(self.fail(pos, what))?),
+                    None,
+                )
             }
             ResidualSpec::Control { reference } => {
                 if ctx.impulse {
@@ -947,7 +951,7 @@ impl<'a> Builder<'a> {
                     ForceFrame::LocalWorldAligned => ReferenceFrame::LocalWorldAligned,
                 };
                 (
-                    Box::new(FrameVelocity::new(self.model(), f, m, rf).map_err(fail)?),
+                    Box::new(FrameVelocity::new(self.model(), f, m, rf).map_err(self.fail(pos, what))?),
                     None,
                 )
             }
@@ -998,13 +1002,16 @@ impl<'a> Builder<'a> {
                     normal_force.value[0],
                     normal_force.value[1],
                 )
-                .map_err(fail)?;
-                let barrier = Activation::quadratic_barrier(&cone.lb, &cone.ub).map_err(|e| fail(e.to_string()))?;
+                .map_err(self.fail(pos, what))?;
+                let barrier = Activation::quadratic_barrier(&cone.lb, &cone.ub).map_err(self.fail(pos, what))?;
                 (Box::new(FrictionConeResidual::new(f, &cone)), Some(barrier))
             }
             ResidualSpec::CentroidalMomentum { reference } => {
                 let h = Vector6::from(reference.as_ref().map_or([0.0; 6], |r| r.value));
-                (Box::new(CentroidalMomentum::new(h).map_err(fail)?), None)
+                (
+                    Box::new(CentroidalMomentum::new(h).map_err(self.fail(pos, what))?),
+                    None,
+                )
             }
             ResidualSpec::ImpulseCom => {
                 if !ctx.impulse {
@@ -1069,9 +1076,7 @@ impl<'a> Builder<'a> {
                     return Err(self.err(b.pos, format!("{what}: state_limits bound state residuals only")))
                 }
                 Bounds::Cone => match &c.residual.value {
-                    ResidualSpec::FrictionCone { .. } => self
-                        .cone_bounds(c)
-                        .map_err(|e| self.err(b.pos, format!("{what}: {e}")))?,
+                    ResidualSpec::FrictionCone { .. } => self.cone_bounds(c).map_err(self.fail(b.pos, what))?,
                     _ => return Err(self.err(b.pos, format!("{what}: `cone` bounds are for friction-cone residuals"))),
                 },
             };
@@ -1086,25 +1091,24 @@ impl<'a> Builder<'a> {
             }
             Ok((lb, ub))
         };
-        let fail = |e: String| self.err(a.pos, format!("{what}: {e}"));
         Ok(match &a.value {
             ActivationSpec::Quad => Activation::Quad { nr },
             ActivationSpec::WeightedQuad(w) => {
-                Activation::weighted_quad(weights(w)?).map_err(|e| fail(e.to_string()))?
+                Activation::weighted_quad(weights(w)?).map_err(self.fail(a.pos, what))?
             }
             ActivationSpec::Barrier(b) => {
                 let (lb, ub) = bounds(b)?;
-                Activation::quadratic_barrier(&lb, &ub).map_err(|e| fail(e.to_string()))?
+                Activation::quadratic_barrier(&lb, &ub).map_err(self.fail(a.pos, what))?
             }
             ActivationSpec::WeightedBarrier(b, w) => {
                 let (lb, ub) = bounds(b)?;
-                Activation::weighted_quadratic_barrier(&lb, &ub, weights(w)?).map_err(|e| fail(e.to_string()))?
+                Activation::weighted_quadratic_barrier(&lb, &ub, weights(w)?).map_err(self.fail(a.pos, what))?
             }
             ActivationSpec::Smooth1Norm(eps) => {
-                Activation::smooth_1norm(nr, eps.value).map_err(|e| fail(e.to_string()))?
+                Activation::smooth_1norm(nr, eps.value).map_err(self.fail(a.pos, what))?
             }
             ActivationSpec::Smooth2Norm(eps) => {
-                Activation::smooth_2norm(nr, eps.value).map_err(|e| fail(e.to_string()))?
+                Activation::smooth_2norm(nr, eps.value).map_err(self.fail(a.pos, what))?
             }
         })
     }

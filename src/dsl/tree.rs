@@ -456,6 +456,17 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
     prev[b.len()]
 }
 
+/// The known name nearest to `name` by edit distance, case-sensitive, if at
+/// most `max` edits away (on a tie, the first in alphabetical order).
+pub fn nearest<'a>(name: &str, known: impl IntoIterator<Item = &'a str>, max: usize) -> Option<&'a str> {
+    known
+        .into_iter()
+        .map(|k| (edit_distance(name, k), k))
+        .filter(|&(d, _)| d <= max)
+        .min()
+        .map(|(_, k)| k)
+}
+
 /// The known name closest to `name`, if it is close enough to be a typo
 /// (edit distance at most 3, or a third of its length), ignoring case.
 pub fn closest<'a>(name: &str, known: &[&'a str]) -> Option<&'a str> {
@@ -557,6 +568,8 @@ mod tests {
         assert_eq!(root.name("knots"), "knots");
         assert_eq!(closest("fl_foot", &["FL_FOOT", "FR_FOOT"]), Some("FL_FOOT"));
         assert_eq!(closest("banana", &["FL_FOOT"]), None);
+        assert_eq!(nearest("unicycel", ["cartpole", "unicycle"], 3), Some("unicycle"));
+        assert_eq!(nearest("fl_foot", ["FL_FOOT"], 3), None);
         assert_eq!(one_of(&["a", "b", "c"]), "one of 'a', 'b' or 'c'");
     }
 

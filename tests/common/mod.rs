@@ -122,3 +122,55 @@ pub fn assert_matches_crocoddyl(what: &str, report: &crocus::solver::SolveReport
         report.iter + 1
     );
 }
+
+/// The node of knot `k` of `p`: running for `k < T`, the terminal one at `k = T`.
+pub fn knot(p: &crocus::problem::ShootingProblem, k: usize) -> &dyn crocus::problem::Node {
+    if k < p.horizon() {
+        p.node(k)
+    } else {
+        p.terminal()
+    }
+}
+
+/// Asserts that the quasi-static controls `us` match `reference` knot by knot:
+/// the same sizes, and `close(u, reference_u)` for every entry.
+pub fn assert_quasi_static_controls(
+    name: &str,
+    us: &[Vec<f64>],
+    reference: &[Vec<f64>],
+    close: impl Fn(f64, f64) -> bool,
+) {
+    for (k, (a, b)) in us.iter().zip(reference).enumerate() {
+        assert_eq!(a.len(), b.len(), "{name}: knot {k} nu");
+        for (x, z) in a.iter().zip(b) {
+            assert!(close(*x, *z), "{name}: quasi-static u at knot {k}: {a:?} vs {b:?}");
+        }
+    }
+}
+
+/// One `#[test]` for each of the four Solo12 reference problems (`trot`,
+/// `trot_stock`, `jump`, `swing`), each calling `$check(name)`.
+#[macro_export]
+macro_rules! solo12_tests {
+    ($check:ident) => {
+        #[test]
+        fn trot() {
+            $check("trot");
+        }
+
+        #[test]
+        fn trot_stock() {
+            $check("trot_stock");
+        }
+
+        #[test]
+        fn jump() {
+            $check("jump");
+        }
+
+        #[test]
+        fn swing() {
+            $check("swing");
+        }
+    };
+}
