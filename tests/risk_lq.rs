@@ -119,6 +119,21 @@ impl Lq {
         lq
     }
 
+    /// The paper's structure: the full state measured (`J = I`), identity
+    /// maps and diagonal covariances (the solver's fast paths).
+    fn with_diagonal_noise(mut self, seed: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let n = self.n;
+        for t in 0..self.horizon() {
+            self.C[t] = M::identity(n, n);
+            self.Om[t] = M::from_diagonal(&V::from_fn(n, |_, _| 0.05 * (0.2 + rng.random::<f64>())));
+            self.J[t] = M::identity(n, n);
+            self.D[t] = M::identity(n, n);
+            self.Ga[t] = M::from_diagonal(&V::from_fn(n, |_, _| 0.1 * (0.2 + rng.random::<f64>())));
+        }
+        self
+    }
+
     fn horizon(&self) -> usize {
         self.A.len()
     }
@@ -481,14 +496,19 @@ fn compare(lq: &Lq, form: Option<MeasurementForm>, initial: bool, sigma: f64) {
 /// The exact augmented recursion equals the dense one in the paper's
 /// coordinates: gains, filter, value functions (the non-symmetric cross
 /// block included) and objective, for both measurement forms, risk-averse,
-/// risk-seeking and risk-neutral.
+/// risk-seeking and risk-neutral; with general noise maps and with the
+/// paper's structure (full-state measurement, diagonal noise), which the
+/// solver computes by other paths.
 #[test]
 fn output_feedback_equals_the_dense_augmented_recursion() {
-    let lq = Lq::random(7, 4, 2, 3, 6, 1.0);
-    for form in [MeasurementForm::Predictor, MeasurementForm::Filtered] {
-        for initial in [false, true] {
-            for sigma in [0.7, -0.7, 0.0] {
-                compare(&lq, Some(form), initial, sigma);
+    let general = Lq::random(7, 4, 2, 3, 6, 1.0);
+    let diagonal = Lq::random(8, 5, 2, 5, 6, 1.0).with_diagonal_noise(3);
+    for lq in [&general, &diagonal] {
+        for form in [MeasurementForm::Predictor, MeasurementForm::Filtered] {
+            for initial in [false, true] {
+                for sigma in [0.7, -0.7, 0.0] {
+                    compare(lq, Some(form), initial, sigma);
+                }
             }
         }
     }
@@ -498,10 +518,13 @@ fn output_feedback_equals_the_dense_augmented_recursion() {
 /// iterative LEQG; it equals the dense recursion on `δx` alone.
 #[test]
 fn process_noise_only_equals_the_dense_recursion() {
-    let lq = Lq::random(11, 5, 2, 5, 7, 1.0);
-    for initial in [false, true] {
-        for sigma in [1.3, -0.9, 0.0] {
-            compare(&lq, None, initial, sigma);
+    let general = Lq::random(11, 5, 2, 5, 7, 1.0);
+    let diagonal = Lq::random(12, 5, 2, 5, 7, 1.0).with_diagonal_noise(4);
+    for lq in [&general, &diagonal] {
+        for initial in [false, true] {
+            for sigma in [1.3, -0.9, 0.0] {
+                compare(lq, None, initial, sigma);
+            }
         }
     }
 }

@@ -30,8 +30,20 @@ pub(crate) struct KnotFilter {
     pub GM: Mat<f64>,
     /// `A − G Mx`, the error dynamics (`ndx × ndx`).
     pub Ae: Mat<f64>,
-    /// The augmented noise factor `L̃` (`nz × nξ`, rows `δx̂` then `e`).
+    /// The augmented noise factor `L̃` (`nz × nξ`, rows `δx̂` then `e`):
+    /// `[[X₁, Y], [X₂, −Y]]` (`X₁ = G Mw_f`, `X₂ = C_f − G Mw_f`, `Y = G D_f`),
+    /// or `C_f` without a measurement.
     pub L: Mat<f64>,
+    /// The number of process-noise sources `nω` (the columns of `X₁`, `X₂`).
+    pub nw: usize,
+    /// Whether `X₁ = 0` (the predictor form, or no measurement).
+    pub x1_zero: bool,
+    /// `X₂` (`L̃` without a measurement) when it is diagonal: its diagonal.
+    pub x2_diag: Option<Vec<f64>>,
+    /// Whether the measurement Jacobian is the identity.
+    jac_identity: bool,
+    /// The diagonal of `D_f` when it is diagonal.
+    dg_diag: Option<Vec<f64>>,
     chol: Cholesky,
     /// `Mx` and `Mw_f` (`ny × ndx`, `ny × nω`).
     mx: Mat<f64>,
@@ -68,7 +80,18 @@ impl Filter {
                     Some((_, ms)) => (ms[t].jacobian.nrows(), ms[t].noise.sources()),
                     None => (0, 0),
                 };
+                let cw = noise.process[t].factor();
+                let predictor = !matches!(noise.measurement, Some((MeasurementForm::Filtered, _)));
+                let (jac_identity, dg_diag) = match &noise.measurement {
+                    Some((_, ms)) => (is_identity(&ms[t].jacobian), diagonal_of(ms[t].noise.factor())),
+                    None => (false, None),
+                };
                 KnotFilter {
+                    nw,
+                    x1_zero: predictor,
+                    x2_diag: if predictor { diagonal_of(cw) } else { None },
+                    jac_identity,
+                    dg_diag,
                     G: zeros(n, ny),
                     GM: zeros(n, n),
                     Ae: zeros(n, n),
@@ -112,6 +135,11 @@ impl Filter {
             let (sig, rest) = self.sigma.split_at_mut(t + 1);
             let sig = &sig[t];
             let kf = &mut self.knots[t];
+            if *form == MeasurementForm::Predictor && kf.jac_identity {
+                kf.predict_full_state(A, sig, cw, dg, &mut rest[0], &mut self.tmp)
+                    .map_err(|_| SingularInnovation(t))?;
+                continue;
+            }
             match form {
                 MeasurementForm::Predictor => {
                     copy(kf.mx.as_mut(), m.jacobian.as_ref());
@@ -181,4 +209,107 @@ impl Filter {
         }
         Ok(())
     }
+}
+
+impl KnotFilter {
+    /// The predictor with the full state measured (`F = I`, `Mw = 0`),
+    /// without the products by the identity and by zero: `S_y = Σ + D_fD_fᵀ`,
+    /// `G = AΣS_y⁻¹`, `G Mx = G`, `X₁ = 0`, `X₂ = C_f`, `Y = G D_f`.
+    fn predict_full_state(
+        &mut self,
+        A: &Mat<f64>,
+        sig: &Mat<f64>,
+        cw: &Mat<f64>,
+        dg: &Mat<f64>,
+        next: &mut Mat<f64>,
+        tmp: &mut Mat<f64>,
+    ) -> Result<(), crate::linalg::NotPositiveDefinite> {
+        let n = A.nrows();
+        let (nw, ng) = (self.nw, dg.ncols());
+        copy(self.sy.as_mut(), sig.as_ref());
+        match &self.dg_diag {
+            Some(d) => {
+                for (i, di) in d.iter().enumerate() {
+                    self.sy[(i, i)] += di * di;
+                }
+            }
+            None => gemm_lower(self.sy.as_mut(), Op::Add, dg.as_ref(), dg.transpose(), 1.0),
+        }
+        self.chol.factor(self.sy.as_ref())?;
+        // Gᵀ = S_y⁻¹ (AΣ)ᵀ = S_y⁻¹ Σ Aᵀ, on the transposed view of G.
+        gemm(
+            self.G.as_mut().transpose_mut(),
+            Op::Set,
+            sig.as_ref(),
+            A.transpose(),
+            1.0,
+        );
+        self.chol.solve_in_place(self.G.as_mut().transpose_mut());
+        copy(self.GM.as_mut(), self.G.as_ref());
+        for j in 0..n {
+            for i in 0..n {
+                self.Ae[(i, j)] = A[(i, j)] - self.G[(i, j)];
+            }
+        }
+        let mut l = self.L.as_mut();
+        l.rb_mut().submatrix_mut(0, 0, n, nw).fill(0.0);
+        copy(l.rb_mut().submatrix_mut(n, 0, n, nw), cw.as_ref());
+        match &self.dg_diag {
+            Some(d) => {
+                for (j, dj) in d.iter().enumerate() {
+                    for i in 0..n {
+                        let y = self.G[(i, j)] * dj;
+                        l[(i, nw + j)] = y;
+                        l[(n + i, nw + j)] = -y;
+                    }
+                }
+            }
+            None => {
+                gemm(
+                    l.rb_mut().submatrix_mut(0, nw, n, ng),
+                    Op::Set,
+                    self.G.as_ref(),
+                    dg.as_ref(),
+                    1.0,
+                );
+                gemm(
+                    l.rb_mut().submatrix_mut(n, nw, n, ng),
+                    Op::Set,
+                    self.G.as_ref(),
+                    dg.as_ref(),
+                    -1.0,
+                );
+            }
+        }
+        // Σ⁺ = Ae Σ Aeᵀ + X₂X₂ᵀ + YYᵀ.
+        gemm(tmp.as_mut(), Op::Set, self.Ae.as_ref(), sig.as_ref(), 1.0);
+        gemm_lower(next.as_mut(), Op::Set, tmp.as_ref(), self.Ae.transpose(), 1.0);
+        match &self.x2_diag {
+            Some(c) => {
+                for (i, ci) in c.iter().enumerate() {
+                    next[(i, i)] += ci * ci;
+                }
+            }
+            None => gemm_lower(next.as_mut(), Op::Add, cw.as_ref(), cw.transpose(), 1.0),
+        }
+        let y = self.L.as_ref().submatrix(0, nw, n, ng);
+        gemm_lower(next.as_mut(), Op::Add, y, y.transpose(), 1.0);
+        mirror_lower(next.as_mut());
+        Ok(())
+    }
+}
+
+/// Whether `a` is the identity.
+fn is_identity(a: &Mat<f64>) -> bool {
+    a.nrows() == a.ncols()
+        && (0..a.ncols()).all(|j| (0..a.nrows()).all(|i| a[(i, j)] == if i == j { 1.0 } else { 0.0 }))
+}
+
+/// The diagonal of a square matrix whose off-diagonal entries are all zero.
+pub(crate) fn diagonal_of(a: &Mat<f64>) -> Option<Vec<f64>> {
+    let n = a.nrows();
+    if a.ncols() != n || !(0..n).all(|j| (0..n).all(|i| i == j || a[(i, j)] == 0.0)) {
+        return None;
+    }
+    Some((0..n).map(|i| a[(i, i)]).collect())
 }

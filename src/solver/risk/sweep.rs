@@ -34,7 +34,7 @@
 //! nominal trajectory, the line search's merit.
 #![allow(non_snake_case)]
 
-use super::filter::Filter;
+use super::filter::{Filter, KnotFilter};
 use crate::linalg::{
     add_diagonal, copy, dot, gemm, gemm_lower, gemv, gemv_t, mat_finite, mirror_lower, slice_finite, zeros, Cholesky,
     Mat, MatMut, MatRef, Op, Reborrow, ReborrowMut,
@@ -90,6 +90,8 @@ pub(crate) struct Sweep {
     quu_k: Mat<f64>,
     p0: Mat<f64>,
     g0: Vec<f64>,
+    dmat: Mat<f64>,
+    dp: Mat<f64>,
 }
 
 impl Sweep {
@@ -125,6 +127,8 @@ impl Sweep {
             quu_k: zeros(nu_max, n),
             p0: zeros(n, n0),
             g0: vec![0.0; n],
+            dmat: zeros(nz, n),
+            dp: zeros(n, nxi_max),
         }
     }
 
@@ -185,19 +189,23 @@ impl Sweep {
             sh0.copy_from_slice(s0n);
             if nxi > 0 {
                 let mut p = self.p.as_mut().submatrix_mut(0, 0, nz, nxi);
-                gemm(p.rb_mut(), Op::Set, Sn.as_ref(), l, 1.0);
+                let mut wm = self.wm.as_mut().submatrix_mut(0, 0, nxi, nxi);
+                let scale = if sigma == 0.0 { 1.0 } else { -sigma };
+                noise_products(
+                    kf,
+                    Sn.as_ref(),
+                    n,
+                    p.rb_mut(),
+                    wm.rb_mut(),
+                    scale,
+                    self.dmat.as_mut(),
+                    self.dp.as_mut().submatrix_mut(0, 0, n, nxi),
+                );
                 if sigma == 0.0 {
-                    let mut tr = 0.0;
-                    for j in 0..nxi {
-                        for i in 0..nz {
-                            tr += l[(i, j)] * p[(i, j)];
-                        }
-                    }
+                    let tr: f64 = (0..nxi).map(|i| wm[(i, i)]).sum();
                     ch += 0.5 * tr;
                     ch0 += 0.5 * tr;
                 } else {
-                    let mut wm = self.wm.as_mut().submatrix_mut(0, 0, nxi, nxi);
-                    gemm_lower(wm.rb_mut(), Op::Set, l.transpose(), p.rb(), -sigma);
                     let chol = &mut self.chol_xi[t];
                     // log det uses the diagonal of −σL̃ᵀS'L̃, read before adding I.
                     for i in 0..nxi {
@@ -206,16 +214,16 @@ impl Sweep {
                     add_diagonal(wm.rb_mut(), 1.0);
                     chol.factor(wm.rb()).map_err(|_| SweepFailure::Breakdown(Some(t)))?;
                     let ld = chol.log_det_identity_plus(self.diag[..nxi].iter().copied());
-                    let mut zt = self.zt.as_mut().submatrix_mut(0, 0, nxi, nz);
-                    copy(zt.rb_mut(), p.rb().transpose());
-                    chol.solve_lower_in_place(zt.rb_mut());
-                    gemm_lower(self.sh.as_mut(), Op::Add, zt.rb().transpose(), zt.rb(), sigma);
+                    // Z = P R⁻ᵀ, in place: Zᵀ = R⁻¹Pᵀ on the transposed view.
+                    chol.solve_lower_in_place(p.rb_mut().transpose_mut());
+                    let z = p.rb();
+                    gemm_lower(self.sh.as_mut(), Op::Add, z, z.transpose(), sigma);
                     lower_to_full(self.sh.as_mut());
                     for (acc, sv, cc) in [(&mut *sh, sn, &mut ch), (&mut *sh0, s0n, &mut ch0)] {
                         let w = &mut self.w[..nxi];
                         gemv_t(w, Op::Set, l, sv, 1.0);
                         chol.solve_lower_vec_in_place(w);
-                        gemv(acc, Op::Add, zt.rb().transpose(), w, sigma);
+                        gemv(acc, Op::Add, z, w, sigma);
                         *cc += 0.5 * sigma * dot(w, w) - ld / (2.0 * sigma);
                     }
                 }
@@ -468,4 +476,110 @@ fn copy_t(mut a: MatMut<'_, f64>, i0: usize, j0: usize, n: usize) {
             a[(i0 + i, j0 + j)] = a[(j0 + j, i0 + i)];
         }
     }
+}
+
+/// `P = S'L̃` and `scale · L̃ᵀS'L̃` (lower triangle) from the structure of
+/// `L̃ = [[X₁, Y], [X₂, −Y]]` ([`KnotFilter::L`]): `P_ω = S'_{·x̂}X₁ +
+/// S'_{·e}X₂`, `P_γ = (S'_{·x̂} − S'_{·e})Y`, `M_ω· = X₁ᵀP_{x̂·} + X₂ᵀP_{e·}`,
+/// `M_γ· = Yᵀ(P_{x̂·} − P_{e·})`; products by `X₁ = 0` (predictor) are
+/// skipped and a diagonal `X₂` scales. Without a measurement `L̃ = X₂`.
+#[allow(clippy::too_many_arguments)]
+fn noise_products(
+    kf: &KnotFilter,
+    sn: MatRef<'_, f64>,
+    n: usize,
+    mut p: MatMut<'_, f64>,
+    mut m: MatMut<'_, f64>,
+    scale: f64,
+    mut d: MatMut<'_, f64>,
+    mut dp: MatMut<'_, f64>,
+) {
+    let l = kf.L.as_ref();
+    let nz = l.nrows();
+    let nxi = l.ncols();
+    let nw = kf.nw;
+    let ne = nz - n;
+    // The ω columns: P_ω and M_ωω.
+    let (x2, e0) = (l.submatrix(ne, 0, n, nw), ne);
+    match &kf.x2_diag {
+        Some(c) => {
+            for (j, cj) in c.iter().enumerate() {
+                for i in 0..nz {
+                    p[(i, j)] = sn[(i, e0 + j)] * cj;
+                }
+            }
+        }
+        None => gemm(
+            p.rb_mut().submatrix_mut(0, 0, nz, nw),
+            Op::Set,
+            sn.submatrix(0, e0, nz, n),
+            x2,
+            1.0,
+        ),
+    }
+    if ne > 0 && !kf.x1_zero {
+        gemm(
+            p.rb_mut().submatrix_mut(0, 0, nz, nw),
+            Op::Add,
+            sn.submatrix(0, 0, nz, n),
+            l.submatrix(0, 0, n, nw),
+            1.0,
+        );
+    }
+    match &kf.x2_diag {
+        Some(c) => {
+            for j in 0..nw {
+                for i in j..nw {
+                    m[(i, j)] = scale * c[i] * p[(e0 + i, j)];
+                }
+            }
+        }
+        None => gemm_lower(
+            m.rb_mut().submatrix_mut(0, 0, nw, nw),
+            Op::Set,
+            x2.transpose(),
+            p.rb().submatrix(e0, 0, n, nw),
+            scale,
+        ),
+    }
+    if ne == 0 {
+        return;
+    }
+    if !kf.x1_zero {
+        gemm_lower(
+            m.rb_mut().submatrix_mut(0, 0, nw, nw),
+            Op::Add,
+            l.submatrix(0, 0, n, nw).transpose(),
+            p.rb().submatrix(0, 0, n, nw),
+            scale,
+        );
+    }
+    // The γ columns: P_γ = (S'_{·x̂} − S'_{·e}) Y.
+    let ng = nxi - nw;
+    let y = l.submatrix(0, nw, n, ng);
+    for j in 0..n {
+        for i in 0..nz {
+            d[(i, j)] = sn[(i, j)] - sn[(i, n + j)];
+        }
+    }
+    gemm(p.rb_mut().submatrix_mut(0, nw, nz, ng), Op::Set, d.rb(), y, 1.0);
+    for j in 0..nxi {
+        for i in 0..n {
+            dp[(i, j)] = p[(i, j)] - p[(n + i, j)];
+        }
+    }
+    gemm(
+        m.rb_mut().submatrix_mut(nw, 0, ng, nw),
+        Op::Set,
+        y.transpose(),
+        dp.rb().submatrix(0, 0, n, nw),
+        scale,
+    );
+    gemm_lower(
+        m.rb_mut().submatrix_mut(nw, nw, ng, ng),
+        Op::Set,
+        y.transpose(),
+        dp.rb().submatrix(0, nw, n, ng),
+        scale,
+    );
 }
