@@ -9,7 +9,8 @@ use crocus::action::integrator::{Euler, Rk4};
 use crocus::action::toy::{CartPole, CartPoleParams, Lqr, StateControlCost, Unicycle};
 use crocus::bundled;
 use crocus::problem::ShootingProblem;
-use crocus::solver::{BoxFddp, Callback, Ddp, Fddp, IterationRecord, Solver};
+use crocus::noise::{Channel, Measurement, MeasurementForm, Noise};
+use crocus::solver::{BoxFddp, Callback, Ddp, Fddp, IterationRecord, RiskSensitive, Solver};
 
 struct Counting;
 
@@ -138,6 +139,40 @@ fn run_all(parallel: bool) {
             Box::new(Fddp::new(p))
         };
         check_solver(&format!("{solver} Solo12 trot"), s, Some((xs, us, false)));
+    }
+    // The risk-sensitive solver: output feedback (predictor and filtered
+    // forms, general noise) on a random LQR kept iterating, and the Solo12
+    // trot with the paper's uniform noise (full-state predictor, the fast paths).
+    for form in [MeasurementForm::Predictor, MeasurementForm::Filtered] {
+        let m = Arc::new(Lqr::random(6, 3, 5));
+        let p = mk(ShootingProblem::new(vec![1.0; 6], vec![m.clone(); 20], m).unwrap());
+        let map = crocus::linalg::Mat::from_fn(6, 6, |i, j| if i == j { 1.0 } else { 0.1 * (i + j) as f64 / 6.0 });
+        let cov = crocus::linalg::Mat::from_fn(6, 6, |i, j| if i == j { 0.02 } else { 0.001 });
+        let process = Channel::new("Ω", &map, &cov).unwrap();
+        let ny = 4;
+        let jac = crocus::linalg::Mat::from_fn(ny, 6, |i, j| if i == j { 1.0 } else { 0.05 * j as f64 });
+        let meas = Measurement::new(jac, Channel::isotropic("Γ", ny, 0.01).unwrap()).unwrap();
+        let noise = Noise::with_measurement(20, process, form, meas)
+            .with_initial(Channel::isotropic("P0", 6, 0.01).unwrap());
+        let mut rs = RiskSensitive::new(p, noise, 0.01).unwrap();
+        rs.options_mut().th_stop = 1e-300;
+        rs.options_mut().max_iter = 5;
+        check_solver(&format!("RiskSensitive lqr ({form:?})"), Box::new(rs), None);
+    }
+    {
+        let (gait, gp) = bundled::solo12_gait("trot");
+        let (xs, us) = gp.initial_guess(&gait);
+        let p = mk(gp.build().unwrap());
+        let (t, ndx) = (p.horizon(), p.ndx());
+        let noise = Noise::with_measurement(
+            t,
+            Channel::isotropic("Ω", ndx, 1e-6).unwrap(),
+            MeasurementForm::Predictor,
+            Measurement::full_state(Channel::isotropic("Γ", ndx, 5e-3).unwrap()),
+        );
+        let mut rs = RiskSensitive::new(p, noise, 1e-6).unwrap();
+        rs.options_mut().max_iter = 6;
+        check_solver("RiskSensitive Solo12 trot", Box::new(rs), Some((xs, us, false)));
     }
     // The Solo12 jump with 20 N·m leg torque limits (active), a few iterations.
     let (xs, us, p) = solo12_jump_limited(20.0);
