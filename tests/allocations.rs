@@ -8,8 +8,8 @@ use std::sync::{Arc, Mutex};
 use crocus::action::integrator::{Euler, Rk4};
 use crocus::action::toy::{CartPole, CartPoleParams, Lqr, StateControlCost, Unicycle};
 use crocus::bundled;
-use crocus::problem::ShootingProblem;
 use crocus::noise::{Channel, Measurement, MeasurementForm, Noise};
+use crocus::problem::ShootingProblem;
 use crocus::solver::{BoxFddp, Callback, Ddp, Fddp, IterationRecord, RiskSensitive, Solver};
 
 struct Counting;
@@ -152,8 +152,8 @@ fn run_all(parallel: bool) {
         let ny = 4;
         let jac = crocus::linalg::Mat::from_fn(ny, 6, |i, j| if i == j { 1.0 } else { 0.05 * j as f64 });
         let meas = Measurement::new(jac, Channel::isotropic("Γ", ny, 0.01).unwrap()).unwrap();
-        let noise = Noise::with_measurement(20, process, form, meas)
-            .with_initial(Channel::isotropic("P0", 6, 0.01).unwrap());
+        let noise =
+            Noise::with_measurement(20, process, form, meas).with_initial(Channel::isotropic("P0", 6, 0.01).unwrap());
         let mut rs = RiskSensitive::new(p, noise, 0.01).unwrap();
         rs.options_mut().th_stop = 1e-300;
         rs.options_mut().max_iter = 5;
