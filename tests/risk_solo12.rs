@@ -79,3 +79,39 @@ fn small_sigma_reproduces_ddp_on_the_swing() {
         assert!(dx < 1e-6 && du < 1e-6, "{what}: trajectory differs by {dx:e} / {du:e}");
     }
 }
+
+/// At σ = ±5e-5 with the uniform noise (σ of the order where the
+/// expectation still exists for these costs) the solver converges, from
+/// DDP's solution and from the quasi-static guess, to a stationary point of
+/// the risk-sensitive model (its feed-forward steps vanish), which the
+/// warm and cold starts agree on; the line search's merit accounts for the
+/// risk (with the deterministic cost alone, the warm start stalls at DDP's
+/// solution, the risk-sensitive step raising the cost by rounding only).
+#[test]
+fn moderate_sigma_converges_to_a_stationary_point() {
+    let p = swing();
+    let (xs0, us0) = p.guess.clone().expect("a quasi-static guess");
+    let (T, ndx) = (p.problem.horizon(), p.problem.ndx());
+    let mut ddp = Ddp::new(p.problem);
+    assert!(ddp.solve_from(&xs0, &us0, false).unwrap().converged());
+    for sigma in [5e-5, -5e-5] {
+        let mut solutions = vec![];
+        for warm in [true, false] {
+            let mut rs = RiskSensitive::new(swing().problem, uniform(T, ndx), sigma).unwrap();
+            let report = if warm {
+                rs.solve_from(ddp.xs(), ddp.us(), true)
+            } else {
+                rs.solve_from(&xs0, &us0, false)
+            }
+            .unwrap_or_else(|e| panic!("σ = {sigma}, warm {warm}: {e}"));
+            assert!(report.converged(), "σ = {sigma}, warm {warm}: {report:?}");
+            rs.calc_diff();
+            rs.backward_pass().unwrap();
+            let kmax = rs.k().iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(kmax < 1e-4, "σ = {sigma}, warm {warm}: |k| = {kmax:e} at the solution");
+            solutions.push(rs.us().to_vec());
+        }
+        let du = max_diff_vec(&solutions[0], &solutions[1]);
+        assert!(du < 1e-5, "σ = {sigma}: warm and cold solutions differ by {du:e}");
+    }
+}

@@ -237,6 +237,11 @@ impl Engine {
                 }
                 let ws = &mut self.ws;
                 ws.dV_exp = alpha * (ws.d[0] + 0.5 * alpha * ws.d[1]);
+                if let Some(r) = &self.risk {
+                    // The merit: the deterministic cost plus the risk part
+                    // of the objective, as the local model predicts it.
+                    ws.dV += r.risk_improvement(ws, alpha);
+                }
                 if self.accepts(&o) {
                     let ws = &mut self.ws;
                     ws.was_feasible = ws.is_feasible;

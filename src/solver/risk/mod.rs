@@ -15,9 +15,12 @@
 //!
 //! The iteration is FDDP's (Mastalli et al. 2020; the shared engine of
 //! [`super::Fddp`]): gap-closing rollouts, step lengths 2⁻ⁿ, the
-//! regularisation schedule on `Quu`, the acceptance test on the
-//! deterministic cost against the expected improvement `α(d₀ + ½αd₁)`, here
-//! from the risk-sensitive Q function, and the stopping test `|d₀ + ½d₁| <
+//! regularisation schedule on `Quu`, the acceptance test against the
+//! expected improvement `α(d₀ + ½αd₁)`, here from the risk-sensitive Q
+//! function, of the actual decrease of a merit: the deterministic cost plus
+//! the risk part of the objective as the local model predicts it (that
+//! expected improvement minus the deterministic model's, from a policy
+//! evaluation of the same gains), and the stopping test `|d₀ + ½d₁| <
 //! th_stop` at a feasible iterate: the risk-sensitive gradient along the
 //! feed-forward step vanishes. At σ → 0 it is FDDP. The risk-sensitive
 //! objective of the iterate (deterministic cost plus the noise's
@@ -61,6 +64,13 @@ impl RiskPart {
         self.filter
             .run(problem, &self.noise)
             .map_err(|SingularInnovation(knot)| SolverError::SingularInnovation { iter, knot })
+    }
+
+    /// The risk part of the expected improvement of the trial of step
+    /// `alpha` (after the engine's `trial_expected_improvement`): the
+    /// risk-sensitive model's `dV_exp` minus the deterministic model's.
+    pub(crate) fn risk_improvement(&self, ws: &Workspace, alpha: f64) -> f64 {
+        ws.dV_exp - self.sweep.deterministic_expected(ws, alpha)
     }
 
     /// The backward pass, writing the gains into `ws`.

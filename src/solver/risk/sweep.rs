@@ -92,6 +92,15 @@ pub(crate) struct Sweep {
     g0: Vec<f64>,
     dmat: Mat<f64>,
     dp: Mat<f64>,
+    /// The deterministic value of the policy (`Vxx`, `Vx` with its gap
+    /// shift, per knot) and its expected improvement `(d₀, d₁)`.
+    pub vxx_det: Vec<Mat<f64>>,
+    pub vx_det: Vec<Vec<f64>>,
+    pub d_det: [f64; 2],
+    det_fxt: Mat<f64>,
+    det_qxx: Mat<f64>,
+    det_qux: Mat<f64>,
+    det_qu: Vec<f64>,
 }
 
 impl Sweep {
@@ -129,6 +138,13 @@ impl Sweep {
             g0: vec![0.0; n],
             dmat: zeros(nz, n),
             dp: zeros(n, nxi_max),
+            vxx_det: vec![zeros(n, n); horizon + 1],
+            vx_det: vec![vec![0.0; n]; horizon + 1],
+            d_det: [0.0; 2],
+            det_fxt: zeros(n, n),
+            det_qxx: zeros(n, n),
+            det_qux: zeros(nu_max, n),
+            det_qu: vec![0.0; nu_max],
         }
     }
 
@@ -381,6 +397,8 @@ impl Sweep {
             );
         }
 
+        self.deterministic(problem, ws);
+
         // The initial state: z₀ = (f̄₀, e₀) with e₀ ~ N(0, P₀) (without a
         // measurement, δx₀ ~ N(f̄₀, P₀), known to the policy).
         let f0: &[f64] = &ws.fs[0];
@@ -440,6 +458,104 @@ impl Sweep {
             }
         }
         Ok(Objective { merit, predicted })
+    }
+}
+
+impl Sweep {
+    /// The deterministic value of the policy `δu = −k − K δx` (policy
+    /// evaluation on the deterministic local model: `Vxx = Qxx − KᵀQux −
+    /// QuxᵀK + KᵀQuuK`, `Vx = Qx − KᵀQu`, each shifted by its gap as FDDP's)
+    /// and its expected improvement `d = (Σ Quᵀk, −Σ kᵀQuu k)` with FDDP's
+    /// gap terms: the part of the step's predicted improvement that the
+    /// deterministic cost sees, for the line search.
+    fn deterministic(&mut self, problem: &ShootingProblem, ws: &Workspace) {
+        let horizon = problem.horizon();
+        let gaps = !ws.is_feasible;
+        let dt = problem.terminal().data();
+        copy(self.vxx_det[horizon].as_mut(), dt.Lxx.as_ref());
+        mirror_lower(self.vxx_det[horizon].as_mut());
+        self.vx_det[horizon].copy_from_slice(&dt.Lx);
+        if gaps {
+            gemv(
+                &mut self.vx_det[horizon],
+                Op::Add,
+                self.vxx_det[horizon].as_ref(),
+                &ws.fs[horizon],
+                1.0,
+            );
+        }
+        let (mut d0, mut d1) = (0.0, 0.0);
+        for t in (0..horizon).rev() {
+            let node = problem.node(t);
+            let d = node.data();
+            let nu = node.nu();
+            let (A, B) = (&d.Fx, &d.Fu);
+            let (cur, next) = self.vxx_det.split_at_mut(t + 1);
+            let (vxx, vn) = (&mut cur[t], &next[0]);
+            let (vcur, vnext) = self.vx_det.split_at_mut(t + 1);
+            let (vx, vxn) = (&mut vcur[t], &vnext[0]);
+            // Qxx = Lxx + AᵀV'A, Qx = Lx + AᵀV'x.
+            gemm(self.det_fxt.as_mut(), Op::Set, A.transpose(), vn.as_ref(), 1.0);
+            copy(self.det_qxx.as_mut(), d.Lxx.as_ref());
+            gemm_lower(self.det_qxx.as_mut(), Op::Add, self.det_fxt.as_ref(), A.as_ref(), 1.0);
+            vx.copy_from_slice(&d.Lx);
+            gemv_t(vx, Op::Add, A.as_ref(), vxn, 1.0);
+            copy(vxx.as_mut(), self.det_qxx.as_ref());
+            if nu > 0 {
+                let (K, k) = (&ws.K[t], &ws.k[t]);
+                let mut qux = self.det_qux.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
+                copy(qux.rb_mut(), d.Lxu.transpose());
+                gemm(qux.rb_mut(), Op::Add, B.transpose(), self.det_fxt.transpose(), 1.0);
+                let quu = self.quu.as_mut().submatrix_mut(0, 0, nu, nu);
+                let mut quu = quu;
+                copy(quu.rb_mut(), d.Luu.as_ref());
+                let mut btv = self.fut_sh.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
+                gemm(btv.rb_mut(), Op::Set, B.transpose(), vn.as_ref(), 1.0);
+                gemm(quu.rb_mut(), Op::Add, btv.rb(), B.as_ref(), 1.0);
+                let qu = &mut self.det_qu[..nu];
+                qu.copy_from_slice(&d.Lu);
+                gemv_t(qu, Op::Add, B.as_ref(), vxn, 1.0);
+                let quu_kv = &mut self.quu_kv[..nu];
+                gemv(quu_kv, Op::Set, quu.rb(), k, 1.0);
+                d0 += dot(qu, k);
+                d1 -= dot(k, quu_kv);
+                // Vxx = Qxx − KᵀQux − QuxᵀK + KᵀQuuK (lower), Vx = Qx − KᵀQu.
+                let mut quu_k = self.quu_k.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
+                gemm(quu_k.rb_mut(), Op::Set, quu.rb(), K.as_ref(), 1.0);
+                gemm_lower(vxx.as_mut(), Op::Add, K.transpose(), quu_k.rb(), 1.0);
+                gemm_lower(vxx.as_mut(), Op::Add, K.transpose(), qux.rb(), -1.0);
+                gemm_lower(vxx.as_mut(), Op::Add, qux.rb().transpose(), K.as_ref(), -1.0);
+                gemv_t(vx, Op::Add, K.as_ref(), qu, -1.0);
+            }
+            mirror_lower(vxx.as_mut());
+            if gaps {
+                gemv(vx, Op::Add, vxx.as_ref(), &ws.fs[t], 1.0);
+            }
+        }
+        if gaps {
+            for t in 0..=horizon {
+                d0 -= dot(&self.vx_det[t], &ws.fs[t]);
+                gemv(&mut self.g0, Op::Set, self.vxx_det[t].as_ref(), &ws.fs[t], 1.0);
+                d1 += dot(&ws.fs[t], &self.g0);
+            }
+        }
+        self.d_det = [d0, d1];
+    }
+
+    /// The deterministic expected improvement of the trial of step `alpha`
+    /// (FDDP's: `α(d₀ + dv + ½α(d₁ − 2dv))`, `dv = −Σ f̄ᵀVxx (x_try ⊖ x)`,
+    /// with the deviations `ws.dx` of the trial).
+    pub(crate) fn deterministic_expected(&self, ws: &Workspace, alpha: f64) -> f64 {
+        let [mut d0, mut d1] = self.d_det;
+        if !ws.is_feasible {
+            let mut dv = 0.0;
+            for t in 0..ws.fs.len() {
+                dv -= crate::linalg::quad_form(&ws.fs[t], &self.vxx_det[t], &ws.dx[t]);
+            }
+            d0 += dv;
+            d1 -= 2.0 * dv;
+        }
+        alpha * (d0 + 0.5 * alpha * d1)
     }
 }
 
