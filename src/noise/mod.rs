@@ -18,8 +18,16 @@
 //! Each noise enters through a [`Channel`]: a map and a covariance, stored
 //! as the factor `M Σ^{1/2}` that the solver uses, so that singular
 //! covariances (noise on some coordinates only) need no special case.
+//!
+//! The contact-uncertainty models of the paper's §III-C (noise at the swing
+//! foot mapped into the state, projected so as not to move the stance feet)
+//! are in [`contact`].
 
 use crate::linalg::{gemm, zeros, Mat, Op};
+
+pub mod contact;
+
+pub use contact::{landing_window, ContactModel, ContactNoise, ContactNoiseError, FootVariances, KnotContacts};
 
 /// Why a noise description was refused.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
