@@ -3,6 +3,7 @@
 #![allow(non_snake_case)]
 
 use crocus::linalg::Mat;
+use crocus::noise::contact::{landing_window, ContactModel, ContactNoise, FootVariances, KnotContacts};
 use crocus::noise::{Channel, Measurement, MeasurementForm, Noise};
 use crocus::solver::{Ddp, RiskSensitive, Solver};
 
@@ -114,4 +115,86 @@ fn moderate_sigma_converges_to_a_stationary_point() {
         let du = max_diff_vec(&solutions[0], &solutions[1]);
         assert!(du < 1e-5, "σ = {sigma}: warm and cold solutions differ by {du:e}");
     }
+}
+
+/// The per-knot contacts of a built problem (impulse knots: their frames
+/// in stance, nothing swinging) and the knot of the planned touch-down.
+fn plan(p: &crocus::dsl::Problem) -> (Vec<KnotContacts>, usize) {
+    let model = p.model.as_ref().expect("a multibody problem");
+    let ids = |names: &[String]| names.iter().map(|n| model.frame_id(n).unwrap()).collect::<Vec<_>>();
+    let mut plan = vec![];
+    let mut touchdown = None;
+    for ph in p.phases.iter().filter(|ph| ph.kind != "terminal") {
+        if ph.kind == "impulse" && touchdown.is_none() {
+            touchdown = Some(ph.first);
+        }
+        for _ in 0..ph.knots {
+            plan.push(KnotContacts {
+                stance: ids(&ph.contacts),
+                swing: ids(&ph.swing),
+            });
+        }
+    }
+    assert_eq!(plan.len(), p.problem.horizon());
+    (plan, touchdown.expect("the swing lands"))
+}
+
+/// `|Kp|` (Frobenius norm of the position columns) at a knot.
+fn kp(k: &Mat<f64>) -> f64 {
+    let nv = k.ncols() / 2;
+    (0..nv)
+        .flat_map(|j| (0..k.nrows()).map(move |i| (i, j)))
+        .map(|(i, j)| k[(i, j)] * k[(i, j)])
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// The paper's sign test for process noise on the swing (Ponton et al.;
+/// paper §IV): more process noise raises the stiffness `|Kp|` at the
+/// planned touch-down. Gains of one risk-sensitive backward pass around
+/// DDP's solution, σ = 5e-5, full-state predictor with Γ = 5e-3·I, and the
+/// Contact model of eq. (24) active from the swing's apex to 4 knots after
+/// touch-down (its schedule and measurements built from the problem's
+/// phases). The opposite test for the contact uncertainty does not hold
+/// with the exact filter: see the issue notes.
+#[test]
+fn process_noise_stiffens_the_landing() {
+    let p = swing();
+    let (xs0, us0) = p.guess.clone().unwrap();
+    let (plan, touchdown) = plan(&p);
+    let schedule = landing_window(&plan, 4);
+    // The swing foot is uncertain from the apex (knot 30) through touch-down.
+    let fl = p.model.as_ref().unwrap().frame_id("FL_FOOT").unwrap();
+    assert!(schedule[30..touchdown].iter().all(|k| k.swing == [fl]));
+    assert!(
+        schedule[..29].iter().all(|k| k.swing.is_empty()),
+        "nothing during lift-off"
+    );
+    let model = p.model.clone().unwrap();
+    let (T, ndx) = (p.problem.horizon(), p.problem.ndx());
+    let mut ddp = Ddp::new(p.problem);
+    assert!(ddp.solve_from(&xs0, &us0, false).unwrap().converged());
+    let xs: Vec<Vec<f64>> = ddp.xs()[..T].to_vec();
+    let gains = |omega: f64| -> f64 {
+        let full = Channel::isotropic("Γ_fs", ndx, 5e-3).unwrap();
+        let ms = ContactNoise::new(full, ContactModel::Contact(FootVariances::paper()))
+            .measurements(&model, &xs, &schedule)
+            .unwrap();
+        let noise = Noise {
+            process: vec![Channel::isotropic("Ω", ndx, omega).unwrap(); T],
+            measurement: Some((MeasurementForm::Predictor, ms)),
+            initial: Channel::none(ndx),
+        };
+        let mut rs = RiskSensitive::new(swing().problem, noise, 5e-5).unwrap();
+        rs.set_candidate(ddp.xs(), ddp.us(), true).unwrap();
+        rs.calc_diff();
+        rs.backward_pass().unwrap();
+        kp(&rs.K()[touchdown - 1])
+    };
+    let (base, stiff) = (gains(1e-6), gains(1e-4));
+    let ddp_kp = kp(&ddp.K()[touchdown - 1]);
+    assert!(
+        stiff > base * 1.01,
+        "process noise: |Kp| {base} → {stiff} (DDP {ddp_kp})"
+    );
 }
