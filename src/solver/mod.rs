@@ -10,6 +10,71 @@
 //! enforced by a box QP ([`BoxQp`]) in the backward pass and by clamping in
 //! the forward pass. After setup, an iteration allocates nothing.
 
+/// The [`Solver`] methods of a solver that wraps the shared engine (`Self(Engine)`).
+macro_rules! engine_solver {
+    ($name:ident) => {
+        #[allow(non_snake_case)]
+        impl Solver for $name {
+            fn name(&self) -> &'static str {
+                self.0.name()
+            }
+            fn solve(&mut self) -> Result<SolveReport, SolverError> {
+                self.0.solve(None, false)
+            }
+            fn solve_from(
+                &mut self,
+                xs: &[Vec<f64>],
+                us: &[Vec<f64>],
+                is_feasible: bool,
+            ) -> Result<SolveReport, SolverError> {
+                self.0.solve(Some((xs, us)), is_feasible)
+            }
+            fn problem(&self) -> &ShootingProblem {
+                &self.0.problem
+            }
+            fn problem_mut(&mut self) -> &mut ShootingProblem {
+                &mut self.0.problem
+            }
+            fn options(&self) -> &SolverOptions {
+                &self.0.options
+            }
+            fn options_mut(&mut self) -> &mut SolverOptions {
+                &mut self.0.options
+            }
+            fn add_callback(&mut self, cb: Box<dyn Callback>) {
+                self.0.callbacks.push(cb);
+            }
+            fn clear_callbacks(&mut self) {
+                self.0.callbacks.clear();
+            }
+            fn xs(&self) -> &[Vec<f64>] {
+                &self.0.ws.xs
+            }
+            fn us(&self) -> &[Vec<f64>] {
+                &self.0.ws.us
+            }
+            fn K(&self) -> &[Mat<f64>] {
+                &self.0.ws.K
+            }
+            fn k(&self) -> &[Vec<f64>] {
+                &self.0.ws.k
+            }
+            fn Vx(&self) -> &[Vec<f64>] {
+                &self.0.ws.Vx
+            }
+            fn Vxx(&self) -> &[Mat<f64>] {
+                &self.0.ws.Vxx
+            }
+            fn fs(&self) -> &[Vec<f64>] {
+                &self.0.ws.fs
+            }
+            fn is_feasible(&self) -> bool {
+                self.0.ws.is_feasible
+            }
+        }
+    };
+}
+
 mod boxqp;
 mod callback;
 mod engine;
@@ -108,60 +173,7 @@ macro_rules! ddp_family {
             }
         }
 
-        #[allow(non_snake_case)]
-        impl Solver for $name {
-            fn name(&self) -> &'static str {
-                self.0.name()
-            }
-            fn solve(&mut self) -> Result<SolveReport, SolverError> {
-                self.0.solve(None, false)
-            }
-            fn solve_from(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>], is_feasible: bool) -> Result<SolveReport, SolverError> {
-                self.0.solve(Some((xs, us)), is_feasible)
-            }
-            fn problem(&self) -> &ShootingProblem {
-                &self.0.problem
-            }
-            fn problem_mut(&mut self) -> &mut ShootingProblem {
-                &mut self.0.problem
-            }
-            fn options(&self) -> &SolverOptions {
-                &self.0.options
-            }
-            fn options_mut(&mut self) -> &mut SolverOptions {
-                &mut self.0.options
-            }
-            fn add_callback(&mut self, cb: Box<dyn Callback>) {
-                self.0.callbacks.push(cb);
-            }
-            fn clear_callbacks(&mut self) {
-                self.0.callbacks.clear();
-            }
-            fn xs(&self) -> &[Vec<f64>] {
-                &self.0.ws.xs
-            }
-            fn us(&self) -> &[Vec<f64>] {
-                &self.0.ws.us
-            }
-            fn K(&self) -> &[Mat<f64>] {
-                &self.0.ws.K
-            }
-            fn k(&self) -> &[Vec<f64>] {
-                &self.0.ws.k
-            }
-            fn Vx(&self) -> &[Vec<f64>] {
-                &self.0.ws.Vx
-            }
-            fn Vxx(&self) -> &[Mat<f64>] {
-                &self.0.ws.Vxx
-            }
-            fn fs(&self) -> &[Vec<f64>] {
-                &self.0.ws.fs
-            }
-            fn is_feasible(&self) -> bool {
-                self.0.ws.is_feasible
-            }
-        }
+        engine_solver!($name);
     };
 }
 
