@@ -198,3 +198,32 @@ fn process_noise_stiffens_the_landing() {
         "process noise: |Kp| {base} → {stiff} (DDP {ddp_kp})"
     );
 }
+
+/// The sign of σ decides the direction (paper eq. 8: the objective is the
+/// mean plus σ/2 times the variance of the cost, to first order): with the
+/// paper's uniform noise, a risk-seeking solve (σ = −0.1, converged from
+/// DDP's solution) softens the landing, `|Kp|` at the knot before the
+/// planned touch-down halved, while a risk-averse one (σ = 5e-5, near the
+/// breakdown) stiffens it slightly.
+#[test]
+fn risk_seeking_softens_the_landing() {
+    let p = swing();
+    let (xs0, us0) = p.guess.clone().unwrap();
+    let (_, touchdown) = plan(&p);
+    let (T, ndx) = (p.problem.horizon(), p.problem.ndx());
+    let mut ddp = Ddp::new(p.problem);
+    assert!(ddp.solve_from(&xs0, &us0, false).unwrap().converged());
+    let ddp_kp = kp(&ddp.K()[touchdown - 1]);
+    let solve = |sigma: f64| {
+        let mut rs = RiskSensitive::new(swing().problem, uniform(T, ndx), sigma).unwrap();
+        let r = rs.solve_from(ddp.xs(), ddp.us(), true).unwrap();
+        assert!(r.converged(), "σ = {sigma}: {r:?}");
+        kp(&rs.K()[touchdown - 1])
+    };
+    let (seeking, averse) = (solve(-0.1), solve(5e-5));
+    assert!(seeking < 0.6 * ddp_kp, "σ = −0.1: |Kp| {seeking} vs DDP {ddp_kp}");
+    assert!(
+        averse > ddp_kp * (1.0 + 1e-4),
+        "σ = 5e-5: |Kp| {averse} vs DDP {ddp_kp}"
+    );
+}
