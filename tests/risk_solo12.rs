@@ -155,8 +155,7 @@ fn kp(k: &Mat<f64>) -> f64 {
 /// DDP's solution, σ = 5e-5, full-state predictor with Γ = 5e-3·I, and the
 /// Contact model of eq. (24) active from the swing's apex to 4 knots after
 /// touch-down (its schedule and measurements built from the problem's
-/// phases). The opposite test for the contact uncertainty does not hold
-/// with the exact filter: see the issue notes.
+/// phases).
 #[test]
 fn process_noise_stiffens_the_landing() {
     let p = swing();
@@ -226,4 +225,48 @@ fn risk_seeking_softens_the_landing() {
         averse > ddp_kp * (1.0 + 1e-4),
         "σ = 5e-5: |Kp| {averse} vs DDP {ddp_kp}"
     );
+}
+
+/// The contact uncertainty of the paper's models enters the measurement
+/// noise only, and with the exact filter its effect on the gains is
+/// second order: from the paper's Γ_c (Contact model of eq. 24, apex to 4
+/// knots after touch-down) scaled by 0, 1 and 100, `|Kp|` at the knot
+/// before touch-down moves by less than 10⁻⁴ relative (σ = 5e-5,
+/// Ω = 1e-6·I, Γ_fs = 5e-3·I, predictor), while the objective does see the
+/// noise. (The paper's softer landing is not reproduced by the exact
+/// method; see the book's worked example.)
+#[test]
+fn contact_uncertainty_barely_moves_the_gains() {
+    let p = swing();
+    let (xs0, us0) = p.guess.clone().unwrap();
+    let (plan, touchdown) = plan(&p);
+    let schedule = landing_window(&plan, 4);
+    let model = p.model.clone().unwrap();
+    let (T, ndx) = (p.problem.horizon(), p.problem.ndx());
+    let mut ddp = Ddp::new(p.problem);
+    assert!(ddp.solve_from(&xs0, &us0, false).unwrap().converged());
+    let xs: Vec<Vec<f64>> = ddp.xs()[..T].to_vec();
+    let gains = |scale: f64| -> (f64, f64) {
+        let full = Channel::isotropic("Γ_fs", ndx, 5e-3).unwrap();
+        let fv = FootVariances::isotropic(5e-4 * scale, 1e-4 * scale);
+        let ms = ContactNoise::new(full, ContactModel::Contact(fv))
+            .measurements(&model, &xs, &schedule)
+            .unwrap();
+        let noise = Noise {
+            process: vec![Channel::isotropic("Ω", ndx, 1e-6).unwrap(); T],
+            measurement: Some((MeasurementForm::Predictor, ms)),
+            initial: Channel::none(ndx),
+        };
+        let mut rs = RiskSensitive::new(swing().problem, noise, 5e-5).unwrap();
+        rs.set_candidate(ddp.xs(), ddp.us(), true).unwrap();
+        rs.calc_diff();
+        rs.backward_pass().unwrap();
+        (kp(&rs.K()[touchdown - 1]), rs.objective())
+    };
+    let (k0, j0) = gains(0.0);
+    for scale in [1.0, 100.0] {
+        let (k, j) = gains(scale);
+        assert!(((k - k0) / k0).abs() < 1e-4, "Γ_c × {scale}: |Kp| {k0} → {k}");
+        assert!(j > j0 * (1.0 + 1e-6), "Γ_c × {scale}: objective {j0} → {j}");
+    }
 }
