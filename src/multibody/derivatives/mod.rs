@@ -1,8 +1,8 @@
 //! Analytical derivatives of kinematics and dynamics.
 //!
-//! - [`kinematics`]: joint velocities and accelerations and the frame
+//! - `kinematics`: joint velocities and accelerations and the frame
 //!   velocity and acceleration derivatives (local coordinates);
-//! - [`dynamics`]: `∂τ/∂q`, `∂τ/∂v` of the RNEA and `∂q̈/∂(q, v, τ)` of the
+//! - `dynamics`: `∂τ/∂q`, `∂τ/∂v` of the RNEA and `∂q̈/∂(q, v, τ)` of the
 //!   forward dynamics (world coordinates).
 //!
 //! Derivatives with respect to `q` are taken in the tangent space, as in
