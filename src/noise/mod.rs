@@ -62,6 +62,14 @@ pub enum NoiseError {
         /// What is wrong.
         why: String,
     },
+    /// A noise description that the chosen solver variant cannot use.
+    #[error("{what}: {why}")]
+    Unsupported {
+        /// Which part.
+        what: String,
+        /// Why.
+        why: String,
+    },
 }
 
 /// Which measurement the estimator receives (see the module documentation).

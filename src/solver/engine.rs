@@ -6,7 +6,7 @@
 use super::callback::Callback;
 use super::options::SolverOptions;
 use super::report::{IterationRecord, SolveReport, SolveStatus, SolverError};
-use super::risk::{RiskFailure, RiskPart};
+use super::risk::{Ral2021Part, RiskFailure, RiskPart};
 use super::workspace::{BackwardFailure, Workspace};
 use crate::action::{clamp_controls, has_control_limits};
 use crate::linalg::{dot, gemv, Op};
@@ -27,6 +27,9 @@ pub(crate) enum Variant {
     BoxFddp,
     /// FDDP's iteration on the risk-sensitive backward pass ([`super::risk`]).
     RiskSensitive,
+    /// The original RA-L 2021 code's first-order recursion and its own
+    /// single-shooting loop ([`super::risk::RiskSensitiveRal2021`]).
+    Ral2021,
 }
 
 impl Variant {
@@ -37,6 +40,7 @@ impl Variant {
             Variant::Fddp => "FDDP",
             Variant::BoxFddp => "BoxFDDP",
             Variant::RiskSensitive => "RiskSensitive",
+            Variant::Ral2021 => "RiskSensitiveRal2021",
         }
     }
 
@@ -61,6 +65,8 @@ pub(crate) struct Engine {
     pub history: Vec<IterationRecord>,
     /// The risk-sensitive variant's noise, filter and backward pass.
     pub risk: Option<Box<RiskPart>>,
+    /// The `ral2021` variant's filter and recursion.
+    pub ral: Option<Box<Ral2021Part>>,
 }
 
 impl Engine {
@@ -82,6 +88,7 @@ impl Engine {
             callbacks: Vec::new(),
             history,
             risk: None,
+            ral: None,
         }
     }
 
@@ -187,6 +194,9 @@ impl Engine {
     }
 
     fn iterate(&mut self) -> Result<SolveReport, SolverError> {
+        if self.variant == Variant::Ral2021 {
+            return self.iterate_ral2021();
+        }
         let o = self.options.clone();
         let ws = &mut self.ws;
         ws.xs_try[0].copy_from_slice(self.problem.x0());
@@ -246,7 +256,7 @@ impl Engine {
                     let ws = &mut self.ws;
                     ws.was_feasible = ws.is_feasible;
                     let feasible = match self.variant {
-                        Variant::Ddp => true,
+                        Variant::Ddp | Variant::Ral2021 => true,
                         Variant::Fddp | Variant::BoxFddp | Variant::RiskSensitive => ws.was_feasible || alpha == 1.0,
                     };
                     ws.accept_trial(feasible);
@@ -328,7 +338,7 @@ impl Engine {
     pub(crate) fn update_expected_improvement(&mut self) {
         let ws = &mut self.ws;
         match self.variant {
-            Variant::Ddp => ws.expected_improvement_ddp(),
+            Variant::Ddp | Variant::Ral2021 => ws.expected_improvement_ddp(),
             Variant::Fddp | Variant::BoxFddp | Variant::RiskSensitive => {
                 // dg = Σ Quᵀk − Σ Vxᵀf̄, dq = −Σ kᵀQuu k + Σ f̄ᵀVxx f̄ (Mastalli et al. 2020, eq. 19).
                 ws.expected_improvement_ddp();
@@ -370,7 +380,7 @@ impl Engine {
     pub(crate) fn accepts(&self, o: &SolverOptions) -> bool {
         let ws = &self.ws;
         match self.variant {
-            Variant::Ddp => {
+            Variant::Ddp | Variant::Ral2021 => {
                 ws.dV_exp >= 0.0
                     && (ws.d[0].abs() < o.th_grad || !ws.is_feasible || ws.dV > o.th_acceptstep * ws.dV_exp)
             }

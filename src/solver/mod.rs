@@ -87,7 +87,7 @@ pub use boxqp::{BoxQp, BoxQpNotPositiveDefinite, BoxQpOptions, BoxQpStatus};
 pub use callback::{Callback, Logger, Sci, Verbose};
 pub use options::SolverOptions;
 pub use report::{IterationRecord, SolveReport, SolveStatus, SolverError};
-pub use risk::RiskSensitive;
+pub use risk::{RiskSensitive, RiskSensitiveRal2021};
 
 use crate::linalg::Mat;
 use crate::problem::ShootingProblem;

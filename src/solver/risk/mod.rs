@@ -27,7 +27,11 @@
 //! contribution) is [`RiskSensitive::objective`].
 
 mod filter;
+mod ral2021;
 mod sweep;
+
+pub(crate) use ral2021::Ral2021Part;
+pub use ral2021::RiskSensitiveRal2021;
 
 use super::callback::Callback;
 use super::engine::{Engine, Variant};

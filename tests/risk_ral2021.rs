@@ -1,0 +1,569 @@
+//! The `ral2021` variant of the risk-sensitive solver (the original RA-L
+//! 2021 code's first-order recursion with `F = A_t`):
+//!
+//! - against an independent dense computation written here on the
+//!   augmented system in `(δx, δx̂)` (plain 2n-dimensional matrix algebra,
+//!   explicit inverses): filter, gains and value blocks;
+//! - σ = 0 gives DDP's gains and DDP's value on `x̂ = x`;
+//! - typed errors for the measurements `F = A_t` cannot represent;
+//! - its outer loop on a linear-quadratic problem and on the Solo12 swing.
+#![allow(non_snake_case)]
+
+use std::sync::Arc;
+
+use crocus::action::toy::{Lqr, QuadraticCost};
+use crocus::linalg::Mat;
+use crocus::noise::{Channel, Measurement, MeasurementForm, Noise, NoiseError};
+use crocus::problem::ShootingProblem;
+use crocus::solver::{Ddp, RiskSensitive, RiskSensitiveRal2021, Solver};
+use nalgebra::{DMatrix, DVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+type M = DMatrix<f64>;
+type V = DVector<f64>;
+
+/// A time-varying linear-quadratic problem and its noise as plain matrices.
+struct Lq {
+    n: usize,
+    m: usize,
+    A: Vec<M>,
+    B: Vec<M>,
+    Q: Vec<M>,
+    R: Vec<M>,
+    N: Vec<M>,
+    q: Vec<V>,
+    r: Vec<V>,
+    QT: M,
+    qT: V,
+    x0: V,
+    C: Vec<M>,
+    Om: Vec<M>,
+    D: Vec<M>,
+    Ga: Vec<M>,
+    P0: M,
+}
+
+fn rand_mat(rng: &mut ChaCha8Rng, r: usize, c: usize, scale: f64) -> M {
+    M::from_fn(r, c, |_, _| scale * (2.0 * rng.random::<f64>() - 1.0))
+}
+
+fn rand_pd(rng: &mut ChaCha8Rng, n: usize, scale: f64) -> M {
+    let a = rand_mat(rng, n, n, 1.0);
+    (&a * a.transpose() / n as f64 + M::identity(n, n) * 0.2) * scale
+}
+
+fn rand_vec(rng: &mut ChaCha8Rng, n: usize, scale: f64) -> V {
+    V::from_fn(n, |_, _| scale * (2.0 * rng.random::<f64>() - 1.0))
+}
+
+fn to_mat(a: &M) -> Mat<f64> {
+    Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)])
+}
+
+fn to_dm(a: &Mat<f64>) -> M {
+    M::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)])
+}
+
+fn inv(a: &M) -> M {
+    a.clone().try_inverse().expect("invertible")
+}
+
+fn sym(a: &M) -> M {
+    (a + a.transpose()) * 0.5
+}
+
+impl Lq {
+    fn random(seed: u64, n: usize, m: usize, horizon: usize) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut lq = Lq {
+            n,
+            m,
+            A: vec![],
+            B: vec![],
+            Q: vec![],
+            R: vec![],
+            N: vec![],
+            q: vec![],
+            r: vec![],
+            QT: rand_pd(&mut rng, n, 1.0),
+            qT: rand_vec(&mut rng, n, 0.3),
+            x0: rand_vec(&mut rng, n, 0.5),
+            C: vec![],
+            Om: vec![],
+            D: vec![],
+            Ga: vec![],
+            P0: rand_pd(&mut rng, n, 0.05),
+        };
+        for _ in 0..horizon {
+            lq.A.push(M::identity(n, n) + rand_mat(&mut rng, n, n, 0.2));
+            lq.B.push(rand_mat(&mut rng, n, m, 0.5));
+            lq.Q.push(rand_pd(&mut rng, n, 1.0));
+            lq.R.push(rand_pd(&mut rng, m, 0.5));
+            lq.N.push(rand_mat(&mut rng, n, m, 0.05));
+            lq.q.push(rand_vec(&mut rng, n, 0.2));
+            lq.r.push(rand_vec(&mut rng, m, 0.2));
+            lq.C.push(M::identity(n, n) + rand_mat(&mut rng, n, n, 0.3));
+            lq.Om.push(rand_pd(&mut rng, n, 0.05));
+            lq.D.push(M::identity(n, n) + rand_mat(&mut rng, n, n, 0.2));
+            lq.Ga.push(rand_pd(&mut rng, n, 0.1));
+        }
+        lq
+    }
+
+    fn horizon(&self) -> usize {
+        self.A.len()
+    }
+
+    fn problem(&self) -> ShootingProblem {
+        let (n, m) = (self.n, self.m);
+        let running: Vec<Arc<Lqr>> = (0..self.horizon())
+            .map(|t| {
+                let cost = QuadraticCost::new(
+                    to_mat(&self.Q[t]),
+                    to_mat(&self.R[t]),
+                    to_mat(&self.N[t]),
+                    self.q[t].as_slice().to_vec(),
+                    self.r[t].as_slice().to_vec(),
+                )
+                .unwrap();
+                Arc::new(Lqr::new(to_mat(&self.A[t]), to_mat(&self.B[t]), vec![0.0; n], cost).unwrap())
+            })
+            .collect();
+        let cost = QuadraticCost::new(
+            to_mat(&self.QT),
+            to_mat(&M::identity(m, m)),
+            to_mat(&M::zeros(n, m)),
+            self.qT.as_slice().to_vec(),
+            vec![0.0; m],
+        )
+        .unwrap();
+        let terminal =
+            Arc::new(Lqr::new(to_mat(&M::identity(n, n)), to_mat(&M::zeros(n, m)), vec![0.0; n], cost).unwrap());
+        ShootingProblem::new(self.x0.as_slice().to_vec(), running, terminal).unwrap()
+    }
+
+    /// The noise: process `C Ω Cᵀ`, and (if `measured`) the full state
+    /// measured in the filtered form with `D Γ Dᵀ`; `P_0` as initial covariance.
+    fn noise(&self, measured: bool) -> Noise {
+        let t = self.horizon();
+        let process = (0..t)
+            .map(|i| Channel::new("process", &to_mat(&self.C[i]), &to_mat(&self.Om[i])).unwrap())
+            .collect();
+        let measurement = measured.then(|| {
+            let ms = (0..t)
+                .map(|i| {
+                    let ch = Channel::new("measurement", &to_mat(&self.D[i]), &to_mat(&self.Ga[i])).unwrap();
+                    Measurement::full_state(ch)
+                })
+                .collect();
+            (MeasurementForm::Filtered, ms)
+        });
+        Noise {
+            process,
+            measurement,
+            initial: Channel::covariance("P0", &to_mat(&self.P0)).unwrap(),
+        }
+    }
+
+    /// The variant after one filter and backward pass at the zero trajectory.
+    fn pass(&self, measured: bool, sigma: f64) -> RiskSensitiveRal2021 {
+        let problem = self.problem();
+        let (xs, us) = problem.zero_trajectory();
+        let mut rs = RiskSensitive::ral2021(problem, self.noise(measured), sigma).unwrap();
+        rs.set_candidate(&xs, &us, true).unwrap();
+        rs.calc_diff();
+        rs.backward_pass().unwrap();
+        rs
+    }
+}
+
+/// What the dense reference computes (at the zero trajectory: `Lx = q`, `Lu = r`).
+struct Dense {
+    G: Vec<M>,
+    Sigma: Vec<M>,
+    K: Vec<M>,
+    k: Vec<V>,
+    S: Vec<M>,
+    s: Vec<V>,
+}
+
+fn blockdiag(a: &M, b: &M) -> M {
+    let mut out = M::zeros(a.nrows() + b.nrows(), a.ncols() + b.ncols());
+    out.view_mut((0, 0), a.shape()).copy_from(a);
+    out.view_mut(a.shape(), b.shape()).copy_from(b);
+    out
+}
+
+fn stack2(a: &M, b: &M, c: &M, d: &M) -> M {
+    let (r1, c1) = a.shape();
+    let (r2, c2) = d.shape();
+    let mut out = M::zeros(r1 + r2, c1 + c2);
+    out.view_mut((0, 0), (r1, c1)).copy_from(a);
+    out.view_mut((0, c1), (r1, c2)).copy_from(b);
+    out.view_mut((r1, 0), (r2, c1)).copy_from(c);
+    out.view_mut((r1, c1), (r2, c2)).copy_from(d);
+    out
+}
+
+/// The research note's §1.2 filter with `F = A` and §1.4 recursion, written
+/// on the augmented system: `Ã = [[A, 0], [GA, A − GA]]`, `B̃ = [B; B]`,
+/// `N = blockdiag(Ω̄, GΓ̄Gᵀ)`, `Ŝ = S̃' + σS̃'NS̃'`, `ŝ = s̃' + σS̃'Ns̃'`, the
+/// Q function of `(z, u)`, `K = Quu⁻¹(Quˣ + Quˣ̂)`, the value of `δu = −k −
+/// Kδx̂` (`K̂ = [0, −K]`), then the cross block symmetrised. Without a
+/// measurement the same on `δx` with `N = Ω̄` and the full-state policy.
+fn dense(lq: &Lq, measured: bool, sigma: f64) -> Dense {
+    let (xs, us) = (
+        vec![V::zeros(lq.n); lq.horizon() + 1],
+        vec![V::zeros(lq.m); lq.horizon()],
+    );
+    dense_at(lq, measured, sigma, &xs, &us, true)
+}
+
+/// [`dense`] around the trajectory `(xs, us)` (`Lx = Qx + Nu + q`, `Lu =
+/// Ru + Nᵀx + r`), with or without the symmetrisation of `Sˣˣ̂`.
+fn dense_at(lq: &Lq, measured: bool, sigma: f64, xs: &[V], us: &[V], symmetrise: bool) -> Dense {
+    let (n, m, horizon) = (lq.n, lq.m, lq.horizon());
+    let z = |r: usize, c: usize| M::zeros(r, c);
+    let mut G = vec![];
+    let mut Sigma = vec![lq.P0.clone()];
+    let mut Lam = vec![];
+    for t in 0..horizon {
+        let A = &lq.A[t];
+        let om = &lq.C[t] * &lq.Om[t] * lq.C[t].transpose();
+        if !measured {
+            Sigma.push(z(n, n));
+            continue;
+        }
+        let ga = &lq.D[t] * &lq.Ga[t] * lq.D[t].transpose();
+        let sig = &Sigma[t];
+        let F = A; // the original code's shortcut
+        let g = A * sig * F.transpose() * inv(&(F * sig * F.transpose() + &ga));
+        let e = A - &g * F;
+        let lam = &g * &ga * g.transpose();
+        Sigma.push(&e * sig * e.transpose() + &om + &lam);
+        G.push(g);
+        Lam.push(lam);
+    }
+    let nz = if measured { 2 * n } else { n };
+    let mut S = vec![z(nz, nz); horizon + 1];
+    let mut s = vec![V::zeros(nz); horizon + 1];
+    S[horizon].view_mut((0, 0), (n, n)).copy_from(&lq.QT);
+    s[horizon].rows_mut(0, n).copy_from(&(&lq.qT + &lq.QT * &xs[horizon]));
+    let mut K = vec![z(m, n); horizon];
+    let mut k = vec![V::zeros(m); horizon];
+    for t in (0..horizon).rev() {
+        let (A, B) = (&lq.A[t], &lq.B[t]);
+        let om = &lq.C[t] * &lq.Om[t] * lq.C[t].transpose();
+        let (At, Bt, Nn, Lzz, Luz) = if measured {
+            let h = &G[t] * A;
+            (
+                stack2(A, &z(n, n), &h, &(A - &h)),
+                stack2(B, &z(n, 0), B, &z(n, 0)),
+                blockdiag(&om, &Lam[t]),
+                blockdiag(&lq.Q[t], &z(n, n)),
+                {
+                    let mut u = z(m, 2 * n);
+                    u.view_mut((0, 0), (m, n)).copy_from(&lq.N[t].transpose());
+                    u
+                },
+            )
+        } else {
+            (A.clone(), B.clone(), om, lq.Q[t].clone(), lq.N[t].transpose())
+        };
+        let lx = &lq.q[t] + &lq.Q[t] * &xs[t] + &lq.N[t] * &us[t];
+        let lu = &lq.r[t] + &lq.R[t] * &us[t] + lq.N[t].transpose() * &xs[t];
+        let lz = if measured {
+            let mut v = V::zeros(2 * n);
+            v.rows_mut(0, n).copy_from(&lx);
+            v
+        } else {
+            lx
+        };
+        let (Sn, sn) = (&S[t + 1], &s[t + 1]);
+        let Sh = Sn + Sn * &Nn * Sn * sigma;
+        let sh = sn + Sn * &Nn * sn * sigma;
+        let Qzz = &Lzz + At.transpose() * &Sh * &At;
+        let Quz = &Luz + Bt.transpose() * &Sh * &At;
+        let Quu = &lq.R[t] + Bt.transpose() * &Sh * &Bt;
+        let Qz = &lz + At.transpose() * &sh;
+        let Qu = &lu + Bt.transpose() * &sh;
+        let qi = inv(&Quu);
+        let kt = &qi * &Qu;
+        let (St, st) = if measured {
+            let Kt = &qi * (Quz.columns(0, n) + Quz.columns(n, n));
+            let mut Kh = z(m, 2 * n);
+            Kh.view_mut((0, n), (m, n)).copy_from(&(-&Kt));
+            let St = &Qzz + Kh.transpose() * &Quz + Quz.transpose() * &Kh + Kh.transpose() * &Quu * &Kh;
+            let st = &Qz + Kh.transpose() * &Qu - Quz.transpose() * &kt - Kh.transpose() * &Quu * &kt;
+            K[t] = Kt;
+            // The original code's symmetrised cross block.
+            let cross = if symmetrise {
+                sym(&St.view((0, n), (n, n)).into_owned())
+            } else {
+                St.view((0, n), (n, n)).into_owned()
+            };
+            let mut St = St;
+            St.view_mut((0, n), (n, n)).copy_from(&cross);
+            St.view_mut((n, 0), (n, n)).copy_from(&cross.transpose());
+            (St, st)
+        } else {
+            let Kt = &qi * &Quz;
+            let St = sym(&(&Qzz - Quz.transpose() * &Kt));
+            let st = &Qz - Quz.transpose() * &kt;
+            K[t] = Kt;
+            (St, st)
+        };
+        S[t] = St;
+        s[t] = st;
+        k[t] = kt;
+    }
+    Dense { G, Sigma, K, k, S, s }
+}
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * a.abs().max(b.abs()).max(1.0)
+}
+
+fn assert_mat(what: &str, a: &M, b: &M, tol: f64) {
+    assert_eq!(a.shape(), b.shape(), "{what}: shapes");
+    for i in 0..a.nrows() {
+        for j in 0..a.ncols() {
+            assert!(
+                close(a[(i, j)], b[(i, j)], tol),
+                "{what}[{i},{j}]: {} vs {} (diff {:e})",
+                a[(i, j)],
+                b[(i, j)],
+                a[(i, j)] - b[(i, j)]
+            );
+        }
+    }
+}
+
+fn assert_vec(what: &str, a: &[f64], b: &V, tol: f64) {
+    let (a, b) = (
+        M::from_column_slice(a.len(), 1, a),
+        M::from_column_slice(b.len(), 1, b.as_slice()),
+    );
+    assert_mat(what, &a, &b, tol);
+}
+
+/// The variant's filter, gains and value blocks equal the dense augmented
+/// computation to 1e-9, with and without a measurement, for both signs of σ.
+#[test]
+fn ral2021_equals_the_dense_first_order_recursion() {
+    let lq = Lq::random(11, 4, 2, 8);
+    for measured in [true, false] {
+        for sigma in [0.0, 0.7, -0.7] {
+            let what = format!("measured {measured}, σ = {sigma}");
+            let rs = lq.pass(measured, sigma);
+            let d = dense(&lq, measured, sigma);
+            for t in 0..lq.horizon() {
+                if measured {
+                    assert_mat(&format!("{what}: G[{t}]"), &to_dm(&rs.filter_gains()[t]), &d.G[t], 1e-9);
+                }
+                assert_mat(&format!("{what}: K[{t}]"), &to_dm(&rs.K()[t]), &d.K[t], 1e-9);
+                assert_vec(&format!("{what}: k[{t}]"), &rs.k()[t], &d.k[t], 1e-9);
+            }
+            for t in 0..=lq.horizon() {
+                assert_mat(
+                    &format!("{what}: Σ[{t}]"),
+                    &to_dm(&rs.covariances()[t]),
+                    &d.Sigma[t],
+                    1e-9,
+                );
+                assert_mat(
+                    &format!("{what}: S[{t}]"),
+                    &to_dm(&rs.value_hessians()[t]),
+                    &d.S[t],
+                    1e-9,
+                );
+                assert_vec(&format!("{what}: s[{t}]"), &rs.value_gradients()[t], &d.s[t], 1e-9);
+            }
+        }
+    }
+}
+
+/// σ = 0: the set `x̂ = x` is invariant (`x̂⁺ = GAx + (A − GA)x̂ + Bu = x⁺`)
+/// and the Q function on it only sees the value there, so by induction
+/// from `S_T = blockdiag(Lxx, 0)` the sum `K = Kˣ + Kˣ̂` and `k` are DDP's
+/// exactly, and `Sˣˣ + 2Sˣˣ̂ + Sˣ̂ˣ̂`, `sˣ + sˣ̂` are DDP's `Vxx`, `Vx`
+/// (symmetrising `Sˣˣ̂` does not change `Sˣˣ̂ + Sˣˣ̂ᵀ`). The split itself
+/// is not the separation principle's (`Kˣ̂ ≠ 0` in general), so the
+/// individual blocks differ from DDP's.
+#[test]
+fn zero_sigma_gives_the_ddp_gains_and_value() {
+    let lq = Lq::random(5, 4, 2, 10);
+    let problem = lq.problem();
+    let (xs, us) = problem.zero_trajectory();
+    let mut ddp = Ddp::new(problem);
+    ddp.set_candidate(&xs, &us, true).unwrap();
+    ddp.calc_diff();
+    ddp.backward_pass().unwrap(); // μ = 0 before any solve
+    for measured in [true, false] {
+        let rs = lq.pass(measured, 0.0);
+        for t in 0..lq.horizon() {
+            assert_mat(&format!("K[{t}]"), &to_dm(&rs.K()[t]), &to_dm(&ddp.K()[t]), 1e-10);
+            assert_vec(
+                &format!("k[{t}]"),
+                &rs.k()[t],
+                &V::from_column_slice(&ddp.k()[t]),
+                1e-10,
+            );
+        }
+        for t in 0..=lq.horizon() {
+            assert_mat(&format!("Vxx[{t}]"), &to_dm(&rs.Vxx()[t]), &to_dm(&ddp.Vxx()[t]), 1e-10);
+            assert_vec(
+                &format!("Vx[{t}]"),
+                &rs.Vx()[t],
+                &V::from_column_slice(&ddp.Vx()[t]),
+                1e-10,
+            );
+        }
+        if measured {
+            // The blocks are not DDP's: the estimate's block carries value.
+            let n = lq.n;
+            let s = to_dm(&rs.value_hessians()[0]);
+            assert!(s.view((n, n), (n, n)).amax() > 1e-3, "Sˣ̂ˣ̂ is not zero");
+        }
+    }
+}
+
+/// The full step `u = ū − k − K(x ⊖ x̄)` of a linear-quadratic problem.
+fn full_step(lq: &Lq, d: &Dense, xs: &[V], us: &[V]) -> (Vec<V>, Vec<V>) {
+    let mut x = vec![lq.x0.clone()];
+    let mut u = vec![];
+    for t in 0..lq.horizon() {
+        let ut = &us[t] - &d.k[t] - &d.K[t] * (&x[t] - &xs[t]);
+        x.push(&lq.A[t] * &x[t] + &lq.B[t] * &ut);
+        u.push(ut);
+    }
+    (x, u)
+}
+
+/// Why the variant does not converge on a linear-quadratic problem with a
+/// measurement at σ ≠ 0 (see the loop test): the recursion evaluated again
+/// after its own full step should find `k = 0` (the model is exact), and
+/// does when the cross block `Sˣˣ̂` is kept whole; symmetrised, `Sˣˣ̂` is no
+/// longer the derivative of `sˣ`, `sˣ̂` along the step (only their sum's is
+/// kept), the noise weighs the two halves differently (`Ω̄` vs `Λ`), and a
+/// residual `k` remains. At σ = 0 only the sum matters and both vanish.
+#[test]
+fn symmetrised_cross_block_leaves_a_residual_step() {
+    let lq = Lq::random(7, 4, 2, 12);
+    let (n, m, horizon) = (lq.n, lq.m, lq.horizon());
+    let (x0, u0) = (vec![V::zeros(n); horizon + 1], vec![V::zeros(m); horizon]);
+    let knorm = |d: &Dense| d.k.iter().map(|k| k.norm()).sum::<f64>();
+    for sigma in [0.0, 0.5] {
+        for symmetrise in [false, true] {
+            let d = dense_at(&lq, true, sigma, &x0, &u0, symmetrise);
+            let (x1, u1) = full_step(&lq, &d, &x0, &u0);
+            let r = knorm(&dense_at(&lq, true, sigma, &x1, &u1, symmetrise));
+            eprintln!("σ = {sigma}, symmetrised {symmetrise}: Σ‖k‖ after the full step {r:e}");
+            if sigma == 0.0 || !symmetrise {
+                assert!(r < 1e-12, "σ = {sigma}, symmetrised {symmetrise}: {r:e}");
+            } else {
+                assert!(r > 1e-5, "σ = {sigma}: {r:e}");
+            }
+        }
+    }
+    // The solver's recursion is the symmetrised one: the same residual.
+    let mut rs = RiskSensitive::ral2021(lq.problem(), lq.noise(true), 0.5).unwrap();
+    rs.options_mut().reg_min = 0.0;
+    rs.options_mut().max_iter = 2;
+    let r = rs.solve().unwrap();
+    let d = dense_at(&lq, true, 0.5, &x0, &u0, true);
+    let (x1, u1) = full_step(&lq, &d, &x0, &u0);
+    let r1 = knorm(&dense_at(&lq, true, 0.5, &x1, &u1, true));
+    assert!(close(r.history[1].stop, r1, 1e-6), "{} vs {r1}", r.history[1].stop);
+}
+
+/// Measurements that `F = A_t` cannot represent are refused with a typed error.
+#[test]
+fn unsupported_measurements_are_refused() {
+    let lq = Lq::random(3, 4, 2, 5);
+    let n = lq.n;
+    let mut noise = lq.noise(true);
+    // The predictor form.
+    if let Some((form, _)) = &mut noise.measurement {
+        *form = MeasurementForm::Predictor;
+    }
+    let e = RiskSensitive::ral2021(lq.problem(), noise, 0.1).err().expect("refused");
+    assert!(matches!(e, NoiseError::Unsupported { .. }), "{e}");
+    // A partial measurement.
+    let jac = Mat::from_fn(2, n, |i, j| if i == j { 1.0 } else { 0.0 });
+    let m = Measurement::new(jac, Channel::isotropic("Γ", 2, 0.1).unwrap()).unwrap();
+    let noise = Noise::with_measurement(
+        5,
+        Channel::isotropic("Ω", n, 0.1).unwrap(),
+        MeasurementForm::Filtered,
+        m,
+    );
+    let e = RiskSensitive::ral2021(lq.problem(), noise, 0.1).err().expect("refused");
+    assert!(matches!(e, NoiseError::Unsupported { .. }), "{e}");
+    // A full-size Jacobian that is not the identity.
+    let jac = Mat::from_fn(n, n, |i, j| if i == j { 2.0 } else { 0.0 });
+    let m = Measurement::new(jac, Channel::isotropic("Γ", n, 0.1).unwrap()).unwrap();
+    let noise = Noise::with_measurement(
+        5,
+        Channel::isotropic("Ω", n, 0.1).unwrap(),
+        MeasurementForm::Filtered,
+        m,
+    );
+    let e = RiskSensitive::ral2021(lq.problem(), noise, 0.1).err().expect("refused");
+    assert!(matches!(e, NoiseError::Unsupported { .. }), "{e}");
+    // The full state in the filtered form is accepted, as is no measurement.
+    assert!(RiskSensitive::ral2021(lq.problem(), lq.noise(true), 0.1).is_ok());
+    assert!(RiskSensitive::ral2021(lq.problem(), lq.noise(false), 0.1).is_ok());
+}
+
+/// The outer loop on a linear-quadratic problem from the zero guess: the
+/// first full step (accepted unconditionally) lands on the model's
+/// minimiser; the result is feasible, and at σ = 0 it is DDP's optimum.
+/// With the default `μ = 1e-9` on `Quu` the next directions are of order
+/// 1e-8 (`Σ‖k‖ < th_stop` is practically unreachable, as in the original)
+/// and no trial decreases the cost: the loop ends after 6 little
+/// improvements. Without regularisation `Σ‖k‖` vanishes after the first
+/// step — except with a measurement at σ ≠ 0, where the symmetrised cross
+/// block leaves a residual step: here at σ = 0.5 the deterministic-cost
+/// line search rejects it (the loop ends on the little-improvement rule,
+/// `Σ‖k‖ ≈ 2.6e-4`), at σ = −0.5 it accepts it and converges in a few
+/// more iterations.
+#[test]
+fn ral2021_loop_converges_on_a_linear_quadratic_problem() {
+    let lq = Lq::random(7, 4, 2, 12);
+    let mut ddp = Ddp::new(lq.problem());
+    ddp.options_mut().reg_min = 0.0;
+    let optimum = ddp.solve().unwrap().cost;
+    for measured in [true, false] {
+        for sigma in [0.0, 0.5, -0.5] {
+            let what = format!("measured {measured}, σ = {sigma}");
+            let mut rs = RiskSensitive::ral2021(lq.problem(), lq.noise(measured), sigma).unwrap();
+            assert_eq!(rs.name(), "RiskSensitiveRal2021");
+            let r = rs.solve().unwrap();
+            assert!(r.converged() && r.is_feasible, "{what}: {r:?}");
+            assert!(r.history[0].accepted && r.history[0].step == 1.0);
+            let little = r.history.iter().filter(|h| h.step == 0.5f64.powi(9)).count();
+            assert!(r.stop < 1e-9 || little == 6, "{what}: {r:?}");
+            // The residual of μ = 1e-9 (larger where σ < 0 lowers Quu), and
+            // with a measurement at σ ≠ 0 the residual step (see
+            // `symmetrised_cross_block_leaves_a_residual_step`).
+            let residual = if sigma != 0.0 { 1e-3 } else { 1e-6 };
+            assert!(r.stop < residual, "{what}: Σ‖k‖ = {:e}", r.stop);
+            if sigma == 0.0 {
+                assert!(
+                    close(r.cost, optimum, 1e-12),
+                    "{what}: cost {} vs DDP {optimum}",
+                    r.cost
+                );
+            }
+            rs.options_mut().reg_min = 0.0;
+            let r = rs.solve().unwrap();
+            if measured && sigma != 0.0 {
+                assert!(r.converged(), "{what}, μ = 0: {r:?}");
+            } else {
+                assert!(r.converged() && r.iter <= 1 && r.stop < 1e-9, "{what}, μ = 0: {r:?}");
+            }
+        }
+    }
+}
