@@ -12,6 +12,17 @@ use crocus::noise::{Channel, Measurement, MeasurementForm, Noise};
 use crocus::problem::ShootingProblem;
 use crocus::solver::{BoxFddp, Callback, Ddp, Fddp, IterationRecord, RiskSensitive, Solver};
 
+/// The ral2021 variant's noise: full state measured in the filtered form.
+fn ral2021_noise(t: usize, ndx: usize) -> Noise {
+    Noise::with_measurement(
+        t,
+        Channel::isotropic("Ω", ndx, 1e-6).unwrap(),
+        MeasurementForm::Filtered,
+        Measurement::full_state(Channel::isotropic("Γ", ndx, 5e-3).unwrap()),
+    )
+    .with_initial(Channel::isotropic("Σ0", ndx, 1e-6).unwrap())
+}
+
 struct Counting;
 
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
@@ -173,6 +184,33 @@ fn run_all(parallel: bool) {
         let mut rs = RiskSensitive::new(p, noise, 1e-6).unwrap();
         rs.options_mut().max_iter = 6;
         check_solver("RiskSensitive Solo12 trot", Box::new(rs), Some((xs, us, false)));
+    }
+    // The ral2021 variant: with and without a measurement on a random LQR
+    // (kept iterating), and on the Solo12 trot.
+    for measured in [true, false] {
+        let m = Arc::new(Lqr::random(6, 3, 5));
+        let p = mk(ShootingProblem::new(vec![1.0; 6], vec![m.clone(); 20], m).unwrap());
+        let mut noise = ral2021_noise(20, 6);
+        if !measured {
+            noise.measurement = None;
+        }
+        let mut rs = RiskSensitive::ral2021(p, noise, 0.01).unwrap();
+        rs.options_mut().th_stop = 1e-300;
+        rs.options_mut().max_iter = 5;
+        check_solver(
+            &format!("RiskSensitiveRal2021 lqr (measured {measured})"),
+            Box::new(rs),
+            None,
+        );
+    }
+    {
+        let (gait, gp) = bundled::solo12_gait("trot");
+        let (xs, us) = gp.initial_guess(&gait);
+        let p = mk(gp.build().unwrap());
+        let (t, ndx) = (p.horizon(), p.ndx());
+        let mut rs = RiskSensitive::ral2021(p, ral2021_noise(t, ndx), 1e-6).unwrap();
+        rs.options_mut().max_iter = 6;
+        check_solver("RiskSensitiveRal2021 Solo12 trot", Box::new(rs), Some((xs, us, false)));
     }
     // The Solo12 jump with 20 N·m leg torque limits (active), a few iterations.
     let (xs, us, p) = solo12_jump_limited(20.0);

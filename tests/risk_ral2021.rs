@@ -567,3 +567,244 @@ fn ral2021_loop_converges_on_a_linear_quadratic_problem() {
         }
     }
 }
+
+mod solo12 {
+    use super::*;
+    use crocus::noise::contact::{landing_window, ContactModel, ContactNoise, FootVariances, KnotContacts};
+    use crocus::solver::Fddp;
+
+    fn swing() -> crocus::dsl::Problem {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/solo12/swing.yaml");
+        crocus::dsl::load(path).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The per-knot contacts of the plan and the knot of the planned touch-down.
+    fn plan(p: &crocus::dsl::Problem) -> (Vec<KnotContacts>, usize) {
+        let model = p.model.as_ref().expect("a multibody problem");
+        let ids = |names: &[String]| names.iter().map(|n| model.frame_id(n).unwrap()).collect::<Vec<_>>();
+        let mut plan = vec![];
+        let mut touchdown = None;
+        for ph in p.phases.iter().filter(|ph| ph.kind != "terminal") {
+            if ph.kind == "impulse" && touchdown.is_none() {
+                touchdown = Some(ph.first);
+            }
+            for _ in 0..ph.knots {
+                plan.push(KnotContacts {
+                    stance: ids(&ph.contacts),
+                    swing: ids(&ph.swing),
+                });
+            }
+        }
+        (plan, touchdown.expect("the swing lands"))
+    }
+
+    /// `|Kp|`: Frobenius norm of the position columns.
+    pub(super) fn kp(k: &Mat<f64>) -> f64 {
+        let nv = k.ncols() / 2;
+        (0..nv)
+            .flat_map(|j| (0..k.nrows()).map(move |i| k[(i, j)] * k[(i, j)]))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    pub(super) struct Setup {
+        pub fddp: Fddp,
+        pub touchdown: usize,
+        model: std::sync::Arc<crocus::multibody::Model>,
+        schedule: Vec<KnotContacts>,
+    }
+
+    pub(super) fn setup() -> Setup {
+        let p = swing();
+        let (xs0, us0) = p.guess.clone().unwrap();
+        let (plan, touchdown) = plan(&p);
+        let schedule = landing_window(&plan, 4);
+        let model = p.model.clone().unwrap();
+        let mut fddp = Fddp::new(p.problem);
+        assert!(fddp.solve_from(&xs0, &us0, false).unwrap().converged());
+        // The gains at the returned trajectory.
+        fddp.calc_diff();
+        fddp.backward_pass().unwrap();
+        Setup {
+            fddp,
+            touchdown,
+            model,
+            schedule,
+        }
+    }
+
+    impl Setup {
+        /// The paper's Exp 1 "Contact" effective covariances (§2.6 of the
+        /// notes): Ω̄ = `omega`·I (1e-11), Γ̄_fs = 1e-7·I, contact term
+        /// `gc`·(5e-5, 1e-5) on the landing window, projected off the stance
+        /// feet; `Σ_0` = 1e-7·I (the original's unscaled `sn`).
+        pub fn noise(&self, omega: f64, gc: f64) -> Noise {
+            let (T, ndx) = (self.fddp.problem().horizon(), self.fddp.problem().ndx());
+            let xs: Vec<Vec<f64>> = self.fddp.xs()[..T].to_vec();
+            let full = Channel::isotropic("Γ_fs", ndx, 1e-7).unwrap();
+            let foot = FootVariances::isotropic(5e-5 * gc, 1e-5 * gc);
+            let ms = ContactNoise::new(full, ContactModel::Contact(foot))
+                .measurements(&self.model, &xs, &self.schedule)
+                .unwrap();
+            Noise {
+                process: vec![Channel::isotropic("Ω", ndx, omega).unwrap(); T],
+                measurement: Some((MeasurementForm::Filtered, ms)),
+                initial: Channel::isotropic("Σ0", ndx, 1e-7).unwrap(),
+            }
+        }
+
+        /// `|Kp|` before touch-down: of one pass at FDDP's solution, and of
+        /// the solve warm-started there (with its report).
+        pub fn run(
+            &self,
+            omega: f64,
+            gc: f64,
+            sigma: f64,
+        ) -> (Result<f64, String>, Result<(f64, SolveReportLite), String>) {
+            let k = self.touchdown - 1;
+            let mut rs = RiskSensitive::ral2021(swing().problem, self.noise(omega, gc), sigma).unwrap();
+            rs.set_candidate(self.fddp.xs(), self.fddp.us(), true).unwrap();
+            rs.calc_diff();
+            let one = rs.backward_pass().map(|()| kp(&rs.K()[k])).map_err(|e| e.to_string());
+            let mut rs = RiskSensitive::ral2021(swing().problem, self.noise(omega, gc), sigma).unwrap();
+            rs.options_mut().max_iter = 100;
+            let r = match rs.solve_from(self.fddp.xs(), self.fddp.us(), true) {
+                Ok(r) => r,
+                Err(e) => return (one, Err(e.to_string())),
+            };
+            let solved = kp(&rs.K()[k]);
+            let du = rs
+                .us()
+                .iter()
+                .zip(self.fddp.us())
+                .flat_map(|(a, b)| a.iter().zip(b).map(|(p, q)| (p - q).abs()))
+                .fold(0.0, f64::max);
+            (
+                one,
+                Ok((
+                    solved,
+                    SolveReportLite {
+                        iter: r.iter,
+                        converged: r.converged(),
+                        cost: r.cost,
+                        stop: r.stop,
+                        du,
+                    },
+                )),
+            )
+        }
+    }
+
+    impl Setup {
+        /// `max |G|`, `max |Λ|`, `max |Σ|` before touch-down (one filter pass at FDDP's solution).
+        pub fn filter_scale(&self, omega: f64, gc: f64) -> (f64, f64, f64) {
+            let mut rs = RiskSensitive::ral2021(swing().problem, self.noise(omega, gc), 10.0).unwrap();
+            rs.set_candidate(self.fddp.xs(), self.fddp.us(), true).unwrap();
+            rs.calc_diff();
+            let _ = rs.backward_pass();
+            let k = self.touchdown - 1;
+            let amax = |m: &Mat<f64>| to_dm(m).amax();
+            (
+                amax(&rs.filter_gains()[k]),
+                amax(&rs.estimate_noise()[k]),
+                amax(&rs.covariances()[k]),
+            )
+        }
+    }
+
+    #[derive(Debug)]
+    #[allow(dead_code)]
+    pub(super) struct SolveReportLite {
+        pub iter: usize,
+        pub converged: bool,
+        pub cost: f64,
+        pub stop: f64,
+        pub du: f64,
+    }
+}
+
+/// The numbers of the investigation (run with `--ignored --nocapture`).
+#[test]
+#[ignore]
+fn solo12_investigation() {
+    let s = solo12::setup();
+    let k = s.touchdown - 1;
+    eprintln!(
+        "touchdown knot {}; FDDP |Kp| {:.9e}, cost {}",
+        s.touchdown,
+        solo12::kp(&s.fddp.K()[k]),
+        s.fddp.problem().horizon()
+    );
+    for gc in [0.0, 1.0, 10.0] {
+        eprintln!(
+            "Γc ×{gc}: max |G|, |Λ|, |Σ| before touch-down {:?}",
+            s.filter_scale(1e-11, gc)
+        );
+    }
+    for sigma in [10.0, -7.5] {
+        for (omega, gc) in [
+            (1e-11, 0.0),
+            (1e-11, 1.0),
+            (1e-11, 10.0),
+            (1e-11, 100.0),
+            (3e-11, 1.0),
+            (1e-10, 1.0),
+            (3e-10, 1.0),
+            (1e-9, 1.0),
+        ] {
+            let (one, solved) = s.run(omega, gc, sigma);
+            eprintln!("σ {sigma:>5}, Ω̄ {omega:e}, Γc ×{gc:>4}: one pass |Kp| {one:.12?}; solved {solved:.12?}");
+        }
+    }
+}
+
+/// The Solo12 swing with the paper's code-level Exp 1 "Contact" covariances
+/// (Ω̄ = 1e-11·I, Γ̄_fs = 1e-7·I, contact term 5e-5 / 1e-5 on the landing
+/// window) and σ = 10, warm-started from FDDP: the variant runs and
+/// stops; `|Kp|` before the planned touch-down is within 1 % of FDDP's
+/// (122.18 vs 122.06). Raising Ω̄ raises it (one pass at FDDP's solution:
+/// 122.18, 123.30, 125.78 for Ω̄ = 1e-11, 1e-10, 3e-10; likewise after the
+/// solve). Raising Γ_c (×0, ×1, ×10) lowers it in one pass, but only by
+/// ~2e-9 relative: with `F = A_t` the measurement noise enters through
+/// `Λ = GΓ̄Gᵀ` alone, which a larger Γ̄ *shrinks* (less weight on the
+/// measurement), and `Λ` weighs the estimate's value blocks, which are
+/// small; after the solve the ordering is lost in the iteration's own
+/// changes (see the issue notes). σ = −7.5 (the original single-step
+/// script's sign, risk-seeking) runs too and lowers `|Kp|` below FDDP's.
+#[test]
+fn solo12_swing_ral2021() {
+    let s = solo12::setup();
+    let ddp_kp = solo12::kp(&s.fddp.K()[s.touchdown - 1]);
+    let (one, solved) = s.run(1e-11, 1.0, 10.0);
+    let (one, (solved, r)) = (one.unwrap(), solved.unwrap());
+    assert!(r.converged, "{r:?}");
+    for v in [one, solved] {
+        assert!(v > ddp_kp && v < 1.01 * ddp_kp, "|Kp| {v} vs FDDP {ddp_kp}");
+    }
+    // Process noise stiffens the landing.
+    let mut last = (one, solved);
+    for omega in [1e-10, 3e-10] {
+        let (o, sv) = s.run(omega, 1.0, 10.0);
+        let (o, sv) = (o.unwrap(), sv.unwrap().0);
+        assert!(
+            o > last.0 * 1.001 && sv > last.1 * 1.001,
+            "Ω̄ = {omega}: {o} / {sv} after {last:?}"
+        );
+        last = (o, sv);
+    }
+    // Contact noise: the right direction in one pass, but negligibly.
+    let kp_gc: Vec<f64> = [0.0, 1.0, 10.0]
+        .iter()
+        .map(|&g| s.run(1e-11, g, 10.0).0.unwrap())
+        .collect();
+    assert!(kp_gc[0] > kp_gc[1] && kp_gc[1] > kp_gc[2], "{kp_gc:?}");
+    assert!((kp_gc[0] - kp_gc[2]) / kp_gc[0] < 1e-6, "{kp_gc:?}");
+    // The original script's sign.
+    let (one, solved) = s.run(1e-11, 1.0, -7.5);
+    let (one, (solved, r)) = (one.unwrap(), solved.unwrap());
+    assert!(r.converged, "{r:?}");
+    assert!(
+        one < ddp_kp && solved < ddp_kp,
+        "σ = −7.5: {one} / {solved} vs FDDP {ddp_kp}"
+    );
+}

@@ -31,14 +31,19 @@
 //!   breakdown check (the exact expectation may not exist for the σ used)
 //!   and no constant term, so no risk-sensitive objective is available;
 //! - the cross block `Sˣˣ̂` is forced symmetric, which the exact recursion's
-//!   is not;
+//!   is not; it is then no longer the derivative of `sˣ`, `sˣ̂` along a
+//!   step, so that (with a measurement and σ ≠ 0) even on a
+//!   linear-quadratic problem the recursion evaluated after its own full
+//!   step still asks for a step (`k ≠ 0`): the iteration has no fixed point
+//!   at the model's minimiser and ends on the little-improvement rule;
 //! - `F = A_t` drops the process noise from the innovation (the exact
 //!   filtered form has `S_y = AΣAᵀ + Ω̄ + Γ̄` and a process-noise term in the
 //!   estimate's channel) and measures the next state *before* the process
 //!   noise acts;
 //! - no gaps (single shooting), regularisation on `Quu` only.
 //!
-//! At σ = 0 the sum `K` is DDP's gain, and `Sˣˣ + 2Sˣˣ̂ + Sˣ̂ˣ̂`, `sˣ + sˣ̂`
+//! [`Solver::Vxx`] and [`Solver::Vx`] are the value on `x̂ = x`,
+//! `Sˣˣ + 2Sˣˣ̂ + Sˣ̂ˣ̂` and `sˣ + sˣ̂`. At σ = 0 the sum `K` is DDP's gain, and `Sˣˣ + 2Sˣˣ̂ + Sˣ̂ˣ̂`, `sˣ + sˣ̂`
 //! (the value on `x̂ = x`, which the dynamics keep invariant) are DDP's
 //! value; the split into `Kˣ`, `Kˣ̂` is not the separation principle's.
 //!
@@ -450,7 +455,7 @@ fn gains<'a>(
     qux: MatRef<'_, f64>,
     quxh: Option<MatRef<'_, f64>>,
     K: &'a mut Mat<f64>,
-    k: &'a mut Vec<f64>,
+    k: &'a mut [f64],
     preg: f64,
 ) -> Result<(&'a Mat<f64>, &'a [f64]), crate::linalg::NotPositiveDefinite> {
     symmetrize(Quu.as_mut());
