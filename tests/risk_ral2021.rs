@@ -44,6 +44,11 @@ struct Lq {
     P0: M,
 }
 
+/// The measurements the variant takes: the next state (`F = A_t`), the
+/// current state (`F = I`), none.
+const FORMS: [Option<MeasurementForm>; 3] = [Some(MeasurementForm::Filtered), Some(MeasurementForm::Predictor), None];
+const FILTERED: Option<MeasurementForm> = Some(MeasurementForm::Filtered);
+
 fn rand_mat(rng: &mut ChaCha8Rng, r: usize, c: usize, scale: f64) -> M {
     M::from_fn(r, c, |_, _| scale * (2.0 * rng.random::<f64>() - 1.0))
 }
@@ -143,21 +148,21 @@ impl Lq {
         ShootingProblem::new(self.x0.as_slice().to_vec(), running, terminal).unwrap()
     }
 
-    /// The noise: process `C Ω Cᵀ`, and (if `measured`) the full state
-    /// measured in the filtered form with `D Γ Dᵀ`; `P_0` as initial covariance.
-    fn noise(&self, measured: bool) -> Noise {
+    /// The noise: process `C Ω Cᵀ`, and (if `form`) the full state
+    /// measured in that form with `D Γ Dᵀ`; `P_0` as initial covariance.
+    fn noise(&self, form: Option<MeasurementForm>) -> Noise {
         let t = self.horizon();
         let process = (0..t)
             .map(|i| Channel::new("process", &to_mat(&self.C[i]), &to_mat(&self.Om[i])).unwrap())
             .collect();
-        let measurement = measured.then(|| {
+        let measurement = form.map(|form| {
             let ms = (0..t)
                 .map(|i| {
                     let ch = Channel::new("measurement", &to_mat(&self.D[i]), &to_mat(&self.Ga[i])).unwrap();
                     Measurement::full_state(ch)
                 })
                 .collect();
-            (MeasurementForm::Filtered, ms)
+            (form, ms)
         });
         Noise {
             process,
@@ -167,10 +172,10 @@ impl Lq {
     }
 
     /// The variant after one filter and backward pass at the zero trajectory.
-    fn pass(&self, measured: bool, sigma: f64) -> RiskSensitiveRal2021 {
+    fn pass(&self, form: Option<MeasurementForm>, sigma: f64) -> RiskSensitiveRal2021 {
         let problem = self.problem();
         let (xs, us) = problem.zero_trajectory();
-        let mut rs = RiskSensitive::ral2021(problem, self.noise(measured), sigma).unwrap();
+        let mut rs = RiskSensitive::ral2021(problem, self.noise(form), sigma).unwrap();
         rs.set_candidate(&xs, &us, true).unwrap();
         rs.calc_diff();
         rs.backward_pass().unwrap();
@@ -212,17 +217,18 @@ fn stack2(a: &M, b: &M, c: &M, d: &M) -> M {
 /// Q function of `(z, u)`, `K = Quu⁻¹(Quˣ + Quˣ̂)`, the value of `δu = −k −
 /// Kδx̂` (`K̂ = [0, −K]`), then the cross block symmetrised. Without a
 /// measurement the same on `δx` with `N = Ω̄` and the full-state policy.
-fn dense(lq: &Lq, measured: bool, sigma: f64) -> Dense {
+fn dense(lq: &Lq, form: Option<MeasurementForm>, sigma: f64) -> Dense {
     let (xs, us) = (
         vec![V::zeros(lq.n); lq.horizon() + 1],
         vec![V::zeros(lq.m); lq.horizon()],
     );
-    dense_at(lq, measured, sigma, &xs, &us, true)
+    dense_at(lq, form, sigma, &xs, &us, true)
 }
 
 /// [`dense`] around the trajectory `(xs, us)` (`Lx = Qx + Nu + q`, `Lu =
 /// Ru + Nᵀx + r`), with or without the symmetrisation of `Sˣˣ̂`.
-fn dense_at(lq: &Lq, measured: bool, sigma: f64, xs: &[V], us: &[V], symmetrise: bool) -> Dense {
+fn dense_at(lq: &Lq, form: Option<MeasurementForm>, sigma: f64, xs: &[V], us: &[V], symmetrise: bool) -> Dense {
+    let measured = form.is_some();
     let (n, m, horizon) = (lq.n, lq.m, lq.horizon());
     let z = |r: usize, c: usize| M::zeros(r, c);
     let mut G = vec![];
@@ -237,7 +243,13 @@ fn dense_at(lq: &Lq, measured: bool, sigma: f64, xs: &[V], us: &[V], symmetrise:
         }
         let ga = &lq.D[t] * &lq.Ga[t] * lq.D[t].transpose();
         let sig = &Sigma[t];
-        let F = A; // the original code's shortcut
+        // The original code's shortcut F = A (filtered form), or F = I (predictor).
+        let eye = M::identity(n, n);
+        let F = if form == Some(MeasurementForm::Filtered) {
+            A
+        } else {
+            &eye
+        };
         let g = A * sig * F.transpose() * inv(&(F * sig * F.transpose() + &ga));
         let e = A - &g * F;
         let lam = &g * &ga * g.transpose();
@@ -256,7 +268,7 @@ fn dense_at(lq: &Lq, measured: bool, sigma: f64, xs: &[V], us: &[V], symmetrise:
         let (A, B) = (&lq.A[t], &lq.B[t]);
         let om = &lq.C[t] * &lq.Om[t] * lq.C[t].transpose();
         let (At, Bt, Nn, Lzz, Luz) = if measured {
-            let h = &G[t] * A;
+            let h = if form == FILTERED { &G[t] * A } else { G[t].clone() };
             (
                 stack2(A, &z(n, n), &h, &(A - &h)),
                 stack2(B, &z(n, 0), B, &z(n, 0)),
@@ -353,11 +365,12 @@ fn assert_vec(what: &str, a: &[f64], b: &V, tol: f64) {
 #[test]
 fn ral2021_equals_the_dense_first_order_recursion() {
     let lq = Lq::random(11, 4, 2, 8);
-    for measured in [true, false] {
+    for form in FORMS {
+        let measured = form.is_some();
         for sigma in [0.0, 0.7, -0.7] {
-            let what = format!("measured {measured}, σ = {sigma}");
-            let rs = lq.pass(measured, sigma);
-            let d = dense(&lq, measured, sigma);
+            let what = format!("measurement {form:?}, σ = {sigma}");
+            let rs = lq.pass(form, sigma);
+            let d = dense(&lq, form, sigma);
             for t in 0..lq.horizon() {
                 if measured {
                     assert_mat(&format!("{what}: G[{t}]"), &to_dm(&rs.filter_gains()[t]), &d.G[t], 1e-9);
@@ -400,8 +413,9 @@ fn zero_sigma_gives_the_ddp_gains_and_value() {
     ddp.set_candidate(&xs, &us, true).unwrap();
     ddp.calc_diff();
     ddp.backward_pass().unwrap(); // μ = 0 before any solve
-    for measured in [true, false] {
-        let rs = lq.pass(measured, 0.0);
+    for form in FORMS {
+        let measured = form.is_some();
+        let rs = lq.pass(form, 0.0);
         for t in 0..lq.horizon() {
             assert_mat(&format!("K[{t}]"), &to_dm(&rs.K()[t]), &to_dm(&ddp.K()[t]), 1e-10);
             assert_vec(
@@ -456,9 +470,9 @@ fn symmetrised_cross_block_leaves_a_residual_step() {
     let knorm = |d: &Dense| d.k.iter().map(|k| k.norm()).sum::<f64>();
     for sigma in [0.0, 0.5] {
         for symmetrise in [false, true] {
-            let d = dense_at(&lq, true, sigma, &x0, &u0, symmetrise);
+            let d = dense_at(&lq, FILTERED, sigma, &x0, &u0, symmetrise);
             let (x1, u1) = full_step(&lq, &d, &x0, &u0);
-            let r = knorm(&dense_at(&lq, true, sigma, &x1, &u1, symmetrise));
+            let r = knorm(&dense_at(&lq, FILTERED, sigma, &x1, &u1, symmetrise));
             eprintln!("σ = {sigma}, symmetrised {symmetrise}: Σ‖k‖ after the full step {r:e}");
             if sigma == 0.0 || !symmetrise {
                 assert!(r < 1e-12, "σ = {sigma}, symmetrised {symmetrise}: {r:e}");
@@ -468,28 +482,22 @@ fn symmetrised_cross_block_leaves_a_residual_step() {
         }
     }
     // The solver's recursion is the symmetrised one: the same residual.
-    let mut rs = RiskSensitive::ral2021(lq.problem(), lq.noise(true), 0.5).unwrap();
+    let mut rs = RiskSensitive::ral2021(lq.problem(), lq.noise(FILTERED), 0.5).unwrap();
     rs.options_mut().reg_min = 0.0;
     rs.options_mut().max_iter = 2;
     let r = rs.solve().unwrap();
-    let d = dense_at(&lq, true, 0.5, &x0, &u0, true);
+    let d = dense_at(&lq, FILTERED, 0.5, &x0, &u0, true);
     let (x1, u1) = full_step(&lq, &d, &x0, &u0);
-    let r1 = knorm(&dense_at(&lq, true, 0.5, &x1, &u1, true));
+    let r1 = knorm(&dense_at(&lq, FILTERED, 0.5, &x1, &u1, true));
     assert!(close(r.history[1].stop, r1, 1e-6), "{} vs {r1}", r.history[1].stop);
 }
 
-/// Measurements that `F = A_t` cannot represent are refused with a typed error.
+/// Measurements the variant cannot represent (not the full state) are
+/// refused with a typed error.
 #[test]
 fn unsupported_measurements_are_refused() {
     let lq = Lq::random(3, 4, 2, 5);
     let n = lq.n;
-    let mut noise = lq.noise(true);
-    // The predictor form.
-    if let Some((form, _)) = &mut noise.measurement {
-        *form = MeasurementForm::Predictor;
-    }
-    let e = RiskSensitive::ral2021(lq.problem(), noise, 0.1).err().expect("refused");
-    assert!(matches!(e, NoiseError::Unsupported { .. }), "{e}");
     // A partial measurement.
     let jac = Mat::from_fn(2, n, |i, j| if i == j { 1.0 } else { 0.0 });
     let m = Measurement::new(jac, Channel::isotropic("Γ", 2, 0.1).unwrap()).unwrap();
@@ -513,8 +521,8 @@ fn unsupported_measurements_are_refused() {
     let e = RiskSensitive::ral2021(lq.problem(), noise, 0.1).err().expect("refused");
     assert!(matches!(e, NoiseError::Unsupported { .. }), "{e}");
     // The full state in the filtered form is accepted, as is no measurement.
-    assert!(RiskSensitive::ral2021(lq.problem(), lq.noise(true), 0.1).is_ok());
-    assert!(RiskSensitive::ral2021(lq.problem(), lq.noise(false), 0.1).is_ok());
+    assert!(RiskSensitive::ral2021(lq.problem(), lq.noise(FILTERED), 0.1).is_ok());
+    assert!(RiskSensitive::ral2021(lq.problem(), lq.noise(None), 0.1).is_ok());
 }
 
 /// The outer loop on a linear-quadratic problem from the zero guess: the
@@ -535,10 +543,11 @@ fn ral2021_loop_converges_on_a_linear_quadratic_problem() {
     let mut ddp = Ddp::new(lq.problem());
     ddp.options_mut().reg_min = 0.0;
     let optimum = ddp.solve().unwrap().cost;
-    for measured in [true, false] {
+    for form in FORMS {
+        let measured = form.is_some();
         for sigma in [0.0, 0.5, -0.5] {
-            let what = format!("measured {measured}, σ = {sigma}");
-            let mut rs = RiskSensitive::ral2021(lq.problem(), lq.noise(measured), sigma).unwrap();
+            let what = format!("measurement {form:?}, σ = {sigma}");
+            let mut rs = RiskSensitive::ral2021(lq.problem(), lq.noise(form), sigma).unwrap();
             assert_eq!(rs.name(), "RiskSensitiveRal2021");
             let r = rs.solve().unwrap();
             assert!(r.converged() && r.is_feasible, "{what}: {r:?}");

@@ -4,12 +4,16 @@
 //! solution; [`super::RiskSensitive`] is.
 //!
 //! **Filter** (once per iteration, on the accepted nominal trajectory):
-//! the measurement is taken to be the next state, with `F_t = A_t` (the
-//! original code's shortcut), so that with `Ω̄_t = C_f C_fᵀ` (the process
-//! channel) and `Γ̄_t = D_f D_fᵀ` (the measurement channel), from `Σ_0 = P_0`
-//! (the noise's initial covariance):
+//! the full state is measured, and the form of the [`Noise`] chooses the
+//! original code's `F_t`: [`MeasurementForm::Filtered`] takes the
+//! measurement to be the next state with `F_t = A_t` (the RA-L code's
+//! shortcut, commit cab8a29), [`MeasurementForm::Predictor`] the current
+//! state, `F_t = I` (its Risk-Contact model at 96ec64d, and every model
+//! later). With `Ω̄_t = C_f C_fᵀ` (the process channel) and `Γ̄_t = D_f D_fᵀ`
+//! (the measurement channel), from `Σ_0 = P_0` (the noise's initial
+//! covariance):
 //!
-//! `G_t = A Σ_t Aᵀ (A Σ_t Aᵀ + Γ̄)⁻¹`, `H = G A`, `E = A − H`,
+//! `G_t = A Σ_t Fᵀ (F Σ_t Fᵀ + Γ̄)⁻¹`, `H = G F`, `E = A − H`,
 //! `Λ_t = G Γ̄ Gᵀ`, `Σ_{t+1} = E Σ_t Eᵀ + Ω̄ + Λ`.
 //!
 //! **Backward pass**, in the coordinates `(δx, δx̂)` of the system
@@ -36,7 +40,7 @@
 //!   linear-quadratic problem the recursion evaluated after its own full
 //!   step still asks for a step (`k ≠ 0`): the iteration has no fixed point
 //!   at the model's minimiser and ends on the little-improvement rule;
-//! - `F = A_t` drops the process noise from the innovation (the exact
+//! - `F = A_t` (filtered form) drops the process noise from the innovation (the exact
 //!   filtered form has `S_y = AΣAᵀ + Ω̄ + Γ̄` and a process-noise term in the
 //!   estimate's channel) and measures the next state *before* the process
 //!   noise acts;
@@ -88,6 +92,8 @@ pub(crate) struct Ral2021Part {
     noise: Noise,
     sigma: f64,
     measured: bool,
+    /// `F_t = A_t` (filtered form) or `F_t = I` (predictor form).
+    f_is_a: bool,
     /// `Ω̄_t`, `Γ̄_t` (`ndx` square; `Γ̄` empty without a measurement).
     omega: Vec<Mat<f64>>,
     gamma: Vec<Mat<f64>>,
@@ -116,21 +122,13 @@ impl Ral2021Part {
         let horizon = problem.horizon();
         let measured = match &noise.measurement {
             None => false,
-            Some((form, ms)) => {
-                if *form != MeasurementForm::Filtered {
-                    return Err(NoiseError::Unsupported {
-                        what: "ral2021 measurement".into(),
-                        why: "the variant measures the next state (F = A_t): use MeasurementForm::Filtered with \
-                              a full-state measurement"
-                            .into(),
-                    });
-                }
+            Some((_, ms)) => {
                 for (t, m) in ms.iter().enumerate() {
                     if m.jacobian.nrows() != n || m.jacobian != identity(n) {
                         return Err(NoiseError::Unsupported {
                             what: format!("ral2021 measurement at knot {t}"),
                             why: format!(
-                                "the variant's F = A_t needs the full state measured (an identity {n}×{n} \
+                                "the variant needs the full state measured (an identity {n}×{n} \
                                  Jacobian), got a {}×{} Jacobian{}",
                                 m.jacobian.nrows(),
                                 m.jacobian.ncols(),
@@ -146,6 +144,10 @@ impl Ral2021Part {
                 true
             }
         };
+        // Filtered: the next state, taken as `F = A_t` (RA-L code at
+        // cab8a29); Predictor: the current state, `F = I` (its Risk-Contact
+        // model at 96ec64d, and every model later).
+        let f_is_a = matches!(&noise.measurement, Some((MeasurementForm::Filtered, _)));
         let outer = |l: &Mat<f64>| {
             let mut c = zeros(l.nrows(), l.nrows());
             gemm(c.as_mut(), Op::Set, l.as_ref(), l.transpose(), 1.0);
@@ -164,6 +166,7 @@ impl Ral2021Part {
         Ok(Self {
             sigma,
             measured,
+            f_is_a,
             omega,
             gamma,
             G: vec![zeros(n, nk); horizon],
@@ -195,19 +198,30 @@ impl Ral2021Part {
             let A = &problem.node(t).data().Fx;
             let (done, rest) = self.cov.split_at_mut(t + 1);
             let (sig, next) = (&done[t], &mut rest[0]);
-            // P = AΣAᵀ, S_y = P + Γ̄.
+            // F = A: P = FΣFᵀ = AΣAᵀ, and the cross term AΣFᵀ is P too;
+            // F = I: P = Σ, cross term AΣ. S_y = P + Γ̄, G = (AΣFᵀ) S_y⁻¹.
             gemm(tmp.as_mut(), Op::Set, A.as_ref(), sig.as_ref(), 1.0);
-            gemm(p.as_mut(), Op::Set, tmp.as_ref(), A.transpose(), 1.0);
-            symmetrize(p.as_mut());
-            copy(next.as_mut(), p.as_ref());
+            if self.f_is_a {
+                gemm(p.as_mut(), Op::Set, tmp.as_ref(), A.transpose(), 1.0);
+                symmetrize(p.as_mut());
+                copy(next.as_mut(), p.as_ref());
+            } else {
+                copy(p.as_mut(), tmp.as_ref());
+                copy(next.as_mut(), sig.as_ref());
+            }
             add(next, &self.gamma[t], 1.0);
             self.chol_y.factor(next.as_ref()).map_err(|_| t)?;
-            // Gᵀ = S_y⁻¹ Pᵀ.
+            // Gᵀ = S_y⁻¹ (AΣFᵀ)ᵀ.
             let G = &mut self.G[t];
-            copy(G.as_mut().transpose_mut(), p.as_ref());
+            copy(G.as_mut().transpose_mut(), p.transpose());
             self.chol_y.solve_in_place(G.as_mut().transpose_mut());
+            // H = G F, E = A − H.
             let (H, E) = (&mut self.H[t], &mut self.E[t]);
-            gemm(H.as_mut(), Op::Set, G.as_ref(), A.as_ref(), 1.0);
+            if self.f_is_a {
+                gemm(H.as_mut(), Op::Set, G.as_ref(), A.as_ref(), 1.0);
+            } else {
+                copy(H.as_mut(), G.as_ref());
+            }
             copy(E.as_mut(), A.as_ref());
             add(E, H, -1.0);
             // Λ = G Γ̄ Gᵀ; Σ⁺ = E Σ Eᵀ + Ω̄ + Λ.
@@ -497,9 +511,11 @@ pub struct RiskSensitiveRal2021(Engine);
 
 impl RiskSensitive {
     /// The `ral2021` variant ([`RiskSensitiveRal2021`]): the original code's
-    /// first-order recursion, with `F = A_t`. The measurement, if any, must
-    /// be the full state in the [`MeasurementForm::Filtered`] form (identity
-    /// Jacobian, `ny = ndx`; else [`NoiseError::Unsupported`]); the noise's
+    /// first-order recursion. The measurement, if any, must be the full
+    /// state (identity Jacobian, `ny = ndx`; else [`NoiseError::Unsupported`]):
+    /// in the [`MeasurementForm::Filtered`] form it is the next state with
+    /// `F = A_t`, in the [`MeasurementForm::Predictor`] form the current
+    /// state, `F = I` (see the module documentation); the noise's
     /// initial covariance is the filter's `Σ_0` (the original code used its
     /// unscaled process covariance there).
     pub fn ral2021(problem: ShootingProblem, noise: Noise, sigma: f64) -> Result<RiskSensitiveRal2021, NoiseError> {
