@@ -25,9 +25,13 @@ enum Command {
     Solve {
         /// A YAML problem file, or the name of a bundled problem (see `crocus list`).
         problem: String,
-        /// Solver to use (default: the file's `solver.kind`, else fddp).
+        /// Solver to use (default: the file's `solver.kind`, else fddp); risk-sensitive
+        /// needs a file with a `solver.noise` section.
         #[arg(long, value_enum)]
         solver: Option<SolverKind>,
+        /// The risk sensitivity σ of the risk-sensitive solver (default: the file's `solver.sigma`).
+        #[arg(long, allow_hyphen_values = true)]
+        sigma: Option<f64>,
         /// Maximum number of iterations (default: the file's `solver.max_iter`, else 100).
         #[arg(long)]
         max_iter: Option<usize>,
@@ -83,6 +87,8 @@ enum SolverKind {
     Fddp,
     #[value(alias = "box_fddp")]
     BoxFddp,
+    #[value(alias = "risk_sensitive")]
+    RiskSensitive,
 }
 
 impl From<SolverKind> for crocus::dsl::spec::SolverKind {
@@ -91,6 +97,7 @@ impl From<SolverKind> for crocus::dsl::spec::SolverKind {
             SolverKind::Ddp => Self::Ddp,
             SolverKind::Fddp => Self::Fddp,
             SolverKind::BoxFddp => Self::BoxFddp,
+            SolverKind::RiskSensitive => Self::RiskSensitive,
         }
     }
 }
@@ -139,6 +146,7 @@ fn main() -> ExitCode {
         Command::Solve {
             problem,
             solver,
+            sigma,
             max_iter,
             out,
             quiet,
@@ -148,6 +156,7 @@ fn main() -> ExitCode {
                 return cli::problem_file::solve(&cli::problem_file::SolveArgs {
                     file: &problem,
                     solver: solver.map(Into::into),
+                    sigma,
                     max_iter,
                     out,
                     quiet,
@@ -156,6 +165,14 @@ fn main() -> ExitCode {
             }
             if out.is_some() {
                 eprintln!("error: --out is for problem files; `{problem}` is a bundled problem");
+                return ExitCode::from(2);
+            }
+            if matches!(solver, Some(SolverKind::RiskSensitive)) || sigma.is_some() {
+                eprintln!(
+                    "error: the risk-sensitive solver (--solver risk_sensitive, --sigma) needs a problem file \
+                     with a `solver.noise` section; `{problem}` is a bundled problem \
+                     (try problems/solo12/swing_risk.yaml)"
+                );
                 return ExitCode::from(2);
             }
             let (solver, max_iter) = (solver.unwrap_or(SolverKind::Fddp), max_iter.unwrap_or(100));

@@ -308,3 +308,150 @@ fn every_bad_fixture_exits_with_2_and_a_positioned_message() {
         }
     }
 }
+
+/// The risk-sensitive swing (`problems/solo12/swing_risk.yaml`): `check`
+/// describes its noise; `solve` runs FDDP then the risk-sensitive solver and
+/// writes solution.json with the impedance schedule (`Kp_norm`, `Kd_norm`:
+/// the norms of the file's own K) and the risk-sensitive part (`sigma`,
+/// `objective`, the filter's `covariances` and `filter_gains`), all finite
+/// and of the documented shapes; the schedule is the one the library
+/// computes with the same protocol.
+#[test]
+fn solve_the_risk_sensitive_swing_writes_the_impedance_schedule() {
+    let file = problem_file("solo12/swing_risk.yaml");
+    let (code, out, err) = crocus(&["check", &file]);
+    assert_eq!(code, 0, "{err}");
+    for fragment in [
+        "solver: risk_sensitive",
+        "risk-sensitive: σ = 5e-5, warm start fddp",
+        "process Ω = 1e-6·I",
+        "predictor form, Γ_fs = 5e-3·I",
+        "contact model `contact` (position 5e-4, velocity 1e-4) on 29 knots",
+    ] {
+        assert!(out.contains(fragment), "no `{fragment}` in\n{out}");
+    }
+
+    let out_dir = std::env::temp_dir().join(format!("crocus-cli-risk-{}", std::process::id()));
+    let out_arg = out_dir.display().to_string();
+    let (code, out, err) = crocus(&["solve", &file, "--out", &out_arg]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("warm start: FDDP"), "{out}");
+    assert!(out.contains("FDDP: converged in"), "{out}");
+    assert!(out.contains("RiskSensitive: converged in"), "{out}");
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("solution.json")).unwrap()).unwrap();
+    std::fs::remove_dir_all(&out_dir).unwrap();
+    assert_eq!(j["solver"], "RiskSensitive");
+    assert_eq!(j["converged"], true);
+    assert_eq!(j["sigma"], 5e-5);
+    let objective = j["objective"].as_f64().expect("a finite objective");
+    assert!(objective > j["cost"].as_f64().unwrap(), "{objective}");
+    let (horizon, ndx, nv) = (61, 36, 18);
+    let matrices = |key: &str, count: usize, rows: usize, cols: usize| -> Vec<Vec<Vec<f64>>> {
+        let m: Vec<Vec<Vec<f64>>> = serde_json::from_value(j[key].clone())
+            .unwrap_or_else(|e| panic!("`{key}` is not an array of finite matrices: {e}"));
+        assert_eq!(m.len(), count, "{key}");
+        for (t, a) in m.iter().enumerate() {
+            let r = if t == 55 && key == "K" { 0 } else { rows }; // the impulse knot has no control
+            assert_eq!(a.len(), r, "{key}[{t}]");
+            assert!(a.iter().all(|row| row.len() == cols), "{key}[{t}]");
+            assert!(a.iter().flatten().all(|x| x.is_finite()), "{key}[{t}]");
+        }
+        m
+    };
+    let gains = matrices("K", horizon, 12, ndx);
+    let covariances = matrices("covariances", horizon + 1, ndx, ndx);
+    matrices("filter_gains", horizon, ndx, ndx);
+    // Σ₀ = P₀ = 0, then the filter's covariances are positive.
+    assert!(covariances[0].iter().flatten().all(|&x| x == 0.0));
+    assert!((0..ndx).all(|i| covariances[30][i][i] > 0.0));
+    let kp: Vec<f64> = serde_json::from_value(j["Kp_norm"].clone()).unwrap();
+    let kd: Vec<f64> = serde_json::from_value(j["Kd_norm"].clone()).unwrap();
+    assert_eq!((kp.len(), kd.len()), (horizon, horizon));
+    let norm = |k: &[Vec<f64>], cols: std::ops::Range<usize>| -> f64 {
+        k.iter()
+            .flat_map(|row| row[cols.clone()].iter())
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt()
+    };
+    for t in 0..horizon {
+        let (p, d) = (norm(&gains[t], 0..nv), norm(&gains[t], nv..ndx));
+        assert!((kp[t] - p).abs() <= 1e-12 * p.max(1.0), "Kp_norm[{t}] {} vs {p}", kp[t]);
+        assert!((kd[t] - d).abs() <= 1e-12 * d.max(1.0), "Kd_norm[{t}] {} vs {d}", kd[t]);
+    }
+    assert_eq!((kp[55], kd[55]), (0.0, 0.0));
+    assert!(kp[54] > 0.0 && kd[54] > 0.0);
+
+    // The library, with the protocol of `crocus solve`.
+    use crocus::solver::{Fddp, RiskSensitive, Solver};
+    let p = crocus::dsl::load(&file).unwrap();
+    let noise = p.noise.as_ref().unwrap();
+    let (xs, us) = p.guess.clone().unwrap();
+    let options = p.solver_options();
+    let mut fddp = Fddp::with_options(p.problem, options.clone());
+    assert!(fddp.solve_from(&xs, &us, false).unwrap().converged());
+    let (xs, us) = (fddp.xs().to_vec(), fddp.us().to_vec());
+    let mut rs = RiskSensitive::with_options(
+        fddp.into_problem(),
+        noise.noise(&xs).unwrap(),
+        noise.sigma().unwrap(),
+        options,
+    )
+    .unwrap();
+    assert!(rs.solve_from(&xs, &us, true).unwrap().converged());
+    for t in 0..horizon {
+        let (p, _) = crocus::report::impedance(&rs.K()[t], nv);
+        assert!(
+            (kp[t] - p).abs() <= 1e-9 * p.max(1.0),
+            "knot {t}: |Kp| {} in the file, {p} from the library",
+            kp[t]
+        );
+    }
+    assert!((objective - rs.objective()).abs() <= 1e-9 * objective.abs());
+}
+
+/// `--solver` and `--sigma` overrides of the risk-sensitive settings.
+#[test]
+fn risk_sensitive_overrides() {
+    let (swing, risk) = (
+        problem_file("solo12/swing.yaml"),
+        problem_file("solo12/swing_risk.yaml"),
+    );
+    // Without a noise section there is nothing to be risk-sensitive about.
+    let (code, out, err) = crocus(&["solve", &swing, "--solver", "risk_sensitive"]);
+    assert_eq!(code, 2, "{out}{err}");
+    assert!(err.contains("has no `solver.noise` section"), "{err}");
+    let (code, _, err) = crocus(&["solve", "unicycle", "--solver", "risk-sensitive"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("needs a problem file with a `solver.noise` section"),
+        "{err}"
+    );
+    // σ belongs to the risk-sensitive solver.
+    let (code, _, err) = crocus(&["solve", &risk, "--solver", "fddp", "--sigma", "1e-5"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--sigma is a setting of the risk-sensitive solver"),
+        "{err}"
+    );
+    // Another solver on the same file: the impedance schedule, no risk part.
+    let out_dir = std::env::temp_dir().join(format!("crocus-cli-risk-fddp-{}", std::process::id()));
+    let out_arg = out_dir.display().to_string();
+    let (code, out, err) = crocus(&["solve", &risk, "--solver", "fddp", "--quiet", "--out", &out_arg]);
+    assert_eq!(code, 0, "{out}{err}");
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("solution.json")).unwrap()).unwrap();
+    std::fs::remove_dir_all(&out_dir).unwrap();
+    assert_eq!(j["solver"], "FDDP");
+    assert_eq!(j["Kp_norm"].as_array().unwrap().len(), 61);
+    assert!(j.get("sigma").is_none() && j.get("covariances").is_none());
+    // A σ too large for the noise: the expectation does not exist.
+    let (code, out, err) = crocus(&["solve", &risk, "--sigma", "0.01", "--quiet"]);
+    assert_eq!(code, 1, "{out}{err}");
+    assert!(err.contains("risk breakdown") && err.contains("σ = 0.01"), "{err}");
+    // A negative σ (risk-seeking) solves.
+    let (code, out, err) = crocus(&["solve", &risk, "--sigma", "-5e-5", "--quiet"]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("RiskSensitive: converged"), "{out}");
+}

@@ -265,6 +265,93 @@ const CASES: &[(&str, u32, u32, &str)] = &[
         5,
         "phases[1]: an explicit impulse phase conflicts with the `impact:` section",
     ),
+    // The risk-sensitive solver's settings and noise (`solver.noise`).
+    (
+        "risk_unknown_noise_key",
+        20,
+        11,
+        "solver.noise: unknown key 'proces'; did you mean 'process'?",
+    ),
+    (
+        "risk_contact_under_noise",
+        22,
+        5,
+        "solver.noise: unknown key 'contact'; the contact-uncertainty models add to the measurement noise",
+    ),
+    (
+        "risk_unknown_form",
+        22,
+        25,
+        "solver.noise.measurement.form: unknown value 'filterd'; did you mean 'filtered'?",
+    ),
+    (
+        "risk_unknown_contact_model",
+        24,
+        24,
+        "solver.noise.measurement.contact.model: unknown value 'contatc'; did you mean 'contact'?",
+    ),
+    (
+        "risk_unknown_state_part",
+        21,
+        15,
+        "solver.noise.process: unknown key 'joint'; did you mean 'joints'?",
+    ),
+    (
+        "risk_negative_variance",
+        21,
+        14,
+        "solver.noise.process: -0.000001 is negative; variances must be ≥ 0",
+    ),
+    (
+        "risk_nan_variance",
+        22,
+        40,
+        "solver.noise.measurement.full_state[1]: NaN is not a number",
+    ),
+    ("risk_inf_sigma", 19, 10, "solver.sigma: inf is not a finite number"),
+    (
+        "risk_variances_length",
+        21,
+        14,
+        "solver.noise.process: 3 variances, but the state has ndx = 36 tangent coordinates",
+    ),
+    (
+        "risk_state_part_length",
+        21,
+        23,
+        "solver.noise.process: 'joints' has 12 coordinates; give one variance or 12, not 2",
+    ),
+    (
+        "risk_foot_variances_length",
+        24,
+        49,
+        "solver.noise.measurement.contact.position: 2 numbers; give one variance or three (x, y, z)",
+    ),
+    (
+        "risk_contact_without_swing",
+        24,
+        24,
+        "solver.noise.measurement.contact.model: the contact models describe the uncertainty of a swing foot's \
+         landing, but no phase of this problem swings a frame",
+    ),
+    (
+        "risk_without_noise",
+        18,
+        9,
+        "solver.kind: the risk-sensitive solver needs a `noise:` section",
+    ),
+    (
+        "risk_without_sigma",
+        18,
+        9,
+        "solver.kind: the risk-sensitive solver needs `sigma:`",
+    ),
+    (
+        "risk_sigma_without_noise",
+        19,
+        10,
+        "solver.sigma: `sigma` is a setting of the risk-sensitive solver, but the solver section has no `noise:`",
+    ),
     // Files that are not there.
     ("missing_urdf", 2, 9, "robot.urdf: no URDF file at"),
     ("missing_srdf", 3, 9, "robot.srdf: no SRDF file at"),

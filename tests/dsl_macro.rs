@@ -242,3 +242,75 @@ fn through_macro_rules() {
     };
     assert_eq!(m.knots.as_ref().map(|k| k.value), Some(3));
 }
+
+/// The risk-sensitive solver's section (`solver.noise`) in the macro: the
+/// same specification as in YAML, and the same noise once built.
+#[test]
+fn the_noise_section_is_the_yaml_one() {
+    let m = problem! {
+        robot: {urdf: "problems/robots/solo12.urdf", srdf: "problems/robots/solo12.srdf", base: free_flyer},
+        x0: standing,
+        dt: 0.01,
+        costs: {stateReg: {residual: state, weight: 10}, ctrlReg: {residual: control, weight: 0.1}},
+        phases: [
+            {knots: 2, contacts: [FL_FOOT, FR_FOOT, HL_FOOT, HR_FOOT], costs: [stateReg, ctrlReg]},
+            {knots: 6, contacts: [FR_FOOT, HL_FOOT, HR_FOOT], swing: {frames: [FL_FOOT], step: [0.05, 0, 0], height: 0.05},
+             costs: [stateReg, ctrlReg]},
+            {knots: 3, contacts: [FL_FOOT, FR_FOOT, HL_FOOT, HR_FOOT], costs: [stateReg, ctrlReg]},
+        ],
+        solver: {
+            kind: risk_sensitive,
+            sigma: -2.0e-5,
+            warm_start: none,
+            noise: {
+                process: {joints: 1.0e-6, joint_velocities: 1.0e-4},
+                measurement: {
+                    form: filtered,
+                    full_state: 5.0e-3,
+                    contact: {model: unconstrained, position: [5.0e-4, 5.0e-4, 1.0e-3], velocity: 1.0e-4, after_touchdown: 2},
+                },
+                initial: 1.0e-8,
+            },
+        },
+    };
+    let text = "robot: {urdf: problems/robots/solo12.urdf, srdf: problems/robots/solo12.srdf, base: free_flyer}
+x0: standing
+dt: 0.01
+costs: {stateReg: {residual: state, weight: 10}, ctrlReg: {residual: control, weight: 0.1}}
+phases:
+  - {knots: 2, contacts: [FL_FOOT, FR_FOOT, HL_FOOT, HR_FOOT], costs: [stateReg, ctrlReg]}
+  - {knots: 6, contacts: [FR_FOOT, HL_FOOT, HR_FOOT], swing: {frames: [FL_FOOT], step: [0.05, 0, 0], height: 0.05},
+     costs: [stateReg, ctrlReg]}
+  - {knots: 3, contacts: [FL_FOOT, FR_FOOT, HL_FOOT, HR_FOOT], costs: [stateReg, ctrlReg]}
+solver:
+  kind: risk_sensitive
+  sigma: -2.0e-5
+  warm_start: none
+  noise:
+    process: {joints: 1.0e-6, joint_velocities: 1.0e-4}
+    measurement:
+      form: filtered
+      full_state: 5.0e-3
+      contact: {model: unconstrained, position: [5.0e-4, 5.0e-4, 1.0e-3], velocity: 1.0e-4, after_touchdown: 2}
+    initial: 1.0e-8
+";
+    let y = Document::from_text(concat!(env!("CARGO_MANIFEST_DIR"), "/inline.yaml"), text).unwrap();
+    assert_eq!(m.resolved_spec(), y.resolved_spec());
+    let (m, y) = (m.build().unwrap(), y.build().unwrap());
+    let (nm, ny) = (m.noise.as_ref().unwrap(), y.noise.as_ref().unwrap());
+    assert_eq!(nm.sigma(), Some(-2.0e-5));
+    let (xs, _) = y.guess.clone().unwrap();
+    let noise = nm.noise(&xs).unwrap();
+    assert_eq!(noise, ny.noise(&xs).unwrap());
+    // Ω on the joints and their velocities only: 12 + 12 of the 36 coordinates.
+    let omega = noise.process[0].covariance_matrix();
+    let diag: Vec<f64> = (0..36).map(|i| omega[(i, i)]).collect();
+    assert!(diag[..6].iter().chain(&diag[18..24]).all(|&v| v == 0.0));
+    assert!(diag[6..18].iter().all(|&v| (v - 1e-6).abs() < 1e-18));
+    assert!(diag[24..].iter().all(|&v| (v - 1e-4).abs() < 1e-16));
+    // The contact term on the window: knots 2 + 3 … 2 + 6 + 2 (apex to 2 after touchdown).
+    let on: Vec<usize> = (0..y.problem.horizon())
+        .filter(|&t| !nm.schedule().unwrap()[t].swing.is_empty())
+        .collect();
+    assert_eq!(on, (5..10).collect::<Vec<_>>());
+}

@@ -4,11 +4,13 @@
 //! problems (`crocus::bundled`). `examples/point_mass.yaml` needs the model
 //! that `examples/custom_model.rs` registers.
 
-use crocus::dsl::spec::{Init, SolverKind};
+use crocus::dsl::spec::{Init, SolverKind, WarmStart};
 use crocus::multibody::algorithms::center_of_mass;
 use crocus::multibody::Data;
+use crocus::noise::contact::{landing_window, ContactModel, ContactNoise, FootVariances, KnotContacts};
+use crocus::noise::{Channel, MeasurementForm, Noise};
 use crocus::problem::ShootingProblem;
-use crocus::solver::{BoxFddp, Ddp, Fddp, SolveReport, Solver};
+use crocus::solver::{BoxFddp, Ddp, Fddp, RiskSensitive, SolveReport, Solver};
 
 fn path(name: &str) -> String {
     format!("{}/problems/{name}.yaml", env!("CARGO_MANIFEST_DIR"))
@@ -25,6 +27,10 @@ fn solve(p: crocus::dsl::Problem) -> (Box<dyn Solver>, SolveReport) {
         SolverKind::Ddp => Box::new(Ddp::with_options(p.problem, options)),
         SolverKind::Fddp => Box::new(Fddp::with_options(p.problem, options)),
         SolverKind::BoxFddp => Box::new(BoxFddp::with_options(p.problem, options)),
+        SolverKind::RiskSensitive => {
+            let (s, report) = solve_risk(p);
+            return (Box::new(s), report);
+        }
     };
     let report = match &p.guess {
         Some((xs, us)) => s.solve_from(xs, us, false),
@@ -32,6 +38,31 @@ fn solve(p: crocus::dsl::Problem) -> (Box<dyn Solver>, SolveReport) {
     }
     .unwrap_or_else(|e| panic!("{}: {e}", p.name));
     (s, report)
+}
+
+/// The risk-sensitive protocol of `crocus solve`: FDDP from the guess
+/// (with `warm_start: fddp`), the noise evaluated at the start, the
+/// risk-sensitive solver from there.
+fn solve_risk(p: crocus::dsl::Problem) -> (RiskSensitive, SolveReport) {
+    let options = p.solver_options();
+    let plan = p.noise.expect("a noise section");
+    let (xs, us) = p.guess.clone().expect("an initial guess");
+    let (problem, (xs, us, feasible)) = match plan.warm_start() {
+        WarmStart::Fddp => {
+            let mut f = Fddp::with_options(p.problem, options.clone());
+            let r = f.solve_from(&xs, &us, false).unwrap();
+            let start = (f.xs().to_vec(), f.us().to_vec(), r.is_feasible);
+            (f.into_problem(), start)
+        }
+        WarmStart::None => (p.problem, (xs, us, false)),
+    };
+    let noise = plan.noise(&xs).unwrap_or_else(|e| panic!("{}: {e}", p.name));
+    let sigma = plan.sigma().expect("σ");
+    let mut rs = RiskSensitive::with_options(problem, noise, sigma, options).unwrap();
+    let report = rs
+        .solve_from(&xs, &us, feasible)
+        .unwrap_or_else(|e| panic!("{}: {e}", p.name));
+    (rs, report)
 }
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -238,6 +269,7 @@ fn every_problem_is_tested() {
             "pendulum.yaml",
             "solo12/jump.yaml",       // dsl_solo12.rs
             "solo12/swing.yaml",      // dsl_solo12.rs
+            "solo12/swing_risk.yaml", // here
             "solo12/trot.yaml",       // dsl_solo12.rs
             "solo12/trot_long.yaml",  // here
             "solo12/trot_stock.yaml", // dsl_solo12.rs
@@ -293,4 +325,102 @@ fn long_trot_has_14_switches_and_converges() {
         (advance.x - 0.15).abs() < 5e-3 && advance.y.abs() < 5e-3 && advance.z.abs() < 5e-3,
         "over the last cycle the CoM moved by {advance:?}, its targets by [0.15, 0, 0]"
     );
+}
+
+/// The contact plan of a built problem, as `tests/risk_solo12.rs` writes it
+/// by hand: per running knot the frames in contact (impulse knots: their
+/// frames) and those swinging.
+fn plan(p: &crocus::dsl::Problem) -> Vec<KnotContacts> {
+    let model = p.model.as_ref().unwrap();
+    let ids = |names: &[String]| names.iter().map(|n| model.frame_id(n).unwrap()).collect::<Vec<_>>();
+    let mut plan = vec![];
+    for ph in p.phases.iter().filter(|ph| ph.kind != "terminal") {
+        for _ in 0..ph.knots {
+            plan.push(KnotContacts {
+                stance: ids(&ph.contacts),
+                swing: ids(&ph.swing),
+            });
+        }
+    }
+    plan
+}
+
+/// `solo12/swing_risk.yaml` is `swing.yaml` with the risk-sensitive solver,
+/// and its `solver.noise` section builds exactly the noise that
+/// `tests/risk_solo12.rs` builds by hand: Ω = 1e-6·I, the full state
+/// measured with Γ_fs = 5e-3·I in the predictor form, the Contact model
+/// with the paper's foot variances on the landing window from the apex to 4
+/// knots after touchdown; the same channels and measurements at every knot,
+/// at the initial guess and along FDDP's solution.
+#[test]
+fn swing_risk_noise_is_the_hand_built_noise() {
+    let p = yaml("solo12/swing_risk");
+    let swing = yaml("solo12/swing");
+    assert_eq!(p.phases, swing.phases);
+    assert_eq!(p.solver.kind.value, SolverKind::RiskSensitive);
+    let plan_noise = p.noise.as_ref().expect("a noise section");
+    assert_eq!(plan_noise.sigma(), Some(5e-5));
+    assert_eq!(plan_noise.warm_start(), WarmStart::Fddp);
+    assert_eq!(plan_noise.form(), Some(MeasurementForm::Predictor));
+    assert_eq!(
+        plan_noise.contact_model(),
+        Some(ContactModel::Contact(FootVariances::paper()))
+    );
+    let schedule = landing_window(&plan(&swing), 4);
+    assert_eq!(plan_noise.schedule(), Some(schedule.as_slice()));
+    let fl = p.model.as_ref().unwrap().frame_id("FL_FOOT").unwrap();
+    // The swing is knots 5..55: from its apex (30) to 4 knots after touchdown (55..59).
+    let on: Vec<usize> = (0..schedule.len()).filter(|&t| schedule[t].swing == [fl]).collect();
+    assert_eq!(on, (30..59).collect::<Vec<_>>());
+
+    let (horizon, ndx) = (p.problem.horizon(), p.problem.ndx());
+    let model = p.model.clone().unwrap();
+    let by_hand = |xs: &[Vec<f64>]| -> Noise {
+        let full = Channel::isotropic("Γ_fs", ndx, 5e-3).unwrap();
+        let ms = ContactNoise::new(full, ContactModel::Contact(FootVariances::paper()))
+            .measurements(&model, &xs[..horizon], &schedule)
+            .unwrap();
+        Noise {
+            process: vec![Channel::isotropic("Ω", ndx, 1e-6).unwrap(); horizon],
+            measurement: Some((MeasurementForm::Predictor, ms)),
+            initial: Channel::none(ndx),
+        }
+    };
+    let (xs0, us0) = p.guess.clone().unwrap();
+    let mut fddp = Fddp::new(swing.problem);
+    assert!(fddp.solve_from(&xs0, &us0, false).unwrap().converged());
+    for (what, xs) in [("the guess", xs0.as_slice()), ("FDDP's solution", fddp.xs())] {
+        let yaml = plan_noise.noise(xs).unwrap();
+        let hand = by_hand(xs);
+        assert_eq!(yaml.process, hand.process, "{what}: process noise");
+        assert_eq!(yaml.initial, hand.initial, "{what}: initial covariance");
+        let (Some((fy, my)), Some((fh, mh))) = (&yaml.measurement, &hand.measurement) else {
+            panic!("{what}: no measurement");
+        };
+        assert_eq!(fy, fh);
+        assert_eq!(my.len(), horizon);
+        for t in 0..horizon {
+            assert_eq!(my[t], mh[t], "{what}: measurement of knot {t}");
+        }
+        // The contact term is there on the window only.
+        assert_eq!(my[40].noise.sources(), ndx + 6, "{what}");
+        assert_eq!(my[10].noise.sources(), ndx, "{what}");
+    }
+}
+
+/// `solo12/swing_risk.yaml` converges as `crocus solve` runs it (FDDP, then
+/// the risk-sensitive solver from FDDP's solution) to a stationary point of
+/// the risk-sensitive model, with a finite objective above the cost.
+#[test]
+fn swing_risk_converges() {
+    let (rs, report) = solve_risk(yaml("solo12/swing_risk"));
+    assert!(report.converged(), "{report:?}");
+    assert_eq!(rs.sigma(), 5e-5);
+    assert!(
+        rs.objective().is_finite() && rs.objective() > report.cost,
+        "{}",
+        rs.objective()
+    );
+    assert_eq!(rs.covariances().len(), 62);
+    assert_eq!(rs.filter_gains().len(), 61);
 }

@@ -55,7 +55,7 @@ fn check(text: &str, name: &str, keys: &[&str]) {
 #[test]
 fn every_section_matches_the_reader() {
     let text = reference();
-    let sections: [(&str, &[&str]); 17] = [
+    let sections: [(&str, &[&str]); 20] = [
         ("TOP_KEYS", spec::TOP_KEYS),
         ("ROBOT_KEYS", spec::ROBOT_KEYS),
         ("CONTACT_DEFAULT_KEYS", spec::CONTACT_DEFAULT_KEYS),
@@ -71,6 +71,9 @@ fn every_section_matches_the_reader() {
         ("ACTIVATIONS", spec::ACTIVATIONS),
         ("STATE_GROUPS", spec::STATE_GROUPS),
         ("SOLVER_KEYS", spec::SOLVER_KEYS),
+        ("NOISE_KEYS", spec::NOISE_KEYS),
+        ("MEASUREMENT_KEYS", spec::MEASUREMENT_KEYS),
+        ("CONTACT_NOISE_KEYS", spec::CONTACT_NOISE_KEYS),
         ("OUTPUT_KEYS", spec::OUTPUT_KEYS),
         (
             "RESIDUALS",
@@ -95,6 +98,30 @@ fn each_residual_row_names_its_keys() {
             assert!(
                 row[1].contains(&format!("`{k}`")),
                 "residual {kind}: the reference does not name `{k}`"
+            );
+        }
+    }
+}
+
+/// The words of the solver's and the noise's enumerated keys are in their rows.
+#[test]
+fn each_word_of_the_solver_section_is_documented() {
+    let text = reference();
+    for (name, k, words) in [
+        ("SOLVER_KEYS", "kind", spec::SOLVER_KINDS),
+        ("SOLVER_KEYS", "warm_start", spec::WARM_STARTS),
+        ("MEASUREMENT_KEYS", "form", spec::MEASUREMENT_FORMS),
+        ("CONTACT_NOISE_KEYS", "model", spec::CONTACT_NOISE_MODELS),
+    ] {
+        let rows = table(&text, name);
+        let row = rows
+            .iter()
+            .find(|r| key(&r[0]).as_deref() == Some(k))
+            .unwrap_or_else(|| panic!("{name}: no row for `{k}`"));
+        for w in words {
+            assert!(
+                row[1].contains(&format!("`{w}`")),
+                "{name}.{k}: `{w}` is not documented"
             );
         }
     }

@@ -4,10 +4,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use crocus::dsl::spec::{Init, SolverKind};
+use crocus::dsl::spec::{Init, SolverKind, WarmStart};
 use crocus::dsl::{Document, Problem};
 use crocus::report::Solution;
-use crocus::solver::SolverOptions;
+use crocus::solver::{Fddp, RiskSensitive, SolveReport, Solver, SolverOptions, Verbose};
 
 use super::solve;
 
@@ -20,6 +20,7 @@ pub fn is_file(target: &str) -> bool {
 pub struct SolveArgs<'a> {
     pub file: &'a str,
     pub solver: Option<SolverKind>,
+    pub sigma: Option<f64>,
     pub max_iter: Option<usize>,
     pub out: Option<PathBuf>,
     pub quiet: bool,
@@ -58,10 +59,40 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
         guess,
         output_dir,
         output,
+        noise,
         ..
     } = built;
     problem.set_parallel(!args.serial);
     let kind = args.solver.unwrap_or(spec.kind.value);
+    // The risk-sensitive settings: the file's noise, σ from the file or the command line.
+    let risk = if kind == SolverKind::RiskSensitive {
+        let Some(noise) = noise else {
+            eprintln!(
+                "error: --solver risk_sensitive: {} has no `solver.noise` section; the risk-sensitive solver \
+                 needs the uncertainty it plans against (see the book's problem file reference)",
+                args.file
+            );
+            return ExitCode::from(2);
+        };
+        let Some(sigma) = args.sigma.or(noise.sigma()) else {
+            eprintln!(
+                "error: --solver risk_sensitive: {} gives no `solver.sigma`; give the risk sensitivity with --sigma",
+                args.file
+            );
+            return ExitCode::from(2);
+        };
+        if !sigma.is_finite() {
+            eprintln!("error: --sigma {sigma}: σ must be a finite number");
+            return ExitCode::from(2);
+        }
+        Some((noise, sigma))
+    } else {
+        if args.sigma.is_some() {
+            eprintln!("error: --sigma is a setting of the risk-sensitive solver; the solver is {kind:?}");
+            return ExitCode::from(2);
+        }
+        None
+    };
     solve::print_sizes(&name, &problem);
     let options = |o: &mut SolverOptions| {
         *o = built_options;
@@ -69,29 +100,100 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
             o.max_iter = m;
         }
     };
-    let mut s = solve::solver(kind, problem, options, args.quiet);
-    let report = match solve::run(s.as_mut(), |_| guess.map(|(xs, us)| (xs, us, false))) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {} failed on `{name}`: {e}", s.name());
-            return ExitCode::from(1);
-        }
-    };
-    let dir = args.out.clone().or(output_dir);
-    match dir {
-        Some(dir) => {
-            let solution = Solution::from_solver(&name, s.as_ref(), &report);
-            match solution.write(&dir, output.csv) {
-                Ok(files) => {
-                    let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
-                    println!("wrote {}", names.join(", "));
-                }
+    let (solution, report) = match risk {
+        None => {
+            let mut s = solve::solver(kind, problem, options, args.quiet);
+            let report = match solve::run(s.as_mut(), |_| guess.map(|(xs, us)| (xs, us, false))) {
+                Ok(r) => r,
                 Err(e) => {
-                    eprintln!("error: {e}");
+                    eprintln!("error: {} failed on `{name}`: {e}", s.name());
                     return ExitCode::from(1);
                 }
-            }
+            };
+            (Solution::from_solver(&name, s.as_ref(), &report), report)
         }
+        Some((noise, sigma)) => {
+            let mut o = SolverOptions::default();
+            options(&mut o);
+            // The start: FDDP's solution (the paper's protocol) or the guess.
+            let (problem, (xs, us, feasible)) = match noise.warm_start() {
+                WarmStart::Fddp => {
+                    if !args.quiet {
+                        println!("warm start: FDDP from the initial guess");
+                    }
+                    let mut f = Fddp::with_options(problem, o.clone());
+                    if !args.quiet {
+                        f.add_callback(Box::new(Verbose::new()));
+                    }
+                    let r = match solve::run(&mut f, |_| guess.map(|(xs, us)| (xs, us, false))) {
+                        Ok(r) => r,
+                        Err(e) => {
+                            eprintln!("error: the FDDP warm start failed on `{name}`: {e}");
+                            return ExitCode::from(1);
+                        }
+                    };
+                    let start = (f.xs().to_vec(), f.us().to_vec(), r.is_feasible);
+                    (f.into_problem(), start)
+                }
+                WarmStart::None => {
+                    let (xs, us) = guess.unwrap_or_else(|| problem.zero_trajectory());
+                    (problem, (xs, us, false))
+                }
+            };
+            let noise = match noise.noise(&xs) {
+                Ok(n) => n,
+                Err(e) => {
+                    eprintln!("error: the contact-uncertainty model failed at the start of `{name}`: {e}");
+                    return ExitCode::from(1);
+                }
+            };
+            let mut rs = match RiskSensitive::with_options(problem, noise, sigma, o) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("error: the risk-sensitive solver refused the noise of `{name}`: {e}");
+                    return ExitCode::from(1);
+                }
+            };
+            if !args.quiet {
+                println!("risk-sensitive solver, σ = {sigma:e}");
+                rs.add_callback(Box::new(Verbose::new()));
+            }
+            let report = match solve::run(&mut rs, |_| Some((xs, us, feasible))) {
+                Ok(r) => r,
+                Err(e) => {
+                    eprintln!("error: {} failed on `{name}`: {e}", rs.name());
+                    return ExitCode::from(1);
+                }
+            };
+            if !args.quiet {
+                println!("risk-sensitive objective {:.6e}", rs.objective());
+            }
+            (Solution::from_risk_sensitive(&name, &rs, &report), report)
+        }
+    };
+    write_solution(args, &solution, &report, output_dir, output.csv)
+}
+
+/// Writes the solution where asked; the exit code of the solve.
+fn write_solution(
+    args: &SolveArgs<'_>,
+    solution: &Solution,
+    report: &SolveReport,
+    output_dir: Option<PathBuf>,
+    csv: bool,
+) -> ExitCode {
+    let dir = args.out.clone().or(output_dir);
+    match dir {
+        Some(dir) => match solution.write(&dir, csv) {
+            Ok(files) => {
+                let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+                println!("wrote {}", names.join(", "));
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(1);
+            }
+        },
         None if !args.quiet => println!("(the solution is not written: give --out DIR)"),
         None => {}
     }
@@ -196,6 +298,7 @@ fn summary(doc: &Document, p: &Problem) -> String {
             SolverKind::Ddp => "ddp",
             SolverKind::Fddp => "fddp",
             SolverKind::BoxFddp => "box_fddp",
+            SolverKind::RiskSensitive => "risk_sensitive",
         },
         spec.solver.max_iter.value,
         spec.solver
@@ -203,6 +306,24 @@ fn summary(doc: &Document, p: &Problem) -> String {
             .as_ref()
             .map_or_else(|| "the solver's default".to_string(), |t| format!("{:e}", t.value))
     );
+    if let Some(n) = &p.noise {
+        let used = if spec.solver.kind.value == SolverKind::RiskSensitive {
+            ""
+        } else {
+            " (for --solver risk_sensitive)"
+        };
+        let _ = write!(
+            s,
+            "\nrisk-sensitive{used}: σ = {}, warm start {}",
+            n.sigma()
+                .map_or_else(|| "not given (--sigma)".to_string(), |x| format!("{x:e}")),
+            match n.warm_start() {
+                WarmStart::Fddp => "fddp",
+                WarmStart::None => "none",
+            }
+        );
+        let _ = write!(s, "\nnoise: {}", n.summary());
+    }
     s
 }
 

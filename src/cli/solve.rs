@@ -29,6 +29,9 @@ pub fn solver(
         SolverKind::Ddp => Box::new(Ddp::new(problem)),
         SolverKind::Fddp => Box::new(Fddp::new(problem)),
         SolverKind::BoxFddp => Box::new(BoxFddp::new(problem)),
+        // It needs its noise: `problem_file::solve` builds it, and `main`
+        // refuses it for bundled problems.
+        SolverKind::RiskSensitive => unreachable!("the risk-sensitive solver is built with its noise"),
     };
     options(s.options_mut());
     if !quiet {

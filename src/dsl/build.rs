@@ -28,6 +28,7 @@ use std::sync::Arc;
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3, Vector6};
 
+use super::noise::ProblemNoise;
 use super::registry::{ModelArgs, Registry};
 use super::robot::{self, Robot};
 use super::source::{Source, SpecError};
@@ -75,6 +76,8 @@ pub struct Problem {
     pub phases: Vec<PhaseSummary>,
     /// The robot model, for multibody problems.
     pub model: Option<Arc<Model>>,
+    /// The risk-sensitive solver's uncertainty (`solver.noise`), if the file gives one.
+    pub noise: Option<ProblemNoise>,
 }
 
 impl Problem {
@@ -278,6 +281,22 @@ pub fn build(spec: &Spec, src: &Source, registry: &Registry) -> Result<Problem, 
             .file_stem()
             .map_or_else(|| "problem".to_string(), |s| s.to_string_lossy().into_owned()),
     };
+    let model = b.robot.as_ref().map(|r| r.model.clone());
+    let guess_states = match &guess {
+        Some((xs, _)) => xs.clone(),
+        None => vec![x0.clone(); running.len()],
+    };
+    let noise = super::noise::build(
+        &spec.solver,
+        &super::noise::Context {
+            src,
+            model: model.as_ref(),
+            phases: &phases,
+            horizon: problem.horizon(),
+            ndx: problem.ndx(),
+            guess: &guess_states,
+        },
+    )?;
     Ok(Problem {
         name,
         description: spec.description.clone(),
@@ -287,7 +306,8 @@ pub fn build(spec: &Spec, src: &Source, registry: &Registry) -> Result<Problem, 
         output_dir: spec.output.dir.as_ref().map(|d| src.resolve(&d.value)),
         output: spec.output.clone(),
         phases,
-        model: b.robot.as_ref().map(|r| r.model.clone()),
+        model,
+        noise,
     })
 }
 
@@ -1144,35 +1164,7 @@ impl<'a> Builder<'a> {
     ) -> Result<Vec<f64>, SpecError> {
         let model = self.model();
         let nv = model.nv;
-        let free = model.joints.len() > 1 && model.joints[1].nq() == 7 && model.joints[1].nv() == 6;
-        let nj = if free { nv - 6 } else { nv };
-        let sizes: Vec<(&str, usize)> = if free {
-            vec![
-                ("base_position", 3),
-                ("base_orientation", 3),
-                ("joints", nj),
-                ("base_linear_velocity", 3),
-                ("base_angular_velocity", 3),
-                ("joint_velocities", nj),
-            ]
-        } else {
-            vec![("joints", nj), ("joint_velocities", nj)]
-        };
-        for (g, _) in groups {
-            if !sizes.iter().any(|(n, _)| *n == g.value) {
-                let known: Vec<&str> = sizes.iter().map(|(n, _)| *n).collect();
-                return Err(self.err(
-                    g.pos,
-                    format!(
-                        "{what}: '{}' is not a part of this robot's state (a {} base); its parts are {}",
-                        g.value,
-                        if free { "free-flyer" } else { "fixed" },
-                        known.join(", ")
-                    ),
-                ));
-            }
-        }
-        let _ = STATE_GROUPS;
+        let sizes = state_parts(self.src, model, groups, what)?;
         let mut w = Vec::with_capacity(2 * nv);
         for (name, size) in sizes {
             let Some((_, v)) = groups.iter().find(|(g, _)| g.value == name) else {
@@ -1191,6 +1183,47 @@ impl<'a> Builder<'a> {
         }
         Ok(w)
     }
+}
+
+/// The parts of a multibody state's tangent and their sizes, after checking
+/// that every part of `groups` is one of them.
+pub(crate) fn state_parts(
+    src: &Source,
+    model: &Model,
+    groups: &[(At<String>, At<Vec<f64>>)],
+    what: &str,
+) -> Result<Vec<(&'static str, usize)>, SpecError> {
+    let nv = model.nv;
+    let free = model.joints.len() > 1 && model.joints[1].nq() == 7 && model.joints[1].nv() == 6;
+    let nj = if free { nv - 6 } else { nv };
+    let sizes: Vec<(&str, usize)> = if free {
+        vec![
+            ("base_position", 3),
+            ("base_orientation", 3),
+            ("joints", nj),
+            ("base_linear_velocity", 3),
+            ("base_angular_velocity", 3),
+            ("joint_velocities", nj),
+        ]
+    } else {
+        vec![("joints", nj), ("joint_velocities", nj)]
+    };
+    for (g, _) in groups {
+        if !sizes.iter().any(|(n, _)| *n == g.value) {
+            let known: Vec<&str> = sizes.iter().map(|(n, _)| *n).collect();
+            return Err(src.error_at(
+                g.pos,
+                format!(
+                    "{what}: '{}' is not a part of this robot's state (a {} base); its parts are {}",
+                    g.value,
+                    if free { "free-flyer" } else { "fixed" },
+                    known.join(", ")
+                ),
+            ));
+        }
+    }
+    debug_assert!(sizes.iter().all(|(n, _)| STATE_GROUPS.contains(n)));
+    Ok(sizes)
 }
 
 /// Cost names of a knot, and per cost entry its name and term count.

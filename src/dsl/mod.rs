@@ -8,6 +8,8 @@
 //! - [`spec`]: the schema, read from a tree ([`Spec::from_tree`]);
 //! - [`robot`], [`build`]: the robot section and the builder from a spec to
 //!   a [`crate::problem::ShootingProblem`];
+//! - [`noise`]: the risk-sensitive solver's `solver.noise` section, built
+//!   against the problem;
 //! - [`registry`]: action models that files name (`model: {type: …}`).
 //!
 //! ```no_run
@@ -17,6 +19,7 @@
 //! ```
 
 pub mod build;
+pub mod noise;
 pub mod registry;
 pub mod robot;
 pub mod source;
@@ -26,6 +29,7 @@ pub mod tree;
 use std::path::Path;
 
 pub use build::{build, Guess, PhaseSummary, Problem};
+pub use noise::ProblemNoise;
 pub use registry::{ModelArgs, ModelBuilder, Registry};
 pub use source::{Source, SpecError};
 pub use spec::Spec;

@@ -469,9 +469,30 @@ pub const IMPULSE_PHASE_KEYS: &[&str] = &["name", "impulse", "costs", "restituti
 /// Keys of a model phase (a terminal one has no `knots`).
 pub const MODEL_PHASE_KEYS: &[&str] = &["name", "knots", "model"];
 /// Keys of the `solver` section.
-pub const SOLVER_KEYS: &[&str] = &["kind", "max_iter", "threshold", "reg_init", "init"];
+pub const SOLVER_KEYS: &[&str] = &[
+    "kind",
+    "max_iter",
+    "threshold",
+    "reg_init",
+    "init",
+    "sigma",
+    "warm_start",
+    "noise",
+];
 /// Solvers of `solver.kind`.
-pub const SOLVER_KINDS: &[&str] = &["ddp", "fddp", "box_fddp"];
+pub const SOLVER_KINDS: &[&str] = &["ddp", "fddp", "box_fddp", "risk_sensitive"];
+/// Warm starts of the risk-sensitive solver (`solver.warm_start`).
+pub const WARM_STARTS: &[&str] = &["fddp", "none"];
+/// Keys of `solver.noise`.
+pub const NOISE_KEYS: &[&str] = &["process", "measurement", "initial"];
+/// Keys of `solver.noise.measurement`.
+pub const MEASUREMENT_KEYS: &[&str] = &["form", "full_state", "contact"];
+/// Forms of `solver.noise.measurement.form`.
+pub const MEASUREMENT_FORMS: &[&str] = &["predictor", "filtered"];
+/// Keys of `solver.noise.measurement.contact`.
+pub const CONTACT_NOISE_KEYS: &[&str] = &["model", "position", "velocity", "after_touchdown"];
+/// The contact-uncertainty models of `solver.noise.measurement.contact.model` (paper §IV).
+pub const CONTACT_NOISE_MODELS: &[&str] = &["uniform", "swing_joints", "unconstrained", "contact"];
 /// Keys of the `output` section.
 pub const OUTPUT_KEYS: &[&str] = &["dir", "csv"];
 
@@ -559,6 +580,93 @@ pub struct SolverSpec {
     pub reg_init: Option<At<f64>>,
     /// The initial guess (`None`: quasi-static with a robot, cold without).
     pub init: Option<At<Init>>,
+    /// The risk sensitivity σ of the risk-sensitive solver.
+    pub sigma: Option<At<f64>>,
+    /// How the risk-sensitive solver starts (`None`: [`WarmStart::Fddp`]).
+    pub warm_start: Option<At<WarmStart>>,
+    /// The uncertainty the risk-sensitive solver plans against.
+    pub noise: Option<NoiseSpec>,
+}
+
+/// How the risk-sensitive solver starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WarmStart {
+    /// Solve with FDDP from the initial guess first, and start from its
+    /// solution (the paper's protocol).
+    Fddp,
+    /// Start from the initial guess.
+    None,
+}
+
+/// Variances of a Gaussian noise on the `ndx` tangent coordinates of the state.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Variances {
+    /// The same variance on every coordinate (isotropic).
+    Scalar(f64),
+    /// One variance per tangent coordinate (`ndx`).
+    List(Vec<f64>),
+    /// Per part of a multibody state's tangent ([`STATE_GROUPS`]): one
+    /// variance (repeated) or one per coordinate; parts not listed get none.
+    Groups(Vec<(At<String>, At<Vec<f64>>)>),
+}
+
+/// `solver.noise`: the uncertainty of the risk-sensitive solver (paper eqs. 10, 13).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NoiseSpec {
+    /// The process noise `Ω` of every running knot.
+    pub process: At<Variances>,
+    /// The measurement (`None`: the state is measured exactly, iterative LEQG).
+    pub measurement: Option<MeasurementSpec>,
+    /// The initial-state covariance `P₀` (`None`: known exactly).
+    pub initial: Option<At<Variances>>,
+}
+
+/// The measurement form (`crocus::noise::MeasurementForm`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FormSpec {
+    /// `y_{t+1} = F_t δx_t + D_t γ_t` (paper eq. 13).
+    Predictor,
+    /// `y_{t+1} = H_{t+1} δx_{t+1} + D_t γ_t`.
+    Filtered,
+}
+
+/// `solver.noise.measurement`: the full state measured with noise `Γ_fs`,
+/// to which a contact-uncertainty model may add (paper eq. 24).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeasurementSpec {
+    /// Predictor or filtered.
+    pub form: At<FormSpec>,
+    /// `Γ_fs`.
+    pub full_state: At<Variances>,
+    /// A contact-uncertainty model.
+    pub contact: Option<ContactNoiseSpec>,
+}
+
+/// The contact-uncertainty models (`crocus::noise::ContactModel`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ContactNoiseKind {
+    /// Risk-Uniform: `Γ = Γ_fs`.
+    Uniform,
+    /// Risk-SwingJoints: variances added on the swing legs' joints.
+    SwingJoints,
+    /// Risk-Unconstrained: the foot's deviation mapped into the state (eq. 22).
+    Unconstrained,
+    /// Risk-Contact: the same, projected so as not to move the stance feet (eqs. 23–24).
+    Contact,
+}
+
+/// `solver.noise.measurement.contact`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactNoiseSpec {
+    /// The model.
+    pub model: At<ContactNoiseKind>,
+    /// `Γ_c,p`: one variance or three (x, y, z; m²), or for `swing_joints`
+    /// one (rad²); `None`: the paper's 5e-4 (`swing_joints`: required).
+    pub position: Option<At<Vec<f64>>>,
+    /// `Γ_c,ṗ`: as `position` (m²/s², rad²/s²); `None`: the paper's 1e-4.
+    pub velocity: Option<At<Vec<f64>>>,
+    /// Knots after the planned touchdown the window lasts (it starts at the swing's apex).
+    pub after_touchdown: At<usize>,
 }
 
 /// Solvers.
@@ -570,6 +678,8 @@ pub enum SolverKind {
     Fddp,
     /// Box-constrained FDDP (control limits of the models).
     BoxFddp,
+    /// The risk-sensitive solver (`crocus::solver::RiskSensitive`).
+    RiskSensitive,
 }
 
 /// Initial guesses.
@@ -816,6 +926,9 @@ fn solver(n: Option<&Node>) -> Read<SolverSpec> {
         threshold: None,
         reg_init: None,
         init: None,
+        sigma: None,
+        warm_start: None,
+        noise: None,
     };
     let Some(n) = n else { return Ok(s) };
     let f = n.fields("solver", SOLVER_KEYS)?;
@@ -823,6 +936,7 @@ fn solver(n: Option<&Node>) -> Read<SolverSpec> {
         let kind = match w.value.as_str() {
             "ddp" => SolverKind::Ddp,
             "box_fddp" => SolverKind::BoxFddp,
+            "risk_sensitive" => SolverKind::RiskSensitive,
             _ => SolverKind::Fddp,
         };
         s.kind = At::new(kind, w.pos);
@@ -840,7 +954,242 @@ fn solver(n: Option<&Node>) -> Read<SolverSpec> {
         };
         s.init = Some(At::new(i, w.pos));
     }
+    s.sigma = f.opt("sigma", |n, w| n.f64(w))?;
+    if let Some(w) = f.opt("warm_start", |n, w| n.word(w, WARM_STARTS))? {
+        let ws = if w.value == "none" {
+            WarmStart::None
+        } else {
+            WarmStart::Fddp
+        };
+        s.warm_start = Some(At::new(ws, w.pos));
+    }
+    s.noise = f.opt("noise", noise)?;
+    if s.kind.value == SolverKind::RiskSensitive {
+        if s.noise.is_none() {
+            return error(
+                s.kind.pos,
+                "solver.kind: the risk-sensitive solver needs a `noise:` section (the process noise, \
+                 and the measurement if the state is not measured exactly)",
+            );
+        }
+        if s.sigma.is_none() {
+            return error(
+                s.kind.pos,
+                "solver.kind: the risk-sensitive solver needs `sigma:` (the risk sensitivity σ: > 0 risk-averse, \
+                 < 0 risk-seeking, 0 risk-neutral)",
+            );
+        }
+    }
+    if s.noise.is_none() {
+        // σ and the warm start belong to the risk-sensitive solver, which needs the noise.
+        for key in ["sigma", "warm_start"] {
+            if let Some(v) = f.get(key) {
+                return error(
+                    v.pos,
+                    format!(
+                        "{}: `{key}` is a setting of the risk-sensitive solver, but the solver section has no \
+                         `noise:` (the uncertainty it plans against)",
+                        f.name(key)
+                    ),
+                );
+            }
+        }
+    }
     Ok(s)
+}
+
+/// Variances: a number ≥ 0, a list of them, or a mapping of state parts.
+fn variances(n: &Node, what: &str) -> Read<At<Variances>> {
+    let non_negative = |v: &[f64], nodes: &[Node]| -> Read<()> {
+        match v.iter().position(|&x| x < 0.0) {
+            Some(i) => error(
+                nodes[i].pos,
+                format!("{what}[{i}]: {} is negative; variances must be ≥ 0", v[i]),
+            ),
+            None => Ok(()),
+        }
+    };
+    if n.is_seq() {
+        let v = n.vector(what)?;
+        non_negative(&v.value, n.seq(what)?)?;
+        return Ok(At::new(Variances::List(v.value), v.pos));
+    }
+    if n.is_map() {
+        let f = n.fields(what, STATE_GROUPS)?;
+        let mut groups = Vec::new();
+        for g in STATE_GROUPS {
+            if let Some(v) = f.get(g) {
+                let w = f.name(g);
+                let vals = if v.is_seq() {
+                    let vals = v.vector(&w)?;
+                    if let Some(i) = vals.value.iter().position(|&x| x < 0.0) {
+                        return error(
+                            v.seq(&w)?[i].pos,
+                            format!("{w}[{i}]: {} is negative; variances must be ≥ 0", vals.value[i]),
+                        );
+                    }
+                    vals
+                } else {
+                    let x = v.f64(&w)?;
+                    if x.value < 0.0 {
+                        return x.error(format!("{w}: {} is negative; variances must be ≥ 0", x.value));
+                    }
+                    At::new(vec![x.value], x.pos)
+                };
+                groups.push((At::new(g.to_string(), v.pos), vals));
+            }
+        }
+        return Ok(At::new(Variances::Groups(groups), n.pos));
+    }
+    let x = match n.f64(what) {
+        Ok(x) => x,
+        Err(_) if !matches!(n.value, Value::Int(_) | Value::Float(_)) => {
+            return error(
+                n.pos,
+                format!(
+                    "{what}: expected variances (a number ≥ 0, a list of ndx numbers or a mapping of state parts), \
+                     found {}",
+                    n.kind()
+                ),
+            )
+        }
+        Err(e) => return Err(e),
+    };
+    if x.value < 0.0 {
+        return x.error(format!("{what}: {} is negative; variances must be ≥ 0", x.value));
+    }
+    Ok(At::new(Variances::Scalar(x.value), x.pos))
+}
+
+fn noise(n: &Node, what: &str) -> Read<NoiseSpec> {
+    // The contact models are measurement noise (paper eq. 24): say where they go.
+    if let Value::Map(entries) = &n.value {
+        if let Some((k, _)) = entries.iter().find(|(k, _)| k.name == "contact") {
+            return error(
+                k.pos,
+                format!(
+                    "{what}: unknown key 'contact'; the contact-uncertainty models add to the measurement noise \
+                     (paper eq. 24): write it under `measurement:`"
+                ),
+            );
+        }
+    }
+    let f = n.fields(what, NOISE_KEYS)?;
+    Ok(NoiseSpec {
+        process: f.with("process", variances)?,
+        measurement: f.opt("measurement", measurement)?,
+        initial: f.opt("initial", variances)?,
+    })
+}
+
+fn measurement(n: &Node, what: &str) -> Read<MeasurementSpec> {
+    let f = n.fields(what, MEASUREMENT_KEYS)?;
+    let form = match f.opt("form", |n, w| n.word(w, MEASUREMENT_FORMS))? {
+        Some(w) => At::new(
+            if w.value == "filtered" {
+                FormSpec::Filtered
+            } else {
+                FormSpec::Predictor
+            },
+            w.pos,
+        ),
+        None => At::new(FormSpec::Predictor, n.pos),
+    };
+    Ok(MeasurementSpec {
+        form,
+        full_state: f.with("full_state", variances)?,
+        contact: f.opt("contact", contact_noise)?,
+    })
+}
+
+fn contact_noise(n: &Node, what: &str) -> Read<ContactNoiseSpec> {
+    let f = n.fields(what, CONTACT_NOISE_KEYS)?;
+    let w = f.with("model", |n, w| n.word(w, CONTACT_NOISE_MODELS))?;
+    let kind = match w.value.as_str() {
+        "uniform" => ContactNoiseKind::Uniform,
+        "swing_joints" => ContactNoiseKind::SwingJoints,
+        "unconstrained" => ContactNoiseKind::Unconstrained,
+        _ => ContactNoiseKind::Contact,
+    };
+    let model = At::new(kind, w.pos);
+    // One variance, or (foot models) one per axis.
+    let per_axis = matches!(kind, ContactNoiseKind::Unconstrained | ContactNoiseKind::Contact);
+    let foot = |key: &str| -> Read<Option<At<Vec<f64>>>> {
+        let Some(v) = f.get(key) else { return Ok(None) };
+        let w = f.name(key);
+        let vals = if v.is_seq() {
+            let vals = v.vector(&w)?;
+            if !per_axis || vals.value.len() != 3 {
+                return vals.error(format!(
+                    "{w}: {} numbers; give {}",
+                    vals.value.len(),
+                    if per_axis {
+                        "one variance or three (x, y, z)"
+                    } else {
+                        "one variance (the same on every joint of the swing legs)"
+                    }
+                ));
+            }
+            if let Some(i) = vals.value.iter().position(|&x| x < 0.0) {
+                return error(
+                    v.seq(&w)?[i].pos,
+                    format!("{w}[{i}]: {} is negative; variances must be ≥ 0", vals.value[i]),
+                );
+            }
+            vals
+        } else {
+            let x = v.f64(&w)?;
+            if x.value < 0.0 {
+                return x.error(format!("{w}: {} is negative; variances must be ≥ 0", x.value));
+            }
+            At::new(vec![x.value], x.pos)
+        };
+        Ok(Some(vals))
+    };
+    let position = foot("position")?;
+    let velocity = foot("velocity")?;
+    match kind {
+        ContactNoiseKind::Uniform => {
+            for key in ["position", "velocity"] {
+                if let Some(v) = f.get(key) {
+                    return error(
+                        v.pos,
+                        format!(
+                            "{}: the `uniform` model adds nothing to Γ_fs; `{key}` is for the other models",
+                            f.name(key)
+                        ),
+                    );
+                }
+            }
+        }
+        ContactNoiseKind::SwingJoints => {
+            for key in ["position", "velocity"] {
+                if !f.has(key) {
+                    return error(
+                        n.pos,
+                        format!(
+                            "{what}: the key '{key}' is missing (the `swing_joints` model's variance on the \
+                             swing legs' joint {key}s)"
+                        ),
+                    );
+                }
+            }
+        }
+        _ => {}
+    }
+    let after_touchdown = f.opt("after_touchdown", |n, w| n.count(w))?.unwrap_or(At::unplaced(4));
+    if after_touchdown.value > MAX_KNOTS {
+        return after_touchdown.error(format!(
+            "{what}.after_touchdown: {} knots; a problem has at most {MAX_KNOTS}",
+            after_touchdown.value
+        ));
+    }
+    Ok(ContactNoiseSpec {
+        model,
+        position,
+        velocity,
+        after_touchdown,
+    })
 }
 
 fn output(n: Option<&Node>) -> Read<OutputSpec> {

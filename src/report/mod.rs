@@ -2,4 +2,4 @@
 
 mod solution;
 
-pub use solution::{Solution, WriteError};
+pub use solution::{impedance, RiskSolution, Solution, WriteError};

@@ -2,11 +2,20 @@
 //! written as `solution.json` (and `xs.csv`, `us.csv`).
 //!
 //! `solution.json` holds `problem`, `solver`, `converged`, `status`,
-//! `iterations`, `cost`, `stop`, `xs` (T + 1 states), `us` (T controls),
-//! `K` (per knot the `nu × ndx` gain, row-major nested arrays), `k` (per
-//! knot the feed-forward term) and `history` (one record per iteration,
-//! the columns of the iteration table). The policy is
-//! `u = us[t] − K[t] (x ⊖ xs[t])`. Non-finite numbers are written as `null`.
+//! `iterations`, `cost`, `stop`, `is_feasible`, `xs` (T + 1 states), `us`
+//! (T controls), `K` (per knot the `nu × ndx` gain, row-major nested
+//! arrays), `k` (per knot the feed-forward term), `Kp_norm` and `Kd_norm`
+//! (per knot the Frobenius norms of the configuration and velocity columns
+//! of `K`, `K[:, :ndx−nv]` and `K[:, ndx−nv:]` — `K[:, :nv]` and
+//! `K[:, nv:]` for a multibody state: the impedance schedule) and
+//! `history` (one record per iteration, the columns of the iteration
+//! table). The policy is `u = us[t] − K[t] (x ⊖ xs[t])`. The risk-sensitive
+//! solver adds ([`RiskSolution`]) `sigma`, `objective` (the risk-sensitive
+//! objective of the last backward pass), `covariances` (Σ₀ … Σ_T of the
+//! filter, `ndx × ndx`) and `filter_gains` (T Kalman gains, `ndx × ny`,
+//! `ndx × 0` without a measurement). Non-finite numbers are
+//! written as `null`; innermost arrays (a state, a matrix row) are written
+//! on one line.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -14,7 +23,7 @@ use std::path::{Path, PathBuf};
 use serde_json::{json, Value};
 
 use crate::linalg::Mat;
-use crate::solver::{SolveReport, SolveStatus, Solver};
+use crate::solver::{RiskSensitive, SolveReport, SolveStatus, Solver};
 
 /// A solution and how it was obtained.
 #[derive(Clone, Debug)]
@@ -34,6 +43,41 @@ pub struct Solution {
     pub K: Vec<Mat<f64>>,
     /// Feed-forward terms, `T`.
     pub k: Vec<Vec<f64>>,
+    /// `‖K[:, :ndx−nv]‖_F` per knot (the stiffness of the impedance schedule).
+    pub Kp_norm: Vec<f64>,
+    /// `‖K[:, ndx−nv:]‖_F` per knot (its damping).
+    pub Kd_norm: Vec<f64>,
+    /// What the risk-sensitive solver adds.
+    pub risk: Option<RiskSolution>,
+}
+
+/// The risk-sensitive solver's part of a solution.
+#[derive(Clone, Debug)]
+pub struct RiskSolution {
+    /// The risk sensitivity σ.
+    pub sigma: f64,
+    /// The risk-sensitive objective `(1/σ) log E exp(σL)` of the last backward pass.
+    pub objective: f64,
+    /// The estimation-error covariances `Σ₀ … Σ_T` of the last filter pass (`ndx × ndx`).
+    pub covariances: Vec<Mat<f64>>,
+    /// The Kalman gains `G_t` of the last filter pass (`ndx × ny`; `ndx × 0` without a measurement).
+    pub filter_gains: Vec<Mat<f64>>,
+}
+
+/// `(‖K[:, :split]‖_F, ‖K[:, split:]‖_F)`.
+pub fn impedance(k: &Mat<f64>, split: usize) -> (f64, f64) {
+    let (mut kp, mut kd) = (0.0, 0.0);
+    for j in 0..k.ncols() {
+        for i in 0..k.nrows() {
+            let v = k[(i, j)] * k[(i, j)];
+            if j < split {
+                kp += v;
+            } else {
+                kd += v;
+            }
+        }
+    }
+    (kp.sqrt(), kd.sqrt())
 }
 
 /// A file could not be written.
@@ -49,6 +93,16 @@ pub struct WriteError {
 impl Solution {
     /// The solution held by `solver` after a solve that returned `report`.
     pub fn from_solver(problem: &str, solver: &dyn Solver, report: &SolveReport) -> Self {
+        let p = solver.problem();
+        let (kp, kd): (Vec<f64>, Vec<f64>) = solver
+            .K()
+            .iter()
+            .enumerate()
+            .map(|(t, k)| {
+                let state = p.node(t.min(p.horizon().saturating_sub(1))).state();
+                impedance(k, state.ndx() - state.nv())
+            })
+            .unzip();
         Self {
             problem: problem.to_string(),
             solver: solver.name().to_string(),
@@ -57,21 +111,28 @@ impl Solution {
             us: solver.us().to_vec(),
             K: solver.K().to_vec(),
             k: solver.k().to_vec(),
+            Kp_norm: kp,
+            Kd_norm: kd,
+            risk: None,
         }
+    }
+
+    /// The solution held by the risk-sensitive `solver`, with its σ,
+    /// objective, filter covariances and gains.
+    pub fn from_risk_sensitive(problem: &str, solver: &RiskSensitive, report: &SolveReport) -> Self {
+        let mut s = Self::from_solver(problem, solver, report);
+        s.risk = Some(RiskSolution {
+            sigma: solver.sigma(),
+            objective: solver.objective(),
+            covariances: solver.covariances().to_vec(),
+            filter_gains: solver.filter_gains().cloned().collect(),
+        });
+        s
     }
 
     /// The JSON document (see the module documentation for its keys).
     pub fn to_json(&self) -> Value {
-        let gains: Vec<Value> = self
-            .K
-            .iter()
-            .map(|m| {
-                let rows: Vec<Vec<Value>> = (0..m.nrows())
-                    .map(|i| (0..m.ncols()).map(|j| number(m[(i, j)])).collect())
-                    .collect();
-                json!(rows)
-            })
-            .collect();
+        let gains = matrices(&self.K);
         let history: Vec<Value> = self
             .report
             .history
@@ -91,7 +152,7 @@ impl Solution {
                 })
             })
             .collect();
-        json!({
+        let mut j = json!({
             "problem": self.problem,
             "solver": self.solver,
             "converged": self.report.converged(),
@@ -107,8 +168,17 @@ impl Solution {
             "us": vectors(&self.us),
             "K": gains,
             "k": vectors(&self.k),
+            "Kp_norm": numbers(&self.Kp_norm),
+            "Kd_norm": numbers(&self.Kd_norm),
             "history": history,
-        })
+        });
+        if let Some(r) = &self.risk {
+            j["sigma"] = number(r.sigma);
+            j["objective"] = number(r.objective);
+            j["covariances"] = matrices(&r.covariances);
+            j["filter_gains"] = matrices(&r.filter_gains);
+        }
+        j
     }
 
     /// Writes `dir/solution.json` and, with `csv`, `dir/xs.csv` and
@@ -121,7 +191,8 @@ impl Solution {
         std::fs::create_dir_all(dir).map_err(fail(dir))?;
         let mut written = Vec::new();
         let path = dir.join("solution.json");
-        let text = serde_json::to_string_pretty(&self.to_json()).expect("JSON values always serialise");
+        let mut text = String::new();
+        pretty(&self.to_json(), 0, &mut text);
         std::fs::write(&path, text + "\n").map_err(fail(&path))?;
         written.push(path);
         if csv {
@@ -141,6 +212,68 @@ fn number(x: f64) -> Value {
         json!(x)
     } else {
         Value::Null
+    }
+}
+
+fn numbers(v: &[f64]) -> Value {
+    Value::Array(v.iter().map(|&x| number(x)).collect())
+}
+
+/// Matrices as arrays of rows.
+fn matrices(ms: &[Mat<f64>]) -> Value {
+    Value::Array(
+        ms.iter()
+            .map(|m| {
+                Value::Array(
+                    (0..m.nrows())
+                        .map(|i| Value::Array((0..m.ncols()).map(|j| number(m[(i, j)])).collect()))
+                        .collect(),
+                )
+            })
+            .collect(),
+    )
+}
+
+/// Pretty JSON with the arrays of scalars (a state, a row) on one line.
+fn pretty(v: &Value, depth: usize, out: &mut String) {
+    let pad = |d: usize| "  ".repeat(d);
+    let scalar = |v: &Value| !matches!(v, Value::Array(_) | Value::Object(_));
+    match v {
+        Value::Array(a) if a.is_empty() => out.push_str("[]"),
+        Value::Array(a) if a.iter().all(scalar) => {
+            out.push('[');
+            for (i, x) in a.iter().enumerate() {
+                if i > 0 {
+                    out.push_str(", ");
+                }
+                out.push_str(&x.to_string());
+            }
+            out.push(']');
+        }
+        Value::Array(a) => {
+            out.push_str("[\n");
+            for (i, x) in a.iter().enumerate() {
+                out.push_str(&pad(depth + 1));
+                pretty(x, depth + 1, out);
+                out.push_str(if i + 1 < a.len() { ",\n" } else { "\n" });
+            }
+            out.push_str(&pad(depth));
+            out.push(']');
+        }
+        Value::Object(o) if o.is_empty() => out.push_str("{}"),
+        Value::Object(o) => {
+            out.push_str("{\n");
+            for (i, (k, x)) in o.iter().enumerate() {
+                out.push_str(&pad(depth + 1));
+                out.push_str(&Value::String(k.clone()).to_string());
+                out.push_str(": ");
+                pretty(x, depth + 1, out);
+                out.push_str(if i + 1 < o.len() { ",\n" } else { "\n" });
+            }
+            out.push_str(&pad(depth));
+            out.push('}');
+        }
+        _ => out.push_str(&v.to_string()),
     }
 }
 
@@ -179,6 +312,26 @@ fn table(rows: &[Vec<f64>], var: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pretty_json_keeps_rows_on_one_line() {
+        let v = json!({"a": [[1.0, 2.5], []], "b": {"c": null}, "d": []});
+        let mut s = String::new();
+        pretty(&v, 0, &mut s);
+        assert_eq!(
+            s,
+            "{\n  \"a\": [\n    [1.0, 2.5],\n    []\n  ],\n  \"b\": {\n    \"c\": null\n  },\n  \"d\": []\n}"
+        );
+        assert_eq!(serde_json::from_str::<Value>(&s).unwrap(), v);
+    }
+
+    #[test]
+    fn impedance_splits_the_columns() {
+        let k = Mat::from_fn(2, 4, |i, j| (i * 4 + j) as f64);
+        let (kp, kd) = impedance(&k, 2);
+        assert_eq!(kp, (0.0f64 + 1.0 + 16.0 + 25.0).sqrt());
+        assert_eq!(kd, (4.0f64 + 9.0 + 36.0 + 49.0).sqrt());
+    }
 
     #[test]
     fn csv_pads_short_rows() {

@@ -1,0 +1,374 @@
+//! The `solver.noise` section of a problem file, built against the problem:
+//! the risk-sensitive solver's uncertainty ([`crate::noise::Noise`]) as far
+//! as it is known before solving.
+//!
+//! The process noise `Ω`, the full-state measurement noise `Γ_fs` and the
+//! initial covariance `P₀` are fixed by the file. A contact-uncertainty
+//! model (paper §IV, [`crate::noise::contact`]) also needs the nominal
+//! states, where the swing foot's Jacobians are evaluated: its schedule of
+//! stance and swing frames is built from the problem's phases (a swing
+//! phase's frames from its apex until `after_touchdown` knots past the
+//! planned touchdown, [`landing_window`]), and [`ProblemNoise::noise`] makes
+//! the measurements along a trajectory. The build checks every length
+//! against the problem and evaluates the model once at the initial guess,
+//! so that a file that builds yields a noise at any regular state.
+
+use std::sync::Arc;
+
+use super::build::{state_parts, PhaseSummary};
+use super::source::{Source, SpecError};
+use super::spec::{ContactNoiseKind, FormSpec, SolverSpec, Variances, WarmStart};
+use super::tree::At;
+use crate::multibody::Model;
+use crate::noise::{
+    landing_window, Channel, ContactModel, ContactNoise, ContactNoiseError, FootVariances, KnotContacts, Measurement,
+    MeasurementForm, Noise,
+};
+
+/// The uncertainty of a problem file (`solver.noise`), built against the
+/// problem (see the module documentation).
+#[derive(Clone)]
+pub struct ProblemNoise {
+    sigma: Option<f64>,
+    warm_start: WarmStart,
+    horizon: usize,
+    process: Channel,
+    measurement: Option<MeasurementNoise>,
+    initial: Channel,
+    /// How the file describes it, for `crocus check`.
+    summary: String,
+}
+
+#[derive(Clone)]
+struct MeasurementNoise {
+    form: MeasurementForm,
+    full_state: Channel,
+    contact: Option<ContactPart>,
+}
+
+#[derive(Clone)]
+struct ContactPart {
+    noise: ContactNoise,
+    schedule: Vec<KnotContacts>,
+    model: Arc<Model>,
+}
+
+impl ProblemNoise {
+    /// The file's σ (`None`: not given; the command line may give it).
+    pub fn sigma(&self) -> Option<f64> {
+        self.sigma
+    }
+
+    /// How the risk-sensitive solver starts.
+    pub fn warm_start(&self) -> WarmStart {
+        self.warm_start
+    }
+
+    /// The measurement form (`None`: the state is measured exactly).
+    pub fn form(&self) -> Option<MeasurementForm> {
+        self.measurement.as_ref().map(|m| m.form)
+    }
+
+    /// The contact-uncertainty model, if the file gives one other than `uniform`.
+    pub fn contact_model(&self) -> Option<ContactModel> {
+        self.contact().map(|c| c.noise.model())
+    }
+
+    /// The frames of each running knot for the contact model: `swing` those
+    /// whose uncertainty is on, `stance` the feet it must not move.
+    pub fn schedule(&self) -> Option<&[KnotContacts]> {
+        self.contact().map(|c| c.schedule.as_slice())
+    }
+
+    fn contact(&self) -> Option<&ContactPart> {
+        self.measurement.as_ref().and_then(|m| m.contact.as_ref())
+    }
+
+    /// The noise along the nominal states `xs` (one per running knot at
+    /// least; a terminal state is ignored): the contact model's
+    /// measurements are evaluated there, the rest does not depend on them.
+    pub fn noise(&self, xs: &[Vec<f64>]) -> Result<Noise, ContactNoiseError> {
+        let measurement = match &self.measurement {
+            None => None,
+            Some(m) => {
+                let ms = match &m.contact {
+                    None => vec![Measurement::full_state(m.full_state.clone()); self.horizon],
+                    Some(c) => {
+                        if xs.len() < self.horizon {
+                            return Err(ContactNoiseError::Length {
+                                what: "states xs (one per running knot)".into(),
+                                got: xs.len(),
+                                expected: self.horizon,
+                            });
+                        }
+                        c.noise.measurements(&c.model, &xs[..self.horizon], &c.schedule)?
+                    }
+                };
+                Some((m.form, ms))
+            }
+        };
+        Ok(Noise {
+            process: vec![self.process.clone(); self.horizon],
+            measurement,
+            initial: self.initial.clone(),
+        })
+    }
+
+    /// A description of the noise, as `crocus check` prints it.
+    pub fn summary(&self) -> &str {
+        &self.summary
+    }
+}
+
+/// A short form of variances for summaries: `1e-6·I`, `diag(36)`, …
+fn describe(v: &Variances) -> String {
+    match v {
+        Variances::Scalar(x) => format!("{x:e}·I"),
+        Variances::List(l) => format!("diag of {} variances", l.len()),
+        Variances::Groups(g) => {
+            let parts: Vec<String> = g
+                .iter()
+                .map(|(n, v)| match v.value.as_slice() {
+                    [x] => format!("{} {x:e}", n.value),
+                    l => format!("{} ({} values)", n.value, l.len()),
+                })
+                .collect();
+            format!("{{{}}}", parts.join(", "))
+        }
+    }
+}
+
+/// What [`build`] works with.
+pub(crate) struct Context<'a> {
+    pub src: &'a Source,
+    pub model: Option<&'a Arc<Model>>,
+    pub phases: &'a [PhaseSummary],
+    pub horizon: usize,
+    pub ndx: usize,
+    /// The states of the initial guess (running knots at least).
+    pub guess: &'a [Vec<f64>],
+}
+
+impl Context<'_> {
+    /// The channel of variances `v` on the `ndx` tangent coordinates.
+    fn channel(&self, name: &str, v: &At<Variances>, what: &str) -> Result<Channel, SpecError> {
+        let ndx = self.ndx;
+        let list = match &v.value {
+            Variances::Scalar(x) => vec![*x; ndx],
+            Variances::List(l) if l.len() == ndx => l.clone(),
+            Variances::List(l) => {
+                return Err(self.src.error_at(
+                    v.pos,
+                    format!(
+                        "{what}: {} variances, but the state has ndx = {ndx} tangent coordinates; \
+                         give one number (the same on each) or {ndx}",
+                        l.len()
+                    ),
+                ))
+            }
+            Variances::Groups(groups) => {
+                let Some(model) = self.model else {
+                    return Err(self.src.error_at(
+                        v.pos,
+                        format!("{what}: variances by state part need a `robot:` section"),
+                    ));
+                };
+                let parts = state_parts(self.src, model, groups, what)?;
+                let mut l = Vec::with_capacity(ndx);
+                for (name, size) in parts {
+                    match groups.iter().find(|(g, _)| g.value == name) {
+                        None => l.extend(std::iter::repeat_n(0.0, size)),
+                        Some((_, v)) => match v.value.len() {
+                            1 => l.extend(std::iter::repeat_n(v.value[0], size)),
+                            n if n == size => l.extend_from_slice(&v.value),
+                            n => {
+                                return Err(self.src.error_at(
+                                    v.pos,
+                                    format!(
+                                        "{what}: '{name}' has {size} coordinates; give one variance or {size}, not {n}"
+                                    ),
+                                ))
+                            }
+                        },
+                    }
+                }
+                if l.len() != ndx {
+                    return Err(self.src.error_at(
+                        v.pos,
+                        format!(
+                            "{what}: the state parts have {} coordinates, the knots' tangent ndx = {ndx}",
+                            l.len()
+                        ),
+                    ));
+                }
+                l
+            }
+        };
+        Channel::diagonal(name, &list).map_err(|e| self.src.error_at(v.pos, format!("{what}: {e}")))
+    }
+
+    /// The contact plan of the running knots: the contact (or impulse)
+    /// frames and the swing frames of each.
+    fn plan(&self, model: &Model) -> Vec<KnotContacts> {
+        let ids = |names: &[String]| -> Vec<usize> { names.iter().filter_map(|n| model.frame_id(n)).collect() };
+        let mut plan = Vec::with_capacity(self.horizon);
+        for ph in self.phases.iter().filter(|ph| ph.kind != "terminal") {
+            let knot = KnotContacts {
+                stance: ids(&ph.contacts),
+                swing: ids(&ph.swing),
+            };
+            plan.extend(std::iter::repeat_n(knot, ph.knots));
+        }
+        plan
+    }
+}
+
+/// The noise of the solver section `spec` (`None` without `noise:`).
+pub(crate) fn build(spec: &SolverSpec, cx: &Context<'_>) -> Result<Option<ProblemNoise>, SpecError> {
+    let Some(n) = &spec.noise else { return Ok(None) };
+    let src = cx.src;
+    let process = cx.channel("Ω", &n.process, "solver.noise.process")?;
+    let mut summary = format!("process Ω = {}", describe(&n.process.value));
+    let initial = match &n.initial {
+        Some(v) => {
+            summary.push_str(&format!("; initial P₀ = {}", describe(&v.value)));
+            cx.channel("P₀", v, "solver.noise.initial")?
+        }
+        None => Channel::none(cx.ndx),
+    };
+    let measurement = match &n.measurement {
+        None => {
+            summary.push_str("; the state is measured exactly (iterative LEQG)");
+            None
+        }
+        Some(m) => {
+            let full_state = cx.channel("Γ_fs", &m.full_state, "solver.noise.measurement.full_state")?;
+            let form = match m.form.value {
+                FormSpec::Predictor => MeasurementForm::Predictor,
+                FormSpec::Filtered => MeasurementForm::Filtered,
+            };
+            summary.push_str(&format!(
+                "; measurement: full state, {} form, Γ_fs = {}",
+                if form == MeasurementForm::Predictor {
+                    "predictor"
+                } else {
+                    "filtered"
+                },
+                describe(&m.full_state.value)
+            ));
+            let contact = match &m.contact {
+                None => None,
+                Some(c) if c.model.value == ContactNoiseKind::Uniform => {
+                    summary.push_str(" (contact model `uniform`: Γ = Γ_fs)");
+                    None
+                }
+                Some(c) => {
+                    let what = "solver.noise.measurement.contact";
+                    let Some(model) = cx.model else {
+                        return Err(src.error_at(
+                            c.model.pos,
+                            format!("{what}.model: the contact-uncertainty models need a `robot:` section"),
+                        ));
+                    };
+                    let plan = cx.plan(model);
+                    if plan.len() != cx.horizon {
+                        return Err(src.error_at(
+                            c.model.pos,
+                            format!(
+                                "{what}: the phases describe {} running knots, the problem has {}",
+                                plan.len(),
+                                cx.horizon
+                            ),
+                        ));
+                    }
+                    if plan.iter().all(|k| k.swing.is_empty()) {
+                        return Err(src.error_at(
+                            c.model.pos,
+                            format!(
+                                "{what}.model: the contact models describe the uncertainty of a swing foot's \
+                                 landing, but no phase of this problem swings a frame (`swing:`); use `uniform` \
+                                 or remove `contact:`"
+                            ),
+                        ));
+                    }
+                    let value = |v: &Option<At<Vec<f64>>>, default: f64| -> [f64; 3] {
+                        match v.as_ref().map(|v| v.value.as_slice()) {
+                            Some([x, y, z]) => [*x, *y, *z],
+                            Some([x, ..]) => [*x; 3],
+                            _ => [default; 3],
+                        }
+                    };
+                    let (p, v) = (value(&c.position, 5e-4), value(&c.velocity, 1e-4));
+                    let (kind, contact_model) = match c.model.value {
+                        ContactNoiseKind::SwingJoints => (
+                            "swing_joints",
+                            ContactModel::SwingJoints {
+                                position: p[0],
+                                velocity: v[0],
+                            },
+                        ),
+                        ContactNoiseKind::Unconstrained => (
+                            "unconstrained",
+                            ContactModel::Unconstrained(FootVariances {
+                                position: p,
+                                velocity: v,
+                            }),
+                        ),
+                        _ => (
+                            "contact",
+                            ContactModel::Contact(FootVariances {
+                                position: p,
+                                velocity: v,
+                            }),
+                        ),
+                    };
+                    let schedule = landing_window(&plan, c.after_touchdown.value);
+                    let on: Vec<usize> = (0..schedule.len()).filter(|&t| !schedule[t].swing.is_empty()).collect();
+                    summary.push_str(&format!(
+                        " + contact model `{kind}` (position {:e}, velocity {:e}) on {} knots, from the apex to {} \
+                         after touchdown",
+                        p[0],
+                        v[0],
+                        on.len(),
+                        c.after_touchdown.value
+                    ));
+                    Some(ContactPart {
+                        noise: ContactNoise::new(full_state.clone(), contact_model),
+                        schedule,
+                        model: model.clone(),
+                    })
+                }
+            };
+            Some(MeasurementNoise {
+                form,
+                full_state,
+                contact,
+            })
+        }
+    };
+    let warm_start = spec.warm_start.as_ref().map_or(WarmStart::Fddp, |w| w.value);
+    let noise = ProblemNoise {
+        sigma: spec.sigma.as_ref().map(|s| s.value),
+        warm_start,
+        horizon: cx.horizon,
+        process,
+        measurement,
+        initial,
+        summary,
+    };
+    // Evaluate the contact model once, at the initial guess.
+    if let (Some(c), Some(m)) = (n.measurement.as_ref().and_then(|m| m.contact.as_ref()), noise.contact()) {
+        let xs = cx.guess;
+        if xs.len() >= cx.horizon {
+            m.noise
+                .measurements(&m.model, &xs[..cx.horizon], &m.schedule)
+                .map_err(|e| {
+                    src.error_at(
+                        c.model.pos,
+                        format!("solver.noise.measurement.contact: at the initial guess, {e}"),
+                    )
+                })?;
+        }
+    }
+    Ok(Some(noise))
+}
