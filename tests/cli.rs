@@ -323,7 +323,7 @@ fn solve_the_risk_sensitive_swing_writes_the_impedance_schedule() {
     assert_eq!(code, 0, "{err}");
     for fragment in [
         "solver: risk_sensitive",
-        "risk-sensitive: σ = 5e-5, warm start fddp",
+        "risk-sensitive: σ = 1e-3, warm start fddp",
         "process Ω = 1e-6·I",
         "predictor form, Γ_fs = 5e-3·I",
         "contact model `contact` (position 5e-4, velocity 1e-4) on 29 knots",
@@ -343,7 +343,7 @@ fn solve_the_risk_sensitive_swing_writes_the_impedance_schedule() {
     std::fs::remove_dir_all(&out_dir).unwrap();
     assert_eq!(j["solver"], "RiskSensitive");
     assert_eq!(j["converged"], true);
-    assert_eq!(j["sigma"], 5e-5);
+    assert_eq!(j["sigma"], 1e-3);
     let objective = j["objective"].as_f64().expect("a finite objective");
     assert!(objective > j["cost"].as_f64().unwrap(), "{objective}");
     let (horizon, ndx, nv) = (61, 36, 18);

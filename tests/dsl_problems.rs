@@ -359,7 +359,7 @@ fn swing_risk_noise_is_the_hand_built_noise() {
     assert_eq!(p.phases, swing.phases);
     assert_eq!(p.solver.kind.value, SolverKind::RiskSensitive);
     let plan_noise = p.noise.as_ref().expect("a noise section");
-    assert_eq!(plan_noise.sigma(), Some(5e-5));
+    assert_eq!(plan_noise.sigma(), Some(1e-3));
     assert_eq!(plan_noise.warm_start(), WarmStart::Fddp);
     assert_eq!(plan_noise.form(), Some(MeasurementForm::Predictor));
     assert_eq!(
@@ -415,7 +415,7 @@ fn swing_risk_noise_is_the_hand_built_noise() {
 fn swing_risk_converges() {
     let (rs, report) = solve_risk(yaml("solo12/swing_risk"));
     assert!(report.converged(), "{report:?}");
-    assert_eq!(rs.sigma(), 5e-5);
+    assert_eq!(rs.sigma(), 1e-3);
     assert!(
         rs.objective().is_finite() && rs.objective() > report.cost,
         "{}",

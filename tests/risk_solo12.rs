@@ -202,8 +202,8 @@ fn process_noise_stiffens_the_landing() {
 /// mean plus σ/2 times the variance of the cost, to first order): with the
 /// paper's uniform noise, a risk-seeking solve (σ = −0.1, converged from
 /// DDP's solution) softens the landing, `|Kp|` at the knot before the
-/// planned touch-down halved, while a risk-averse one (σ = 5e-5, near the
-/// breakdown) stiffens it slightly.
+/// planned touch-down halved, while a risk-averse one (σ = 1e-3, near the
+/// breakdown) stiffens it by about 1 %.
 #[test]
 fn risk_seeking_softens_the_landing() {
     let p = swing();
@@ -219,7 +219,7 @@ fn risk_seeking_softens_the_landing() {
         assert!(r.converged(), "σ = {sigma}: {r:?}");
         kp(&rs.K()[touchdown - 1])
     };
-    let (seeking, averse) = (solve(-0.1), solve(5e-5));
+    let (seeking, averse) = (solve(-0.1), solve(1e-3));
     assert!(seeking < 0.6 * ddp_kp, "σ = −0.1: |Kp| {seeking} vs DDP {ddp_kp}");
     assert!(
         averse > ddp_kp * (1.0 + 1e-4),

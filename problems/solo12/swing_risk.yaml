@@ -4,10 +4,9 @@
 # 2021, §IV): process noise Ω = 1e-6·I, the full state measured with
 # Γ_fs = 5e-3·I (predictor form), and the Risk-Contact model of the landing
 # foot (Γ_c = 5e-4 on its position, 1e-4 on its velocity) from the swing's
-# apex until 4 knots after touchdown, at σ = 5e-5 (the order the paper's
-# covariances allow with these costs: σ = 1e-3 still solves, at 3e-3 the
-# expectation of exp(σL) no longer exists and the solver stops with a
-# RiskBreakdown). `crocus solve problems/solo12/swing_risk.yaml --out DIR`
+# apex until 4 knots after touchdown, at σ = 1e-3 (near the largest the
+# paper's covariances allow with these costs: at 2e-3 the expectation of
+# exp(σL) no longer exists and the solver stops with a RiskBreakdown). `crocus solve problems/solo12/swing_risk.yaml --out DIR`
 # writes the impedance schedule (Kp_norm, Kd_norm) and the filter.
 name: solo12-swing-risk
 description: Solo12 front-left leg swing (swing.yaml) with the risk-sensitive solver and the paper's contact-uncertainty noise
@@ -66,7 +65,7 @@ terminal: {use: support}
 
 solver:
   kind: risk_sensitive
-  sigma: 5.0e-5
+  sigma: 1.0e-3
   warm_start: fddp              # solve FDDP first and start from its solution
   noise:
     process: 1.0e-6             # Ω
