@@ -189,6 +189,21 @@ pub fn copy(mut dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
     }
 }
 
+/// Column `j` of a column-major view as a slice.
+#[inline]
+pub fn col_slice(a: MatRef<'_, f64>, j: usize) -> &[f64] {
+    a.col(j).try_as_col_major().expect("column-major").as_slice()
+}
+
+/// Column `j` of a column-major view as a mutable slice.
+#[inline]
+pub fn col_slice_mut(a: MatMut<'_, f64>, j: usize) -> &mut [f64] {
+    a.col_mut(j)
+        .try_as_col_major_mut()
+        .expect("column-major")
+        .as_slice_mut()
+}
+
 /// Adds `s` to every diagonal entry of a square matrix.
 #[inline]
 pub fn add_diagonal(mut a: MatMut<'_, f64>, s: f64) {
@@ -249,7 +264,7 @@ impl Cholesky {
 
     /// Factorises `a` (only its lower triangle is read).
     pub fn factor(&mut self, a: MatRef<'_, f64>) -> Result<(), NotPositiveDefinite> {
-        self.l.copy_from(a);
+        copy(self.l.as_mut(), a);
         if self.l.nrows() == 0 {
             return Ok(());
         }
@@ -293,18 +308,19 @@ impl Cholesky {
     /// `log det A = 2 Σ log Lᵢᵢ` for `A = I + E`, accurate also when `E` is
     /// tiny: with `δᵢ = Lᵢᵢ² − 1 = Eᵢᵢ − Σ_{k<i} Lᵢₖ²` (from the diagonal of
     /// `E` and the off-diagonal entries of `L`, both small and exact to
-    /// rounding), `log det A = Σ log1p(δᵢ)`. `e_diag` is the diagonal of `E`.
-    pub fn log_det_identity_plus(&self, e_diag: impl Iterator<Item = f64>) -> f64 {
-        let l = self.l.as_ref();
-        let mut sum = 0.0;
-        for (i, eii) in e_diag.enumerate().take(l.nrows()) {
-            let mut d = eii;
-            for k in 0..i {
-                d -= l[(i, k)] * l[(i, k)];
+    /// rounding), `log det A = Σ log1p(δᵢ)`. `e_diag` holds the diagonal of
+    /// `E` on entry and the `δᵢ` on exit (accumulated column by column of
+    /// `L`, contiguous in memory).
+    pub fn log_det_identity_plus(&self, e_diag: &mut [f64]) -> f64 {
+        let n = self.l.nrows();
+        let d = &mut e_diag[..n];
+        for k in 0..n {
+            let col = &self.l.col_as_slice(k)[k + 1..];
+            for (di, lik) in d[k + 1..].iter_mut().zip(col) {
+                *di -= lik * lik;
             }
-            sum += d.ln_1p();
         }
-        sum
+        d.iter().map(|di| di.ln_1p()).sum()
     }
 
     /// Solves `A x = b` in place for a vector.

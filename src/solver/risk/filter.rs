@@ -18,7 +18,9 @@
 //! filtered form the process noise in the innovation (pitfalls §1–2).
 #![allow(non_snake_case)]
 
-use crate::linalg::{copy, gemm, gemm_lower, mirror_lower, zeros, Cholesky, Mat, Op, ReborrowMut};
+use crate::linalg::{
+    col_slice_mut, copy, gemm, gemm_lower, mirror_lower, zeros, Cholesky, Mat, MatRef, Op, ReborrowMut,
+};
 use crate::noise::{MeasurementForm, Noise};
 use crate::problem::ShootingProblem;
 
@@ -26,10 +28,10 @@ use crate::problem::ShootingProblem;
 pub(crate) struct KnotFilter {
     /// Kalman gain `G_t` (`ndx × ny`).
     pub G: Mat<f64>,
-    /// `G Mx` (`ndx × ndx`).
-    pub GM: Mat<f64>,
-    /// `A − G Mx`, the error dynamics (`ndx × ndx`).
-    pub Ae: Mat<f64>,
+    /// The `e` column of `Ã`, `[G Mx; A − G Mx]` (`2ndx × ndx`; the error
+    /// dynamics `A − G Mx` below), stacked so that `ŜÃ` and `ÃᵀŜÃ` take it
+    /// in one product each.
+    pub Ge: Mat<f64>,
     /// The augmented noise factor `L̃` (`nz × nξ`, rows `δx̂` then `e`):
     /// `[[X₁, Y], [X₂, −Y]]` (`X₁ = G Mw_f`, `X₂ = C_f − G Mw_f`, `Y = G D_f`),
     /// or `C_f` without a measurement.
@@ -93,8 +95,7 @@ impl Filter {
                     jac_identity,
                     dg_diag,
                     G: zeros(n, ny),
-                    GM: zeros(n, n),
-                    Ae: zeros(n, n),
+                    Ge: zeros(2 * n, n),
                     L: zeros(nz, nw + ng),
                     chol: Cholesky::new(ny),
                     mx: zeros(ny, n),
@@ -161,13 +162,14 @@ impl Filter {
             gemm(kf.xt.as_mut(), Op::Add, kf.mw.as_ref(), cw.transpose(), 1.0);
             kf.chol.solve_in_place(kf.xt.as_mut());
             copy(kf.G.as_mut(), kf.xt.transpose());
-            gemm(kf.GM.as_mut(), Op::Set, kf.G.as_ref(), kf.mx.as_ref(), 1.0);
-            copy(kf.Ae.as_mut(), A.as_ref());
-            for j in 0..n {
-                for i in 0..n {
-                    kf.Ae[(i, j)] -= kf.GM[(i, j)];
-                }
-            }
+            gemm(
+                kf.Ge.as_mut().submatrix_mut(0, 0, n, n),
+                Op::Set,
+                kf.G.as_ref(),
+                kf.mx.as_ref(),
+                1.0,
+            );
+            kf.error_dynamics(A);
             // L̃ = [[G Mw, G D], [C − G Mw, −G D]].
             let mut l = kf.L.as_mut();
             gemm(
@@ -201,8 +203,9 @@ impl Filter {
             );
             // Σ⁺ = Ae Σ Aeᵀ + L̃_e L̃_eᵀ.
             let next = &mut rest[0];
-            gemm(self.tmp.as_mut(), Op::Set, kf.Ae.as_ref(), sig.as_ref(), 1.0);
-            gemm_lower(next.as_mut(), Op::Set, self.tmp.as_ref(), kf.Ae.transpose(), 1.0);
+            let ae = kf.ae();
+            gemm(self.tmp.as_mut(), Op::Set, ae, sig.as_ref(), 1.0);
+            gemm_lower(next.as_mut(), Op::Set, self.tmp.as_ref(), ae.transpose(), 1.0);
             let le = kf.L.as_ref().submatrix(n, 0, n, nw + ng);
             gemm_lower(next.as_mut(), Op::Add, le, le.transpose(), 1.0);
             mirror_lower(next.as_mut());
@@ -212,6 +215,23 @@ impl Filter {
 }
 
 impl KnotFilter {
+    /// `A − G Mx`, the lower block of [`Self::Ge`].
+    pub fn ae(&self) -> MatRef<'_, f64> {
+        let n = self.Ge.ncols();
+        self.Ge.as_ref().submatrix(n, 0, n, n)
+    }
+
+    /// The lower block of [`Self::Ge`], `A − G Mx`, from its upper block.
+    fn error_dynamics(&mut self, a: &Mat<f64>) {
+        let n = a.nrows();
+        for j in 0..n {
+            let (top, bottom) = self.Ge.col_as_slice_mut(j).split_at_mut(n);
+            for ((e, gm), aij) in bottom.iter_mut().zip(top.iter()).zip(a.col_as_slice(j)) {
+                *e = aij - gm;
+            }
+        }
+    }
+
     /// The predictor with the full state measured (`F = I`, `Mw = 0`),
     /// without the products by the identity and by zero: `S_y = Σ + D_fD_fᵀ`,
     /// `G = AΣS_y⁻¹`, `G Mx = G`, `X₁ = 0`, `X₂ = C_f`, `Y = G D_f`.
@@ -245,22 +265,21 @@ impl KnotFilter {
             1.0,
         );
         self.chol.solve_in_place(self.G.as_mut().transpose_mut());
-        copy(self.GM.as_mut(), self.G.as_ref());
-        for j in 0..n {
-            for i in 0..n {
-                self.Ae[(i, j)] = A[(i, j)] - self.G[(i, j)];
-            }
-        }
+        copy(self.Ge.as_mut().submatrix_mut(0, 0, n, n), self.G.as_ref());
+        self.error_dynamics(A);
         let mut l = self.L.as_mut();
         l.rb_mut().submatrix_mut(0, 0, n, nw).fill(0.0);
         copy(l.rb_mut().submatrix_mut(n, 0, n, nw), cw.as_ref());
         match &self.dg_diag {
             Some(d) => {
+                // Y = G D_f by columns, stored as [Y; −Y].
                 for (j, dj) in d.iter().enumerate() {
-                    for i in 0..n {
-                        let y = self.G[(i, j)] * dj;
-                        l[(i, nw + j)] = y;
-                        l[(n + i, nw + j)] = -y;
+                    let g = self.G.col_as_slice(j);
+                    let col = col_slice_mut(l.rb_mut(), nw + j);
+                    let (top, bottom) = col.split_at_mut(n);
+                    for ((y, my), gi) in top.iter_mut().zip(bottom.iter_mut()).zip(g) {
+                        *y = gi * dj;
+                        *my = -*y;
                     }
                 }
             }
@@ -282,8 +301,9 @@ impl KnotFilter {
             }
         }
         // Σ⁺ = Ae Σ Aeᵀ + X₂X₂ᵀ + YYᵀ.
-        gemm(tmp.as_mut(), Op::Set, self.Ae.as_ref(), sig.as_ref(), 1.0);
-        gemm_lower(next.as_mut(), Op::Set, tmp.as_ref(), self.Ae.transpose(), 1.0);
+        let ae = self.Ge.as_ref().submatrix(n, 0, n, n);
+        gemm(tmp.as_mut(), Op::Set, ae, sig.as_ref(), 1.0);
+        gemm_lower(next.as_mut(), Op::Set, tmp.as_ref(), ae.transpose(), 1.0);
         match &self.x2_diag {
             Some(c) => {
                 for (i, ci) in c.iter().enumerate() {

@@ -36,8 +36,8 @@
 
 use super::filter::{Filter, KnotFilter};
 use crate::linalg::{
-    add_diagonal, copy, dot, gemm, gemm_lower, gemv, gemv_t, mat_finite, mirror_lower, slice_finite, zeros, Cholesky,
-    Mat, MatMut, MatRef, Op, Reborrow, ReborrowMut,
+    add_diagonal, col_slice, col_slice_mut, copy, dot, gemm, gemm_lower, gemv, gemv_t, mat_finite, mirror_lower,
+    slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op, Reborrow, ReborrowMut,
 };
 use crate::noise::Noise;
 use crate::problem::ShootingProblem;
@@ -71,7 +71,9 @@ pub(crate) struct Sweep {
     c0: Vec<f64>,
     /// `Quz` per knot (`nu × nz`).
     pub Quz: Vec<Mat<f64>>,
-    chol_xi: Vec<Cholesky>,
+    /// The factors of `I − σL_bᵀŜL_b` for the ω and γ blocks, per knot.
+    chol_w: Vec<Cholesky>,
+    chol_g: Vec<Cholesky>,
     chol_u: Vec<Cholesky>,
     chol_0: Cholesky,
     // Scratch.
@@ -98,7 +100,6 @@ pub(crate) struct Sweep {
     pub vx_det: Vec<Vec<f64>>,
     pub d_det: [f64; 2],
     det_fxt: Mat<f64>,
-    det_qxx: Mat<f64>,
     det_qux: Mat<f64>,
     det_qu: Vec<f64>,
 }
@@ -118,7 +119,8 @@ impl Sweep {
             s0: vec![vec![0.0; nz]; horizon + 1],
             c0: vec![0.0; horizon + 1],
             Quz: (0..horizon).map(|t| zeros(problem.node(t).nu(), nz)).collect(),
-            chol_xi: filter.knots.iter().map(|k| Cholesky::new(k.L.ncols())).collect(),
+            chol_w: filter.knots.iter().map(|k| Cholesky::new(k.nw)).collect(),
+            chol_g: filter.knots.iter().map(|k| Cholesky::new(k.L.ncols() - k.nw)).collect(),
             chol_u: (0..horizon).map(|t| Cholesky::new(problem.node(t).nu())).collect(),
             chol_0: Cholesky::new(n0),
             sh: zeros(nz, nz),
@@ -142,7 +144,6 @@ impl Sweep {
             vx_det: vec![vec![0.0; n]; horizon + 1],
             d_det: [0.0; 2],
             det_fxt: zeros(n, n),
-            det_qxx: zeros(n, n),
             det_qux: zeros(nu_max, n),
             det_qu: vec![0.0; nu_max],
         }
@@ -172,7 +173,10 @@ impl Sweep {
         {
             let S = &mut self.S[horizon];
             cost_blocks(S.as_mut(), dt.Lxx.as_ref(), ne, n);
-            lower_to_full(S.as_mut());
+            lower_to_full_block(S.as_mut(), 0, n);
+            if ne > 0 {
+                transpose_s12(S.as_mut(), n);
+            }
             for part in self.s[horizon].chunks_mut(n) {
                 part.copy_from_slice(&dt.Lx);
             }
@@ -195,54 +199,61 @@ impl Sweep {
             let (s0, s0n) = (&mut s0c[t], &s0n[0]);
             let [sh, sh0, shf, shf0] = &mut self.sv;
 
-            // 1. Expectation over the noise.
-            let l = kf.L.as_ref();
-            let nxi = l.ncols();
+            // 1. Expectation over the noise, one independent block of ξ at
+            //    a time (process noise ω, then measurement noise γ).
             let mut ch = self.c[t + 1];
             let mut ch0 = self.c0[t + 1];
             copy(self.sh.as_mut(), Sn.as_ref());
             sh.copy_from_slice(sn);
             sh0.copy_from_slice(s0n);
-            if nxi > 0 {
-                let mut p = self.p.as_mut().submatrix_mut(0, 0, nz, nxi);
-                let mut wm = self.wm.as_mut().submatrix_mut(0, 0, nxi, nxi);
+            let l = kf.L.as_ref();
+            let nw = kf.nw;
+            let blocks = [(0, nw, &mut self.chol_w[t]), (nw, l.ncols() - nw, &mut self.chol_g[t])];
+            for (j0, nb, chol) in blocks {
+                if nb == 0 {
+                    continue;
+                }
+                let mut p = self.p.as_mut().submatrix_mut(0, 0, nz, nb);
+                let mut wm = self.wm.as_mut().submatrix_mut(0, 0, nb, nb);
                 let scale = if sigma == 0.0 { 1.0 } else { -sigma };
-                noise_products(
+                block_products(
                     kf,
-                    Sn.as_ref(),
+                    j0 == 0,
+                    self.sh.as_ref(),
                     n,
                     p.rb_mut(),
                     wm.rb_mut(),
                     scale,
                     self.dmat.as_mut(),
-                    self.dp.as_mut().submatrix_mut(0, 0, n, nxi),
+                    self.dp.as_mut().submatrix_mut(0, 0, n, nb),
                 );
                 if sigma == 0.0 {
-                    let tr: f64 = (0..nxi).map(|i| wm[(i, i)]).sum();
+                    let tr: f64 = (0..nb).map(|i| wm[(i, i)]).sum();
                     ch += 0.5 * tr;
                     ch0 += 0.5 * tr;
-                } else {
-                    let chol = &mut self.chol_xi[t];
-                    // log det uses the diagonal of −σL̃ᵀS'L̃, read before adding I.
-                    for i in 0..nxi {
-                        self.diag[i] = wm[(i, i)];
-                    }
-                    add_diagonal(wm.rb_mut(), 1.0);
-                    chol.factor(wm.rb()).map_err(|_| SweepFailure::Breakdown(Some(t)))?;
-                    let ld = chol.log_det_identity_plus(self.diag[..nxi].iter().copied());
-                    // Z = P R⁻ᵀ, in place: Zᵀ = R⁻¹Pᵀ on the transposed view.
-                    chol.solve_lower_in_place(p.rb_mut().transpose_mut());
-                    let z = p.rb();
-                    gemm_lower(self.sh.as_mut(), Op::Add, z, z.transpose(), sigma);
-                    lower_to_full(self.sh.as_mut());
-                    for (acc, sv, cc) in [(&mut *sh, sn, &mut ch), (&mut *sh0, s0n, &mut ch0)] {
-                        let w = &mut self.w[..nxi];
-                        gemv_t(w, Op::Set, l, sv, 1.0);
-                        chol.solve_lower_vec_in_place(w);
-                        gemv(acc, Op::Add, z, w, sigma);
-                        *cc += 0.5 * sigma * dot(w, w) - ld / (2.0 * sigma);
-                    }
+                    continue;
                 }
+                // log det uses the diagonal of −σL_bᵀŜL_b, read before adding I.
+                let diag = &mut self.diag[..nb];
+                for (i, di) in diag.iter_mut().enumerate() {
+                    *di = wm[(i, i)];
+                }
+                add_diagonal(wm.rb_mut(), 1.0);
+                chol.factor(wm.rb()).map_err(|_| SweepFailure::Breakdown(Some(t)))?;
+                let ld = chol.log_det_identity_plus(diag);
+                // Z = P R⁻ᵀ, in place: Zᵀ = R⁻¹Pᵀ on the transposed view.
+                chol.solve_lower_in_place(p.rb_mut().transpose_mut());
+                let z = p.rb();
+                let lb = l.submatrix(0, j0, nz, nb);
+                for (acc, cc) in [(&mut *sh, &mut ch), (&mut *sh0, &mut ch0)] {
+                    let w = &mut self.w[..nb];
+                    gemv_t(w, Op::Set, lb, acc, 1.0);
+                    chol.solve_lower_vec_in_place(w);
+                    gemv(acc, Op::Add, z, w, sigma);
+                    *cc += 0.5 * sigma * dot(w, w) - ld / (2.0 * sigma);
+                }
+                gemm_lower(self.sh.as_mut(), Op::Add, z, z.transpose(), sigma);
+                mirror_lower(self.sh.as_mut());
             }
             let Sh = self.sh.as_ref();
             let sh11 = Sh.submatrix(0, 0, n, n);
@@ -263,7 +274,7 @@ impl Sweep {
                 gemv(shf, Op::Add, Sh.submatrix(0, 0, nz, n), f, 1.0);
                 gemv(shf0, Op::Add, Sh.submatrix(0, 0, nz, n), f, 1.0);
             }
-            // T = Ŝ Ã.
+            // T = Ŝ Ã = [Ŝ_{·x̂}A, Ŝ Ã_{·e}] (Ã_{·e} = [G Mx; A − G Mx], stacked).
             let mut tm = self.t_.as_mut();
             gemm(
                 tm.rb_mut().submatrix_mut(0, 0, nz, n),
@@ -273,13 +284,11 @@ impl Sweep {
                 1.0,
             );
             if ne > 0 {
-                let mut t2 = tm.rb_mut().submatrix_mut(0, n, nz, n);
-                gemm(t2.rb_mut(), Op::Set, Sh.submatrix(0, 0, nz, n), kf.GM.as_ref(), 1.0);
-                gemm(t2.rb_mut(), Op::Add, Sh.submatrix(0, n, nz, n), kf.Ae.as_ref(), 1.0);
+                gemm(tm.rb_mut().submatrix_mut(0, n, nz, n), Op::Set, Sh, kf.Ge.as_ref(), 1.0);
             }
             let T = self.t_.as_ref();
             // Qzz = Q̃ + ÃᵀT (into S; lower triangles of the diagonal blocks,
-            // the whole block S₁₂).
+            // the whole block S₁₂): S₁₁ += AᵀT₁₁, S₁₂ += AᵀT₁₂, S₂₂ += Ã_{·e}ᵀT_{·2}.
             cost_blocks(S.as_mut(), d.Lxx.as_ref(), ne, n);
             gemm_lower(
                 S.as_mut().submatrix_mut(0, 0, n, n),
@@ -296,9 +305,13 @@ impl Sweep {
                     T.submatrix(0, n, n, n),
                     1.0,
                 );
-                let mut s22 = S.as_mut().submatrix_mut(n, n, n, n);
-                gemm_lower(s22.rb_mut(), Op::Add, kf.GM.transpose(), T.submatrix(0, n, n, n), 1.0);
-                gemm_lower(s22.rb_mut(), Op::Add, kf.Ae.transpose(), T.submatrix(n, n, n, n), 1.0);
+                gemm_lower(
+                    S.as_mut().submatrix_mut(n, n, n, n),
+                    Op::Add,
+                    kf.Ge.transpose(),
+                    T.submatrix(0, n, nz, n),
+                    1.0,
+                );
             }
             // Qz = q̃ + Ãᵀŝ_f (into s, s0).
             for (q, sf) in [(&mut *s, &*shf), (&mut *s0, &*shf0)] {
@@ -306,8 +319,7 @@ impl Sweep {
                 gemv_t(&mut q[..n], Op::Add, A.as_ref(), &sf[..n], 1.0);
                 if ne > 0 {
                     q[n..].copy_from_slice(&d.Lx);
-                    gemv_t(&mut q[n..], Op::Add, kf.GM.as_ref(), &sf[..n], 1.0);
-                    gemv_t(&mut q[n..], Op::Add, kf.Ae.as_ref(), &sf[n..], 1.0);
+                    gemv_t(&mut q[n..], Op::Add, kf.Ge.as_ref(), sf, 1.0);
                 }
             }
             let mut c = q0;
@@ -371,7 +383,7 @@ impl Sweep {
             lower_to_full_block(S.as_mut(), 0, n);
             if ne > 0 {
                 lower_to_full_block(S.as_mut(), n, n);
-                copy_t(S.as_mut(), n, 0, n);
+                transpose_s12(S.as_mut(), n);
             }
             self.c[t] = c;
             self.c0[t] = c0;
@@ -444,7 +456,7 @@ impl Sweep {
                     }
                     add_diagonal(m.rb_mut(), 1.0);
                     self.chol_0.factor(m.rb()).map_err(|_| SweepFailure::Breakdown(None))?;
-                    let ld = self.chol_0.log_det_identity_plus(self.diag[..n0].iter().copied());
+                    let ld = self.chol_0.log_det_identity_plus(&mut self.diag[..n0]);
                     let w = &mut self.w[..n0];
                     gemv_t(w, Op::Set, l0.as_ref(), g, 1.0);
                     self.chol_0.solve_lower_vec_in_place(w);
@@ -496,11 +508,10 @@ impl Sweep {
             let (vx, vxn) = (&mut vcur[t], &vnext[0]);
             // Qxx = Lxx + AᵀV'A, Qx = Lx + AᵀV'x.
             gemm(self.det_fxt.as_mut(), Op::Set, A.transpose(), vn.as_ref(), 1.0);
-            copy(self.det_qxx.as_mut(), d.Lxx.as_ref());
-            gemm_lower(self.det_qxx.as_mut(), Op::Add, self.det_fxt.as_ref(), A.as_ref(), 1.0);
+            copy(vxx.as_mut(), d.Lxx.as_ref());
+            gemm_lower(vxx.as_mut(), Op::Add, self.det_fxt.as_ref(), A.as_ref(), 1.0);
             vx.copy_from_slice(&d.Lx);
             gemv_t(vx, Op::Add, A.as_ref(), vxn, 1.0);
-            copy(vxx.as_mut(), self.det_qxx.as_ref());
             if nu > 0 {
                 let (K, k) = (&ws.K[t], &ws.k[t]);
                 let mut qux = self.det_qux.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
@@ -560,24 +571,20 @@ impl Sweep {
 }
 
 /// The cost's Hessian in `z = (δx̂, e)`: `Lxx` (symmetric; its lower
-/// triangle is read) in every `n × n` block, lower triangle of the diagonal
-/// blocks and the whole block `(0, n)`.
-fn cost_blocks(mut a: MatMut<'_, f64>, lxx: MatRef<'_, f64>, ne: usize, n: usize) {
-    copy(a.rb_mut().submatrix_mut(0, 0, n, n), lxx);
-    mirror_lower(a.rb_mut().submatrix_mut(0, 0, n, n));
-    if ne > 0 {
-        for to in [(0, n), (n, 0), (n, n)] {
-            for j in 0..n {
-                for i in 0..n {
-                    a[(to.0 + i, to.1 + j)] = a[(i, j)];
-                }
-            }
-        }
+/// triangle is read) in the whole block `(0, n)` and (at least) the lower
+/// triangles of the diagonal blocks; the block `(n, 0)` is left as is.
+fn cost_blocks(a: MatMut<'_, f64>, lxx: MatRef<'_, f64>, ne: usize, n: usize) {
+    let (mut left, mut right) = a.split_at_col_mut(n);
+    if ne == 0 {
+        copy(left.rb_mut().submatrix_mut(0, 0, n, n), lxx);
+        return;
     }
-}
-
-fn lower_to_full(a: MatMut<'_, f64>) {
-    mirror_lower(a);
+    let mut s12 = right.rb_mut().submatrix_mut(0, 0, n, n);
+    copy(s12.rb_mut(), lxx);
+    mirror_lower(s12.rb_mut());
+    copy(left.submatrix_mut(0, 0, n, n), s12.rb());
+    let (top, bottom) = right.split_at_row_mut(n);
+    copy(bottom, top.rb());
 }
 
 /// Mirrors the lower triangle of the diagonal block at `(o, o)` of size `n`.
@@ -585,23 +592,30 @@ fn lower_to_full_block(mut a: MatMut<'_, f64>, o: usize, n: usize) {
     mirror_lower(a.rb_mut().submatrix_mut(o, o, n, n));
 }
 
-/// Block `(i0, j0)` := transpose of block `(j0, i0)` (both `n × n`).
-fn copy_t(mut a: MatMut<'_, f64>, i0: usize, j0: usize, n: usize) {
+/// `S₂₁ := S₁₂ᵀ` (both `n × n`, `S` of size `2n`), by columns of `S₂₁`.
+fn transpose_s12(a: MatMut<'_, f64>, n: usize) {
+    let (left, right) = a.split_at_col_mut(n);
+    let s12 = right.rb().submatrix(0, 0, n, n);
+    let mut s21 = left.submatrix_mut(n, 0, n, n);
     for j in 0..n {
-        for i in 0..n {
-            a[(i0 + i, j0 + j)] = a[(j0 + j, i0 + i)];
+        let c = col_slice_mut(s21.rb_mut(), j);
+        for (i, ci) in c.iter_mut().enumerate() {
+            *ci = s12[(j, i)];
         }
     }
 }
 
-/// `P = S'L̃` and `scale · L̃ᵀS'L̃` (lower triangle) from the structure of
-/// `L̃ = [[X₁, Y], [X₂, −Y]]` ([`KnotFilter::L`]): `P_ω = S'_{·x̂}X₁ +
-/// S'_{·e}X₂`, `P_γ = (S'_{·x̂} − S'_{·e})Y`, `M_ω· = X₁ᵀP_{x̂·} + X₂ᵀP_{e·}`,
-/// `M_γ· = Yᵀ(P_{x̂·} − P_{e·})`; products by `X₁ = 0` (predictor) are
-/// skipped and a diagonal `X₂` scales. Without a measurement `L̃ = X₂`.
+/// For one block `L_b` of the columns of `L̃ = [[X₁, Y], [X₂, −Y]]`
+/// ([`KnotFilter::L`]; `process`: the ω columns `[X₁; X₂]`, else the γ
+/// columns `[Y; −Y]`), `P = ŜL_b` and `scale · L_bᵀŜL_b` (lower triangle):
+/// for ω, `P = Ŝ_{·e}X₂` when `X₁ = 0` (predictor), a column scaling when
+/// `X₂` is diagonal, `M = X₂ᵀP_e` (a row scaling); for γ, `P = DY` with
+/// `D = Ŝ_{·x̂} − Ŝ_{·e}` and `M = Yᵀ(P_{x̂·} − P_{e·})`. Without a
+/// measurement `L̃ = X₂`.
 #[allow(clippy::too_many_arguments)]
-fn noise_products(
+fn block_products(
     kf: &KnotFilter,
+    process: bool,
     sn: MatRef<'_, f64>,
     n: usize,
     mut p: MatMut<'_, f64>,
@@ -612,90 +626,53 @@ fn noise_products(
 ) {
     let l = kf.L.as_ref();
     let nz = l.nrows();
-    let nxi = l.ncols();
-    let nw = kf.nw;
     let ne = nz - n;
-    // The ω columns: P_ω and M_ωω.
-    let (x2, e0) = (l.submatrix(ne, 0, n, nw), ne);
-    match &kf.x2_diag {
-        Some(c) => {
-            for (j, cj) in c.iter().enumerate() {
-                for i in 0..nz {
-                    p[(i, j)] = sn[(i, e0 + j)] * cj;
+    let nb = p.ncols();
+    if process {
+        if ne > 0 && !kf.x1_zero {
+            let lw = l.submatrix(0, 0, nz, nb);
+            gemm(p.rb_mut(), Op::Set, sn, lw, 1.0);
+            gemm_lower(m, Op::Set, lw.transpose(), p.rb(), scale);
+            return;
+        }
+        let e0 = ne;
+        let x2 = l.submatrix(e0, 0, n, nb);
+        match &kf.x2_diag {
+            Some(c) => {
+                for (j, cj) in c.iter().enumerate() {
+                    let src = col_slice(sn, e0 + j);
+                    for (pi, si) in col_slice_mut(p.rb_mut(), j).iter_mut().zip(src) {
+                        *pi = si * cj;
+                    }
+                }
+                for j in 0..nb {
+                    let pj = &col_slice(p.rb(), j)[e0..e0 + nb];
+                    let mj = col_slice_mut(m.rb_mut(), j);
+                    for i in j..nb {
+                        mj[i] = scale * c[i] * pj[i];
+                    }
                 }
             }
-        }
-        None => gemm(
-            p.rb_mut().submatrix_mut(0, 0, nz, nw),
-            Op::Set,
-            sn.submatrix(0, e0, nz, n),
-            x2,
-            1.0,
-        ),
-    }
-    if ne > 0 && !kf.x1_zero {
-        gemm(
-            p.rb_mut().submatrix_mut(0, 0, nz, nw),
-            Op::Add,
-            sn.submatrix(0, 0, nz, n),
-            l.submatrix(0, 0, n, nw),
-            1.0,
-        );
-    }
-    match &kf.x2_diag {
-        Some(c) => {
-            for j in 0..nw {
-                for i in j..nw {
-                    m[(i, j)] = scale * c[i] * p[(e0 + i, j)];
-                }
+            None => {
+                gemm(p.rb_mut(), Op::Set, sn.submatrix(0, e0, nz, n), x2, 1.0);
+                gemm_lower(m, Op::Set, x2.transpose(), p.rb().submatrix(e0, 0, n, nb), scale);
             }
         }
-        None => gemm_lower(
-            m.rb_mut().submatrix_mut(0, 0, nw, nw),
-            Op::Set,
-            x2.transpose(),
-            p.rb().submatrix(e0, 0, n, nw),
-            scale,
-        ),
-    }
-    if ne == 0 {
         return;
     }
-    if !kf.x1_zero {
-        gemm_lower(
-            m.rb_mut().submatrix_mut(0, 0, nw, nw),
-            Op::Add,
-            l.submatrix(0, 0, n, nw).transpose(),
-            p.rb().submatrix(0, 0, n, nw),
-            scale,
-        );
-    }
-    // The γ columns: P_γ = (S'_{·x̂} − S'_{·e}) Y.
-    let ng = nxi - nw;
-    let y = l.submatrix(0, nw, n, ng);
+    let y = l.submatrix(0, kf.nw, n, nb);
     for j in 0..n {
-        for i in 0..nz {
-            d[(i, j)] = sn[(i, j)] - sn[(i, n + j)];
+        let (a, b) = (col_slice(sn, j), col_slice(sn, n + j));
+        for ((di, ai), bi) in col_slice_mut(d.rb_mut(), j).iter_mut().zip(a).zip(b) {
+            *di = ai - bi;
         }
     }
-    gemm(p.rb_mut().submatrix_mut(0, nw, nz, ng), Op::Set, d.rb(), y, 1.0);
-    for j in 0..nxi {
-        for i in 0..n {
-            dp[(i, j)] = p[(i, j)] - p[(n + i, j)];
+    gemm(p.rb_mut(), Op::Set, d.rb(), y, 1.0);
+    for j in 0..nb {
+        let (top, bottom) = col_slice(p.rb(), j).split_at(n);
+        for ((di, ai), bi) in col_slice_mut(dp.rb_mut(), j).iter_mut().zip(top).zip(bottom) {
+            *di = ai - bi;
         }
     }
-    gemm(
-        m.rb_mut().submatrix_mut(nw, 0, ng, nw),
-        Op::Set,
-        y.transpose(),
-        dp.rb().submatrix(0, 0, n, nw),
-        scale,
-    );
-    gemm_lower(
-        m.rb_mut().submatrix_mut(nw, nw, ng, ng),
-        Op::Set,
-        y.transpose(),
-        dp.rb().submatrix(0, nw, n, ng),
-        scale,
-    );
+    gemm_lower(m, Op::Set, y.transpose(), dp.rb(), scale);
 }
