@@ -14,7 +14,13 @@
 //!    `ĉ = c' + (σ/2)‖w‖² − (1/2σ) log det(I − σL̃ᵀS'L̃)`
 //!    (this is `Ŝ = S' + σS'L̃WL̃ᵀS'`, `W = (I − σL̃ᵀS'L̃)⁻¹`; the log-det is
 //!    taken from the factor without cancellation; at `σ = 0`,
-//!    `ĉ = c' + ½ tr L̃ᵀS'L̃`).
+//!    `ĉ = c' + ½ tr L̃ᵀS'L̃`). The sources `ξ = (ω, γ)` are independent,
+//!    `L̃ = [L_ω, L_γ]`, so `E_ξ = E_γ E_ω` exactly: the step is applied with
+//!    `L_ω = [X₁; X₂]` to `(S', s', c')` and then with `L_γ = [Y; −Y]` to the
+//!    result, two factorisations of sizes `nω`, `nγ` instead of one of
+//!    `nω + nγ` (the log-dets add up). With `X₁ = 0` (predictor) and `X₂`
+//!    diagonal, `P_ω = S'_{·e}X₂` and `L_ωᵀS'L_ω = X₂S'_{ee}X₂` are scalings;
+//!    `P_γ = (Ŝ_{·x̂} − Ŝ_{·e})Y` ([`block_products`]).
 //! 2. The Q function of `μ = Ãz + B̃δu + f̃`: `Quu = Luu + BᵀŜ₁₁B`,
 //!    `Qu = Lu + Bᵀŝ_f`, `Quz = [Lux + BᵀŜ₁₁A, Lux + Bᵀ(ŜÃ)₁₂]`, `Qzz =
 //!    Q̃ + ÃᵀŜÃ` with `ŝ_f = ŝ + Ŝf̃` (gaps, as FDDP) and the cost
