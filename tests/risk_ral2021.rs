@@ -779,7 +779,9 @@ fn solo12_investigation() {
 /// measurement), and `Λ` weighs the estimate's value blocks, which are
 /// small; after the solve the ordering is lost in the iteration's own
 /// changes (see the issue notes). σ = −7.5 (the original single-step
-/// script's sign, risk-seeking) runs too and lowers `|Kp|` below FDDP's.
+/// script's sign, risk-seeking) runs too and lowers `|Kp|` below FDDP's;
+/// at Ω̄ = 3e-11 its `Quu` is indefinite and the regularised gains are more
+/// than 10× softer than FDDP's.
 #[test]
 fn solo12_swing_ral2021() {
     let s = solo12::setup();
@@ -815,5 +817,17 @@ fn solo12_swing_ral2021() {
     assert!(
         one < ddp_kp && solved < ddp_kp,
         "σ = −7.5: {one} / {solved} vs FDDP {ddp_kp}"
+    );
+    // With a little more process noise the first-order terms, negative at
+    // σ < 0, make Quu indefinite without regularisation; the loop raises μ
+    // until it is positive definite, and the gains it returns are those of
+    // a heavily regularised Quu: "soft" by a factor above 10, an artefact
+    // of the regularisation rather than of the noise model.
+    let (one, solved) = s.run(3e-11, 1.0, -7.5);
+    assert!(one.is_err(), "σ = −7.5, Ω̄ = 3e-11, μ = 0: {one:?}");
+    let (solved, r) = solved.unwrap();
+    assert!(
+        r.converged && solved < 0.1 * ddp_kp,
+        "σ = −7.5, Ω̄ = 3e-11: |Kp| {solved} vs FDDP {ddp_kp}"
     );
 }
