@@ -31,19 +31,7 @@ const PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/solo12/swing.y
 
 /// `(|Kp|, |Kd|)`: Frobenius norms of `K[:, :nv]` and `K[:, nv:]`.
 fn impedance(k: &Mat<f64>) -> (f64, f64) {
-    let nv = k.ncols() / 2;
-    let (mut kp, mut kd) = (0.0, 0.0);
-    for j in 0..k.ncols() {
-        for i in 0..k.nrows() {
-            let v = k[(i, j)] * k[(i, j)];
-            if j < nv {
-                kp += v;
-            } else {
-                kd += v;
-            }
-        }
-    }
-    (kp.sqrt(), kd.sqrt())
+    crocus::report::impedance(k, k.ncols() / 2)
 }
 
 /// The per-knot contacts of the built problem (an impulse knot: its frames

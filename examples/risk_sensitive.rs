@@ -14,20 +14,7 @@ use crocus::solver::{Ddp, RiskSensitive, Solver};
 
 /// `(|Kp|, |Kd|)`: Frobenius norms of `K[:, :nv]` and `K[:, nv:]`.
 fn impedance(k: &Mat<f64>) -> (f64, f64) {
-    let nv = k.ncols() / 2;
-    let mut kp = 0.0;
-    let mut kd = 0.0;
-    for j in 0..k.ncols() {
-        for i in 0..k.nrows() {
-            let v = k[(i, j)] * k[(i, j)];
-            if j < nv {
-                kp += v;
-            } else {
-                kd += v;
-            }
-        }
-    }
-    (kp.sqrt(), kd.sqrt())
+    crocus::report::impedance(k, k.ncols() / 2)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

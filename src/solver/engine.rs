@@ -335,7 +335,7 @@ impl Engine {
         }
     }
 
-    pub(crate) fn update_expected_improvement(&mut self) {
+    fn update_expected_improvement(&mut self) {
         let ws = &mut self.ws;
         match self.variant {
             Variant::Ddp | Variant::Ral2021 => ws.expected_improvement_ddp(),
@@ -358,7 +358,7 @@ impl Engine {
     }
 
     /// FDDP: `dv = −Σ f̄ᵀVxx (x ⊖ x̂)`, `d₀ = dg + dv`, `d₁ = dq − 2dv`.
-    pub(crate) fn trial_expected_improvement(&mut self) {
+    fn trial_expected_improvement(&mut self) {
         let ws = &mut self.ws;
         let mut dv = 0.0;
         if !ws.is_feasible {
@@ -377,7 +377,7 @@ impl Engine {
         ws.d = [ws.dg + dv, ws.dq - 2.0 * dv];
     }
 
-    pub(crate) fn accepts(&self, o: &SolverOptions) -> bool {
+    fn accepts(&self, o: &SolverOptions) -> bool {
         let ws = &self.ws;
         match self.variant {
             Variant::Ddp | Variant::Ral2021 => {
