@@ -32,6 +32,9 @@ enum Command {
         /// The risk sensitivity σ of the risk-sensitive solver (default: the file's `solver.sigma`).
         #[arg(long, allow_hyphen_values = true)]
         sigma: Option<f64>,
+        /// The recursion of the risk-sensitive solver (default: the file's `solver.recursion`, else exact).
+        #[arg(long, value_enum)]
+        recursion: Option<Recursion>,
         /// Maximum number of iterations (default: the file's `solver.max_iter`, else 100).
         #[arg(long)]
         max_iter: Option<usize>,
@@ -91,6 +94,23 @@ enum SolverKind {
     RiskSensitive,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum Recursion {
+    /// The exact risk-sensitive recursion.
+    Exact,
+    /// The first-order recursion of the RA-L 2021 code, for comparison.
+    Ral2021,
+}
+
+impl From<Recursion> for crocus::dsl::spec::Recursion {
+    fn from(r: Recursion) -> Self {
+        match r {
+            Recursion::Exact => Self::Exact,
+            Recursion::Ral2021 => Self::Ral2021,
+        }
+    }
+}
+
 impl From<SolverKind> for crocus::dsl::spec::SolverKind {
     fn from(kind: SolverKind) -> Self {
         match kind {
@@ -147,6 +167,7 @@ fn main() -> ExitCode {
             problem,
             solver,
             sigma,
+            recursion,
             max_iter,
             out,
             quiet,
@@ -157,6 +178,7 @@ fn main() -> ExitCode {
                     file: &problem,
                     solver: solver.map(Into::into),
                     sigma,
+                    recursion: recursion.map(Into::into),
                     max_iter,
                     out,
                     quiet,
@@ -167,9 +189,9 @@ fn main() -> ExitCode {
                 eprintln!("error: --out is for problem files; `{problem}` is a bundled problem");
                 return ExitCode::from(2);
             }
-            if matches!(solver, Some(SolverKind::RiskSensitive)) || sigma.is_some() {
+            if matches!(solver, Some(SolverKind::RiskSensitive)) || sigma.is_some() || recursion.is_some() {
                 eprintln!(
-                    "error: the risk-sensitive solver (--solver risk_sensitive, --sigma) needs a problem file \
+                    "error: the risk-sensitive solver (--solver risk_sensitive, --sigma, --recursion) needs a problem file \
                      with a `solver.noise` section; `{problem}` is a bundled problem \
                      (try problems/solo12/swing_risk.yaml)"
                 );

@@ -4,10 +4,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use crocus::dsl::spec::{Init, SolverKind, WarmStart};
+use crocus::dsl::spec::{Init, Recursion, SolverKind, WarmStart};
 use crocus::dsl::{Document, Problem};
 use crocus::report::Solution;
-use crocus::solver::{Fddp, RiskSensitive, SolveReport, Solver, SolverOptions, Verbose};
+use crocus::solver::{Fddp, RiskSensitive, RiskSensitiveRal2021, SolveReport, Solver, SolverOptions, Verbose};
 
 use super::solve;
 
@@ -21,6 +21,7 @@ pub struct SolveArgs<'a> {
     pub file: &'a str,
     pub solver: Option<SolverKind>,
     pub sigma: Option<f64>,
+    pub recursion: Option<Recursion>,
     pub max_iter: Option<usize>,
     pub out: Option<PathBuf>,
     pub quiet: bool,
@@ -85,11 +86,17 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
             eprintln!("error: --sigma {sigma}: σ must be a finite number");
             return ExitCode::from(2);
         }
-        Some((noise, sigma))
+        let recursion = args.recursion.unwrap_or(noise.recursion());
+        Some((noise, sigma, recursion))
     } else {
-        if args.sigma.is_some() {
-            eprintln!("error: --sigma is a setting of the risk-sensitive solver; the solver is {kind:?}");
-            return ExitCode::from(2);
+        for (flag, given) in [
+            ("--sigma", args.sigma.is_some()),
+            ("--recursion", args.recursion.is_some()),
+        ] {
+            if given {
+                eprintln!("error: {flag} is a setting of the risk-sensitive solver; the solver is {kind:?}");
+                return ExitCode::from(2);
+            }
         }
         None
     };
@@ -112,7 +119,7 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
             };
             (Solution::from_solver(&name, s.as_ref(), &report), report)
         }
-        Some((noise, sigma)) => {
+        Some((noise, sigma, recursion)) => {
             let mut o = SolverOptions::default();
             options(&mut o);
             // The start: FDDP's solution (the paper's protocol) or the guess.
@@ -147,28 +154,56 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
                     return ExitCode::from(1);
                 }
             };
-            let mut rs = match RiskSensitive::with_options(problem, noise, sigma, o) {
-                Ok(s) => s,
-                Err(e) => {
-                    eprintln!("error: the risk-sensitive solver refused the noise of `{name}`: {e}");
-                    return ExitCode::from(1);
+            match recursion {
+                Recursion::Exact => {
+                    let mut rs = match RiskSensitive::with_options(problem, noise, sigma, o) {
+                        Ok(s) => s,
+                        Err(e) => {
+                            eprintln!("error: the risk-sensitive solver refused the noise of `{name}`: {e}");
+                            return ExitCode::from(1);
+                        }
+                    };
+                    if !args.quiet {
+                        println!("risk-sensitive solver, σ = {sigma:e}");
+                        rs.add_callback(Box::new(Verbose::new()));
+                    }
+                    let report = match solve::run(&mut rs, |_| Some((xs, us, feasible))) {
+                        Ok(r) => r,
+                        Err(e) => {
+                            eprintln!("error: {} failed on `{name}`: {e}", rs.name());
+                            return ExitCode::from(1);
+                        }
+                    };
+                    if !args.quiet {
+                        println!("risk-sensitive objective {:.6e}", rs.objective());
+                    }
+                    (Solution::from_risk_sensitive(&name, &rs, &report), report)
                 }
-            };
-            if !args.quiet {
-                println!("risk-sensitive solver, σ = {sigma:e}");
-                rs.add_callback(Box::new(Verbose::new()));
-            }
-            let report = match solve::run(&mut rs, |_| Some((xs, us, feasible))) {
-                Ok(r) => r,
-                Err(e) => {
-                    eprintln!("error: {} failed on `{name}`: {e}", rs.name());
-                    return ExitCode::from(1);
+                Recursion::Ral2021 => {
+                    let mut rs = match RiskSensitiveRal2021::with_options(problem, noise, sigma, o) {
+                        Ok(s) => s,
+                        Err(e) => {
+                            eprintln!(
+                                "error: the risk-sensitive solver's `ral2021` recursion refused the noise of \
+                                 `{name}`: {e} (it needs the full state measured; use `recursion: exact`)"
+                            );
+                            return ExitCode::from(1);
+                        }
+                    };
+                    if !args.quiet {
+                        println!("risk-sensitive solver, ral2021 recursion (first order, no objective), σ = {sigma:e}");
+                        rs.add_callback(Box::new(Verbose::new()));
+                    }
+                    let report = match solve::run(&mut rs, |_| Some((xs, us, feasible))) {
+                        Ok(r) => r,
+                        Err(e) => {
+                            eprintln!("error: {} failed on `{name}`: {e}", rs.name());
+                            return ExitCode::from(1);
+                        }
+                    };
+                    (Solution::from_ral2021(&name, &rs, &report), report)
                 }
-            };
-            if !args.quiet {
-                println!("risk-sensitive objective {:.6e}", rs.objective());
             }
-            (Solution::from_risk_sensitive(&name, &rs, &report), report)
         }
     };
     write_solution(args, &solution, &report, output_dir, output.csv)
@@ -314,13 +349,14 @@ fn summary(doc: &Document, p: &Problem) -> String {
         };
         let _ = write!(
             s,
-            "\nrisk-sensitive{used}: σ = {}, warm start {}",
+            "\nrisk-sensitive{used}: σ = {}, warm start {}, recursion {}",
             n.sigma()
                 .map_or_else(|| "not given (--sigma)".to_string(), |x| format!("{x:e}")),
             match n.warm_start() {
                 WarmStart::Fddp => "fddp",
                 WarmStart::None => "none",
-            }
+            },
+            n.recursion().word()
         );
         let _ = write!(s, "\nnoise: {}", n.summary());
     }

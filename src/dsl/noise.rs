@@ -11,13 +11,15 @@
 //! planned touchdown, [`landing_window`]), and [`ProblemNoise::noise`] makes
 //! the measurements along a trajectory. The build checks every length
 //! against the problem and evaluates the model once at the initial guess,
-//! so that a file that builds yields a noise at any regular state.
+//! so that a file that builds yields a noise at any regular state. With
+//! `recursion: ral2021` it also checks there that the measurement is the
+//! full state (an identity Jacobian), which that recursion needs.
 
 use std::sync::Arc;
 
 use super::build::{state_parts, PhaseSummary};
 use super::source::{Source, SpecError};
-use super::spec::{ContactNoiseKind, FormSpec, SolverSpec, Variances, WarmStart};
+use super::spec::{ContactNoiseKind, FormSpec, Recursion, SolverSpec, Variances, WarmStart};
 use super::tree::At;
 use crate::multibody::Model;
 use crate::noise::{
@@ -31,6 +33,7 @@ use crate::noise::{
 pub struct ProblemNoise {
     sigma: Option<f64>,
     warm_start: WarmStart,
+    recursion: Recursion,
     horizon: usize,
     process: Channel,
     measurement: Option<MeasurementNoise>,
@@ -62,6 +65,11 @@ impl ProblemNoise {
     /// How the risk-sensitive solver starts.
     pub fn warm_start(&self) -> WarmStart {
         self.warm_start
+    }
+
+    /// The recursion of the risk-sensitive solver (the file's `solver.recursion`).
+    pub fn recursion(&self) -> Recursion {
+        self.recursion
     }
 
     /// The measurement form (`None`: the state is measured exactly).
@@ -347,9 +355,11 @@ pub(crate) fn build(spec: &SolverSpec, cx: &Context<'_>) -> Result<Option<Proble
         }
     };
     let warm_start = spec.warm_start.as_ref().map_or(WarmStart::Fddp, |w| w.value);
+    let recursion = spec.recursion.as_ref().map_or(Recursion::Exact, |r| r.value);
     let noise = ProblemNoise {
         sigma: spec.sigma.as_ref().map(|s| s.value),
         warm_start,
+        recursion,
         horizon: cx.horizon,
         process,
         measurement,
@@ -370,5 +380,42 @@ pub(crate) fn build(spec: &SolverSpec, cx: &Context<'_>) -> Result<Option<Proble
                 })?;
         }
     }
+    // The `ral2021` recursion measures the full state (an identity Jacobian):
+    // what the measurement section writes, checked here at the initial guess.
+    if let (Some(r), true) = (&spec.recursion, noise.measurement.is_some()) {
+        if r.value == Recursion::Ral2021 && cx.guess.len() >= cx.horizon {
+            if let Ok(n) = noise.noise(cx.guess) {
+                full_state(&n, cx.ndx).map_err(|why| src.error_at(r.pos, format!("solver.recursion: {why}")))?;
+            }
+        }
+    }
     Ok(Some(noise))
+}
+
+/// `Err`: why the measurement of `noise` is not the full state (an identity
+/// `ndx × ndx` Jacobian at every knot), as the `ral2021` recursion needs.
+fn full_state(noise: &Noise, ndx: usize) -> Result<(), String> {
+    let Some((_, ms)) = &noise.measurement else {
+        return Ok(());
+    };
+    for (t, m) in ms.iter().enumerate() {
+        let j = &m.jacobian;
+        let identity = j.nrows() == ndx
+            && j.ncols() == ndx
+            && (0..ndx).all(|c| (0..ndx).all(|r| j[(r, c)] == if r == c { 1.0 } else { 0.0 }));
+        if !identity {
+            return Err(format!(
+                "`ral2021` needs the full state measured (an identity {ndx}×{ndx} Jacobian), but the measurement \
+                 at knot {t} has a {}×{} Jacobian{}; use `recursion: exact`",
+                j.nrows(),
+                j.ncols(),
+                if j.nrows() == ndx {
+                    " that is not the identity"
+                } else {
+                    ""
+                }
+            ));
+        }
+    }
+    Ok(())
 }

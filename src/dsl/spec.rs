@@ -477,12 +477,15 @@ pub const SOLVER_KEYS: &[&str] = &[
     "init",
     "sigma",
     "warm_start",
+    "recursion",
     "noise",
 ];
 /// Solvers of `solver.kind`.
 pub const SOLVER_KINDS: &[&str] = &["ddp", "fddp", "box_fddp", "risk_sensitive"];
 /// Warm starts of the risk-sensitive solver (`solver.warm_start`).
 pub const WARM_STARTS: &[&str] = &["fddp", "none"];
+/// Recursions of the risk-sensitive solver (`solver.recursion`).
+pub const RECURSIONS: &[&str] = &["exact", "ral2021"];
 /// Keys of `solver.noise`.
 pub const NOISE_KEYS: &[&str] = &["process", "measurement", "initial"];
 /// Keys of `solver.noise.measurement`.
@@ -584,8 +587,31 @@ pub struct SolverSpec {
     pub sigma: Option<At<f64>>,
     /// How the risk-sensitive solver starts (`None`: [`WarmStart::Fddp`]).
     pub warm_start: Option<At<WarmStart>>,
+    /// The risk-sensitive solver's recursion (`None`: [`Recursion::Exact`]).
+    pub recursion: Option<At<Recursion>>,
     /// The uncertainty the risk-sensitive solver plans against.
     pub noise: Option<NoiseSpec>,
+}
+
+/// The recursion of the risk-sensitive solver.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Recursion {
+    /// The exact risk-sensitive recursion (`crocus::solver::RiskSensitive`).
+    Exact,
+    /// The first-order recursion and outer loop of the code behind the RA-L
+    /// 2021 paper, for comparison (`crocus::solver::RiskSensitiveRal2021`):
+    /// the measurement must be the full state; no objective.
+    Ral2021,
+}
+
+impl Recursion {
+    /// Its word in a problem file.
+    pub fn word(self) -> &'static str {
+        match self {
+            Recursion::Exact => "exact",
+            Recursion::Ral2021 => "ral2021",
+        }
+    }
 }
 
 /// How the risk-sensitive solver starts.
@@ -928,6 +954,7 @@ fn solver(n: Option<&Node>) -> Read<SolverSpec> {
         init: None,
         sigma: None,
         warm_start: None,
+        recursion: None,
         noise: None,
     };
     let Some(n) = n else { return Ok(s) };
@@ -963,6 +990,14 @@ fn solver(n: Option<&Node>) -> Read<SolverSpec> {
         };
         s.warm_start = Some(At::new(ws, w.pos));
     }
+    if let Some(w) = f.opt("recursion", |n, w| n.word(w, RECURSIONS))? {
+        let r = if w.value == "ral2021" {
+            Recursion::Ral2021
+        } else {
+            Recursion::Exact
+        };
+        s.recursion = Some(At::new(r, w.pos));
+    }
     s.noise = f.opt("noise", noise)?;
     if s.kind.value == SolverKind::RiskSensitive {
         if s.noise.is_none() {
@@ -981,8 +1016,8 @@ fn solver(n: Option<&Node>) -> Read<SolverSpec> {
         }
     }
     if s.noise.is_none() {
-        // σ and the warm start belong to the risk-sensitive solver, which needs the noise.
-        for key in ["sigma", "warm_start"] {
+        // σ, the warm start and the recursion belong to the risk-sensitive solver, which needs the noise.
+        for key in ["sigma", "warm_start", "recursion"] {
             if let Some(v) = f.get(key) {
                 return error(
                     v.pos,

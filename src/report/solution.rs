@@ -10,10 +10,12 @@
 //! `K[:, nv:]` for a multibody state: the impedance schedule) and
 //! `history` (one record per iteration, the columns of the iteration
 //! table). The policy is `u = us[t] − K[t] (x ⊖ xs[t])`. The risk-sensitive
-//! solver adds ([`RiskSolution`]) `sigma`, `objective` (the risk-sensitive
-//! objective of the last backward pass), `covariances` (Σ₀ … Σ_T of the
-//! filter, `ndx × ndx`) and `filter_gains` (T Kalman gains, `ndx × ny`,
-//! `ndx × 0` without a measurement). Non-finite numbers are
+//! solver adds ([`RiskSolution`]) `sigma`, `recursion` (`"exact"` or
+//! `"ral2021"`), `objective` (the risk-sensitive objective of the last
+//! backward pass; `null` for `ral2021`, whose first-order recursion has
+//! none), `covariances` (Σ₀ … Σ_T of the filter, `ndx × ndx`) and
+//! `filter_gains` (T Kalman gains, `ndx × ny`, `ndx × 0` without a
+//! measurement). Non-finite numbers are
 //! written as `null`; innermost arrays (a state, a matrix row) are written
 //! on one line.
 
@@ -23,7 +25,7 @@ use std::path::{Path, PathBuf};
 use serde_json::{json, Value};
 
 use crate::linalg::Mat;
-use crate::solver::{RiskSensitive, SolveReport, SolveStatus, Solver};
+use crate::solver::{RiskSensitive, RiskSensitiveRal2021, SolveReport, SolveStatus, Solver};
 
 /// A solution and how it was obtained.
 #[derive(Clone, Debug)]
@@ -56,8 +58,12 @@ pub struct Solution {
 pub struct RiskSolution {
     /// The risk sensitivity σ.
     pub sigma: f64,
-    /// The risk-sensitive objective `(1/σ) log E exp(σL)` of the last backward pass.
-    pub objective: f64,
+    /// The recursion: `"exact"` ([`RiskSensitive`]) or `"ral2021"` ([`RiskSensitiveRal2021`]).
+    pub recursion: &'static str,
+    /// The risk-sensitive objective `(1/σ) log E exp(σL)` of the last
+    /// backward pass (`None` for `ral2021`: its first-order recursion has no
+    /// constant term).
+    pub objective: Option<f64>,
     /// The estimation-error covariances `Σ₀ … Σ_T` of the last filter pass (`ndx × ndx`).
     pub covariances: Vec<Mat<f64>>,
     /// The Kalman gains `G_t` of the last filter pass (`ndx × ny`; `ndx × 0` without a measurement).
@@ -123,9 +129,24 @@ impl Solution {
         let mut s = Self::from_solver(problem, solver, report);
         s.risk = Some(RiskSolution {
             sigma: solver.sigma(),
-            objective: solver.objective(),
+            recursion: "exact",
+            objective: Some(solver.objective()),
             covariances: solver.covariances().to_vec(),
             filter_gains: solver.filter_gains().cloned().collect(),
+        });
+        s
+    }
+
+    /// The solution held by the `ral2021` variant `solver`, with its σ,
+    /// filter covariances and gains (no objective).
+    pub fn from_ral2021(problem: &str, solver: &RiskSensitiveRal2021, report: &SolveReport) -> Self {
+        let mut s = Self::from_solver(problem, solver, report);
+        s.risk = Some(RiskSolution {
+            sigma: solver.sigma(),
+            recursion: "ral2021",
+            objective: None,
+            covariances: solver.covariances().to_vec(),
+            filter_gains: solver.filter_gains().to_vec(),
         });
         s
     }
@@ -174,7 +195,8 @@ impl Solution {
         });
         if let Some(r) = &self.risk {
             j["sigma"] = number(r.sigma);
-            j["objective"] = number(r.objective);
+            j["recursion"] = json!(r.recursion);
+            j["objective"] = r.objective.map_or(Value::Null, number);
             j["covariances"] = matrices(&r.covariances);
             j["filter_gains"] = matrices(&r.filter_gains);
         }
