@@ -344,6 +344,7 @@ fn solve_the_risk_sensitive_swing_writes_the_impedance_schedule() {
     assert_eq!(j["solver"], "RiskSensitive");
     assert_eq!(j["converged"], true);
     assert_eq!(j["sigma"], 1e-3);
+    assert_eq!(j["recursion"], "exact");
     let objective = j["objective"].as_f64().expect("a finite objective");
     assert!(objective > j["cost"].as_f64().unwrap(), "{objective}");
     let (horizon, ndx, nv) = (61, 36, 18);
@@ -411,6 +412,113 @@ fn solve_the_risk_sensitive_swing_writes_the_impedance_schedule() {
     assert!((objective - rs.objective()).abs() <= 1e-9 * objective.abs());
 }
 
+/// The `ral2021` swing (`problems/solo12/swing_ral2021.yaml`): `check`
+/// names the recursion; `solve` runs FDDP then the `ral2021` variant and
+/// writes solution.json with `sigma`, `recursion`, the filter's
+/// `covariances` and `filter_gains`, and `objective: null`; its `Kp_norm`
+/// is the one of the library's variant solved in-process with the noise
+/// built by hand (the RA-L code's experiment-1 Contact covariances, filtered
+/// form, the landing window from the apex to 4 knots after touchdown).
+#[test]
+fn solve_the_ral2021_swing() {
+    let file = problem_file("solo12/swing_ral2021.yaml");
+    let (code, out, err) = crocus(&["check", &file]);
+    assert_eq!(code, 0, "{err}");
+    for fragment in [
+        "risk-sensitive: σ = 1e1, warm start fddp, recursion ral2021",
+        "process Ω = 1e-11·I; initial P₀ = 1e-7·I",
+        "filtered form, Γ_fs = 1e-7·I",
+        "contact model `contact` (position 5e-5, velocity 1e-5) on 29 knots",
+    ] {
+        assert!(out.contains(fragment), "no `{fragment}` in\n{out}");
+    }
+
+    let out_dir = std::env::temp_dir().join(format!("crocus-cli-ral2021-{}", std::process::id()));
+    let out_arg = out_dir.display().to_string();
+    let (code, out, err) = crocus(&["solve", &file, "--out", &out_arg]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("FDDP: converged in"), "{out}");
+    assert!(out.contains("ral2021 recursion"), "{out}");
+    assert!(out.contains("RiskSensitiveRal2021: converged in"), "{out}");
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("solution.json")).unwrap()).unwrap();
+    std::fs::remove_dir_all(&out_dir).unwrap();
+    assert_eq!(j["solver"], "RiskSensitiveRal2021");
+    assert_eq!(j["converged"], true);
+    assert_eq!(j["sigma"], 10.0);
+    assert_eq!(j["recursion"], "ral2021");
+    assert!(
+        j.get("objective").is_some_and(|o| o.is_null()),
+        "{:?}",
+        j.get("objective")
+    );
+    let (horizon, ndx, nv) = (61, 36, 18);
+    let matrices = |key: &str, count: usize| -> Vec<Vec<Vec<f64>>> {
+        let m: Vec<Vec<Vec<f64>>> = serde_json::from_value(j[key].clone())
+            .unwrap_or_else(|e| panic!("`{key}` is not an array of finite matrices: {e}"));
+        assert_eq!(m.len(), count, "{key}");
+        for (t, a) in m.iter().enumerate() {
+            assert_eq!(a.len(), ndx, "{key}[{t}]");
+            assert!(a.iter().all(|row| row.len() == ndx), "{key}[{t}]");
+        }
+        m
+    };
+    let covariances = matrices("covariances", horizon + 1);
+    let gains = matrices("filter_gains", horizon);
+    // Σ₀ = P₀ = 1e-7·I; the filter runs (nonzero gains).
+    let p0 = |i: usize, c: usize| if i == c { 1e-7 } else { 0.0 };
+    assert!((0..ndx).all(|i| (0..ndx).all(|c| (covariances[0][i][c] - p0(i, c)).abs() <= 1e-20)));
+    assert!((0..ndx).all(|i| covariances[30][i][i] > 0.0));
+    assert!(gains[30].iter().flatten().any(|&x| x != 0.0));
+    let kp: Vec<f64> = serde_json::from_value(j["Kp_norm"].clone()).unwrap();
+    assert_eq!(kp.len(), horizon);
+
+    // The library: FDDP from the file's guess, then the variant with the noise built by hand.
+    use crocus::noise::contact::{landing_window, ContactModel, ContactNoise, FootVariances, KnotContacts};
+    use crocus::noise::{Channel, MeasurementForm, Noise};
+    use crocus::solver::{Fddp, RiskSensitive, Solver};
+    let p = crocus::dsl::load(&file).unwrap();
+    let model = p.model.clone().unwrap();
+    let ids = |names: &[String]| names.iter().map(|n| model.frame_id(n).unwrap()).collect::<Vec<_>>();
+    let mut plan = vec![];
+    for ph in p.phases.iter().filter(|ph| ph.kind != "terminal") {
+        plan.extend(std::iter::repeat_n(
+            KnotContacts {
+                stance: ids(&ph.contacts),
+                swing: ids(&ph.swing),
+            },
+            ph.knots,
+        ));
+    }
+    let schedule = landing_window(&plan, 4);
+    let on: Vec<usize> = (0..horizon).filter(|&t| !schedule[t].swing.is_empty()).collect();
+    assert_eq!((on[0], on.len()), (30, 29));
+    let (xs, us) = p.guess.clone().unwrap();
+    let mut fddp = Fddp::new(p.problem); // the file's settings are the defaults
+    assert!(fddp.solve_from(&xs, &us, false).unwrap().converged());
+    let (xs, us) = (fddp.xs().to_vec(), fddp.us().to_vec());
+    let full = Channel::isotropic("Γ_fs", ndx, 1e-7).unwrap();
+    let ms = ContactNoise::new(full, ContactModel::Contact(FootVariances::isotropic(5e-5, 1e-5)))
+        .measurements(&model, &xs[..horizon], &schedule)
+        .unwrap();
+    let noise = Noise {
+        process: vec![Channel::isotropic("Ω", ndx, 1e-11).unwrap(); horizon],
+        measurement: Some((MeasurementForm::Filtered, ms)),
+        initial: Channel::isotropic("Σ0", ndx, 1e-7).unwrap(),
+    };
+    let mut rs = RiskSensitive::ral2021(fddp.into_problem(), noise, 10.0).unwrap();
+    rs.options_mut().max_iter = 100;
+    assert!(rs.solve_from(&xs, &us, true).unwrap().converged());
+    for t in 0..horizon {
+        let (p, _) = crocus::report::impedance(&rs.K()[t], nv);
+        assert!(
+            (kp[t] - p).abs() <= 1e-9 * p.max(1.0),
+            "knot {t}: |Kp| {} in the file, {p} from the library",
+            kp[t]
+        );
+    }
+}
+
 /// `--solver` and `--sigma` overrides of the risk-sensitive settings.
 #[test]
 fn risk_sensitive_overrides() {
@@ -433,6 +541,42 @@ fn risk_sensitive_overrides() {
     assert_eq!(code, 2);
     assert!(
         err.contains("--sigma is a setting of the risk-sensitive solver"),
+        "{err}"
+    );
+    // So does the recursion.
+    let (code, _, err) = crocus(&["solve", &risk, "--solver", "fddp", "--recursion", "ral2021"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--recursion is a setting of the risk-sensitive solver"),
+        "{err}"
+    );
+    let (code, _, err) = crocus(&["solve", "unicycle", "--recursion", "ral2021"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("needs a problem file"), "{err}");
+    let (code, _, err) = crocus(&["solve", &risk, "--recursion", "ral2012"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("ral2021"), "{err}");
+    // The `ral2021` recursion on the same file (the paper's covariances, the
+    // file's σ): the variant's part of solution.json.
+    let out_dir = std::env::temp_dir().join(format!("crocus-cli-risk-ral-{}", std::process::id()));
+    let out_arg = out_dir.display().to_string();
+    let (code, out, err) = crocus(&["solve", &risk, "--recursion", "ral2021", "--quiet", "--out", &out_arg]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("RiskSensitiveRal2021: converged"), "{out}");
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("solution.json")).unwrap()).unwrap();
+    std::fs::remove_dir_all(&out_dir).unwrap();
+    assert_eq!(
+        (&j["recursion"], &j["sigma"]),
+        (&serde_json::json!("ral2021"), &serde_json::json!(1e-3))
+    );
+    assert!(j["objective"].is_null());
+    // At σ = 0.01 its first-order Quu is indefinite beyond what the
+    // regularisation repairs: a solver failure, exit code 1.
+    let (code, out, err) = crocus(&["solve", &risk, "--recursion", "ral2021", "--sigma", "0.01", "--quiet"]);
+    assert_eq!(code, 1, "{out}{err}");
+    assert!(
+        err.contains("RiskSensitiveRal2021 failed") && err.contains("Quu"),
         "{err}"
     );
     // Another solver on the same file: the impedance schedule, no risk part.

@@ -352,6 +352,25 @@ const CASES: &[(&str, u32, u32, &str)] = &[
         10,
         "solver.sigma: `sigma` is a setting of the risk-sensitive solver, but the solver section has no `noise:`",
     ),
+    (
+        "risk_unknown_recursion",
+        20,
+        14,
+        "solver.recursion: unknown value 'ral2012'; did you mean 'ral2021'?",
+    ),
+    (
+        "risk_recursion_not_a_word",
+        20,
+        14,
+        "solver.recursion: expected one of 'exact' or 'ral2021', found a mapping",
+    ),
+    (
+        "risk_recursion_without_noise",
+        19,
+        14,
+        "solver.recursion: `recursion` is a setting of the risk-sensitive solver, but the solver section has no \
+         `noise:`",
+    ),
     // Files that are not there.
     ("missing_urdf", 2, 9, "robot.urdf: no URDF file at"),
     ("missing_srdf", 3, 9, "robot.srdf: no SRDF file at"),

@@ -267,12 +267,13 @@ fn every_problem_is_tested() {
             "examples/point_mass.yaml",
             "lqr.yaml",
             "pendulum.yaml",
-            "solo12/jump.yaml",       // dsl_solo12.rs
-            "solo12/swing.yaml",      // dsl_solo12.rs
-            "solo12/swing_risk.yaml", // here
-            "solo12/trot.yaml",       // dsl_solo12.rs
-            "solo12/trot_long.yaml",  // here
-            "solo12/trot_stock.yaml", // dsl_solo12.rs
+            "solo12/jump.yaml",          // dsl_solo12.rs
+            "solo12/swing.yaml",         // dsl_solo12.rs
+            "solo12/swing_ral2021.yaml", // cli.rs
+            "solo12/swing_risk.yaml",    // here
+            "solo12/trot.yaml",          // dsl_solo12.rs
+            "solo12/trot_long.yaml",     // here
+            "solo12/trot_stock.yaml",    // dsl_solo12.rs
             "unicycle.yaml",
         ]
     );

@@ -110,6 +110,7 @@ fn each_word_of_the_solver_section_is_documented() {
     for (name, k, words) in [
         ("SOLVER_KEYS", "kind", spec::SOLVER_KINDS),
         ("SOLVER_KEYS", "warm_start", spec::WARM_STARTS),
+        ("SOLVER_KEYS", "recursion", spec::RECURSIONS),
         ("MEASUREMENT_KEYS", "form", spec::MEASUREMENT_FORMS),
         ("CONTACT_NOISE_KEYS", "model", spec::CONTACT_NOISE_MODELS),
     ] {
