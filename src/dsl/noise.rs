@@ -419,3 +419,45 @@ fn full_state(noise: &Noise, ndx: usize) -> Result<(), String> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linalg::{identity, zeros};
+
+    /// The guard of `recursion: ral2021`: the full state (an identity
+    /// Jacobian) passes, a partial or non-identity measurement is refused
+    /// with its knot. No `measurement:` section writes one; the library
+    /// refuses it too (`NoiseError::Unsupported`).
+    #[test]
+    fn ral2021_needs_the_full_state() {
+        let n = 4;
+        let noise = |jacobians: Vec<crate::linalg::Mat<f64>>| Noise {
+            process: vec![Channel::isotropic("Ω", n, 1e-6).unwrap(); jacobians.len()],
+            measurement: Some((
+                MeasurementForm::Filtered,
+                jacobians
+                    .into_iter()
+                    .map(|j| {
+                        let ny = j.nrows();
+                        Measurement::new(j, Channel::isotropic("Γ", ny, 1e-3).unwrap()).unwrap()
+                    })
+                    .collect(),
+            )),
+            initial: Channel::none(n),
+        };
+        assert!(full_state(&noise(vec![identity(n), identity(n)]), n).is_ok());
+        let mut partial = zeros(2, n);
+        partial[(0, 0)] = 1.0;
+        partial[(1, 1)] = 1.0;
+        let e = full_state(&noise(vec![identity(n), partial]), n).unwrap_err();
+        assert!(e.contains("knot 1 has a 2×4 Jacobian;"), "{e}");
+        let mut scaled = identity(n);
+        scaled[(2, 2)] = 2.0;
+        let e = full_state(&noise(vec![scaled]), n).unwrap_err();
+        assert!(e.contains("knot 0 has a 4×4 Jacobian that is not the identity"), "{e}");
+        let mut none = noise(vec![]);
+        none.measurement = None;
+        assert!(full_state(&none, n).is_ok());
+    }
+}
