@@ -70,12 +70,80 @@ pub fn gemm_lower(dst: MatMut<'_, f64>, op: Op, lhs: MatRef<'_, f64>, rhs: MatRe
 }
 
 /// Copies the strict lower triangle of a square matrix onto its upper triangle.
+///
+/// Column-major views go by tiles of 8 columns: the strict upper part of
+/// column `i` is row `i` of the lower triangle, read with unit stride down
+/// the columns `j < i` of the tile (no bounds checks in the inner loop).
 pub fn mirror_lower(mut a: MatMut<'_, f64>) {
     let n = a.nrows();
-    for j in 0..n {
-        for i in (j + 1)..n {
-            a[(j, i)] = a[(i, j)];
+    assert_eq!(n, a.ncols());
+    if n < 2 {
+        return;
+    }
+    if a.row_stride() != 1 {
+        for j in 0..n {
+            for i in (j + 1)..n {
+                a[(j, i)] = a[(i, j)];
+            }
         }
+        return;
+    }
+    let cs = a.col_stride();
+    assert!(cs >= n as isize);
+    let cs = cs as usize;
+    let ptr = a.as_ptr_mut();
+    const TILE: usize = 8;
+    // Tile of source columns j0..j1: writes the entries (j, i), j0 ≤ j < j1, i > j.
+    let mut j0 = 0;
+    while j0 < n {
+        let j1 = (j0 + TILE).min(n);
+        for i in (j0 + 1)..n {
+            let jmax = j1.min(i);
+            for j in j0..jmax {
+                // SAFETY: i, j < n, the view is n × n with unit row stride and
+                // column stride cs ≥ n; (j, i) is strictly upper, (i, j)
+                // strictly lower, so source and destination never alias.
+                unsafe {
+                    *ptr.add(j + i * cs) = *ptr.add(i + j * cs);
+                }
+            }
+        }
+        j0 = j1;
+    }
+}
+
+/// `dst := srcᵀ` (`dst` column-major, `m × n` for `src` `n × m`), by
+/// tiles of 8 columns of `src`, without bounds checks in the inner loop.
+pub fn copy_transpose(mut dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
+    let (m, n) = (dst.nrows(), dst.ncols());
+    assert!(src.nrows() == n && src.ncols() == m);
+    if dst.row_stride() != 1 || src.row_stride() != 1 {
+        for j in 0..n {
+            for i in 0..m {
+                dst[(i, j)] = src[(j, i)];
+            }
+        }
+        return;
+    }
+    let (dcs, scs) = (dst.col_stride(), src.col_stride());
+    assert!((m < 2 || dcs >= m as isize) && dcs >= 0 && (n < 2 || scs >= n as isize) && scs >= 0);
+    let (dcs, scs) = (dcs as usize, scs as usize);
+    let (d, s) = (dst.as_ptr_mut(), src.as_ptr());
+    const TILE: usize = 8;
+    let mut i0 = 0;
+    while i0 < m {
+        let i1 = (i0 + TILE).min(m);
+        for j in 0..n {
+            for i in i0..i1 {
+                // SAFETY: i < m, j < n, both views have unit row stride and
+                // column strides covering their rows; dst and src are
+                // distinct borrows.
+                unsafe {
+                    *d.add(i + j * dcs) = *s.add(j + i * scs);
+                }
+            }
+        }
+        i0 = i1;
     }
 }
 

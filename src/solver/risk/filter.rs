@@ -88,6 +88,11 @@ impl Filter {
                     Some((_, ms)) => (is_identity(&ms[t].jacobian), diagonal_of(ms[t].noise.factor())),
                     None => (false, None),
                 };
+                let mut l = zeros(nz, nw + ng);
+                if predictor && jac_identity {
+                    // The fast path's constant blocks X₁ = 0, X₂ = C_f, written once.
+                    copy(l.as_mut().submatrix_mut(n, 0, n, nw), cw.as_ref());
+                }
                 KnotFilter {
                     nw,
                     x1_zero: predictor,
@@ -96,7 +101,7 @@ impl Filter {
                     dg_diag,
                     G: zeros(n, ny),
                     Ge: zeros(2 * n, n),
-                    L: zeros(nz, nw + ng),
+                    L: l,
                     chol: Cholesky::new(ny),
                     mx: zeros(ny, n),
                     mw: zeros(ny, nw),
@@ -235,6 +240,12 @@ impl KnotFilter {
     /// The predictor with the full state measured (`F = I`, `Mw = 0`),
     /// without the products by the identity and by zero: `S_y = Σ + D_fD_fᵀ`,
     /// `G = AΣS_y⁻¹`, `G Mx = G`, `X₁ = 0`, `X₂ = C_f`, `Y = G D_f`.
+    ///
+    /// With this optimal gain (`G S_y = AΣ`) the Joseph form collapses:
+    /// `(A−G)Σ(A−G)ᵀ + G D_fD_fᵀGᵀ = AΣAᵀ − GΣAᵀ − AΣGᵀ + G S_y Gᵀ =
+    /// (A − G)ΣAᵀ`, so `Σ⁺ = (A − G)·(ΣAᵀ) + C_fC_fᵀ`, one product on the
+    /// `ΣAᵀ` the gain is solved from (its lower triangle, mirrored: exactly
+    /// symmetric).
     fn predict_full_state(
         &mut self,
         A: &Mat<f64>,
@@ -256,20 +267,14 @@ impl KnotFilter {
             None => gemm_lower(self.sy.as_mut(), Op::Add, dg.as_ref(), dg.transpose(), 1.0),
         }
         self.chol.factor(self.sy.as_ref())?;
-        // Gᵀ = S_y⁻¹ (AΣ)ᵀ = S_y⁻¹ Σ Aᵀ, on the transposed view of G.
-        gemm(
-            self.G.as_mut().transpose_mut(),
-            Op::Set,
-            sig.as_ref(),
-            A.transpose(),
-            1.0,
-        );
+        // Gᵀ = S_y⁻¹ (AΣ)ᵀ = S_y⁻¹ Σ Aᵀ, on the transposed view of G; ΣAᵀ kept in tmp.
+        gemm(tmp.as_mut(), Op::Set, sig.as_ref(), A.transpose(), 1.0);
+        copy(self.G.as_mut().transpose_mut(), tmp.as_ref());
         self.chol.solve_in_place(self.G.as_mut().transpose_mut());
         copy(self.Ge.as_mut().submatrix_mut(0, 0, n, n), self.G.as_ref());
         self.error_dynamics(A);
+        // X₁ = 0 and X₂ = C_f are in L̃ from the construction.
         let mut l = self.L.as_mut();
-        l.rb_mut().submatrix_mut(0, 0, n, nw).fill(0.0);
-        copy(l.rb_mut().submatrix_mut(n, 0, n, nw), cw.as_ref());
         match &self.dg_diag {
             Some(d) => {
                 // Y = G D_f by columns, stored as [Y; −Y].
@@ -300,10 +305,9 @@ impl KnotFilter {
                 );
             }
         }
-        // Σ⁺ = Ae Σ Aeᵀ + X₂X₂ᵀ + YYᵀ.
+        // Σ⁺ = Ae (ΣAᵀ) + X₂X₂ᵀ (= Ae Σ Aeᵀ + X₂X₂ᵀ + YYᵀ, see above).
         let ae = self.Ge.as_ref().submatrix(n, 0, n, n);
-        gemm(tmp.as_mut(), Op::Set, ae, sig.as_ref(), 1.0);
-        gemm_lower(next.as_mut(), Op::Set, tmp.as_ref(), ae.transpose(), 1.0);
+        gemm_lower(next.as_mut(), Op::Set, ae, tmp.as_ref(), 1.0);
         match &self.x2_diag {
             Some(c) => {
                 for (i, ci) in c.iter().enumerate() {
@@ -312,8 +316,6 @@ impl KnotFilter {
             }
             None => gemm_lower(next.as_mut(), Op::Add, cw.as_ref(), cw.transpose(), 1.0),
         }
-        let y = self.L.as_ref().submatrix(0, nw, n, ng);
-        gemm_lower(next.as_mut(), Op::Add, y, y.transpose(), 1.0);
         mirror_lower(next.as_mut());
         Ok(())
     }

@@ -42,8 +42,8 @@
 
 use super::filter::{Filter, KnotFilter};
 use crate::linalg::{
-    add_diagonal, col_slice, col_slice_mut, copy, dot, gemm, gemm_lower, gemv, gemv_t, mat_finite, mirror_lower,
-    slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op, Reborrow, ReborrowMut,
+    add_diagonal, col_slice, col_slice_mut, copy, copy_transpose, dot, gemm, gemm_lower, gemv, gemv_t, mat_finite,
+    mirror_lower, slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op, Reborrow, ReborrowMut,
 };
 use crate::noise::Noise;
 use crate::problem::ShootingProblem;
@@ -77,10 +77,9 @@ pub(crate) struct Sweep {
     c0: Vec<f64>,
     /// `Quz` per knot (`nu × nz`).
     pub Quz: Vec<Mat<f64>>,
-    /// The factors of `I − σL_bᵀŜL_b` for the ω and γ blocks, per knot.
-    chol_w: Vec<Cholesky>,
-    chol_g: Vec<Cholesky>,
-    chol_u: Vec<Cholesky>,
+    /// The factors of `I − σL_bᵀŜL_b` (ω and γ blocks) and of `Quu`, one
+    /// per size, reused across the knots (kept hot in cache).
+    chols: CholPool,
     chol_0: Cholesky,
     // Scratch.
     sh: Mat<f64>,
@@ -125,9 +124,13 @@ impl Sweep {
             s0: vec![vec![0.0; nz]; horizon + 1],
             c0: vec![0.0; horizon + 1],
             Quz: (0..horizon).map(|t| zeros(problem.node(t).nu(), nz)).collect(),
-            chol_w: filter.knots.iter().map(|k| Cholesky::new(k.nw)).collect(),
-            chol_g: filter.knots.iter().map(|k| Cholesky::new(k.L.ncols() - k.nw)).collect(),
-            chol_u: (0..horizon).map(|t| Cholesky::new(problem.node(t).nu())).collect(),
+            chols: CholPool::new(
+                filter
+                    .knots
+                    .iter()
+                    .flat_map(|k| [k.nw, k.L.ncols() - k.nw])
+                    .chain((0..horizon).map(|t| problem.node(t).nu())),
+            ),
             chol_0: Cholesky::new(n0),
             sh: zeros(nz, nz),
             t_: zeros(nz, nz),
@@ -214,11 +217,11 @@ impl Sweep {
             sh0.copy_from_slice(s0n);
             let l = kf.L.as_ref();
             let nw = kf.nw;
-            let blocks = [(0, nw, &mut self.chol_w[t]), (nw, l.ncols() - nw, &mut self.chol_g[t])];
-            for (j0, nb, chol) in blocks {
+            for (j0, nb) in [(0, nw), (nw, l.ncols() - nw)] {
                 if nb == 0 {
                     continue;
                 }
+                let chol = self.chols.get(nb);
                 let mut p = self.p.as_mut().submatrix_mut(0, 0, nz, nb);
                 let mut wm = self.wm.as_mut().submatrix_mut(0, 0, nb, nb);
                 let scale = if sigma == 0.0 { 1.0 } else { -sigma };
@@ -250,10 +253,9 @@ impl Sweep {
                 // Z = P R⁻ᵀ, in place: Zᵀ = R⁻¹Pᵀ on the transposed view.
                 chol.solve_lower_in_place(p.rb_mut().transpose_mut());
                 let z = p.rb();
-                let lb = l.submatrix(0, j0, nz, nb);
                 for (acc, cc) in [(&mut *sh, &mut ch), (&mut *sh0, &mut ch0)] {
                     let w = &mut self.w[..nb];
-                    gemv_t(w, Op::Set, lb, acc, 1.0);
+                    block_transpose_times(kf, j0 == 0, n, acc, w, &mut self.g0);
                     chol.solve_lower_vec_in_place(w);
                     gemv(acc, Op::Add, z, w, sigma);
                     *cc += 0.5 * sigma * dot(w, w) - ld / (2.0 * sigma);
@@ -281,14 +283,11 @@ impl Sweep {
                 gemv(shf0, Op::Add, Sh.submatrix(0, 0, nz, n), f, 1.0);
             }
             // T = Ŝ Ã = [Ŝ_{·x̂}A, Ŝ Ã_{·e}] (Ã_{·e} = [G Mx; A − G Mx], stacked).
+            // Its block T₂₁ = Ŝ_{ex̂}A is never read (Ã is block upper
+            // triangular and B̃ = [B; 0]: Qzz and Quz see only T₁₁, T_{·2}
+            // and the rows T₁·), so only T₁₁ = Ŝ₁₁A of the first column.
             let mut tm = self.t_.as_mut();
-            gemm(
-                tm.rb_mut().submatrix_mut(0, 0, nz, n),
-                Op::Set,
-                Sh.submatrix(0, 0, nz, n),
-                A.as_ref(),
-                1.0,
-            );
+            gemm(tm.rb_mut().submatrix_mut(0, 0, n, n), Op::Set, sh11, A.as_ref(), 1.0);
             if ne > 0 {
                 gemm(tm.rb_mut().submatrix_mut(0, n, nz, n), Op::Set, Sh, kf.Ge.as_ref(), 1.0);
             }
@@ -353,7 +352,7 @@ impl Sweep {
                 let Quu = &mut ws.Quu[t];
                 copy(Quu.as_mut(), quu.rb());
                 add_diagonal(Quu.as_mut(), preg);
-                let chol = &mut self.chol_u[t];
+                let chol = self.chols.get(nu);
                 chol.factor(Quu.as_ref())
                     .map_err(|_| SweepFailure::NotPositiveDefinite(t))?;
                 let K = &mut ws.K[t];
@@ -365,25 +364,31 @@ impl Sweep {
                 gemv(&mut ws.Quuk[t], Op::Set, Quu.as_ref(), k, 1.0);
                 // The value of δu = −k − K δx̂ (with the true Quu).
                 let qux = Quz.as_ref().submatrix(0, 0, nu, n);
+                // S₁₁ += Kᵀ(Quu K − Qu,x̂) − Qu,x̂ᵀK.
                 let mut quu_k = self.quu_k.as_mut().submatrix_mut(0, 0, nu, n);
                 gemm(quu_k.rb_mut(), Op::Set, quu.rb(), K.as_ref(), 1.0);
+                for j in 0..n {
+                    col_slice_mut(quu_k.rb_mut(), j)
+                        .iter_mut()
+                        .zip(col_slice(qux, j))
+                        .for_each(|(a, b)| *a -= b);
+                }
                 let mut s11 = S.as_mut().submatrix_mut(0, 0, n, n);
                 gemm_lower(s11.rb_mut(), Op::Add, K.transpose(), quu_k.rb(), 1.0);
-                gemm_lower(s11.rb_mut(), Op::Add, K.transpose(), qux, -1.0);
                 gemm_lower(s11.rb_mut(), Op::Add, qux.transpose(), K.as_ref(), -1.0);
                 if ne > 0 {
                     let que = Quz.as_ref().submatrix(0, n, nu, n);
                     gemm(S.as_mut().submatrix_mut(0, n, n, n), Op::Add, K.transpose(), que, -1.0);
                     gemv_t(&mut s[n..], Op::Add, que, k, -1.0);
                 }
-                // s₁ = Qz₁ − KᵀQu − Qu,x̂ᵀk + KᵀQuu k; s⁰₁ = Qz⁰₁ − KᵀQu⁰.
-                gemv_t(&mut s[..n], Op::Add, K.as_ref(), Qu, -1.0);
-                gemv_t(&mut s[..n], Op::Add, qux, k, -1.0);
+                // s₁ = Qz₁ + Kᵀ(Quu k − Qu) − Qu,x̂ᵀk; s⁰₁ = Qz⁰₁ − KᵀQu⁰.
                 let quu_kv = &mut self.quu_kv[..nu];
                 gemv(quu_kv, Op::Set, quu.rb(), k, 1.0);
-                gemv_t(&mut s[..n], Op::Add, K.as_ref(), quu_kv, 1.0);
-                gemv_t(&mut s0[..n], Op::Add, K.as_ref(), qu0, -1.0);
                 c += -dot(Qu, k) + 0.5 * dot(k, quu_kv);
+                quu_kv.iter_mut().zip(Qu.iter()).for_each(|(a, b)| *a -= b);
+                gemv_t(&mut s[..n], Op::Add, K.as_ref(), quu_kv, 1.0);
+                gemv_t(&mut s[..n], Op::Add, qux, k, -1.0);
+                gemv_t(&mut s0[..n], Op::Add, K.as_ref(), qu0, -1.0);
             }
             // Full symmetric S from its lower diagonal blocks and S₁₂.
             lower_to_full_block(S.as_mut(), 0, n);
@@ -598,17 +603,61 @@ fn lower_to_full_block(mut a: MatMut<'_, f64>, o: usize, n: usize) {
     mirror_lower(a.rb_mut().submatrix_mut(o, o, n, n));
 }
 
-/// `S₂₁ := S₁₂ᵀ` (both `n × n`, `S` of size `2n`), by columns of `S₂₁`.
+/// `S₂₁ := S₁₂ᵀ` (both `n × n`, `S` of size `2n`).
 fn transpose_s12(a: MatMut<'_, f64>, n: usize) {
     let (left, right) = a.split_at_col_mut(n);
-    let s12 = right.rb().submatrix(0, 0, n, n);
-    let mut s21 = left.submatrix_mut(n, 0, n, n);
-    for j in 0..n {
-        let c = col_slice_mut(s21.rb_mut(), j);
-        for (i, ci) in c.iter_mut().enumerate() {
-            *ci = s12[(j, i)];
+    copy_transpose(left.submatrix_mut(n, 0, n, n), right.rb().submatrix(0, 0, n, n));
+}
+
+/// Factorisations, one per matrix size, shared by the knots.
+struct CholPool(Vec<Cholesky>);
+
+impl CholPool {
+    fn new(sizes: impl Iterator<Item = usize>) -> Self {
+        let mut v: Vec<Cholesky> = Vec::new();
+        for n in sizes {
+            if !v.iter().any(|c| c.dim() == n) {
+                v.push(Cholesky::new(n));
+            }
         }
+        Self(v)
     }
+
+    /// The factorisation of size `n` (one of the sizes given at construction).
+    fn get(&mut self, n: usize) -> &mut Cholesky {
+        self.0
+            .iter_mut()
+            .find(|c| c.dim() == n)
+            .expect("a factorisation of every size")
+    }
+}
+
+/// `w = L_bᵀv` for one block `L_b` of the columns of `L̃` (as in
+/// [`block_products`]), from the blocks of `L̃`: for ω with `X₁ = 0`,
+/// `w = X₂ᵀv_e` (a scaling when `X₂` is diagonal); for γ, `w = Yᵀ(v_x̂ −
+/// v_e)` (`tmp`: `n` entries of scratch).
+fn block_transpose_times(kf: &KnotFilter, process: bool, n: usize, v: &[f64], w: &mut [f64], tmp: &mut [f64]) {
+    let l = kf.L.as_ref();
+    let nz = l.nrows();
+    let ne = nz - n;
+    let nb = w.len();
+    if process {
+        if ne > 0 && !kf.x1_zero {
+            gemv_t(w, Op::Set, l.submatrix(0, 0, nz, nb), v, 1.0);
+            return;
+        }
+        let ve = &v[ne..ne + n];
+        match &kf.x2_diag {
+            Some(c) => w.iter_mut().zip(c).zip(ve).for_each(|((wi, ci), vi)| *wi = ci * vi),
+            None => gemv_t(w, Op::Set, l.submatrix(ne, 0, n, nb), ve, 1.0),
+        }
+        return;
+    }
+    let tmp = &mut tmp[..n];
+    for ((ti, a), b) in tmp.iter_mut().zip(&v[..n]).zip(&v[n..]) {
+        *ti = a - b;
+    }
+    gemv_t(w, Op::Set, l.submatrix(0, kf.nw, n, nb), tmp, 1.0);
 }
 
 /// For one block `L_b` of the columns of `L̃ = [[X₁, Y], [X₂, −Y]]`
