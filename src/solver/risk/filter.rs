@@ -19,7 +19,7 @@
 #![allow(non_snake_case)]
 
 use crate::linalg::{
-    col_slice_mut, copy, gemm, gemm_lower, mirror_lower, zeros, Cholesky, Mat, MatRef, Op, ReborrowMut,
+    col_slice_mut, copy, copy_transpose, gemm, gemm_lower, mirror_lower, zeros, Cholesky, Mat, MatRef, Op, ReborrowMut,
 };
 use crate::noise::{MeasurementForm, Noise};
 use crate::problem::ShootingProblem;
@@ -63,7 +63,18 @@ pub(crate) struct Filter {
     pub sigma: Vec<Mat<f64>>,
     /// `nz`: `2·ndx` with a measurement, `ndx` without.
     pub nz: usize,
+    /// Scratch shared by the knots (kept hot in cache instead of one cold
+    /// copy per knot).
+    fast: FastScratch,
+}
+
+/// Scratch of the filter (`ndx` square): a product, and the fast path's
+/// (`KnotFilter::predict_full_state`) `S_y`, its factor and `Gᵀ`.
+struct FastScratch {
     tmp: Mat<f64>,
+    sy: Mat<f64>,
+    chol: Cholesky,
+    xt: Mat<f64>,
 }
 
 /// The innovation covariance `S_y` of a knot is not positive definite.
@@ -89,7 +100,8 @@ impl Filter {
                     None => (false, None),
                 };
                 let mut l = zeros(nz, nw + ng);
-                if predictor && jac_identity {
+                let fast = predictor && jac_identity;
+                if fast {
                     // The fast path's constant blocks X₁ = 0, X₂ = C_f, written once.
                     copy(l.as_mut().submatrix_mut(n, 0, n, nw), cw.as_ref());
                 }
@@ -102,12 +114,12 @@ impl Filter {
                     G: zeros(n, ny),
                     Ge: zeros(2 * n, n),
                     L: l,
-                    chol: Cholesky::new(ny),
+                    chol: Cholesky::new(if fast { 0 } else { ny }),
                     mx: zeros(ny, n),
                     mw: zeros(ny, nw),
-                    sig_mxt: zeros(n, ny),
-                    sy: zeros(ny, ny),
-                    xt: zeros(ny, n),
+                    sig_mxt: if fast { zeros(0, 0) } else { zeros(n, ny) },
+                    sy: if fast { zeros(0, 0) } else { zeros(ny, ny) },
+                    xt: if fast { zeros(0, 0) } else { zeros(ny, n) },
                 }
             })
             .collect();
@@ -118,7 +130,12 @@ impl Filter {
             knots,
             sigma,
             nz,
-            tmp: zeros(n, n),
+            fast: FastScratch {
+                tmp: zeros(n, n),
+                sy: zeros(n, n),
+                chol: Cholesky::new(n),
+                xt: zeros(n, n),
+            },
         }
     }
 
@@ -142,7 +159,7 @@ impl Filter {
             let sig = &sig[t];
             let kf = &mut self.knots[t];
             if *form == MeasurementForm::Predictor && kf.jac_identity {
-                kf.predict_full_state(A, sig, cw, dg, &mut rest[0], &mut self.tmp)
+                kf.predict_full_state(A, sig, cw, dg, &mut rest[0], &mut self.fast)
                     .map_err(|_| SingularInnovation(t))?;
                 continue;
             }
@@ -209,8 +226,9 @@ impl Filter {
             // Σ⁺ = Ae Σ Aeᵀ + L̃_e L̃_eᵀ.
             let next = &mut rest[0];
             let ae = kf.ae();
-            gemm(self.tmp.as_mut(), Op::Set, ae, sig.as_ref(), 1.0);
-            gemm_lower(next.as_mut(), Op::Set, self.tmp.as_ref(), ae.transpose(), 1.0);
+            let tmp = &mut self.fast.tmp;
+            gemm(tmp.as_mut(), Op::Set, ae, sig.as_ref(), 1.0);
+            gemm_lower(next.as_mut(), Op::Set, tmp.as_ref(), ae.transpose(), 1.0);
             let le = kf.L.as_ref().submatrix(n, 0, n, nw + ng);
             gemm_lower(next.as_mut(), Op::Add, le, le.transpose(), 1.0);
             mirror_lower(next.as_mut());
@@ -253,24 +271,26 @@ impl KnotFilter {
         cw: &Mat<f64>,
         dg: &Mat<f64>,
         next: &mut Mat<f64>,
-        tmp: &mut Mat<f64>,
+        fs: &mut FastScratch,
     ) -> Result<(), crate::linalg::NotPositiveDefinite> {
         let n = A.nrows();
         let (nw, ng) = (self.nw, dg.ncols());
-        copy(self.sy.as_mut(), sig.as_ref());
+        copy(fs.sy.as_mut(), sig.as_ref());
         match &self.dg_diag {
             Some(d) => {
                 for (i, di) in d.iter().enumerate() {
-                    self.sy[(i, i)] += di * di;
+                    fs.sy[(i, i)] += di * di;
                 }
             }
-            None => gemm_lower(self.sy.as_mut(), Op::Add, dg.as_ref(), dg.transpose(), 1.0),
+            None => gemm_lower(fs.sy.as_mut(), Op::Add, dg.as_ref(), dg.transpose(), 1.0),
         }
-        self.chol.factor(self.sy.as_ref())?;
-        // Gᵀ = S_y⁻¹ (AΣ)ᵀ = S_y⁻¹ Σ Aᵀ, on the transposed view of G; ΣAᵀ kept in tmp.
-        gemm(tmp.as_mut(), Op::Set, sig.as_ref(), A.transpose(), 1.0);
-        copy(self.G.as_mut().transpose_mut(), tmp.as_ref());
-        self.chol.solve_in_place(self.G.as_mut().transpose_mut());
+        fs.chol.factor(fs.sy.as_ref())?;
+        // Gᵀ = S_y⁻¹ (AΣ)ᵀ = S_y⁻¹ Σ Aᵀ, solved column-major in xt and
+        // transposed into G; ΣAᵀ is kept in tmp for Σ⁺.
+        gemm(fs.tmp.as_mut(), Op::Set, sig.as_ref(), A.transpose(), 1.0);
+        copy(fs.xt.as_mut(), fs.tmp.as_ref());
+        fs.chol.solve_in_place(fs.xt.as_mut());
+        copy_transpose(self.G.as_mut(), fs.xt.as_ref());
         copy(self.Ge.as_mut().submatrix_mut(0, 0, n, n), self.G.as_ref());
         self.error_dynamics(A);
         // X₁ = 0 and X₂ = C_f are in L̃ from the construction.
@@ -307,7 +327,7 @@ impl KnotFilter {
         }
         // Σ⁺ = Ae (ΣAᵀ) + X₂X₂ᵀ (= Ae Σ Aeᵀ + X₂X₂ᵀ + YYᵀ, see above).
         let ae = self.Ge.as_ref().submatrix(n, 0, n, n);
-        gemm_lower(next.as_mut(), Op::Set, ae, tmp.as_ref(), 1.0);
+        gemm_lower(next.as_mut(), Op::Set, ae, fs.tmp.as_ref(), 1.0);
         match &self.x2_diag {
             Some(c) => {
                 for (i, ci) in c.iter().enumerate() {

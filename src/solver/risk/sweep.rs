@@ -194,6 +194,7 @@ impl Sweep {
             self.c0[horizon] = dt.cost;
         }
 
+        self.det_terminal(problem, ws);
         for t in (0..horizon).rev() {
             let node = problem.node(t);
             let d = node.data();
@@ -407,6 +408,7 @@ impl Sweep {
             if !slice_finite(s) || !mat_finite(S) || !c.is_finite() {
                 return Err(SweepFailure::NonFinite(t));
             }
+            self.det_knot(t, problem, ws);
         }
         copy(ws.Vxx[horizon].as_mut(), self.S[horizon].as_ref().submatrix(0, 0, n, n));
         ws.Vx[horizon].copy_from_slice(&self.s[horizon][..n]);
@@ -419,8 +421,6 @@ impl Sweep {
                 1.0,
             );
         }
-
-        self.deterministic(problem, ws);
 
         // The initial state: z₀ = (f̄₀, e₀) with e₀ ~ N(0, P₀) (without a
         // measurement, δx₀ ~ N(f̄₀, P₀), known to the policy).
@@ -490,14 +490,17 @@ impl Sweep {
     /// QuxᵀK + KᵀQuuK`, `Vx = Qx − KᵀQu`, each shifted by its gap as FDDP's)
     /// and its expected improvement `d = (Σ Quᵀk, −Σ kᵀQuu k)` with FDDP's
     /// gap terms: the part of the step's predicted improvement that the
-    /// deterministic cost sees, for the line search.
-    fn deterministic(&mut self, problem: &ShootingProblem, ws: &Workspace) {
+    /// deterministic cost sees, for the line search. Run knot by knot inside
+    /// the backward sweep, right after the knot's gains (its derivatives are
+    /// then still in cache): the terminal step, then [`Self::det_knot`].
+    fn det_terminal(&mut self, problem: &ShootingProblem, ws: &Workspace) {
         let horizon = problem.horizon();
         let gaps = !ws.is_feasible;
         let dt = problem.terminal().data();
         copy(self.vxx_det[horizon].as_mut(), dt.Lxx.as_ref());
         mirror_lower(self.vxx_det[horizon].as_mut());
         self.vx_det[horizon].copy_from_slice(&dt.Lx);
+        self.d_det = [0.0; 2];
         if gaps {
             gemv(
                 &mut self.vx_det[horizon],
@@ -506,62 +509,65 @@ impl Sweep {
                 &ws.fs[horizon],
                 1.0,
             );
+            self.det_gap_terms(horizon, ws);
         }
-        let (mut d0, mut d1) = (0.0, 0.0);
-        for t in (0..horizon).rev() {
-            let node = problem.node(t);
-            let d = node.data();
-            let nu = node.nu();
-            let (A, B) = (&d.Fx, &d.Fu);
-            let (cur, next) = self.vxx_det.split_at_mut(t + 1);
-            let (vxx, vn) = (&mut cur[t], &next[0]);
-            let (vcur, vnext) = self.vx_det.split_at_mut(t + 1);
-            let (vx, vxn) = (&mut vcur[t], &vnext[0]);
-            // Qxx = Lxx + AᵀV'A, Qx = Lx + AᵀV'x.
-            gemm(self.det_fxt.as_mut(), Op::Set, A.transpose(), vn.as_ref(), 1.0);
-            copy(vxx.as_mut(), d.Lxx.as_ref());
-            gemm_lower(vxx.as_mut(), Op::Add, self.det_fxt.as_ref(), A.as_ref(), 1.0);
-            vx.copy_from_slice(&d.Lx);
-            gemv_t(vx, Op::Add, A.as_ref(), vxn, 1.0);
-            if nu > 0 {
-                let (K, k) = (&ws.K[t], &ws.k[t]);
-                let mut qux = self.det_qux.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
-                copy(qux.rb_mut(), d.Lxu.transpose());
-                gemm(qux.rb_mut(), Op::Add, B.transpose(), self.det_fxt.transpose(), 1.0);
-                let quu = self.quu.as_mut().submatrix_mut(0, 0, nu, nu);
-                let mut quu = quu;
-                copy(quu.rb_mut(), d.Luu.as_ref());
-                let mut btv = self.fut_sh.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
-                gemm(btv.rb_mut(), Op::Set, B.transpose(), vn.as_ref(), 1.0);
-                gemm(quu.rb_mut(), Op::Add, btv.rb(), B.as_ref(), 1.0);
-                let qu = &mut self.det_qu[..nu];
-                qu.copy_from_slice(&d.Lu);
-                gemv_t(qu, Op::Add, B.as_ref(), vxn, 1.0);
-                let quu_kv = &mut self.quu_kv[..nu];
-                gemv(quu_kv, Op::Set, quu.rb(), k, 1.0);
-                d0 += dot(qu, k);
-                d1 -= dot(k, quu_kv);
-                // Vxx = Qxx − KᵀQux − QuxᵀK + KᵀQuuK (lower), Vx = Qx − KᵀQu.
-                let mut quu_k = self.quu_k.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
-                gemm(quu_k.rb_mut(), Op::Set, quu.rb(), K.as_ref(), 1.0);
-                gemm_lower(vxx.as_mut(), Op::Add, K.transpose(), quu_k.rb(), 1.0);
-                gemm_lower(vxx.as_mut(), Op::Add, K.transpose(), qux.rb(), -1.0);
-                gemm_lower(vxx.as_mut(), Op::Add, qux.rb().transpose(), K.as_ref(), -1.0);
-                gemv_t(vx, Op::Add, K.as_ref(), qu, -1.0);
-            }
-            mirror_lower(vxx.as_mut());
-            if gaps {
-                gemv(vx, Op::Add, vxx.as_ref(), &ws.fs[t], 1.0);
-            }
+    }
+
+    /// FDDP's gap terms of knot `t`: `d₀ −= Vxᵀf̄`, `d₁ += f̄ᵀVxx f̄`.
+    fn det_gap_terms(&mut self, t: usize, ws: &Workspace) {
+        self.d_det[0] -= dot(&self.vx_det[t], &ws.fs[t]);
+        gemv(&mut self.g0, Op::Set, self.vxx_det[t].as_ref(), &ws.fs[t], 1.0);
+        self.d_det[1] += dot(&ws.fs[t], &self.g0);
+    }
+
+    /// One step back of the deterministic policy evaluation, at knot `t`
+    /// with its gains in `ws` (see [`Self::det_terminal`]).
+    fn det_knot(&mut self, t: usize, problem: &ShootingProblem, ws: &Workspace) {
+        let gaps = !ws.is_feasible;
+        let node = problem.node(t);
+        let d = node.data();
+        let nu = node.nu();
+        let (A, B) = (&d.Fx, &d.Fu);
+        let (cur, next) = self.vxx_det.split_at_mut(t + 1);
+        let (vxx, vn) = (&mut cur[t], &next[0]);
+        let (vcur, vnext) = self.vx_det.split_at_mut(t + 1);
+        let (vx, vxn) = (&mut vcur[t], &vnext[0]);
+        // Qxx = Lxx + AᵀV'A, Qx = Lx + AᵀV'x.
+        gemm(self.det_fxt.as_mut(), Op::Set, A.transpose(), vn.as_ref(), 1.0);
+        copy(vxx.as_mut(), d.Lxx.as_ref());
+        gemm_lower(vxx.as_mut(), Op::Add, self.det_fxt.as_ref(), A.as_ref(), 1.0);
+        vx.copy_from_slice(&d.Lx);
+        gemv_t(vx, Op::Add, A.as_ref(), vxn, 1.0);
+        if nu > 0 {
+            let (K, k) = (&ws.K[t], &ws.k[t]);
+            let mut qux = self.det_qux.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
+            copy(qux.rb_mut(), d.Lxu.transpose());
+            gemm(qux.rb_mut(), Op::Add, B.transpose(), self.det_fxt.transpose(), 1.0);
+            let mut quu = self.quu.as_mut().submatrix_mut(0, 0, nu, nu);
+            copy(quu.rb_mut(), d.Luu.as_ref());
+            let mut btv = self.fut_sh.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
+            gemm(btv.rb_mut(), Op::Set, B.transpose(), vn.as_ref(), 1.0);
+            gemm(quu.rb_mut(), Op::Add, btv.rb(), B.as_ref(), 1.0);
+            let qu = &mut self.det_qu[..nu];
+            qu.copy_from_slice(&d.Lu);
+            gemv_t(qu, Op::Add, B.as_ref(), vxn, 1.0);
+            let quu_kv = &mut self.quu_kv[..nu];
+            gemv(quu_kv, Op::Set, quu.rb(), k, 1.0);
+            self.d_det[0] += dot(qu, k);
+            self.d_det[1] -= dot(k, quu_kv);
+            // Vxx = Qxx − KᵀQux − QuxᵀK + KᵀQuuK (lower), Vx = Qx − KᵀQu.
+            let mut quu_k = self.quu_k.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
+            gemm(quu_k.rb_mut(), Op::Set, quu.rb(), K.as_ref(), 1.0);
+            gemm_lower(vxx.as_mut(), Op::Add, K.transpose(), quu_k.rb(), 1.0);
+            gemm_lower(vxx.as_mut(), Op::Add, K.transpose(), qux.rb(), -1.0);
+            gemm_lower(vxx.as_mut(), Op::Add, qux.rb().transpose(), K.as_ref(), -1.0);
+            gemv_t(vx, Op::Add, K.as_ref(), qu, -1.0);
         }
+        mirror_lower(vxx.as_mut());
         if gaps {
-            for t in 0..=horizon {
-                d0 -= dot(&self.vx_det[t], &ws.fs[t]);
-                gemv(&mut self.g0, Op::Set, self.vxx_det[t].as_ref(), &ws.fs[t], 1.0);
-                d1 += dot(&ws.fs[t], &self.g0);
-            }
+            gemv(vx, Op::Add, vxx.as_ref(), &ws.fs[t], 1.0);
+            self.det_gap_terms(t, ws);
         }
-        self.d_det = [d0, d1];
     }
 
     /// The deterministic expected improvement of the trial of step `alpha`
