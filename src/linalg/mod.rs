@@ -80,7 +80,8 @@ pub fn mirror_lower(mut a: MatMut<'_, f64>) {
     if n < 2 {
         return;
     }
-    if a.row_stride() != 1 {
+    let cs = a.col_stride();
+    if a.row_stride() != 1 || cs < n as isize {
         for j in 0..n {
             for i in (j + 1)..n {
                 a[(j, i)] = a[(i, j)];
@@ -88,8 +89,6 @@ pub fn mirror_lower(mut a: MatMut<'_, f64>) {
         }
         return;
     }
-    let cs = a.col_stride();
-    assert!(cs >= n as isize);
     let cs = cs as usize;
     let ptr = a.as_ptr_mut();
     const TILE: usize = 8;
@@ -117,7 +116,10 @@ pub fn mirror_lower(mut a: MatMut<'_, f64>) {
 pub fn copy_transpose(mut dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
     let (m, n) = (dst.nrows(), dst.ncols());
     assert!(src.nrows() == n && src.ncols() == m);
-    if dst.row_stride() != 1 || src.row_stride() != 1 {
+    let (dcs, scs) = (dst.col_stride(), src.col_stride());
+    // The unchecked path needs unit row strides and column strides that
+    // cover the rows (so that the columns are disjoint).
+    if dst.row_stride() != 1 || src.row_stride() != 1 || dcs < m as isize || scs < n as isize {
         for j in 0..n {
             for i in 0..m {
                 dst[(i, j)] = src[(j, i)];
@@ -125,8 +127,6 @@ pub fn copy_transpose(mut dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
         }
         return;
     }
-    let (dcs, scs) = (dst.col_stride(), src.col_stride());
-    assert!((m < 2 || dcs >= m as isize) && dcs >= 0 && (n < 2 || scs >= n as isize) && scs >= 0);
     let (dcs, scs) = (dcs as usize, scs as usize);
     let (d, s) = (dst.as_ptr_mut(), src.as_ptr());
     const TILE: usize = 8;
@@ -243,6 +243,17 @@ pub fn all_finite(a: MatRef<'_, f64>) -> bool {
 #[inline]
 pub fn copy(mut dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
     assert!(dst.nrows() == src.nrows() && dst.ncols() == src.ncols());
+    // A transposed view on one side: the tiled transposition.
+    if src.nrows() > 1 && src.ncols() > 1 {
+        if dst.row_stride() == 1 && src.col_stride() == 1 && src.row_stride() != 1 {
+            copy_transpose(dst, src.transpose());
+            return;
+        }
+        if src.row_stride() == 1 && dst.col_stride() == 1 && dst.row_stride() != 1 {
+            copy_transpose(dst.transpose_mut(), src);
+            return;
+        }
+    }
     for j in 0..src.ncols() {
         match (
             src.col(j).try_as_col_major(),
@@ -451,5 +462,38 @@ mod tests {
         symmetrize(a.as_mut());
         assert_eq!(a[(1, 0)], 1.0);
         assert_eq!(quad_form(&[1.0, 2.0], &a, &[3.0, 4.0]), 1.0 * 4.0 + 2.0 * 3.0);
+    }
+
+    #[test]
+    fn mirror_and_transposed_copies_on_views() {
+        // 19 × 19 (more than two tiles, a partial one) inside a larger matrix.
+        let big = Mat::from_fn(23, 21, |i, j| (i * 31 + j * 7) as f64);
+        let mut a = big.clone();
+        mirror_lower(a.as_mut().submatrix_mut(2, 1, 19, 19));
+        for j in 0..19 {
+            for i in 0..19 {
+                let want = if i >= j {
+                    big[(2 + i, 1 + j)]
+                } else {
+                    big[(2 + j, 1 + i)]
+                };
+                assert_eq!(a[(2 + i, 1 + j)], want);
+            }
+        }
+        // dst := srcᵀ, and copies from and into transposed views.
+        let src = big.as_ref().submatrix(1, 2, 11, 17);
+        let mut d = zeros(17, 11);
+        copy_transpose(d.as_mut(), src);
+        let mut e = zeros(17, 11);
+        copy(e.as_mut(), src.transpose());
+        let mut f = zeros(11, 17);
+        copy(f.as_mut().transpose_mut(), d.as_ref());
+        for j in 0..11 {
+            for i in 0..17 {
+                assert_eq!(d[(i, j)], src[(j, i)]);
+                assert_eq!(e[(i, j)], src[(j, i)]);
+                assert_eq!(f[(j, i)], src[(j, i)]);
+            }
+        }
     }
 }
