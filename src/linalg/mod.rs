@@ -70,12 +70,80 @@ pub fn gemm_lower(dst: MatMut<'_, f64>, op: Op, lhs: MatRef<'_, f64>, rhs: MatRe
 }
 
 /// Copies the strict lower triangle of a square matrix onto its upper triangle.
+///
+/// Column-major views go by tiles of 8 columns: the strict upper part of
+/// column `i` is row `i` of the lower triangle, read with unit stride down
+/// the columns `j < i` of the tile (no bounds checks in the inner loop).
 pub fn mirror_lower(mut a: MatMut<'_, f64>) {
     let n = a.nrows();
-    for j in 0..n {
-        for i in (j + 1)..n {
-            a[(j, i)] = a[(i, j)];
+    assert_eq!(n, a.ncols());
+    if n < 2 {
+        return;
+    }
+    let cs = a.col_stride();
+    if a.row_stride() != 1 || cs < n as isize {
+        for j in 0..n {
+            for i in (j + 1)..n {
+                a[(j, i)] = a[(i, j)];
+            }
         }
+        return;
+    }
+    let cs = cs as usize;
+    let ptr = a.as_ptr_mut();
+    const TILE: usize = 8;
+    // Tile of source columns j0..j1: writes the entries (j, i), j0 ≤ j < j1, i > j.
+    let mut j0 = 0;
+    while j0 < n {
+        let j1 = (j0 + TILE).min(n);
+        for i in (j0 + 1)..n {
+            let jmax = j1.min(i);
+            for j in j0..jmax {
+                // SAFETY: i, j < n, the view is n × n with unit row stride and
+                // column stride cs ≥ n; (j, i) is strictly upper, (i, j)
+                // strictly lower, so source and destination never alias.
+                unsafe {
+                    *ptr.add(j + i * cs) = *ptr.add(i + j * cs);
+                }
+            }
+        }
+        j0 = j1;
+    }
+}
+
+/// `dst := srcᵀ` (`dst` column-major, `m × n` for `src` `n × m`), by
+/// tiles of 8 columns of `src`, without bounds checks in the inner loop.
+pub fn copy_transpose(mut dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
+    let (m, n) = (dst.nrows(), dst.ncols());
+    assert!(src.nrows() == n && src.ncols() == m);
+    let (dcs, scs) = (dst.col_stride(), src.col_stride());
+    // The unchecked path needs unit row strides and column strides that
+    // cover the rows (so that the columns are disjoint).
+    if dst.row_stride() != 1 || src.row_stride() != 1 || dcs < m as isize || scs < n as isize {
+        for j in 0..n {
+            for i in 0..m {
+                dst[(i, j)] = src[(j, i)];
+            }
+        }
+        return;
+    }
+    let (dcs, scs) = (dcs as usize, scs as usize);
+    let (d, s) = (dst.as_ptr_mut(), src.as_ptr());
+    const TILE: usize = 8;
+    let mut i0 = 0;
+    while i0 < m {
+        let i1 = (i0 + TILE).min(m);
+        for j in 0..n {
+            for i in i0..i1 {
+                // SAFETY: i < m, j < n, both views have unit row stride and
+                // column strides covering their rows; dst and src are
+                // distinct borrows.
+                unsafe {
+                    *d.add(i + j * dcs) = *s.add(j + i * scs);
+                }
+            }
+        }
+        i0 = i1;
     }
 }
 
@@ -175,6 +243,17 @@ pub fn all_finite(a: MatRef<'_, f64>) -> bool {
 #[inline]
 pub fn copy(mut dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
     assert!(dst.nrows() == src.nrows() && dst.ncols() == src.ncols());
+    // A transposed view on one side: the tiled transposition.
+    if src.nrows() > 1 && src.ncols() > 1 {
+        if dst.row_stride() == 1 && src.col_stride() == 1 && src.row_stride() != 1 {
+            copy_transpose(dst, src.transpose());
+            return;
+        }
+        if src.row_stride() == 1 && dst.col_stride() == 1 && dst.row_stride() != 1 {
+            copy_transpose(dst.transpose_mut(), src);
+            return;
+        }
+    }
     for j in 0..src.ncols() {
         match (
             src.col(j).try_as_col_major(),
@@ -383,5 +462,38 @@ mod tests {
         symmetrize(a.as_mut());
         assert_eq!(a[(1, 0)], 1.0);
         assert_eq!(quad_form(&[1.0, 2.0], &a, &[3.0, 4.0]), 1.0 * 4.0 + 2.0 * 3.0);
+    }
+
+    #[test]
+    fn mirror_and_transposed_copies_on_views() {
+        // 19 × 19 (more than two tiles, a partial one) inside a larger matrix.
+        let big = Mat::from_fn(23, 21, |i, j| (i * 31 + j * 7) as f64);
+        let mut a = big.clone();
+        mirror_lower(a.as_mut().submatrix_mut(2, 1, 19, 19));
+        for j in 0..19 {
+            for i in 0..19 {
+                let want = if i >= j {
+                    big[(2 + i, 1 + j)]
+                } else {
+                    big[(2 + j, 1 + i)]
+                };
+                assert_eq!(a[(2 + i, 1 + j)], want);
+            }
+        }
+        // dst := srcᵀ, and copies from and into transposed views.
+        let src = big.as_ref().submatrix(1, 2, 11, 17);
+        let mut d = zeros(17, 11);
+        copy_transpose(d.as_mut(), src);
+        let mut e = zeros(17, 11);
+        copy(e.as_mut(), src.transpose());
+        let mut f = zeros(11, 17);
+        copy(f.as_mut().transpose_mut(), d.as_ref());
+        for j in 0..11 {
+            for i in 0..17 {
+                assert_eq!(d[(i, j)], src[(j, i)]);
+                assert_eq!(e[(i, j)], src[(j, i)]);
+                assert_eq!(f[(j, i)], src[(j, i)]);
+            }
+        }
     }
 }

@@ -42,8 +42,8 @@
 
 use super::filter::{Filter, KnotFilter};
 use crate::linalg::{
-    add_diagonal, col_slice, col_slice_mut, copy, dot, gemm, gemm_lower, gemv, gemv_t, mat_finite, mirror_lower,
-    slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op, Reborrow, ReborrowMut,
+    add_diagonal, col_slice, col_slice_mut, copy, copy_transpose, dot, gemm, gemm_lower, gemv, gemv_t, mat_finite,
+    mirror_lower, slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op, Reborrow, ReborrowMut,
 };
 use crate::noise::Noise;
 use crate::problem::ShootingProblem;
@@ -77,10 +77,9 @@ pub(crate) struct Sweep {
     c0: Vec<f64>,
     /// `Quz` per knot (`nu × nz`).
     pub Quz: Vec<Mat<f64>>,
-    /// The factors of `I − σL_bᵀŜL_b` for the ω and γ blocks, per knot.
-    chol_w: Vec<Cholesky>,
-    chol_g: Vec<Cholesky>,
-    chol_u: Vec<Cholesky>,
+    /// The factors of `I − σL_bᵀŜL_b` (ω and γ blocks) and of `Quu`, one
+    /// per size, reused across the knots (kept hot in cache).
+    chols: CholPool,
     chol_0: Cholesky,
     // Scratch.
     sh: Mat<f64>,
@@ -125,9 +124,13 @@ impl Sweep {
             s0: vec![vec![0.0; nz]; horizon + 1],
             c0: vec![0.0; horizon + 1],
             Quz: (0..horizon).map(|t| zeros(problem.node(t).nu(), nz)).collect(),
-            chol_w: filter.knots.iter().map(|k| Cholesky::new(k.nw)).collect(),
-            chol_g: filter.knots.iter().map(|k| Cholesky::new(k.L.ncols() - k.nw)).collect(),
-            chol_u: (0..horizon).map(|t| Cholesky::new(problem.node(t).nu())).collect(),
+            chols: CholPool::new(
+                filter
+                    .knots
+                    .iter()
+                    .flat_map(|k| [k.nw, k.L.ncols() - k.nw])
+                    .chain((0..horizon).map(|t| problem.node(t).nu())),
+            ),
             chol_0: Cholesky::new(n0),
             sh: zeros(nz, nz),
             t_: zeros(nz, nz),
@@ -191,6 +194,7 @@ impl Sweep {
             self.c0[horizon] = dt.cost;
         }
 
+        self.det_terminal(problem, ws);
         for t in (0..horizon).rev() {
             let node = problem.node(t);
             let d = node.data();
@@ -214,11 +218,11 @@ impl Sweep {
             sh0.copy_from_slice(s0n);
             let l = kf.L.as_ref();
             let nw = kf.nw;
-            let blocks = [(0, nw, &mut self.chol_w[t]), (nw, l.ncols() - nw, &mut self.chol_g[t])];
-            for (j0, nb, chol) in blocks {
+            for (j0, nb) in [(0, nw), (nw, l.ncols() - nw)] {
                 if nb == 0 {
                     continue;
                 }
+                let chol = self.chols.get(nb);
                 let mut p = self.p.as_mut().submatrix_mut(0, 0, nz, nb);
                 let mut wm = self.wm.as_mut().submatrix_mut(0, 0, nb, nb);
                 let scale = if sigma == 0.0 { 1.0 } else { -sigma };
@@ -250,10 +254,9 @@ impl Sweep {
                 // Z = P R⁻ᵀ, in place: Zᵀ = R⁻¹Pᵀ on the transposed view.
                 chol.solve_lower_in_place(p.rb_mut().transpose_mut());
                 let z = p.rb();
-                let lb = l.submatrix(0, j0, nz, nb);
                 for (acc, cc) in [(&mut *sh, &mut ch), (&mut *sh0, &mut ch0)] {
                     let w = &mut self.w[..nb];
-                    gemv_t(w, Op::Set, lb, acc, 1.0);
+                    block_transpose_times(kf, j0 == 0, n, acc, w, &mut self.g0);
                     chol.solve_lower_vec_in_place(w);
                     gemv(acc, Op::Add, z, w, sigma);
                     *cc += 0.5 * sigma * dot(w, w) - ld / (2.0 * sigma);
@@ -281,14 +284,11 @@ impl Sweep {
                 gemv(shf0, Op::Add, Sh.submatrix(0, 0, nz, n), f, 1.0);
             }
             // T = Ŝ Ã = [Ŝ_{·x̂}A, Ŝ Ã_{·e}] (Ã_{·e} = [G Mx; A − G Mx], stacked).
+            // Its block T₂₁ = Ŝ_{ex̂}A is never read (Ã is block upper
+            // triangular and B̃ = [B; 0]: Qzz and Quz see only T₁₁, T_{·2}
+            // and the rows T₁·), so only T₁₁ = Ŝ₁₁A of the first column.
             let mut tm = self.t_.as_mut();
-            gemm(
-                tm.rb_mut().submatrix_mut(0, 0, nz, n),
-                Op::Set,
-                Sh.submatrix(0, 0, nz, n),
-                A.as_ref(),
-                1.0,
-            );
+            gemm(tm.rb_mut().submatrix_mut(0, 0, n, n), Op::Set, sh11, A.as_ref(), 1.0);
             if ne > 0 {
                 gemm(tm.rb_mut().submatrix_mut(0, n, nz, n), Op::Set, Sh, kf.Ge.as_ref(), 1.0);
             }
@@ -353,7 +353,7 @@ impl Sweep {
                 let Quu = &mut ws.Quu[t];
                 copy(Quu.as_mut(), quu.rb());
                 add_diagonal(Quu.as_mut(), preg);
-                let chol = &mut self.chol_u[t];
+                let chol = self.chols.get(nu);
                 chol.factor(Quu.as_ref())
                     .map_err(|_| SweepFailure::NotPositiveDefinite(t))?;
                 let K = &mut ws.K[t];
@@ -365,25 +365,31 @@ impl Sweep {
                 gemv(&mut ws.Quuk[t], Op::Set, Quu.as_ref(), k, 1.0);
                 // The value of δu = −k − K δx̂ (with the true Quu).
                 let qux = Quz.as_ref().submatrix(0, 0, nu, n);
+                // S₁₁ += Kᵀ(Quu K − Qu,x̂) − Qu,x̂ᵀK.
                 let mut quu_k = self.quu_k.as_mut().submatrix_mut(0, 0, nu, n);
                 gemm(quu_k.rb_mut(), Op::Set, quu.rb(), K.as_ref(), 1.0);
+                for j in 0..n {
+                    col_slice_mut(quu_k.rb_mut(), j)
+                        .iter_mut()
+                        .zip(col_slice(qux, j))
+                        .for_each(|(a, b)| *a -= b);
+                }
                 let mut s11 = S.as_mut().submatrix_mut(0, 0, n, n);
                 gemm_lower(s11.rb_mut(), Op::Add, K.transpose(), quu_k.rb(), 1.0);
-                gemm_lower(s11.rb_mut(), Op::Add, K.transpose(), qux, -1.0);
                 gemm_lower(s11.rb_mut(), Op::Add, qux.transpose(), K.as_ref(), -1.0);
                 if ne > 0 {
                     let que = Quz.as_ref().submatrix(0, n, nu, n);
                     gemm(S.as_mut().submatrix_mut(0, n, n, n), Op::Add, K.transpose(), que, -1.0);
                     gemv_t(&mut s[n..], Op::Add, que, k, -1.0);
                 }
-                // s₁ = Qz₁ − KᵀQu − Qu,x̂ᵀk + KᵀQuu k; s⁰₁ = Qz⁰₁ − KᵀQu⁰.
-                gemv_t(&mut s[..n], Op::Add, K.as_ref(), Qu, -1.0);
-                gemv_t(&mut s[..n], Op::Add, qux, k, -1.0);
+                // s₁ = Qz₁ + Kᵀ(Quu k − Qu) − Qu,x̂ᵀk; s⁰₁ = Qz⁰₁ − KᵀQu⁰.
                 let quu_kv = &mut self.quu_kv[..nu];
                 gemv(quu_kv, Op::Set, quu.rb(), k, 1.0);
-                gemv_t(&mut s[..n], Op::Add, K.as_ref(), quu_kv, 1.0);
-                gemv_t(&mut s0[..n], Op::Add, K.as_ref(), qu0, -1.0);
                 c += -dot(Qu, k) + 0.5 * dot(k, quu_kv);
+                quu_kv.iter_mut().zip(Qu.iter()).for_each(|(a, b)| *a -= b);
+                gemv_t(&mut s[..n], Op::Add, K.as_ref(), quu_kv, 1.0);
+                gemv_t(&mut s[..n], Op::Add, qux, k, -1.0);
+                gemv_t(&mut s0[..n], Op::Add, K.as_ref(), qu0, -1.0);
             }
             // Full symmetric S from its lower diagonal blocks and S₁₂.
             lower_to_full_block(S.as_mut(), 0, n);
@@ -402,6 +408,7 @@ impl Sweep {
             if !slice_finite(s) || !mat_finite(S) || !c.is_finite() {
                 return Err(SweepFailure::NonFinite(t));
             }
+            self.det_knot(t, problem, ws);
         }
         copy(ws.Vxx[horizon].as_mut(), self.S[horizon].as_ref().submatrix(0, 0, n, n));
         ws.Vx[horizon].copy_from_slice(&self.s[horizon][..n]);
@@ -414,8 +421,6 @@ impl Sweep {
                 1.0,
             );
         }
-
-        self.deterministic(problem, ws);
 
         // The initial state: z₀ = (f̄₀, e₀) with e₀ ~ N(0, P₀) (without a
         // measurement, δx₀ ~ N(f̄₀, P₀), known to the policy).
@@ -485,14 +490,17 @@ impl Sweep {
     /// QuxᵀK + KᵀQuuK`, `Vx = Qx − KᵀQu`, each shifted by its gap as FDDP's)
     /// and its expected improvement `d = (Σ Quᵀk, −Σ kᵀQuu k)` with FDDP's
     /// gap terms: the part of the step's predicted improvement that the
-    /// deterministic cost sees, for the line search.
-    fn deterministic(&mut self, problem: &ShootingProblem, ws: &Workspace) {
+    /// deterministic cost sees, for the line search. Run knot by knot inside
+    /// the backward sweep, right after the knot's gains (its derivatives are
+    /// then still in cache): the terminal step, then [`Self::det_knot`].
+    fn det_terminal(&mut self, problem: &ShootingProblem, ws: &Workspace) {
         let horizon = problem.horizon();
         let gaps = !ws.is_feasible;
         let dt = problem.terminal().data();
         copy(self.vxx_det[horizon].as_mut(), dt.Lxx.as_ref());
         mirror_lower(self.vxx_det[horizon].as_mut());
         self.vx_det[horizon].copy_from_slice(&dt.Lx);
+        self.d_det = [0.0; 2];
         if gaps {
             gemv(
                 &mut self.vx_det[horizon],
@@ -501,62 +509,65 @@ impl Sweep {
                 &ws.fs[horizon],
                 1.0,
             );
+            self.det_gap_terms(horizon, ws);
         }
-        let (mut d0, mut d1) = (0.0, 0.0);
-        for t in (0..horizon).rev() {
-            let node = problem.node(t);
-            let d = node.data();
-            let nu = node.nu();
-            let (A, B) = (&d.Fx, &d.Fu);
-            let (cur, next) = self.vxx_det.split_at_mut(t + 1);
-            let (vxx, vn) = (&mut cur[t], &next[0]);
-            let (vcur, vnext) = self.vx_det.split_at_mut(t + 1);
-            let (vx, vxn) = (&mut vcur[t], &vnext[0]);
-            // Qxx = Lxx + AᵀV'A, Qx = Lx + AᵀV'x.
-            gemm(self.det_fxt.as_mut(), Op::Set, A.transpose(), vn.as_ref(), 1.0);
-            copy(vxx.as_mut(), d.Lxx.as_ref());
-            gemm_lower(vxx.as_mut(), Op::Add, self.det_fxt.as_ref(), A.as_ref(), 1.0);
-            vx.copy_from_slice(&d.Lx);
-            gemv_t(vx, Op::Add, A.as_ref(), vxn, 1.0);
-            if nu > 0 {
-                let (K, k) = (&ws.K[t], &ws.k[t]);
-                let mut qux = self.det_qux.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
-                copy(qux.rb_mut(), d.Lxu.transpose());
-                gemm(qux.rb_mut(), Op::Add, B.transpose(), self.det_fxt.transpose(), 1.0);
-                let quu = self.quu.as_mut().submatrix_mut(0, 0, nu, nu);
-                let mut quu = quu;
-                copy(quu.rb_mut(), d.Luu.as_ref());
-                let mut btv = self.fut_sh.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
-                gemm(btv.rb_mut(), Op::Set, B.transpose(), vn.as_ref(), 1.0);
-                gemm(quu.rb_mut(), Op::Add, btv.rb(), B.as_ref(), 1.0);
-                let qu = &mut self.det_qu[..nu];
-                qu.copy_from_slice(&d.Lu);
-                gemv_t(qu, Op::Add, B.as_ref(), vxn, 1.0);
-                let quu_kv = &mut self.quu_kv[..nu];
-                gemv(quu_kv, Op::Set, quu.rb(), k, 1.0);
-                d0 += dot(qu, k);
-                d1 -= dot(k, quu_kv);
-                // Vxx = Qxx − KᵀQux − QuxᵀK + KᵀQuuK (lower), Vx = Qx − KᵀQu.
-                let mut quu_k = self.quu_k.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
-                gemm(quu_k.rb_mut(), Op::Set, quu.rb(), K.as_ref(), 1.0);
-                gemm_lower(vxx.as_mut(), Op::Add, K.transpose(), quu_k.rb(), 1.0);
-                gemm_lower(vxx.as_mut(), Op::Add, K.transpose(), qux.rb(), -1.0);
-                gemm_lower(vxx.as_mut(), Op::Add, qux.rb().transpose(), K.as_ref(), -1.0);
-                gemv_t(vx, Op::Add, K.as_ref(), qu, -1.0);
-            }
-            mirror_lower(vxx.as_mut());
-            if gaps {
-                gemv(vx, Op::Add, vxx.as_ref(), &ws.fs[t], 1.0);
-            }
+    }
+
+    /// FDDP's gap terms of knot `t`: `d₀ −= Vxᵀf̄`, `d₁ += f̄ᵀVxx f̄`.
+    fn det_gap_terms(&mut self, t: usize, ws: &Workspace) {
+        self.d_det[0] -= dot(&self.vx_det[t], &ws.fs[t]);
+        gemv(&mut self.g0, Op::Set, self.vxx_det[t].as_ref(), &ws.fs[t], 1.0);
+        self.d_det[1] += dot(&ws.fs[t], &self.g0);
+    }
+
+    /// One step back of the deterministic policy evaluation, at knot `t`
+    /// with its gains in `ws` (see [`Self::det_terminal`]).
+    fn det_knot(&mut self, t: usize, problem: &ShootingProblem, ws: &Workspace) {
+        let gaps = !ws.is_feasible;
+        let node = problem.node(t);
+        let d = node.data();
+        let nu = node.nu();
+        let (A, B) = (&d.Fx, &d.Fu);
+        let (cur, next) = self.vxx_det.split_at_mut(t + 1);
+        let (vxx, vn) = (&mut cur[t], &next[0]);
+        let (vcur, vnext) = self.vx_det.split_at_mut(t + 1);
+        let (vx, vxn) = (&mut vcur[t], &vnext[0]);
+        // Qxx = Lxx + AᵀV'A, Qx = Lx + AᵀV'x.
+        gemm(self.det_fxt.as_mut(), Op::Set, A.transpose(), vn.as_ref(), 1.0);
+        copy(vxx.as_mut(), d.Lxx.as_ref());
+        gemm_lower(vxx.as_mut(), Op::Add, self.det_fxt.as_ref(), A.as_ref(), 1.0);
+        vx.copy_from_slice(&d.Lx);
+        gemv_t(vx, Op::Add, A.as_ref(), vxn, 1.0);
+        if nu > 0 {
+            let (K, k) = (&ws.K[t], &ws.k[t]);
+            let mut qux = self.det_qux.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
+            copy(qux.rb_mut(), d.Lxu.transpose());
+            gemm(qux.rb_mut(), Op::Add, B.transpose(), self.det_fxt.transpose(), 1.0);
+            let mut quu = self.quu.as_mut().submatrix_mut(0, 0, nu, nu);
+            copy(quu.rb_mut(), d.Luu.as_ref());
+            let mut btv = self.fut_sh.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
+            gemm(btv.rb_mut(), Op::Set, B.transpose(), vn.as_ref(), 1.0);
+            gemm(quu.rb_mut(), Op::Add, btv.rb(), B.as_ref(), 1.0);
+            let qu = &mut self.det_qu[..nu];
+            qu.copy_from_slice(&d.Lu);
+            gemv_t(qu, Op::Add, B.as_ref(), vxn, 1.0);
+            let quu_kv = &mut self.quu_kv[..nu];
+            gemv(quu_kv, Op::Set, quu.rb(), k, 1.0);
+            self.d_det[0] += dot(qu, k);
+            self.d_det[1] -= dot(k, quu_kv);
+            // Vxx = Qxx − KᵀQux − QuxᵀK + KᵀQuuK (lower), Vx = Qx − KᵀQu.
+            let mut quu_k = self.quu_k.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
+            gemm(quu_k.rb_mut(), Op::Set, quu.rb(), K.as_ref(), 1.0);
+            gemm_lower(vxx.as_mut(), Op::Add, K.transpose(), quu_k.rb(), 1.0);
+            gemm_lower(vxx.as_mut(), Op::Add, K.transpose(), qux.rb(), -1.0);
+            gemm_lower(vxx.as_mut(), Op::Add, qux.rb().transpose(), K.as_ref(), -1.0);
+            gemv_t(vx, Op::Add, K.as_ref(), qu, -1.0);
         }
+        mirror_lower(vxx.as_mut());
         if gaps {
-            for t in 0..=horizon {
-                d0 -= dot(&self.vx_det[t], &ws.fs[t]);
-                gemv(&mut self.g0, Op::Set, self.vxx_det[t].as_ref(), &ws.fs[t], 1.0);
-                d1 += dot(&ws.fs[t], &self.g0);
-            }
+            gemv(vx, Op::Add, vxx.as_ref(), &ws.fs[t], 1.0);
+            self.det_gap_terms(t, ws);
         }
-        self.d_det = [d0, d1];
     }
 
     /// The deterministic expected improvement of the trial of step `alpha`
@@ -598,17 +609,61 @@ fn lower_to_full_block(mut a: MatMut<'_, f64>, o: usize, n: usize) {
     mirror_lower(a.rb_mut().submatrix_mut(o, o, n, n));
 }
 
-/// `S₂₁ := S₁₂ᵀ` (both `n × n`, `S` of size `2n`), by columns of `S₂₁`.
+/// `S₂₁ := S₁₂ᵀ` (both `n × n`, `S` of size `2n`).
 fn transpose_s12(a: MatMut<'_, f64>, n: usize) {
     let (left, right) = a.split_at_col_mut(n);
-    let s12 = right.rb().submatrix(0, 0, n, n);
-    let mut s21 = left.submatrix_mut(n, 0, n, n);
-    for j in 0..n {
-        let c = col_slice_mut(s21.rb_mut(), j);
-        for (i, ci) in c.iter_mut().enumerate() {
-            *ci = s12[(j, i)];
+    copy_transpose(left.submatrix_mut(n, 0, n, n), right.rb().submatrix(0, 0, n, n));
+}
+
+/// Factorisations, one per matrix size, shared by the knots.
+struct CholPool(Vec<Cholesky>);
+
+impl CholPool {
+    fn new(sizes: impl Iterator<Item = usize>) -> Self {
+        let mut v: Vec<Cholesky> = Vec::new();
+        for n in sizes {
+            if !v.iter().any(|c| c.dim() == n) {
+                v.push(Cholesky::new(n));
+            }
         }
+        Self(v)
     }
+
+    /// The factorisation of size `n` (one of the sizes given at construction).
+    fn get(&mut self, n: usize) -> &mut Cholesky {
+        self.0
+            .iter_mut()
+            .find(|c| c.dim() == n)
+            .expect("a factorisation of every size")
+    }
+}
+
+/// `w = L_bᵀv` for one block `L_b` of the columns of `L̃` (as in
+/// [`block_products`]), from the blocks of `L̃`: for ω with `X₁ = 0`,
+/// `w = X₂ᵀv_e` (a scaling when `X₂` is diagonal); for γ, `w = Yᵀ(v_x̂ −
+/// v_e)` (`tmp`: `n` entries of scratch).
+fn block_transpose_times(kf: &KnotFilter, process: bool, n: usize, v: &[f64], w: &mut [f64], tmp: &mut [f64]) {
+    let l = kf.L.as_ref();
+    let nz = l.nrows();
+    let ne = nz - n;
+    let nb = w.len();
+    if process {
+        if ne > 0 && !kf.x1_zero {
+            gemv_t(w, Op::Set, l.submatrix(0, 0, nz, nb), v, 1.0);
+            return;
+        }
+        let ve = &v[ne..ne + n];
+        match &kf.x2_diag {
+            Some(c) => w.iter_mut().zip(c).zip(ve).for_each(|((wi, ci), vi)| *wi = ci * vi),
+            None => gemv_t(w, Op::Set, l.submatrix(ne, 0, n, nb), ve, 1.0),
+        }
+        return;
+    }
+    let tmp = &mut tmp[..n];
+    for ((ti, a), b) in tmp.iter_mut().zip(&v[..n]).zip(&v[n..]) {
+        *ti = a - b;
+    }
+    gemv_t(w, Op::Set, l.submatrix(0, kf.nw, n, nb), tmp, 1.0);
 }
 
 /// For one block `L_b` of the columns of `L̃ = [[X₁, Y], [X₂, −Y]]`
