@@ -20,7 +20,6 @@
 //!
 //! `cargo run --release --example impedance_schedules -- [--sigma S] [--svg FILE]`
 
-use crocus::dsl::Problem;
 use crocus::linalg::Mat;
 use crocus::noise::contact::{landing_window, ContactModel, ContactNoise, FootVariances, KnotContacts};
 use crocus::noise::{Channel, MeasurementForm, Noise};
@@ -32,24 +31,6 @@ const PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/solo12/swing.y
 /// `(|Kp|, |Kd|)`: Frobenius norms of `K[:, :nv]` and `K[:, nv:]`.
 fn impedance(k: &Mat<f64>) -> (f64, f64) {
     crocus::report::impedance(k, k.ncols() / 2)
-}
-
-/// The per-knot contacts of the built problem (an impulse knot: its frames
-/// in stance) and the knot of the first touch-down.
-fn contact_plan(p: &Problem) -> Result<(Vec<KnotContacts>, usize), Box<dyn std::error::Error>> {
-    let model = p.model.as_ref().ok_or("a multibody problem")?;
-    let mut plan = Vec::new();
-    let mut touchdown = None;
-    for ph in p.phases.iter().filter(|ph| ph.kind != "terminal") {
-        if ph.kind == "impulse" && touchdown.is_none() {
-            touchdown = Some(ph.first);
-        }
-        let stance: Vec<&str> = ph.contacts.iter().map(String::as_str).collect();
-        let swing: Vec<&str> = ph.swing.iter().map(String::as_str).collect();
-        let knot = KnotContacts::named(model, &stance, &swing)?;
-        plan.extend(std::iter::repeat_n(knot, ph.knots));
-    }
-    Ok((plan, touchdown.ok_or("the swing lands")?))
 }
 
 /// One controller's schedule: its name and `(|Kp|, |Kd|)` per knot.
@@ -73,7 +54,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let p = crocus::dsl::load(PATH)?;
     let (xs0, us0) = p.guess.clone().ok_or("the swing has a quasi-static guess")?;
     let model = p.model.clone().ok_or("a multibody problem")?;
-    let (plan, touchdown) = contact_plan(&p)?;
+    let plan = p.contact_plan().ok_or("a multibody problem")?;
+    let touchdown = p.first_touchdown().ok_or("the swing lands")?;
     let window = landing_window(&plan, 4);
     let (horizon, ndx, dt) = (p.problem.horizon(), p.problem.ndx(), 0.01);
 

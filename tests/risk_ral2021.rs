@@ -589,22 +589,8 @@ mod solo12 {
 
     /// The per-knot contacts of the plan and the knot of the planned touch-down.
     fn plan(p: &crocus::dsl::Problem) -> (Vec<KnotContacts>, usize) {
-        let model = p.model.as_ref().expect("a multibody problem");
-        let ids = |names: &[String]| names.iter().map(|n| model.frame_id(n).unwrap()).collect::<Vec<_>>();
-        let mut plan = vec![];
-        let mut touchdown = None;
-        for ph in p.phases.iter().filter(|ph| ph.kind != "terminal") {
-            if ph.kind == "impulse" && touchdown.is_none() {
-                touchdown = Some(ph.first);
-            }
-            for _ in 0..ph.knots {
-                plan.push(KnotContacts {
-                    stance: ids(&ph.contacts),
-                    swing: ids(&ph.swing),
-                });
-            }
-        }
-        (plan, touchdown.expect("the swing lands"))
+        let plan = p.contact_plan().expect("a multibody problem");
+        (plan, p.first_touchdown().expect("the swing lands"))
     }
 
     /// `|Kp|`: Frobenius norm of the position columns.

@@ -81,6 +81,19 @@ pub struct Problem {
 }
 
 impl Problem {
+    /// The contact plan of the running knots (stance and swing frames of
+    /// each; an impulse knot has its frames in stance), for the contact
+    /// noise models; `None` for a problem without a robot.
+    pub fn contact_plan(&self) -> Option<Vec<crate::noise::contact::KnotContacts>> {
+        let model = self.model.as_ref()?;
+        Some(super::noise::contact_plan(model, &self.phases))
+    }
+
+    /// The first knot of the first impulse phase (the first planned touch-down), if any.
+    pub fn first_touchdown(&self) -> Option<usize> {
+        self.phases.iter().find(|ph| ph.kind == "impulse").map(|ph| ph.first)
+    }
+
     /// The solver settings of the file: the chosen solver's defaults
     /// (Crocoddyl's) with `max_iter`, `threshold` and `reg_init` applied.
     pub fn solver_options(&self) -> crate::solver::SolverOptions {

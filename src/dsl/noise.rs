@@ -215,20 +215,26 @@ impl Context<'_> {
         Channel::diagonal(name, &list).map_err(|e| self.src.error_at(v.pos, format!("{what}: {e}")))
     }
 
-    /// The contact plan of the running knots: the contact (or impulse)
-    /// frames and the swing frames of each.
+    /// The contact plan of the running knots ([`contact_plan`]).
     fn plan(&self, model: &Model) -> Vec<KnotContacts> {
-        let ids = |names: &[String]| -> Vec<usize> { names.iter().filter_map(|n| model.frame_id(n)).collect() };
-        let mut plan = Vec::with_capacity(self.horizon);
-        for ph in self.phases.iter().filter(|ph| ph.kind != "terminal") {
-            let knot = KnotContacts {
-                stance: ids(&ph.contacts),
-                swing: ids(&ph.swing),
-            };
-            plan.extend(std::iter::repeat_n(knot, ph.knots));
-        }
-        plan
+        contact_plan(model, self.phases)
     }
+}
+
+/// The contact plan of the running knots of `phases` (as built): the
+/// contact (or impact) frames and the swing frames of each; names the
+/// model does not know are left out (the build has checked them).
+pub fn contact_plan(model: &Model, phases: &[PhaseSummary]) -> Vec<KnotContacts> {
+    let ids = |names: &[String]| -> Vec<usize> { names.iter().filter_map(|n| model.frame_id(n)).collect() };
+    let mut plan = Vec::new();
+    for ph in phases.iter().filter(|ph| ph.kind != "terminal") {
+        let knot = KnotContacts {
+            stance: ids(&ph.contacts),
+            swing: ids(&ph.swing),
+        };
+        plan.extend(std::iter::repeat_n(knot, ph.knots));
+    }
+    plan
 }
 
 /// The noise of the solver section `spec` (`None` without `noise:`).
