@@ -134,6 +134,36 @@ fn kp(k: &Mat<f64>) -> f64 {
         .sqrt()
 }
 
+/// One risk-sensitive pass (filter and backward, σ = 5e-5) at DDP's
+/// solution with process noise `omega`·I and the full state measured with
+/// Γ_fs = 5e-3·I plus the Contact model of eq. (24) with `foot` on
+/// `schedule` (predictor form): `|Kp|` at the knot before `touchdown`, and
+/// the objective.
+fn contact_pass(
+    ddp: &Ddp,
+    model: &crocus::multibody::Model,
+    schedule: &[KnotContacts],
+    touchdown: usize,
+    omega: f64,
+    foot: FootVariances,
+) -> (f64, f64) {
+    let (T, ndx) = (ddp.problem().horizon(), ddp.problem().ndx());
+    let full = Channel::isotropic("Γ_fs", ndx, 5e-3).unwrap();
+    let ms = ContactNoise::new(full, ContactModel::Contact(foot))
+        .measurements(model, &ddp.xs()[..T], schedule)
+        .unwrap();
+    let noise = Noise {
+        process: vec![Channel::isotropic("Ω", ndx, omega).unwrap(); T],
+        measurement: Some((MeasurementForm::Predictor, ms)),
+        initial: Channel::none(ndx),
+    };
+    let mut rs = RiskSensitive::new(swing().problem, noise, 5e-5).unwrap();
+    rs.set_candidate(ddp.xs(), ddp.us(), true).unwrap();
+    rs.calc_diff();
+    rs.backward_pass().unwrap();
+    (kp(&rs.K()[touchdown - 1]), rs.objective())
+}
+
 /// The paper's sign test for process noise on the swing (Ponton et al.;
 /// paper §IV): more process noise raises the stiffness `|Kp|` at the
 /// planned touch-down. Gains of one risk-sensitive backward pass around
@@ -155,26 +185,9 @@ fn process_noise_stiffens_the_landing() {
         "nothing during lift-off"
     );
     let model = p.model.clone().unwrap();
-    let (T, ndx) = (p.problem.horizon(), p.problem.ndx());
     let mut ddp = Ddp::new(p.problem);
     assert!(ddp.solve_from(&xs0, &us0, false).unwrap().converged());
-    let xs: Vec<Vec<f64>> = ddp.xs()[..T].to_vec();
-    let gains = |omega: f64| -> f64 {
-        let full = Channel::isotropic("Γ_fs", ndx, 5e-3).unwrap();
-        let ms = ContactNoise::new(full, ContactModel::Contact(FootVariances::paper()))
-            .measurements(&model, &xs, &schedule)
-            .unwrap();
-        let noise = Noise {
-            process: vec![Channel::isotropic("Ω", ndx, omega).unwrap(); T],
-            measurement: Some((MeasurementForm::Predictor, ms)),
-            initial: Channel::none(ndx),
-        };
-        let mut rs = RiskSensitive::new(swing().problem, noise, 5e-5).unwrap();
-        rs.set_candidate(ddp.xs(), ddp.us(), true).unwrap();
-        rs.calc_diff();
-        rs.backward_pass().unwrap();
-        kp(&rs.K()[touchdown - 1])
-    };
+    let gains = |omega: f64| contact_pass(&ddp, &model, &schedule, touchdown, omega, FootVariances::paper()).0;
     let (base, stiff) = (gains(1e-6), gains(1e-4));
     let ddp_kp = kp(&ddp.K()[touchdown - 1]);
     assert!(
@@ -206,10 +219,7 @@ fn risk_seeking_softens_the_landing() {
     };
     let (seeking, averse) = (solve(-0.1), solve(1e-3));
     assert!(seeking < 0.6 * ddp_kp, "σ = −0.1: |Kp| {seeking} vs DDP {ddp_kp}");
-    assert!(
-        averse > ddp_kp * (1.0 + 1e-4),
-        "σ = 5e-5: |Kp| {averse} vs DDP {ddp_kp}"
-    );
+    assert!(averse > ddp_kp * 1.005, "σ = 1e-3: |Kp| {averse} vs DDP {ddp_kp}");
 }
 
 /// The contact uncertainty of the paper's models enters the measurement
@@ -227,26 +237,11 @@ fn contact_uncertainty_barely_moves_the_gains() {
     let (plan, touchdown) = plan(&p);
     let schedule = landing_window(&plan, 4);
     let model = p.model.clone().unwrap();
-    let (T, ndx) = (p.problem.horizon(), p.problem.ndx());
     let mut ddp = Ddp::new(p.problem);
     assert!(ddp.solve_from(&xs0, &us0, false).unwrap().converged());
-    let xs: Vec<Vec<f64>> = ddp.xs()[..T].to_vec();
-    let gains = |scale: f64| -> (f64, f64) {
-        let full = Channel::isotropic("Γ_fs", ndx, 5e-3).unwrap();
-        let fv = FootVariances::isotropic(5e-4 * scale, 1e-4 * scale);
-        let ms = ContactNoise::new(full, ContactModel::Contact(fv))
-            .measurements(&model, &xs, &schedule)
-            .unwrap();
-        let noise = Noise {
-            process: vec![Channel::isotropic("Ω", ndx, 1e-6).unwrap(); T],
-            measurement: Some((MeasurementForm::Predictor, ms)),
-            initial: Channel::none(ndx),
-        };
-        let mut rs = RiskSensitive::new(swing().problem, noise, 5e-5).unwrap();
-        rs.set_candidate(ddp.xs(), ddp.us(), true).unwrap();
-        rs.calc_diff();
-        rs.backward_pass().unwrap();
-        (kp(&rs.K()[touchdown - 1]), rs.objective())
+    let gains = |scale: f64| {
+        let foot = FootVariances::isotropic(5e-4 * scale, 1e-4 * scale);
+        contact_pass(&ddp, &model, &schedule, touchdown, 1e-6, foot)
     };
     let (k0, j0) = gains(0.0);
     for scale in [1.0, 100.0] {

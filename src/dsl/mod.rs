@@ -6,7 +6,7 @@
 //!   error rendering (`file:line:column`, snippet, caret);
 //! - [`tree`]: the tree and the typed readers of its nodes;
 //! - [`spec`]: the schema, read from a tree ([`Spec::from_tree`]);
-//! - [`robot`], [`build`]: the robot section and the builder from a spec to
+//! - [`robot`], [`build`](mod@build): the robot section and the builder from a spec to
 //!   a [`crate::problem::ShootingProblem`];
 //! - [`noise`]: the risk-sensitive solver's `solver.noise` section, built
 //!   against the problem;

@@ -3,7 +3,7 @@
 //! unknown keys, wrong types, missing keys, non-finite numbers, negative
 //! weights, empty phase sequences — reported at the offending node.
 //! Checks that need the robot (frame names, vector lengths) are made when
-//! the problem is built ([`super::build`]).
+//! the problem is built ([`super::build`](mod@super::build)).
 //!
 //! Templates (`templates:` + `use:`), repetitions (`repeat:`) and the cost
 //! library (`costs:`) are expanded here, so a [`Spec`] holds the flat list

@@ -10,9 +10,37 @@
 //! enforced by a box QP ([`BoxQp`]) in the backward pass and by clamping in
 //! the forward pass. After setup, an iteration allocates nothing.
 
-/// The [`Solver`] methods of a solver that wraps the shared engine (`Self(Engine)`).
+/// The [`Solver`] methods of a solver that wraps the shared engine
+/// (`Self(Engine)`), and the inherent steps of an iteration it shares.
 macro_rules! engine_solver {
     ($name:ident) => {
+        impl $name {
+            /// Sets the iterate `(xs, us)` without solving (Crocoddyl's `setCandidate`).
+            pub fn set_candidate(
+                &mut self,
+                xs: &[Vec<f64>],
+                us: &[Vec<f64>],
+                is_feasible: bool,
+            ) -> Result<(), SolverError> {
+                self.0.set_candidate(xs, us, is_feasible)
+            }
+            /// Evaluates the knots and their derivatives at the iterate, and
+            /// its gaps; returns the (deterministic) cost.
+            pub fn calc_diff(&mut self) -> f64 {
+                self.0.calc_diff()
+            }
+            /// A forward pass of step length `alpha` from the current gains
+            /// (Crocoddyl's `tryStep`): returns the reduction of the
+            /// (deterministic) cost, NaN if the rollout blew up.
+            pub fn try_step(&mut self, alpha: f64) -> f64 {
+                self.0.try_step(alpha)
+            }
+            /// Consumes the solver and returns its problem.
+            pub fn into_problem(self) -> ShootingProblem {
+                self.0.problem
+            }
+        }
+
         #[allow(non_snake_case)]
         impl Solver for $name {
             fn name(&self) -> &'static str {
@@ -149,27 +177,10 @@ macro_rules! ddp_family {
                 s.0.options = options;
                 s
             }
-            /// Sets the iterate `(xs, us)` without solving (Crocoddyl's `setCandidate`).
-            pub fn set_candidate(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>], is_feasible: bool) -> Result<(), SolverError> {
-                self.0.set_candidate(xs, us, is_feasible)
-            }
-            /// Evaluates the knots and their derivatives at the iterate, and its gaps; returns the cost.
-            pub fn calc_diff(&mut self) -> f64 {
-                self.0.calc_diff()
-            }
             /// One Riccati sweep (Crocoddyl's `backwardPass`) at the current
             /// derivatives; the regularisation is the solver's current one.
             pub fn backward_pass(&mut self) -> Result<(), SolverError> {
                 self.0.backward_pass()
-            }
-            /// A forward pass of step length `alpha` from the current gains
-            /// (Crocoddyl's `tryStep`): returns the cost reduction, NaN if the rollout blew up.
-            pub fn try_step(&mut self, alpha: f64) -> f64 {
-                self.0.try_step(alpha)
-            }
-            /// Consumes the solver and returns its problem.
-            pub fn into_problem(self) -> ShootingProblem {
-                self.0.problem
             }
         }
 

@@ -92,6 +92,19 @@ impl RiskPart {
     }
 }
 
+/// Checks that `noise` fits the problem's horizon and tangent space and
+/// that σ is finite (both recursions).
+fn check(problem: &ShootingProblem, noise: &Noise, sigma: f64) -> Result<(), NoiseError> {
+    noise.check(problem.horizon(), problem.ndx())?;
+    if !sigma.is_finite() {
+        return Err(NoiseError::NotCovariance {
+            what: "sigma".into(),
+            why: format!("{sigma} is not finite"),
+        });
+    }
+    Ok(())
+}
+
 /// The risk-sensitive solver (see the module documentation).
 pub struct RiskSensitive(Engine);
 
@@ -99,13 +112,7 @@ impl RiskSensitive {
     /// A solver for `problem` with the uncertainty `noise` and sensitivity
     /// `sigma`; the noise must fit the problem's horizon and tangent space.
     pub fn new(problem: ShootingProblem, noise: Noise, sigma: f64) -> Result<Self, NoiseError> {
-        noise.check(problem.horizon(), problem.ndx())?;
-        if !sigma.is_finite() {
-            return Err(NoiseError::NotCovariance {
-                what: "sigma".into(),
-                why: format!("{sigma} is not finite"),
-            });
-        }
+        check(&problem, &noise, sigma)?;
         let mut engine = Engine::new(Variant::RiskSensitive, problem);
         let filter = Filter::new(&engine.problem, &noise);
         let sweep = Sweep::new(&engine.problem, &filter, &noise);
@@ -145,16 +152,6 @@ impl RiskSensitive {
         &self.part().noise
     }
 
-    /// Sets the iterate `(xs, us)` without solving.
-    pub fn set_candidate(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>], is_feasible: bool) -> Result<(), SolverError> {
-        self.0.set_candidate(xs, us, is_feasible)
-    }
-
-    /// Evaluates the knots and their derivatives at the iterate, and its gaps; returns the cost.
-    pub fn calc_diff(&mut self) -> f64 {
-        self.0.calc_diff()
-    }
-
     /// The filter pass and one risk-sensitive backward pass at the current
     /// derivatives (with the solver's current regularisation).
     pub fn backward_pass(&mut self) -> Result<(), SolverError> {
@@ -171,13 +168,6 @@ impl RiskSensitive {
                 SolverError::NonFiniteValueFunction { iter, node, preg }
             }
         })
-    }
-
-    /// A forward pass of step length `alpha` from the current gains
-    /// (Crocoddyl's `tryStep`): returns the reduction of the deterministic
-    /// cost, NaN if the rollout blew up.
-    pub fn try_step(&mut self, alpha: f64) -> f64 {
-        self.0.try_step(alpha)
     }
 
     /// The risk-sensitive objective `(1/σ) log E exp(σL)` of the iterate of

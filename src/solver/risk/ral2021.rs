@@ -526,13 +526,7 @@ impl RiskSensitive {
 impl RiskSensitiveRal2021 {
     /// See [`RiskSensitive::ral2021`].
     pub fn new(problem: ShootingProblem, noise: Noise, sigma: f64) -> Result<Self, NoiseError> {
-        noise.check(problem.horizon(), problem.ndx())?;
-        if !sigma.is_finite() {
-            return Err(NoiseError::NotCovariance {
-                what: "sigma".into(),
-                why: format!("{sigma} is not finite"),
-            });
-        }
+        super::check(&problem, &noise, sigma)?;
         let mut engine = Engine::new(Variant::Ral2021, problem);
         engine.ral = Some(Box::new(Ral2021Part::new(&engine.problem, noise, sigma)?));
         Ok(Self(engine))
@@ -564,16 +558,6 @@ impl RiskSensitiveRal2021 {
         &self.part().noise
     }
 
-    /// Sets the iterate `(xs, us)` without solving.
-    pub fn set_candidate(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>], is_feasible: bool) -> Result<(), SolverError> {
-        self.0.set_candidate(xs, us, is_feasible)
-    }
-
-    /// Evaluates the knots and their derivatives at the iterate; returns the cost.
-    pub fn calc_diff(&mut self) -> f64 {
-        self.0.calc_diff()
-    }
-
     /// The filter pass and one backward pass at the current derivatives
     /// (with the solver's current regularisation).
     pub fn backward_pass(&mut self) -> Result<(), SolverError> {
@@ -581,12 +565,6 @@ impl RiskSensitiveRal2021 {
             DirectionError::Fatal(e) => e,
             DirectionError::Backward(f, iter, preg) => backward_error(f, iter, preg),
         })
-    }
-
-    /// A closed-loop rollout of step length `alpha` from the current gains:
-    /// returns the reduction of the deterministic cost, NaN if it blew up.
-    pub fn try_step(&mut self, alpha: f64) -> f64 {
-        self.0.try_step(alpha)
     }
 
     /// The Kalman gains `G_t` of the last filter pass (`ndx × ndx`; empty without a measurement).
