@@ -423,11 +423,11 @@ fn assert_mat(what: &str, a: &M, b: &M, tol: f64) {
     }
 }
 
-/// `T` with `(δx̂, e) = T (δx, δx̂)`.
-fn to_estimate_coords(n: usize) -> M {
+/// `T` with `(δx, e) = T (δx, δx̂)` (`e = δx − δx̂`: the solver's coordinates).
+fn to_error_coords(n: usize) -> M {
     let z = M::zeros(n, n);
     let i = M::identity(n, n);
-    stack2(&z, &i, &i, &(-&i))
+    stack2(&i, &z, &i, &(-&i))
 }
 
 fn compare(lq: &Lq, form: Option<MeasurementForm>, initial: bool, sigma: f64) {
@@ -437,7 +437,7 @@ fn compare(lq: &Lq, form: Option<MeasurementForm>, initial: bool, sigma: f64) {
     let d0 = dense(lq, form, initial, sigma, false);
     let n = lq.n;
     let tm = if form.is_some() {
-        to_estimate_coords(n)
+        to_error_coords(n)
     } else {
         M::identity(n, n)
     };

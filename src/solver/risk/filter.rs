@@ -9,18 +9,19 @@
 //! `Σ⁺ = (A − G Mx) Σ (A − G Mx)ᵀ + (C − G Mw) Ω (C − G Mw)ᵀ + G DΓDᵀ Gᵀ`
 //! (Joseph form; eq. 20 is the predictor case), from `Σ_0 = P_0`.
 //!
-//! In the coordinates `z = (δx̂, e)` of the backward pass the augmented
+//! In the coordinates `z = (δx, e)` of the backward pass the augmented
 //! system is `z⁺ = Ã z + B̃ δu + f̃ + L̃ ξ`, `ξ ~ N(0, I)`, with
-//! `Ã = [[A, G Mx], [0, A − G Mx]]`, `B̃ = [B; 0]`, `f̃ = [f; 0]` and
-//! `L̃ = [[G Mw_f, G D_f], [C_f − G Mw_f, −G D_f]]` (`C_f = C Ω^{1/2}`,
-//! `D_f = D Γ^{1/2}`, `Mw_f = Mw Ω^{1/2}`): the corrected eq. (14) (the
-//! estimate moves with the innovation, not with `A δx`), and for the
-//! filtered form the process noise in the innovation (pitfalls §1–2).
+//! `Ã = [[A, 0], [0, A − G Mx]]` (block diagonal), `B̃ = [B; 0]`,
+//! `f̃ = [f; 0]` and `L̃ = [[C_f, 0], [C_f − G Mw_f, −G D_f]]` (`C_f = C Ω^{1/2}`,
+//! `D_f = D Γ^{1/2}`, `Mw_f = Mw Ω^{1/2}`): the state follows the plant and
+//! its process noise; the error `e = δx − δx̂` follows `A − G Mx`, the
+//! process noise the innovation did not see and the measurement noise. In
+//! `(δx, δx̂)` this is the corrected eq. (14) (the estimate moves with the
+//! innovation, not with `A δx`), and for the filtered form the process noise
+//! in the innovation (pitfalls §1–2).
 #![allow(non_snake_case)]
 
-use crate::linalg::{
-    col_slice_mut, copy, copy_transpose, gemm, gemm_lower, mirror_lower, zeros, Cholesky, Mat, MatRef, Op, ReborrowMut,
-};
+use crate::linalg::{copy, copy_transpose, gemm, gemm_lower, mirror_lower, zeros, Cholesky, Mat, Op};
 use crate::noise::{MeasurementForm, Noise};
 use crate::problem::ShootingProblem;
 
@@ -28,20 +29,20 @@ use crate::problem::ShootingProblem;
 pub(crate) struct KnotFilter {
     /// Kalman gain `G_t` (`ndx × ny`).
     pub G: Mat<f64>,
-    /// The `e` column of `Ã`, `[G Mx; A − G Mx]` (`2ndx × ndx`; the error
-    /// dynamics `A − G Mx` below), stacked so that `ŜÃ` and `ÃᵀŜÃ` take it
-    /// in one product each.
-    pub Ge: Mat<f64>,
-    /// The augmented noise factor `L̃` (`nz × nξ`, rows `δx̂` then `e`):
-    /// `[[X₁, Y], [X₂, −Y]]` (`X₁ = G Mw_f`, `X₂ = C_f − G Mw_f`, `Y = G D_f`),
-    /// or `C_f` without a measurement.
-    pub L: Mat<f64>,
-    /// The number of process-noise sources `nω` (the columns of `X₁`, `X₂`).
+    /// The error dynamics `A − G Mx` (`ndx × ndx`).
+    pub ae: Mat<f64>,
+    /// The measurement-noise block `Y = G D_f` of `L̃` (`ndx × nγ`; it enters
+    /// `e` as `−Y`).
+    pub y: Mat<f64>,
+    /// The error's process-noise block `X_e = C_f − G Mw_f` (`ndx × nω`);
+    /// unused (empty) when `X_e = C_f` (predictor form, or no measurement).
+    pub xe: Mat<f64>,
+    /// The number of process-noise sources `nω`.
     pub nw: usize,
-    /// Whether `X₁ = 0` (the predictor form, or no measurement).
-    pub x1_zero: bool,
-    /// `X₂` (`L̃` without a measurement) when it is diagonal: its diagonal.
-    pub x2_diag: Option<Vec<f64>>,
+    /// Whether `X_e = C_f` (the predictor form, or no measurement).
+    pub xe_is_cw: bool,
+    /// The diagonal of `C_f` when it is diagonal.
+    pub cw_diag: Option<Vec<f64>>,
     /// Whether the measurement Jacobian is the identity.
     jac_identity: bool,
     /// The diagonal of `D_f` when it is diagonal.
@@ -99,21 +100,17 @@ impl Filter {
                     Some((_, ms)) => (is_identity(&ms[t].jacobian), diagonal_of(ms[t].noise.factor())),
                     None => (false, None),
                 };
-                let mut l = zeros(nz, nw + ng);
                 let fast = predictor && jac_identity;
-                if fast {
-                    // The fast path's constant blocks X₁ = 0, X₂ = C_f, written once.
-                    copy(l.as_mut().submatrix_mut(n, 0, n, nw), cw.as_ref());
-                }
                 KnotFilter {
                     nw,
-                    x1_zero: predictor,
-                    x2_diag: if predictor { diagonal_of(cw) } else { None },
+                    xe_is_cw: predictor,
+                    cw_diag: diagonal_of(cw),
                     jac_identity,
                     dg_diag,
                     G: zeros(n, ny),
-                    Ge: zeros(2 * n, n),
-                    L: l,
+                    ae: zeros(n, n),
+                    y: zeros(n, ng),
+                    xe: if predictor { zeros(0, 0) } else { zeros(n, nw) },
                     chol: Cholesky::new(if fast { 0 } else { ny }),
                     mx: zeros(ny, n),
                     mw: zeros(ny, nw),
@@ -143,10 +140,8 @@ impl Filter {
     pub(crate) fn run(&mut self, problem: &ShootingProblem, noise: &Noise) -> Result<(), SingularInnovation> {
         let n = problem.ndx();
         let Some((form, ms)) = &noise.measurement else {
-            // The state is measured exactly: only the process noise remains.
-            for (t, kf) in self.knots.iter_mut().enumerate() {
-                copy(kf.L.as_mut(), noise.process[t].factor().as_ref());
-            }
+            // The state is measured exactly: only the process noise remains
+            // (the sweep reads C_f from the noise).
             return Ok(());
         };
         for t in 0..problem.horizon() {
@@ -154,7 +149,6 @@ impl Filter {
             let cw = noise.process[t].factor();
             let m = &ms[t];
             let dg = m.noise.factor();
-            let (nw, ng) = (cw.ncols(), dg.ncols());
             let (sig, rest) = self.sigma.split_at_mut(t + 1);
             let sig = &sig[t];
             let kf = &mut self.knots[t];
@@ -184,53 +178,29 @@ impl Filter {
             gemm(kf.xt.as_mut(), Op::Add, kf.mw.as_ref(), cw.transpose(), 1.0);
             kf.chol.solve_in_place(kf.xt.as_mut());
             copy(kf.G.as_mut(), kf.xt.transpose());
-            gemm(
-                kf.Ge.as_mut().submatrix_mut(0, 0, n, n),
-                Op::Set,
-                kf.G.as_ref(),
-                kf.mx.as_ref(),
-                1.0,
-            );
-            kf.error_dynamics(A);
-            // L̃ = [[G Mw, G D], [C − G Mw, −G D]].
-            let mut l = kf.L.as_mut();
-            gemm(
-                l.rb_mut().submatrix_mut(0, 0, n, nw),
-                Op::Set,
-                kf.G.as_ref(),
-                kf.mw.as_ref(),
-                1.0,
-            );
-            gemm(
-                l.rb_mut().submatrix_mut(0, nw, n, ng),
-                Op::Set,
-                kf.G.as_ref(),
-                dg.as_ref(),
-                1.0,
-            );
-            copy(l.rb_mut().submatrix_mut(n, 0, n, nw), cw.as_ref());
-            gemm(
-                l.rb_mut().submatrix_mut(n, 0, n, nw),
-                Op::Add,
-                kf.G.as_ref(),
-                kf.mw.as_ref(),
-                -1.0,
-            );
-            gemm(
-                l.rb_mut().submatrix_mut(n, nw, n, ng),
-                Op::Set,
-                kf.G.as_ref(),
-                dg.as_ref(),
-                -1.0,
-            );
-            // Σ⁺ = Ae Σ Aeᵀ + L̃_e L̃_eᵀ.
+            // A − G Mx.
+            gemm(kf.ae.as_mut(), Op::Set, kf.G.as_ref(), kf.mx.as_ref(), -1.0);
+            for j in 0..n {
+                kf.ae
+                    .col_as_slice_mut(j)
+                    .iter_mut()
+                    .zip(A.col_as_slice(j))
+                    .for_each(|(e, a)| *e += a);
+            }
+            // Y = G D_f, X_e = C_f − G Mw_f.
+            gemm(kf.y.as_mut(), Op::Set, kf.G.as_ref(), dg.as_ref(), 1.0);
+            if !kf.xe_is_cw {
+                copy(kf.xe.as_mut(), cw.as_ref());
+                gemm(kf.xe.as_mut(), Op::Add, kf.G.as_ref(), kf.mw.as_ref(), -1.0);
+            }
+            // Σ⁺ = Ae Σ Aeᵀ + X_e X_eᵀ + Y Yᵀ.
             let next = &mut rest[0];
-            let ae = kf.ae();
             let tmp = &mut self.fast.tmp;
-            gemm(tmp.as_mut(), Op::Set, ae, sig.as_ref(), 1.0);
-            gemm_lower(next.as_mut(), Op::Set, tmp.as_ref(), ae.transpose(), 1.0);
-            let le = kf.L.as_ref().submatrix(n, 0, n, nw + ng);
-            gemm_lower(next.as_mut(), Op::Add, le, le.transpose(), 1.0);
+            gemm(tmp.as_mut(), Op::Set, kf.ae.as_ref(), sig.as_ref(), 1.0);
+            gemm_lower(next.as_mut(), Op::Set, tmp.as_ref(), kf.ae.transpose(), 1.0);
+            let xe = if kf.xe_is_cw { cw.as_ref() } else { kf.xe.as_ref() };
+            gemm_lower(next.as_mut(), Op::Add, xe, xe.transpose(), 1.0);
+            gemm_lower(next.as_mut(), Op::Add, kf.y.as_ref(), kf.y.transpose(), 1.0);
             mirror_lower(next.as_mut());
         }
         Ok(())
@@ -238,26 +208,9 @@ impl Filter {
 }
 
 impl KnotFilter {
-    /// `A − G Mx`, the lower block of [`Self::Ge`].
-    pub fn ae(&self) -> MatRef<'_, f64> {
-        let n = self.Ge.ncols();
-        self.Ge.as_ref().submatrix(n, 0, n, n)
-    }
-
-    /// The lower block of [`Self::Ge`], `A − G Mx`, from its upper block.
-    fn error_dynamics(&mut self, a: &Mat<f64>) {
-        let n = a.nrows();
-        for j in 0..n {
-            let (top, bottom) = self.Ge.col_as_slice_mut(j).split_at_mut(n);
-            for ((e, gm), aij) in bottom.iter_mut().zip(top.iter()).zip(a.col_as_slice(j)) {
-                *e = aij - gm;
-            }
-        }
-    }
-
     /// The predictor with the full state measured (`F = I`, `Mw = 0`),
     /// without the products by the identity and by zero: `S_y = Σ + D_fD_fᵀ`,
-    /// `G = AΣS_y⁻¹`, `G Mx = G`, `X₁ = 0`, `X₂ = C_f`, `Y = G D_f`.
+    /// `G = AΣS_y⁻¹`, `A − G Mx = A − G`, `X_e = C_f`, `Y = G D_f`.
     ///
     /// With this optimal gain (`G S_y = AΣ`) the Joseph form collapses:
     /// `(A−G)Σ(A−G)ᵀ + G D_fD_fᵀGᵀ = AΣAᵀ − GΣAᵀ − AΣGᵀ + G S_y Gᵀ =
@@ -274,7 +227,6 @@ impl KnotFilter {
         fs: &mut FastScratch,
     ) -> Result<(), crate::linalg::NotPositiveDefinite> {
         let n = A.nrows();
-        let (nw, ng) = (self.nw, dg.ncols());
         copy(fs.sy.as_mut(), sig.as_ref());
         match &self.dg_diag {
             Some(d) => {
@@ -291,44 +243,32 @@ impl KnotFilter {
         copy(fs.xt.as_mut(), fs.tmp.as_ref());
         fs.chol.solve_in_place(fs.xt.as_mut());
         copy_transpose(self.G.as_mut(), fs.xt.as_ref());
-        copy(self.Ge.as_mut().submatrix_mut(0, 0, n, n), self.G.as_ref());
-        self.error_dynamics(A);
-        // X₁ = 0 and X₂ = C_f are in L̃ from the construction.
-        let mut l = self.L.as_mut();
+        for j in 0..n {
+            let g = self.G.col_as_slice(j);
+            self.ae
+                .col_as_slice_mut(j)
+                .iter_mut()
+                .zip(A.col_as_slice(j))
+                .zip(g)
+                .for_each(|((e, a), gi)| *e = a - gi);
+        }
+        // Y = G D_f (by columns when D_f is diagonal).
         match &self.dg_diag {
             Some(d) => {
-                // Y = G D_f by columns, stored as [Y; −Y].
                 for (j, dj) in d.iter().enumerate() {
                     let g = self.G.col_as_slice(j);
-                    let col = col_slice_mut(l.rb_mut(), nw + j);
-                    let (top, bottom) = col.split_at_mut(n);
-                    for ((y, my), gi) in top.iter_mut().zip(bottom.iter_mut()).zip(g) {
-                        *y = gi * dj;
-                        *my = -*y;
-                    }
+                    self.y
+                        .col_as_slice_mut(j)
+                        .iter_mut()
+                        .zip(g)
+                        .for_each(|(y, gi)| *y = gi * dj);
                 }
             }
-            None => {
-                gemm(
-                    l.rb_mut().submatrix_mut(0, nw, n, ng),
-                    Op::Set,
-                    self.G.as_ref(),
-                    dg.as_ref(),
-                    1.0,
-                );
-                gemm(
-                    l.rb_mut().submatrix_mut(n, nw, n, ng),
-                    Op::Set,
-                    self.G.as_ref(),
-                    dg.as_ref(),
-                    -1.0,
-                );
-            }
+            None => gemm(self.y.as_mut(), Op::Set, self.G.as_ref(), dg.as_ref(), 1.0),
         }
-        // Σ⁺ = Ae (ΣAᵀ) + X₂X₂ᵀ (= Ae Σ Aeᵀ + X₂X₂ᵀ + YYᵀ, see above).
-        let ae = self.Ge.as_ref().submatrix(n, 0, n, n);
-        gemm_lower(next.as_mut(), Op::Set, ae, fs.tmp.as_ref(), 1.0);
-        match &self.x2_diag {
+        // Σ⁺ = Ae (ΣAᵀ) + C_fC_fᵀ (= Ae Σ Aeᵀ + C_fC_fᵀ + YYᵀ, see above).
+        gemm_lower(next.as_mut(), Op::Set, self.ae.as_ref(), fs.tmp.as_ref(), 1.0);
+        match &self.cw_diag {
             Some(c) => {
                 for (i, ci) in c.iter().enumerate() {
                     next[(i, i)] += ci * ci;

@@ -194,8 +194,9 @@ impl RiskSensitive {
         &self.part().filter.sigma
     }
 
-    /// The quadratic value functions `S_t` in `(δx̂, e)` (`2ndx` square;
-    /// `ndx` without a measurement).
+    /// The quadratic value functions `S_t` in `(δx, e)`, `e = δx − δx̂` the
+    /// estimation error (`2ndx` square; `ndx`, in `δx`, without a
+    /// measurement).
     pub fn value_hessians(&self) -> &[Mat<f64>] {
         &self.part().sweep.S
     }

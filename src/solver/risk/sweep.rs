@@ -3,8 +3,10 @@
 //! through the estimator, Ponton et al., paper §II-D).
 //!
 //! The cost-to-go is `J_t(z) = (1/σ) log E exp(σ·(cost from t))` for the
-//! applied policy, quadratic in `z = (δx̂, e)`: `J_t(z) = ½zᵀS_t z + s_tᵀz +
-//! c_t`. One step back from `(S', s', c')` at `t + 1`:
+//! applied policy, quadratic in `z = (δx, e)` (`e = δx − δx̂` the estimation
+//! error): `J_t(z) = ½zᵀS_t z + s_tᵀz + c_t`. In these coordinates `Ã` is
+//! block diagonal, `B̃ = [B; 0]`, the cost sees the first block only and the
+//! measurement noise the second. One step back from `(S', s', c')` at `t + 1`:
 //!
 //! 1. The expectation over `ξ ~ N(0, I)` of the next state `μ + L̃ξ`
 //!    (paper eq. 12): with `P = S'L̃`, `RRᵀ = I − σL̃ᵀS'L̃` (Cholesky; its
@@ -16,23 +18,24 @@
 //!    taken from the factor without cancellation; at `σ = 0`,
 //!    `ĉ = c' + ½ tr L̃ᵀS'L̃`). The sources `ξ = (ω, γ)` are independent,
 //!    `L̃ = [L_ω, L_γ]`, so `E_ξ = E_γ E_ω` exactly: the step is applied with
-//!    `L_ω = [X₁; X₂]` to `(S', s', c')` and then with `L_γ = [Y; −Y]` to the
-//!    result, two factorisations of sizes `nω`, `nγ` instead of one of
-//!    `nω + nγ` (the log-dets add up). With `X₁ = 0` (predictor) and `X₂`
-//!    diagonal, `P_ω = S'_{·e}X₂` and `L_ωᵀS'L_ω = X₂S'_{ee}X₂` are scalings;
-//!    `P_γ = (Ŝ_{·x̂} − Ŝ_{·e})Y` ([`block_products`]).
-//! 2. The Q function of `μ = Ãz + B̃δu + f̃`: `Quu = Luu + BᵀŜ₁₁B`,
-//!    `Qu = Lu + Bᵀŝ_f`, `Quz = [Lux + BᵀŜ₁₁A, Lux + Bᵀ(ŜÃ)₁₂]`, `Qzz =
-//!    Q̃ + ÃᵀŜÃ` with `ŝ_f = ŝ + Ŝf̃` (gaps, as FDDP) and the cost
-//!    `Q̃ = [I I]ᵀLxx[I I]` (the cost sees `δx = δx̂ + e`).
-//! 3. The policy of eq. (16): `δu = −k − K δx̂` with `K = Quu⁻¹Qu,x̂`,
-//!    `k = Quu⁻¹Qu` (Crocoddyl's signs; regularisation `μ` on `Quu`). In
-//!    the paper's coordinates `(δx, δx̂)` this is `K = Kˣ + Kˣ̂`: the
-//!    `δx̂` column of `Quz` here is the sum of the two columns there.
+//!    `L_ω = [C_f; X_e]` to `(S', s', c')` and then with `L_γ = [0; −Y]` to
+//!    the result, two factorisations of sizes `nω`, `nγ` instead of one of
+//!    `nω + nγ` (the log-dets add up). With `X_e = C_f` (predictor) and
+//!    `C_f` diagonal, `P_ω = (S'_{·x} + S'_{·e})C_f` is a scaling;
+//!    `P_γ = −Ŝ_{·e}Y` ([`block_products`]).
+//! 2. The Q function of `μ = Ãz + B̃δu + f̃`, `Ã = diag(A, A_e)`
+//!    (`A_e = A − G Mx`): `Quu = Luu + BᵀŜ_{xx}B`, `Qu = Lu + Bᵀŝ_{f,x}`,
+//!    `Quz = [Lux + BᵀŜ_{xx}A, BᵀŜ_{xe}A_e]`, `Qzz = [[Lxx + AᵀŜ_{xx}A,
+//!    AᵀŜ_{xe}A_e], [·, A_eᵀŜ_{ee}A_e]]`, `Qz = [Lx + Aᵀŝ_{f,x}; A_eᵀŝ_{f,e}]`
+//!    with `ŝ_f = ŝ + Ŝ_{·x}f` (gaps, as FDDP).
+//! 3. The policy of eq. (16): `δu = −k − K δx̂ = −k − K̃z`, `K̃ = [K, −K]`,
+//!    with `K = Quu⁻¹Qux` (the derivative along `δx̂` at fixed `e` is the
+//!    one along `δx`) and `k = Quu⁻¹Qu` (Crocoddyl's signs; regularisation
+//!    `μ` on `Quu`). In the paper's coordinates `(δx, δx̂)` this is
+//!    `K = Kˣ + Kˣ̂`.
 //! 4. The value of that policy (not of the unconstrained minimiser):
 //!    `S = Qzz − K̃ᵀQuz − QuzᵀK̃ + K̃ᵀQuuK̃`, `s = Qz − K̃ᵀQu − Quzᵀk +
-//!    K̃ᵀQuu k`, `c = Q₀ − Quᵀk + ½kᵀQuu k`, `K̃ = [K, 0]`; the block
-//!    `S₁₂` is not symmetric and is kept whole (pitfalls §6).
+//!    K̃ᵀQuu k`, `c = Q₀ − Quᵀk + ½kᵀQuu k` (with the true `Quu`).
 //!
 //! Without a measurement (`nz = ndx`) the same recursion is iterative LEQG
 //! on `δx` alone. A second linear recursion `(s⁰, c⁰)` evaluates the same
@@ -42,8 +45,8 @@
 
 use super::filter::{Filter, KnotFilter};
 use crate::linalg::{
-    add_diagonal, col_slice, col_slice_mut, copy, copy_transpose, dot, gemm, gemm_lower, gemv, gemv_t, mat_finite,
-    mirror_lower, slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op, Reborrow, ReborrowMut,
+    add_diagonal, col_slice, col_slice_mut, copy, copy_transpose, dot, fill_zero, gemm, gemm_lower, gemv, gemv_t,
+    mat_finite, mirror_lower, slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op, Reborrow, ReborrowMut,
 };
 use crate::noise::Noise;
 use crate::problem::ShootingProblem;
@@ -95,8 +98,10 @@ pub(crate) struct Sweep {
     quu: Mat<f64>,
     fut_sh: Mat<f64>,
     quu_k: Mat<f64>,
+    quu_k2: Mat<f64>,
     p0: Mat<f64>,
     g0: Vec<f64>,
+    g1: Vec<f64>,
     dmat: Mat<f64>,
     dp: Mat<f64>,
     /// The deterministic value of the policy (`Vxx`, `Vx` with its gap
@@ -114,7 +119,7 @@ impl Sweep {
         let n = problem.ndx();
         let nz = filter.nz;
         let horizon = problem.horizon();
-        let nxi_max = filter.knots.iter().map(|k| k.L.ncols()).max().unwrap_or(0);
+        let nb_max = filter.knots.iter().map(|k| k.nw.max(k.y.ncols())).max().unwrap_or(0);
         let nu_max = problem.nu_max();
         let n0 = noise.initial.sources();
         Self {
@@ -128,27 +133,29 @@ impl Sweep {
                 filter
                     .knots
                     .iter()
-                    .flat_map(|k| [k.nw, k.L.ncols() - k.nw])
+                    .flat_map(|k| [k.nw, k.y.ncols()])
                     .chain((0..horizon).map(|t| problem.node(t).nu())),
             ),
             chol_0: Cholesky::new(n0),
             sh: zeros(nz, nz),
             t_: zeros(nz, nz),
-            p: zeros(nz, nxi_max.max(n0)),
-            zt: zeros(nxi_max.max(n0), nz),
-            wm: zeros(nxi_max.max(n0), nxi_max.max(n0)),
-            w: vec![0.0; nxi_max.max(n0)],
-            diag: vec![0.0; nxi_max.max(n0)],
+            p: zeros(nz, nb_max.max(n0)),
+            zt: zeros(nb_max.max(n0), nz),
+            wm: zeros(nb_max.max(n0), nb_max.max(n0)),
+            w: vec![0.0; nb_max.max(n0)],
+            diag: vec![0.0; nb_max.max(n0)],
             qu0: vec![0.0; nu_max],
             quu_kv: vec![0.0; nu_max],
             sv: std::array::from_fn(|_| vec![0.0; nz]),
             quu: zeros(nu_max, nu_max),
             fut_sh: zeros(nu_max, n),
             quu_k: zeros(nu_max, n),
+            quu_k2: zeros(nu_max, n),
             p0: zeros(n, n0),
             g0: vec![0.0; n],
+            g1: vec![0.0; n],
             dmat: zeros(nz, n),
-            dp: zeros(n, nxi_max),
+            dp: zeros(n, nb_max),
             vxx_det: vec![zeros(n, n); horizon + 1],
             vx_det: vec![vec![0.0; n]; horizon + 1],
             d_det: [0.0; 2],
@@ -160,8 +167,8 @@ impl Sweep {
 
     /// One backward pass at the knots' current derivatives, the filter's
     /// channels and the gaps `ws.fs` (if `!ws.is_feasible`); writes the
-    /// gains and the DDP-shaped quantities (`Qu`, `Quu`, `Quu k`, `Vx = s₁ +
-    /// S₁₁f`, `Vxx = S₁₁`) into `ws`.
+    /// gains and the DDP-shaped quantities (`Qu`, `Quu`, `Quu k`, `Vx = s_x +
+    /// S_{xx}f`, `Vxx = S_{xx}`) into `ws`.
     pub(crate) fn run(
         &mut self,
         problem: &ShootingProblem,
@@ -177,19 +184,17 @@ impl Sweep {
         let horizon = problem.horizon();
         let gaps = !ws.is_feasible;
 
-        // Terminal: J_T(z) = l_T(δx̂ + e).
+        // Terminal: J_T(z) = l_T(δx).
         let dt = problem.terminal().data();
         {
             let S = &mut self.S[horizon];
-            cost_blocks(S.as_mut(), dt.Lxx.as_ref(), ne, n);
-            lower_to_full_block(S.as_mut(), 0, n);
-            if ne > 0 {
-                transpose_s12(S.as_mut(), n);
-            }
-            for part in self.s[horizon].chunks_mut(n) {
-                part.copy_from_slice(&dt.Lx);
-            }
-            self.s0[horizon].copy_from_slice(&self.s[horizon]);
+            fill_zero(S.as_mut());
+            copy(S.as_mut().submatrix_mut(0, 0, n, n), dt.Lxx.as_ref());
+            mirror_lower(S.as_mut().submatrix_mut(0, 0, n, n));
+            let s = &mut self.s[horizon];
+            s[..n].copy_from_slice(&dt.Lx);
+            s[n..].fill(0.0);
+            self.s0[horizon].copy_from_slice(s);
             self.c[horizon] = dt.cost;
             self.c0[horizon] = dt.cost;
         }
@@ -200,6 +205,7 @@ impl Sweep {
             let d = node.data();
             let nu = node.nu();
             let kf = &filter.knots[t];
+            let cw = noise.process[t].factor();
             let (A, B) = (&d.Fx, &d.Fu);
             let (Sc, Sn) = self.S.split_at_mut(t + 1);
             let (S, Sn) = (&mut Sc[t], &Sn[0]);
@@ -216,9 +222,8 @@ impl Sweep {
             copy(self.sh.as_mut(), Sn.as_ref());
             sh.copy_from_slice(sn);
             sh0.copy_from_slice(s0n);
-            let l = kf.L.as_ref();
-            let nw = kf.nw;
-            for (j0, nb) in [(0, nw), (nw, l.ncols() - nw)] {
+            let ng = if ne > 0 { kf.y.ncols() } else { 0 };
+            for (process, nb) in [(true, kf.nw), (false, ng)] {
                 if nb == 0 {
                     continue;
                 }
@@ -226,11 +231,9 @@ impl Sweep {
                 let mut p = self.p.as_mut().submatrix_mut(0, 0, nz, nb);
                 let mut wm = self.wm.as_mut().submatrix_mut(0, 0, nb, nb);
                 let scale = if sigma == 0.0 { 1.0 } else { -sigma };
-                block_products(
-                    kf,
-                    j0 == 0,
+                let block = Block { kf, cw, process, n };
+                block.products(
                     self.sh.as_ref(),
-                    n,
                     p.rb_mut(),
                     wm.rb_mut(),
                     scale,
@@ -256,7 +259,7 @@ impl Sweep {
                 let z = p.rb();
                 for (acc, cc) in [(&mut *sh, &mut ch), (&mut *sh0, &mut ch0)] {
                     let w = &mut self.w[..nb];
-                    block_transpose_times(kf, j0 == 0, n, acc, w, &mut self.g0);
+                    block.transpose_times(acc, w, &mut self.g0);
                     chol.solve_lower_vec_in_place(w);
                     gemv(acc, Op::Add, z, w, sigma);
                     *cc += 0.5 * sigma * dot(w, w) - ld / (2.0 * sigma);
@@ -265,7 +268,7 @@ impl Sweep {
                 mirror_lower(self.sh.as_mut());
             }
             let Sh = self.sh.as_ref();
-            let sh11 = Sh.submatrix(0, 0, n, n);
+            let sh_xx = Sh.submatrix(0, 0, n, n);
 
             // 2. Gap shift and the Q function.
             shf.copy_from_slice(sh);
@@ -275,7 +278,7 @@ impl Sweep {
             if gaps {
                 let f = &ws.fs[t + 1];
                 let fsf = {
-                    gemv(&mut self.g0, Op::Set, sh11, f, 1.0);
+                    gemv(&mut self.g0, Op::Set, sh_xx, f, 1.0);
                     dot(f, &self.g0)
                 };
                 q0 += dot(f, &sh[..n]) + 0.5 * fsf;
@@ -283,19 +286,24 @@ impl Sweep {
                 gemv(shf, Op::Add, Sh.submatrix(0, 0, nz, n), f, 1.0);
                 gemv(shf0, Op::Add, Sh.submatrix(0, 0, nz, n), f, 1.0);
             }
-            // T = Ŝ Ã = [Ŝ_{·x̂}A, Ŝ Ã_{·e}] (Ã_{·e} = [G Mx; A − G Mx], stacked).
-            // Its block T₂₁ = Ŝ_{ex̂}A is never read (Ã is block upper
-            // triangular and B̃ = [B; 0]: Qzz and Quz see only T₁₁, T_{·2}
-            // and the rows T₁·), so only T₁₁ = Ŝ₁₁A of the first column.
+            // T = ŜÃ = [Ŝ_{·x}A, Ŝ_{·e}A_e]; its block T_{ex} = Ŝ_{ex}A is never
+            // read (Qzz is symmetric, Quz sees the rows x), so only
+            // T_{xx} = Ŝ_{xx}A of the first column.
             let mut tm = self.t_.as_mut();
-            gemm(tm.rb_mut().submatrix_mut(0, 0, n, n), Op::Set, sh11, A.as_ref(), 1.0);
+            gemm(tm.rb_mut().submatrix_mut(0, 0, n, n), Op::Set, sh_xx, A.as_ref(), 1.0);
             if ne > 0 {
-                gemm(tm.rb_mut().submatrix_mut(0, n, nz, n), Op::Set, Sh, kf.Ge.as_ref(), 1.0);
+                gemm(
+                    tm.rb_mut().submatrix_mut(0, n, nz, n),
+                    Op::Set,
+                    Sh.submatrix(0, n, nz, n),
+                    kf.ae.as_ref(),
+                    1.0,
+                );
             }
             let T = self.t_.as_ref();
             // Qzz = Q̃ + ÃᵀT (into S; lower triangles of the diagonal blocks,
-            // the whole block S₁₂): S₁₁ += AᵀT₁₁, S₁₂ += AᵀT₁₂, S₂₂ += Ã_{·e}ᵀT_{·2}.
-            cost_blocks(S.as_mut(), d.Lxx.as_ref(), ne, n);
+            // the whole block S_{xe}).
+            copy(S.as_mut().submatrix_mut(0, 0, n, n), d.Lxx.as_ref());
             gemm_lower(
                 S.as_mut().submatrix_mut(0, 0, n, n),
                 Op::Add,
@@ -306,16 +314,16 @@ impl Sweep {
             if ne > 0 {
                 gemm(
                     S.as_mut().submatrix_mut(0, n, n, n),
-                    Op::Add,
+                    Op::Set,
                     A.transpose(),
                     T.submatrix(0, n, n, n),
                     1.0,
                 );
                 gemm_lower(
                     S.as_mut().submatrix_mut(n, n, n, n),
-                    Op::Add,
-                    kf.Ge.transpose(),
-                    T.submatrix(0, n, nz, n),
+                    Op::Set,
+                    kf.ae.transpose(),
+                    T.submatrix(n, n, n, n),
                     1.0,
                 );
             }
@@ -324,8 +332,7 @@ impl Sweep {
                 q[..n].copy_from_slice(&d.Lx);
                 gemv_t(&mut q[..n], Op::Add, A.as_ref(), &sf[..n], 1.0);
                 if ne > 0 {
-                    q[n..].copy_from_slice(&d.Lx);
-                    gemv_t(&mut q[n..], Op::Add, kf.Ge.as_ref(), sf, 1.0);
+                    gemv_t(&mut q[n..], Op::Set, kf.ae.as_ref(), &sf[n..], 1.0);
                 }
             }
             let mut c = q0;
@@ -335,7 +342,7 @@ impl Sweep {
                 // Quu, Qu, Quz.
                 let mut quu = self.quu.as_mut().submatrix_mut(0, 0, nu, nu);
                 let mut fut_sh = self.fut_sh.as_mut().submatrix_mut(0, 0, nu, n);
-                gemm(fut_sh.rb_mut(), Op::Set, B.transpose(), sh11, 1.0);
+                gemm(fut_sh.rb_mut(), Op::Set, B.transpose(), sh_xx, 1.0);
                 copy(quu.rb_mut(), d.Luu.as_ref());
                 gemm(quu.rb_mut(), Op::Add, fut_sh.rb(), B.as_ref(), 1.0);
                 let Qu = &mut ws.Qu[t];
@@ -345,10 +352,23 @@ impl Sweep {
                 qu0.copy_from_slice(&d.Lu);
                 gemv_t(qu0, Op::Add, B.as_ref(), &shf0[..n], 1.0);
                 let Quz = &mut self.Quz[t];
-                for j0 in (0..nz).step_by(n) {
-                    copy(Quz.as_mut().submatrix_mut(0, j0, nu, n), d.Lxu.transpose());
+                copy(Quz.as_mut().submatrix_mut(0, 0, nu, n), d.Lxu.transpose());
+                gemm(
+                    Quz.as_mut().submatrix_mut(0, 0, nu, n),
+                    Op::Add,
+                    B.transpose(),
+                    T.submatrix(0, 0, n, n),
+                    1.0,
+                );
+                if ne > 0 {
+                    gemm(
+                        Quz.as_mut().submatrix_mut(0, n, nu, n),
+                        Op::Set,
+                        B.transpose(),
+                        T.submatrix(0, n, n, n),
+                        1.0,
+                    );
                 }
-                gemm(Quz.as_mut(), Op::Add, B.transpose(), T.submatrix(0, 0, n, nz), 1.0);
                 // The gains, with μ on Quu.
                 let Quu = &mut ws.Quu[t];
                 copy(Quu.as_mut(), quu.rb());
@@ -363,35 +383,59 @@ impl Sweep {
                 k.copy_from_slice(Qu);
                 chol.solve_vec_in_place(k);
                 gemv(&mut ws.Quuk[t], Op::Set, Quu.as_ref(), k, 1.0);
-                // The value of δu = −k − K δx̂ (with the true Quu).
+                // The value of δu = −k − K̃z, K̃ = [K, −K] (with the true Quu):
+                // with U = Quu K − Qux and U' = Quu K + Que,
+                // S_xx += KᵀU − QuxᵀK, S_xe −= UᵀK + KᵀQue, S_ee += KᵀU' + QueᵀK.
                 let qux = Quz.as_ref().submatrix(0, 0, nu, n);
-                // S₁₁ += Kᵀ(Quu K − Qu,x̂) − Qu,x̂ᵀK.
-                let mut quu_k = self.quu_k.as_mut().submatrix_mut(0, 0, nu, n);
-                gemm(quu_k.rb_mut(), Op::Set, quu.rb(), K.as_ref(), 1.0);
+                let mut u = self.quu_k.as_mut().submatrix_mut(0, 0, nu, n);
+                gemm(u.rb_mut(), Op::Set, quu.rb(), K.as_ref(), 1.0);
+                if ne > 0 {
+                    let que = Quz.as_ref().submatrix(0, n, nu, n);
+                    let mut u2 = self.quu_k2.as_mut().submatrix_mut(0, 0, nu, n);
+                    for j in 0..n {
+                        col_slice_mut(u2.rb_mut(), j)
+                            .iter_mut()
+                            .zip(col_slice(u.rb(), j))
+                            .zip(col_slice(que, j))
+                            .for_each(|((a, b), c)| *a = b + c);
+                    }
+                    let mut see = S.as_mut().submatrix_mut(n, n, n, n);
+                    gemm_lower(see.rb_mut(), Op::Add, K.transpose(), u2.rb(), 1.0);
+                    gemm_lower(see.rb_mut(), Op::Add, que.transpose(), K.as_ref(), 1.0);
+                }
                 for j in 0..n {
-                    col_slice_mut(quu_k.rb_mut(), j)
+                    col_slice_mut(u.rb_mut(), j)
                         .iter_mut()
                         .zip(col_slice(qux, j))
                         .for_each(|(a, b)| *a -= b);
                 }
                 let mut s11 = S.as_mut().submatrix_mut(0, 0, n, n);
-                gemm_lower(s11.rb_mut(), Op::Add, K.transpose(), quu_k.rb(), 1.0);
+                gemm_lower(s11.rb_mut(), Op::Add, K.transpose(), u.rb(), 1.0);
                 gemm_lower(s11.rb_mut(), Op::Add, qux.transpose(), K.as_ref(), -1.0);
-                if ne > 0 {
-                    let que = Quz.as_ref().submatrix(0, n, nu, n);
-                    gemm(S.as_mut().submatrix_mut(0, n, n, n), Op::Add, K.transpose(), que, -1.0);
-                    gemv_t(&mut s[n..], Op::Add, que, k, -1.0);
-                }
-                // s₁ = Qz₁ + Kᵀ(Quu k − Qu) − Qu,x̂ᵀk; s⁰₁ = Qz⁰₁ − KᵀQu⁰.
+                // s_x += Kᵀ(Quu k − Qu) − Quxᵀk, s_e += −Kᵀ(Quu k − Qu) − Queᵀk;
+                // s⁰_x −= KᵀQu⁰, s⁰_e += KᵀQu⁰.
                 let quu_kv = &mut self.quu_kv[..nu];
                 gemv(quu_kv, Op::Set, quu.rb(), k, 1.0);
                 c += -dot(Qu, k) + 0.5 * dot(k, quu_kv);
                 quu_kv.iter_mut().zip(Qu.iter()).for_each(|(a, b)| *a -= b);
-                gemv_t(&mut s[..n], Op::Add, K.as_ref(), quu_kv, 1.0);
+                let g = &mut self.g0;
+                gemv_t(g, Op::Set, K.as_ref(), quu_kv, 1.0);
+                let g0 = &mut self.g1;
+                gemv_t(g0, Op::Set, K.as_ref(), qu0, 1.0);
+                s[..n].iter_mut().zip(g.iter()).for_each(|(a, b)| *a += b);
                 gemv_t(&mut s[..n], Op::Add, qux, k, -1.0);
-                gemv_t(&mut s0[..n], Op::Add, K.as_ref(), qu0, -1.0);
+                s0[..n].iter_mut().zip(g0.iter()).for_each(|(a, b)| *a -= b);
+                if ne > 0 {
+                    let que = Quz.as_ref().submatrix(0, n, nu, n);
+                    let su = S.as_mut().submatrix_mut(0, n, n, n);
+                    gemm(su, Op::Add, u.rb().transpose(), K.as_ref(), -1.0);
+                    gemm(S.as_mut().submatrix_mut(0, n, n, n), Op::Add, K.transpose(), que, -1.0);
+                    s[n..].iter_mut().zip(g.iter()).for_each(|(a, b)| *a -= b);
+                    gemv_t(&mut s[n..], Op::Add, que, k, -1.0);
+                    s0[n..].iter_mut().zip(g0.iter()).for_each(|(a, b)| *a += b);
+                }
             }
-            // Full symmetric S from its lower diagonal blocks and S₁₂.
+            // Full symmetric S from its lower diagonal blocks and S_xe.
             lower_to_full_block(S.as_mut(), 0, n);
             if ne > 0 {
                 lower_to_full_block(S.as_mut(), n, n);
@@ -422,8 +466,9 @@ impl Sweep {
             );
         }
 
-        // The initial state: z₀ = (f̄₀, e₀) with e₀ ~ N(0, P₀) (without a
-        // measurement, δx₀ ~ N(f̄₀, P₀), known to the policy).
+        // The initial state: δx̂₀ = f̄₀ and e₀ ~ N(0, P₀), so z₀ = (f̄₀, 0) +
+        // [L_P; L_P]ξ (without a measurement, δx₀ ~ N(f̄₀, P₀), known to
+        // the policy: z₀ = f̄₀ + L_Pξ).
         let f0: &[f64] = &ws.fs[0];
         let S = self.S[0].as_ref();
         let mut merit = self.c0[0];
@@ -437,19 +482,36 @@ impl Sweep {
         let l0 = noise.initial.factor();
         let n0 = l0.ncols();
         if n0 > 0 {
-            // The uncertain block (e, or δx without a measurement) and its
-            // linear term g = S_{u,1} f̄₀ + s_u.
-            let u0 = ne; // rows n..2n with a measurement, 0..n without
-            let suu = S.submatrix(u0, u0, n, n);
+            // The quadratic form seen by ξ, Σ_{ij} S_{ij} over the blocks
+            // (into the scratch T), and the linear term g = L_Pᵀ Σ_i (S_{i x}f̄₀ + s_i).
+            let mut suu = self.t_.as_mut().submatrix_mut(0, 0, n, n);
+            copy(suu.rb_mut(), S.submatrix(0, 0, n, n));
+            if ne > 0 {
+                for (i0, j0) in [(0, n), (n, 0), (n, n)] {
+                    for j in 0..n {
+                        col_slice_mut(suu.rb_mut(), j)
+                            .iter_mut()
+                            .zip(&col_slice(S, j0 + j)[i0..i0 + n])
+                            .for_each(|(a, b)| *a += b);
+                    }
+                }
+            }
+            let suu = self.t_.as_ref().submatrix(0, 0, n, n);
             let mut p0 = self.p0.as_mut();
             gemm(p0.rb_mut(), Op::Set, suu, l0.as_ref(), 1.0);
             let mut wm = self.wm.as_mut().submatrix_mut(0, 0, n0, n0);
             gemm_lower(wm.rb_mut(), Op::Set, l0.transpose(), p0.rb(), -sigma);
             for (which, sv) in [(0, &self.s0[0]), (1, &self.s[0])] {
                 let g = &mut self.g0;
-                g.copy_from_slice(&sv[u0..u0 + n]);
+                g.copy_from_slice(&sv[..n]);
+                if ne > 0 {
+                    g.iter_mut().zip(&sv[n..]).for_each(|(a, b)| *a += b);
+                }
                 if gaps {
-                    gemv(g, Op::Add, S.submatrix(u0, 0, n, n), f0, 1.0);
+                    gemv(g, Op::Add, S.submatrix(0, 0, n, n), f0, 1.0);
+                    if ne > 0 {
+                        gemv(g, Op::Add, S.submatrix(n, 0, n, n), f0, 1.0);
+                    }
                 }
                 let term = if sigma == 0.0 {
                     let mut tr = 0.0;
@@ -587,29 +649,12 @@ impl Sweep {
     }
 }
 
-/// The cost's Hessian in `z = (δx̂, e)`: `Lxx` (symmetric; its lower
-/// triangle is read) in the whole block `(0, n)` and (at least) the lower
-/// triangles of the diagonal blocks; the block `(n, 0)` is left as is.
-fn cost_blocks(a: MatMut<'_, f64>, lxx: MatRef<'_, f64>, ne: usize, n: usize) {
-    let (mut left, mut right) = a.split_at_col_mut(n);
-    if ne == 0 {
-        copy(left.rb_mut().submatrix_mut(0, 0, n, n), lxx);
-        return;
-    }
-    let mut s12 = right.rb_mut().submatrix_mut(0, 0, n, n);
-    copy(s12.rb_mut(), lxx);
-    mirror_lower(s12.rb_mut());
-    copy(left.submatrix_mut(0, 0, n, n), s12.rb());
-    let (top, bottom) = right.split_at_row_mut(n);
-    copy(bottom, top.rb());
-}
-
 /// Mirrors the lower triangle of the diagonal block at `(o, o)` of size `n`.
 fn lower_to_full_block(mut a: MatMut<'_, f64>, o: usize, n: usize) {
     mirror_lower(a.rb_mut().submatrix_mut(o, o, n, n));
 }
 
-/// `S₂₁ := S₁₂ᵀ` (both `n × n`, `S` of size `2n`).
+/// `S_{ex} := S_{xe}ᵀ` (both `n × n`, `S` of size `2n`).
 fn transpose_s12(a: MatMut<'_, f64>, n: usize) {
     let (left, right) = a.split_at_col_mut(n);
     copy_transpose(left.submatrix_mut(n, 0, n, n), right.rb().submatrix(0, 0, n, n));
@@ -638,102 +683,131 @@ impl CholPool {
     }
 }
 
-/// `w = L_bᵀv` for one block `L_b` of the columns of `L̃` (as in
-/// [`block_products`]), from the blocks of `L̃`: for ω with `X₁ = 0`,
-/// `w = X₂ᵀv_e` (a scaling when `X₂` is diagonal); for γ, `w = Yᵀ(v_x̂ −
-/// v_e)` (`tmp`: `n` entries of scratch).
-fn block_transpose_times(kf: &KnotFilter, process: bool, n: usize, v: &[f64], w: &mut [f64], tmp: &mut [f64]) {
-    let l = kf.L.as_ref();
-    let nz = l.nrows();
-    let ne = nz - n;
-    let nb = w.len();
-    if process {
-        if ne > 0 && !kf.x1_zero {
-            gemv_t(w, Op::Set, l.submatrix(0, 0, nz, nb), v, 1.0);
-            return;
-        }
-        let ve = &v[ne..ne + n];
-        match &kf.x2_diag {
-            Some(c) => w.iter_mut().zip(c).zip(ve).for_each(|((wi, ci), vi)| *wi = ci * vi),
-            None => gemv_t(w, Op::Set, l.submatrix(ne, 0, n, nb), ve, 1.0),
-        }
-        return;
-    }
-    let tmp = &mut tmp[..n];
-    for ((ti, a), b) in tmp.iter_mut().zip(&v[..n]).zip(&v[n..]) {
-        *ti = a - b;
-    }
-    gemv_t(w, Op::Set, l.submatrix(0, kf.nw, n, nb), tmp, 1.0);
+/// One independent block `L_b` of the columns of `L̃ = [[C_f, 0], [X_e, −Y]]`
+/// (rows `δx` then `e`; [`KnotFilter`]): the process-noise columns
+/// `[C_f; X_e]` or the measurement-noise columns `[0; −Y]`. Without a
+/// measurement `L̃ = C_f`.
+struct Block<'a> {
+    kf: &'a KnotFilter,
+    /// `C_f` of the knot.
+    cw: &'a Mat<f64>,
+    process: bool,
+    /// `ndx`.
+    n: usize,
 }
 
-/// For one block `L_b` of the columns of `L̃ = [[X₁, Y], [X₂, −Y]]`
-/// ([`KnotFilter::L`]; `process`: the ω columns `[X₁; X₂]`, else the γ
-/// columns `[Y; −Y]`), `P = ŜL_b` and `scale · L_bᵀŜL_b` (lower triangle):
-/// for ω, `P = Ŝ_{·e}X₂` when `X₁ = 0` (predictor), a column scaling when
-/// `X₂` is diagonal, `M = X₂ᵀP_e` (a row scaling); for γ, `P = DY` with
-/// `D = Ŝ_{·x̂} − Ŝ_{·e}` and `M = Yᵀ(P_{x̂·} − P_{e·})`. Without a
-/// measurement `L̃ = X₂`.
-#[allow(clippy::too_many_arguments)]
-fn block_products(
-    kf: &KnotFilter,
-    process: bool,
-    sn: MatRef<'_, f64>,
-    n: usize,
-    mut p: MatMut<'_, f64>,
-    mut m: MatMut<'_, f64>,
-    scale: f64,
-    mut d: MatMut<'_, f64>,
-    mut dp: MatMut<'_, f64>,
-) {
-    let l = kf.L.as_ref();
-    let nz = l.nrows();
-    let ne = nz - n;
-    let nb = p.ncols();
-    if process {
-        if ne > 0 && !kf.x1_zero {
-            let lw = l.submatrix(0, 0, nz, nb);
-            gemm(p.rb_mut(), Op::Set, sn, lw, 1.0);
-            gemm_lower(m, Op::Set, lw.transpose(), p.rb(), scale);
+impl Block<'_> {
+    /// `w = L_bᵀv`: for ω, `C_fᵀv_x + X_eᵀv_e` (`C_fᵀ(v_x + v_e)` when
+    /// `X_e = C_f`, a scaling when `C_f` is diagonal); for γ, `−Yᵀv_e`
+    /// (`tmp`: `n` entries of scratch).
+    fn transpose_times(&self, v: &[f64], w: &mut [f64], tmp: &mut [f64]) {
+        let n = self.n;
+        let measured = v.len() > n;
+        if !self.process {
+            gemv_t(w, Op::Set, self.kf.y.as_ref(), &v[n..], -1.0);
             return;
         }
-        let e0 = ne;
-        let x2 = l.submatrix(e0, 0, n, nb);
-        match &kf.x2_diag {
+        let vx: &[f64] = if measured && self.kf.xe_is_cw {
+            let tmp = &mut tmp[..n];
+            for ((ti, a), b) in tmp.iter_mut().zip(&v[..n]).zip(&v[n..]) {
+                *ti = a + b;
+            }
+            tmp
+        } else {
+            &v[..n]
+        };
+        match &self.kf.cw_diag {
+            Some(c) => w.iter_mut().zip(c).zip(vx).for_each(|((wi, ci), vi)| *wi = ci * vi),
+            None => gemv_t(w, Op::Set, self.cw.as_ref(), vx, 1.0),
+        }
+        if measured && !self.kf.xe_is_cw {
+            gemv_t(w, Op::Add, self.kf.xe.as_ref(), &v[n..], 1.0);
+        }
+    }
+
+    /// `P = ŜL_b` and `scale · L_bᵀŜL_b` (lower triangle). For ω with
+    /// `X_e = C_f`: `P = (Ŝ_{·x} + Ŝ_{·e})C_f` (`d` holds the sum; a column
+    /// scaling when `C_f` is diagonal) and `M = C_fᵀ(P_x + P_e)`; otherwise
+    /// `P = Ŝ_{·x}C_f + Ŝ_{·e}X_e`, `M = C_fᵀP_x + X_eᵀP_e`. For γ,
+    /// `P = −Ŝ_{·e}Y`, `M = −YᵀP_e`. `dp`: `n × nb` scratch.
+    fn products(
+        &self,
+        sn: MatRef<'_, f64>,
+        mut p: MatMut<'_, f64>,
+        mut m: MatMut<'_, f64>,
+        scale: f64,
+        mut d: MatMut<'_, f64>,
+        mut dp: MatMut<'_, f64>,
+    ) {
+        let n = self.n;
+        let nz = sn.nrows();
+        let measured = nz > n;
+        let kf = self.kf;
+        let nb = p.ncols();
+        if !self.process {
+            let y = kf.y.as_ref();
+            gemm(p.rb_mut(), Op::Set, sn.submatrix(0, n, nz, n), y, -1.0);
+            gemm_lower(m, Op::Set, y.transpose(), p.rb().submatrix(n, 0, n, nb), -scale);
+            return;
+        }
+        if measured && !kf.xe_is_cw {
+            gemm(p.rb_mut(), Op::Set, sn.submatrix(0, 0, nz, n), self.cw.as_ref(), 1.0);
+            gemm(p.rb_mut(), Op::Add, sn.submatrix(0, n, nz, n), kf.xe.as_ref(), 1.0);
+            gemm_lower(
+                m.rb_mut(),
+                Op::Set,
+                self.cw.transpose(),
+                p.rb().submatrix(0, 0, n, nb),
+                scale,
+            );
+            gemm_lower(m, Op::Add, kf.xe.transpose(), p.rb().submatrix(n, 0, n, nb), scale);
+            return;
+        }
+        // S̄ = Ŝ_{·x} (+ Ŝ_{·e}): the rows of Ŝ seen by C_f.
+        let sbar = if measured {
+            for j in 0..n {
+                let (a, b) = (col_slice(sn, j), col_slice(sn, n + j));
+                for ((di, ai), bi) in col_slice_mut(d.rb_mut(), j).iter_mut().zip(a).zip(b) {
+                    *di = ai + bi;
+                }
+            }
+            d.rb()
+        } else {
+            sn
+        };
+        match &kf.cw_diag {
             Some(c) => {
                 for (j, cj) in c.iter().enumerate() {
-                    let src = col_slice(sn, e0 + j);
+                    let src = col_slice(sbar, j);
                     for (pi, si) in col_slice_mut(p.rb_mut(), j).iter_mut().zip(src) {
                         *pi = si * cj;
                     }
                 }
                 for j in 0..nb {
-                    let pj = &col_slice(p.rb(), j)[e0..e0 + nb];
+                    let pj = col_slice(p.rb(), j);
                     let mj = col_slice_mut(m.rb_mut(), j);
                     for i in j..nb {
-                        mj[i] = scale * c[i] * pj[i];
+                        let pe = if measured { pj[i] + pj[n + i] } else { pj[i] };
+                        mj[i] = scale * c[i] * pe;
                     }
                 }
             }
             None => {
-                gemm(p.rb_mut(), Op::Set, sn.submatrix(0, e0, nz, n), x2, 1.0);
-                gemm_lower(m, Op::Set, x2.transpose(), p.rb().submatrix(e0, 0, n, nb), scale);
+                gemm(p.rb_mut(), Op::Set, sbar, self.cw.as_ref(), 1.0);
+                let pr = p.rb();
+                let psum = if measured {
+                    for j in 0..nb {
+                        let (top, bottom) = col_slice(pr, j).split_at(n);
+                        for ((di, ai), bi) in col_slice_mut(dp.rb_mut(), j).iter_mut().zip(top).zip(bottom) {
+                            *di = ai + bi;
+                        }
+                    }
+                    dp.rb()
+                } else {
+                    pr
+                };
+                gemm_lower(m, Op::Set, self.cw.transpose(), psum, scale);
             }
         }
-        return;
     }
-    let y = l.submatrix(0, kf.nw, n, nb);
-    for j in 0..n {
-        let (a, b) = (col_slice(sn, j), col_slice(sn, n + j));
-        for ((di, ai), bi) in col_slice_mut(d.rb_mut(), j).iter_mut().zip(a).zip(b) {
-            *di = ai - bi;
-        }
-    }
-    gemm(p.rb_mut(), Op::Set, d.rb(), y, 1.0);
-    for j in 0..nb {
-        let (top, bottom) = col_slice(p.rb(), j).split_at(n);
-        for ((di, ai), bi) in col_slice_mut(dp.rb_mut(), j).iter_mut().zip(top).zip(bottom) {
-            *di = ai - bi;
-        }
-    }
-    gemm_lower(m, Op::Set, y.transpose(), dp.rb(), scale);
 }
