@@ -134,17 +134,18 @@ fn kp(k: &Mat<f64>) -> f64 {
         .sqrt()
 }
 
-/// One risk-sensitive pass (filter and backward, σ = 5e-5) at DDP's
-/// solution with process noise `omega`·I and the full state measured with
-/// Γ_fs = 5e-3·I plus the Contact model of eq. (24) with `foot` on
-/// `schedule` (predictor form): `|Kp|` at the knot before `touchdown`, and
-/// the objective.
+/// One risk-sensitive pass (filter and backward) at DDP's solution with
+/// risk sensitivity `sigma`, process noise `omega`·I and the full state
+/// measured with Γ_fs = 5e-3·I plus the Contact model of eq. (24) with
+/// `foot` on `schedule` (predictor form): `|Kp|` at the knot before
+/// `touchdown`, and the objective.
 fn contact_pass(
     ddp: &Ddp,
     model: &crocus::multibody::Model,
     schedule: &[KnotContacts],
     touchdown: usize,
     omega: f64,
+    sigma: f64,
     foot: FootVariances,
 ) -> (f64, f64) {
     let (T, ndx) = (ddp.problem().horizon(), ddp.problem().ndx());
@@ -157,7 +158,7 @@ fn contact_pass(
         measurement: Some((MeasurementForm::Predictor, ms)),
         initial: Channel::none(ndx),
     };
-    let mut rs = RiskSensitive::new(swing().problem, noise, 5e-5).unwrap();
+    let mut rs = RiskSensitive::new(swing().problem, noise, sigma).unwrap();
     rs.set_candidate(ddp.xs(), ddp.us(), true).unwrap();
     rs.calc_diff();
     rs.backward_pass().unwrap();
@@ -187,7 +188,7 @@ fn process_noise_stiffens_the_landing() {
     let model = p.model.clone().unwrap();
     let mut ddp = Ddp::new(p.problem);
     assert!(ddp.solve_from(&xs0, &us0, false).unwrap().converged());
-    let gains = |omega: f64| contact_pass(&ddp, &model, &schedule, touchdown, omega, FootVariances::paper()).0;
+    let gains = |omega: f64| contact_pass(&ddp, &model, &schedule, touchdown, omega, 5e-5, FootVariances::paper()).0;
     let (base, stiff) = (gains(1e-6), gains(1e-4));
     let ddp_kp = kp(&ddp.K()[touchdown - 1]);
     assert!(
@@ -222,16 +223,28 @@ fn risk_seeking_softens_the_landing() {
     assert!(averse > ddp_kp * 1.005, "σ = 1e-3: |Kp| {averse} vs DDP {ddp_kp}");
 }
 
-/// The contact uncertainty of the paper's models enters the measurement
-/// noise only, and with the exact filter its effect on the gains is
-/// second order: from the paper's Γ_c (Contact model of eq. 24, apex to 4
-/// knots after touch-down) scaled by 0, 1 and 100, `|Kp|` at the knot
-/// before touch-down moves by less than 10⁻⁴ relative (σ = 5e-5,
-/// Ω = 1e-6·I, Γ_fs = 5e-3·I, predictor), while the objective does see the
-/// noise. (The paper's softer landing is not reproduced by the exact
-/// method; see the book's worked example.)
+/// The contact uncertainty (Γ_c, a measurement noise) moves the gains
+/// only at second order in σ at a stationary, feasible nominal (DDP's
+/// solution). In `z = (δx̂, e)` the measurement noise enters as
+/// `L_γ = [Y; −Y]`, moving the estimate but not the true state, and at
+/// σ = 0 a change of the estimate alone costs nothing to first order
+/// (`Qu = 0`): `S_{x̂x̂} = S_{x̂e}`, `s_x̂ = s_e`, so `S'L_γ = [0; −NY]`
+/// and the first-order term of the expectation reaches only the e–e block,
+/// which the gains `K = Quu⁻¹Qu,x̂` do not read.
+///
+/// One pass with Ω = 1e-4·I, Γ_fs = 5e-3·I, the Contact model of eq. (24)
+/// from the apex to 4 knots after touch-down, Γ_c × 0 against × 1e6 of the
+/// paper's: (a) at σ = 0 `|Kp|` before touch-down (122.058) does not see
+/// Γ_c (the separation principle; measured: bit-identical); (b) the change
+/// is even in σ (measured 1.744e-6 at σ = 2.5e-6 against 1.709e-6 at
+/// −2.5e-6, 7.049e-6 against 6.765e-6 at ±5e-6: 2.1 % and 4.1 % apart,
+/// the σ³ term), where a first-order term would split them apart;
+/// (c) doubling σ multiplies it by 4 (measured 4.04 and 3.96), not 2; the
+/// changes are 1.4e-8 relative or more, 10⁴ times the 1e-12 allowed in (a)
+/// (the round-off measured by perturbing Ω and Γ_fs by an ulp is 3e-14).
+/// (d) The objective does see Γ_c: it rises by 3 % at every σ.
 #[test]
-fn contact_uncertainty_barely_moves_the_gains() {
+fn contact_uncertainty_moves_the_gains_at_second_order() {
     let p = swing();
     let (xs0, us0) = p.guess.clone().unwrap();
     let (plan, touchdown) = plan(&p);
@@ -239,14 +252,29 @@ fn contact_uncertainty_barely_moves_the_gains() {
     let model = p.model.clone().unwrap();
     let mut ddp = Ddp::new(p.problem);
     assert!(ddp.solve_from(&xs0, &us0, false).unwrap().converged());
-    let gains = |scale: f64| {
-        let foot = FootVariances::isotropic(5e-4 * scale, 1e-4 * scale);
-        contact_pass(&ddp, &model, &schedule, touchdown, 1e-6, foot)
+    // `|Kp|` without contact uncertainty and its change with Γ_c × 1e6.
+    let change = |sigma: f64| {
+        let pass = |scale: f64| {
+            let foot = FootVariances::isotropic(5e-4 * scale, 1e-4 * scale);
+            contact_pass(&ddp, &model, &schedule, touchdown, 1e-4, sigma, foot)
+        };
+        let ((k0, j0), (k, j)) = (pass(0.0), pass(1e6));
+        assert!(j > j0 * 1.02, "σ = {sigma}: objective {j0} → {j} with Γ_c × 1e6");
+        (k0, k - k0)
     };
-    let (k0, j0) = gains(0.0);
-    for scale in [1.0, 100.0] {
-        let (k, j) = gains(scale);
-        assert!(((k - k0) / k0).abs() < 1e-4, "Γ_c × {scale}: |Kp| {k0} → {k}");
-        assert!(j > j0 * (1.0 + 1e-6), "Γ_c × {scale}: objective {j0} → {j}");
+    let (k0, d0) = change(0.0);
+    assert!(d0.abs() <= 1e-12 * k0, "σ = 0: Γ_c moves |Kp| {k0} by {d0:e}");
+    let (s1, s2) = (2.5e-6, 5e-6);
+    let [p1, m1, p2, m2] = [s1, -s1, s2, -s2].map(|sigma| change(sigma).1);
+    let report = format!("Γ_c changes |Kp| by {p1:e}, {m1:e} at σ = ±{s1:e} and {p2:e}, {m2:e} at ±{s2:e}");
+    // Well above round-off: 10⁴ times the tolerance of (a).
+    assert!([p1, m1, p2, m2].iter().all(|&d| d > 1e-8 * k0), "{report}");
+    // Even in σ.
+    for (p, m) in [(p1, m1), (p2, m2)] {
+        assert!((p - m).abs() < 0.06 * (p + m) / 2.0, "{report}");
+    }
+    // Second order: ×4 for twice the σ.
+    for (d1, d2) in [(p1, p2), (m1, m2)] {
+        assert!((3.6..4.4).contains(&(d2 / d1)), "{report}");
     }
 }

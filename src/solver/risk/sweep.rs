@@ -20,7 +20,12 @@
 //!    result, two factorisations of sizes `nω`, `nγ` instead of one of
 //!    `nω + nγ` (the log-dets add up). With `X₁ = 0` (predictor) and `X₂`
 //!    diagonal, `P_ω = S'_{·e}X₂` and `L_ωᵀS'L_ω = X₂S'_{ee}X₂` are scalings;
-//!    `P_γ = (Ŝ_{·x̂} − Ŝ_{·e})Y` ([`block_products`]).
+//!    `P_γ = (Ŝ_{·x̂} − Ŝ_{·e})Y` ([`block_products`]). At σ = 0 on a
+//!    stationary, feasible nominal `S_{x̂x̂} = S_{x̂e}` and `s_x̂ = s_e`,
+//!    so the `δx̂` rows of `P_γ` and all of `w_γ` vanish: to first order
+//!    in σ the measurement noise moves only the e–e block, which the
+//!    gains of step 3 do not read, and it changes them at O(σ²) (the
+//!    book's worked example).
 //! 2. The Q function of `μ = Ãz + B̃δu + f̃`: `Quu = Luu + BᵀŜ₁₁B`,
 //!    `Qu = Lu + Bᵀŝ_f`, `Quz = [Lux + BᵀŜ₁₁A, Lux + Bᵀ(ŜÃ)₁₂]`, `Qzz =
 //!    Q̃ + ÃᵀŜÃ` with `ŝ_f = ŝ + Ŝf̃` (gaps, as FDDP) and the cost
