@@ -22,7 +22,12 @@
 //!    the result, two factorisations of sizes `nω`, `nγ` instead of one of
 //!    `nω + nγ` (the log-dets add up). With `X_e = C_f` (predictor) and
 //!    `C_f` diagonal, `P_ω = (S'_{·x} + S'_{·e})C_f` is a scaling;
-//!    `P_γ = −Ŝ_{·e}Y` ([`block_products`]).
+//!    `P_γ = −Ŝ_{·e}Y` ([`Block::products`]). At σ = 0 on a stationary,
+//!    feasible nominal `S_{xe} = 0` and `s_e = 0` (the value is
+//!    `½δxᵀVδx + ½eᵀNe + Vxᵀδx + c`), so `P_γ = [0; −NY]` and `L_γᵀs' = 0`:
+//!    to first order in σ the measurement noise moves only the e–e block,
+//!    which the gains of step 3 do not read, and it changes them at O(σ²)
+//!    (the book's worked example).
 //! 2. The Q function of `μ = Ãz + B̃δu + f̃`, `Ã = diag(A, A_e)`
 //!    (`A_e = A − G Mx`): `Quu = Luu + BᵀŜ_{xx}B`, `Qu = Lu + Bᵀŝ_{f,x}`,
 //!    `Quz = [Lux + BᵀŜ_{xx}A, BᵀŜ_{xe}A_e]`, `Qzz = [[Lxx + AᵀŜ_{xx}A,
