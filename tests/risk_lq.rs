@@ -743,6 +743,20 @@ fn solve_converges_on_a_linear_quadratic_problem() {
         assert!(report.converged(), "{form:?}: {report:?}");
         assert!(report.is_feasible);
         assert!(report.iter <= 10, "{form:?}: {} iterations", report.iter);
+        // On a linear-quadratic problem the local model is exact: every
+        // trial's merit change (the deterministic cost's actual change plus
+        // the predicted risk part) is the predicted improvement, from the
+        // gaps of the cold start on (so the deterministic prediction equals
+        // the actual change of the cost).
+        assert!(report.history[0].ffeas > 1e-3, "{form:?}: the cold start has gaps");
+        for (i, h) in report.history.iter().enumerate() {
+            assert!(
+                (h.dv - h.dv_exp).abs() <= 1e-9 * (1.0 + h.dv_exp.abs()),
+                "{form:?}, iteration {i}: dv {} vs dv_exp {}",
+                h.dv,
+                h.dv_exp
+            );
+        }
         // The objective at the solution, with its own gains.
         rs.calc_diff();
         rs.backward_pass().unwrap();

@@ -194,6 +194,20 @@ pub fn quad_form(x: &[f64], a: &Mat<f64>, y: &[f64]) -> f64 {
     s
 }
 
+/// `xᵀ A x` for a symmetric `A` of which only the lower triangle is read.
+#[inline]
+pub fn quad_form_lower(a: MatRef<'_, f64>, x: &[f64]) -> f64 {
+    debug_assert_eq!((a.nrows(), a.ncols()), (x.len(), x.len()));
+    let mut diag = 0.0;
+    let mut off = 0.0;
+    for (j, &xj) in x.iter().enumerate() {
+        let col = &col_slice(a, j)[j..];
+        diag += col[0] * xj * xj;
+        off += dot(&col[1..], &x[j + 1..]) * xj;
+    }
+    diag + 2.0 * off
+}
+
 /// Infinity norm of a slice (NaN propagates).
 #[inline]
 pub fn norm_inf(a: &[f64]) -> f64 {

@@ -74,7 +74,7 @@ impl RiskPart {
     /// `alpha` (after the engine's `trial_expected_improvement`): the
     /// risk-sensitive model's `dV_exp` minus the deterministic model's.
     pub(crate) fn risk_improvement(&self, ws: &Workspace, alpha: f64) -> f64 {
-        ws.dV_exp - self.sweep.deterministic_expected(ws, alpha)
+        ws.dV_exp - self.sweep.deterministic_expected(alpha)
     }
 
     /// The backward pass, writing the gains into `ws`.

@@ -51,7 +51,8 @@
 use super::filter::{Filter, KnotFilter};
 use crate::linalg::{
     add_diagonal, col_slice, col_slice_mut, copy, copy_transpose, dot, fill_zero, gemm, gemm_lower, gemv, gemv_t,
-    mat_finite, mirror_lower, slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op, Reborrow, ReborrowMut,
+    mat_finite, mirror_lower, quad_form_lower, slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op, Reborrow,
+    ReborrowMut,
 };
 use crate::noise::Noise;
 use crate::problem::ShootingProblem;
@@ -109,14 +110,12 @@ pub(crate) struct Sweep {
     g1: Vec<f64>,
     dmat: Mat<f64>,
     dp: Mat<f64>,
-    /// The deterministic value of the policy (`Vxx`, `Vx` with its gap
-    /// shift, per knot) and its expected improvement `(d₀, d₁)`.
-    pub vxx_det: Vec<Mat<f64>>,
-    pub vx_det: Vec<Vec<f64>>,
-    pub d_det: [f64; 2],
-    det_fxt: Mat<f64>,
-    det_qux: Mat<f64>,
-    det_qu: Vec<f64>,
+    /// The deterministic model's predicted cost change along the step,
+    /// `α a₁ + ½α² a₂` (`[a₁, a₂]`), and the rollout's scratch.
+    det: [f64; 2],
+    dl: Vec<f64>,
+    dl_next: Vec<f64>,
+    du: Vec<f64>,
 }
 
 impl Sweep {
@@ -161,12 +160,10 @@ impl Sweep {
             g1: vec![0.0; n],
             dmat: zeros(nz, n),
             dp: zeros(n, nb_max),
-            vxx_det: vec![zeros(n, n); horizon + 1],
-            vx_det: vec![vec![0.0; n]; horizon + 1],
-            d_det: [0.0; 2],
-            det_fxt: zeros(n, n),
-            det_qux: zeros(nu_max, n),
-            det_qu: vec![0.0; nu_max],
+            det: [0.0; 2],
+            dl: vec![0.0; n],
+            dl_next: vec![0.0; n],
+            du: vec![0.0; nu_max],
         }
     }
 
@@ -204,7 +201,6 @@ impl Sweep {
             self.c0[horizon] = dt.cost;
         }
 
-        self.det_terminal(problem, ws);
         for t in (0..horizon).rev() {
             let node = problem.node(t);
             let d = node.data();
@@ -457,7 +453,6 @@ impl Sweep {
             if !slice_finite(s) || !mat_finite(S) || !c.is_finite() {
                 return Err(SweepFailure::NonFinite(t));
             }
-            self.det_knot(t, problem, ws);
         }
         copy(ws.Vxx[horizon].as_mut(), self.S[horizon].as_ref().submatrix(0, 0, n, n));
         ws.Vx[horizon].copy_from_slice(&self.s[horizon][..n]);
@@ -470,6 +465,8 @@ impl Sweep {
                 1.0,
             );
         }
+
+        self.deterministic_prediction(problem, ws);
 
         // The initial state: δx̂₀ = f̄₀ and e₀ ~ N(0, P₀), so z₀ = (f̄₀, 0) +
         // [L_P; L_P]ξ (without a measurement, δx₀ ~ N(f̄₀, P₀), known to
@@ -552,105 +549,64 @@ impl Sweep {
 }
 
 impl Sweep {
-    /// The deterministic value of the policy `δu = −k − K δx` (policy
-    /// evaluation on the deterministic local model: `Vxx = Qxx − KᵀQux −
-    /// QuxᵀK + KᵀQuuK`, `Vx = Qx − KᵀQu`, each shifted by its gap as FDDP's)
-    /// and its expected improvement `d = (Σ Quᵀk, −Σ kᵀQuu k)` with FDDP's
-    /// gap terms: the part of the step's predicted improvement that the
-    /// deterministic cost sees, for the line search. Run knot by knot inside
-    /// the backward sweep, right after the knot's gains (its derivatives are
-    /// then still in cache): the terminal step, then [`Self::det_knot`].
-    fn det_terminal(&mut self, problem: &ShootingProblem, ws: &Workspace) {
-        let horizon = problem.horizon();
+    /// The deterministic local model's prediction of the cost change along
+    /// the step, for the line search (the part of the step's predicted
+    /// improvement that the deterministic cost sees). The linearised
+    /// closed-loop rollout of FDDP's step, `δx_t = α d_t`, `δu_t = α d_{u,t}`
+    /// with `d₀ = f̄₀`, `d_{u,t} = −k_t − K_t d_t`, `d_{t+1} = A_t d_t +
+    /// B_t d_{u,t} + f̄_{t+1}` (the gaps closed with the step), is linear in
+    /// `α`, so the quadratic model's change is exactly `α a₁ + ½α² a₂`,
+    /// `a₁ = Σ Lxᵀd + Luᵀd_u`, `a₂ = Σ dᵀLxx d + 2 d_uᵀLux d + d_uᵀLuu d_u`
+    /// (the same quantity as the policy evaluation of FDDP's expected
+    /// improvement, for `O(ndx²)` per knot).
+    fn deterministic_prediction(&mut self, problem: &ShootingProblem, ws: &Workspace) {
         let gaps = !ws.is_feasible;
+        let (mut a1, mut a2) = (0.0, 0.0);
+        let d = &mut self.dl;
+        let dn = &mut self.dl_next;
+        if gaps {
+            d.copy_from_slice(&ws.fs[0]);
+        } else {
+            d.fill(0.0);
+        }
+        for t in 0..problem.horizon() {
+            let node = problem.node(t);
+            let data = node.data();
+            let nu = node.nu();
+            let du = &mut self.du[..nu];
+            if nu > 0 {
+                du.copy_from_slice(&ws.k[t]);
+                gemv(du, Op::Add, ws.K[t].as_ref(), d, 1.0);
+                du.iter_mut().for_each(|v| *v = -*v);
+            }
+            let lxu = data.Lxu.as_ref();
+            let mut lxu_du = 0.0;
+            for (j, &duj) in du.iter().enumerate() {
+                lxu_du += dot(col_slice(lxu, j), d) * duj;
+            }
+            a1 += dot(&data.Lx, d) + dot(&data.Lu, du);
+            a2 += quad_form_lower(data.Lxx.as_ref(), d) + 2.0 * lxu_du + quad_form_lower(data.Luu.as_ref(), du);
+            gemv(dn, Op::Set, data.Fx.as_ref(), d, 1.0);
+            if nu > 0 {
+                gemv(dn, Op::Add, data.Fu.as_ref(), du, 1.0);
+            }
+            if gaps {
+                dn.iter_mut().zip(&ws.fs[t + 1]).for_each(|(a, b)| *a += b);
+            }
+            std::mem::swap(d, dn);
+        }
         let dt = problem.terminal().data();
-        copy(self.vxx_det[horizon].as_mut(), dt.Lxx.as_ref());
-        mirror_lower(self.vxx_det[horizon].as_mut());
-        self.vx_det[horizon].copy_from_slice(&dt.Lx);
-        self.d_det = [0.0; 2];
-        if gaps {
-            gemv(
-                &mut self.vx_det[horizon],
-                Op::Add,
-                self.vxx_det[horizon].as_ref(),
-                &ws.fs[horizon],
-                1.0,
-            );
-            self.det_gap_terms(horizon, ws);
-        }
-    }
-
-    /// FDDP's gap terms of knot `t`: `d₀ −= Vxᵀf̄`, `d₁ += f̄ᵀVxx f̄`.
-    fn det_gap_terms(&mut self, t: usize, ws: &Workspace) {
-        self.d_det[0] -= dot(&self.vx_det[t], &ws.fs[t]);
-        gemv(&mut self.g0, Op::Set, self.vxx_det[t].as_ref(), &ws.fs[t], 1.0);
-        self.d_det[1] += dot(&ws.fs[t], &self.g0);
-    }
-
-    /// One step back of the deterministic policy evaluation, at knot `t`
-    /// with its gains in `ws` (see [`Self::det_terminal`]).
-    fn det_knot(&mut self, t: usize, problem: &ShootingProblem, ws: &Workspace) {
-        let gaps = !ws.is_feasible;
-        let node = problem.node(t);
-        let d = node.data();
-        let nu = node.nu();
-        let (A, B) = (&d.Fx, &d.Fu);
-        let (cur, next) = self.vxx_det.split_at_mut(t + 1);
-        let (vxx, vn) = (&mut cur[t], &next[0]);
-        let (vcur, vnext) = self.vx_det.split_at_mut(t + 1);
-        let (vx, vxn) = (&mut vcur[t], &vnext[0]);
-        // Qxx = Lxx + AᵀV'A, Qx = Lx + AᵀV'x.
-        gemm(self.det_fxt.as_mut(), Op::Set, A.transpose(), vn.as_ref(), 1.0);
-        copy(vxx.as_mut(), d.Lxx.as_ref());
-        gemm_lower(vxx.as_mut(), Op::Add, self.det_fxt.as_ref(), A.as_ref(), 1.0);
-        vx.copy_from_slice(&d.Lx);
-        gemv_t(vx, Op::Add, A.as_ref(), vxn, 1.0);
-        if nu > 0 {
-            let (K, k) = (&ws.K[t], &ws.k[t]);
-            let mut qux = self.det_qux.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
-            copy(qux.rb_mut(), d.Lxu.transpose());
-            gemm(qux.rb_mut(), Op::Add, B.transpose(), self.det_fxt.transpose(), 1.0);
-            let mut quu = self.quu.as_mut().submatrix_mut(0, 0, nu, nu);
-            copy(quu.rb_mut(), d.Luu.as_ref());
-            let mut btv = self.fut_sh.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
-            gemm(btv.rb_mut(), Op::Set, B.transpose(), vn.as_ref(), 1.0);
-            gemm(quu.rb_mut(), Op::Add, btv.rb(), B.as_ref(), 1.0);
-            let qu = &mut self.det_qu[..nu];
-            qu.copy_from_slice(&d.Lu);
-            gemv_t(qu, Op::Add, B.as_ref(), vxn, 1.0);
-            let quu_kv = &mut self.quu_kv[..nu];
-            gemv(quu_kv, Op::Set, quu.rb(), k, 1.0);
-            self.d_det[0] += dot(qu, k);
-            self.d_det[1] -= dot(k, quu_kv);
-            // Vxx = Qxx − KᵀQux − QuxᵀK + KᵀQuuK (lower), Vx = Qx − KᵀQu.
-            let mut quu_k = self.quu_k.as_mut().submatrix_mut(0, 0, nu, self.det_fxt.nrows());
-            gemm(quu_k.rb_mut(), Op::Set, quu.rb(), K.as_ref(), 1.0);
-            gemm_lower(vxx.as_mut(), Op::Add, K.transpose(), quu_k.rb(), 1.0);
-            gemm_lower(vxx.as_mut(), Op::Add, K.transpose(), qux.rb(), -1.0);
-            gemm_lower(vxx.as_mut(), Op::Add, qux.rb().transpose(), K.as_ref(), -1.0);
-            gemv_t(vx, Op::Add, K.as_ref(), qu, -1.0);
-        }
-        mirror_lower(vxx.as_mut());
-        if gaps {
-            gemv(vx, Op::Add, vxx.as_ref(), &ws.fs[t], 1.0);
-            self.det_gap_terms(t, ws);
-        }
+        a1 += dot(&dt.Lx, d);
+        a2 += quad_form_lower(dt.Lxx.as_ref(), d);
+        self.det = [a1, a2];
     }
 
     /// The deterministic expected improvement of the trial of step `alpha`
-    /// (FDDP's: `α(d₀ + dv + ½α(d₁ − 2dv))`, `dv = −Σ f̄ᵀVxx (x_try ⊖ x)`,
-    /// with the deviations `ws.dx` of the trial).
-    pub(crate) fn deterministic_expected(&self, ws: &Workspace, alpha: f64) -> f64 {
-        let [mut d0, mut d1] = self.d_det;
-        if !ws.is_feasible {
-            let mut dv = 0.0;
-            for t in 0..ws.fs.len() {
-                dv -= crate::linalg::quad_form(&ws.fs[t], &self.vxx_det[t], &ws.dx[t]);
-            }
-            d0 += dv;
-            d1 -= 2.0 * dv;
-        }
-        alpha * (d0 + 0.5 * alpha * d1)
+    /// (the decrease the quadratic model predicts, `−(α a₁ + ½α² a₂)`; see
+    /// [`Self::deterministic_prediction`]).
+    pub(crate) fn deterministic_expected(&self, alpha: f64) -> f64 {
+        let [a1, a2] = self.det;
+        -alpha * (a1 + 0.5 * alpha * a2)
     }
 }
 
