@@ -13,6 +13,8 @@ use faer::{Accum, ColMut, ColRef, Par};
 pub use faer::reborrow::{Reborrow, ReborrowMut};
 pub use faer::{Mat, MatMut, MatRef};
 
+mod small;
+
 /// Whether a kernel overwrites its destination or accumulates into it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Op {
@@ -358,15 +360,18 @@ impl Cholesky {
     /// Factorises `a` (only its lower triangle is read).
     pub fn factor(&mut self, a: MatRef<'_, f64>) -> Result<(), NotPositiveDefinite> {
         copy(self.l.as_mut(), a);
-        if self.l.nrows() == 0 {
-            return Ok(());
-        }
-        let stack = MemStack::new(&mut self.stack);
-        llt::factor::cholesky_in_place(self.l.as_mut(), Default::default(), Par::Seq, stack, Default::default())
-            .map(|_| ())
-            .map_err(|e| match e {
-                llt::factor::LltError::NonPositivePivot { index } => NotPositiveDefinite { pivot: index },
-            })
+        small::cholesky_in_place(self.l.as_mut()).map_err(|pivot| NotPositiveDefinite { pivot })
+    }
+
+    /// `B := B L⁻ᵀ` in place (`X Lᵀ = B`; `b` is `m × n`, column-major).
+    pub fn solve_right_lower_transpose_in_place(&self, b: MatMut<'_, f64>) {
+        small::solve_right_lower_transpose(b, self.l.as_ref());
+    }
+
+    /// `B := B A⁻¹ = B L⁻ᵀ L⁻¹` in place (`b` is `m × n`, column-major).
+    pub fn solve_right_in_place(&self, mut b: MatMut<'_, f64>) {
+        small::solve_right_lower_transpose(b.rb_mut(), self.l.as_ref());
+        small::solve_right_lower(b, self.l.as_ref());
     }
 
     /// Solves `A X = B` in place (`b` holds B on entry and X on exit).

@@ -21,7 +21,7 @@
 //! in the innovation (pitfalls §1–2).
 #![allow(non_snake_case)]
 
-use crate::linalg::{copy, copy_transpose, gemm, gemm_lower, mirror_lower, zeros, Cholesky, Mat, Op};
+use crate::linalg::{copy, gemm, gemm_lower, mirror_lower, zeros, Cholesky, Mat, Op};
 use crate::noise::{MeasurementForm, Noise};
 use crate::problem::ShootingProblem;
 
@@ -70,12 +70,11 @@ pub(crate) struct Filter {
 }
 
 /// Scratch of the filter (`ndx` square): a product, and the fast path's
-/// (`KnotFilter::predict_full_state`) `S_y`, its factor and `Gᵀ`.
+/// (`KnotFilter::predict_full_state`) `S_y` and its factor.
 struct FastScratch {
     tmp: Mat<f64>,
     sy: Mat<f64>,
     chol: Cholesky,
-    xt: Mat<f64>,
 }
 
 /// The innovation covariance `S_y` of a knot is not positive definite.
@@ -131,7 +130,6 @@ impl Filter {
                 tmp: zeros(n, n),
                 sy: zeros(n, n),
                 chol: Cholesky::new(n),
-                xt: zeros(n, n),
             },
         }
     }
@@ -237,12 +235,11 @@ impl KnotFilter {
             None => gemm_lower(fs.sy.as_mut(), Op::Add, dg.as_ref(), dg.transpose(), 1.0),
         }
         fs.chol.factor(fs.sy.as_ref())?;
-        // Gᵀ = S_y⁻¹ (AΣ)ᵀ = S_y⁻¹ Σ Aᵀ, solved column-major in xt and
-        // transposed into G; ΣAᵀ is kept in tmp for Σ⁺.
-        gemm(fs.tmp.as_mut(), Op::Set, sig.as_ref(), A.transpose(), 1.0);
-        copy(fs.xt.as_mut(), fs.tmp.as_ref());
-        fs.chol.solve_in_place(fs.xt.as_mut());
-        copy_transpose(self.G.as_mut(), fs.xt.as_ref());
+        // G = (AΣ) S_y⁻¹, solved from the right in place; AΣ is kept in tmp
+        // for Σ⁺ (its transpose is ΣAᵀ).
+        gemm(fs.tmp.as_mut(), Op::Set, A.as_ref(), sig.as_ref(), 1.0);
+        copy(self.G.as_mut(), fs.tmp.as_ref());
+        fs.chol.solve_right_in_place(self.G.as_mut());
         for j in 0..n {
             let g = self.G.col_as_slice(j);
             self.ae
@@ -267,7 +264,7 @@ impl KnotFilter {
             None => gemm(self.y.as_mut(), Op::Set, self.G.as_ref(), dg.as_ref(), 1.0),
         }
         // Σ⁺ = Ae (ΣAᵀ) + C_fC_fᵀ (= Ae Σ Aeᵀ + C_fC_fᵀ + YYᵀ, see above).
-        gemm_lower(next.as_mut(), Op::Set, self.ae.as_ref(), fs.tmp.as_ref(), 1.0);
+        gemm_lower(next.as_mut(), Op::Set, self.ae.as_ref(), fs.tmp.transpose(), 1.0);
         match &self.cw_diag {
             Some(c) => {
                 for (i, ci) in c.iter().enumerate() {

@@ -255,8 +255,8 @@ impl Sweep {
                 add_diagonal(wm.rb_mut(), 1.0);
                 chol.factor(wm.rb()).map_err(|_| SweepFailure::Breakdown(Some(t)))?;
                 let ld = chol.log_det_identity_plus(diag);
-                // Z = P R⁻ᵀ, in place: Zᵀ = R⁻¹Pᵀ on the transposed view.
-                chol.solve_lower_in_place(p.rb_mut().transpose_mut());
+                // Z = P R⁻ᵀ, in place.
+                chol.solve_right_lower_transpose_in_place(p.rb_mut());
                 let z = p.rb();
                 for (acc, cc) in [(&mut *sh, &mut ch), (&mut *sh0, &mut ch0)] {
                     let w = &mut self.w[..nb];

@@ -1,0 +1,275 @@
+//! Kernels for the small dense matrices of a knot (sizes of tens): the
+//! Cholesky factorisation and the triangular solves from the right, on
+//! column-major storage, as column updates `x_j −= Σ_k l_k x_k` over
+//! contiguous columns (four at a time). At these sizes the library's
+//! blocked, recursive versions spend more in dispatch than in arithmetic.
+//! Where the CPU has AVX2 and FMA (checked at run time) the same code is
+//! compiled for them, with fused multiply-adds.
+
+use super::{col_slice, col_slice_mut};
+use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::{MatMut, MatRef};
+
+/// `y −= a₀x₀ + a₁x₁ + a₂x₂ + a₃x₃` (`FMA`: fused).
+#[inline(always)]
+fn axpy4<const FMA: bool>(y: &mut [f64], a: [f64; 4], x: [&[f64]; 4]) {
+    let n = y.len();
+    let (x0, x1, x2, x3) = (&x[0][..n], &x[1][..n], &x[2][..n], &x[3][..n]);
+    for i in 0..n {
+        let v = if FMA {
+            let s = x0[i].mul_add(a[0], x1[i] * a[1]);
+            let s = x2[i].mul_add(a[2], s);
+            x3[i].mul_add(a[3], s)
+        } else {
+            x0[i] * a[0] + x1[i] * a[1] + x2[i] * a[2] + x3[i] * a[3]
+        };
+        y[i] -= v;
+    }
+}
+
+/// `y −= a x`.
+#[inline(always)]
+fn axpy1<const FMA: bool>(y: &mut [f64], a: f64, x: &[f64]) {
+    let x = &x[..y.len()];
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi = if FMA { (-a).mul_add(*xi, *yi) } else { *yi - a * xi };
+    }
+}
+
+/// `y −= Σ_k a_k x_k` over the columns `ks` of `x` (rows `r0..`), four at a time.
+#[inline(always)]
+fn update<const FMA: bool>(
+    y: &mut [f64],
+    x: MatRef<'_, f64>,
+    r0: usize,
+    ks: std::ops::Range<usize>,
+    coef: impl Fn(usize) -> f64,
+) {
+    let mut k = ks.start;
+    while k + 4 <= ks.end {
+        let a = [coef(k), coef(k + 1), coef(k + 2), coef(k + 3)];
+        let xs = [
+            &col_slice(x, k)[r0..],
+            &col_slice(x, k + 1)[r0..],
+            &col_slice(x, k + 2)[r0..],
+            &col_slice(x, k + 3)[r0..],
+        ];
+        axpy4::<FMA>(y, a, xs);
+        k += 4;
+    }
+    for k in k..ks.end {
+        axpy1::<FMA>(y, coef(k), &col_slice(x, k)[r0..]);
+    }
+}
+
+#[inline(always)]
+fn cholesky_body<const FMA: bool>(mut a: MatMut<'_, f64>) -> Result<(), usize> {
+    let n = a.nrows();
+    for j in 0..n {
+        let (left, right) = a.rb_mut().split_at_col_mut(j);
+        let left = left.rb();
+        let cj = &mut col_slice_mut(right, 0)[j..];
+        update::<FMA>(cj, left, j, 0..j, |k| left[(j, k)]);
+        let d = cj[0];
+        if !d.is_finite() || d <= 0.0 {
+            return Err(j);
+        }
+        let r = d.sqrt();
+        cj[0] = r;
+        let inv = 1.0 / r;
+        cj[1..].iter_mut().for_each(|v| *v *= inv);
+    }
+    Ok(())
+}
+
+#[inline(always)]
+fn solve_right_lt_body<const FMA: bool>(mut b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
+    let n = l.nrows();
+    for j in 0..n {
+        let (left, right) = b.rb_mut().split_at_col_mut(j);
+        let left = left.rb();
+        let bj = col_slice_mut(right, 0);
+        update::<FMA>(bj, left, 0, 0..j, |k| l[(j, k)]);
+        let inv = 1.0 / l[(j, j)];
+        bj.iter_mut().for_each(|v| *v *= inv);
+    }
+}
+
+#[inline(always)]
+fn solve_right_l_body<const FMA: bool>(mut b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
+    let n = l.nrows();
+    for j in (0..n).rev() {
+        let (left, right) = b.rb_mut().split_at_col_mut(j + 1);
+        let right = right.rb();
+        let bj = col_slice_mut(left, j);
+        update::<FMA>(bj, right, 0, 0..n - j - 1, |k| l[(j + 1 + k, j)]);
+        let inv = 1.0 / l[(j, j)];
+        bj.iter_mut().for_each(|v| *v *= inv);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn cholesky_fma(a: MatMut<'_, f64>) -> Result<(), usize> {
+    cholesky_body::<true>(a)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn solve_right_lt_fma(b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
+    solve_right_lt_body::<true>(b, l)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn solve_right_l_fma(b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
+    solve_right_l_body::<true>(b, l)
+}
+
+#[inline]
+fn has_fma() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// `A = LLᵀ` in place (the lower triangle of `a`, column-major, is read
+/// and overwritten by `L`; the strict upper triangle is left alone). On a
+/// non-positive (or non-finite) pivot, its index.
+pub(crate) fn cholesky_in_place(a: MatMut<'_, f64>) -> Result<(), usize> {
+    debug_assert_eq!(a.nrows(), a.ncols());
+    #[cfg(target_arch = "x86_64")]
+    if has_fma() {
+        // SAFETY: the CPU has the features the function is compiled for.
+        return unsafe { cholesky_fma(a) };
+    }
+    cholesky_body::<false>(a)
+}
+
+/// `B := B L⁻ᵀ` (solves `X Lᵀ = B` in place), `L` lower triangular `n × n`,
+/// `B` column-major `m × n`.
+pub(crate) fn solve_right_lower_transpose(b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
+    debug_assert_eq!(b.ncols(), l.nrows());
+    #[cfg(target_arch = "x86_64")]
+    if has_fma() {
+        // SAFETY: the CPU has the features the function is compiled for.
+        return unsafe { solve_right_lt_fma(b, l) };
+    }
+    solve_right_lt_body::<false>(b, l)
+}
+
+/// `B := B L⁻¹` (solves `X L = B` in place), shapes as
+/// [`solve_right_lower_transpose`].
+pub(crate) fn solve_right_lower(b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
+    debug_assert_eq!(b.ncols(), l.nrows());
+    #[cfg(target_arch = "x86_64")]
+    if has_fma() {
+        // SAFETY: the CPU has the features the function is compiled for.
+        return unsafe { solve_right_l_fma(b, l) };
+    }
+    solve_right_l_body::<false>(b, l)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::Mat;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn random(rng: &mut ChaCha8Rng, r: usize, c: usize) -> Mat<f64> {
+        Mat::from_fn(r, c, |_, _| rng.random::<f64>() - 0.5)
+    }
+
+    /// A random SPD matrix `MᵀM + I`.
+    fn spd(rng: &mut ChaCha8Rng, n: usize) -> Mat<f64> {
+        let m = random(rng, n, n);
+        Mat::from_fn(n, n, |i, j| {
+            (0..n).map(|k| m[(k, i)] * m[(k, j)]).sum::<f64>() + if i == j { 1.0 } else { 0.0 }
+        })
+    }
+
+    fn lower(l: &Mat<f64>) -> Mat<f64> {
+        Mat::from_fn(l.nrows(), l.ncols(), |i, j| if i >= j { l[(i, j)] } else { 0.0 })
+    }
+
+    fn max_diff(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
+        (0..a.nrows())
+            .flat_map(|i| (0..a.ncols()).map(move |j| (i, j)))
+            .map(|(i, j)| (a[(i, j)] - b[(i, j)]).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Both builds (with and without FMA) factor and solve, for sizes from 0
+    /// to past the unrolling width, to round-off of the naive products.
+    #[test]
+    fn factor_and_solves_match_the_definitions() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for n in [0, 1, 2, 3, 4, 5, 7, 8, 12, 13, 36, 41] {
+            let a = spd(&mut rng, n);
+            for fma in [false, true] {
+                if fma && !has_fma() {
+                    continue;
+                }
+                let mut l = a.clone();
+                // The strict upper triangle must be left alone.
+                let upper: Vec<f64> = (0..n)
+                    .flat_map(|j| (0..j).map(move |i| (i, j)))
+                    .map(|(i, j)| a[(i, j)])
+                    .collect();
+                if fma {
+                    cholesky_in_place(l.as_mut()).unwrap();
+                } else {
+                    cholesky_body::<false>(l.as_mut()).unwrap();
+                }
+                let kept: Vec<f64> = (0..n)
+                    .flat_map(|j| (0..j).map(move |i| (i, j)))
+                    .map(|(i, j)| l[(i, j)])
+                    .collect();
+                assert_eq!(upper, kept, "n = {n}");
+                let ll = lower(&l);
+                let llt = &ll * ll.transpose();
+                assert!(max_diff(&llt, &a) <= 1e-12 * n as f64, "n = {n}, fma {fma}: LLᵀ − A");
+                for m in [1, 5, 72] {
+                    let b = random(&mut rng, m, n);
+                    let mut x = b.clone();
+                    if fma {
+                        solve_right_lower_transpose(x.as_mut(), l.as_ref());
+                    } else {
+                        solve_right_lt_body::<false>(x.as_mut(), l.as_ref());
+                    }
+                    assert!(
+                        max_diff(&(&x * ll.transpose()), &b) < 1e-11,
+                        "n = {n}, m = {m}: X Lᵀ − B"
+                    );
+                    let mut x = b.clone();
+                    if fma {
+                        solve_right_lower(x.as_mut(), l.as_ref());
+                    } else {
+                        solve_right_l_body::<false>(x.as_mut(), l.as_ref());
+                    }
+                    assert!(max_diff(&(&x * &ll), &b) < 1e-11, "n = {n}, m = {m}: X L − B");
+                }
+            }
+        }
+    }
+
+    /// A non-positive pivot is reported at its index, also for NaN.
+    #[test]
+    fn indefinite_and_nan_pivots_are_reported() {
+        let mut a = Mat::<f64>::identity(5, 5);
+        a[(3, 3)] = -1.0;
+        assert_eq!(cholesky_in_place(a.as_mut()), Err(3));
+        let mut a = Mat::<f64>::identity(4, 4);
+        a[(2, 1)] = 1.0; // L₂₂² = 1 − 1 = 0
+        assert_eq!(cholesky_in_place(a.as_mut()), Err(2));
+        let mut a = Mat::<f64>::identity(3, 3);
+        a[(1, 0)] = f64::NAN;
+        assert_eq!(cholesky_in_place(a.as_mut()), Err(1));
+    }
+}
