@@ -206,6 +206,8 @@ impl Lq {
         let problem = self.problem();
         let (xs, us) = problem.zero_trajectory();
         let mut rs = RiskSensitive::new(problem, self.noise(form, initial), sigma).unwrap();
+        assert!(rs.value_hessians().is_empty(), "kept only on request");
+        rs.keep_value_hessians(true);
         rs.set_candidate(&xs, &us, false)?;
         rs.calc_diff();
         rs.backward_pass()?;

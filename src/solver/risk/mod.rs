@@ -194,9 +194,19 @@ impl RiskSensitive {
         &self.part().filter.sigma
     }
 
+    /// Keeps every knot's value Hessian after each backward pass, for
+    /// [`Self::value_hessians`] (off by default: the sweep then works on two
+    /// matrices of size `2ndx` instead of `T + 1`).
+    pub fn keep_value_hessians(&mut self, keep: bool) {
+        let horizon = self.0.problem.horizon();
+        let r = self.0.risk.as_mut().expect("the risk-sensitive engine has its part");
+        r.sweep.keep_value_hessians(keep, horizon);
+    }
+
     /// The quadratic value functions `S_t` in `(δx, e)`, `e = δx − δx̂` the
     /// estimation error (`2ndx` square; `ndx`, in `δx`, without a
-    /// measurement).
+    /// measurement), of the last backward pass — if they are kept
+    /// ([`Self::keep_value_hessians`]; empty otherwise).
     pub fn value_hessians(&self) -> &[Mat<f64>] {
         &self.part().sweep.S
     }

@@ -79,7 +79,13 @@ pub(crate) struct Objective {
 }
 
 pub(crate) struct Sweep {
+    /// The value Hessians `S_t`, kept only on request
+    /// ([`Self::keep_value_hessians`]; empty otherwise).
     pub S: Vec<Mat<f64>>,
+    /// The sweep's working value Hessians: `S_t` being formed, and
+    /// `S_{t+1}`, on which the expectation works in place.
+    cur: Mat<f64>,
+    next: Mat<f64>,
     pub s: Vec<Vec<f64>>,
     pub c: Vec<f64>,
     s0: Vec<Vec<f64>>,
@@ -91,7 +97,6 @@ pub(crate) struct Sweep {
     chols: CholPool,
     chol_0: Cholesky,
     // Scratch.
-    sh: Mat<f64>,
     t_: Mat<f64>,
     p: Mat<f64>,
     zt: Mat<f64>,
@@ -127,7 +132,9 @@ impl Sweep {
         let nu_max = problem.nu_max();
         let n0 = noise.initial.sources();
         Self {
-            S: vec![zeros(nz, nz); horizon + 1],
+            S: Vec::new(),
+            cur: zeros(nz, nz),
+            next: zeros(nz, nz),
             s: vec![vec![0.0; nz]; horizon + 1],
             c: vec![0.0; horizon + 1],
             s0: vec![vec![0.0; nz]; horizon + 1],
@@ -141,7 +148,6 @@ impl Sweep {
                     .chain((0..horizon).map(|t| problem.node(t).nu())),
             ),
             chol_0: Cholesky::new(n0),
-            sh: zeros(nz, nz),
             t_: zeros(nz, nz),
             p: zeros(nz, nb_max.max(n0)),
             zt: zeros(nb_max.max(n0), nz),
@@ -167,6 +173,17 @@ impl Sweep {
         }
     }
 
+    /// Keeps (or stops keeping) every knot's value Hessian `S_t` for
+    /// inspection after each pass (allocated here, once).
+    pub(crate) fn keep_value_hessians(&mut self, keep: bool, horizon: usize) {
+        let nz = self.cur.nrows();
+        self.S = if keep {
+            vec![zeros(nz, nz); horizon + 1]
+        } else {
+            Vec::new()
+        };
+    }
+
     /// One backward pass at the knots' current derivatives, the filter's
     /// channels and the gaps `ws.fs` (if `!ws.is_feasible`); writes the
     /// gains and the DDP-shaped quantities (`Qu`, `Quu`, `Quu k`, `Vx = s_x +
@@ -188,8 +205,9 @@ impl Sweep {
 
         // Terminal: J_T(z) = l_T(δx).
         let dt = problem.terminal().data();
+        let keep = !self.S.is_empty();
         {
-            let S = &mut self.S[horizon];
+            let S = &mut self.next;
             fill_zero(S.as_mut());
             copy(S.as_mut().submatrix_mut(0, 0, n, n), dt.Lxx.as_ref());
             mirror_lower(S.as_mut().submatrix_mut(0, 0, n, n));
@@ -199,6 +217,10 @@ impl Sweep {
             self.s0[horizon].copy_from_slice(s);
             self.c[horizon] = dt.cost;
             self.c0[horizon] = dt.cost;
+            if keep {
+                copy(self.S[horizon].as_mut(), S.as_ref());
+            }
+            copy(ws.Vxx[horizon].as_mut(), S.as_ref().submatrix(0, 0, n, n));
         }
 
         for t in (0..horizon).rev() {
@@ -208,8 +230,9 @@ impl Sweep {
             let kf = &filter.knots[t];
             let cw = noise.process[t].factor();
             let (A, B) = (&d.Fx, &d.Fu);
-            let (Sc, Sn) = self.S.split_at_mut(t + 1);
-            let (S, Sn) = (&mut Sc[t], &Sn[0]);
+            // The expectation works in place on S_{t+1} (next); S_t is
+            // formed in cur.
+            let S = &mut self.cur;
             let (sc, sn) = self.s.split_at_mut(t + 1);
             let (s, sn) = (&mut sc[t], &sn[0]);
             let (s0c, s0n) = self.s0.split_at_mut(t + 1);
@@ -220,7 +243,6 @@ impl Sweep {
             //    a time (process noise ω, then measurement noise γ).
             let mut ch = self.c[t + 1];
             let mut ch0 = self.c0[t + 1];
-            copy(self.sh.as_mut(), Sn.as_ref());
             sh.copy_from_slice(sn);
             sh0.copy_from_slice(s0n);
             let ng = if ne > 0 { kf.y.ncols() } else { 0 };
@@ -234,7 +256,7 @@ impl Sweep {
                 let scale = if sigma == 0.0 { 1.0 } else { -sigma };
                 let block = Block { kf, cw, process, n };
                 block.products(
-                    self.sh.as_ref(),
+                    self.next.as_ref(),
                     p.rb_mut(),
                     wm.rb_mut(),
                     scale,
@@ -265,10 +287,41 @@ impl Sweep {
                     gemv(acc, Op::Add, z, w, sigma);
                     *cc += 0.5 * sigma * dot(w, w) - ld / (2.0 * sigma);
                 }
-                gemm_lower(self.sh.as_mut(), Op::Add, z, z.transpose(), sigma);
-                mirror_lower(self.sh.as_mut());
+                // Ŝ += σZZᵀ by blocks: the diagonal blocks' lower triangles
+                // (mirrored) and S_xe; S_ex is not read after the first stage
+                // (it is restored with S_t at the end of the knot).
+                let mut sn = self.next.as_mut();
+                if ne > 0 {
+                    let (zx, ze) = (z.submatrix(0, 0, n, nb), z.submatrix(n, 0, n, nb));
+                    gemm_lower(
+                        sn.rb_mut().submatrix_mut(0, 0, n, n),
+                        Op::Add,
+                        zx,
+                        zx.transpose(),
+                        sigma,
+                    );
+                    gemm(
+                        sn.rb_mut().submatrix_mut(0, n, n, n),
+                        Op::Add,
+                        zx,
+                        ze.transpose(),
+                        sigma,
+                    );
+                    gemm_lower(
+                        sn.rb_mut().submatrix_mut(n, n, n, n),
+                        Op::Add,
+                        ze,
+                        ze.transpose(),
+                        sigma,
+                    );
+                    lower_to_full_block(sn.rb_mut(), 0, n);
+                    lower_to_full_block(sn, n, n);
+                } else {
+                    gemm_lower(sn.rb_mut(), Op::Add, z, z.transpose(), sigma);
+                    mirror_lower(sn);
+                }
             }
-            let Sh = self.sh.as_ref();
+            let Sh = self.next.as_ref();
             let sh_xx = Sh.submatrix(0, 0, n, n);
 
             // 2. Gap shift and the Q function.
@@ -284,8 +337,13 @@ impl Sweep {
                 };
                 q0 += dot(f, &sh[..n]) + 0.5 * fsf;
                 q00 += dot(f, &sh0[..n]) + 0.5 * fsf;
-                gemv(shf, Op::Add, Sh.submatrix(0, 0, nz, n), f, 1.0);
-                gemv(shf0, Op::Add, Sh.submatrix(0, 0, nz, n), f, 1.0);
+                // ŝ_f = ŝ + Ŝ_{·x}f, with Ŝ_{ex} = Ŝ_{xe}ᵀ.
+                for v in [&mut *shf, &mut *shf0] {
+                    v[..n].iter_mut().zip(&self.g0).for_each(|(a, b)| *a += b);
+                    if ne > 0 {
+                        gemv_t(&mut v[n..], Op::Add, Sh.submatrix(0, n, n, n), f, 1.0);
+                    }
+                }
             }
             // T = ŜÃ = [Ŝ_{·x}A, Ŝ_{·e}A_e]; its block T_{ex} = Ŝ_{ex}A is never
             // read (Qzz is symmetric, Quz sees the rows x), so only
@@ -453,8 +511,11 @@ impl Sweep {
             if !slice_finite(s) || !mat_finite(S) || !c.is_finite() {
                 return Err(SweepFailure::NonFinite(t));
             }
+            if keep {
+                copy(self.S[t].as_mut(), self.cur.as_ref());
+            }
+            std::mem::swap(&mut self.cur, &mut self.next);
         }
-        copy(ws.Vxx[horizon].as_mut(), self.S[horizon].as_ref().submatrix(0, 0, n, n));
         ws.Vx[horizon].copy_from_slice(&self.s[horizon][..n]);
         if gaps {
             gemv(
@@ -472,7 +533,7 @@ impl Sweep {
         // [L_P; L_P]ξ (without a measurement, δx₀ ~ N(f̄₀, P₀), known to
         // the policy: z₀ = f̄₀ + L_Pξ).
         let f0: &[f64] = &ws.fs[0];
-        let S = self.S[0].as_ref();
+        let S = self.next.as_ref();
         let mut merit = self.c0[0];
         let mut predicted = self.c[0];
         if gaps {
