@@ -15,6 +15,19 @@ pub use faer::{Mat, MatMut, MatRef};
 
 mod small;
 
+/// Whether the CPU has AVX2 (checked at run time; for kernels compiled for it).
+#[inline]
+pub fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// Whether a kernel overwrites its destination or accumulates into it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Op {

@@ -197,6 +197,41 @@ impl Sweep {
         sigma: f64,
         preg: f64,
     ) -> Result<Objective, SweepFailure> {
+        #[cfg(target_arch = "x86_64")]
+        if crate::linalg::has_avx2() {
+            // SAFETY: the CPU has the features `run_avx2` is compiled for.
+            return unsafe { self.run_avx2(problem, filter, noise, ws, sigma, preg) };
+        }
+        self.run_body(problem, filter, noise, ws, sigma, preg)
+    }
+
+    /// [`Self::run`] compiled for AVX2 (the element-wise loops of the sweep
+    /// vectorise wider; the results are the same: no operation is fused or
+    /// reordered).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn run_avx2(
+        &mut self,
+        problem: &ShootingProblem,
+        filter: &Filter,
+        noise: &Noise,
+        ws: &mut Workspace,
+        sigma: f64,
+        preg: f64,
+    ) -> Result<Objective, SweepFailure> {
+        self.run_body(problem, filter, noise, ws, sigma, preg)
+    }
+
+    #[inline(always)]
+    fn run_body(
+        &mut self,
+        problem: &ShootingProblem,
+        filter: &Filter,
+        noise: &Noise,
+        ws: &mut Workspace,
+        sigma: f64,
+        preg: f64,
+    ) -> Result<Objective, SweepFailure> {
         let n = problem.ndx();
         let nz = filter.nz;
         let ne = nz - n;
@@ -620,6 +655,7 @@ impl Sweep {
     /// `a₁ = Σ Lxᵀd + Luᵀd_u`, `a₂ = Σ dᵀLxx d + 2 d_uᵀLux d + d_uᵀLuu d_u`
     /// (the same quantity as the policy evaluation of FDDP's expected
     /// improvement, for `O(ndx²)` per knot).
+    #[inline(always)]
     fn deterministic_prediction(&mut self, problem: &ShootingProblem, ws: &Workspace) {
         let gaps = !ws.is_feasible;
         let (mut a1, mut a2) = (0.0, 0.0);
