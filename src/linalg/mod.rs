@@ -13,7 +13,7 @@ use faer::{Accum, ColMut, ColRef, Par};
 pub use faer::reborrow::{Reborrow, ReborrowMut};
 pub use faer::{Mat, MatMut, MatRef};
 
-mod small;
+pub(crate) mod small;
 
 /// Whether the CPU has AVX2 (checked at run time; for kernels compiled for it).
 #[inline]

@@ -6,7 +6,7 @@
 //! Where the CPU has AVX2 and FMA (checked at run time) the same code is
 //! compiled for them, with fused multiply-adds.
 
-use super::{col_slice, col_slice_mut};
+use super::{col_slice, col_slice_mut, dot, Op};
 use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{MatMut, MatRef};
 
@@ -105,6 +105,30 @@ fn solve_right_l_body<const FMA: bool>(mut b: MatMut<'_, f64>, l: MatRef<'_, f64
         update::<FMA>(bj, right, 0, 0..n - j - 1, |k| l[(j + 1 + k, j)]);
         let inv = 1.0 / l[(j, j)];
         bj.iter_mut().for_each(|v| *v *= inv);
+    }
+}
+
+/// `y (op)= α A x` for a column-major `A`, as column updates (inlined into
+/// its caller, so that a caller compiled for wider vectors gets them; the
+/// library's product pays a dispatch per call that costs more than a
+/// knot-sized product).
+#[inline(always)]
+pub(crate) fn gemv_cols(y: &mut [f64], op: Op, a: MatRef<'_, f64>, x: &[f64], alpha: f64) {
+    debug_assert_eq!((a.nrows(), a.ncols()), (y.len(), x.len()));
+    if op == Op::Set {
+        y.fill(0.0);
+    }
+    update::<false>(y, a, 0, 0..a.ncols(), |j| -alpha * x[j]);
+}
+
+/// `y (op)= α Aᵀ x` for a column-major `A`, one dot product per column (as
+/// [`gemv_cols`]).
+#[inline(always)]
+pub(crate) fn gemv_t_cols(y: &mut [f64], op: Op, a: MatRef<'_, f64>, x: &[f64], alpha: f64) {
+    debug_assert_eq!((a.ncols(), a.nrows()), (y.len(), x.len()));
+    for (j, yj) in y.iter_mut().enumerate() {
+        let d = alpha * dot(col_slice(a, j), x);
+        *yj = if op == Op::Set { d } else { *yj + d };
     }
 }
 

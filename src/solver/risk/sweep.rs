@@ -49,10 +49,10 @@
 #![allow(non_snake_case)]
 
 use super::filter::{Filter, KnotFilter};
+use crate::linalg::small::{gemv_cols, gemv_t_cols};
 use crate::linalg::{
-    add_diagonal, col_slice, col_slice_mut, copy, copy_transpose, dot, fill_zero, gemm, gemm_lower, gemv, gemv_t,
-    mat_finite, mirror_lower, quad_form_lower, slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op, Reborrow,
-    ReborrowMut,
+    add_diagonal, col_slice, col_slice_mut, copy, copy_transpose, dot, fill_zero, gemm, gemm_lower, mat_finite,
+    mirror_lower, quad_form_lower, slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op, Reborrow, ReborrowMut,
 };
 use crate::noise::Noise;
 use crate::problem::ShootingProblem;
@@ -319,7 +319,7 @@ impl Sweep {
                     let w = &mut self.w[..nb];
                     block.transpose_times(acc, w, &mut self.g0);
                     chol.solve_lower_vec_in_place(w);
-                    gemv(acc, Op::Add, z, w, sigma);
+                    gemv_cols(acc, Op::Add, z, w, sigma);
                     *cc += 0.5 * sigma * dot(w, w) - ld / (2.0 * sigma);
                 }
                 // Ŝ += σZZᵀ by blocks: the diagonal blocks' lower triangles
@@ -367,7 +367,7 @@ impl Sweep {
             if gaps {
                 let f = &ws.fs[t + 1];
                 let fsf = {
-                    gemv(&mut self.g0, Op::Set, sh_xx, f, 1.0);
+                    gemv_cols(&mut self.g0, Op::Set, sh_xx, f, 1.0);
                     dot(f, &self.g0)
                 };
                 q0 += dot(f, &sh[..n]) + 0.5 * fsf;
@@ -376,7 +376,7 @@ impl Sweep {
                 for v in [&mut *shf, &mut *shf0] {
                     v[..n].iter_mut().zip(&self.g0).for_each(|(a, b)| *a += b);
                     if ne > 0 {
-                        gemv_t(&mut v[n..], Op::Add, Sh.submatrix(0, n, n, n), f, 1.0);
+                        gemv_t_cols(&mut v[n..], Op::Add, Sh.submatrix(0, n, n, n), f, 1.0);
                     }
                 }
             }
@@ -424,9 +424,9 @@ impl Sweep {
             // Qz = q̃ + Ãᵀŝ_f (into s, s0).
             for (q, sf) in [(&mut *s, &*shf), (&mut *s0, &*shf0)] {
                 q[..n].copy_from_slice(&d.Lx);
-                gemv_t(&mut q[..n], Op::Add, A.as_ref(), &sf[..n], 1.0);
+                gemv_t_cols(&mut q[..n], Op::Add, A.as_ref(), &sf[..n], 1.0);
                 if ne > 0 {
-                    gemv_t(&mut q[n..], Op::Set, kf.ae.as_ref(), &sf[n..], 1.0);
+                    gemv_t_cols(&mut q[n..], Op::Set, kf.ae.as_ref(), &sf[n..], 1.0);
                 }
             }
             let mut c = q0;
@@ -441,10 +441,10 @@ impl Sweep {
                 gemm(quu.rb_mut(), Op::Add, fut_sh.rb(), B.as_ref(), 1.0);
                 let Qu = &mut ws.Qu[t];
                 Qu.copy_from_slice(&d.Lu);
-                gemv_t(Qu, Op::Add, B.as_ref(), &shf[..n], 1.0);
+                gemv_t_cols(Qu, Op::Add, B.as_ref(), &shf[..n], 1.0);
                 let qu0 = &mut self.qu0[..nu];
                 qu0.copy_from_slice(&d.Lu);
-                gemv_t(qu0, Op::Add, B.as_ref(), &shf0[..n], 1.0);
+                gemv_t_cols(qu0, Op::Add, B.as_ref(), &shf0[..n], 1.0);
                 let Quz = &mut self.Quz[t];
                 copy(Quz.as_mut().submatrix_mut(0, 0, nu, n), d.Lxu.transpose());
                 gemm(
@@ -476,7 +476,7 @@ impl Sweep {
                 let k = &mut ws.k[t];
                 k.copy_from_slice(Qu);
                 chol.solve_vec_in_place(k);
-                gemv(&mut ws.Quuk[t], Op::Set, Quu.as_ref(), k, 1.0);
+                gemv_cols(&mut ws.Quuk[t], Op::Set, Quu.as_ref(), k, 1.0);
                 // The value of δu = −k − K̃z, K̃ = [K, −K] (with the true Quu):
                 // with U = Quu K − Qux and U' = Quu K + Que,
                 // S_xx += KᵀU − QuxᵀK, S_xe −= UᵀK + KᵀQue, S_ee += KᵀU' + QueᵀK.
@@ -509,15 +509,15 @@ impl Sweep {
                 // s_x += Kᵀ(Quu k − Qu) − Quxᵀk, s_e += −Kᵀ(Quu k − Qu) − Queᵀk;
                 // s⁰_x −= KᵀQu⁰, s⁰_e += KᵀQu⁰.
                 let quu_kv = &mut self.quu_kv[..nu];
-                gemv(quu_kv, Op::Set, quu.rb(), k, 1.0);
+                gemv_cols(quu_kv, Op::Set, quu.rb(), k, 1.0);
                 c += -dot(Qu, k) + 0.5 * dot(k, quu_kv);
                 quu_kv.iter_mut().zip(Qu.iter()).for_each(|(a, b)| *a -= b);
                 let g = &mut self.g0;
-                gemv_t(g, Op::Set, K.as_ref(), quu_kv, 1.0);
+                gemv_t_cols(g, Op::Set, K.as_ref(), quu_kv, 1.0);
                 let g0 = &mut self.g1;
-                gemv_t(g0, Op::Set, K.as_ref(), qu0, 1.0);
+                gemv_t_cols(g0, Op::Set, K.as_ref(), qu0, 1.0);
                 s[..n].iter_mut().zip(g.iter()).for_each(|(a, b)| *a += b);
-                gemv_t(&mut s[..n], Op::Add, qux, k, -1.0);
+                gemv_t_cols(&mut s[..n], Op::Add, qux, k, -1.0);
                 s0[..n].iter_mut().zip(g0.iter()).for_each(|(a, b)| *a -= b);
                 if ne > 0 {
                     let que = Quz.as_ref().submatrix(0, n, nu, n);
@@ -525,7 +525,7 @@ impl Sweep {
                     gemm(su, Op::Add, u.rb().transpose(), K.as_ref(), -1.0);
                     gemm(S.as_mut().submatrix_mut(0, n, n, n), Op::Add, K.transpose(), que, -1.0);
                     s[n..].iter_mut().zip(g.iter()).for_each(|(a, b)| *a -= b);
-                    gemv_t(&mut s[n..], Op::Add, que, k, -1.0);
+                    gemv_t_cols(&mut s[n..], Op::Add, que, k, -1.0);
                     s0[n..].iter_mut().zip(g0.iter()).for_each(|(a, b)| *a += b);
                 }
             }
@@ -541,7 +541,7 @@ impl Sweep {
             copy(ws.Vxx[t].as_mut(), S.as_ref().submatrix(0, 0, n, n));
             ws.Vx[t].copy_from_slice(&s[..n]);
             if gaps {
-                gemv(&mut ws.Vx[t], Op::Add, ws.Vxx[t].as_ref(), &ws.fs[t], 1.0);
+                gemv_cols(&mut ws.Vx[t], Op::Add, ws.Vxx[t].as_ref(), &ws.fs[t], 1.0);
             }
             if !slice_finite(s) || !mat_finite(S) || !c.is_finite() {
                 return Err(SweepFailure::NonFinite(t));
@@ -553,7 +553,7 @@ impl Sweep {
         }
         ws.Vx[horizon].copy_from_slice(&self.s[horizon][..n]);
         if gaps {
-            gemv(
+            gemv_cols(
                 &mut ws.Vx[horizon],
                 Op::Add,
                 ws.Vxx[horizon].as_ref(),
@@ -572,7 +572,7 @@ impl Sweep {
         let mut merit = self.c0[0];
         let mut predicted = self.c[0];
         if gaps {
-            gemv(&mut self.g0, Op::Set, S.submatrix(0, 0, n, n), f0, 1.0);
+            gemv_cols(&mut self.g0, Op::Set, S.submatrix(0, 0, n, n), f0, 1.0);
             let q = 0.5 * dot(f0, &self.g0);
             merit += dot(f0, &self.s0[0][..n]) + q;
             predicted += dot(f0, &self.s[0][..n]) + q;
@@ -606,9 +606,9 @@ impl Sweep {
                     g.iter_mut().zip(&sv[n..]).for_each(|(a, b)| *a += b);
                 }
                 if gaps {
-                    gemv(g, Op::Add, S.submatrix(0, 0, n, n), f0, 1.0);
+                    gemv_cols(g, Op::Add, S.submatrix(0, 0, n, n), f0, 1.0);
                     if ne > 0 {
-                        gemv(g, Op::Add, S.submatrix(n, 0, n, n), f0, 1.0);
+                        gemv_cols(g, Op::Add, S.submatrix(n, 0, n, n), f0, 1.0);
                     }
                 }
                 let term = if sigma == 0.0 {
@@ -629,7 +629,7 @@ impl Sweep {
                     self.chol_0.factor(m.rb()).map_err(|_| SweepFailure::Breakdown(None))?;
                     let ld = self.chol_0.log_det_identity_plus(&mut self.diag[..n0]);
                     let w = &mut self.w[..n0];
-                    gemv_t(w, Op::Set, l0.as_ref(), g, 1.0);
+                    gemv_t_cols(w, Op::Set, l0.as_ref(), g, 1.0);
                     self.chol_0.solve_lower_vec_in_place(w);
                     0.5 * sigma * dot(w, w) - ld / (2.0 * sigma)
                 };
@@ -673,7 +673,7 @@ impl Sweep {
             let du = &mut self.du[..nu];
             if nu > 0 {
                 du.copy_from_slice(&ws.k[t]);
-                gemv(du, Op::Add, ws.K[t].as_ref(), d, 1.0);
+                gemv_cols(du, Op::Add, ws.K[t].as_ref(), d, 1.0);
                 du.iter_mut().for_each(|v| *v = -*v);
             }
             let lxu = data.Lxu.as_ref();
@@ -683,9 +683,9 @@ impl Sweep {
             }
             a1 += dot(&data.Lx, d) + dot(&data.Lu, du);
             a2 += quad_form_lower(data.Lxx.as_ref(), d) + 2.0 * lxu_du + quad_form_lower(data.Luu.as_ref(), du);
-            gemv(dn, Op::Set, data.Fx.as_ref(), d, 1.0);
+            gemv_cols(dn, Op::Set, data.Fx.as_ref(), d, 1.0);
             if nu > 0 {
-                gemv(dn, Op::Add, data.Fu.as_ref(), du, 1.0);
+                gemv_cols(dn, Op::Add, data.Fu.as_ref(), du, 1.0);
             }
             if gaps {
                 dn.iter_mut().zip(&ws.fs[t + 1]).for_each(|(a, b)| *a += b);
@@ -758,11 +758,12 @@ impl Block<'_> {
     /// `w = L_bᵀv`: for ω, `C_fᵀv_x + X_eᵀv_e` (`C_fᵀ(v_x + v_e)` when
     /// `X_e = C_f`, a scaling when `C_f` is diagonal); for γ, `−Yᵀv_e`
     /// (`tmp`: `n` entries of scratch).
+    #[inline(always)]
     fn transpose_times(&self, v: &[f64], w: &mut [f64], tmp: &mut [f64]) {
         let n = self.n;
         let measured = v.len() > n;
         if !self.process {
-            gemv_t(w, Op::Set, self.kf.y.as_ref(), &v[n..], -1.0);
+            gemv_t_cols(w, Op::Set, self.kf.y.as_ref(), &v[n..], -1.0);
             return;
         }
         let vx: &[f64] = if measured && self.kf.xe_is_cw {
@@ -776,10 +777,10 @@ impl Block<'_> {
         };
         match &self.kf.cw_diag {
             Some(c) => w.iter_mut().zip(c).zip(vx).for_each(|((wi, ci), vi)| *wi = ci * vi),
-            None => gemv_t(w, Op::Set, self.cw.as_ref(), vx, 1.0),
+            None => gemv_t_cols(w, Op::Set, self.cw.as_ref(), vx, 1.0),
         }
         if measured && !self.kf.xe_is_cw {
-            gemv_t(w, Op::Add, self.kf.xe.as_ref(), &v[n..], 1.0);
+            gemv_t_cols(w, Op::Add, self.kf.xe.as_ref(), &v[n..], 1.0);
         }
     }
 
@@ -788,6 +789,7 @@ impl Block<'_> {
     /// scaling when `C_f` is diagonal) and `M = C_fᵀ(P_x + P_e)`; otherwise
     /// `P = Ŝ_{·x}C_f + Ŝ_{·e}X_e`, `M = C_fᵀP_x + X_eᵀP_e`. For γ,
     /// `P = −Ŝ_{·e}Y`, `M = −YᵀP_e`. `dp`: `n × nb` scratch.
+    #[inline(always)]
     fn products(
         &self,
         sn: MatRef<'_, f64>,
