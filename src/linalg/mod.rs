@@ -376,6 +376,17 @@ impl Cholesky {
         small::cholesky_in_place(self.l.as_mut()).map_err(|pivot| NotPositiveDefinite { pivot })
     }
 
+    /// The factor's storage, to write the matrix to factorise into
+    /// ([`Self::factor_in_place`]) without a copy (its lower triangle).
+    pub fn storage_mut(&mut self) -> MatMut<'_, f64> {
+        self.l.as_mut()
+    }
+
+    /// Factorises the matrix written into [`Self::storage_mut`].
+    pub fn factor_in_place(&mut self) -> Result<(), NotPositiveDefinite> {
+        small::cholesky_in_place(self.l.as_mut()).map_err(|pivot| NotPositiveDefinite { pivot })
+    }
+
     /// `B := B L⁻ᵀ` in place (`X Lᵀ = B`; `b` is `m × n`, column-major).
     pub fn solve_right_lower_transpose_in_place(&self, b: MatMut<'_, f64>) {
         small::solve_right_lower_transpose(b, self.l.as_ref());

@@ -70,10 +70,9 @@ pub(crate) struct Filter {
 }
 
 /// Scratch of the filter (`ndx` square): a product, and the fast path's
-/// (`KnotFilter::predict_full_state`) `S_y` and its factor.
+/// (`KnotFilter::predict_full_state`) factor of `S_y`.
 struct FastScratch {
     tmp: Mat<f64>,
-    sy: Mat<f64>,
     chol: Cholesky,
 }
 
@@ -128,7 +127,6 @@ impl Filter {
             nz,
             fast: FastScratch {
                 tmp: zeros(n, n),
-                sy: zeros(n, n),
                 chol: Cholesky::new(n),
             },
         }
@@ -225,16 +223,18 @@ impl KnotFilter {
         fs: &mut FastScratch,
     ) -> Result<(), crate::linalg::NotPositiveDefinite> {
         let n = A.nrows();
-        copy(fs.sy.as_mut(), sig.as_ref());
+        // S_y = Σ + D_fD_fᵀ, written where it is factorised.
+        copy(fs.chol.storage_mut(), sig.as_ref());
         match &self.dg_diag {
             Some(d) => {
+                let mut sy = fs.chol.storage_mut();
                 for (i, di) in d.iter().enumerate() {
-                    fs.sy[(i, i)] += di * di;
+                    sy[(i, i)] += di * di;
                 }
             }
-            None => gemm_lower(fs.sy.as_mut(), Op::Add, dg.as_ref(), dg.transpose(), 1.0),
+            None => gemm_lower(fs.chol.storage_mut(), Op::Add, dg.as_ref(), dg.transpose(), 1.0),
         }
-        fs.chol.factor(fs.sy.as_ref())?;
+        fs.chol.factor_in_place()?;
         // G = (AΣ) S_y⁻¹, solved from the right in place; AΣ is kept in tmp
         // for Σ⁺ (its transpose is ΣAᵀ).
         gemm(fs.tmp.as_mut(), Op::Set, A.as_ref(), sig.as_ref(), 1.0);

@@ -287,17 +287,18 @@ impl Sweep {
                 }
                 let chol = self.chols.get(nb);
                 let mut p = self.p.as_mut().submatrix_mut(0, 0, nz, nb);
-                let mut wm = self.wm.as_mut().submatrix_mut(0, 0, nb, nb);
                 let scale = if sigma == 0.0 { 1.0 } else { -sigma };
                 let block = Block { kf, cw, process, n };
+                // scale · L_bᵀŜL_b, written where it is factorised.
                 block.products(
                     self.next.as_ref(),
                     p.rb_mut(),
-                    wm.rb_mut(),
+                    chol.storage_mut(),
                     scale,
                     self.dmat.as_mut(),
                     self.dp.as_mut().submatrix_mut(0, 0, n, nb),
                 );
+                let mut wm = chol.storage_mut();
                 if sigma == 0.0 {
                     let tr: f64 = (0..nb).map(|i| wm[(i, i)]).sum();
                     ch += 0.5 * tr;
@@ -310,7 +311,7 @@ impl Sweep {
                     *di = wm[(i, i)];
                 }
                 add_diagonal(wm.rb_mut(), 1.0);
-                chol.factor(wm.rb()).map_err(|_| SweepFailure::Breakdown(Some(t)))?;
+                chol.factor_in_place().map_err(|_| SweepFailure::Breakdown(Some(t)))?;
                 let ld = chol.log_det_identity_plus(diag);
                 // Z = P R⁻ᵀ, in place.
                 chol.solve_right_lower_transpose_in_place(p.rb_mut());
