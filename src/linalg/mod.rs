@@ -5,7 +5,7 @@
 //! never allocate and always run sequentially (`Par::Seq`): parallelism in
 //! crocus is over knots, never inside one product.
 
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, ColMut, ColRef, Par};
@@ -14,19 +14,6 @@ pub use faer::reborrow::{Reborrow, ReborrowMut};
 pub use faer::{Mat, MatMut, MatRef};
 
 pub(crate) mod small;
-
-/// Whether the CPU has AVX2 (checked at run time; for kernels compiled for it).
-#[inline]
-pub fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
 
 /// Whether a kernel overwrites its destination or accumulates into it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -355,10 +342,8 @@ pub struct NotPositiveDefinite {
 impl Cholesky {
     /// Workspace for matrices of size `n`.
     pub fn new(n: usize) -> Self {
-        let req = StackReq::any_of(&[
-            llt::factor::cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default()),
-            llt::solve::solve_in_place_scratch::<f64>(n, n.max(1), Par::Seq),
-        ]);
+        // The factorisation itself needs no scratch (`small`); the solves do.
+        let req = llt::solve::solve_in_place_scratch::<f64>(n, n.max(1), Par::Seq);
         Self {
             l: Mat::zeros(n, n),
             stack: MemBuffer::new(req),

@@ -150,11 +150,25 @@ unsafe fn solve_right_l_fma(b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
     solve_right_l_body::<true>(b, l)
 }
 
+/// Whether the CPU has AVX2 (checked at run time; for code compiled for it).
+#[inline]
+pub(crate) fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Whether the CPU has AVX2 and FMA.
 #[inline]
 fn has_fma() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        has_avx2() && std::arch::is_x86_feature_detected!("fma")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {

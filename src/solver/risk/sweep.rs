@@ -52,7 +52,8 @@ use super::filter::{Filter, KnotFilter};
 use crate::linalg::small::{gemv_cols, gemv_t_cols};
 use crate::linalg::{
     add_diagonal, col_slice, col_slice_mut, copy, copy_transpose, dot, fill_zero, gemm, gemm_lower, mat_finite,
-    mirror_lower, quad_form_lower, slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op, Reborrow, ReborrowMut,
+    mirror_lower, quad_form, quad_form_lower, slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op, Reborrow,
+    ReborrowMut,
 };
 use crate::noise::Noise;
 use crate::problem::ShootingProblem;
@@ -198,7 +199,7 @@ impl Sweep {
         preg: f64,
     ) -> Result<Objective, SweepFailure> {
         #[cfg(target_arch = "x86_64")]
-        if crate::linalg::has_avx2() {
+        if crate::linalg::small::has_avx2() {
             // SAFETY: the CPU has the features `run_avx2` is compiled for.
             return unsafe { self.run_avx2(problem, filter, noise, ws, sigma, preg) };
         }
@@ -677,13 +678,10 @@ impl Sweep {
                 gemv_cols(du, Op::Add, ws.K[t].as_ref(), d, 1.0);
                 du.iter_mut().for_each(|v| *v = -*v);
             }
-            let lxu = data.Lxu.as_ref();
-            let mut lxu_du = 0.0;
-            for (j, &duj) in du.iter().enumerate() {
-                lxu_du += dot(col_slice(lxu, j), d) * duj;
-            }
             a1 += dot(&data.Lx, d) + dot(&data.Lu, du);
-            a2 += quad_form_lower(data.Lxx.as_ref(), d) + 2.0 * lxu_du + quad_form_lower(data.Luu.as_ref(), du);
+            a2 += quad_form_lower(data.Lxx.as_ref(), d)
+                + 2.0 * quad_form(d, &data.Lxu, du)
+                + quad_form_lower(data.Luu.as_ref(), du);
             gemv_cols(dn, Op::Set, data.Fx.as_ref(), d, 1.0);
             if nu > 0 {
                 gemv_cols(dn, Op::Add, data.Fu.as_ref(), du, 1.0);
