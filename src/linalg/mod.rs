@@ -13,6 +13,7 @@ use faer::{Accum, ColMut, ColRef, Par};
 pub use faer::reborrow::{Reborrow, ReborrowMut};
 pub use faer::{Mat, MatMut, MatRef};
 
+mod lower_product;
 pub(crate) mod small;
 
 /// Whether a kernel overwrites its destination or accumulates into it.
@@ -57,6 +58,12 @@ pub fn gemm(dst: MatMut<'_, f64>, op: Op, lhs: MatRef<'_, f64>, rhs: MatRef<'_, 
 /// left untouched.
 #[inline]
 pub fn gemm_lower(dst: MatMut<'_, f64>, op: Op, lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>, alpha: f64) {
+    lower_product::lower_product(dst, op, lhs, rhs, alpha);
+}
+
+/// [`gemm_lower`] by the library's triangular product (the fallback of
+/// [`lower_product`](lower_product::lower_product)).
+fn gemm_lower_faer(dst: MatMut<'_, f64>, op: Op, lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>, alpha: f64) {
     use faer::linalg::matmul::triangular::{matmul as tri, BlockStructure};
     tri(
         dst,

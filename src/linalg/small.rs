@@ -150,6 +150,69 @@ unsafe fn solve_right_l_fma(b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
     solve_right_l_body::<true>(b, l)
 }
 
+/// Matrices to bring into the L2 cache a few at a time (hints: no effect on
+/// results; nothing on other architectures). A sweep lists the matrices of
+/// its next knot and issues them between the stages of the current one, so
+/// that the loads overlap with the arithmetic instead of stalling it.
+pub(crate) struct Prefetch {
+    items: [(*const f64, usize, usize, isize); 12],
+    len: usize,
+    next: usize,
+}
+
+impl Prefetch {
+    pub(crate) fn new() -> Self {
+        Self {
+            items: [(std::ptr::null(), 0, 0, 0); 12],
+            len: 0,
+            next: 0,
+        }
+    }
+
+    /// Adds `a` to the list (ignored beyond 12 matrices).
+    #[inline]
+    pub(crate) fn push(&mut self, a: MatRef<'_, f64>) {
+        if self.len < self.items.len() {
+            self.items[self.len] = (a.as_ptr(), a.nrows(), a.ncols(), a.col_stride());
+            self.len += 1;
+        }
+    }
+
+    /// Issues the next `k` matrices of the list.
+    #[inline]
+    pub(crate) fn issue(&mut self, k: usize) {
+        let end = (self.next + k).min(self.len);
+        for &(p, m, n, cs) in &self.items[self.next..end] {
+            prefetch_raw(p, m, n, cs);
+        }
+        self.next = end;
+    }
+}
+
+#[inline]
+#[allow(unused_variables)]
+fn prefetch_raw(p: *const f64, m: usize, n: usize, cs: isize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T1};
+        if m == 0 {
+            return;
+        }
+        for j in 0..n {
+            // A prefetch is a hint and never faults, whatever the address
+            // (wrapping arithmetic: no pointer is dereferenced).
+            let col = p.wrapping_offset(j as isize * cs) as *const i8;
+            let bytes = m * 8;
+            let mut off = 0;
+            while off < bytes {
+                unsafe { _mm_prefetch::<_MM_HINT_T1>(col.wrapping_add(off)) };
+                off += 64;
+            }
+            unsafe { _mm_prefetch::<_MM_HINT_T1>(col.wrapping_add(bytes - 1)) };
+        }
+    }
+}
+
 /// Whether the CPU has AVX2 (checked at run time; for code compiled for it).
 #[inline]
 pub(crate) fn has_avx2() -> bool {
@@ -165,7 +228,7 @@ pub(crate) fn has_avx2() -> bool {
 
 /// Whether the CPU has AVX2 and FMA.
 #[inline]
-fn has_fma() -> bool {
+pub(crate) fn has_fma() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         has_avx2() && std::arch::is_x86_feature_detected!("fma")

@@ -21,6 +21,7 @@
 //! in the innovation (pitfalls §1–2).
 #![allow(non_snake_case)]
 
+use crate::linalg::small::Prefetch;
 use crate::linalg::{copy, gemm, gemm_lower, mirror_lower, zeros, Cholesky, Mat, Op};
 use crate::noise::{MeasurementForm, Noise};
 use crate::problem::ShootingProblem;
@@ -147,9 +148,22 @@ impl Filter {
             let dg = m.noise.factor();
             let (sig, rest) = self.sigma.split_at_mut(t + 1);
             let sig = &sig[t];
-            let kf = &mut self.knots[t];
+            let (kc, next_knots) = self.knots.split_at_mut(t + 1);
+            let kf = &mut kc[t];
             if *form == MeasurementForm::Predictor && kf.jac_identity {
-                kf.predict_full_state(A, sig, cw, dg, &mut rest[0], &mut self.fast)
+                // The next knot's matrices, brought into L2 during this one.
+                let mut pf = Prefetch::new();
+                if t + 1 < problem.horizon() {
+                    pf.push(problem.node(t + 1).data().Fx.as_ref());
+                    let kn = &next_knots[0];
+                    for m in [&kn.G, &kn.ae, &kn.y] {
+                        pf.push(m.as_ref());
+                    }
+                    if rest.len() > 1 {
+                        pf.push(rest[1].as_ref());
+                    }
+                }
+                kf.predict_full_state(A, sig, cw, dg, &mut rest[0], &mut self.fast, &mut pf)
                     .map_err(|_| SingularInnovation(t))?;
                 continue;
             }
@@ -213,6 +227,7 @@ impl KnotFilter {
     /// (A − G)ΣAᵀ`, so `Σ⁺ = (A − G)·(ΣAᵀ) + C_fC_fᵀ`, one product on the
     /// `ΣAᵀ` the gain is solved from (its lower triangle, mirrored: exactly
     /// symmetric).
+    #[allow(clippy::too_many_arguments)] // the knot's inputs, outputs and scratch
     fn predict_full_state(
         &mut self,
         A: &Mat<f64>,
@@ -221,8 +236,10 @@ impl KnotFilter {
         dg: &Mat<f64>,
         next: &mut Mat<f64>,
         fs: &mut FastScratch,
+        pf: &mut Prefetch,
     ) -> Result<(), crate::linalg::NotPositiveDefinite> {
         let n = A.nrows();
+        pf.issue(1);
         // S_y = Σ + D_fD_fᵀ, written where it is factorised.
         copy(fs.chol.storage_mut(), sig.as_ref());
         match &self.dg_diag {
@@ -240,6 +257,9 @@ impl KnotFilter {
         gemm(fs.tmp.as_mut(), Op::Set, A.as_ref(), sig.as_ref(), 1.0);
         copy(self.G.as_mut(), fs.tmp.as_ref());
         fs.chol.solve_right_in_place(self.G.as_mut());
+        pf.issue(2);
+        // A − G and Y = G D_f (in the same pass when D_f is diagonal).
+        let diag = self.dg_diag.as_deref().filter(|d| d.len() == n);
         for j in 0..n {
             let g = self.G.col_as_slice(j);
             self.ae
@@ -248,21 +268,19 @@ impl KnotFilter {
                 .zip(A.col_as_slice(j))
                 .zip(g)
                 .for_each(|((e, a), gi)| *e = a - gi);
-        }
-        // Y = G D_f (by columns when D_f is diagonal).
-        match &self.dg_diag {
-            Some(d) => {
-                for (j, dj) in d.iter().enumerate() {
-                    let g = self.G.col_as_slice(j);
-                    self.y
-                        .col_as_slice_mut(j)
-                        .iter_mut()
-                        .zip(g)
-                        .for_each(|(y, gi)| *y = gi * dj);
-                }
+            if let Some(d) = diag {
+                let dj = d[j];
+                self.y
+                    .col_as_slice_mut(j)
+                    .iter_mut()
+                    .zip(g)
+                    .for_each(|(y, gi)| *y = gi * dj);
             }
-            None => gemm(self.y.as_mut(), Op::Set, self.G.as_ref(), dg.as_ref(), 1.0),
         }
+        if diag.is_none() {
+            gemm(self.y.as_mut(), Op::Set, self.G.as_ref(), dg.as_ref(), 1.0);
+        }
+        pf.issue(2);
         // Σ⁺ = Ae (ΣAᵀ) + C_fC_fᵀ (= Ae Σ Aeᵀ + C_fC_fᵀ + YYᵀ, see above).
         gemm_lower(next.as_mut(), Op::Set, self.ae.as_ref(), fs.tmp.transpose(), 1.0);
         match &self.cw_diag {

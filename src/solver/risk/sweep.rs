@@ -49,7 +49,7 @@
 #![allow(non_snake_case)]
 
 use super::filter::{Filter, KnotFilter};
-use crate::linalg::small::{gemv_cols, gemv_t_cols};
+use crate::linalg::small::{gemv_cols, gemv_t_cols, Prefetch};
 use crate::linalg::{
     add_diagonal, col_slice, col_slice_mut, copy, copy_transpose, dot, fill_zero, gemm, gemm_lower, mat_finite,
     mirror_lower, quad_form, quad_form_lower, slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op, Reborrow,
@@ -260,6 +260,20 @@ impl Sweep {
         }
 
         for t in (0..horizon).rev() {
+            // The next knot's matrices, brought into L2 a few at a time
+            // between the stages of this one (see `Prefetch`).
+            let mut pf = Prefetch::new();
+            if t > 0 {
+                let dn = problem.node(t - 1).data();
+                let kn = &filter.knots[t - 1];
+                for m in [&kn.y, &dn.Fx, &kn.ae, &dn.Lxx, &dn.Fu, &dn.Lxu, &dn.Luu] {
+                    pf.push(m.as_ref());
+                }
+                for m in [&ws.Vxx[t - 1], &ws.K[t - 1], &self.Quz[t - 1]] {
+                    pf.push(m.as_ref());
+                }
+            }
+            pf.issue(1);
             let node = problem.node(t);
             let d = node.data();
             let nu = node.nu();
@@ -299,6 +313,7 @@ impl Sweep {
                     self.dmat.as_mut(),
                     self.dp.as_mut().submatrix_mut(0, 0, n, nb),
                 );
+                pf.issue(1);
                 let mut wm = chol.storage_mut();
                 if sigma == 0.0 {
                     let tr: f64 = (0..nb).map(|i| wm[(i, i)]).sum();
@@ -357,6 +372,7 @@ impl Sweep {
                     gemm_lower(sn.rb_mut(), Op::Add, z, z.transpose(), sigma);
                     mirror_lower(sn);
                 }
+                pf.issue(1);
             }
             let Sh = self.next.as_ref();
             let sh_xx = Sh.submatrix(0, 0, n, n);
@@ -433,6 +449,7 @@ impl Sweep {
             }
             let mut c = q0;
             let c0 = q00;
+            pf.issue(1);
 
             if nu > 0 {
                 // Quu, Qu, Quz.
@@ -482,6 +499,7 @@ impl Sweep {
                 // The value of δu = −k − K̃z, K̃ = [K, −K] (with the true Quu):
                 // with U = Quu K − Qux and U' = Quu K + Que,
                 // S_xx += KᵀU − QuxᵀK, S_xe −= UᵀK + KᵀQue, S_ee += KᵀU' + QueᵀK.
+                pf.issue(1);
                 let qux = Quz.as_ref().submatrix(0, 0, nu, n);
                 let mut u = self.quu_k.as_mut().submatrix_mut(0, 0, nu, n);
                 gemm(u.rb_mut(), Op::Set, quu.rb(), K.as_ref(), 1.0);
@@ -531,6 +549,7 @@ impl Sweep {
                     s0[n..].iter_mut().zip(g0.iter()).for_each(|(a, b)| *a += b);
                 }
             }
+            pf.issue(12);
             // Full symmetric S from its lower diagonal blocks and S_xe.
             lower_to_full_block(S.as_mut(), 0, n);
             if ne > 0 {
@@ -820,6 +839,23 @@ impl Block<'_> {
                 scale,
             );
             gemm_lower(m, Op::Add, kf.xe.transpose(), p.rb().submatrix(n, 0, n, nb), scale);
+            return;
+        }
+        if let (true, Some(c)) = (measured, &kf.cw_diag) {
+            // P = (Ŝ_{·x} + Ŝ_{·e}) diag(c) in one pass.
+            for (j, cj) in c.iter().enumerate() {
+                let (a, b) = (col_slice(sn, j), col_slice(sn, n + j));
+                for ((pi, ai), bi) in col_slice_mut(p.rb_mut(), j).iter_mut().zip(a).zip(b) {
+                    *pi = (ai + bi) * cj;
+                }
+            }
+            for j in 0..nb {
+                let (top, bottom) = col_slice(p.rb(), j).split_at(n);
+                let mj = col_slice_mut(m.rb_mut(), j);
+                for i in j..nb {
+                    mj[i] = scale * c[i] * (top[i] + bottom[i]);
+                }
+            }
             return;
         }
         // S̄ = Ŝ_{·x} (+ Ŝ_{·e}): the rows of Ŝ seen by C_f.
