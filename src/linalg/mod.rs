@@ -346,75 +346,139 @@ pub struct NotPositiveDefinite {
     pub pivot: usize,
 }
 
+/// The largest factor solved by the substitutions of [`small`] rather than
+/// the library's blocked solves.
+const SMALL: usize = 64;
+
 impl Cholesky {
     /// Workspace for matrices of size `n`.
     pub fn new(n: usize) -> Self {
+        Self::with_panel(n, 0)
+    }
+
+    /// Workspace for matrices of size `n` with a panel of `m` rows below
+    /// the factor ([`Self::panel_mut`]): [`Self::factor_in_place`] then also
+    /// solves `X Lᵀ = B` for the `m × n` matrix `B` written there.
+    pub fn with_panel(n: usize, m: usize) -> Self {
         // The factorisation itself needs no scratch (`small`); the solves do.
         let req = llt::solve::solve_in_place_scratch::<f64>(n, n.max(1), Par::Seq);
         Self {
-            l: Mat::zeros(n, n),
+            l: Mat::zeros(n + m, n),
             stack: MemBuffer::new(req),
         }
     }
 
     /// Size of the factorised matrix.
     pub fn dim(&self) -> usize {
-        self.l.nrows()
+        self.l.ncols()
     }
 
-    /// Factorises `a` (only its lower triangle is read).
+    /// The rows of the panel (0 without one).
+    pub fn panel_rows(&self) -> usize {
+        self.l.nrows() - self.l.ncols()
+    }
+
+    /// The square factor.
+    #[inline]
+    fn sq(&self) -> MatRef<'_, f64> {
+        let n = self.l.ncols();
+        self.l.as_ref().submatrix(0, 0, n, n)
+    }
+
+    /// Factorises `a` (only its lower triangle is read; the panel is not touched).
     pub fn factor(&mut self, a: MatRef<'_, f64>) -> Result<(), NotPositiveDefinite> {
-        copy(self.l.as_mut(), a);
-        small::cholesky_in_place(self.l.as_mut()).map_err(|pivot| NotPositiveDefinite { pivot })
+        let mut sq = self.storage_mut();
+        copy(sq.rb_mut(), a);
+        small::cholesky_in_place(sq).map_err(|pivot| NotPositiveDefinite { pivot })
     }
 
     /// The factor's storage, to write the matrix to factorise into
     /// ([`Self::factor_in_place`]) without a copy (its lower triangle).
     pub fn storage_mut(&mut self) -> MatMut<'_, f64> {
-        self.l.as_mut()
+        let n = self.l.ncols();
+        self.l.as_mut().submatrix_mut(0, 0, n, n)
     }
 
-    /// Factorises the matrix written into [`Self::storage_mut`].
+    /// The panel below the factor (`m × n`): `B` before
+    /// [`Self::factor_in_place`], `B L⁻ᵀ` after.
+    pub fn panel_mut(&mut self) -> MatMut<'_, f64> {
+        let n = self.l.ncols();
+        let m = self.l.nrows() - n;
+        self.l.as_mut().submatrix_mut(n, 0, m, n)
+    }
+
+    /// The storage and the panel together (to write both).
+    pub fn storage_and_panel_mut(&mut self) -> (MatMut<'_, f64>, MatMut<'_, f64>) {
+        let n = self.l.ncols();
+        let (top, bottom) = self.l.as_mut().split_at_row_mut(n);
+        (top, bottom)
+    }
+
+    /// The panel (`B L⁻ᵀ` after [`Self::factor_in_place`]).
+    pub fn panel(&self) -> MatRef<'_, f64> {
+        let n = self.l.ncols();
+        let m = self.l.nrows() - n;
+        self.l.as_ref().submatrix(n, 0, m, n)
+    }
+
+    /// Factorises the matrix written into [`Self::storage_mut`], and with a
+    /// panel solves `X Lᵀ = B` for the `B` written into [`Self::panel_mut`],
+    /// in the same column updates.
     pub fn factor_in_place(&mut self) -> Result<(), NotPositiveDefinite> {
         small::cholesky_in_place(self.l.as_mut()).map_err(|pivot| NotPositiveDefinite { pivot })
     }
 
     /// `B := B L⁻ᵀ` in place (`X Lᵀ = B`; `b` is `m × n`, column-major).
     pub fn solve_right_lower_transpose_in_place(&self, b: MatMut<'_, f64>) {
-        small::solve_right_lower_transpose(b, self.l.as_ref());
+        small::solve_right_lower_transpose(b, self.sq());
     }
 
     /// `B := B A⁻¹ = B L⁻ᵀ L⁻¹` in place (`b` is `m × n`, column-major).
     pub fn solve_right_in_place(&self, mut b: MatMut<'_, f64>) {
-        small::solve_right_lower_transpose(b.rb_mut(), self.l.as_ref());
-        small::solve_right_lower(b, self.l.as_ref());
+        small::solve_right_lower_transpose(b.rb_mut(), self.sq());
+        small::solve_right_lower(b, self.sq());
     }
 
     /// Solves `A X = B` in place (`b` holds B on entry and X on exit).
-    pub fn solve_in_place(&mut self, b: MatMut<'_, f64>) {
-        if self.l.nrows() == 0 {
+    pub fn solve_in_place(&mut self, mut b: MatMut<'_, f64>) {
+        if self.l.ncols() == 0 {
+            return;
+        }
+        let n = self.l.ncols();
+        if n <= SMALL && b.row_stride() == 1 {
+            // Column by column: two substitutions of a knot-sized factor cost
+            // less than the library's dispatch.
+            for j in 0..b.ncols() {
+                let col = col_slice_mut(b.rb_mut(), j);
+                small::solve_lower_vec(self.sq(), col);
+                small::solve_lower_t_vec(self.sq(), col);
+            }
             return;
         }
         let stack = MemStack::new(&mut self.stack);
-        llt::solve::solve_in_place(self.l.as_ref(), b, Par::Seq, stack);
+        llt::solve::solve_in_place(self.l.as_ref().submatrix(0, 0, n, n), b, Par::Seq, stack);
     }
 
     /// The factor `L` (lower triangle; the strict upper triangle is not
     /// meaningful).
     pub fn lower(&self) -> MatRef<'_, f64> {
-        self.l.as_ref()
+        self.sq()
     }
 
     /// Solves `L X = B` in place (forward substitution with the factor).
     pub fn solve_lower_in_place(&self, b: MatMut<'_, f64>) {
-        if self.l.nrows() == 0 {
+        if self.l.ncols() == 0 {
             return;
         }
-        faer::linalg::triangular_solve::solve_lower_triangular_in_place(self.l.as_ref(), b, Par::Seq);
+        faer::linalg::triangular_solve::solve_lower_triangular_in_place(self.sq(), b, Par::Seq);
     }
 
     /// Solves `L x = b` in place for a vector.
     pub fn solve_lower_vec_in_place(&self, b: &mut [f64]) {
+        if self.l.ncols() <= SMALL {
+            small::solve_lower_vec(self.sq(), b);
+            return;
+        }
         let b = ColMut::from_slice_mut(b);
         self.solve_lower_in_place(b.as_mat_mut());
     }
@@ -426,10 +490,10 @@ impl Cholesky {
     /// `E` on entry and the `δᵢ` on exit (accumulated column by column of
     /// `L`, contiguous in memory).
     pub fn log_det_identity_plus(&self, e_diag: &mut [f64]) -> f64 {
-        let n = self.l.nrows();
+        let n = self.l.ncols();
         let d = &mut e_diag[..n];
         for k in 0..n {
-            let col = &self.l.col_as_slice(k)[k + 1..];
+            let col = &self.l.col_as_slice(k)[k + 1..n];
             for (di, lik) in d[k + 1..].iter_mut().zip(col) {
                 *di -= lik * lik;
             }
@@ -439,12 +503,18 @@ impl Cholesky {
 
     /// Solves `A x = b` in place for a vector.
     pub fn solve_vec_in_place(&mut self, b: &mut [f64]) {
-        if self.l.nrows() == 0 {
+        if self.l.ncols() == 0 {
             return;
         }
+        if self.l.ncols() <= SMALL {
+            small::solve_lower_vec(self.sq(), b);
+            small::solve_lower_t_vec(self.sq(), b);
+            return;
+        }
+        let n = self.l.ncols();
         let stack = MemStack::new(&mut self.stack);
         let b = ColMut::from_slice_mut(b);
-        llt::solve::solve_in_place(self.l.as_ref(), b.as_mat_mut(), Par::Seq, stack);
+        llt::solve::solve_in_place(self.l.as_ref().submatrix(0, 0, n, n), b.as_mat_mut(), Par::Seq, stack);
     }
 }
 

@@ -64,7 +64,7 @@ fn update<const FMA: bool>(
 
 #[inline(always)]
 fn cholesky_body<const FMA: bool>(mut a: MatMut<'_, f64>) -> Result<(), usize> {
-    let n = a.nrows();
+    let n = a.ncols();
     for j in 0..n {
         let (left, right) = a.rb_mut().split_at_col_mut(j);
         let left = left.rb();
@@ -105,6 +105,35 @@ fn solve_right_l_body<const FMA: bool>(mut b: MatMut<'_, f64>, l: MatRef<'_, f64
         update::<FMA>(bj, right, 0, 0..n - j - 1, |k| l[(j + 1 + k, j)]);
         let inv = 1.0 / l[(j, j)];
         bj.iter_mut().for_each(|v| *v *= inv);
+    }
+}
+
+/// `L x = b` in place by forward substitution over the columns of the
+/// column-major factor (`x_j = b_j / L_jj`, then `b_{j+1..} −= x_j L_{j+1.., j}`).
+#[inline(always)]
+pub(crate) fn solve_lower_vec(l: MatRef<'_, f64>, b: &mut [f64]) {
+    let n = l.ncols();
+    debug_assert_eq!(b.len(), n);
+    for j in 0..n {
+        let col = col_slice(l, j);
+        let xj = b[j] / col[j];
+        b[j] = xj;
+        for (bi, li) in b[j + 1..].iter_mut().zip(&col[j + 1..n]) {
+            *bi -= xj * li;
+        }
+    }
+}
+
+/// `Lᵀ x = b` in place by back substitution, each step a dot product with a
+/// column of `L` below its diagonal (`x_i = (b_i − L_{i+1.., i}·x_{i+1..}) / L_ii`).
+#[inline(always)]
+pub(crate) fn solve_lower_t_vec(l: MatRef<'_, f64>, b: &mut [f64]) {
+    let n = l.ncols();
+    debug_assert_eq!(b.len(), n);
+    for i in (0..n).rev() {
+        let col = col_slice(l, i);
+        let s = dot(&col[i + 1..n], &b[i + 1..]);
+        b[i] = (b[i] - s) / col[i];
     }
 }
 
@@ -242,8 +271,12 @@ pub(crate) fn has_fma() -> bool {
 /// `A = LLᵀ` in place (the lower triangle of `a`, column-major, is read
 /// and overwritten by `L`; the strict upper triangle is left alone). On a
 /// non-positive (or non-finite) pivot, its index.
+///
+/// A tall `a = [A; B]` (`(n + m) × n`) is a panel: the same column updates
+/// run down its whole height and leave `[L; B L⁻ᵀ]` — the factor and the
+/// right-hand solve in one pass, over columns of `n + m` entries.
 pub(crate) fn cholesky_in_place(a: MatMut<'_, f64>) -> Result<(), usize> {
-    debug_assert_eq!(a.nrows(), a.ncols());
+    debug_assert!(a.nrows() >= a.ncols());
     #[cfg(target_arch = "x86_64")]
     if has_fma() {
         // SAFETY: the CPU has the features the function is compiled for.
@@ -356,6 +389,65 @@ mod tests {
                     }
                     assert!(max_diff(&(&x * &ll), &b) < 1e-11, "n = {n}, m = {m}: X L − B");
                 }
+            }
+        }
+    }
+
+    /// A panel `[A; B]` factors to `[L; B L⁻ᵀ]`, as the factorisation and
+    /// the solve done apart.
+    #[test]
+    fn panel_factor_is_the_factor_and_the_solve() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for (n, m) in [(1, 1), (5, 3), (12, 24), (36, 72), (13, 0)] {
+            let a = spd(&mut rng, n);
+            let b = random(&mut rng, m, n);
+            let mut panel = Mat::<f64>::zeros(n + m, n);
+            for j in 0..n {
+                for i in 0..n {
+                    panel[(i, j)] = a[(i, j)];
+                }
+                for i in 0..m {
+                    panel[(n + i, j)] = b[(i, j)];
+                }
+            }
+            cholesky_in_place(panel.as_mut()).unwrap();
+            let mut l = a.clone();
+            cholesky_in_place(l.as_mut()).unwrap();
+            let mut x = b.clone();
+            solve_right_lower_transpose(x.as_mut(), l.as_ref());
+            for j in 0..n {
+                for i in j..n {
+                    assert!((panel[(i, j)] - l[(i, j)]).abs() < 1e-13, "n {n}: L ({i},{j})");
+                }
+                for i in 0..m {
+                    assert!(
+                        (panel[(n + i, j)] - x[(i, j)]).abs() < 1e-12,
+                        "n {n} m {m}: BL⁻ᵀ ({i},{j})"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The vector substitutions solve `L x = b` and `Lᵀ x = b`.
+    #[test]
+    fn vector_substitutions_match_the_definitions() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for n in [0, 1, 2, 5, 12, 36] {
+            let mut l = spd(&mut rng, n);
+            cholesky_in_place(l.as_mut()).unwrap();
+            let ll = lower(&l);
+            let b = random(&mut rng, n, 1);
+            let b: Vec<f64> = (0..n).map(|i| b[(i, 0)]).collect();
+            let mut x = b.clone();
+            solve_lower_vec(l.as_ref(), &mut x);
+            let mut y = b.clone();
+            solve_lower_t_vec(l.as_ref(), &mut y);
+            for i in 0..n {
+                let lx: f64 = (0..n).map(|k| ll[(i, k)] * x[k]).sum();
+                let lty: f64 = (0..n).map(|k| ll[(k, i)] * y[k]).sum();
+                assert!((lx - b[i]).abs() < 1e-12, "n {n}: L x − b at {i}");
+                assert!((lty - b[i]).abs() < 1e-12, "n {n}: Lᵀ y − b at {i}");
             }
         }
     }

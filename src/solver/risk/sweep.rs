@@ -96,10 +96,11 @@ pub(crate) struct Sweep {
     /// The factors of `I − σL_bᵀŜL_b` (ω and γ blocks) and of `Quu`, one
     /// per size, reused across the knots (kept hot in cache).
     chols: CholPool,
+    /// The expectation's factorisations, with a panel of `nz` rows.
+    panels: CholPool,
     chol_0: Cholesky,
     // Scratch.
     t_: Mat<f64>,
-    p: Mat<f64>,
     zt: Mat<f64>,
     wm: Mat<f64>,
     w: Vec<f64>,
@@ -141,16 +142,10 @@ impl Sweep {
             s0: vec![vec![0.0; nz]; horizon + 1],
             c0: vec![0.0; horizon + 1],
             Quz: (0..horizon).map(|t| zeros(problem.node(t).nu(), nz)).collect(),
-            chols: CholPool::new(
-                filter
-                    .knots
-                    .iter()
-                    .flat_map(|k| [k.nw, k.y.ncols()])
-                    .chain((0..horizon).map(|t| problem.node(t).nu())),
-            ),
+            chols: CholPool::new((0..horizon).map(|t| problem.node(t).nu()), 0),
+            panels: CholPool::new(filter.knots.iter().flat_map(|k| [k.nw, k.y.ncols()]), nz),
             chol_0: Cholesky::new(n0),
             t_: zeros(nz, nz),
-            p: zeros(nz, nb_max.max(n0)),
             zt: zeros(nb_max.max(n0), nz),
             wm: zeros(nb_max.max(n0), nb_max.max(n0)),
             w: vec![0.0; nb_max.max(n0)],
@@ -300,19 +295,22 @@ impl Sweep {
                 if nb == 0 {
                     continue;
                 }
-                let chol = self.chols.get(nb);
-                let mut p = self.p.as_mut().submatrix_mut(0, 0, nz, nb);
+                // The factorisation's panel: W⁻¹ = I + scale·L_bᵀŜL_b on top,
+                // P = ŜL_b below, factored together into R and Z = P R⁻ᵀ.
+                let chol = self.panels.get(nb);
                 let scale = if sigma == 0.0 { 1.0 } else { -sigma };
                 let block = Block { kf, cw, process, n };
-                // scale · L_bᵀŜL_b, written where it is factorised.
-                block.products(
-                    self.next.as_ref(),
-                    p.rb_mut(),
-                    chol.storage_mut(),
-                    scale,
-                    self.dmat.as_mut(),
-                    self.dp.as_mut().submatrix_mut(0, 0, n, nb),
-                );
+                {
+                    let (m, p) = chol.storage_and_panel_mut();
+                    block.products(
+                        self.next.as_ref(),
+                        p,
+                        m,
+                        scale,
+                        self.dmat.as_mut(),
+                        self.dp.as_mut().submatrix_mut(0, 0, n, nb),
+                    );
+                }
                 pf.issue(1);
                 let mut wm = chol.storage_mut();
                 if sigma == 0.0 {
@@ -329,9 +327,7 @@ impl Sweep {
                 add_diagonal(wm.rb_mut(), 1.0);
                 chol.factor_in_place().map_err(|_| SweepFailure::Breakdown(Some(t)))?;
                 let ld = chol.log_det_identity_plus(diag);
-                // Z = P R⁻ᵀ, in place.
-                chol.solve_right_lower_transpose_in_place(p.rb_mut());
-                let z = p.rb();
+                let z = chol.panel();
                 for (acc, cc) in [(&mut *sh, &mut ch), (&mut *sh0, &mut ch0)] {
                     let w = &mut self.w[..nb];
                     block.transpose_times(acc, w, &mut self.g0);
@@ -740,11 +736,12 @@ fn transpose_s12(a: MatMut<'_, f64>, n: usize) {
 struct CholPool(Vec<Cholesky>);
 
 impl CholPool {
-    fn new(sizes: impl Iterator<Item = usize>) -> Self {
+    /// One factorisation of each size, each with a panel of `panel` rows.
+    fn new(sizes: impl Iterator<Item = usize>, panel: usize) -> Self {
         let mut v: Vec<Cholesky> = Vec::new();
         for n in sizes {
             if !v.iter().any(|c| c.dim() == n) {
-                v.push(Cholesky::new(n));
+                v.push(Cholesky::with_panel(n, panel));
             }
         }
         Self(v)
