@@ -1,16 +1,23 @@
 //! The lower triangle of a product known to be symmetric,
-//! `tril(C) (op)= α tril(X Y)` (`C` square, `X` column-major), for the
-//! Riccati-type updates of a knot (`ZZᵀ`, `AᵀŜA`, `KᵀQuuK`, `AΣAᵀ`).
+//! `tril(C) (op)= α tril(X Y)` (`C` square), for the Riccati-type updates
+//! of a knot (`ZZᵀ`, `AᵀŜA`, `KᵀQuuK`, `AΣAᵀ`).
 //!
 //! The library's triangular product splits the triangle recursively and, at
 //! the sizes of a knot (tens), costs nearly as much as the full square. Here
-//! the triangle is covered by register tiles of 8 × 4 (4 × 4 and single
-//! entries at the edges): for each tile the `k` rank-one updates
-//! `acc += X[i₀.., p] · Y[p, j₀..]` stay in registers (eight accumulators of
-//! four lanes with AVX2), and the tiles on the diagonal store only their
-//! lower part. Where the CPU lacks AVX2 and FMA, or `X` is not column-major,
+//! the triangle is covered by register tiles, and the tiles on the diagonal
+//! store only their lower part (masked stores):
+//! - a column-major `X`: tiles of 8 × 4 (4 × 4 and single entries at the
+//!   edges), the `k` rank-one updates `acc += X[i₀.., p] · Y[p, j₀..]` held
+//!   in eight accumulators of four lanes;
+//! - a row-major `X` (a transpose, `Aᵀ` in `AᵀT`) with a column-major `Y`:
+//!   tiles of 4 × 2 dot products `X[i, ·]·Y[·, j]` along `p`, reduced at
+//!   the end;
+//! - other strides: `X` copied column-major onto the stack first.
+//!
+//! Where the CPU lacks AVX2 and FMA (or for larger odd-strided operands)
 //! the library's routine is used.
 
+#[cfg(target_arch = "x86_64")]
 use super::small::has_fma;
 use super::Op;
 use faer::{MatMut, MatRef};
@@ -46,9 +53,8 @@ pub(crate) fn lower_product(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: M
             return;
         }
         if n * k <= SCRATCH {
-            // A row-major X (a transposed view, e.g. Aᵀ in AᵀŜA) is copied
-            // column-major onto the stack first (n·k copies against n²k/2
-            // multiply-adds).
+            // Any other X is copied column-major onto the stack first (n·k
+            // copies against n²k/2 multiply-adds).
             let mut buf = [std::mem::MaybeUninit::<f64>::uninit(); SCRATCH];
             let (xp, rs, cs) = (x.as_ptr(), x.row_stride(), x.col_stride());
             let bp = buf.as_mut_ptr() as *mut f64;
@@ -84,6 +90,7 @@ unsafe fn lower_product_dot_fma(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, 
     body_dot(c, op, x, y, alpha)
 }
 
+#[cfg(target_arch = "x86_64")]
 /// Raw views of the three operands (strides in elements).
 #[derive(Clone, Copy)]
 struct Operands {
@@ -97,6 +104,7 @@ struct Operands {
     k: usize,
 }
 
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn body(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
     let n = c.nrows();
@@ -131,6 +139,7 @@ fn body(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alph
     }
 }
 
+#[cfg(target_arch = "x86_64")]
 /// The dot-product form, for a row-major `X` (e.g. `Aᵀ` of a column-major
 /// `A`) and a column-major `Y`: `C[i, j] = X[i, ·]·Y[·, j]`, both contiguous,
 /// by tiles of 4 rows × 2 columns (eight accumulators along `p`, reduced at
@@ -170,6 +179,7 @@ fn body_dot(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, 
     }
 }
 
+#[cfg(target_arch = "x86_64")]
 /// `(X[i, ·]·Y[·, j])` for rows `i0..i1` and columns `j0..j0+nc`, `i ≥ j`.
 #[inline(always)]
 unsafe fn tile_dot_any(o: Operands, op: Op, alpha: f64, i0: usize, i1: usize, j0: usize, nc: usize) {
@@ -245,6 +255,7 @@ unsafe fn tile_dot(o: Operands, op: Op, alpha: f64, i0: usize, j0: usize, nc: us
     }
 }
 
+#[cfg(target_arch = "x86_64")]
 /// Stores `α·acc` into `C[i, j]` for `i ≥ j`.
 #[inline(always)]
 unsafe fn store(o: Operands, op: Op, alpha: f64, i: usize, j: usize, v: f64) {
@@ -315,6 +326,7 @@ unsafe fn tile<const MR: usize, const NC: usize>(o: Operands, op: Op, alpha: f64
     }
 }
 
+#[cfg(target_arch = "x86_64")]
 /// An edge tile of at most 4 × 4, entry by entry.
 #[inline(always)]
 unsafe fn tile_any(o: Operands, op: Op, alpha: f64, i0: usize, j0: usize, mr: usize, nc: usize) {

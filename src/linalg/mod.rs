@@ -440,21 +440,11 @@ impl Cholesky {
     }
 
     /// Solves `A X = B` in place (`b` holds B on entry and X on exit).
-    pub fn solve_in_place(&mut self, mut b: MatMut<'_, f64>) {
+    pub fn solve_in_place(&mut self, b: MatMut<'_, f64>) {
         if self.l.ncols() == 0 {
             return;
         }
         let n = self.l.ncols();
-        if n <= SMALL && b.row_stride() == 1 {
-            // Column by column: two substitutions of a knot-sized factor cost
-            // less than the library's dispatch.
-            for j in 0..b.ncols() {
-                let col = col_slice_mut(b.rb_mut(), j);
-                small::solve_lower_vec(self.sq(), col);
-                small::solve_lower_t_vec(self.sq(), col);
-            }
-            return;
-        }
         let stack = MemStack::new(&mut self.stack);
         llt::solve::solve_in_place(self.l.as_ref().submatrix(0, 0, n, n), b, Par::Seq, stack);
     }
