@@ -105,19 +105,28 @@ struct Operands {
 }
 
 #[cfg(target_arch = "x86_64")]
+impl Operands {
+    /// The views of `C`, `X` and `Y`; `xstep` is the stride of `X` along
+    /// `p` (its column stride, or its row stride for the dot-product form).
+    fn new(c: &MatMut<'_, f64>, x: MatRef<'_, f64>, xstep: isize, y: MatRef<'_, f64>) -> Self {
+        Self {
+            x: x.as_ptr(),
+            xcs: xstep,
+            y: y.as_ptr(),
+            yrs: y.row_stride(),
+            ycs: y.col_stride(),
+            c: c.as_ptr_mut(),
+            ccs: c.col_stride(),
+            k: x.ncols(),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn body(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
     let n = c.nrows();
-    let o = Operands {
-        x: x.as_ptr(),
-        xcs: x.col_stride(),
-        y: y.as_ptr(),
-        yrs: y.row_stride(),
-        ycs: y.col_stride(),
-        c: c.as_ptr_mut(),
-        ccs: c.col_stride(),
-        k: x.ncols(),
-    };
+    let o = Operands::new(&c, x, x.col_stride(), y);
     let mut j0 = 0;
     while j0 < n {
         let nc = (n - j0).min(4);
@@ -148,16 +157,8 @@ fn body(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alph
 #[inline(always)]
 fn body_dot(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
     let n = c.nrows();
-    let o = Operands {
-        x: x.as_ptr(),
-        xcs: x.row_stride(),
-        y: y.as_ptr(),
-        yrs: 1,
-        ycs: y.col_stride(),
-        c: c.as_ptr_mut(),
-        ccs: c.col_stride(),
-        k: x.ncols(),
-    };
+    // (Y is column-major here: yrs = 1.)
+    let o = Operands::new(&c, x, x.row_stride(), y);
     let mut j = 0;
     while j < n {
         let nc = (n - j).min(2);

@@ -357,7 +357,7 @@ impl Cholesky {
     }
 
     /// Workspace for matrices of size `n` with a panel of `m` rows below
-    /// the factor ([`Self::panel_mut`]): [`Self::factor_in_place`] then also
+    /// the factor ([`Self::storage_and_panel_mut`]): [`Self::factor_in_place`] then also
     /// solves `X Lᵀ = B` for the `m × n` matrix `B` written there.
     pub fn with_panel(n: usize, m: usize) -> Self {
         // The factorisation itself needs no scratch (`small`); the solves do.
@@ -371,11 +371,6 @@ impl Cholesky {
     /// Size of the factorised matrix.
     pub fn dim(&self) -> usize {
         self.l.ncols()
-    }
-
-    /// The rows of the panel (0 without one).
-    pub fn panel_rows(&self) -> usize {
-        self.l.nrows() - self.l.ncols()
     }
 
     /// The square factor.
@@ -399,15 +394,8 @@ impl Cholesky {
         self.l.as_mut().submatrix_mut(0, 0, n, n)
     }
 
-    /// The panel below the factor (`m × n`): `B` before
-    /// [`Self::factor_in_place`], `B L⁻ᵀ` after.
-    pub fn panel_mut(&mut self) -> MatMut<'_, f64> {
-        let n = self.l.ncols();
-        let m = self.l.nrows() - n;
-        self.l.as_mut().submatrix_mut(n, 0, m, n)
-    }
-
-    /// The storage and the panel together (to write both).
+    /// The factor's storage and the panel below it (`m × n`: `B` before
+    /// [`Self::factor_in_place`], `B L⁻ᵀ` after), to write both.
     pub fn storage_and_panel_mut(&mut self) -> (MatMut<'_, f64>, MatMut<'_, f64>) {
         let n = self.l.ncols();
         let (top, bottom) = self.l.as_mut().split_at_row_mut(n);
@@ -422,15 +410,10 @@ impl Cholesky {
     }
 
     /// Factorises the matrix written into [`Self::storage_mut`], and with a
-    /// panel solves `X Lᵀ = B` for the `B` written into [`Self::panel_mut`],
+    /// panel solves `X Lᵀ = B` for the `B` written into the panel,
     /// in the same column updates.
     pub fn factor_in_place(&mut self) -> Result<(), NotPositiveDefinite> {
         small::cholesky_in_place(self.l.as_mut()).map_err(|pivot| NotPositiveDefinite { pivot })
-    }
-
-    /// `B := B L⁻ᵀ` in place (`X Lᵀ = B`; `b` is `m × n`, column-major).
-    pub fn solve_right_lower_transpose_in_place(&self, b: MatMut<'_, f64>) {
-        small::solve_right_lower_transpose(b, self.sq());
     }
 
     /// `B := B A⁻¹ = B L⁻ᵀ L⁻¹` in place (`b` is `m × n`, column-major).

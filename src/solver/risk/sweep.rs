@@ -93,10 +93,11 @@ pub(crate) struct Sweep {
     c0: Vec<f64>,
     /// `Quz` per knot (`nu × nz`).
     pub Quz: Vec<Mat<f64>>,
-    /// The factors of `I − σL_bᵀŜL_b` (ω and γ blocks) and of `Quu`, one
-    /// per size, reused across the knots (kept hot in cache).
+    /// The factors of `Quu`, one per size, reused across the knots (kept
+    /// hot in cache).
     chols: CholPool,
-    /// The expectation's factorisations, with a panel of `nz` rows.
+    /// The factors of `I − σL_bᵀŜL_b` (ω and γ blocks), one per size, with a
+    /// panel of `nz` rows for `Z = P R⁻ᵀ`.
     panels: CholPool,
     chol_0: Cholesky,
     // Scratch.
