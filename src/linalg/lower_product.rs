@@ -81,7 +81,37 @@ const SCRATCH: usize = 4096;
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn lower_product_fma(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
-    body(c, op, x, y, alpha)
+    body::<false>(c, op, x, y, alpha)
+}
+
+/// The lower part (`i ≥ j`) of a tall `C` (`m × n`, `m ≥ n`, column-major),
+/// `C (op)= α X Y` with a column-major `X` (`m × k`) and any `Y` (`k × n`),
+/// by the tiles of [`lower_product`]: the trailing update of a blocked
+/// Cholesky factorisation ([`super::small`]).
+///
+/// # Safety
+/// The CPU has AVX2 and FMA, and the shapes and strides are as stated
+/// (checked in debug builds only): call it from code compiled for them.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(super) unsafe fn lower_tall_avx2(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
+    debug_assert!(c.nrows() >= c.ncols() && c.row_stride() == 1 && x.row_stride() == 1);
+    debug_assert!(x.nrows() == c.nrows() && y.ncols() == c.ncols() && x.ncols() == y.nrows());
+    body::<false>(c, op, x, y, alpha)
+}
+
+/// The whole product `C (op)= α X Y` (`C` `m × n`, column-major, as `X`)
+/// by the same tiles: the block updates of the triangular solves of
+/// [`super::small`].
+///
+/// # Safety
+/// As [`lower_tall_avx2`].
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(super) unsafe fn full_avx2(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
+    debug_assert!(c.row_stride() == 1 && x.row_stride() == 1);
+    debug_assert!(x.nrows() == c.nrows() && y.ncols() == c.ncols() && x.ncols() == y.nrows());
+    body::<true>(c, op, x, y, alpha)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -124,22 +154,22 @@ impl Operands {
 
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn body(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
-    let n = c.nrows();
+fn body<const FULL: bool>(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
+    let (m, n) = (c.nrows(), c.ncols());
     let o = Operands::new(&c, x, x.col_stride(), y);
     let mut j0 = 0;
     while j0 < n {
         let nc = (n - j0).min(4);
-        let mut i0 = j0;
-        while i0 < n {
-            let mr = (n - i0).min(8);
+        let mut i0 = if FULL { 0 } else { j0 };
+        while i0 < m {
+            let mr = (m - i0).min(8);
             // SAFETY: the tile (i0..i0+mr, j0..j0+nc) lies inside C, its rows
             // inside X and its columns inside Y (checked dimensions).
             unsafe {
                 match (mr, nc) {
-                    (8, 4) => tile::<8, 4>(o, op, alpha, i0, j0),
-                    (4..=7, 4) => tile::<4, 4>(o, op, alpha, i0, j0),
-                    _ => tile_any(o, op, alpha, i0, j0, mr.min(4), nc),
+                    (8, 4) => tile::<8, 4, FULL>(o, op, alpha, i0, j0),
+                    (4..=7, 4) => tile::<4, 4, FULL>(o, op, alpha, i0, j0),
+                    _ => tile_any::<FULL>(o, op, alpha, i0, j0, mr.min(4), nc),
                 }
             }
             i0 += if mr == 8 && nc == 4 { 8 } else { mr.min(4) };
@@ -192,7 +222,7 @@ unsafe fn tile_dot_any(o: Operands, op: Op, alpha: f64, i0: usize, i1: usize, j0
             for p in 0..o.k {
                 s = (*xr.add(p)).mul_add(*yc.add(p), s);
             }
-            store(o, op, alpha, i, j, s);
+            store::<false>(o, op, alpha, i, j, s);
         }
     }
 }
@@ -257,10 +287,10 @@ unsafe fn tile_dot(o: Operands, op: Op, alpha: f64, i0: usize, j0: usize, nc: us
 }
 
 #[cfg(target_arch = "x86_64")]
-/// Stores `α·acc` into `C[i, j]` for `i ≥ j`.
+/// Stores `α·acc` into `C[i, j]` for `i ≥ j` (any `i` with `FULL`).
 #[inline(always)]
-unsafe fn store(o: Operands, op: Op, alpha: f64, i: usize, j: usize, v: f64) {
-    if i >= j {
+unsafe fn store<const FULL: bool>(o: Operands, op: Op, alpha: f64, i: usize, j: usize, v: f64) {
+    if FULL || i >= j {
         let p = o.c.offset(i as isize + j as isize * o.ccs);
         *p = match op {
             Op::Set => alpha * v,
@@ -272,7 +302,13 @@ unsafe fn store(o: Operands, op: Op, alpha: f64, i: usize, j: usize, v: f64) {
 /// One `MR × 4` tile (`MR` = 4 or 8) with its accumulators in registers.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn tile<const MR: usize, const NC: usize>(o: Operands, op: Op, alpha: f64, i0: usize, j0: usize) {
+unsafe fn tile<const MR: usize, const NC: usize, const FULL: bool>(
+    o: Operands,
+    op: Op,
+    alpha: f64,
+    i0: usize,
+    j0: usize,
+) {
     use std::arch::x86_64::*;
     debug_assert!(NC == 4 && (MR == 4 || MR == 8));
     let z = _mm256_setzero_pd();
@@ -304,7 +340,7 @@ unsafe fn tile<const MR: usize, const NC: usize>(o: Operands, op: Op, alpha: f64
     // α·acc (+ C) into C: whole columns below the diagonal, masked stores
     // (rows i ≥ j) on it.
     let va = _mm256_set1_pd(alpha);
-    let below = i0 >= j0 + NC - 1;
+    let below = FULL || i0 >= j0 + NC - 1;
     let lanes = _mm256_set_epi64x(3, 2, 1, 0);
     for (cc, (lo, hi)) in [(a0, b0), (a1, b1), (a2, b2), (a3, b3)].into_iter().enumerate() {
         let j = j0 + cc;
@@ -330,12 +366,12 @@ unsafe fn tile<const MR: usize, const NC: usize>(o: Operands, op: Op, alpha: f64
 #[cfg(target_arch = "x86_64")]
 /// An edge tile of at most 4 × 4, entry by entry.
 #[inline(always)]
-unsafe fn tile_any(o: Operands, op: Op, alpha: f64, i0: usize, j0: usize, mr: usize, nc: usize) {
+unsafe fn tile_any<const FULL: bool>(o: Operands, op: Op, alpha: f64, i0: usize, j0: usize, mr: usize, nc: usize) {
     for cc in 0..nc {
         let j = j0 + cc;
         for r in 0..mr {
             let i = i0 + r;
-            if i < j {
+            if !FULL && i < j {
                 continue;
             }
             let mut s = 0.0f64;
@@ -344,7 +380,7 @@ unsafe fn tile_any(o: Operands, op: Op, alpha: f64, i0: usize, j0: usize, mr: us
                 let yv = *o.y.offset(p as isize * o.yrs + j as isize * o.ycs);
                 s = xv.mul_add(yv, s);
             }
-            store(o, op, alpha, i, j, s);
+            store::<FULL>(o, op, alpha, i, j, s);
         }
     }
 }

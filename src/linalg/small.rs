@@ -70,15 +70,24 @@ fn cholesky_body<const FMA: bool>(mut a: MatMut<'_, f64>) -> Result<(), usize> {
         let left = left.rb();
         let cj = &mut col_slice_mut(right, 0)[j..];
         update::<FMA>(cj, left, j, 0..j, |k| left[(j, k)]);
-        let d = cj[0];
-        if !d.is_finite() || d <= 0.0 {
-            return Err(j);
-        }
-        let r = d.sqrt();
-        cj[0] = r;
-        let inv = 1.0 / r;
-        cj[1..].iter_mut().for_each(|v| *v *= inv);
+        pivot(cj).map_err(|()| j)?;
     }
+    Ok(())
+}
+
+/// The pivot step of a column `c = A[j.., j]` whose updates are done:
+/// `c₀ := √c₀`, `c₁.. := c₁.. / c₀` (an error for a non-positive or
+/// non-finite pivot).
+#[inline(always)]
+fn pivot(cj: &mut [f64]) -> Result<(), ()> {
+    let d = cj[0];
+    if !d.is_finite() || d <= 0.0 {
+        return Err(());
+    }
+    let r = d.sqrt();
+    cj[0] = r;
+    let inv = 1.0 / r;
+    cj[1..].iter_mut().for_each(|v| *v *= inv);
     Ok(())
 }
 
@@ -163,20 +172,100 @@ pub(crate) fn gemv_t_cols(y: &mut [f64], op: Op, a: MatRef<'_, f64>, x: &[f64], 
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn cholesky_fma(a: MatMut<'_, f64>) -> Result<(), usize> {
-    cholesky_body::<true>(a)
+unsafe fn cholesky_fma(mut a: MatMut<'_, f64>) -> Result<(), usize> {
+    if a.row_stride() != 1 {
+        return cholesky_body::<true>(a);
+    }
+    // Left-looking by blocks of four columns: the block's update by all the
+    // columns before it, `A[j₀.., B] −= L[j₀.., :j₀] L[B, :j₀]ᵀ`, is one
+    // product by register tiles (each entry of C loaded and stored once, not
+    // once per column of L); the columns inside the block then follow
+    // `cholesky_body` with the few columns of the block before them.
+    let (m, n) = (a.nrows(), a.ncols());
+    let mut j0 = 0;
+    while j0 < n {
+        let w = (n - j0).min(4);
+        if j0 > 0 {
+            let (left, right) = a.rb_mut().split_at_col_mut(j0);
+            let left = left.rb();
+            let x = left.submatrix(j0, 0, m - j0, j0);
+            let y = left.submatrix(j0, 0, w, j0).transpose();
+            // SAFETY: compiled for AVX2 and FMA; C and X are column-major
+            // views of the same rows, Y has j₀ rows and w columns.
+            super::lower_product::lower_tall_avx2(right.submatrix_mut(j0, 0, m - j0, w), Op::Add, x, y, -1.0);
+        }
+        for j in j0..j0 + w {
+            let (left, right) = a.rb_mut().split_at_col_mut(j);
+            let left = left.rb();
+            let cj = &mut col_slice_mut(right, 0)[j..];
+            update::<true>(cj, left, j, j0..j, |k| left[(j, k)]);
+            pivot(cj).map_err(|()| j)?;
+        }
+        j0 += w;
+    }
+    Ok(())
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn solve_right_lt_fma(b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
-    solve_right_lt_body::<true>(b, l)
+unsafe fn solve_right_lt_fma(mut b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
+    if b.row_stride() != 1 {
+        return solve_right_lt_body::<true>(b, l);
+    }
+    // By blocks of four columns, as `cholesky_fma`: the block's update by
+    // the columns solved before it is one tiled product,
+    // `B[:, J] −= B[:, :j₀] L[J, :j₀]ᵀ`.
+    let (m, n) = (b.nrows(), l.nrows());
+    let mut j0 = 0;
+    while j0 < n {
+        let w = (n - j0).min(4);
+        let (left, right) = b.rb_mut().split_at_col_mut(j0);
+        let left = left.rb();
+        if j0 > 0 {
+            let y = l.submatrix(j0, 0, w, j0).transpose();
+            // SAFETY: compiled for AVX2 and FMA; column-major C and X.
+            super::lower_product::full_avx2(right.submatrix_mut(0, 0, m, w), Op::Add, left, y, -1.0);
+        }
+        for j in j0..j0 + w {
+            let (left, right) = b.rb_mut().split_at_col_mut(j);
+            let left = left.rb();
+            let bj = col_slice_mut(right, 0);
+            update::<true>(bj, left, 0, j0..j, |k| l[(j, k)]);
+            let inv = 1.0 / l[(j, j)];
+            bj.iter_mut().for_each(|v| *v *= inv);
+        }
+        j0 += w;
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn solve_right_l_fma(b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
-    solve_right_l_body::<true>(b, l)
+unsafe fn solve_right_l_fma(mut b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
+    if b.row_stride() != 1 {
+        return solve_right_l_body::<true>(b, l);
+    }
+    // By blocks of four columns from the last: `B[:, J] −= B[:, j₁..]
+    // L[j₁.., J]` in one tiled product, then the block backwards.
+    let (m, n) = (b.nrows(), l.nrows());
+    let mut j1 = n;
+    while j1 > 0 {
+        let j0 = j1 - j1.min(4);
+        let (left, right) = b.rb_mut().split_at_col_mut(j1);
+        if j1 < n {
+            let y = l.submatrix(j1, j0, n - j1, j1 - j0);
+            // SAFETY: compiled for AVX2 and FMA; column-major C and X.
+            super::lower_product::full_avx2(left.submatrix_mut(0, j0, m, j1 - j0), Op::Add, right.rb(), y, -1.0);
+        }
+        for j in (j0..j1).rev() {
+            let (left, right) = b.rb_mut().split_at_col_mut(j + 1);
+            let right = right.rb();
+            let bj = col_slice_mut(left, j);
+            update::<true>(bj, right, 0, 0..j1 - j - 1, |k| l[(j + 1 + k, j)]);
+            let inv = 1.0 / l[(j, j)];
+            bj.iter_mut().for_each(|v| *v *= inv);
+        }
+        j1 = j0;
+    }
 }
 
 /// Matrices to bring into the L2 cache a few at a time (hints: no effect on
@@ -464,5 +553,10 @@ mod tests {
         let mut a = Mat::<f64>::identity(3, 3);
         a[(1, 0)] = f64::NAN;
         assert_eq!(cholesky_in_place(a.as_mut()), Err(1));
+        // In a later block of columns, reached through the blocks' update:
+        // L₉₁ = 1 makes L₉₉² = 1 − 1 = 0.
+        let mut a = Mat::<f64>::identity(13, 13);
+        a[(9, 1)] = 1.0;
+        assert_eq!(cholesky_in_place(a.as_mut()), Err(9));
     }
 }
