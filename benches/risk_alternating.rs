@@ -5,7 +5,10 @@
 //! the medians of the whole iterations. On a noisy machine this ratio is
 //! steadier than the one of two separate criterion runs.
 //!
-//! `cargo bench --bench risk_alternating [-- ITERATIONS]` (default 600)
+//! `cargo bench --bench risk_alternating [-- ITERATIONS] [--block=B]`
+//! (default 600 iterations, blocks of 1: strict alternation). With blocks of
+//! tens of iterations each solver runs with its own data warm, as in a
+//! solve and as in separate criterion runs; the blocks still interleave.
 
 use std::time::Instant;
 
@@ -20,7 +23,13 @@ fn quartiles(v: &mut [f64]) -> [f64; 3] {
 }
 
 fn main() {
-    let iterations: usize = std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(600);
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let iterations: usize = args.iter().find_map(|a| a.parse().ok()).unwrap_or(600);
+    let block: usize = args
+        .iter()
+        .find_map(|a| a.strip_prefix("--block=").and_then(|b| b.parse().ok()))
+        .unwrap_or(1)
+        .max(1);
     let (gait, gp) = solo12_gait("trot");
     let (xs, us) = gp.initial_guess(&gait);
     let mut p = gp.build().expect("the bundled trot builds");
@@ -38,31 +47,44 @@ fn main() {
     );
     let mut rs = RiskSensitive::new(p, noise, 1e-6).expect("the noise fits");
     rs.set_candidate(&xs, &us, false).expect("the guess fits");
+    // Blocks of `block` iterations of each solver in turn: 1 alternates
+    // iteration by iteration (each starts with the other's data in cache);
+    // a larger block lets each run warm, as in a solve, while the blocks
+    // still interleave against the machine's drift.
     let warm = 20.min(iterations);
     let mut ms: [Vec<f64>; 8] = Default::default();
-    for i in 0..warm + iterations {
-        let t0 = Instant::now();
-        fddp.calc_diff();
-        let t1 = Instant::now();
-        fddp.backward_pass().expect("FDDP's backward pass");
-        let t2 = Instant::now();
-        std::hint::black_box(fddp.try_step(1.0));
-        let t3 = Instant::now();
-        rs.calc_diff();
-        let t4 = Instant::now();
-        rs.backward_pass().expect("the risk-sensitive backward pass");
-        let t5 = Instant::now();
-        std::hint::black_box(rs.try_step(1.0));
-        let t6 = Instant::now();
-        if i < warm {
-            continue;
+    let mut done = 0;
+    while done < warm + iterations {
+        let b = block.min(warm + iterations - done);
+        for _ in 0..b {
+            let t0 = Instant::now();
+            fddp.calc_diff();
+            let t1 = Instant::now();
+            fddp.backward_pass().expect("FDDP's backward pass");
+            let t2 = Instant::now();
+            std::hint::black_box(fddp.try_step(1.0));
+            let t3 = Instant::now();
+            if done >= warm {
+                for (k, (a, z)) in [(t0, t1), (t1, t2), (t2, t3), (t0, t3)].into_iter().enumerate() {
+                    ms[[0, 1, 2, 6][k]].push((z - a).as_secs_f64() * 1e3);
+                }
+            }
         }
-        let ts = [t0, t1, t2, t3, t4, t5, t6];
-        for k in 0..6 {
-            ms[k].push((ts[k + 1] - ts[k]).as_secs_f64() * 1e3);
+        for _ in 0..b {
+            let t0 = Instant::now();
+            rs.calc_diff();
+            let t1 = Instant::now();
+            rs.backward_pass().expect("the risk-sensitive backward pass");
+            let t2 = Instant::now();
+            std::hint::black_box(rs.try_step(1.0));
+            let t3 = Instant::now();
+            if done >= warm {
+                for (k, (a, z)) in [(t0, t1), (t1, t2), (t2, t3), (t0, t3)].into_iter().enumerate() {
+                    ms[[3, 4, 5, 7][k]].push((z - a).as_secs_f64() * 1e3);
+                }
+            }
         }
-        ms[6].push((t3 - t0).as_secs_f64() * 1e3);
-        ms[7].push((t6 - t3).as_secs_f64() * 1e3);
+        done += b;
     }
     let names = [
         "fddp calc_diff",
@@ -74,7 +96,7 @@ fn main() {
         "fddp iteration",
         "risk iteration",
     ];
-    println!("{iterations} alternating iterations, Solo12 trot, one thread (ms: p25 median p75)");
+    println!("{iterations} iterations of each in alternating blocks of {block}, Solo12 trot, one thread (ms: p25 median p75)");
     let mut med = [0.0; 8];
     for (k, v) in ms.iter_mut().enumerate() {
         let [a, m, b] = quartiles(v);

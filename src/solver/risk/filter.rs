@@ -22,7 +22,7 @@
 #![allow(non_snake_case)]
 
 use crate::linalg::small::Prefetch;
-use crate::linalg::{copy, gemm, gemm_lower, mirror_lower, zeros, Cholesky, Mat, Op};
+use crate::linalg::{copy, gemm, gemm_lower, mirror_lower, zeros, Cholesky, Mat, MatRef, Op};
 use crate::noise::{MeasurementForm, Noise};
 use crate::problem::ShootingProblem;
 
@@ -30,11 +30,18 @@ use crate::problem::ShootingProblem;
 pub(crate) struct KnotFilter {
     /// Kalman gain `G_t` (`ndx × ny`).
     pub G: Mat<f64>,
-    /// The error dynamics `A − G Mx` (`ndx × ndx`).
-    pub ae: Mat<f64>,
-    /// The measurement-noise block `Y = G D_f` of `L̃` (`ndx × nγ`; it enters
-    /// `e` as `−Y`).
-    pub y: Mat<f64>,
+    /// The error dynamics `A − G Mx` (`ndx × ndx`; empty when `derived`).
+    ae: Mat<f64>,
+    /// The measurement-noise block `Y = G D_f` of `L̃` (`ndx × nγ`, entering
+    /// `e` as `−Y`; empty when `derived`).
+    y: Mat<f64>,
+    /// Whether `A − G` and `Y = G D_f` are left to [`Self::error_blocks`]
+    /// (the predictor with `H = I` and a diagonal `D_f`): a knot then keeps
+    /// only `G`, and the sweep forms the two from `A` and `G` in its scratch
+    /// (two matrices fewer to write and to read back per knot).
+    derived: bool,
+    /// The number of measurement-noise sources `nγ`.
+    pub ng: usize,
     /// The error's process-noise block `X_e = C_f − G Mw_f` (`ndx × nω`);
     /// unused (empty) when `X_e = C_f` (predictor form, or no measurement).
     pub xe: Mat<f64>,
@@ -70,10 +77,12 @@ pub(crate) struct Filter {
     fast: FastScratch,
 }
 
-/// Scratch of the filter (`ndx` square): a product, and the fast path's
-/// (`KnotFilter::predict_full_state`) factor of `S_y`.
+/// Scratch of the filter (`ndx` square): a product, `A − G` of a `derived`
+/// knot, and the fast path's (`KnotFilter::predict_full_state`) factor of
+/// `S_y`.
 struct FastScratch {
     tmp: Mat<f64>,
+    ae: Mat<f64>,
     chol: Cholesky,
 }
 
@@ -100,15 +109,18 @@ impl Filter {
                     None => (false, None),
                 };
                 let fast = predictor && jac_identity;
+                let derived = fast && dg_diag.as_ref().is_some_and(|d| d.len() == n);
                 KnotFilter {
+                    derived,
+                    ng,
                     nw,
                     xe_is_cw: predictor,
                     cw_diag: diagonal_of(cw),
                     jac_identity,
                     dg_diag,
                     G: zeros(n, ny),
-                    ae: zeros(n, n),
-                    y: zeros(n, ng),
+                    ae: if derived { zeros(0, 0) } else { zeros(n, n) },
+                    y: if derived { zeros(0, 0) } else { zeros(n, ng) },
                     xe: if predictor { zeros(0, 0) } else { zeros(n, nw) },
                     chol: Cholesky::new(if fast { 0 } else { ny }),
                     mx: zeros(ny, n),
@@ -128,6 +140,7 @@ impl Filter {
             nz,
             fast: FastScratch {
                 tmp: zeros(n, n),
+                ae: zeros(n, n),
                 chol: Cholesky::new(n),
             },
         }
@@ -157,7 +170,9 @@ impl Filter {
                     pf.push(problem.node(t + 1).data().Fx.as_ref());
                     let kn = &next_knots[0];
                     for m in [&kn.G, &kn.ae, &kn.y] {
-                        pf.push(m.as_ref());
+                        if m.nrows() > 0 {
+                            pf.push(m.as_ref());
+                        }
                     }
                     if rest.len() > 1 {
                         pf.push(rest[1].as_ref());
@@ -258,31 +273,23 @@ impl KnotFilter {
         copy(self.G.as_mut(), fs.tmp.as_ref());
         fs.chol.solve_right_in_place(self.G.as_mut());
         pf.issue(2);
-        // A − G and Y = G D_f (in the same pass when D_f is diagonal).
-        let diag = self.dg_diag.as_deref().filter(|d| d.len() == n);
+        // A − G (in the scratch when the knot does not keep it), and
+        // Y = G D_f when it keeps it.
+        let ae = if self.derived { &mut fs.ae } else { &mut self.ae };
         for j in 0..n {
-            let g = self.G.col_as_slice(j);
-            self.ae
-                .col_as_slice_mut(j)
+            ae.col_as_slice_mut(j)
                 .iter_mut()
                 .zip(A.col_as_slice(j))
-                .zip(g)
+                .zip(self.G.col_as_slice(j))
                 .for_each(|((e, a), gi)| *e = a - gi);
-            if let Some(d) = diag {
-                let dj = d[j];
-                self.y
-                    .col_as_slice_mut(j)
-                    .iter_mut()
-                    .zip(g)
-                    .for_each(|(y, gi)| *y = gi * dj);
-            }
         }
-        if diag.is_none() {
+        if !self.derived {
             gemm(self.y.as_mut(), Op::Set, self.G.as_ref(), dg.as_ref(), 1.0);
         }
         pf.issue(2);
         // Σ⁺ = Ae (ΣAᵀ) + C_fC_fᵀ (= Ae Σ Aeᵀ + C_fC_fᵀ + YYᵀ, see above).
-        gemm_lower(next.as_mut(), Op::Set, self.ae.as_ref(), fs.tmp.transpose(), 1.0);
+        let ae = if self.derived { &fs.ae } else { &self.ae };
+        gemm_lower(next.as_mut(), Op::Set, ae.as_ref(), fs.tmp.transpose(), 1.0);
         match &self.cw_diag {
             Some(c) => {
                 for (i, ci) in c.iter().enumerate() {
@@ -293,6 +300,48 @@ impl KnotFilter {
         }
         mirror_lower(next.as_mut());
         Ok(())
+    }
+}
+
+impl KnotFilter {
+    /// `A − G Mx` and `Y = G D_f`: the knot's own, or, for a `derived` knot,
+    /// formed from `A` and `G` into `ae` and `y` (`ndx` square scratch) by
+    /// the same operations as the filter's (`a − g`, `g · d`).
+    pub(crate) fn error_blocks<'a>(
+        &'a self,
+        A: &Mat<f64>,
+        ae: &'a mut Mat<f64>,
+        y: &'a mut Mat<f64>,
+    ) -> (MatRef<'a, f64>, MatRef<'a, f64>) {
+        let Some(d) = self.dg_diag.as_deref().filter(|_| self.derived) else {
+            return (self.ae.as_ref(), self.y.as_ref());
+        };
+        for (j, dj) in d.iter().enumerate() {
+            let g = self.G.col_as_slice(j);
+            ae.col_as_slice_mut(j)
+                .iter_mut()
+                .zip(A.col_as_slice(j))
+                .zip(g)
+                .for_each(|((e, a), gi)| *e = a - gi);
+            y.col_as_slice_mut(j)
+                .iter_mut()
+                .zip(g)
+                .for_each(|(yi, gi)| *yi = gi * dj);
+        }
+        let n = d.len();
+        (ae.as_ref(), y.as_ref().submatrix(0, 0, n, n))
+    }
+
+    /// The matrices of the knot the sweep reads (for prefetching).
+    pub(crate) fn stored(&self) -> impl Iterator<Item = MatRef<'_, f64>> {
+        let own: [&Mat<f64>; 2] = if self.derived {
+            [&self.G, &self.G]
+        } else {
+            [&self.y, &self.ae]
+        };
+        own.into_iter()
+            .take(if self.derived { 1 } else { 2 })
+            .map(|m| m.as_ref())
     }
 }
 

@@ -91,8 +91,12 @@ pub(crate) struct Sweep {
     pub c: Vec<f64>,
     s0: Vec<Vec<f64>>,
     c0: Vec<f64>,
-    /// `Quz` per knot (`nu × nz`).
-    pub Quz: Vec<Mat<f64>>,
+    /// `Quz` of the knot (`nu × nz`, the largest `nu`).
+    Quz: Mat<f64>,
+    /// `A − G` and `Y` of the knot when the filter leaves them to the sweep
+    /// ([`KnotFilter::error_blocks`]).
+    ae: Mat<f64>,
+    y: Mat<f64>,
     /// The factors of `Quu`, one per size, reused across the knots (kept
     /// hot in cache).
     chols: CholPool,
@@ -131,7 +135,7 @@ impl Sweep {
         let n = problem.ndx();
         let nz = filter.nz;
         let horizon = problem.horizon();
-        let nb_max = filter.knots.iter().map(|k| k.nw.max(k.y.ncols())).max().unwrap_or(0);
+        let nb_max = filter.knots.iter().map(|k| k.nw.max(k.ng)).max().unwrap_or(0);
         let nu_max = problem.nu_max();
         let n0 = noise.initial.sources();
         Self {
@@ -142,9 +146,11 @@ impl Sweep {
             c: vec![0.0; horizon + 1],
             s0: vec![vec![0.0; nz]; horizon + 1],
             c0: vec![0.0; horizon + 1],
-            Quz: (0..horizon).map(|t| zeros(problem.node(t).nu(), nz)).collect(),
+            Quz: zeros(problem.nu_max(), nz),
+            ae: zeros(n, n),
+            y: zeros(n, nb_max),
             chols: CholPool::new((0..horizon).map(|t| problem.node(t).nu()), 0),
-            panels: CholPool::new(filter.knots.iter().flat_map(|k| [k.nw, k.y.ncols()]), nz),
+            panels: CholPool::new(filter.knots.iter().flat_map(|k| [k.nw, k.ng]), nz),
             chol_0: Cholesky::new(n0),
             t_: zeros(nz, nz),
             zt: zeros(nb_max.max(n0), nz),
@@ -261,11 +267,10 @@ impl Sweep {
             let mut pf = Prefetch::new();
             if t > 0 {
                 let dn = problem.node(t - 1).data();
-                let kn = &filter.knots[t - 1];
-                for m in [&kn.y, &dn.Fx, &kn.ae, &dn.Lxx, &dn.Fu, &dn.Lxu, &dn.Luu] {
-                    pf.push(m.as_ref());
+                for m in filter.knots[t - 1].stored() {
+                    pf.push(m);
                 }
-                for m in [&ws.Vxx[t - 1], &ws.K[t - 1], &self.Quz[t - 1]] {
+                for m in [&dn.Fx, &dn.Lxx, &dn.Fu, &dn.Lxu, &dn.Luu, &ws.Vxx[t - 1], &ws.K[t - 1]] {
                     pf.push(m.as_ref());
                 }
             }
@@ -276,6 +281,11 @@ impl Sweep {
             let kf = &filter.knots[t];
             let cw = noise.process[t].factor();
             let (A, B) = (&d.Fx, &d.Fu);
+            let (ae, y) = if ne > 0 {
+                kf.error_blocks(A, &mut self.ae, &mut self.y)
+            } else {
+                (self.ae.as_ref(), self.y.as_ref())
+            };
             // The expectation works in place on S_{t+1} (next); S_t is
             // formed in cur.
             let S = &mut self.cur;
@@ -291,7 +301,7 @@ impl Sweep {
             let mut ch0 = self.c0[t + 1];
             sh.copy_from_slice(sn);
             sh0.copy_from_slice(s0n);
-            let ng = if ne > 0 { kf.y.ncols() } else { 0 };
+            let ng = if ne > 0 { kf.ng } else { 0 };
             for (process, nb) in [(true, kf.nw), (false, ng)] {
                 if nb == 0 {
                     continue;
@@ -300,7 +310,7 @@ impl Sweep {
                 // P = ŜL_b below, factored together into R and Z = P R⁻ᵀ.
                 let chol = self.panels.get(nb);
                 let scale = if sigma == 0.0 { 1.0 } else { -sigma };
-                let block = Block { kf, cw, process, n };
+                let block = Block { kf, cw, y, process, n };
                 {
                     let (m, p) = chol.storage_and_panel_mut();
                     block.products(
@@ -405,7 +415,7 @@ impl Sweep {
                     tm.rb_mut().submatrix_mut(0, n, nz, n),
                     Op::Set,
                     Sh.submatrix(0, n, nz, n),
-                    kf.ae.as_ref(),
+                    ae,
                     1.0,
                 );
             }
@@ -431,7 +441,7 @@ impl Sweep {
                 gemm_lower(
                     S.as_mut().submatrix_mut(n, n, n, n),
                     Op::Set,
-                    kf.ae.transpose(),
+                    ae.transpose(),
                     T.submatrix(n, n, n, n),
                     1.0,
                 );
@@ -441,7 +451,7 @@ impl Sweep {
                 q[..n].copy_from_slice(&d.Lx);
                 gemv_t_cols(&mut q[..n], Op::Add, A.as_ref(), &sf[..n], 1.0);
                 if ne > 0 {
-                    gemv_t_cols(&mut q[n..], Op::Set, kf.ae.as_ref(), &sf[n..], 1.0);
+                    gemv_t_cols(&mut q[n..], Op::Set, ae, &sf[n..], 1.0);
                 }
             }
             let mut c = q0;
@@ -461,7 +471,7 @@ impl Sweep {
                 let qu0 = &mut self.qu0[..nu];
                 qu0.copy_from_slice(&d.Lu);
                 gemv_t_cols(qu0, Op::Add, B.as_ref(), &shf0[..n], 1.0);
-                let Quz = &mut self.Quz[t];
+                let Quz = &mut self.Quz;
                 copy(Quz.as_mut().submatrix_mut(0, 0, nu, n), d.Lxu.transpose());
                 gemm(
                     Quz.as_mut().submatrix_mut(0, 0, nu, n),
@@ -765,6 +775,8 @@ struct Block<'a> {
     kf: &'a KnotFilter,
     /// `C_f` of the knot.
     cw: &'a Mat<f64>,
+    /// `Y = G D_f` of the knot ([`KnotFilter::error_blocks`]).
+    y: MatRef<'a, f64>,
     process: bool,
     /// `ndx`.
     n: usize,
@@ -779,7 +791,7 @@ impl Block<'_> {
         let n = self.n;
         let measured = v.len() > n;
         if !self.process {
-            gemv_t_cols(w, Op::Set, self.kf.y.as_ref(), &v[n..], -1.0);
+            gemv_t_cols(w, Op::Set, self.y, &v[n..], -1.0);
             return;
         }
         let vx: &[f64] = if measured && self.kf.xe_is_cw {
@@ -821,7 +833,7 @@ impl Block<'_> {
         let kf = self.kf;
         let nb = p.ncols();
         if !self.process {
-            let y = kf.y.as_ref();
+            let y = self.y;
             gemm(p.rb_mut(), Op::Set, sn.submatrix(0, n, nz, n), y, -1.0);
             gemm_lower(m, Op::Set, y.transpose(), p.rb().submatrix(n, 0, n, nb), -scale);
             return;
