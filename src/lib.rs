@@ -39,6 +39,7 @@ pub mod noise;
 pub mod pieces;
 pub mod problem;
 pub mod report;
+pub mod sim;
 pub mod solver;
 pub mod spatial;
 pub mod state;

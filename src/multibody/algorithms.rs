@@ -154,6 +154,34 @@ pub(crate) fn crba_placed(model: &Model, data: &mut Data) {
 /// Forward dynamics `q̈ = M⁻¹(τ − b)` by the articulated-body algorithm,
 /// into `data.ddq`.
 pub fn aba<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], tau: &[f64]) -> &'a [f64] {
+    aba_body(model, data, q, v, tau, None)
+}
+
+/// Forward dynamics under external forces, `q̈ = M⁻¹(τ + Σ_i J_iᵀ f_i − b)`
+/// (Featherstone's ABA with the bias `p_i = v_i ×* I_i v_i − f_i`), into
+/// `data.ddq`. `fext[i]` acts on the body of joint `i`, expressed in that
+/// joint's frame (Pinocchio's convention); one entry per joint, the
+/// universe's ignored.
+pub fn aba_with_forces<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    fext: &[Force<f64>],
+) -> &'a [f64] {
+    assert_eq!(fext.len(), model.njoints(), "aba_with_forces: one force per joint");
+    aba_body(model, data, q, v, tau, Some(fext))
+}
+
+fn aba_body<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    fext: Option<&[Force<f64>]>,
+) -> &'a [f64] {
     forward_kinematics(model, data, q);
     data.v[0] = Motion::zero();
     let n = model.njoints();
@@ -166,6 +194,9 @@ pub fn aba<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], tau: &[f
         data.IA[i] = model.inertias[i].matrix();
         let iv = model.inertias[i].mul_motion(&data.v[i]);
         data.pA[i] = data.v[i].cross_force(&iv);
+        if let Some(f) = fext {
+            data.pA[i] -= f[i];
+        }
     }
     for i in (1..n).rev() {
         let j = &model.joints[i];
