@@ -81,6 +81,17 @@ pub struct Problem {
 }
 
 impl Problem {
+    /// The duration of each running knot (s; 0 at an impulse), from the
+    /// phases: what a simulator needs to play a policy back in time.
+    /// `None` if a phase is an action model given by name.
+    pub fn knot_durations(&self) -> Option<Vec<f64>> {
+        let mut out = Vec::with_capacity(self.problem.horizon());
+        for p in self.phases.iter().filter(|p| p.kind != "terminal") {
+            out.extend(std::iter::repeat_n(p.dt?, p.knots));
+        }
+        (out.len() == self.problem.horizon()).then_some(out)
+    }
+
     /// The contact plan of the running knots (stance and swing frames of
     /// each; an impulse knot has its frames in stance), for the contact
     /// noise models; `None` for a problem without a robot.
@@ -129,6 +140,10 @@ pub struct PhaseSummary {
     pub first: usize,
     /// Its knot count.
     pub knots: usize,
+    /// The duration of each of its knots (s): the phase's time step, 0 for
+    /// an impulse; `None` for an action model given by name (its step is
+    /// its own).
+    pub dt: Option<f64>,
     /// Active contact (or impact) frames.
     pub contacts: Vec<String>,
     /// Swinging frames.
@@ -518,6 +533,7 @@ impl<'a> Builder<'a> {
                     kind: if terminal { "terminal" } else { "model" },
                     first: self.knot,
                     knots: n,
+                    dt: None,
                     contacts: Vec::new(),
                     swing: Vec::new(),
                     costs: Vec::new(),
@@ -628,6 +644,7 @@ impl<'a> Builder<'a> {
             kind: "impulse",
             first: self.knot,
             knots: 1,
+            dt: Some(0.0),
             contacts: frames.iter().map(|&f| self.model().frames[f].name.clone()).collect(),
             swing: Vec::new(),
             terms,
@@ -807,6 +824,7 @@ impl<'a> Builder<'a> {
             kind: if terminal { "terminal" } else { "contact" },
             first: self.knot,
             knots: n,
+            dt: Some(dt),
             contacts: contacts.iter().map(|&f| self.model().frames[f].name.clone()).collect(),
             swing: swing_frames
                 .iter()

@@ -154,7 +154,8 @@ pub(crate) fn crba_placed(model: &Model, data: &mut Data) {
 /// Forward dynamics `q̈ = M⁻¹(τ − b)` by the articulated-body algorithm,
 /// into `data.ddq`.
 pub fn aba<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], tau: &[f64]) -> &'a [f64] {
-    aba_body(model, data, q, v, tau, None)
+    forward_kinematics(model, data, q);
+    aba_placed(model, data, v, tau, None)
 }
 
 /// Forward dynamics under external forces, `q̈ = M⁻¹(τ + Σ_i J_iᵀ f_i − b)`
@@ -171,18 +172,19 @@ pub fn aba_with_forces<'a>(
     fext: &[Force<f64>],
 ) -> &'a [f64] {
     assert_eq!(fext.len(), model.njoints(), "aba_with_forces: one force per joint");
-    aba_body(model, data, q, v, tau, Some(fext))
+    forward_kinematics(model, data, q);
+    aba_placed(model, data, v, tau, Some(fext))
 }
 
-fn aba_body<'a>(
+/// [`aba`] (with `fext` as in [`aba_with_forces`]) at the placements of the
+/// last forward kinematics.
+pub(crate) fn aba_placed<'a>(
     model: &Model,
     data: &'a mut Data,
-    q: &[f64],
     v: &[f64],
     tau: &[f64],
     fext: Option<&[Force<f64>]>,
 ) -> &'a [f64] {
-    forward_kinematics(model, data, q);
     data.v[0] = Motion::zero();
     let n = model.njoints();
     for i in 1..n {

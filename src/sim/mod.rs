@@ -14,9 +14,11 @@
 //! code's consim `LinearPenaltyContactModel`, research note §3.1).
 
 mod contact;
+mod playback;
 mod simulator;
 mod terrain;
 
 pub use contact::{ContactParams, ContactPoint};
+pub use playback::{play, Playback, PlaybackOptions, Policy};
 pub use simulator::{Integrator, SimError, SimParams, Simulator};
 pub use terrain::{Block, Penetration, Terrain, TerrainError};

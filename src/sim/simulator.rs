@@ -7,9 +7,10 @@ use nalgebra::Vector3;
 
 use super::contact::{ContactParams, ContactPoint};
 use super::terrain::{Terrain, TerrainError};
-use crate::multibody::algorithms::{aba_with_forces, center_of_mass, forward_kinematics_v, update_frame_placements};
+use crate::multibody::algorithms::{
+    aba_placed, center_of_mass, forward_kinematics, forward_kinematics_v, update_frame_placements, velocities_placed,
+};
 use crate::multibody::configuration::integrate;
-use crate::multibody::jacobians::{frame_velocity, ReferenceFrame};
 use crate::multibody::{Data, Model};
 use crate::spatial::Force;
 
@@ -149,25 +150,29 @@ impl Simulator {
     pub fn step(&mut self, tau: &[f64]) -> Result<(), SimError> {
         check("tau", tau, self.model.nv)?;
         let (model, data) = (&*self.model, &mut self.data);
-        forward_kinematics_v(model, data, &self.q, &self.v);
-        update_frame_placements(model, data);
+        // One kinematics pass: the placements serve the contact points and
+        // the ABA.
+        forward_kinematics(model, data, &self.q);
+        velocities_placed(model, data, &self.v);
         self.fext.iter_mut().for_each(|f| *f = Force::zero());
         for c in &mut self.contacts {
-            let p = data.oMf[c.frame].translation;
-            let v = frame_velocity(model, data, c.frame, ReferenceFrame::LocalWorldAligned).linear;
-            c.update(&self.params.contact, &self.terrain, &p, &v);
-            if c.anchor.is_none() || c.force == Vector3::zeros() {
+            // The point r (in its joint's frame) and its velocity, in world
+            // axes: p = oMi r, ṗ = R (v + ω × r).
+            let frame = &model.frames[c.frame];
+            let j = frame.parent_joint;
+            let (m, vj, r) = (&data.oMi[j], &data.v[j], frame.placement.translation);
+            let p = m.act_point(&r);
+            let pd = m.rotation * (vj.linear + vj.angular.cross(&r));
+            c.update(&self.params.contact, &self.terrain, &p, &pd);
+            if c.force == Vector3::zeros() {
                 continue;
             }
             // The point force in the frame of the joint that carries it.
-            let frame = &model.frames[c.frame];
-            let j = frame.parent_joint;
-            let f = data.oMi[j].rotation.transpose() * c.force;
-            let r = frame.placement.translation;
+            let f = m.rotation.transpose() * c.force;
             self.fext[j] += Force::new(f, r.cross(&f));
         }
         let dt = self.params.dt;
-        let a = aba_with_forces(model, data, &self.q, &self.v, tau, &self.fext);
+        let a = aba_placed(model, data, &self.v, tau, Some(&self.fext));
         match self.params.integrator {
             Integrator::SemiImplicit => {
                 for ((v, a), d) in self.v.iter_mut().zip(a).zip(&mut self.dq) {

@@ -1,0 +1,311 @@
+//! Playing a feedback policy back in the simulator: the law of the
+//! solvers' forward pass, `u = ū_t − K_t (x ⊖ x̄(t))` (design, "policy
+//! sign"), at a control rate of 1 kHz between knots of 10 ms.
+//!
+//! Over knot `t` the feed-forward `ū_t` and the gain `K_t` are held, and the
+//! reference is interpolated on the state manifold, `x̄(t + s) = (q̄_t ⊕
+//! s (q̄_{t+1} ⊖ q̄_t), (1 − s) v̄_t + s v̄_{t+1})`, `s ∈ [0, 1)` (the
+//! original code's playback, research note §3.2). The torques act on the
+//! last `nu` velocity coordinates (a floating base is unactuated), within
+//! optional limits.
+
+use faer::Mat;
+
+use super::simulator::{SimError, Simulator};
+use crate::multibody::configuration::interpolate;
+use crate::report::Solution;
+use crate::state::{State, StateMultibody};
+
+/// A time-varying affine policy around a nominal trajectory.
+#[derive(Clone, Copy, Debug)]
+pub struct Policy<'a> {
+    /// Nominal states `x̄_0 … x̄_T` (`nq + nv` each).
+    pub xs: &'a [Vec<f64>],
+    /// Feed-forward controls `ū_0 … ū_{T−1}`.
+    pub us: &'a [Vec<f64>],
+    /// Gains `K_0 … K_{T−1}` (`nu × 2nv`).
+    pub gains: &'a [Mat<f64>],
+    /// The duration of each knot (s): a multiple of the control period, or
+    /// 0 for an impulse knot (skipped: the impact happens in the simulator).
+    pub durations: &'a [f64],
+}
+
+impl<'a> Policy<'a> {
+    /// The policy of a solution (its `xs`, `us` and `K`) with the knots'
+    /// durations (e.g. [`crate::dsl::Problem::knot_durations`]).
+    pub fn from_solution(solution: &'a Solution, durations: &'a [f64]) -> Self {
+        Self {
+            xs: &solution.xs,
+            us: &solution.us,
+            gains: &solution.K,
+            durations,
+        }
+    }
+
+    /// The number of knots `T`.
+    pub fn horizon(&self) -> usize {
+        self.us.len()
+    }
+}
+
+/// How a policy is played back.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlaybackOptions {
+    /// The control period (s): 1e-3 by default; a multiple of the
+    /// simulator's step and a divisor of the knots' durations.
+    pub control_dt: f64,
+    /// Symmetric torque limits per actuated coordinate (`|u_i| ≤ l_i`).
+    pub torque_limit: Option<Vec<f64>>,
+    /// Log every this many simulator steps (1: at the simulator's rate;
+    /// 0: no log).
+    pub log_every: usize,
+}
+
+impl Default for PlaybackOptions {
+    fn default() -> Self {
+        Self {
+            control_dt: 1e-3,
+            torque_limit: None,
+            log_every: 1,
+        }
+    }
+}
+
+/// What a playback recorded: at the logging rate, the time, state, contact
+/// forces (world, per contact point) and controls; at the end of every knot,
+/// the tracking error `x ⊖ x̄`.
+#[derive(Clone, Debug, Default)]
+pub struct Playback {
+    pub nq: usize,
+    pub nv: usize,
+    pub nu: usize,
+    pub contacts: usize,
+    pub t: Vec<f64>,
+    q: Vec<f64>,
+    v: Vec<f64>,
+    forces: Vec<[f64; 3]>,
+    u: Vec<f64>,
+    /// `x(t_{k+1}) ⊖ x̄_{k+1}` after each knot `k` (`2nv` each; after an
+    /// impulse knot, which takes no time, against the plan's post-impact
+    /// state).
+    errors: Vec<f64>,
+    /// The time at which the state stopped being finite, if it did.
+    pub diverged_at: Option<f64>,
+}
+
+impl Playback {
+    /// The number of logged samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    pub fn q(&self, i: usize) -> &[f64] {
+        &self.q[i * self.nq..(i + 1) * self.nq]
+    }
+
+    pub fn v(&self, i: usize) -> &[f64] {
+        &self.v[i * self.nv..(i + 1) * self.nv]
+    }
+
+    /// The contact forces of sample `i`, one per contact point.
+    pub fn forces(&self, i: usize) -> &[[f64; 3]] {
+        &self.forces[i * self.contacts..(i + 1) * self.contacts]
+    }
+
+    pub fn u(&self, i: usize) -> &[f64] {
+        &self.u[i * self.nu..(i + 1) * self.nu]
+    }
+
+    /// The number of knots played to their end.
+    pub fn knots_played(&self) -> usize {
+        self.errors.len() / (2 * self.nv).max(1)
+    }
+
+    /// The tracking error at the end of knot `k`.
+    pub fn error(&self, k: usize) -> &[f64] {
+        let n = 2 * self.nv;
+        &self.errors[k * n..(k + 1) * n]
+    }
+}
+
+/// Plays `policy` from its first state: resets the simulator there, then
+/// runs every knot. A state that stops being finite ends the playback
+/// (`diverged_at`); inconsistent dimensions or rates are errors.
+pub fn play(sim: &mut Simulator, policy: &Policy<'_>, options: &PlaybackOptions) -> Result<Playback, SimError> {
+    let model = sim.model().clone();
+    let (nq, nv) = (model.nq, model.nv);
+    let horizon = policy.horizon();
+    check_policy(policy, nq, nv)?;
+    let nu = actuated(policy);
+    if let Some(l) = &options.torque_limit {
+        if l.len() != nu || l.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
+            return Err(SimError::Setting(format!(
+                "torque limits: {} non-negative finite entries needed, got {:?}",
+                nu, l
+            )));
+        }
+    }
+    let dt = sim.params().dt;
+    let steps_per_control = ratio("control_dt / dt", options.control_dt, dt)?;
+    let controls: Vec<usize> = policy
+        .durations
+        .iter()
+        .map(|&d| {
+            if d == 0.0 {
+                Ok(0)
+            } else {
+                ratio("a knot's duration / control_dt", d, options.control_dt)
+            }
+        })
+        .collect::<Result<_, _>>()?;
+    let state = StateMultibody::new(model.clone());
+    let x0 = &policy.xs[0];
+    sim.reset(&x0[..nq], &x0[nq..])?;
+    let mut log = Playback {
+        nq,
+        nv,
+        nu,
+        contacts: sim.contacts().len(),
+        ..Playback::default()
+    };
+    let (mut xref, mut x, mut dx) = (vec![0.0; nq + nv], vec![0.0; nq + nv], vec![0.0; 2 * nv]);
+    let mut scratch = vec![0.0; nv];
+    let mut u = vec![0.0; nu];
+    let mut tau = vec![0.0; nv];
+    let record = |log: &mut Playback, sim: &Simulator, u: &[f64]| {
+        log.t.push(sim.time());
+        log.q.extend_from_slice(sim.q());
+        log.v.extend_from_slice(sim.v());
+        log.forces
+            .extend(sim.contacts().iter().map(|c| [c.force.x, c.force.y, c.force.z]));
+        log.u.extend_from_slice(u);
+    };
+    let mut step = 0usize;
+    for t in 0..horizon {
+        let (x_a, x_b) = (&policy.xs[t], &policy.xs[t + 1]);
+        let gain = &policy.gains[t];
+        let n = controls[t];
+        for c in 0..n {
+            let s = c as f64 / n as f64;
+            interpolate(&model, &x_a[..nq], &x_b[..nq], s, &mut scratch, &mut xref[..nq]);
+            for ((r, a), b) in xref[nq..].iter_mut().zip(&x_a[nq..]).zip(&x_b[nq..]) {
+                *r = (1.0 - s) * a + s * b;
+            }
+            x[..nq].copy_from_slice(sim.q());
+            x[nq..].copy_from_slice(sim.v());
+            state.diff(&xref, &x, &mut dx);
+            // u = ū − K (x ⊖ x̄), within the limits.
+            for (i, ui) in u.iter_mut().enumerate() {
+                let mut v = policy.us[t][i];
+                for (j, d) in dx.iter().enumerate() {
+                    v -= gain[(i, j)] * d;
+                }
+                if let Some(l) = &options.torque_limit {
+                    v = v.clamp(-l[i], l[i]);
+                }
+                *ui = v;
+            }
+            tau[nv - nu..].copy_from_slice(&u);
+            for _ in 0..steps_per_control {
+                match sim.step(&tau) {
+                    Ok(()) => {}
+                    Err(SimError::Diverged { time, .. }) => {
+                        log.diverged_at = Some(time);
+                        return Ok(log);
+                    }
+                    Err(e) => return Err(e),
+                }
+                step += 1;
+                if options.log_every > 0 && step.is_multiple_of(options.log_every) {
+                    record(&mut log, sim, &u);
+                }
+            }
+        }
+        x[..nq].copy_from_slice(sim.q());
+        x[nq..].copy_from_slice(sim.v());
+        state.diff(x_b, &x, &mut dx);
+        log.errors.extend_from_slice(&dx);
+    }
+    Ok(log)
+}
+
+fn check_policy(p: &Policy<'_>, nq: usize, nv: usize) -> Result<(), SimError> {
+    let horizon = p.horizon();
+    if p.xs.len() != horizon + 1 || p.gains.len() != horizon || p.durations.len() != horizon {
+        return Err(SimError::Setting(format!(
+            "a policy of {horizon} knots needs {} states, {horizon} gains and {horizon} durations (got {}, {} and {})",
+            horizon + 1,
+            p.xs.len(),
+            p.gains.len(),
+            p.durations.len()
+        )));
+    }
+    if p.durations.iter().any(|d| !(d.is_finite() && *d >= 0.0)) {
+        return Err(SimError::Setting(
+            "knot durations must be finite and non-negative".into(),
+        ));
+    }
+    let nu = actuated(p);
+    for x in p.xs {
+        if x.len() != nq + nv {
+            return Err(SimError::Dimension {
+                what: "a policy state",
+                got: x.len(),
+                expected: nq + nv,
+            });
+        }
+    }
+    if nu > nv {
+        return Err(SimError::Dimension {
+            what: "a policy control",
+            got: nu,
+            expected: nv,
+        });
+    }
+    for ((u, k), d) in p.us.iter().zip(p.gains).zip(p.durations) {
+        if *d == 0.0 {
+            continue;
+        }
+        if u.len() != nu || k.nrows() != nu || k.ncols() != 2 * nv {
+            return Err(SimError::Setting(format!(
+                "every control needs {nu} entries and every gain {nu} × {} (got {} and {} × {})",
+                2 * nv,
+                u.len(),
+                k.nrows(),
+                k.ncols()
+            )));
+        }
+    }
+    let finite = p.xs.iter().chain(p.us).all(|v| v.iter().all(|x| x.is_finite()))
+        && p.gains
+            .iter()
+            .all(|k| (0..k.ncols()).all(|j| (0..k.nrows()).all(|i| k[(i, j)].is_finite())));
+    if !finite {
+        return Err(SimError::NonFiniteInput("the policy"));
+    }
+    Ok(())
+}
+
+/// The number of controls: that of the knots with a duration.
+fn actuated(p: &Policy<'_>) -> usize {
+    p.us.iter()
+        .zip(p.durations)
+        .find(|(_, d)| **d > 0.0)
+        .map_or(0, |(u, _)| u.len())
+}
+
+/// `a / b` as a positive integer (to 1e-9 relative), or an error naming it.
+fn ratio(what: &str, a: f64, b: f64) -> Result<usize, SimError> {
+    let r = a / b;
+    let n = r.round();
+    if !(r.is_finite() && n >= 1.0 && (r - n).abs() <= 1e-9 * n) {
+        return Err(SimError::Setting(format!(
+            "{what} must be a positive whole number (got {r})"
+        )));
+    }
+    Ok(n as usize)
+}

@@ -1,0 +1,196 @@
+//! Playing solved policies back in the simulator: the FDDP swing of Solo12
+//! tracks its plan on flat ground, and meets a 3 cm block under the landing
+//! spot before the planned touchdown (the setting of the paper's first
+//! experiment).
+
+use crocus::report::Solution;
+use crocus::sim::{play, Block, Playback, PlaybackOptions, Policy, SimParams, Simulator, Terrain};
+use crocus::solver::{Fddp, Solver};
+
+const FEET: [&str; 4] = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"];
+
+fn swing_solution() -> (Solution, Vec<f64>, std::sync::Arc<crocus::multibody::Model>) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/solo12/swing.yaml");
+    let p = crocus::dsl::load(path).unwrap_or_else(|e| panic!("{e}"));
+    let model = p.model.clone().expect("a multibody problem");
+    let (xs, us) = p.guess.clone().expect("a guess");
+    let durations = p.knot_durations().expect("contact and impulse phases");
+    let mut fddp = Fddp::new(p.problem);
+    let report = fddp.solve_from(&xs, &us, false).unwrap();
+    assert!(report.converged());
+    (Solution::from_solver("swing", &fddp, &report), durations, model)
+}
+
+fn first_contact_after(log: &Playback, foot: usize, after: f64) -> Option<f64> {
+    (0..log.len())
+        .find(|&i| log.t[i] > after && log.forces(i)[foot][2] > 0.0)
+        .map(|i| log.t[i])
+}
+
+/// Solo12 standing still for 0.4 s on its four feet (FDDP), played back at
+/// 1 kHz on a floor at the plan's foot height: it stays on the plan, every
+/// foot loaded.
+#[test]
+fn a_standing_policy_tracks_its_plan_at_1_khz() {
+    let robots = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/robots");
+    let yaml = format!(
+        "name: stand\nrobot: {{urdf: {robots}/solo12.urdf, srdf: {robots}/solo12.srdf, base: free_flyer}}\n\
+         x0: standing\ndt: 0.01\ncontact: {{type: point, force_frame: local_world_aligned, gains: [0, 50]}}\n\
+         costs:\n  friction: {{residual: friction_cone, for_each: contact, mu: 0.7, facets: 4, weight: 10}}\n\
+         \x20 stateReg: {{residual: state, weight: 10}}\n  ctrlReg: {{residual: control, weight: 0.1}}\n\
+         phases:\n  - {{knots: 40, contacts: [FL_FOOT, FR_FOOT, HL_FOOT, HR_FOOT], costs: [friction, stateReg, ctrlReg]}}\n\
+         terminal: {{contacts: [FL_FOOT, FR_FOOT, HL_FOOT, HR_FOOT], costs: [stateReg]}}\n"
+    );
+    let dir = std::env::temp_dir().join(format!("crocus-stand-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("stand.yaml");
+    std::fs::write(&path, yaml).unwrap();
+    let p = crocus::dsl::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    std::fs::remove_dir_all(&dir).ok();
+    let model = p.model.clone().unwrap();
+    let durations = p.knot_durations().unwrap();
+    assert!(durations.iter().all(|d| *d == 0.01));
+    let (xs, us) = p.guess.clone().unwrap();
+    let mut fddp = Fddp::new(p.problem);
+    let report = fddp.solve_from(&xs, &us, false).unwrap();
+    assert!(report.converged());
+    let sol = Solution::from_solver("stand", &fddp, &report);
+    let policy = Policy::from_solution(&sol, &durations);
+    let mut sim = Simulator::new(model.clone(), &FEET, Terrain::flat(), SimParams::default()).unwrap();
+    sim.reset(&sol.xs[0][..model.nq], &sol.xs[0][model.nq..]).unwrap();
+    let floor = sim.frame_position(model.frame_id("FL_FOOT").unwrap()).z;
+    let terrain = Terrain { floor, blocks: vec![] };
+    let mut sim = Simulator::new(model.clone(), &FEET, terrain, SimParams::default()).unwrap();
+    let log = play(&mut sim, &policy, &PlaybackOptions::default()).unwrap();
+    assert_eq!(log.diverged_at, None);
+    assert_eq!((log.knots_played(), log.len()), (40, 4000));
+    let nv = model.nv;
+    let mut worst = [0.0f64; 3];
+    for k in 0..40 {
+        let e = log.error(k);
+        let base = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
+        let joints = e[6..nv].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let vel = e[nv..].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        worst = [worst[0].max(base), worst[1].max(joints), worst[2].max(vel)];
+    }
+    eprintln!(
+        "stand: worst base {:.2e} m, joints {:.2e} rad, velocities {:.2e}",
+        worst[0], worst[1], worst[2]
+    );
+    assert!(
+        worst[0] < 1e-3 && worst[1] < 1e-2 && worst[2] < 0.1,
+        "off the plan: {worst:?}"
+    );
+    // Every foot carries load after the first millisecond, and the weight
+    // is carried on average.
+    let weight = model.mass() * 9.81;
+    let mut mean = 0.0;
+    for i in 10..log.len() {
+        let f = log.forces(i);
+        assert!(
+            f.iter().all(|f| f[2] > 0.0),
+            "a foot unloaded at t = {}: {f:?}",
+            log.t[i]
+        );
+        mean += f.iter().map(|f| f[2]).sum::<f64>();
+    }
+    mean /= (log.len() - 10) as f64;
+    assert!(
+        (mean - weight).abs() < 0.02 * weight,
+        "mean normal force {mean} N, weight {weight} N"
+    );
+}
+
+/// The FDDP swing of Solo12 (Crocoddyl's reference problem): the
+/// front-left foot meets a 3 cm block under its landing spot well before it
+/// reaches the floor, and a playback is reproducible to the bit. (Played at
+/// 10 kHz: at 1 kHz this problem's stiff gains, |Kp| ≈ 800, destabilise the
+/// landing in the penalty simulator; see the issue's note.)
+#[test]
+fn the_swing_meets_the_block_early() {
+    let (sol, durations, model) = swing_solution();
+    let policy = Policy::from_solution(&sol, &durations);
+    let options = PlaybackOptions {
+        control_dt: 1e-4,
+        ..PlaybackOptions::default()
+    };
+    let mut sim = Simulator::new(model.clone(), &FEET, Terrain::flat(), SimParams::default()).unwrap();
+    sim.reset(&sol.xs[0][..model.nq], &sol.xs[0][model.nq..]).unwrap();
+    let fl = sim.frame_position(model.frame_id("FL_FOOT").unwrap());
+    let flat_ground = Terrain {
+        floor: fl.z,
+        blocks: vec![],
+    };
+    let mut sim = Simulator::new(model.clone(), &FEET, flat_ground, SimParams::default()).unwrap();
+    let flat = play(&mut sim, &policy, &options).unwrap();
+    assert_eq!(flat.diverged_at, None);
+    let playing = durations.iter().filter(|d| **d > 0.0).count();
+    assert!(playing < policy.horizon(), "the swing has an impulse knot");
+    assert_eq!(flat.len(), playing * 100);
+    assert!((0..flat.len()).all(|i| flat.forces(i).iter().all(|f| f[2] >= 0.0)));
+    let mid = (0..flat.len()).find(|&i| flat.t[i] >= 0.3).unwrap();
+    assert_eq!(
+        flat.forces(mid)[0],
+        [0.0; 3],
+        "the front-left foot is in the air mid-swing"
+    );
+    let landing = first_contact_after(&flat, 0, 0.1).expect("the foot lands");
+
+    let again = play(&mut sim, &policy, &options).unwrap();
+    assert_eq!(again.t, flat.t);
+    assert!((0..flat.len()).all(|i| again.q(i) == flat.q(i) && again.forces(i) == flat.forces(i)));
+
+    let terrain = Terrain {
+        floor: fl.z,
+        blocks: vec![Block::on_floor(fl.x + 0.08, fl.y, 0.1, 0.1, 0.03, fl.z)],
+    };
+    let mut sim = Simulator::new(model.clone(), &FEET, terrain, SimParams::default()).unwrap();
+    let block = play(&mut sim, &policy, &options).unwrap();
+    let early = first_contact_after(&block, 0, 0.1).expect("the foot meets the block");
+    eprintln!("flat landing {landing} s, block contact {early} s");
+    assert!(
+        early < landing - 0.05,
+        "met the block at {early} s, flat ground at {landing} s"
+    );
+}
+
+#[test]
+fn bad_policies_and_rates_are_errors() {
+    let (sol, durations, model) = swing_solution();
+    let mut sim = Simulator::new(model.clone(), &FEET, Terrain::flat(), SimParams::default()).unwrap();
+    let policy = Policy::from_solution(&sol, &durations);
+    let odd = PlaybackOptions {
+        control_dt: 1.5e-4,
+        ..PlaybackOptions::default()
+    };
+    assert!(play(&mut sim, &policy, &odd)
+        .unwrap_err()
+        .to_string()
+        .contains("whole number"));
+    let limits = PlaybackOptions {
+        torque_limit: Some(vec![1.0; 3]),
+        ..PlaybackOptions::default()
+    };
+    assert!(play(&mut sim, &policy, &limits).is_err());
+    let short = Policy {
+        xs: &sol.xs[..10],
+        ..policy
+    };
+    assert!(play(&mut sim, &short, &PlaybackOptions::default()).is_err());
+    let mut bad = sol.us.clone();
+    bad[3][2] = f64::NAN;
+    let nan = Policy { us: &bad, ..policy };
+    assert!(play(&mut sim, &nan, &PlaybackOptions::default())
+        .unwrap_err()
+        .to_string()
+        .contains("not finite"));
+    // With tight torque limits the policy still plays (clamped controls).
+    let clamped = PlaybackOptions {
+        torque_limit: Some(vec![0.5; 12]),
+        log_every: 10,
+        ..PlaybackOptions::default()
+    };
+    let log = play(&mut sim, &policy, &clamped).unwrap();
+    assert!((0..log.len()).all(|i| log.u(i).iter().all(|u| u.abs() <= 0.5)));
+    assert_eq!(log.len(), durations.iter().filter(|d| **d > 0.0).count() * 10);
+}
