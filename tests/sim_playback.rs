@@ -1,7 +1,7 @@
-//! Playing solved policies back in the simulator: the FDDP swing of Solo12
-//! tracks its plan on flat ground, and meets a 3 cm block under the landing
-//! spot before the planned touchdown (the setting of the paper's first
-//! experiment).
+//! Playing solved policies back in the simulator: FDDP policies of Solo12
+//! standing and stepping (the problem of the paper's first experiment) track
+//! their plans at 1 kHz on flat ground, and the step meets a 3 cm block under
+//! its landing spot before the planned touchdown.
 
 use crocus::report::Solution;
 use crocus::sim::{play, Block, Playback, PlaybackOptions, Policy, SimParams, Simulator, Terrain};
@@ -9,8 +9,8 @@ use crocus::solver::{Fddp, Solver};
 
 const FEET: [&str; 4] = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"];
 
-fn swing_solution() -> (Solution, Vec<f64>, std::sync::Arc<crocus::multibody::Model>) {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/solo12/swing.yaml");
+fn single_step() -> (Solution, Vec<f64>, std::sync::Arc<crocus::multibody::Model>) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/solo12/single_step.yaml");
     let p = crocus::dsl::load(path).unwrap_or_else(|e| panic!("{e}"));
     let model = p.model.clone().expect("a multibody problem");
     let (xs, us) = p.guess.clone().expect("a guess");
@@ -18,7 +18,7 @@ fn swing_solution() -> (Solution, Vec<f64>, std::sync::Arc<crocus::multibody::Mo
     let mut fddp = Fddp::new(p.problem);
     let report = fddp.solve_from(&xs, &us, false).unwrap();
     assert!(report.converged());
-    (Solution::from_solver("swing", &fddp, &report), durations, model)
+    (Solution::from_solver("single_step", &fddp, &report), durations, model)
 }
 
 fn first_contact_after(log: &Playback, foot: usize, after: f64) -> Option<f64> {
@@ -101,19 +101,15 @@ fn a_standing_policy_tracks_its_plan_at_1_khz() {
     );
 }
 
-/// The FDDP swing of Solo12 (Crocoddyl's reference problem): the
-/// front-left foot meets a 3 cm block under its landing spot well before it
-/// reaches the floor, and a playback is reproducible to the bit. (Played at
-/// 10 kHz: at 1 kHz this problem's stiff gains, |Kp| ≈ 800, destabilise the
-/// landing in the penalty simulator; see the note.)
+/// The single step (`problems/solo12/single_step.yaml`) at 1 kHz: on flat
+/// ground it tracks its plan and lands near the planned 0.56 s; a playback is
+/// reproducible to the bit; with a 3 cm block under the landing spot the
+/// front-left foot meets it well before.
 #[test]
-fn the_swing_meets_the_block_early() {
-    let (sol, durations, model) = swing_solution();
+fn the_single_step_tracks_and_meets_the_block_early() {
+    let (sol, durations, model) = single_step();
     let policy = Policy::from_solution(&sol, &durations);
-    let options = PlaybackOptions {
-        control_dt: 1e-4,
-        ..PlaybackOptions::default()
-    };
+    let options = PlaybackOptions::default();
     let mut sim = Simulator::new(model.clone(), &FEET, Terrain::flat(), SimParams::default()).unwrap();
     sim.reset(&sol.xs[0][..model.nq], &sol.xs[0][model.nq..]).unwrap();
     let fl = sim.frame_position(model.frame_id("FL_FOOT").unwrap());
@@ -124,17 +120,20 @@ fn the_swing_meets_the_block_early() {
     let mut sim = Simulator::new(model.clone(), &FEET, flat_ground, SimParams::default()).unwrap();
     let flat = play(&mut sim, &policy, &options).unwrap();
     assert_eq!(flat.diverged_at, None);
-    let playing = durations.iter().filter(|d| **d > 0.0).count();
-    assert!(playing < policy.horizon(), "the swing has an impulse knot");
-    assert_eq!(flat.len(), playing * 100);
+    assert_eq!(flat.len(), policy.horizon() * 100);
     assert!((0..flat.len()).all(|i| flat.forces(i).iter().all(|f| f[2] >= 0.0)));
+    let base = (0..flat.knots_played())
+        .map(|k| flat.error(k)[..3].iter().map(|e| e * e).sum::<f64>().sqrt())
+        .fold(0.0, f64::max);
+    assert!(base < 2e-3, "the base is {base} m off its plan");
     let mid = (0..flat.len()).find(|&i| flat.t[i] >= 0.3).unwrap();
     assert_eq!(
         flat.forces(mid)[0],
         [0.0; 3],
         "the front-left foot is in the air mid-swing"
     );
-    let landing = first_contact_after(&flat, 0, 0.1).expect("the foot lands");
+    let landing = first_contact_after(&flat, 0, 0.15).expect("the foot lands");
+    assert!((0.53..0.6).contains(&landing), "landed at {landing} s");
 
     let again = play(&mut sim, &policy, &options).unwrap();
     assert_eq!(again.t, flat.t);
@@ -146,8 +145,8 @@ fn the_swing_meets_the_block_early() {
     };
     let mut sim = Simulator::new(model.clone(), &FEET, terrain, SimParams::default()).unwrap();
     let block = play(&mut sim, &policy, &options).unwrap();
-    let early = first_contact_after(&block, 0, 0.1).expect("the foot meets the block");
-    eprintln!("flat landing {landing} s, block contact {early} s");
+    let early = first_contact_after(&block, 0, 0.15).expect("the foot meets the block");
+    eprintln!("flat landing {landing} s, block contact {early} s, base error {base:.2e} m");
     assert!(
         early < landing - 0.05,
         "met the block at {early} s, flat ground at {landing} s"
@@ -156,7 +155,7 @@ fn the_swing_meets_the_block_early() {
 
 #[test]
 fn bad_policies_and_rates_are_errors() {
-    let (sol, durations, model) = swing_solution();
+    let (sol, durations, model) = single_step();
     let mut sim = Simulator::new(model.clone(), &FEET, Terrain::flat(), SimParams::default()).unwrap();
     let policy = Policy::from_solution(&sol, &durations);
     let odd = PlaybackOptions {
@@ -192,5 +191,5 @@ fn bad_policies_and_rates_are_errors() {
     };
     let log = play(&mut sim, &policy, &clamped).unwrap();
     assert!((0..log.len()).all(|i| log.u(i).iter().all(|u| u.abs() <= 0.5)));
-    assert_eq!(log.len(), durations.iter().filter(|d| **d > 0.0).count() * 10);
+    assert_eq!(log.len(), policy.horizon() * 10);
 }
