@@ -193,3 +193,50 @@ fn bad_policies_and_rates_are_errors() {
     assert!((0..log.len()).all(|i| log.u(i).iter().all(|u| u.abs() <= 0.5)));
     assert_eq!(log.len(), policy.horizon() * 10);
 }
+
+/// A small Monte Carlo study of the single step (a block of random height
+/// under the landing spot per sample) gives the same results, to the bit,
+/// with one thread, two threads and two shards merged.
+#[test]
+fn a_monte_carlo_study_is_the_same_whatever_the_threads() {
+    use crocus::sim::monte_carlo::{merge, run_samples, uniform, Shard};
+    let (sol, durations, model) = single_step();
+    let policy = Policy::from_solution(&sol, &durations);
+    let mut sim = Simulator::new(model.clone(), &FEET, Terrain::flat(), SimParams::default()).unwrap();
+    sim.reset(&sol.xs[0][..model.nq], &sol.xs[0][model.nq..]).unwrap();
+    let fl = sim.frame_position(model.frame_id("FL_FOOT").unwrap());
+    let options = PlaybackOptions {
+        log_every: 10,
+        ..PlaybackOptions::default()
+    };
+    let run = |_: usize, rng: &mut rand_chacha::ChaCha8Rng| {
+        let h = 0.005 + 0.04 * uniform(rng);
+        let terrain = Terrain {
+            floor: fl.z,
+            blocks: vec![Block::on_floor(fl.x + 0.08, fl.y, 0.1, 0.1, h, fl.z)],
+        };
+        let mut sim = Simulator::new(model.clone(), &FEET, terrain, SimParams::default()).unwrap();
+        let log = play(&mut sim, &policy, &options).unwrap();
+        let touch = first_contact_after(&log, 0, 0.15);
+        let last = log.len() - 1;
+        (h, touch, log.diverged_at, log.q(last).to_vec())
+    };
+    let with = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run_samples(6, 42, Shard::ALL, run, &|_| {}))
+    };
+    let one: Vec<_> = with(1).into_iter().map(|x| x.1).collect();
+    let two: Vec<_> = with(2).into_iter().map(|x| x.1).collect();
+    assert_eq!(one, two);
+    let shards = (0..2)
+        .map(|index| run_samples(6, 42, Shard { index, count: 2 }, run, &|_| {}))
+        .collect();
+    assert_eq!(merge(shards, 6).unwrap(), one);
+    // Higher blocks are met earlier.
+    let mut by_height: Vec<_> = one.iter().map(|(h, t, _, _)| (*h, t.expect("a contact"))).collect();
+    by_height.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert!(by_height.windows(2).all(|w| w[1].1 <= w[0].1), "{by_height:?}");
+}

@@ -14,6 +14,7 @@
 //! code's consim `LinearPenaltyContactModel`, research note §3.1).
 
 mod contact;
+pub mod monte_carlo;
 mod playback;
 mod simulator;
 mod terrain;
