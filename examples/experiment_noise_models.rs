@@ -25,7 +25,7 @@ use std::fmt::Write as _;
 use crocus::noise::contact::{landing_window, ContactModel, ContactNoise, FootVariances};
 use crocus::noise::{Channel, MeasurementForm, Noise};
 use crocus::report::{impedance, Solution};
-use crocus::sim::{play, Block, Playback, PlaybackOptions, Policy, SimParams, Simulator, Terrain};
+use crocus::sim::{play, Block, Playback, PlaybackOptions, SimParams, Simulator, Terrain};
 use crocus::solver::{Fddp, RiskSensitive, RiskSensitiveRal2021, Solver};
 use plotters::prelude::*;
 
@@ -115,11 +115,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut runs = Vec::new();
     for (name, solution) in &controllers {
         let mut sim = Simulator::new(model.clone(), &FEET, terrain.clone(), SimParams::default())?;
-        let log = play(
-            &mut sim,
-            &Policy::from_solution(solution, &durations),
-            &PlaybackOptions::default(),
-        )?;
+        let log = play(&mut sim, &solution.policy(&durations), &PlaybackOptions::default())?;
         let (kp, kd) = impedance(&solution.K[IMPACT_KNOT], model.nv);
         let touch = (0..log.len())
             .find(|&i| log.t[i] > 0.15 && log.forces(i)[0][2] > 0.0)

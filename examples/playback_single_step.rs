@@ -7,7 +7,7 @@
 //! `cargo run --release --example playback_single_step`
 
 use crocus::report::Solution;
-use crocus::sim::{play, Block, Playback, PlaybackOptions, Policy, SimParams, Simulator, Terrain};
+use crocus::sim::{play, Block, Playback, PlaybackOptions, SimParams, Simulator, Terrain};
 use crocus::solver::{Fddp, Solver};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -19,7 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut fddp = Fddp::new(p.problem);
     let report = fddp.solve_from(&xs, &us, false)?;
     let solution = Solution::from_solver("single_step", &fddp, &report);
-    let policy = Policy::from_solution(&solution, &durations);
+    let policy = solution.policy(&durations);
     // ANCHOR_END: solve
 
     // ANCHOR: play

@@ -55,7 +55,7 @@ fn a_standing_policy_tracks_its_plan_at_1_khz() {
     let report = fddp.solve_from(&xs, &us, false).unwrap();
     assert!(report.converged());
     let sol = Solution::from_solver("stand", &fddp, &report);
-    let policy = Policy::from_solution(&sol, &durations);
+    let policy = sol.policy(&durations);
     let mut sim = Simulator::new(model.clone(), &FEET, Terrain::flat(), SimParams::default()).unwrap();
     sim.reset(&sol.xs[0][..model.nq], &sol.xs[0][model.nq..]).unwrap();
     let floor = sim.frame_position(model.frame_id("FL_FOOT").unwrap()).z;
@@ -108,7 +108,7 @@ fn a_standing_policy_tracks_its_plan_at_1_khz() {
 #[test]
 fn the_single_step_tracks_and_meets_the_block_early() {
     let (sol, durations, model) = single_step();
-    let policy = Policy::from_solution(&sol, &durations);
+    let policy = sol.policy(&durations);
     let options = PlaybackOptions::default();
     let mut sim = Simulator::new(model.clone(), &FEET, Terrain::flat(), SimParams::default()).unwrap();
     sim.reset(&sol.xs[0][..model.nq], &sol.xs[0][model.nq..]).unwrap();
@@ -157,7 +157,7 @@ fn the_single_step_tracks_and_meets_the_block_early() {
 fn bad_policies_and_rates_are_errors() {
     let (sol, durations, model) = single_step();
     let mut sim = Simulator::new(model.clone(), &FEET, Terrain::flat(), SimParams::default()).unwrap();
-    let policy = Policy::from_solution(&sol, &durations);
+    let policy = sol.policy(&durations);
     let odd = PlaybackOptions {
         control_dt: 1.5e-4,
         ..PlaybackOptions::default()
@@ -201,7 +201,7 @@ fn bad_policies_and_rates_are_errors() {
 fn a_monte_carlo_study_is_the_same_whatever_the_threads() {
     use crocus::sim::monte_carlo::{merge, run_samples, uniform, Shard};
     let (sol, durations, model) = single_step();
-    let policy = Policy::from_solution(&sol, &durations);
+    let policy = sol.policy(&durations);
     let mut sim = Simulator::new(model.clone(), &FEET, Terrain::flat(), SimParams::default()).unwrap();
     sim.reset(&sol.xs[0][..model.nq], &sol.xs[0][model.nq..]).unwrap();
     let fl = sim.frame_position(model.frame_id("FL_FOOT").unwrap());

@@ -9,9 +9,10 @@
 //! it. The CoM has an anchor too (`com0:`). Within a phase of `n` knots,
 //! at knot `k = 0 … n−1`:
 //!
-//! - a swinging frame's target is `a + s·(k+1)/n + h(k) e_z`, with `s` the
-//!   phase's `step` (its z replaced by `land_z − a_z` when `land_z` is given)
-//!   and `h` the height profile; at the end of the phase `a ← a + s`;
+//! - a swinging frame's target is `a + s·σ(k) + h(k) e_z`, with `s` the
+//!   phase's `step` (its z replaced by `land_z − a_z` when `land_z` is given),
+//!   `h` the height profile and `σ(k)` the fraction of the step covered
+//!   (`(k+1)/n`; eased for the cycloid); at the end of the phase `a ← a + s`;
 //! - any other frame's target is its last target (the end of its last
 //!   swing), or its anchor;
 //! - `com: follow_feet` gives `c + (Σ_f s_f·(k+1)/n) / |F|` over the
@@ -770,11 +771,7 @@ impl<'a> Builder<'a> {
             let mut moved = Vector3::zeros();
             for p in &plans {
                 let a = self.anchor(p.frame);
-                let lin = Vector3::new(
-                    p.step.x * (kf + 1.0) / n as f64,
-                    p.step.y * (kf + 1.0) / n as f64,
-                    p.step.z * (kf + 1.0) / n as f64,
-                );
+                let lin = p.step * along(p.profile, k, n);
                 moved += lin;
                 let z = height(p.profile, p.height, k, n);
                 swing_targets.push((p.frame, a + Vector3::new(lin.x, lin.y, lin.z + z)));
@@ -1301,6 +1298,17 @@ fn height(profile: Profile, h: f64, k: usize, n: usize) -> f64 {
             }
         }
         Profile::Sine => h * (std::f64::consts::PI * (kf + 1.0) / n as f64).sin(),
+        Profile::Cycloid => h * 0.5 * (1.0 - (2.0 * std::f64::consts::PI * (kf + 1.0) / n as f64).cos()),
+    }
+}
+
+/// The fraction of the step covered at knot `k` of `n`: `s = (k+1)/n`, or
+/// `s − sin(2πs)/(2π)` for the cycloid.
+fn along(profile: Profile, k: usize, n: usize) -> f64 {
+    let s = (k as f64 + 1.0) / n as f64;
+    match profile {
+        Profile::Cycloid => s - (2.0 * std::f64::consts::PI * s).sin() / (2.0 * std::f64::consts::PI),
+        Profile::Triangle | Profile::Sine => s,
     }
 }
 
@@ -1308,4 +1316,27 @@ fn rotation(q: &[f64; 4]) -> Matrix3<f64> {
     UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2]))
         .to_rotation_matrix()
         .into_inner()
+}
+
+#[cfg(test)]
+mod profile_tests {
+    use super::*;
+
+    /// The cycloid lifts off and lands with zero velocity: its first and
+    /// last knots move O(1/n²) of the height and of the step, where the
+    /// triangle moves O(1/n).
+    #[test]
+    fn the_cycloid_lands_softly() {
+        let (h, n) = (0.1, 36);
+        let z = |p, k| height(p, h, k, n);
+        assert!((z(Profile::Cycloid, n - 1)).abs() < 1e-15 && (z(Profile::Cycloid, n / 2 - 1) - h).abs() < 1e-15);
+        assert!((along(Profile::Cycloid, n - 1, n) - 1.0).abs() < 1e-15);
+        let dz = z(Profile::Cycloid, n - 2) - z(Profile::Cycloid, n - 1);
+        let dx = along(Profile::Cycloid, n - 1, n) - along(Profile::Cycloid, n - 2, n);
+        assert!(dz < 0.02 * h && dx < 0.01, "last step moves {dz} up, {dx} along");
+        let dz_triangle = z(Profile::Triangle, n - 2) - z(Profile::Triangle, n - 1);
+        assert!(dz_triangle > 5.0 * dz);
+        // Monotone progress along the step.
+        assert!((1..n).all(|k| along(Profile::Cycloid, k, n) > along(Profile::Cycloid, k - 1, n)));
+    }
 }

@@ -309,6 +309,10 @@ pub enum Profile {
     Triangle,
     /// `h·sin(π (k+1)/n)`: zero at the last knot.
     Sine,
+    /// A cycloid: height `h·(1 − cos 2πs)/2` and horizontal progress
+    /// `s − sin(2πs)/(2π)` along the step, `s = (k+1)/n`: the foot leaves
+    /// and lands with zero velocity.
+    Cycloid,
 }
 
 /// The CoM reference of a phase.
@@ -1574,8 +1578,9 @@ fn swing(n: &Node, what: &str) -> Read<SwingSpec> {
     if frames.is_empty() {
         return error(f.req("frames")?.pos, format!("{what}.frames: no frames"));
     }
-    let profile = match f.opt("profile", |n, w| n.word(w, &["triangle", "sine"]))? {
+    let profile = match f.opt("profile", |n, w| n.word(w, &["triangle", "sine", "cycloid"]))? {
         Some(w) if w.value == "sine" => Profile::Sine,
+        Some(w) if w.value == "cycloid" => Profile::Cycloid,
         _ => Profile::Triangle,
     };
     Ok(SwingSpec {

@@ -151,6 +151,18 @@ impl Solution {
         s
     }
 
+    /// The solution's feedback policy (`xs`, `us`, `K`) with the knots'
+    /// durations (e.g. [`crate::dsl::Problem::knot_durations`]), to play back
+    /// in the simulator ([`crate::sim::play`]).
+    pub fn policy<'a>(&'a self, durations: &'a [f64]) -> crate::sim::Policy<'a> {
+        crate::sim::Policy {
+            xs: &self.xs,
+            us: &self.us,
+            gains: &self.K,
+            durations,
+        }
+    }
+
     /// The JSON document (see the module documentation for its keys).
     pub fn to_json(&self) -> Value {
         let gains = matrices(&self.K);

@@ -13,10 +13,10 @@ use faer::Mat;
 
 use super::simulator::{SimError, Simulator};
 use crate::multibody::configuration::interpolate;
-use crate::report::Solution;
 use crate::state::{State, StateMultibody};
 
-/// A time-varying affine policy around a nominal trajectory.
+/// A time-varying affine policy around a nominal trajectory (from a solution:
+/// [`crate::report::Solution::policy`]).
 #[derive(Clone, Copy, Debug)]
 pub struct Policy<'a> {
     /// Nominal states `x̄_0 … x̄_T` (`nq + nv` each).
@@ -30,18 +30,7 @@ pub struct Policy<'a> {
     pub durations: &'a [f64],
 }
 
-impl<'a> Policy<'a> {
-    /// The policy of a solution (its `xs`, `us` and `K`) with the knots'
-    /// durations (e.g. [`crate::dsl::Problem::knot_durations`]).
-    pub fn from_solution(solution: &'a Solution, durations: &'a [f64]) -> Self {
-        Self {
-            xs: &solution.xs,
-            us: &solution.us,
-            gains: &solution.K,
-            durations,
-        }
-    }
-
+impl Policy<'_> {
     /// The number of knots `T`.
     pub fn horizon(&self) -> usize {
         self.us.len()
