@@ -4,13 +4,13 @@
 
 use std::sync::Arc;
 
+use crocus::linalg::Mat;
 use crocus::multibody::algorithms::{aba, aba_with_forces};
 use crocus::multibody::configuration::integrate;
 use crocus::multibody::jacobians::{compute_joint_jacobians, get_frame_jacobian, ReferenceFrame};
 use crocus::multibody::{from_urdf_file, Data, FrameKind, JointKind, Model, RootJoint};
 use crocus::sim::{ContactParams, Integrator, SimParams, Simulator, Terrain};
 use crocus::spatial::{Force, Inertia, Se3};
-use faer::Mat;
 use nalgebra::{Matrix3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

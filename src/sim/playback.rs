@@ -9,7 +9,7 @@
 //! last `nu` velocity coordinates (a floating base is unactuated), within
 //! optional limits.
 
-use faer::Mat;
+use crate::linalg::Mat;
 
 use super::simulator::{SimError, Simulator};
 use crate::multibody::configuration::interpolate;
