@@ -32,6 +32,7 @@
 pub mod action;
 pub mod bundled;
 pub mod dsl;
+pub mod experiment;
 pub mod gait;
 pub mod linalg;
 pub mod multibody;

@@ -55,6 +55,15 @@ enum Command {
     },
     /// List the bundled problems.
     List,
+    /// Run one of the paper's experiments from its file (problems/experiments/),
+    /// writing its table, summary.json and figures.
+    Experiment {
+        /// The experiment file.
+        file: std::path::PathBuf,
+        /// The directory to write into (created if missing).
+        #[arg(long)]
+        out: std::path::PathBuf,
+    },
     /// Print the dynamics of a robot model at one state (M, nle, rnea, aba, their
     /// derivatives, the CoM, frame placements and Jacobians).
     Inspect {
@@ -163,6 +172,19 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::Check { file } => cli::problem_file::check(&file),
+        Command::Experiment { file, out } => match crocus::experiment::run_file(&file, &out) {
+            Ok(outcome) => {
+                print!("{}", outcome.table);
+                for f in &outcome.files {
+                    println!("wrote {}", f.display());
+                }
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(1)
+            }
+        },
         Command::Solve {
             problem,
             solver,

@@ -1,0 +1,408 @@
+//! Experiment 1 of the paper (§IV-A): a single step onto an unexpected
+//! block, DDP against the risk-sensitive solver with the four noise models
+//! (Uniform, SwingJoints, Unconstrained, Contact), under each recursion and
+//! σ the file lists. Every policy is played back at the control rate in the
+//! penalty simulator, with the block under the landing spot of the swinging
+//! foot; the floor is at the plan's foot height.
+//!
+//! Outputs: `table.md` and `summary.json` (per controller: `|Kp|`, `|Kd|` at
+//! the impact time and their ratios DDP / controller, the first contact of
+//! the swinging foot, its peak normal force, the largest base position
+//! error, whether the run stayed upright), and `swing_foot_force.svg`.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::{simulator, write, ExperimentError, Outcome};
+use crate::dsl::tree::Node;
+use crate::dsl::{Source, SpecError};
+use crate::noise::contact::{landing_window, ContactModel, ContactNoise, FootVariances};
+use crate::noise::{Channel, MeasurementForm, Noise};
+use crate::report::{impedance, Solution};
+use crate::sim::{play, Block, Playback, PlaybackOptions, Simulator, Terrain};
+use crate::solver::{Fddp, RiskSensitive, RiskSensitiveRal2021, Solver};
+
+const KEYS: &[&str] = &[
+    "experiment",
+    "description",
+    "problem",
+    "block",
+    "noise",
+    "controllers",
+    "impact_time",
+    "simulator",
+];
+
+/// One risk-sensitive configuration: the recursion and σ.
+#[derive(Clone, Copy, Debug)]
+struct Risk {
+    exact: bool,
+    sigma: f64,
+}
+
+/// The noise of the four models (paper §IV).
+#[derive(Clone, Copy, Debug)]
+struct NoiseSpec {
+    process: f64,
+    full_state: f64,
+    after_touchdown: usize,
+    joints: (f64, f64),
+    foot: (f64, f64),
+}
+
+struct Run {
+    name: String,
+    kp: f64,
+    kd: f64,
+    touch: Option<f64>,
+    peak: f64,
+    base_error: f64,
+    upright: bool,
+    log: Playback,
+}
+
+fn pair(n: &Node, what: &str, src: &Source) -> Result<(f64, f64), SpecError> {
+    let f = n
+        .fields(what, &["position", "velocity"])
+        .map_err(|e| src.tree_error(e))?;
+    let p = f
+        .with("position", |n, w| n.non_negative(w))
+        .map_err(|e| src.tree_error(e))?;
+    let v = f
+        .with("velocity", |n, w| n.non_negative(w))
+        .map_err(|e| src.tree_error(e))?;
+    Ok((p.value, v.value))
+}
+
+pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, ExperimentError> {
+    let e = |e| src.tree_error(e);
+    let f = root.fields("the experiment", KEYS).map_err(e)?;
+    let problem_path = src.resolve(&f.with("problem", |n, w| n.string(w)).map_err(e)?.value);
+    let (params, control_dt) = simulator(&f, src)?;
+    let impact_time = f
+        .opt("impact_time", |n, w| n.positive(w))
+        .map_err(e)?
+        .map_or(0.43, |a| a.value);
+    // The block.
+    let b = f.req("block").map_err(e)?;
+    let bf = b.fields("block", &["under", "offset", "size", "height"]).map_err(e)?;
+    let under = bf.with("under", |n, w| n.string(w)).map_err(e)?;
+    let offset = bf
+        .opt("offset", |n, w| n.fixed::<2>(w))
+        .map_err(e)?
+        .map_or([0.0; 2], |a| a.value);
+    let size = bf.with("size", |n, w| n.fixed::<2>(w)).map_err(e)?;
+    let height = bf.with("height", |n, w| n.positive(w)).map_err(e)?.value;
+    if size.value.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+        return Err(src.error_at(size.pos, "block.size: two positive numbers").into());
+    }
+    // The noise.
+    let nn = f.req("noise").map_err(e)?;
+    let nf = nn
+        .fields(
+            "noise",
+            &["process", "full_state", "after_touchdown", "swing_joints", "foot"],
+        )
+        .map_err(e)?;
+    let noise = NoiseSpec {
+        process: nf.with("process", |n, w| n.non_negative(w)).map_err(e)?.value,
+        full_state: nf.with("full_state", |n, w| n.positive(w)).map_err(e)?.value,
+        after_touchdown: nf
+            .opt("after_touchdown", |n, w| n.count(w))
+            .map_err(e)?
+            .map_or(4, |a| a.value),
+        joints: pair(nf.req("swing_joints").map_err(e)?, "noise.swing_joints", src)?,
+        foot: pair(nf.req("foot").map_err(e)?, "noise.foot", src)?,
+    };
+    // The controllers besides DDP.
+    let list = f.with("controllers", |n, w| n.seq(w)).map_err(e)?;
+    let mut risks = Vec::new();
+    for (i, c) in list.iter().enumerate() {
+        let what = format!("controllers[{i}]");
+        let cf = c.fields(&what, &["recursion", "sigma"]).map_err(e)?;
+        let rec = cf
+            .with("recursion", |n, w| n.word(w, &["exact", "ral2021"]))
+            .map_err(e)?;
+        let sigma = cf.with("sigma", |n, w| n.number(w)).map_err(e)?.value;
+        risks.push(Risk {
+            exact: rec.value == "exact",
+            sigma,
+        });
+    }
+
+    // The reference: FDDP on flat ground.
+    let p = crate::dsl::load(&problem_path)?;
+    let model = p
+        .model
+        .clone()
+        .ok_or_else(|| src.error_at(root.pos, "the problem has no robot"))?;
+    let frame = model.frame_id(&under.value).ok_or_else(|| {
+        src.error_at(
+            under.pos,
+            format!("block.under: no frame '{}' in the robot", under.value),
+        )
+    })?;
+    let durations = p
+        .knot_durations()
+        .ok_or_else(|| src.error_at(root.pos, "the problem has knots of unknown duration"))?;
+    let window = landing_window(&p.contact_plan().unwrap_or_default(), noise.after_touchdown);
+    if !window.iter().any(|k| k.swing.contains(&frame)) {
+        return Err(src
+            .error_at(
+                under.pos,
+                format!("block.under: '{}' never swings in the problem", under.value),
+            )
+            .into());
+    }
+    let contact_frames: Vec<String> = {
+        let mut names: Vec<String> = p.phases.iter().flat_map(|ph| ph.contacts.iter().cloned()).collect();
+        names.sort();
+        names.dedup();
+        names
+    };
+    let horizon = p.problem.horizon();
+    let ndx = p.problem.ndx();
+    let (xs, us) = p.guess.clone().unwrap_or_default();
+    let mut fddp = Fddp::new(p.problem);
+    fn fail(name: &str) -> impl Fn(crate::solver::SolverError) -> ExperimentError + '_ {
+        move |e| ExperimentError::Controller {
+            controller: name.to_string(),
+            message: e.to_string(),
+        }
+    }
+    let report = if xs.is_empty() {
+        fddp.solve()
+    } else {
+        fddp.solve_from(&xs, &us, false)
+    }
+    .map_err(fail("DDP"))?;
+    let ddp = Solution::from_solver("DDP", &fddp, &report);
+
+    let models = [
+        ("Uniform", ContactModel::Uniform),
+        (
+            "SwingJoints",
+            ContactModel::SwingJoints {
+                position: noise.joints.0,
+                velocity: noise.joints.1,
+            },
+        ),
+        (
+            "Unconstrained",
+            ContactModel::Unconstrained(FootVariances::isotropic(noise.foot.0, noise.foot.1)),
+        ),
+        (
+            "Contact",
+            ContactModel::Contact(FootVariances::isotropic(noise.foot.0, noise.foot.1)),
+        ),
+    ];
+    let mut controllers = vec![("DDP".to_string(), ddp.clone())];
+    for risk in &risks {
+        for (name, m) in &models {
+            let label = format!(
+                "Risk-{name} ({}, σ = {})",
+                if risk.exact { "exact" } else { "ral2021" },
+                risk.sigma
+            );
+            let channel = |what: &str, v: f64| {
+                Channel::isotropic(what, ndx, v).map_err(|e| ExperimentError::Controller {
+                    controller: label.clone(),
+                    message: e.to_string(),
+                })
+            };
+            let ms = ContactNoise::new(channel("Γ_fs", noise.full_state)?, *m)
+                .measurements(&model, &ddp.xs[..horizon], &window)
+                .map_err(|e| ExperimentError::Controller {
+                    controller: label.clone(),
+                    message: e.to_string(),
+                })?;
+            let process = if noise.process > 0.0 {
+                channel("Ω", noise.process)?
+            } else {
+                Channel::none(ndx)
+            };
+            let n = Noise {
+                process: vec![process; horizon],
+                measurement: Some((MeasurementForm::Predictor, ms)),
+                initial: Channel::none(ndx),
+            };
+            let problem = crate::dsl::load(&problem_path)?.problem;
+            let bad_noise = |e: crate::noise::NoiseError| ExperimentError::Controller {
+                controller: label.clone(),
+                message: e.to_string(),
+            };
+            let solution = if risk.exact {
+                let mut rs = RiskSensitive::new(problem, n, risk.sigma).map_err(bad_noise)?;
+                let r = rs.solve_from(&ddp.xs, &ddp.us, true).map_err(fail(&label))?;
+                Solution::from_risk_sensitive(&label, &rs, &r)
+            } else {
+                let mut rs = RiskSensitiveRal2021::new(problem, n, risk.sigma).map_err(bad_noise)?;
+                let r = rs.solve_from(&ddp.xs, &ddp.us, true).map_err(fail(&label))?;
+                Solution::from_ral2021(&label, &rs, &r)
+            };
+            controllers.push((label, solution));
+        }
+    }
+
+    // The block under the landing spot: where the plan puts the foot at its
+    // first touchdown, on the floor at the plan's foot height.
+    let names: Vec<&str> = contact_frames.iter().map(String::as_str).collect();
+    let mut sim = Simulator::new(model.clone(), &names, Terrain::flat(), params)?;
+    let nq = model.nq;
+    sim.reset(&ddp.xs[0][..nq], &ddp.xs[0][nq..])?;
+    let start = sim.frame_position(frame);
+    let last = ddp.xs.last().expect("a trajectory");
+    sim.reset(&last[..nq], &last[nq..])?;
+    let landing = sim.frame_position(frame);
+    let terrain = Terrain {
+        floor: start.z,
+        blocks: vec![Block::on_floor(
+            landing.x + offset[0],
+            landing.y + offset[1],
+            size.value[0],
+            size.value[1],
+            height,
+            start.z,
+        )],
+    };
+    let foot = contact_frames.iter().position(|n| *n == under.value).unwrap_or(0);
+    let options = PlaybackOptions {
+        control_dt,
+        ..PlaybackOptions::default()
+    };
+    let impact_knot = ((impact_time / durations[0]).round() as usize).min(horizon - 1);
+    let mut runs = Vec::new();
+    for (name, solution) in &controllers {
+        let mut sim = Simulator::new(model.clone(), &names, terrain.clone(), params)?;
+        let log = play(&mut sim, &solution.policy(&durations), &options)?;
+        let (kp, kd) = impedance(&solution.K[impact_knot], model.nv);
+        // Loaded, lifted off, then the first contact after lift-off.
+        let fz = |i: usize| log.forces(i)[foot][2];
+        let loaded = (0..log.len()).find(|&i| fz(i) > 0.0).unwrap_or(0);
+        let lift = (loaded..log.len()).find(|&i| fz(i) == 0.0).unwrap_or(log.len());
+        let touch = (lift..log.len()).find(|&i| fz(i) > 0.0).map(|i| log.t[i]);
+        let peak = (0..log.len()).map(|i| log.forces(i)[foot][2]).fold(0.0, f64::max);
+        let base_error = (0..log.knots_played())
+            .map(|k| log.error(k)[..3].iter().map(|e| e * e).sum::<f64>().sqrt())
+            .fold(0.0, f64::max);
+        let upright = log.diverged_at.is_none() && log.knots_played() == horizon && base_error < 0.05;
+        runs.push(Run {
+            name: name.clone(),
+            kp,
+            kd,
+            touch,
+            peak,
+            base_error,
+            upright,
+            log,
+        });
+    }
+
+    // Outputs.
+    std::fs::create_dir_all(out).map_err(|e| ExperimentError::Write {
+        path: out.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let (kp0, kd0) = (runs[0].kp, runs[0].kd);
+    let mut table = format!(
+        "| controller | \\|Kp\\| at {impact_time} s | \\|Kd\\| | \\|Kp_DDP\\|/\\|Kp\\| | \\|Kd_DDP\\|/\\|Kd\\| | first {0} contact (s) | peak {0} force (N) | max base error (m) | upright |\n|---|---|---|---|---|---|---|---|---|\n",
+        under.value
+    );
+    for r in &runs {
+        let _ = writeln!(
+            table,
+            "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {:.1} | {:.4} | {} |",
+            r.name,
+            r.kp,
+            r.kd,
+            kp0 / r.kp,
+            kd0 / r.kd,
+            r.touch.map_or("—".into(), |t| format!("{t:.3}")),
+            r.peak,
+            r.base_error,
+            if r.upright { "yes" } else { "no" }
+        );
+    }
+    let rows: Vec<serde_json::Value> = runs
+        .iter()
+        .map(|r| {
+            serde_json::json!({
+                "controller": r.name, "kp": r.kp, "kd": r.kd, "kp_ratio": kp0 / r.kp, "kd_ratio": kd0 / r.kd,
+                "first_contact": r.touch, "peak_force": r.peak, "max_base_error": r.base_error, "upright": r.upright,
+            })
+        })
+        .collect();
+    let summary = serde_json::json!({
+        "experiment": "noise_models",
+        "problem": problem_path.display().to_string(),
+        "swing_foot": under.value,
+        "block": {"center": [landing.x + offset[0], landing.y + offset[1]], "size": size.value, "height": height},
+        "impact_time": impact_time,
+        "runs": rows,
+    });
+    let mut files = Vec::new();
+    write(out, "table.md", &table, &mut files)?;
+    let json = serde_json::to_string_pretty(&summary).expect("a JSON value");
+    write(out, "summary.json", &json, &mut files)?;
+    let svg = out.join("swing_foot_force.svg");
+    plot_forces(&svg, &runs, foot, &under.value).map_err(|e| ExperimentError::Write {
+        path: svg.clone(),
+        message: e.to_string(),
+    })?;
+    files.push(svg);
+    Ok(Outcome { summary, table, files })
+}
+
+/// The swinging foot's normal force of every run from 0.4 s on.
+fn plot_forces(file: &Path, runs: &[Run], foot: usize, name: &str) -> Result<(), Box<dyn std::error::Error>> {
+    let root = SVGBackend::new(file, (960, 540)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let peak = runs.iter().map(|r| r.peak).fold(1.0, f64::max);
+    let t_end = runs.iter().filter_map(|r| r.log.t.last().copied()).fold(0.5, f64::max);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Single step onto the block: {name} normal force"),
+            ("sans-serif", 18),
+        )
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(56)
+        .build_cartesian_2d(0.4..t_end, 0.0..1.05 * peak)?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("f_z (N)")
+        .light_line_style(WHITE)
+        .draw()?;
+    let colours = [
+        BLACK,
+        BLUE,
+        GREEN,
+        MAGENTA,
+        RED,
+        CYAN,
+        RGBColor(200, 120, 0),
+        RGBColor(120, 0, 200),
+        RGBColor(0, 120, 120),
+    ];
+    for (r, &c) in runs.iter().zip(colours.iter().cycle()) {
+        // Every 0.5 ms (the impact transients last a few ms).
+        let points = (0..r.log.len())
+            .step_by(5)
+            .filter(|&i| r.log.t[i] >= 0.4)
+            .map(|i| (r.log.t[i], r.log.forces(i)[foot][2]));
+        chart
+            .draw_series(LineSeries::new(points, c))?
+            .label(r.name.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
