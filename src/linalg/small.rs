@@ -65,11 +65,20 @@ fn update<const FMA: bool>(
 #[inline(always)]
 fn cholesky_body<const FMA: bool>(mut a: MatMut<'_, f64>) -> Result<(), usize> {
     let n = a.ncols();
-    for j in 0..n {
+    cholesky_columns::<FMA>(&mut a, 0..n)
+}
+
+/// The columns `js` of the factorisation, the updates by the columns before
+/// `js.start` done: `A[j.., j] −= Σ_{js.start ≤ k < j} L[j.., k] L[j, k]`,
+/// then the pivot step.
+#[inline(always)]
+fn cholesky_columns<const FMA: bool>(a: &mut MatMut<'_, f64>, js: std::ops::Range<usize>) -> Result<(), usize> {
+    let j0 = js.start;
+    for j in js {
         let (left, right) = a.rb_mut().split_at_col_mut(j);
         let left = left.rb();
         let cj = &mut col_slice_mut(right, 0)[j..];
-        update::<FMA>(cj, left, j, 0..j, |k| left[(j, k)]);
+        update::<FMA>(cj, left, j, j0..j, |k| left[(j, k)]);
         pivot(cj).map_err(|()| j)?;
     }
     Ok(())
@@ -94,11 +103,19 @@ fn pivot(cj: &mut [f64]) -> Result<(), ()> {
 #[inline(always)]
 fn solve_right_lt_body<const FMA: bool>(mut b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
     let n = l.nrows();
-    for j in 0..n {
+    solve_right_lt_columns::<FMA>(&mut b, l, 0..n);
+}
+
+/// The columns `js` of `B L⁻ᵀ`, those before `js.start` applied:
+/// `b_j = (b_j − Σ_{js.start ≤ k < j} L[j, k] b_k) / L[j, j]`.
+#[inline(always)]
+fn solve_right_lt_columns<const FMA: bool>(b: &mut MatMut<'_, f64>, l: MatRef<'_, f64>, js: std::ops::Range<usize>) {
+    let j0 = js.start;
+    for j in js {
         let (left, right) = b.rb_mut().split_at_col_mut(j);
         let left = left.rb();
         let bj = col_slice_mut(right, 0);
-        update::<FMA>(bj, left, 0, 0..j, |k| l[(j, k)]);
+        update::<FMA>(bj, left, 0, j0..j, |k| l[(j, k)]);
         let inv = 1.0 / l[(j, j)];
         bj.iter_mut().for_each(|v| *v *= inv);
     }
@@ -107,11 +124,19 @@ fn solve_right_lt_body<const FMA: bool>(mut b: MatMut<'_, f64>, l: MatRef<'_, f6
 #[inline(always)]
 fn solve_right_l_body<const FMA: bool>(mut b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
     let n = l.nrows();
-    for j in (0..n).rev() {
+    solve_right_l_columns::<FMA>(&mut b, l, 0..n);
+}
+
+/// The columns `js` of `B L⁻¹`, last first, those from `js.end` on applied:
+/// `b_j = (b_j − Σ_{j < k < js.end} L[k, j] b_k) / L[j, j]`.
+#[inline(always)]
+fn solve_right_l_columns<const FMA: bool>(b: &mut MatMut<'_, f64>, l: MatRef<'_, f64>, js: std::ops::Range<usize>) {
+    let j1 = js.end;
+    for j in js.rev() {
         let (left, right) = b.rb_mut().split_at_col_mut(j + 1);
         let right = right.rb();
         let bj = col_slice_mut(left, j);
-        update::<FMA>(bj, right, 0, 0..n - j - 1, |k| l[(j + 1 + k, j)]);
+        update::<FMA>(bj, right, 0, 0..j1 - j - 1, |k| l[(j + 1 + k, j)]);
         let inv = 1.0 / l[(j, j)];
         bj.iter_mut().for_each(|v| *v *= inv);
     }
@@ -194,13 +219,7 @@ unsafe fn cholesky_fma(mut a: MatMut<'_, f64>) -> Result<(), usize> {
             // views of the same rows, Y has j₀ rows and w columns.
             super::lower_product::lower_tall_avx2(right.submatrix_mut(j0, 0, m - j0, w), Op::Add, x, y, -1.0);
         }
-        for j in j0..j0 + w {
-            let (left, right) = a.rb_mut().split_at_col_mut(j);
-            let left = left.rb();
-            let cj = &mut col_slice_mut(right, 0)[j..];
-            update::<true>(cj, left, j, j0..j, |k| left[(j, k)]);
-            pivot(cj).map_err(|()| j)?;
-        }
+        cholesky_columns::<true>(&mut a, j0..j0 + w)?;
         j0 += w;
     }
     Ok(())
@@ -226,14 +245,7 @@ unsafe fn solve_right_lt_fma(mut b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
             // SAFETY: compiled for AVX2 and FMA; column-major C and X.
             super::lower_product::full_avx2(right.submatrix_mut(0, 0, m, w), Op::Add, left, y, -1.0);
         }
-        for j in j0..j0 + w {
-            let (left, right) = b.rb_mut().split_at_col_mut(j);
-            let left = left.rb();
-            let bj = col_slice_mut(right, 0);
-            update::<true>(bj, left, 0, j0..j, |k| l[(j, k)]);
-            let inv = 1.0 / l[(j, j)];
-            bj.iter_mut().for_each(|v| *v *= inv);
-        }
+        solve_right_lt_columns::<true>(&mut b, l, j0..j0 + w);
         j0 += w;
     }
 }
@@ -256,14 +268,7 @@ unsafe fn solve_right_l_fma(mut b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
             // SAFETY: compiled for AVX2 and FMA; column-major C and X.
             super::lower_product::full_avx2(left.submatrix_mut(0, j0, m, j1 - j0), Op::Add, right.rb(), y, -1.0);
         }
-        for j in (j0..j1).rev() {
-            let (left, right) = b.rb_mut().split_at_col_mut(j + 1);
-            let right = right.rb();
-            let bj = col_slice_mut(left, j);
-            update::<true>(bj, right, 0, 0..j1 - j - 1, |k| l[(j + 1 + k, j)]);
-            let inv = 1.0 / l[(j, j)];
-            bj.iter_mut().for_each(|v| *v *= inv);
-        }
+        solve_right_l_columns::<true>(&mut b, l, j0..j1);
         j1 = j0;
     }
 }
