@@ -22,7 +22,7 @@ fn the_noise_models_experiment_writes_its_outputs() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for f in ["table.md", "summary.json", "swing_foot_force.svg"] {
+    for f in ["table.md", "summary.json", "swing_foot_force.svg", "schedules.svg"] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let s: serde_json::Value =

@@ -8,7 +8,10 @@
 //! Outputs: `table.md` and `summary.json` (per controller: `|Kp|`, `|Kd|` at
 //! the impact time and their ratios DDP / controller, the first contact of
 //! the swinging foot, its peak normal force, the largest base position
-//! error, whether the run stayed upright), and `swing_foot_force.svg`.
+//! error, whether the run stayed upright), `swing_foot_force.svg`, and
+//! `schedules.svg` (the paper's Fig. 2: `|δq|`, `|δv|`, `|Kp|`, `|Kd|`
+//! against time, the gap between the unexpected and the planned contact
+//! shaded).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -61,6 +64,8 @@ struct Run {
     base_error: f64,
     upright: bool,
     log: Playback,
+    /// `(|Kp|, |Kd|)` per knot.
+    schedule: Vec<(f64, f64)>,
 }
 
 fn pair(n: &Node, what: &str, src: &Source) -> Result<(f64, f64), SpecError> {
@@ -147,7 +152,8 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
     let durations = p
         .knot_durations()
         .ok_or_else(|| src.error_at(root.pos, "the problem has knots of unknown duration"))?;
-    let window = landing_window(&p.contact_plan().unwrap_or_default(), noise.after_touchdown);
+    let plan = p.contact_plan().unwrap_or_default();
+    let window = landing_window(&plan, noise.after_touchdown);
     if !window.iter().any(|k| k.swing.contains(&frame)) {
         return Err(src
             .error_at(
@@ -164,6 +170,12 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
     };
     let horizon = p.problem.horizon();
     let ndx = p.problem.ndx();
+    // The planned touchdown: the first knot where the foot is in stance
+    // again after swinging.
+    let landing_knot = (1..plan.len())
+        .find(|&t| plan[t].stance.contains(&frame) && plan[t - 1].swing.contains(&frame))
+        .unwrap_or(horizon);
+    let planned_touchdown: f64 = durations[..landing_knot].iter().sum();
     let (xs, us) = p.guess.clone().unwrap_or_default();
     let mut fddp = Fddp::new(p.problem);
     fn fail(name: &str) -> impl Fn(crate::solver::SolverError) -> ExperimentError + '_ {
@@ -288,6 +300,7 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
             .map(|k| log.error(k)[..3].iter().map(|e| e * e).sum::<f64>().sqrt())
             .fold(0.0, f64::max);
         let upright = log.diverged_at.is_none() && log.knots_played() == horizon && base_error < 0.05;
+        let schedule = solution.K.iter().map(|k| impedance(k, model.nv)).collect();
         runs.push(Run {
             name: name.clone(),
             kp,
@@ -297,6 +310,7 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
             base_error,
             upright,
             log,
+            schedule,
         });
     }
 
@@ -352,7 +366,129 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
         message: e.to_string(),
     })?;
     files.push(svg);
+    let svg = out.join("schedules.svg");
+    let knot_times: Vec<f64> = durations
+        .iter()
+        .scan(0.0, |t, d| {
+            *t += d;
+            Some(*t)
+        })
+        .collect();
+    let gap = (runs[0].touch.unwrap_or(planned_touchdown), planned_touchdown);
+    plot_schedules(&svg, &runs, &knot_times, gap, model.nv).map_err(|e| ExperimentError::Write {
+        path: svg.clone(),
+        message: e.to_string(),
+    })?;
+    files.push(svg);
     Ok(Outcome { summary, table, files })
+}
+
+/// The paper's Fig. 2: `|δq|` and `|δv|` (the position and velocity parts of
+/// `x ⊖ x̄` at the end of each knot) and the impedance schedule `|Kp|`,
+/// `|Kd|` of every run against time, the gap between the unexpected and the
+/// planned contact shaded.
+fn plot_schedules(
+    file: &Path,
+    runs: &[Run],
+    knot_times: &[f64],
+    gap: (f64, f64),
+    nv: usize,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let root = SVGBackend::new(file, (1100, 760)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let panels = root.split_evenly((2, 2));
+    let t_end = knot_times.last().copied().unwrap_or(1.0);
+    type Series = Box<dyn Fn(&Run) -> Vec<(f64, f64)>>;
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let times = knot_times.to_vec();
+    let t2 = times.clone();
+    let errors = move |part: usize| -> Series {
+        let times = t2.clone();
+        Box::new(move |r: &Run| {
+            (0..r.log.knots_played())
+                .map(|k| {
+                    let e = r.log.error(k);
+                    (times[k], norm(if part == 0 { &e[..nv] } else { &e[nv..] }))
+                })
+                .collect()
+        })
+    };
+    let gains = move |which: usize| -> Series {
+        let times = times.clone();
+        Box::new(move |r: &Run| {
+            r.schedule
+                .iter()
+                .enumerate()
+                // The gains of knot k act from its start.
+                .map(|(k, g)| {
+                    (
+                        if k == 0 { 0.0 } else { times[k - 1] },
+                        if which == 0 { g.0 } else { g.1 },
+                    )
+                })
+                .collect()
+        })
+    };
+    let series: [(&str, Series); 4] = [
+        ("|δq| (end of each knot)", errors(0)),
+        ("|δv|", errors(1)),
+        ("|Kp|", gains(0)),
+        ("|Kd|", gains(1)),
+    ];
+    let colours = colours();
+    for (panel, (title, f)) in panels.iter().zip(series.iter()) {
+        let data: Vec<Vec<(f64, f64)>> = runs.iter().map(f).collect();
+        let hi = data
+            .iter()
+            .flatten()
+            .map(|p| p.1)
+            .filter(|v| v.is_finite())
+            .fold(1e-12, f64::max);
+        let mut chart = ChartBuilder::on(panel)
+            .caption(*title, ("sans-serif", 16))
+            .margin(8)
+            .x_label_area_size(36)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..t_end, 0.0..1.05 * hi)?;
+        chart.configure_mesh().x_desc("t (s)").light_line_style(WHITE).draw()?;
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(gap.0, 0.0), (gap.1, 1.05 * hi)],
+            RGBColor(255, 200, 120).mix(0.35).filled(),
+        )))?;
+        for ((r, d), &c) in runs.iter().zip(data).zip(colours.iter().cycle()) {
+            let s = chart.draw_series(LineSeries::new(d, c))?;
+            if title.starts_with("|Kp|") {
+                s.label(r.name.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c));
+            }
+        }
+        if title.starts_with("|Kp|") {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 11))
+                .draw()?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// The runs' colours (DDP first, in black).
+fn colours() -> [RGBColor; 9] {
+    [
+        BLACK,
+        BLUE,
+        GREEN,
+        MAGENTA,
+        RED,
+        CYAN,
+        RGBColor(200, 120, 0),
+        RGBColor(120, 0, 200),
+        RGBColor(0, 120, 120),
+    ]
 }
 
 /// The swinging foot's normal force of every run from 0.4 s on.
@@ -376,17 +512,7 @@ fn plot_forces(file: &Path, runs: &[Run], foot: usize, name: &str) -> Result<(),
         .y_desc("f_z (N)")
         .light_line_style(WHITE)
         .draw()?;
-    let colours = [
-        BLACK,
-        BLUE,
-        GREEN,
-        MAGENTA,
-        RED,
-        CYAN,
-        RGBColor(200, 120, 0),
-        RGBColor(120, 0, 200),
-        RGBColor(0, 120, 120),
-    ];
+    let colours = colours();
     for (r, &c) in runs.iter().zip(colours.iter().cycle()) {
         // Every 0.5 ms (the impact transients last a few ms).
         let points = (0..r.log.len())
