@@ -185,9 +185,16 @@ pub(crate) fn aba_placed<'a>(
     tau: &[f64],
     fext: Option<&[Force<f64>]>,
 ) -> &'a [f64] {
+    aba_velocity_pass(model, data, v);
+    aba_solve(model, data, tau, fext)
+}
+
+/// The ABA's first pass at the placements of the last forward kinematics:
+/// the joint velocities `data.v` (as [`forward_kinematics_v`]), the bias
+/// accelerations `c_i = v_i × S_i q̇_i`, `I^A_i = I_i`, `p^A_i = v_i ×* I_i v_i`.
+pub(crate) fn aba_velocity_pass(model: &Model, data: &mut Data, v: &[f64]) {
     data.v[0] = Motion::zero();
-    let n = model.njoints();
-    for i in 1..n {
+    for i in 1..model.njoints() {
         let j = &model.joints[i];
         let vj = j.kind.motion(&v[j.idx_v..j.idx_v + j.nv()]);
         let lim = data.liMi[i];
@@ -196,7 +203,16 @@ pub(crate) fn aba_placed<'a>(
         data.IA[i] = model.inertias[i].matrix();
         let iv = model.inertias[i].mul_motion(&data.v[i]);
         data.pA[i] = data.v[i].cross_force(&iv);
-        if let Some(f) = fext {
+    }
+}
+
+/// The ABA's backward and forward passes after [`aba_velocity_pass`], with
+/// the external forces `fext` (as [`aba_with_forces`]) subtracted from the
+/// biases: `q̈` into `data.ddq`.
+pub(crate) fn aba_solve<'a>(model: &Model, data: &'a mut Data, tau: &[f64], fext: Option<&[Force<f64>]>) -> &'a [f64] {
+    let n = model.njoints();
+    if let Some(f) = fext {
+        for i in 1..n {
             data.pA[i] -= f[i];
         }
     }

@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 use super::contact::{ContactParams, ContactPoint};
 use super::terrain::{Terrain, TerrainError};
 use crate::multibody::algorithms::{
-    aba_placed, center_of_mass, forward_kinematics, forward_kinematics_v, update_frame_placements, velocities_placed,
+    aba_solve, aba_velocity_pass, center_of_mass, forward_kinematics, forward_kinematics_v, update_frame_placements,
 };
 use crate::multibody::configuration::integrate;
 use crate::multibody::{Data, Model};
@@ -150,10 +150,10 @@ impl Simulator {
     pub fn step(&mut self, tau: &[f64]) -> Result<(), SimError> {
         check("tau", tau, self.model.nv)?;
         let (model, data) = (&*self.model, &mut self.data);
-        // One kinematics pass: the placements serve the contact points and
-        // the ABA.
+        // One kinematics pass: the placements and the ABA's velocity pass
+        // serve the contact points and the rest of the ABA.
         forward_kinematics(model, data, &self.q);
-        velocities_placed(model, data, &self.v);
+        aba_velocity_pass(model, data, &self.v);
         self.fext.iter_mut().for_each(|f| *f = Force::zero());
         for c in &mut self.contacts {
             // The point r (in its joint's frame) and its velocity, in world
@@ -172,7 +172,7 @@ impl Simulator {
             self.fext[j] += Force::new(f, r.cross(&f));
         }
         let dt = self.params.dt;
-        let a = aba_placed(model, data, &self.v, tau, Some(&self.fext));
+        let a = aba_solve(model, data, tau, Some(&self.fext));
         match self.params.integrator {
             Integrator::SemiImplicit => {
                 for ((v, a), d) in self.v.iter_mut().zip(a).zip(&mut self.dq) {
