@@ -3,13 +3,19 @@
 //! standing posture per iteration (the Monte Carlo of the trot takes
 //! 2 × 2 × 500 runs of 30 000 steps).
 //!
+//! One sample of the trot study: DDP's policy for the 3 s trot
+//! (`problems/solo12/trot_3s.yaml`) played back at 1 kHz on flat ground
+//! to the end (30 000 steps; samples that fail stop early and cost less).
+//!
 //! `cargo bench --bench sim`
 
 use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use crocus::multibody::{from_urdf_file, RootJoint};
-use crocus::sim::{SimParams, Simulator, Terrain};
+use crocus::report::Solution;
+use crocus::sim::{play, PlaybackOptions, SimParams, Simulator, Terrain};
+use crocus::solver::{Fddp, Solver};
 
 fn bench(c: &mut Criterion) {
     let model = Arc::new(
@@ -37,6 +43,33 @@ fn bench(c: &mut Criterion) {
             sim.q()[2]
         })
     });
+
+    let p = crocus::dsl::load(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/solo12/trot_3s.yaml")).unwrap();
+    let durations = p.knot_durations().unwrap();
+    let (xs, us) = p.guess.clone().unwrap();
+    let mut fddp = Fddp::new(p.problem);
+    let report = fddp.solve_from(&xs, &us, false).unwrap();
+    let solution = Solution::from_solver("trot_3s", &fddp, &report);
+    let policy = solution.policy(&durations);
+    sim.reset(&solution.xs[0][..model.nq], &solution.xs[0][model.nq..])
+        .unwrap();
+    let floor = sim.frame_position(model.frame_id("FL_FOOT").unwrap()).z;
+    let terrain = Terrain { floor, blocks: vec![] };
+    let options = PlaybackOptions {
+        log_every: 0,
+        ..PlaybackOptions::default()
+    };
+    let mut group = c.benchmark_group("sim/trot_sample");
+    group.sample_size(10);
+    group.bench_function("ddp_flat_3s", |b| {
+        b.iter(|| {
+            let mut sim = Simulator::new(model.clone(), &feet, terrain.clone(), SimParams::default()).unwrap();
+            let log = play(&mut sim, &policy, &options).unwrap();
+            assert!(log.diverged_at.is_none());
+            log.knots_played()
+        })
+    });
+    group.finish();
 }
 
 criterion_group! {

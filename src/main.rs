@@ -56,13 +56,28 @@ enum Command {
     /// List the bundled problems.
     List,
     /// Run one of the paper's experiments from its file (problems/experiments/),
-    /// writing its table, summary.json and figures.
+    /// writing its table, summary.json and figures; or `experiment merge
+    /// SHARD.json... --out DIR` to combine the shards of a study run with --shard.
     Experiment {
-        /// The experiment file.
-        file: std::path::PathBuf,
+        /// The experiment file, or `merge` followed by the shard files.
+        #[arg(required = true, num_args = 1..)]
+        files: Vec<std::path::PathBuf>,
         /// The directory to write into (created if missing).
         #[arg(long)]
         out: std::path::PathBuf,
+        /// Samples per batch, instead of the file's (Monte Carlo studies).
+        #[arg(long)]
+        samples: Option<usize>,
+        /// The random seed, instead of the file's.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Run only share I of N of the samples (0 ≤ I < N) and write
+        /// shard-I-of-N.json, for `crocus experiment merge`.
+        #[arg(long, value_parser = crocus::sim::monte_carlo::Shard::parse)]
+        shard: Option<crocus::sim::monte_carlo::Shard>,
+        /// No progress output.
+        #[arg(long)]
+        quiet: bool,
     },
     /// Print the dynamics of a robot model at one state (M, nle, rnea, aba, their
     /// derivatives, the CoM, frame placements and Jacobians).
@@ -172,7 +187,14 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::Check { file } => cli::problem_file::check(&file),
-        Command::Experiment { file, out } => match crocus::experiment::run_file(&file, &out) {
+        Command::Experiment {
+            files,
+            out,
+            samples,
+            seed,
+            shard,
+            quiet,
+        } => match cli::experiment(&files, &out, samples, seed, shard, quiet) {
             Ok(outcome) => {
                 print!("{}", outcome.table);
                 for f in &outcome.files {

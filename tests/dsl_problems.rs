@@ -273,6 +273,7 @@ fn every_problem_is_tested() {
             "solo12/swing_ral2021.yaml", // cli.rs
             "solo12/swing_risk.yaml",    // here
             "solo12/trot.yaml",          // dsl_solo12.rs
+            "solo12/trot_3s.yaml",       // experiment_trot.rs
             "solo12/trot_long.yaml",     // here
             "solo12/trot_stock.yaml",    // dsl_solo12.rs
             "unicycle.yaml",

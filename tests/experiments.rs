@@ -1,5 +1,6 @@
 //! `crocus experiment`: the first experiment runs from its file and writes
-//! finite, consistent outputs; bad files are located errors.
+//! finite, consistent outputs, the same on any thread count; bad files are
+//! located errors.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -22,7 +23,13 @@ fn the_noise_models_experiment_writes_its_outputs() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for f in ["table.md", "summary.json", "swing_foot_force.svg", "schedules.svg"] {
+    for f in [
+        "table.md",
+        "summary.json",
+        "front_feet_forces.svg",
+        "schedules.svg",
+        "gains_at_impact.svg",
+    ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let s: serde_json::Value =
@@ -106,4 +113,27 @@ fn bad_experiment_files_are_located_errors() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no/such/file.yaml"));
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The experiment gives the same numbers and figures on one thread and on
+/// two (the solvers evaluate knots in parallel).
+#[test]
+fn the_noise_models_experiment_does_not_depend_on_the_thread_count() {
+    let run = |threads: usize| {
+        let out = temp(&format!("nm-threads-{threads}"));
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| crocus::experiment::run_file(std::path::Path::new(FILE), &out))
+            .unwrap();
+        out
+    };
+    let (one, two) = (run(1), run(2));
+    for f in ["table.md", "summary.json", "schedules.svg", "gains_at_impact.svg"] {
+        let read = |d: &PathBuf| std::fs::read_to_string(d.join(f)).unwrap();
+        assert_eq!(read(&one), read(&two), "{f} differs between 1 and 2 threads");
+    }
+    std::fs::remove_dir_all(&one).ok();
+    std::fs::remove_dir_all(&two).ok();
 }

@@ -20,6 +20,7 @@ dt: 0.01
 
 contact: {type: point, force_frame: local_world_aligned, gains: [0, 50]}
 
+# ANCHOR: costs
 costs:
   com: {residual: com_position, weight: 1.0e3}
   friction: {residual: friction_cone, for_each: contact, mu: 0.7, facets: 4, weight: 10}
@@ -34,6 +35,7 @@ costs:
                       base_linear_velocity: 1, base_angular_velocity: 1,
                       joint_velocities: [1.0e-6, 1.0e-6, 1.0e-6, 1, 1, 1, 1, 1, 1, 1, 1, 1]}
   ctrlReg: {residual: control, weight: 1.0e-5}
+# ANCHOR_END: costs
 
 templates:
   support:

@@ -8,24 +8,26 @@
 //! Outputs: `table.md` and `summary.json` (per controller: `|Kp|`, `|Kd|` at
 //! the impact time and their ratios DDP / controller, the first contact of
 //! the swinging foot, its peak normal force, the largest base position
-//! error, whether the run stayed upright), `swing_foot_force.svg`, and
-//! `schedules.svg` (the paper's Fig. 2: `|δq|`, `|δv|`, `|Kp|`, `|Kd|`
-//! against time, the gap between the unexpected and the planned contact
-//! shaded).
+//! error, whether the run stayed upright), `front_feet_forces.svg` (the
+//! paper's Fig. 3), `schedules.svg` (its Fig. 2: `|δq|`, `|δv|`, `|Kp|`,
+//! `|Kd|` against time, the gap between the unexpected and the planned
+//! contact shaded) and `gains_at_impact.svg` (its Figs. 4–5: heat maps of
+//! DDP's and Risk-Contact's `K` at the impact time).
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{simulator, write, ExperimentError, Outcome};
+use crate::linalg::Mat;
+
+use super::{contact_noise, simulator, solve_risk, write, ExperimentError, Outcome, Risk};
 use crate::dsl::tree::Node;
 use crate::dsl::{Source, SpecError};
-use crate::noise::contact::{landing_window, ContactModel, ContactNoise, FootVariances};
-use crate::noise::{Channel, MeasurementForm, Noise};
+use crate::noise::contact::{landing_window, ContactModel, FootVariances};
 use crate::report::{impedance, Solution};
 use crate::sim::{play, Block, Playback, PlaybackOptions, Simulator, Terrain};
-use crate::solver::{Fddp, RiskSensitive, RiskSensitiveRal2021, Solver};
+use crate::solver::{Fddp, Solver};
 
 const KEYS: &[&str] = &[
     "experiment",
@@ -37,13 +39,6 @@ const KEYS: &[&str] = &[
     "impact_time",
     "simulator",
 ];
-
-/// One risk-sensitive configuration: the recursion and σ.
-#[derive(Clone, Copy, Debug)]
-struct Risk {
-    exact: bool,
-    sigma: f64,
-}
 
 /// The noise of the four models (paper §IV).
 #[derive(Clone, Copy, Debug)]
@@ -125,16 +120,7 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
     let list = f.with("controllers", |n, w| n.seq(w)).map_err(e)?;
     let mut risks = Vec::new();
     for (i, c) in list.iter().enumerate() {
-        let what = format!("controllers[{i}]");
-        let cf = c.fields(&what, &["recursion", "sigma"]).map_err(e)?;
-        let rec = cf
-            .with("recursion", |n, w| n.word(w, &["exact", "ral2021"]))
-            .map_err(e)?;
-        let sigma = cf.with("sigma", |n, w| n.number(w)).map_err(e)?.value;
-        risks.push(Risk {
-            exact: rec.value == "exact",
-            sigma,
-        });
+        risks.push(Risk::read(c, &format!("controllers[{i}]"), src)?);
     }
 
     // The reference: FDDP on flat ground.
@@ -169,7 +155,6 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
         names
     };
     let horizon = p.problem.horizon();
-    let ndx = p.problem.ndx();
     // The planned touchdown: the first knot where the foot is in stance
     // again after swinging.
     let landing_knot = (1..plan.len())
@@ -213,47 +198,16 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
     let mut controllers = vec![("DDP".to_string(), ddp.clone())];
     for risk in &risks {
         for (name, m) in &models {
-            let label = format!(
-                "Risk-{name} ({}, σ = {})",
-                if risk.exact { "exact" } else { "ral2021" },
-                risk.sigma
-            );
-            let channel = |what: &str, v: f64| {
-                Channel::isotropic(what, ndx, v).map_err(|e| ExperimentError::Controller {
-                    controller: label.clone(),
-                    message: e.to_string(),
-                })
-            };
-            let ms = ContactNoise::new(channel("Γ_fs", noise.full_state)?, *m)
-                .measurements(&model, &ddp.xs[..horizon], &window)
-                .map_err(|e| ExperimentError::Controller {
-                    controller: label.clone(),
-                    message: e.to_string(),
-                })?;
-            let process = if noise.process > 0.0 {
-                channel("Ω", noise.process)?
-            } else {
-                Channel::none(ndx)
-            };
-            let n = Noise {
-                process: vec![process; horizon],
-                measurement: Some((MeasurementForm::Predictor, ms)),
-                initial: Channel::none(ndx),
-            };
-            let problem = crate::dsl::load(&problem_path)?.problem;
-            let bad_noise = |e: crate::noise::NoiseError| ExperimentError::Controller {
-                controller: label.clone(),
-                message: e.to_string(),
-            };
-            let solution = if risk.exact {
-                let mut rs = RiskSensitive::new(problem, n, risk.sigma).map_err(bad_noise)?;
-                let r = rs.solve_from(&ddp.xs, &ddp.us, true).map_err(fail(&label))?;
-                Solution::from_risk_sensitive(&label, &rs, &r)
-            } else {
-                let mut rs = RiskSensitiveRal2021::new(problem, n, risk.sigma).map_err(bad_noise)?;
-                let r = rs.solve_from(&ddp.xs, &ddp.us, true).map_err(fail(&label))?;
-                Solution::from_ral2021(&label, &rs, &r)
-            };
+            let label = format!("Risk-{name} ({}, σ = {})", risk.recursion(), risk.sigma);
+            let n = contact_noise(
+                &label,
+                &model,
+                &ddp.xs[..horizon],
+                &window,
+                (noise.process, noise.full_state),
+                *m,
+            )?;
+            let solution = solve_risk(&label, &problem_path, n, *risk, &ddp)?;
             controllers.push((label, solution));
         }
     }
@@ -360,8 +314,29 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
     write(out, "table.md", &table, &mut files)?;
     let json = serde_json::to_string_pretty(&summary).expect("a JSON value");
     write(out, "summary.json", &json, &mut files)?;
-    let svg = out.join("swing_foot_force.svg");
-    plot_forces(&svg, &runs, foot, &under.value).map_err(|e| ExperimentError::Write {
+    // The front feet (FL and FR, or whichever frames the robot has), the
+    // swinging one first.
+    let mut front = vec![(foot, under.value.as_str())];
+    for name in ["FL_FOOT", "FR_FOOT"] {
+        if let Some(i) = contact_frames.iter().position(|n| n == name) {
+            if i != foot {
+                front.push((i, name));
+            }
+        }
+    }
+    let svg = out.join("front_feet_forces.svg");
+    plot_forces(&svg, &runs, &front).map_err(|e| ExperimentError::Write {
+        path: svg.clone(),
+        message: e.to_string(),
+    })?;
+    files.push(svg);
+    let svg = out.join("gains_at_impact.svg");
+    let rows: Vec<(&str, &Mat<f64>)> = controllers
+        .iter()
+        .filter(|(name, _)| name == "DDP" || name.starts_with("Risk-Contact"))
+        .map(|(name, s)| (name.as_str(), &s.K[impact_knot]))
+        .collect();
+    plot_heat_maps(&svg, &rows, model.nv, impact_time).map_err(|e| ExperimentError::Write {
         path: svg.clone(),
         message: e.to_string(),
     })?;
@@ -491,44 +466,139 @@ fn colours() -> [RGBColor; 9] {
     ]
 }
 
-/// The swinging foot's normal force of every run from 0.4 s on.
-fn plot_forces(file: &Path, runs: &[Run], foot: usize, name: &str) -> Result<(), Box<dyn std::error::Error>> {
-    let root = SVGBackend::new(file, (960, 540)).into_drawing_area();
+/// The paper's Fig. 3: the normal forces of the front feet (one panel each)
+/// of every run from 0.4 s on.
+fn plot_forces(file: &Path, runs: &[Run], feet: &[(usize, &str)]) -> Result<(), Box<dyn std::error::Error>> {
+    let root = SVGBackend::new(file, (960, 380 * feet.len() as u32)).into_drawing_area();
     root.fill(&WHITE)?;
-    let peak = runs.iter().map(|r| r.peak).fold(1.0, f64::max);
+    let panels = root.split_evenly((feet.len(), 1));
     let t_end = runs.iter().filter_map(|r| r.log.t.last().copied()).fold(0.5, f64::max);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("Single step onto the block: {name} normal force"),
-            ("sans-serif", 18),
-        )
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(56)
-        .build_cartesian_2d(0.4..t_end, 0.0..1.05 * peak)?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc("f_z (N)")
-        .light_line_style(WHITE)
-        .draw()?;
     let colours = colours();
-    for (r, &c) in runs.iter().zip(colours.iter().cycle()) {
-        // Every 0.5 ms (the impact transients last a few ms).
-        let points = (0..r.log.len())
-            .step_by(5)
-            .filter(|&i| r.log.t[i] >= 0.4)
-            .map(|i| (r.log.t[i], r.log.forces(i)[foot][2]));
+    for (panel, &(foot, name)) in panels.iter().zip(feet) {
+        let peak = runs
+            .iter()
+            .flat_map(|r| (0..r.log.len()).map(move |i| r.log.forces(i)[foot][2]))
+            .fold(1.0, f64::max);
+        let mut chart = ChartBuilder::on(panel)
+            .caption(
+                format!("Single step onto the block: {name} normal force"),
+                ("sans-serif", 18),
+            )
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.4..t_end, 0.0..1.05 * peak)?;
         chart
-            .draw_series(LineSeries::new(points, c))?
-            .label(r.name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c));
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc("f_z (N)")
+            .light_line_style(WHITE)
+            .draw()?;
+        for (r, &c) in runs.iter().zip(colours.iter().cycle()) {
+            // Every 0.5 ms (the impact transients last a few ms).
+            let points = (0..r.log.len())
+                .step_by(5)
+                .filter(|&i| r.log.t[i] >= 0.4)
+                .map(|i| (r.log.t[i], r.log.forces(i)[foot][2]));
+            chart
+                .draw_series(LineSeries::new(points, c))?
+                .label(r.name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 11))
+            .draw()?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
     root.present()?;
     Ok(())
+}
+
+/// The paper's Figs. 4–5: heat maps of the gain `K` at the impact knot, one
+/// row per controller, split into its four blocks (`Kp` base, `Kp` joints,
+/// `Kd` base, `Kd` joints; columns `0:6`, `6:nv`, `nv:nv+6`, `nv+6:2nv`),
+/// in a diverging scale symmetric about 0 and saturated at the 98th
+/// percentile of `|K|` of the row (the original plots' `robust` scale).
+fn plot_heat_maps(
+    file: &Path,
+    rows: &[(&str, &Mat<f64>)],
+    nv: usize,
+    time: f64,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let root = SVGBackend::new(file, (1200, 230 * rows.len() as u32 + 40)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(&format!("Feedback gains K at t = {time} s"), ("sans-serif", 18))?;
+    let bands = root.split_evenly((rows.len(), 1));
+    let blocks = [
+        ("Kp base", 0, 6),
+        ("Kp joints", 6, nv),
+        ("Kd base", nv, nv + 6),
+        ("Kd joints", nv + 6, 2 * nv),
+    ];
+    for (band, (name, k)) in bands.iter().zip(rows) {
+        let mut mags: Vec<f64> = (0..k.ncols())
+            .flat_map(|j| (0..k.nrows()).map(move |i| k[(i, j)].abs()))
+            .filter(|v| v.is_finite())
+            .collect();
+        mags.sort_by(f64::total_cmp);
+        let scale = mags
+            .get(((mags.len() as f64 * 0.98) as usize).min(mags.len().saturating_sub(1)))
+            .copied()
+            .unwrap_or(1.0)
+            .max(1e-300);
+        // Each block's width in proportion to its columns.
+        let widths: Vec<u32> = blocks.iter().map(|b| (b.2 - b.1) as u32).collect();
+        let total: u32 = widths.iter().sum();
+        let (w, _) = band.dim_in_pixel();
+        let mut rest = band.clone();
+        for (b, bw) in blocks.iter().zip(&widths) {
+            let (cell, r) = rest.split_horizontally(w * bw / total);
+            rest = r;
+            let (c0, c1) = (b.1, b.2);
+            let mut chart = ChartBuilder::on(&cell)
+                .caption(format!("{name}: {}", b.0), ("sans-serif", 13))
+                .margin(6)
+                .x_label_area_size(18)
+                .y_label_area_size(24)
+                .build_cartesian_2d(0.0..(c1 - c0) as f64, 0.0..k.nrows() as f64)?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_labels(4)
+                .y_labels(4)
+                .label_style(("sans-serif", 10))
+                .draw()?;
+            chart.draw_series((c0..c1).flat_map(|j| {
+                (0..k.nrows()).map(move |i| {
+                    let v = (k[(i, j)] / scale).clamp(-1.0, 1.0);
+                    let x = (j - c0) as f64;
+                    // Row 0 at the top.
+                    let y = (k.nrows() - 1 - i) as f64;
+                    Rectangle::new([(x, y), (x + 1.0, y + 1.0)], diverging(v).filled())
+                })
+            }))?;
+        }
+        let _ = rest;
+        band.draw(&Text::new(
+            format!("scale ±{scale:.3e}"),
+            (w as i32 - 110, 4),
+            ("sans-serif", 11),
+        ))?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// A brown–white–teal scale for `v ∈ [−1, 1]` (negative brown, positive
+/// teal).
+fn diverging(v: f64) -> RGBColor {
+    let (end, t) = if v < 0.0 {
+        ((140.0, 81.0, 10.0), -v)
+    } else {
+        ((1.0, 102.0, 94.0), v)
+    };
+    let mix = |a: f64| (245.0 + (a - 245.0) * t).round() as u8;
+    RGBColor(mix(end.0), mix(end.1), mix(end.2))
 }

@@ -95,6 +95,12 @@ impl ContactPoint {
         }
     }
 
+    /// The normal component of the force, `f·n` (non-negative: contacts do
+    /// not pull; zero out of contact).
+    pub fn normal_force(&self) -> f64 {
+        self.force.dot(&self.normal)
+    }
+
     /// The energy stored in the spring, `½k‖a − p‖²` (zero out of contact).
     pub fn spring_energy(&self, c: &ContactParams, p: &Vector3<f64>) -> f64 {
         self.anchor.map_or(0.0, |a| 0.5 * c.stiffness * (a - p).norm_squared())

@@ -20,6 +20,6 @@ mod simulator;
 mod terrain;
 
 pub use contact::{ContactParams, ContactPoint};
-pub use playback::{play, Playback, PlaybackOptions, Policy};
+pub use playback::{play, play_observed, KnotObserver, Playback, PlaybackOptions, Policy};
 pub use simulator::{Integrator, SimError, SimParams, Simulator};
 pub use terrain::{Block, Penetration, Terrain, TerrainError};

@@ -78,6 +78,8 @@ pub struct Playback {
     /// impulse knot, which takes no time, against the plan's post-impact
     /// state).
     errors: Vec<f64>,
+    /// The knot after which an observer stopped the playback.
+    pub stopped_at: Option<usize>,
     /// The time at which the state stopped being finite, if it did.
     pub diverged_at: Option<f64>,
 }
@@ -125,6 +127,33 @@ impl Playback {
 /// runs every knot. A state that stops being finite ends the playback
 /// (`diverged_at`); inconsistent dimensions or rates are errors.
 pub fn play(sim: &mut Simulator, policy: &Policy<'_>, options: &PlaybackOptions) -> Result<Playback, SimError> {
+    play_observed(sim, policy, options, &mut ())
+}
+
+/// What a playback tells its caller between knots, and what the caller may
+/// do there (change the terrain, stop a run that has failed).
+pub trait KnotObserver {
+    /// Before knot `k` is played (the simulator at its start time).
+    fn before_knot(&mut self, _k: usize, _sim: &mut Simulator) -> Result<(), SimError> {
+        Ok(())
+    }
+    /// After knot `k`, with its tracking error `x ⊖ x̄_{k+1}`; `false` stops
+    /// the playback there (`Playback::stopped_at`).
+    fn after_knot(&mut self, _k: usize, _error: &[f64]) -> bool {
+        true
+    }
+}
+
+/// Observes nothing.
+impl KnotObserver for () {}
+
+/// [`play`], calling `observer` before and after each knot.
+pub fn play_observed(
+    sim: &mut Simulator,
+    policy: &Policy<'_>,
+    options: &PlaybackOptions,
+    observer: &mut dyn KnotObserver,
+) -> Result<Playback, SimError> {
     let model = sim.model().clone();
     let (nq, nv) = (model.nq, model.nv);
     let horizon = policy.horizon();
@@ -178,6 +207,7 @@ pub fn play(sim: &mut Simulator, policy: &Policy<'_>, options: &PlaybackOptions)
         let (x_a, x_b) = (&policy.xs[t], &policy.xs[t + 1]);
         let gain = &policy.gains[t];
         let n = controls[t];
+        observer.before_knot(t, sim)?;
         for c in 0..n {
             let s = c as f64 / n as f64;
             interpolate(&model, &x_a[..nq], &x_b[..nq], s, &mut scratch, &mut xref[..nq]);
@@ -218,6 +248,10 @@ pub fn play(sim: &mut Simulator, policy: &Policy<'_>, options: &PlaybackOptions)
         x[nq..].copy_from_slice(sim.v());
         state.diff(x_b, &x, &mut dx);
         log.errors.extend_from_slice(&dx);
+        if !observer.after_knot(t, &dx) {
+            log.stopped_at = Some(t);
+            return Ok(log);
+        }
     }
     Ok(log)
 }

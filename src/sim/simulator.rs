@@ -133,6 +133,20 @@ impl Simulator {
         })
     }
 
+    /// Replaces the terrain (an obstacle appearing during a run). Contacts
+    /// keep their anchors; a point that is now inside a solid makes contact
+    /// at the next step.
+    pub fn set_terrain(&mut self, terrain: Terrain) -> Result<(), SimError> {
+        terrain.validate()?;
+        self.terrain = terrain;
+        Ok(())
+    }
+
+    /// The terrain.
+    pub fn terrain(&self) -> &Terrain {
+        &self.terrain
+    }
+
     /// Restarts at `(q, v)`, time 0, every contact released.
     pub fn reset(&mut self, q: &[f64], v: &[f64]) -> Result<(), SimError> {
         check("q", q, self.model.nq)?;

@@ -1,0 +1,941 @@
+//! Experiment 3 of the paper (§IV-C, Table I): a trot planned on flat
+//! ground, played back by DDP's policy and by a risk-sensitive one over
+//! terrains with unexpected blocks at some of the planned footholds.
+//!
+//! Each sample of a batch draws a number of blocks uniform in
+//! `blocks.count`, as many distinct planned footholds, and for each a height
+//! uniform in `[blocks.min_height, h_max]`; every controller meets the same
+//! blocks. A run succeeds if the simulation stays finite and the base
+//! linear-velocity error `‖(x ⊖ x̄)_{v, base}‖` stays below
+//! `success.base_velocity_error` after every knot (the original code's
+//! criterion, research note §3.4); a run is stopped at the first knot that
+//! breaks it. The controllers share DDP's nominal trajectory and
+//! feed-forward, so that only the gains differ, as in the paper.
+//!
+//! Samples run in parallel; sample `i` of batch `b` draws from its own
+//! stream ([`sample_rng`]`(seed, b·2³² + i)`), so results do not depend on
+//! the thread count, and `--shard I/N` runs a contiguous share of the
+//! samples of every batch, written to `shard-I-of-N.json`, which
+//! `crocus experiment merge` combines. The statistics of Fig. 11 (mean and
+//! standard deviation over the successful runs of four base error norms at
+//! every knot) are kept as sums in fixed point, so that they add exactly
+//! whatever the split.
+//!
+//! Outputs: `table.md` (Table I), `summary.json`, `samples.json` (per sample:
+//! its blocks and, per controller, success, the knot where it failed and the
+//! worst velocity error), and `tracking_<h_max>.svg` per batch (Fig. 11).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use nalgebra::Vector3;
+use plotters::prelude::*;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::{contact_noise, simulator, solve_risk, write, ExperimentError, Outcome, Risk, RunOptions};
+use crate::dsl::tree::Node;
+use crate::dsl::{Source, SpecError};
+use crate::noise::contact::{landing_window, ContactModel, FootVariances};
+use crate::report::{impedance, Solution};
+use crate::sim::monte_carlo::{blocks_at_footholds, sample_rng, uniform_index, Shard};
+use crate::sim::{play_observed, Block, KnotObserver, PlaybackOptions, Policy, SimParams, Simulator, Terrain};
+use crate::solver::{Fddp, Solver};
+
+const KEYS: &[&str] = &[
+    "experiment",
+    "description",
+    "problem",
+    "seed",
+    "samples",
+    "batches",
+    "blocks",
+    "noise",
+    "controllers",
+    "success",
+    "nominal",
+    "simulator",
+];
+
+/// The four base error norms of Fig. 11: position, orientation, linear and
+/// angular velocity (of `x ⊖ x̄`, tangent blocks 0:3, 3:6, nv:nv+3,
+/// nv+3:nv+6).
+const NORMS: [&str; 4] = [
+    "position (m)",
+    "orientation (rad)",
+    "linear velocity (m/s)",
+    "angular velocity (rad/s)",
+];
+
+/// The fixed-point scale of the statistics' sums (2⁻³² ≈ 2e-10 resolution).
+const SCALE: f64 = 4_294_967_296.0;
+
+/// What a study is: everything that determines its results, recorded in
+/// every shard so that a merge can check that the shards belong together.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Study {
+    /// The experiment file.
+    pub file: String,
+    pub seed: u64,
+    /// Samples per batch.
+    pub samples: usize,
+    /// The largest block height of each batch (m).
+    pub h_max: Vec<f64>,
+    /// The smallest block height (m).
+    pub min_height: f64,
+    /// The number of blocks per sample, `[min, max]`.
+    pub count: [usize; 2],
+    /// The blocks' side (m).
+    pub size: f64,
+    /// The success threshold on the base linear-velocity error (m/s).
+    pub threshold: f64,
+    /// The controllers, DDP first.
+    pub controllers: Vec<String>,
+    /// Per controller, the mean over the knots of `(|Kp|, |Kd|)` (Frobenius
+    /// norms of the position and velocity columns of `K`).
+    pub mean_gains: Vec<[f64; 2]>,
+    /// The end time of every knot (s).
+    pub knot_times: Vec<f64>,
+    /// The planned footholds `[x, y, z]`, in touchdown order.
+    pub footholds: Vec<[f64; 3]>,
+    /// The floor height (m).
+    pub floor: f64,
+    /// Per controller, its run on flat ground (no blocks).
+    pub flat: Vec<RunRecord>,
+}
+
+/// One controller's run on one sample.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    pub success: bool,
+    /// The knot after which the run failed (the criterion broken, or the
+    /// simulation no longer finite).
+    pub failed_at: Option<usize>,
+    /// The largest base linear-velocity error over the knots played (m/s;
+    /// none if the simulation stopped being finite).
+    pub worst_velocity_error: Option<f64>,
+    /// The largest and the smallest normal contact force `f·n` (on the
+    /// surface touched: a block's side, top, or the floor) over the contact
+    /// points at the start of every knot played (N; the original code's
+    /// 100 Hz log).
+    pub normal_force: [f64; 2],
+}
+
+/// One sample: its blocks (`[x, y, height]`) and a run per controller.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SampleRecord {
+    pub batch: usize,
+    pub sample: usize,
+    pub blocks: Vec<[f64; 3]>,
+    pub runs: Vec<RunRecord>,
+}
+
+/// Sums over the successful runs of one controller in one batch, per knot
+/// and norm, in fixed point (exact, so order-independent).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Moments {
+    pub count: u64,
+    /// `Σ round(e·2³²)` per knot and norm (decimal strings: they exceed
+    /// JSON's exact integers).
+    pub sum: Vec<[String; 4]>,
+    /// `Σ round(e²·2³²)`.
+    pub sum_sq: Vec<[String; 4]>,
+}
+
+#[derive(Clone, Debug, Default)]
+struct Acc {
+    count: u64,
+    sum: Vec<[i128; 4]>,
+    sum_sq: Vec<[i128; 4]>,
+}
+
+impl Acc {
+    fn new(knots: usize) -> Self {
+        Self {
+            count: 0,
+            sum: vec![[0; 4]; knots],
+            sum_sq: vec![[0; 4]; knots],
+        }
+    }
+
+    fn add(&mut self, norms: &[[f64; 4]]) {
+        self.count += 1;
+        for (k, n) in norms.iter().enumerate() {
+            for j in 0..4 {
+                self.sum[k][j] += (n[j] * SCALE).round() as i128;
+                self.sum_sq[k][j] += (n[j] * n[j] * SCALE).round() as i128;
+            }
+        }
+    }
+
+    fn merge(&mut self, other: &Acc) {
+        self.count += other.count;
+        for k in 0..self.sum.len() {
+            for j in 0..4 {
+                self.sum[k][j] += other.sum[k][j];
+                self.sum_sq[k][j] += other.sum_sq[k][j];
+            }
+        }
+    }
+
+    fn to_moments(&self) -> Moments {
+        let s = |v: &[[i128; 4]]| v.iter().map(|a| a.map(|x| x.to_string())).collect();
+        Moments {
+            count: self.count,
+            sum: s(&self.sum),
+            sum_sq: s(&self.sum_sq),
+        }
+    }
+
+    fn from_moments(m: &Moments, knots: usize) -> Result<Self, String> {
+        let p = |v: &[[String; 4]]| -> Result<Vec<[i128; 4]>, String> {
+            v.iter()
+                .map(|a| {
+                    let mut out = [0i128; 4];
+                    for (o, s) in out.iter_mut().zip(a) {
+                        *o = s
+                            .parse()
+                            .map_err(|_| format!("a moment that is not an integer: `{s}`"))?;
+                    }
+                    Ok(out)
+                })
+                .collect()
+        };
+        let (sum, sum_sq) = (p(&m.sum)?, p(&m.sum_sq)?);
+        if sum.len() != knots || sum_sq.len() != knots {
+            return Err(format!("moments over {} knots, expected {knots}", sum.len()));
+        }
+        Ok(Self {
+            count: m.count,
+            sum,
+            sum_sq,
+        })
+    }
+
+    /// Mean and standard deviation per knot and norm.
+    fn stats(&self) -> Vec<[(f64, f64); 4]> {
+        let n = self.count.max(1) as f64;
+        self.sum
+            .iter()
+            .zip(&self.sum_sq)
+            .map(|(s, q)| {
+                let mut out = [(0.0, 0.0); 4];
+                for j in 0..4 {
+                    let mean = s[j] as f64 / SCALE / n;
+                    let var = (q[j] as f64 / SCALE / n - mean * mean).max(0.0);
+                    out[j] = (mean, var.sqrt());
+                }
+                out
+            })
+            .collect()
+    }
+}
+
+/// A shard's results: the study, which share it ran, its samples and, per
+/// batch and controller, the statistics' sums.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ShardFile {
+    pub experiment: String,
+    pub study: Study,
+    pub shard: String,
+    pub records: Vec<SampleRecord>,
+    /// `[batch][controller]`.
+    pub moments: Vec<Vec<Moments>>,
+}
+
+/// Stops a run at the first knot whose base linear-velocity error reaches
+/// the threshold, and keeps the base error norms of every knot.
+struct Judge {
+    nv: usize,
+    threshold: f64,
+    norms: Vec<[f64; 4]>,
+    worst: f64,
+    failed_at: Option<usize>,
+    force: [f64; 2],
+}
+
+impl KnotObserver for Judge {
+    fn before_knot(&mut self, _k: usize, sim: &mut Simulator) -> Result<(), crate::sim::SimError> {
+        for c in sim.contacts() {
+            self.force[0] = self.force[0].max(c.normal_force());
+            self.force[1] = self.force[1].min(c.normal_force());
+        }
+        Ok(())
+    }
+
+    fn after_knot(&mut self, k: usize, e: &[f64]) -> bool {
+        let nv = self.nv;
+        let n = |a: usize| (e[a] * e[a] + e[a + 1] * e[a + 1] + e[a + 2] * e[a + 2]).sqrt();
+        let norms = [n(0), n(3), n(nv), n(nv + 3)];
+        // A NaN fails too.
+        if norms[2] >= self.threshold || norms.iter().any(|x| !x.is_finite()) {
+            self.failed_at = Some(k);
+            self.worst = if norms[2].is_finite() {
+                self.worst.max(norms[2])
+            } else {
+                f64::INFINITY
+            };
+            return false;
+        }
+        self.worst = self.worst.max(norms[2]);
+        self.norms.push(norms);
+        true
+    }
+}
+
+fn read_pair(n: &Node, what: &str, src: &Source) -> Result<(f64, f64), SpecError> {
+    let e = |e| src.tree_error(e);
+    let f = n.fields(what, &["position", "velocity"]).map_err(e)?;
+    let p = f.with("position", |n, w| n.non_negative(w)).map_err(e)?;
+    let v = f.with("velocity", |n, w| n.non_negative(w)).map_err(e)?;
+    Ok((p.value, v.value))
+}
+
+pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -> Result<Outcome, ExperimentError> {
+    let e = |e| src.tree_error(e);
+    let f = root.fields("the experiment", KEYS).map_err(e)?;
+    let problem_path = src.resolve(&f.with("problem", |n, w| n.string(w)).map_err(e)?.value);
+    let (params, control_dt) = simulator(&f, src)?;
+    let seed = match options.seed {
+        Some(s) => s,
+        None => f.opt("seed", |n, w| n.count(w)).map_err(e)?.map_or(0, |a| a.value) as u64,
+    };
+    let samples = match options.samples {
+        Some(s) => s,
+        None => f.with("samples", |n, w| n.positive_count(w)).map_err(e)?.value,
+    };
+    let batches = f.with("batches", |n, w| n.seq(w)).map_err(e)?;
+    let mut h_max = Vec::new();
+    for (i, b) in batches.iter().enumerate() {
+        let what = format!("batches[{i}]");
+        let bf = b.fields(&what, &["max_height"]).map_err(e)?;
+        h_max.push(bf.with("max_height", |n, w| n.positive(w)).map_err(e)?.value);
+    }
+    if h_max.is_empty() {
+        return Err(src.error_at(f.pos(), "batches: at least one batch").into());
+    }
+    let bn = f.req("blocks").map_err(e)?;
+    let bf = bn.fields("blocks", &["count", "size", "min_height"]).map_err(e)?;
+    let count = bf.with("count", |n, w| n.fixed::<2>(w)).map_err(e)?;
+    let size = bf.with("size", |n, w| n.positive(w)).map_err(e)?.value;
+    let min_height = bf.with("min_height", |n, w| n.non_negative(w)).map_err(e)?;
+    let [c0, c1] = count.value;
+    if !(c0.fract() == 0.0 && c1.fract() == 0.0 && c0 >= 1.0 && c1 >= c0) {
+        return Err(src
+            .error_at(count.pos, "blocks.count: [min, max], whole numbers with 1 ≤ min ≤ max")
+            .into());
+    }
+    if let Some((i, h)) = h_max.iter().enumerate().find(|(_, h)| **h <= min_height.value) {
+        return Err(src
+            .error_at(
+                batches[i].pos,
+                format!(
+                    "batches[{i}].max_height ({h}) must exceed blocks.min_height ({})",
+                    min_height.value
+                ),
+            )
+            .into());
+    }
+    let nn = f.req("noise").map_err(e)?;
+    let nf = nn
+        .fields("noise", &["process", "full_state", "after_touchdown", "foot"])
+        .map_err(e)?;
+    let process = nf.with("process", |n, w| n.non_negative(w)).map_err(e)?.value;
+    let full_state = nf.with("full_state", |n, w| n.positive(w)).map_err(e)?.value;
+    let after = nf
+        .opt("after_touchdown", |n, w| n.count(w))
+        .map_err(e)?
+        .map_or(0, |a| a.value);
+    let foot = read_pair(nf.req("foot").map_err(e)?, "noise.foot", src)?;
+    let list = f.with("controllers", |n, w| n.seq(w)).map_err(e)?;
+    let mut risks = Vec::new();
+    for (i, c) in list.iter().enumerate() {
+        risks.push(Risk::read(c, &format!("controllers[{i}]"), src)?);
+    }
+    if risks.is_empty() {
+        return Err(src
+            .error_at(f.pos(), "controllers: at least one risk-sensitive controller")
+            .into());
+    }
+    let threshold = match f.get("success") {
+        Some(n) => {
+            let sf = n.fields("success", &["base_velocity_error"]).map_err(e)?;
+            sf.with("base_velocity_error", |n, w| n.positive(w)).map_err(e)?.value
+        }
+        None => 0.3,
+    };
+
+    let own = f
+        .opt("nominal", |n, w| n.word(w, &["shared", "own"]))
+        .map_err(e)?
+        .is_some_and(|a| a.value == "own");
+
+    // The reference: FDDP on flat ground.
+    let progress = |msg: &str| {
+        if options.progress {
+            eprintln!("{msg}");
+        }
+    };
+    let p = crate::dsl::load(&problem_path)?;
+    let model = p
+        .model
+        .clone()
+        .ok_or_else(|| src.error_at(root.pos, "the problem has no robot"))?;
+    let durations = p
+        .knot_durations()
+        .ok_or_else(|| src.error_at(root.pos, "the problem has knots of unknown duration"))?;
+    let plan = p.contact_plan().unwrap_or_default();
+    let window = landing_window(&plan, after);
+    let feet: Vec<String> = {
+        let mut names: Vec<String> = p.phases.iter().flat_map(|ph| ph.contacts.iter().cloned()).collect();
+        names.sort();
+        names.dedup();
+        names
+    };
+    let horizon = p.problem.horizon();
+    let (xs, us) = p.guess.clone().unwrap_or_default();
+    let started = Instant::now();
+    let mut fddp = Fddp::new(p.problem);
+    let report = if xs.is_empty() {
+        fddp.solve()
+    } else {
+        fddp.solve_from(&xs, &us, false)
+    }
+    .map_err(|e| ExperimentError::Controller {
+        controller: "DDP".into(),
+        message: e.to_string(),
+    })?;
+    let ddp = Solution::from_solver("DDP", &fddp, &report);
+    progress(&format!(
+        "DDP: {} iterations, cost {:.6e} ({:.1} s)",
+        report.iter,
+        report.cost,
+        started.elapsed().as_secs_f64()
+    ));
+    let mut solutions = vec![ddp];
+    for risk in &risks {
+        let label = format!("Risk-Contact ({}, σ = {})", risk.recursion(), risk.sigma);
+        let started = Instant::now();
+        let ddp = &solutions[0];
+        let noise = contact_noise(
+            &label,
+            &model,
+            &ddp.xs[..horizon],
+            &window,
+            (process, full_state),
+            ContactModel::Contact(FootVariances::isotropic(foot.0, foot.1)),
+        )?;
+        let risky = solve_risk(&label, &problem_path, noise, *risk, ddp)?;
+        progress(&format!(
+            "{label}: {} iterations ({:.1} s)",
+            risky.report.iter,
+            started.elapsed().as_secs_f64()
+        ));
+        solutions.push(risky);
+    }
+    let ddp = &solutions[0];
+
+    // The planned footholds and the floor.
+    let names: Vec<&str> = feet.iter().map(String::as_str).collect();
+    let mut sim = Simulator::new(model.clone(), &names, Terrain::flat(), params)?;
+    let nq = model.nq;
+    let ids: Vec<usize> = sim.contacts().iter().map(|c| c.frame).collect();
+    sim.reset(&ddp.xs[0][..nq], &ddp.xs[0][nq..])?;
+    let floor = sim.frame_position(ids[0]).z;
+    let mut footholds = Vec::new();
+    for t in 1..plan.len() {
+        for &id in &ids {
+            if plan[t].stance.contains(&id) && plan[t - 1].swing.contains(&id) {
+                sim.reset(&ddp.xs[t][..nq], &ddp.xs[t][nq..])?;
+                let p = sim.frame_position(id);
+                footholds.push([p.x, p.y, p.z]);
+            }
+        }
+    }
+    if footholds.is_empty() {
+        return Err(src
+            .error_at(root.pos, "the problem's feet never touch down after a swing")
+            .into());
+    }
+    let knot_times: Vec<f64> = durations
+        .iter()
+        .scan(0.0, |t, d| {
+            *t += d;
+            Some(*t)
+        })
+        .collect();
+    let study = Study {
+        file: src.path().display().to_string(),
+        seed,
+        samples,
+        h_max,
+        min_height: min_height.value,
+        count: [c0 as usize, c1 as usize],
+        size,
+        threshold,
+        controllers: solutions.iter().map(|s| s.problem.clone()).collect(),
+        mean_gains: solutions
+            .iter()
+            .map(|s| {
+                let n = s.K.len().max(1) as f64;
+                let (kp, kd) =
+                    s.K.iter()
+                        .map(|k| impedance(k, model.nv))
+                        .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+                [kp / n, kd / n]
+            })
+            .collect(),
+        knot_times,
+        footholds,
+        floor,
+        flat: Vec::new(),
+    };
+    // Both policies around DDP's nominal trajectory and feed-forward (or,
+    // with `nominal: own`, each around its own).
+    let policies: Vec<Policy<'_>> = solutions
+        .iter()
+        .map(|s| {
+            let nominal = if own { s } else { ddp };
+            Policy {
+                xs: &nominal.xs,
+                us: &nominal.us,
+                gains: &s.K,
+                durations: &durations,
+            }
+        })
+        .collect();
+    let playback = PlaybackOptions {
+        control_dt,
+        log_every: 0,
+        ..PlaybackOptions::default()
+    };
+    let runner = Runner {
+        study: &study,
+        model: &model,
+        names: &names,
+        params,
+        policies: &policies,
+        playback: &playback,
+    };
+    let flat = Terrain {
+        floor,
+        blocks: Vec::new(),
+    };
+    let flat_runs = policies
+        .iter()
+        .map(|p| runner.play(p, &flat).map(|r| r.0))
+        .collect::<Result<Vec<_>, _>>()?;
+    for (name, r) in runner.study.controllers.iter().zip(&flat_runs) {
+        progress(&format!(
+            "{name} on flat ground: {} (worst base velocity error {} m/s)",
+            if r.success { "success" } else { "failure" },
+            velocity(r)
+        ));
+    }
+    let mut study = study.clone();
+    study.flat = flat_runs;
+    let runner = Runner {
+        study: &study,
+        ..runner
+    };
+    let started = Instant::now();
+    let shard_file = runner.run(options.shard, options.progress)?;
+    let elapsed = started.elapsed().as_secs_f64();
+    let runs = shard_file.records.len() * policies.len();
+    progress(&format!(
+        "{runs} runs in {elapsed:.1} s ({:.1} ms per run)",
+        1e3 * elapsed / runs.max(1) as f64
+    ));
+    create(out)?;
+    if options.shard.count > 1 {
+        let name = format!("shard-{}-of-{}.json", options.shard.index, options.shard.count);
+        let mut files = Vec::new();
+        let json = serde_json::to_string(&shard_file).expect("a shard serialises");
+        write(out, &name, &json, &mut files)?;
+        let summary = serde_json::json!({"experiment": "trot_monte_carlo", "shard": shard_file.shard, "samples": shard_file.records.len()});
+        return Ok(Outcome {
+            summary,
+            table: String::new(),
+            files,
+        });
+    }
+    finish(&shard_file.study, &shard_file.records, &accumulators(&shard_file)?, out)
+}
+
+/// A sample's record and, per controller, the base error norms of every
+/// knot played.
+type SampleRun = (SampleRecord, Vec<Vec<[f64; 4]>>);
+
+/// What runs the samples.
+struct Runner<'a> {
+    study: &'a Study,
+    model: &'a std::sync::Arc<crate::multibody::Model>,
+    names: &'a [&'a str],
+    params: SimParams,
+    policies: &'a [Policy<'a>],
+    playback: &'a PlaybackOptions,
+}
+
+impl Runner<'_> {
+    fn run(&self, shard: Shard, show: bool) -> Result<ShardFile, ExperimentError> {
+        let s = self.study;
+        let range = shard.range(s.samples);
+        let jobs: Vec<(usize, usize)> = (0..s.h_max.len())
+            .flat_map(|b| range.clone().map(move |i| (b, i)))
+            .collect();
+        let bar = if show {
+            indicatif::ProgressBar::new(jobs.len() as u64)
+        } else {
+            indicatif::ProgressBar::hidden()
+        };
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} samples, {elapsed} (eta {eta})")
+                .expect("a valid template"),
+        );
+        let done = AtomicUsize::new(0);
+        let footholds: Vec<Vector3<f64>> = s.footholds.iter().map(|p| Vector3::new(p[0], p[1], p[2])).collect();
+        let results: Vec<Result<SampleRun, ExperimentError>> = jobs
+            .par_iter()
+            .map(|&(b, i)| {
+                let mut rng = sample_rng(s.seed, (b << 32) | i);
+                let n = uniform_index(&mut rng, s.count[0]..s.count[1] + 1);
+                let blocks = blocks_at_footholds(&mut rng, &footholds, n, (s.min_height, s.h_max[b]), s.size, s.floor);
+                let terrain = Terrain {
+                    floor: s.floor,
+                    blocks: blocks.clone(),
+                };
+                let mut runs = Vec::new();
+                let mut norms = Vec::new();
+                for policy in self.policies {
+                    let (r, nm) = self.play(policy, &terrain)?;
+                    runs.push(r);
+                    norms.push(nm);
+                }
+                bar.set_position(done.fetch_add(1, Ordering::Relaxed) as u64 + 1);
+                let record = SampleRecord {
+                    batch: b,
+                    sample: i,
+                    blocks: blocks.iter().map(block_record).collect(),
+                    runs,
+                };
+                Ok((record, norms))
+            })
+            .collect();
+        bar.finish_and_clear();
+        let knots = s.knot_times.len();
+        let mut acc = vec![vec![Acc::new(knots); self.policies.len()]; s.h_max.len()];
+        let mut records = Vec::with_capacity(results.len());
+        for r in results {
+            let (record, norms) = r?;
+            for (c, (run, nm)) in record.runs.iter().zip(&norms).enumerate() {
+                if run.success {
+                    acc[record.batch][c].add(nm);
+                }
+            }
+            records.push(record);
+        }
+        Ok(ShardFile {
+            experiment: "trot_monte_carlo".into(),
+            study: s.clone(),
+            shard: shard.to_string(),
+            records,
+            moments: acc.iter().map(|a| a.iter().map(Acc::to_moments).collect()).collect(),
+        })
+    }
+
+    fn play(&self, policy: &Policy<'_>, terrain: &Terrain) -> Result<(RunRecord, Vec<[f64; 4]>), ExperimentError> {
+        let mut sim = Simulator::new(self.model.clone(), self.names, terrain.clone(), self.params)?;
+        let mut judge = Judge {
+            nv: self.model.nv,
+            threshold: self.study.threshold,
+            norms: Vec::with_capacity(policy.horizon()),
+            worst: 0.0,
+            failed_at: None,
+            force: [0.0, f64::INFINITY],
+        };
+        let log = play_observed(&mut sim, policy, self.playback, &mut judge)?;
+        let failed_at = judge.failed_at.or_else(|| log.diverged_at.map(|_| log.knots_played()));
+        let success = failed_at.is_none() && log.knots_played() == policy.horizon();
+        let worst = if log.diverged_at.is_some() || !judge.worst.is_finite() {
+            None
+        } else {
+            Some(judge.worst)
+        };
+        let force = if judge.force[1].is_finite() {
+            judge.force
+        } else {
+            [judge.force[0], 0.0]
+        };
+        Ok((
+            RunRecord {
+                success,
+                failed_at,
+                worst_velocity_error: worst,
+                normal_force: force,
+            },
+            judge.norms,
+        ))
+    }
+}
+
+/// The worst base velocity error of a run, for the table.
+fn velocity(r: &RunRecord) -> String {
+    r.worst_velocity_error
+        .map_or("not finite".into(), |v| format!("{v:.3}"))
+}
+
+fn block_record(b: &Block) -> [f64; 3] {
+    [b.center.x, b.center.y, 2.0 * b.half.z]
+}
+
+fn accumulators(f: &ShardFile) -> Result<Vec<Vec<Acc>>, ExperimentError> {
+    let knots = f.study.knot_times.len();
+    f.moments
+        .iter()
+        .map(|b| {
+            b.iter()
+                .map(|m| Acc::from_moments(m, knots))
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|message| ExperimentError::Merge {
+            file: PathBuf::from(&f.shard),
+            message,
+        })
+}
+
+fn create(out: &Path) -> Result<(), ExperimentError> {
+    std::fs::create_dir_all(out).map_err(|e| ExperimentError::Write {
+        path: out.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// Combines the shard files of one study (every share `I/N` once) and writes
+/// the study's outputs into `out`.
+pub fn merge(files: &[PathBuf], out: &Path) -> Result<Outcome, ExperimentError> {
+    let mut shards: Vec<(PathBuf, ShardFile)> = Vec::new();
+    for path in files {
+        let text = std::fs::read_to_string(path).map_err(|e| ExperimentError::Merge {
+            file: path.clone(),
+            message: e.to_string(),
+        })?;
+        let shard: ShardFile = serde_json::from_str(&text).map_err(|e| ExperimentError::Merge {
+            file: path.clone(),
+            message: format!("not a trot_monte_carlo shard ({e})"),
+        })?;
+        shards.push((path.clone(), shard));
+    }
+    let Some((first_path, first)) = shards.first() else {
+        return Err(ExperimentError::Merge {
+            file: PathBuf::new(),
+            message: "no shard files given".into(),
+        });
+    };
+    let count = Shard::parse(&first.shard)
+        .map_err(|message| ExperimentError::Merge {
+            file: first_path.clone(),
+            message,
+        })?
+        .count;
+    let mut seen = vec![None::<&PathBuf>; count];
+    for (path, s) in &shards {
+        let bad = |message: String| ExperimentError::Merge {
+            file: path.clone(),
+            message,
+        };
+        if s.study != first.study {
+            return Err(bad(format!(
+                "not the same study as {} (file, seed, samples, batches or plan differ)",
+                first_path.display()
+            )));
+        }
+        let shard = Shard::parse(&s.shard).map_err(&bad)?;
+        if shard.count != count {
+            return Err(bad(format!("shard {} of a split in {count}", s.shard)));
+        }
+        if let Some(other) = seen[shard.index] {
+            return Err(bad(format!("shard {} is also {}", s.shard, other.display())));
+        }
+        seen[shard.index] = Some(path);
+    }
+    if let Some(i) = seen.iter().position(Option::is_none) {
+        return Err(ExperimentError::Merge {
+            file: first_path.clone(),
+            message: format!("shard {i}/{count} is missing"),
+        });
+    }
+    let study = first.study.clone();
+    let mut acc: Vec<Vec<Acc>> = Vec::new();
+    let mut records = Vec::new();
+    for (_, s) in &shards {
+        let a = accumulators(s)?;
+        if acc.is_empty() {
+            acc = a;
+        } else {
+            for (x, y) in acc.iter_mut().flatten().zip(a.iter().flatten()) {
+                x.merge(y);
+            }
+        }
+        records.extend(s.records.iter().cloned());
+    }
+    records.sort_by_key(|r| (r.batch, r.sample));
+    create(out)?;
+    finish(&study, &records, &acc, out)
+}
+
+/// Writes Table I, `summary.json`, `samples.json` and the Fig. 11 plots.
+fn finish(study: &Study, records: &[SampleRecord], acc: &[Vec<Acc>], out: &Path) -> Result<Outcome, ExperimentError> {
+    let nc = study.controllers.len();
+    let mut table = String::from("| batch | max height (mm) | samples | blocks |");
+    for c in &study.controllers {
+        let _ = write!(table, " {c} successes | {c} rate |");
+    }
+    table.push_str("\n|---|---|---|---|");
+    table.push_str(&"---|---|".repeat(nc));
+    table.push('\n');
+    let mut batches = Vec::new();
+    for (b, h) in study.h_max.iter().enumerate() {
+        let rs: Vec<&SampleRecord> = records.iter().filter(|r| r.batch == b).collect();
+        let blocks: usize = rs.iter().map(|r| r.blocks.len()).sum();
+        let successes: Vec<usize> = (0..nc)
+            .map(|c| rs.iter().filter(|r| r.runs[c].success).count())
+            .collect();
+        let _ = write!(table, "| {} | {:.0} | {} | {} |", b + 1, 1e3 * h, rs.len(), blocks);
+        for s in &successes {
+            let _ = write!(table, " {s} | {:.1} % |", 100.0 * *s as f64 / rs.len().max(1) as f64);
+        }
+        table.push('\n');
+        let mut per = serde_json::Map::new();
+        per.insert("ddp".into(), successes[0].into());
+        per.insert("risk".into(), successes.get(1).copied().unwrap_or(0).into());
+        // `ddp` and `risk` (the first risk-sensitive controller), then every
+        // controller in order.
+        batches.push(serde_json::json!({
+            "h_max": h, "samples": rs.len(), "blocks": blocks, "success": per, "success_by_controller": successes,
+        }));
+    }
+    let _ = writeln!(table, "\n| controller | mean \\|Kp\\| | mean \\|Kd\\| | \\|Kp_DDP\\|/\\|Kp\\| | \\|Kd_DDP\\|/\\|Kd\\| | flat ground | worst base velocity error on flat ground (m/s) |\n|---|---|---|---|---|---|---|");
+    let g0 = study.mean_gains[0];
+    for ((c, g), f) in study.controllers.iter().zip(&study.mean_gains).zip(&study.flat) {
+        let _ = writeln!(
+            table,
+            "| {c} | {:.2} | {:.3} | {:.3} | {:.3} | {} | {} |",
+            g[0],
+            g[1],
+            g0[0] / g[0],
+            g0[1] / g[1],
+            if f.success { "success" } else { "failure" },
+            velocity(f)
+        );
+    }
+    let summary = serde_json::json!({
+        "experiment": "trot_monte_carlo",
+        "file": study.file,
+        "seed": study.seed,
+        "controllers": study.controllers,
+        "mean_gains": study.mean_gains,
+        "criterion": {"base_velocity_error_below": study.threshold},
+        "batches": batches,
+    });
+    let mut files = Vec::new();
+    write(out, "table.md", &table, &mut files)?;
+    write(
+        out,
+        "summary.json",
+        &serde_json::to_string_pretty(&summary).expect("JSON"),
+        &mut files,
+    )?;
+    let samples = serde_json::json!({"study": study, "records": records});
+    write(
+        out,
+        "samples.json",
+        &serde_json::to_string(&samples).expect("JSON"),
+        &mut files,
+    )?;
+    for (b, h) in study.h_max.iter().enumerate() {
+        let svg = out.join(format!("tracking_{:.0}mm.svg", 1e3 * h));
+        plot_tracking(&svg, study, &acc[b], *h).map_err(|e| ExperimentError::Write {
+            path: svg.clone(),
+            message: e.to_string(),
+        })?;
+        files.push(svg);
+    }
+    Ok(Outcome { summary, table, files })
+}
+
+/// Fig. 11: the mean ± one standard deviation over the successful runs of
+/// the four base error norms against time, per controller.
+fn plot_tracking(file: &Path, study: &Study, acc: &[Acc], h: f64) -> Result<(), Box<dyn std::error::Error>> {
+    let root = SVGBackend::new(file, (1100, 760)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(
+        &format!(
+            "Base tracking errors over the successful runs (blocks up to {:.0} mm)",
+            1e3 * h
+        ),
+        ("sans-serif", 18),
+    )?;
+    let panels = root.split_evenly((2, 2));
+    let stats: Vec<Vec<[(f64, f64); 4]>> = acc.iter().map(Acc::stats).collect();
+    let t_end = study.knot_times.last().copied().unwrap_or(1.0);
+    let colours = [BLACK, BLUE, RED, GREEN];
+    for (j, panel) in panels.iter().enumerate() {
+        let hi = stats
+            .iter()
+            .flatten()
+            .map(|s| s[j].0 + s[j].1)
+            .filter(|v| v.is_finite())
+            .fold(1e-9, f64::max);
+        let mut chart = ChartBuilder::on(panel)
+            .caption(NORMS[j], ("sans-serif", 15))
+            .margin(8)
+            .x_label_area_size(32)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..t_end, 0.0..1.05 * hi)?;
+        chart.configure_mesh().x_desc("t (s)").light_line_style(WHITE).draw()?;
+        for (c, s) in stats.iter().enumerate() {
+            if acc[c].count == 0 {
+                continue;
+            }
+            let colour = colours[c % colours.len()];
+            let band: Vec<(f64, f64)> = study
+                .knot_times
+                .iter()
+                .zip(s)
+                .map(|(t, v)| (*t, v[j].0 + v[j].1))
+                .chain(
+                    study
+                        .knot_times
+                        .iter()
+                        .zip(s)
+                        .rev()
+                        .map(|(t, v)| (*t, (v[j].0 - v[j].1).max(0.0))),
+                )
+                .collect();
+            chart.draw_series(std::iter::once(Polygon::new(band, colour.mix(0.15).filled())))?;
+            let line = chart.draw_series(LineSeries::new(
+                study.knot_times.iter().zip(s).map(|(t, v)| (*t, v[j].0)),
+                colour,
+            ))?;
+            if j == 0 {
+                let name = format!("{} ({} runs)", study.controllers[c], acc[c].count);
+                line.label(name)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour));
+            }
+        }
+        if j == 0 {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 11))
+                .draw()?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}

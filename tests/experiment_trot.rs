@@ -1,0 +1,247 @@
+//! `crocus experiment` on the trot Monte Carlo study (experiment 3), reduced
+//! to a few samples: the outputs exist and are finite, contact forces are
+//! non-negative, the results are the same on one and on two threads and
+//! when run as two shards then merged; bad files, overrides and merges are
+//! clear errors.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use crocus::experiment::{run_file_with, trot_monte_carlo, RunOptions};
+use crocus::sim::monte_carlo::Shard;
+
+const FILE: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/problems/experiments/trot_monte_carlo.yaml"
+);
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("crocus-trot-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The bundled file with absolute paths, edited by `edits`.
+fn file(dir: &Path, edits: &[(&str, &str)]) -> PathBuf {
+    let mut text = std::fs::read_to_string(FILE).unwrap().replace(
+        "../solo12/",
+        &format!("{}/problems/solo12/", env!("CARGO_MANIFEST_DIR")),
+    );
+    for (a, b) in edits {
+        assert!(text.contains(a), "`{a}` is not in the file");
+        text = text.replace(a, b);
+    }
+    let path = dir.join("trot.yaml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn read(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+}
+
+#[test]
+fn the_trot_study_does_not_depend_on_threads_or_shards() {
+    let dir = temp("study");
+    // Three samples per batch, DDP and the exact recursion only.
+    let path = file(&dir, &[("  - {recursion: ral2021, sigma: -1.0}\n", "")]);
+    let options = |shard| RunOptions {
+        samples: Some(3),
+        seed: Some(7),
+        shard,
+        progress: false,
+    };
+    let one = dir.join("one");
+    let o = pool(1)
+        .install(|| run_file_with(&path, &one, &options(Shard::ALL)))
+        .unwrap();
+    let two = dir.join("two");
+    pool(2)
+        .install(|| run_file_with(&path, &two, &options(Shard::ALL)))
+        .unwrap();
+    for f in [
+        "table.md",
+        "summary.json",
+        "samples.json",
+        "tracking_45mm.svg",
+        "tracking_34mm.svg",
+    ] {
+        assert!(one.join(f).is_file(), "{f} missing");
+    }
+    for f in ["table.md", "summary.json", "samples.json"] {
+        assert_eq!(read(&one.join(f)), read(&two.join(f)), "{f}: 1 and 2 threads differ");
+    }
+
+    // The summary: two batches of three samples, DDP and one risk controller.
+    let s = &o.summary;
+    let batches = s["batches"].as_array().unwrap();
+    assert_eq!(batches.len(), 2);
+    assert_eq!(s["seed"], 7);
+    for (b, h) in batches.iter().zip([0.045, 0.034]) {
+        assert_eq!(b["h_max"], h);
+        assert_eq!(b["samples"], 3);
+        for c in ["ddp", "risk"] {
+            assert!(b["success"][c].as_u64().unwrap() <= 3, "{b}");
+        }
+        assert_eq!(b["success_by_controller"].as_array().unwrap().len(), 2);
+    }
+    // The samples: blocks within the bounds at planned footholds, finite
+    // errors, non-negative contact forces.
+    let samples: serde_json::Value = serde_json::from_str(&read(&one.join("samples.json"))).unwrap();
+    let footholds = samples["study"]["footholds"].as_array().unwrap();
+    assert_eq!(footholds.len(), 14, "7 steps of two feet");
+    let records = samples["records"].as_array().unwrap();
+    assert_eq!(records.len(), 6);
+    for r in records {
+        let blocks = r["blocks"].as_array().unwrap();
+        assert!((1..=13).contains(&blocks.len()), "{r}");
+        let hmax = [0.045, 0.034][r["batch"].as_u64().unwrap() as usize];
+        for b in blocks {
+            let h = b[2].as_f64().unwrap();
+            assert!((0.005..hmax).contains(&h), "{b}");
+            let at_foothold = footholds.iter().any(|f| {
+                (f[0].as_f64().unwrap() - b[0].as_f64().unwrap()).abs() < 1e-12
+                    && (f[1].as_f64().unwrap() - b[1].as_f64().unwrap()).abs() < 1e-12
+            });
+            assert!(at_foothold, "{b} is not at a planned foothold");
+        }
+        for run in r["runs"].as_array().unwrap() {
+            let [hi, lo] = [0, 1].map(|i| run["normal_force"][i].as_f64().unwrap());
+            assert!(lo >= 0.0 && hi.is_finite() && hi >= lo, "{run}");
+            if let Some(v) = run["worst_velocity_error"].as_f64() {
+                assert!(v.is_finite() && v >= 0.0);
+                assert_eq!(run["success"].as_bool().unwrap(), v < 0.3, "{run}");
+            } else {
+                assert_eq!(run["success"], false);
+            }
+        }
+    }
+    // Flat ground: DDP's policy trots to the end.
+    assert_eq!(samples["study"]["flat"][0]["success"], true);
+
+    // Two shards (in separate processes in practice), then a merge.
+    let shards = dir.join("shards");
+    for index in 0..2 {
+        let o = pool(2)
+            .install(|| run_file_with(&path, &shards, &options(Shard { index, count: 2 })))
+            .unwrap();
+        assert_eq!(o.files, vec![shards.join(format!("shard-{index}-of-2.json"))]);
+    }
+    let merged = dir.join("merged");
+    let parts = [shards.join("shard-1-of-2.json"), shards.join("shard-0-of-2.json")];
+    trot_monte_carlo::merge(&parts, &merged).unwrap();
+    for f in ["table.md", "summary.json", "samples.json", "tracking_45mm.svg"] {
+        assert_eq!(read(&one.join(f)), read(&merged.join(f)), "{f}: the merge differs");
+    }
+
+    // Merges that cannot be.
+    let missing = trot_monte_carlo::merge(&parts[..1], &merged).unwrap_err().to_string();
+    assert!(missing.contains("shard 0/2 is missing"), "{missing}");
+    let twice = trot_monte_carlo::merge(&[parts[0].clone(), parts[0].clone()], &merged)
+        .unwrap_err()
+        .to_string();
+    assert!(twice.contains("shard 1/2 is also"), "{twice}");
+    let other = dir.join("other");
+    pool(2)
+        .install(|| {
+            run_file_with(
+                &path,
+                &other,
+                &RunOptions {
+                    seed: Some(8),
+                    ..options(Shard { index: 0, count: 2 })
+                },
+            )
+        })
+        .unwrap();
+    let mixed = trot_monte_carlo::merge(&[other.join("shard-0-of-2.json"), parts[0].clone()], &merged)
+        .unwrap_err()
+        .to_string();
+    assert!(mixed.contains("not the same study"), "{mixed}");
+    let junk = dir.join("junk.json");
+    std::fs::write(&junk, "{\"experiment\": 1}").unwrap();
+    let bad = trot_monte_carlo::merge(&[junk], &merged).unwrap_err().to_string();
+    assert!(
+        bad.contains("junk.json") && bad.contains("not a trot_monte_carlo shard"),
+        "{bad}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_trot_files_and_options_are_clear_errors() {
+    let dir = temp("bad");
+    let crocus = |args: &[&std::ffi::OsStr]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_crocus")).args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(!err.contains("panicked"), "{err}");
+        (o.status.code(), err)
+    };
+    let out = dir.join("out");
+    for (edit, expected) in [
+        (
+            ("max_height: 0.045", "max_height: 0.004"),
+            "must exceed blocks.min_height",
+        ),
+        (("count: [1, 13]", "count: [3, 2]"), "trot.yaml:23:17: blocks.count"),
+        (("samples: 500", "sample: 500"), "did you mean 'samples'?"),
+        (("recursion: exact", "recursion: exakt"), "controllers[0].recursion"),
+        (
+            ("base_velocity_error: 0.3", "base_velocity_error: -0.3"),
+            "success.base_velocity_error",
+        ),
+        (("problem: ../solo12/", "problem: ../solo13/"), "solo13"),
+    ] {
+        // Edit the relative path before making it absolute.
+        let text = std::fs::read_to_string(FILE).unwrap().replace(edit.0, edit.1).replace(
+            "../solo12/",
+            &format!("{}/problems/solo12/", env!("CARGO_MANIFEST_DIR")),
+        );
+        let path = dir.join("trot.yaml");
+        std::fs::write(&path, text).unwrap();
+        let (code, err) = crocus(&[
+            "experiment".as_ref(),
+            path.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ]);
+        assert_eq!(code, Some(1), "{edit:?}: {err}");
+        assert!(err.contains(expected), "{edit:?}: expected `{expected}` in\n{err}");
+    }
+    let nm = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/experiments/noise_models.yaml");
+    let (code, err) = crocus(&[
+        "experiment".as_ref(),
+        nm.as_ref(),
+        "--samples".as_ref(),
+        "3".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(code, Some(1));
+    assert!(err.contains("has no samples"), "{err}");
+    let (code, err) = crocus(&[
+        "experiment".as_ref(),
+        FILE.as_ref(),
+        "--shard".as_ref(),
+        "2/2".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(code, Some(2), "a usage error: {err}");
+    assert!(err.contains("0 ≤ I < N"), "{err}");
+    let (code, err) = crocus(&[
+        "experiment".as_ref(),
+        "merge".as_ref(),
+        "no/such/shard.json".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(code, Some(1));
+    assert!(err.contains("no/such/shard.json"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
