@@ -268,6 +268,7 @@ fn every_problem_is_tested() {
             "lqr.yaml",
             "pendulum.yaml",
             "solo12/jump.yaml",          // dsl_solo12.rs
+            "solo12/jump_flight.yaml",   // experiment_jump.rs
             "solo12/single_step.yaml",   // sim_playback.rs
             "solo12/swing.yaml",         // dsl_solo12.rs
             "solo12/swing_ral2021.yaml", // cli.rs

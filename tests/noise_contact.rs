@@ -16,7 +16,8 @@ use crocus::multibody::jacobians::{frame_velocity, ReferenceFrame};
 use crocus::multibody::{from_urdf_file, Data, Model, RootJoint};
 use crocus::noise::contact::{frame_id, frame_ids, leg_dofs, min_norm_inverse, null_space_projector, state_jacobian};
 use crocus::noise::{
-    landing_window, Channel, ContactModel, ContactNoise, ContactNoiseError, FootVariances, KnotContacts, NoiseError,
+    airborne, landing_window, swing_window, Channel, ContactModel, ContactNoise, ContactNoiseError, FootVariances,
+    KnotContacts, NoiseError, WindowStart,
 };
 use crocus::state::{State, StateMultibody};
 use nalgebra::{DMatrix, DVector, Vector3};
@@ -432,6 +433,48 @@ fn the_landing_window_runs_from_the_apex_to_after_touchdown() {
         vec![5, 6, 7, 12]
     );
     assert!(landing_window(&[], 3).is_empty());
+}
+
+#[test]
+fn a_lift_off_window_covers_the_whole_swing_and_airborne_counts_every_lifted_foot() {
+    // Feet 1..4; knots 3..9 have no stance foot, and the plan names only
+    // feet 1, 2 as swinging on 6..9 (a ballistic phase, then a swing).
+    let feet = [1, 2, 3, 4];
+    let plan: Vec<KnotContacts> = (0..12)
+        .map(|t| match t {
+            3..=5 => KnotContacts {
+                stance: vec![],
+                swing: vec![],
+            },
+            6..=8 => KnotContacts {
+                stance: vec![],
+                swing: vec![1, 2],
+            },
+            _ => KnotContacts {
+                stance: feet.to_vec(),
+                swing: vec![],
+            },
+        })
+        .collect();
+    let air = airborne(&plan, &feet);
+    assert_eq!(air[4].swing, feet.to_vec());
+    assert_eq!(air[7].swing, feet.to_vec());
+    assert!(air[2].swing.is_empty() && air[9].swing.is_empty());
+    assert_eq!(air[10].stance, feet.to_vec());
+    let on = |w: &[KnotContacts], f: usize| -> Vec<usize> { (0..12).filter(|&t| w[t].swing.contains(&f)).collect() };
+    // From lift-off (knot 3) to touchdown (9) plus one knot.
+    let w = swing_window(&air, WindowStart::LiftOff, 1);
+    for f in feet {
+        assert_eq!(on(&w, f), vec![3, 4, 5, 6, 7, 8, 9]);
+    }
+    assert_eq!(w[9].stance, Vec::<usize>::new());
+    assert_eq!(w[10].stance, feet.to_vec());
+    // From the apex (3 + 6/2 = 6): the landing half.
+    let w = swing_window(&air, WindowStart::Apex, 0);
+    assert_eq!(on(&w, 3), vec![6, 7, 8]);
+    assert_eq!(w, landing_window(&air, 0));
+    // On the plan as written, feet 3 and 4 never swing.
+    assert!(on(&swing_window(&plan, WindowStart::LiftOff, 0), 3).is_empty());
 }
 
 #[test]

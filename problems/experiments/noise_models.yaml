@@ -33,3 +33,8 @@ controllers:
 
 impact_time: 0.43   # where |Kp| and |Kd| are compared (the paper's heat maps)
 simulator: {dt: 1.0e-4, stiffness: 1.0e5, damping: 3.0e2, friction: 0.7, control_dt: 1.0e-3}
+
+# Every controller runs around DDP's nominal trajectory and feed-forward, so
+# that only the gains differ (`shared`, the paper's setting); `own`: each
+# around its own solution.
+nominal: shared

@@ -4,18 +4,23 @@
 //! solves, the simulator and the controllers; bad input is a located error
 //! (`file:line:column`), like a problem file.
 
+pub mod jump;
 pub mod noise_models;
+mod plot;
 pub mod trot_monte_carlo;
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
 
 use crate::dsl::tree::{Fields, Node};
 use crate::dsl::{Source, SpecError};
+use crate::multibody::Model;
 use crate::noise::contact::{ContactModel, ContactNoise, KnotContacts};
 use crate::noise::{Channel, MeasurementForm, Noise};
 use crate::report::Solution;
 use crate::sim::{ContactParams, SimError, SimParams};
-use crate::solver::{RiskSensitive, RiskSensitiveRal2021, Solver};
+use crate::solver::{Fddp, RiskSensitive, RiskSensitiveRal2021, Solver};
 
 /// Why an experiment could not run.
 #[derive(Debug, thiserror::Error)]
@@ -96,13 +101,12 @@ pub fn run_file_with(file: &Path, out: &Path, options: &RunOptions) -> Result<Ou
         .map_err(|e| src.tree_error(e))?;
     match kind.value.as_str() {
         "noise_models" => {
-            if options.samples.is_some() || options.seed.is_some() || options.shard.count > 1 {
-                return Err(ExperimentError::Usage(format!(
-                    "{}: a noise_models experiment has no samples (--samples, --seed and --shard are for trot_monte_carlo)",
-                    file.display()
-                )));
-            }
+            no_samples(file, "noise_models", options)?;
             noise_models::run(&src, &root, out)
+        }
+        "jump" => {
+            no_samples(file, "jump", options)?;
+            jump::run(&src, &root, out)
         }
         "trot_monte_carlo" => trot_monte_carlo::run(&src, &root, out, options),
         _ => unreachable!("checked against KINDS"),
@@ -110,7 +114,94 @@ pub fn run_file_with(file: &Path, out: &Path, options: &RunOptions) -> Result<Ou
 }
 
 /// The experiments there are.
-pub const KINDS: &[&str] = &["noise_models", "trot_monte_carlo"];
+pub const KINDS: &[&str] = &["jump", "noise_models", "trot_monte_carlo"];
+
+/// Refuses the Monte Carlo overrides for an experiment without samples.
+fn no_samples(file: &Path, kind: &str, options: &RunOptions) -> Result<(), ExperimentError> {
+    if options.samples.is_some() || options.seed.is_some() || options.shard.count > 1 {
+        return Err(ExperimentError::Usage(format!(
+            "{}: a {kind} experiment has no samples (--samples, --seed and --shard are for trot_monte_carlo)",
+            file.display()
+        )));
+    }
+    Ok(())
+}
+
+/// The reference of an experiment: its problem solved by FDDP on flat
+/// ground (from the file's initial guess if it has one), with what the
+/// simulator and the noise models need to know about it.
+pub(crate) struct Reference {
+    pub model: Arc<Model>,
+    /// The duration of each running knot (s).
+    pub durations: Vec<f64>,
+    /// The stance and swing frames of each running knot.
+    pub plan: Vec<KnotContacts>,
+    /// Every frame that is in contact at some knot, sorted by name.
+    pub feet: Vec<String>,
+    /// The number of running knots `T`.
+    pub horizon: usize,
+    /// The FDDP solution, labelled `DDP`.
+    pub ddp: Solution,
+    /// The wall time of the solve (s).
+    pub seconds: f64,
+}
+
+impl Reference {
+    /// Loads and solves the problem of `path`; `src` and `pos` locate errors
+    /// about what the problem lacks (a robot, knot durations).
+    pub fn solve(path: &Path, src: &Source, pos: crate::dsl::tree::Pos) -> Result<Self, ExperimentError> {
+        let p = crate::dsl::load(path)?;
+        let model = p
+            .model
+            .clone()
+            .ok_or_else(|| src.error_at(pos, "the problem has no robot"))?;
+        let durations = p
+            .knot_durations()
+            .ok_or_else(|| src.error_at(pos, "the problem has knots of unknown duration"))?;
+        let plan = p.contact_plan().unwrap_or_default();
+        let mut feet: Vec<String> = p.phases.iter().flat_map(|ph| ph.contacts.iter().cloned()).collect();
+        feet.sort();
+        feet.dedup();
+        let horizon = p.problem.horizon();
+        let (xs, us) = p.guess.clone().unwrap_or_default();
+        let started = Instant::now();
+        let mut fddp = Fddp::new(p.problem);
+        let report = if xs.is_empty() {
+            fddp.solve()
+        } else {
+            fddp.solve_from(&xs, &us, false)
+        }
+        .map_err(|e| ExperimentError::Controller {
+            controller: "DDP".into(),
+            message: e.to_string(),
+        })?;
+        Ok(Self {
+            model,
+            durations,
+            plan,
+            feet,
+            horizon,
+            ddp: Solution::from_solver("DDP", &fddp, &report),
+            seconds: started.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The end time of each running knot (s).
+    pub fn knot_times(&self) -> Vec<f64> {
+        self.durations
+            .iter()
+            .scan(0.0, |t, d| {
+                *t += d;
+                Some(*t)
+            })
+            .collect()
+    }
+
+    /// The contact frames as `&str`, for [`crate::sim::Simulator::new`].
+    pub fn feet(&self) -> Vec<&str> {
+        self.feet.iter().map(String::as_str).collect()
+    }
+}
 
 /// The `simulator:` section: `dt`, `stiffness`, `damping`, `friction`,
 /// `control_dt` (defaults: the paper's).
@@ -149,6 +240,36 @@ fn simulator(f: &Fields<'_>, src: &Source) -> Result<(SimParams, f64), SpecError
         }
     }
     Ok((params, control_dt))
+}
+
+/// `{position: P, velocity: V}`: the variances of a position and of a
+/// velocity (both ≥ 0).
+fn variance_pair(n: &Node, what: &str, src: &Source) -> Result<(f64, f64), SpecError> {
+    let e = |e| src.tree_error(e);
+    let f = n.fields(what, &["position", "velocity"]).map_err(e)?;
+    let p = f.with("position", |n, w| n.non_negative(w)).map_err(e)?.value;
+    let v = f.with("velocity", |n, w| n.non_negative(w)).map_err(e)?.value;
+    Ok((p, v))
+}
+
+/// The risk-sensitive controllers besides DDP (`controllers:`, at least
+/// one) and whether each runs around its own nominal trajectory
+/// (`nominal: own`) rather than DDP's (`shared`, the default).
+fn controllers(f: &Fields<'_>, src: &Source) -> Result<(Vec<Risk>, bool), SpecError> {
+    let e = |e| src.tree_error(e);
+    let list = f.with("controllers", |n, w| n.seq(w)).map_err(e)?;
+    let mut risks = Vec::new();
+    for (i, c) in list.iter().enumerate() {
+        risks.push(Risk::read(c, &format!("controllers[{i}]"), src)?);
+    }
+    if risks.is_empty() {
+        return Err(src.error_at(f.pos(), "controllers: at least one risk-sensitive controller"));
+    }
+    let own = f
+        .opt("nominal", |n, w| n.word(w, &["shared", "own"]))
+        .map_err(e)?
+        .is_some_and(|a| a.value == "own");
+    Ok((risks, own))
 }
 
 /// One risk-sensitive configuration of an experiment: the recursion (the
@@ -242,6 +363,14 @@ pub(crate) fn solve_risk(
         let r = rs.solve_from(&ddp.xs, &ddp.us, true).map_err(|e| fail(e.to_string()))?;
         Ok(Solution::from_ral2021(label, &rs, &r))
     }
+}
+
+/// Creates the output directory `out` (and its parents) if needed.
+fn create(out: &Path) -> Result<(), ExperimentError> {
+    std::fs::create_dir_all(out).map_err(|e| ExperimentError::Write {
+        path: out.to_path_buf(),
+        message: e.to_string(),
+    })
 }
 
 /// Writes `text` to `dir/name`.

@@ -3,7 +3,9 @@
 //! (Uniform, SwingJoints, Unconstrained, Contact), under each recursion and
 //! σ the file lists. Every policy is played back at the control rate in the
 //! penalty simulator, with the block under the landing spot of the swinging
-//! foot; the floor is at the plan's foot height.
+//! foot; the floor is at the plan's foot height. The policies share DDP's
+//! nominal trajectory and feed-forward (`nominal: shared`, the default), so
+//! that only the gains differ.
 //!
 //! Outputs: `table.md` and `summary.json` (per controller: `|Kp|`, `|Kd|` at
 //! the impact time and their ratios DDP / controller, the first contact of
@@ -17,17 +19,20 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::linalg::Mat;
-
-use super::{contact_noise, simulator, solve_risk, write, ExperimentError, Outcome, Risk};
+use super::plot::{figure, Drawn, Lines};
+use super::{
+    contact_noise, controllers, create, simulator, solve_risk, variance_pair, write, ExperimentError, Outcome,
+    Reference,
+};
 use crate::dsl::tree::Node;
-use crate::dsl::{Source, SpecError};
+use crate::dsl::Source;
+use crate::linalg::Mat;
 use crate::noise::contact::{landing_window, ContactModel, FootVariances};
-use crate::report::{impedance, Solution};
-use crate::sim::{play, Block, Playback, PlaybackOptions, Simulator, Terrain};
-use crate::solver::{Fddp, Solver};
+use crate::report::impedance;
+use crate::sim::{play, Block, Playback, PlaybackOptions, Policy, Simulator, Terrain};
 
 const KEYS: &[&str] = &[
     "experiment",
@@ -38,6 +43,7 @@ const KEYS: &[&str] = &[
     "controllers",
     "impact_time",
     "simulator",
+    "nominal",
 ];
 
 /// The noise of the four models (paper §IV).
@@ -61,19 +67,6 @@ struct Run {
     log: Playback,
     /// `(|Kp|, |Kd|)` per knot.
     schedule: Vec<(f64, f64)>,
-}
-
-fn pair(n: &Node, what: &str, src: &Source) -> Result<(f64, f64), SpecError> {
-    let f = n
-        .fields(what, &["position", "velocity"])
-        .map_err(|e| src.tree_error(e))?;
-    let p = f
-        .with("position", |n, w| n.non_negative(w))
-        .map_err(|e| src.tree_error(e))?;
-    let v = f
-        .with("velocity", |n, w| n.non_negative(w))
-        .map_err(|e| src.tree_error(e))?;
-    Ok((p.value, v.value))
 }
 
 pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, ExperimentError> {
@@ -113,33 +106,32 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
             .opt("after_touchdown", |n, w| n.count(w))
             .map_err(e)?
             .map_or(4, |a| a.value),
-        joints: pair(nf.req("swing_joints").map_err(e)?, "noise.swing_joints", src)?,
-        foot: pair(nf.req("foot").map_err(e)?, "noise.foot", src)?,
+        joints: variance_pair(nf.req("swing_joints").map_err(e)?, "noise.swing_joints", src)?,
+        foot: variance_pair(nf.req("foot").map_err(e)?, "noise.foot", src)?,
     };
     // The controllers besides DDP.
-    let list = f.with("controllers", |n, w| n.seq(w)).map_err(e)?;
-    let mut risks = Vec::new();
-    for (i, c) in list.iter().enumerate() {
-        risks.push(Risk::read(c, &format!("controllers[{i}]"), src)?);
-    }
+    let (risks, own) = controllers(&f, src)?;
 
     // The reference: FDDP on flat ground.
-    let p = crate::dsl::load(&problem_path)?;
-    let model = p
-        .model
-        .clone()
-        .ok_or_else(|| src.error_at(root.pos, "the problem has no robot"))?;
+    let reference = Reference::solve(&problem_path, src, root.pos)?;
+    let knot_times = reference.knot_times();
+    let names = reference.feet();
+    let Reference {
+        ref model,
+        ref durations,
+        ref plan,
+        feet: ref contact_frames,
+        horizon,
+        ref ddp,
+        ..
+    } = reference;
     let frame = model.frame_id(&under.value).ok_or_else(|| {
         src.error_at(
             under.pos,
             format!("block.under: no frame '{}' in the robot", under.value),
         )
     })?;
-    let durations = p
-        .knot_durations()
-        .ok_or_else(|| src.error_at(root.pos, "the problem has knots of unknown duration"))?;
-    let plan = p.contact_plan().unwrap_or_default();
-    let window = landing_window(&plan, noise.after_touchdown);
+    let window = landing_window(plan, noise.after_touchdown);
     if !window.iter().any(|k| k.swing.contains(&frame)) {
         return Err(src
             .error_at(
@@ -148,34 +140,12 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
             )
             .into());
     }
-    let contact_frames: Vec<String> = {
-        let mut names: Vec<String> = p.phases.iter().flat_map(|ph| ph.contacts.iter().cloned()).collect();
-        names.sort();
-        names.dedup();
-        names
-    };
-    let horizon = p.problem.horizon();
     // The planned touchdown: the first knot where the foot is in stance
     // again after swinging.
     let landing_knot = (1..plan.len())
         .find(|&t| plan[t].stance.contains(&frame) && plan[t - 1].swing.contains(&frame))
         .unwrap_or(horizon);
     let planned_touchdown: f64 = durations[..landing_knot].iter().sum();
-    let (xs, us) = p.guess.clone().unwrap_or_default();
-    let mut fddp = Fddp::new(p.problem);
-    fn fail(name: &str) -> impl Fn(crate::solver::SolverError) -> ExperimentError + '_ {
-        move |e| ExperimentError::Controller {
-            controller: name.to_string(),
-            message: e.to_string(),
-        }
-    }
-    let report = if xs.is_empty() {
-        fddp.solve()
-    } else {
-        fddp.solve_from(&xs, &us, false)
-    }
-    .map_err(fail("DDP"))?;
-    let ddp = Solution::from_solver("DDP", &fddp, &report);
 
     let models = [
         ("Uniform", ContactModel::Uniform),
@@ -201,20 +171,19 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
             let label = format!("Risk-{name} ({}, σ = {})", risk.recursion(), risk.sigma);
             let n = contact_noise(
                 &label,
-                &model,
+                model,
                 &ddp.xs[..horizon],
                 &window,
                 (noise.process, noise.full_state),
                 *m,
             )?;
-            let solution = solve_risk(&label, &problem_path, n, *risk, &ddp)?;
+            let solution = solve_risk(&label, &problem_path, n, *risk, ddp)?;
             controllers.push((label, solution));
         }
     }
 
     // The block under the landing spot: where the plan puts the foot at its
     // first touchdown, on the floor at the plan's foot height.
-    let names: Vec<&str> = contact_frames.iter().map(String::as_str).collect();
     let mut sim = Simulator::new(model.clone(), &names, Terrain::flat(), params)?;
     let nq = model.nq;
     sim.reset(&ddp.xs[0][..nq], &ddp.xs[0][nq..])?;
@@ -242,7 +211,16 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
     let mut runs = Vec::new();
     for (name, solution) in &controllers {
         let mut sim = Simulator::new(model.clone(), &names, terrain.clone(), params)?;
-        let log = play(&mut sim, &solution.policy(&durations), &options)?;
+        // Around DDP's nominal trajectory and feed-forward, so that only the
+        // gains differ (or, with `nominal: own`, around the controller's own).
+        let nominal = if own { solution } else { ddp };
+        let policy = Policy {
+            xs: &nominal.xs,
+            us: &nominal.us,
+            gains: &solution.K,
+            durations,
+        };
+        let log = play(&mut sim, &policy, &options)?;
         let (kp, kd) = impedance(&solution.K[impact_knot], model.nv);
         // Loaded, lifted off, then the first contact after lift-off.
         let fz = |i: usize| log.forces(i)[foot][2];
@@ -269,10 +247,7 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
     }
 
     // Outputs.
-    std::fs::create_dir_all(out).map_err(|e| ExperimentError::Write {
-        path: out.to_path_buf(),
-        message: e.to_string(),
-    })?;
+    create(out)?;
     let (kp0, kd0) = (runs[0].kp, runs[0].kd);
     let mut table = format!(
         "| controller | \\|Kp\\| at {impact_time} s | \\|Kd\\| | \\|Kp_DDP\\|/\\|Kp\\| | \\|Kd_DDP\\|/\\|Kd\\| | first {0} contact (s) | peak {0} force (N) | max base error (m) | upright |\n|---|---|---|---|---|---|---|---|---|\n",
@@ -324,37 +299,33 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
             }
         }
     }
-    let svg = out.join("front_feet_forces.svg");
-    plot_forces(&svg, &runs, &front).map_err(|e| ExperimentError::Write {
-        path: svg.clone(),
-        message: e.to_string(),
-    })?;
-    files.push(svg);
-    let svg = out.join("gains_at_impact.svg");
+    figure!(
+        out,
+        "front_feet_forces",
+        (960, 380 * front.len() as u32),
+        &mut files,
+        |root| plot_forces(&root, &runs, &front)
+    );
     let rows: Vec<(&str, &Mat<f64>)> = controllers
         .iter()
         .filter(|(name, _)| name == "DDP" || name.starts_with("Risk-Contact"))
         .map(|(name, s)| (name.as_str(), &s.K[impact_knot]))
         .collect();
-    plot_heat_maps(&svg, &rows, model.nv, impact_time).map_err(|e| ExperimentError::Write {
-        path: svg.clone(),
-        message: e.to_string(),
-    })?;
-    files.push(svg);
-    let svg = out.join("schedules.svg");
-    let knot_times: Vec<f64> = durations
-        .iter()
-        .scan(0.0, |t, d| {
-            *t += d;
-            Some(*t)
-        })
-        .collect();
+    figure!(
+        out,
+        "gains_at_impact",
+        (1200, 230 * rows.len() as u32 + 40),
+        &mut files,
+        |root| plot_heat_maps(&root, &rows, model.nv, impact_time)
+    );
     let gap = (runs[0].touch.unwrap_or(planned_touchdown), planned_touchdown);
-    plot_schedules(&svg, &runs, &knot_times, gap, model.nv).map_err(|e| ExperimentError::Write {
-        path: svg.clone(),
-        message: e.to_string(),
-    })?;
-    files.push(svg);
+    figure!(out, "schedules", (1100, 760), &mut files, |root| plot_schedules(
+        &root,
+        &runs,
+        &knot_times,
+        gap,
+        model.nv
+    ));
     Ok(Outcome { summary, table, files })
 }
 
@@ -362,14 +333,16 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
 /// `x ⊖ x̄` at the end of each knot) and the impedance schedule `|Kp|`,
 /// `|Kd|` of every run against time, the gap between the unexpected and the
 /// planned contact shaded.
-fn plot_schedules(
-    file: &Path,
+fn plot_schedules<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
     runs: &[Run],
     knot_times: &[f64],
     gap: (f64, f64),
     nv: usize,
-) -> Result<(), Box<dyn std::error::Error>> {
-    let root = SVGBackend::new(file, (1100, 760)).into_drawing_area();
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
     root.fill(&WHITE)?;
     let panels = root.split_evenly((2, 2));
     let t_end = knot_times.last().copied().unwrap_or(1.0);
@@ -410,109 +383,56 @@ fn plot_schedules(
         ("|Kp|", gains(0)),
         ("|Kd|", gains(1)),
     ];
-    let colours = colours();
     for (panel, (title, f)) in panels.iter().zip(series.iter()) {
-        let data: Vec<Vec<(f64, f64)>> = runs.iter().map(f).collect();
-        let hi = data
-            .iter()
-            .flatten()
-            .map(|p| p.1)
-            .filter(|v| v.is_finite())
-            .fold(1e-12, f64::max);
-        let mut chart = ChartBuilder::on(panel)
-            .caption(*title, ("sans-serif", 16))
-            .margin(8)
-            .x_label_area_size(36)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..t_end, 0.0..1.05 * hi)?;
-        chart.configure_mesh().x_desc("t (s)").light_line_style(WHITE).draw()?;
-        chart.draw_series(std::iter::once(Rectangle::new(
-            [(gap.0, 0.0), (gap.1, 1.05 * hi)],
-            RGBColor(255, 200, 120).mix(0.35).filled(),
-        )))?;
-        for ((r, d), &c) in runs.iter().zip(data).zip(colours.iter().cycle()) {
-            let s = chart.draw_series(LineSeries::new(d, c))?;
-            if title.starts_with("|Kp|") {
-                s.label(r.name.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c));
-            }
+        let data: Vec<(String, Vec<(f64, f64)>)> = runs.iter().map(|r| (r.name.clone(), f(r))).collect();
+        Lines {
+            caption_size: 16,
+            shade: Some(gap),
+            legend: title.starts_with("|Kp|").then_some(SeriesLabelPosition::UpperLeft),
+            ..Lines::new(title, (0.0, t_end), &data)
         }
-        if title.starts_with("|Kp|") {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 11))
-                .draw()?;
-        }
+        .draw(panel)?;
     }
-    root.present()?;
     Ok(())
-}
-
-/// The runs' colours (DDP first, in black).
-fn colours() -> [RGBColor; 9] {
-    [
-        BLACK,
-        BLUE,
-        GREEN,
-        MAGENTA,
-        RED,
-        CYAN,
-        RGBColor(200, 120, 0),
-        RGBColor(120, 0, 200),
-        RGBColor(0, 120, 120),
-    ]
 }
 
 /// The paper's Fig. 3: the normal forces of the front feet (one panel each)
 /// of every run from 0.4 s on.
-fn plot_forces(file: &Path, runs: &[Run], feet: &[(usize, &str)]) -> Result<(), Box<dyn std::error::Error>> {
-    let root = SVGBackend::new(file, (960, 380 * feet.len() as u32)).into_drawing_area();
+fn plot_forces<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, runs: &[Run], feet: &[(usize, &str)]) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
     root.fill(&WHITE)?;
     let panels = root.split_evenly((feet.len(), 1));
     let t_end = runs.iter().filter_map(|r| r.log.t.last().copied()).fold(0.5, f64::max);
-    let colours = colours();
     for (panel, &(foot, name)) in panels.iter().zip(feet) {
-        let peak = runs
+        // The largest force of every 0.5 ms (the impact transients last a
+        // few ms, their peaks a sample).
+        let data: Vec<(String, Vec<(f64, f64)>)> = runs
             .iter()
-            .flat_map(|r| (0..r.log.len()).map(move |i| r.log.forces(i)[foot][2]))
-            .fold(1.0, f64::max);
-        let mut chart = ChartBuilder::on(panel)
-            .caption(
-                format!("Single step onto the block: {name} normal force"),
-                ("sans-serif", 18),
-            )
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(56)
-            .build_cartesian_2d(0.4..t_end, 0.0..1.05 * peak)?;
-        chart
-            .configure_mesh()
-            .x_desc("t (s)")
-            .y_desc("f_z (N)")
-            .light_line_style(WHITE)
-            .draw()?;
-        for (r, &c) in runs.iter().zip(colours.iter().cycle()) {
-            // Every 0.5 ms (the impact transients last a few ms).
-            let points = (0..r.log.len())
-                .step_by(5)
-                .filter(|&i| r.log.t[i] >= 0.4)
-                .map(|i| (r.log.t[i], r.log.forces(i)[foot][2]));
-            chart
-                .draw_series(LineSeries::new(points, c))?
-                .label(r.name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c));
+            .map(|r| {
+                let from = r.log.t.partition_point(|&t| t < 0.4);
+                let points = (from..r.log.len())
+                    .step_by(5)
+                    .map(|i| {
+                        let f = (i..(i + 5).min(r.log.len()))
+                            .map(|j| r.log.forces(j)[foot][2])
+                            .fold(0.0, f64::max);
+                        (r.log.t[i], f)
+                    })
+                    .collect();
+                (r.name.clone(), points)
+            })
+            .collect();
+        let caption = format!("Single step onto the block: {name} normal force");
+        Lines {
+            caption_size: 18,
+            y_desc: "f_z (N)",
+            legend: Some(SeriesLabelPosition::UpperRight),
+            ..Lines::new(&caption, (0.4, t_end), &data)
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 11))
-            .draw()?;
+        .draw(panel)?;
     }
-    root.present()?;
     Ok(())
 }
 
@@ -521,13 +441,15 @@ fn plot_forces(file: &Path, runs: &[Run], feet: &[(usize, &str)]) -> Result<(), 
 /// `Kd` base, `Kd` joints; columns `0:6`, `6:nv`, `nv:nv+6`, `nv+6:2nv`),
 /// in a diverging scale symmetric about 0 and saturated at the 98th
 /// percentile of `|K|` of the row (the original plots' `robust` scale).
-fn plot_heat_maps(
-    file: &Path,
+fn plot_heat_maps<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
     rows: &[(&str, &Mat<f64>)],
     nv: usize,
     time: f64,
-) -> Result<(), Box<dyn std::error::Error>> {
-    let root = SVGBackend::new(file, (1200, 230 * rows.len() as u32 + 40)).into_drawing_area();
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
     root.fill(&WHITE)?;
     let root = root.titled(&format!("Feedback gains K at t = {time} s"), ("sans-serif", 18))?;
     let bands = root.split_evenly((rows.len(), 1));
@@ -587,7 +509,6 @@ fn plot_heat_maps(
             ("sans-serif", 11),
         ))?;
     }
-    root.present()?;
     Ok(())
 }
 

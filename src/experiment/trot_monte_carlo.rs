@@ -23,7 +23,7 @@
 //!
 //! Outputs: `table.md` (Table I), `summary.json`, `samples.json` (per sample:
 //! its blocks and, per controller, success, the knot where it failed and the
-//! worst velocity error), and `tracking_<h_max>.svg` per batch (Fig. 11).
+//! worst velocity error), and `tracking_<h_max>.svg` and `.png` per batch (Fig. 11).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -31,18 +31,22 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use nalgebra::Vector3;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{contact_noise, simulator, solve_risk, write, ExperimentError, Outcome, Risk, RunOptions};
+use super::plot::{colour, figure, key, legend, Drawn};
+use super::{
+    contact_noise, controllers, create, simulator, solve_risk, variance_pair, write, ExperimentError, Outcome,
+    Reference, RunOptions,
+};
 use crate::dsl::tree::Node;
-use crate::dsl::{Source, SpecError};
+use crate::dsl::Source;
 use crate::noise::contact::{landing_window, ContactModel, FootVariances};
-use crate::report::{impedance, Solution};
+use crate::report::impedance;
 use crate::sim::monte_carlo::{blocks_at_footholds, sample_rng, uniform_index, Shard};
 use crate::sim::{play_observed, Block, KnotObserver, PlaybackOptions, Policy, SimParams, Simulator, Terrain};
-use crate::solver::{Fddp, Solver};
 
 const KEYS: &[&str] = &[
     "experiment",
@@ -285,14 +289,6 @@ impl KnotObserver for Judge {
     }
 }
 
-fn read_pair(n: &Node, what: &str, src: &Source) -> Result<(f64, f64), SpecError> {
-    let e = |e| src.tree_error(e);
-    let f = n.fields(what, &["position", "velocity"]).map_err(e)?;
-    let p = f.with("position", |n, w| n.non_negative(w)).map_err(e)?;
-    let v = f.with("velocity", |n, w| n.non_negative(w)).map_err(e)?;
-    Ok((p.value, v.value))
-}
-
 pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -> Result<Outcome, ExperimentError> {
     let e = |e| src.tree_error(e);
     let f = root.fields("the experiment", KEYS).map_err(e)?;
@@ -348,17 +344,8 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
         .opt("after_touchdown", |n, w| n.count(w))
         .map_err(e)?
         .map_or(0, |a| a.value);
-    let foot = read_pair(nf.req("foot").map_err(e)?, "noise.foot", src)?;
-    let list = f.with("controllers", |n, w| n.seq(w)).map_err(e)?;
-    let mut risks = Vec::new();
-    for (i, c) in list.iter().enumerate() {
-        risks.push(Risk::read(c, &format!("controllers[{i}]"), src)?);
-    }
-    if risks.is_empty() {
-        return Err(src
-            .error_at(f.pos(), "controllers: at least one risk-sensitive controller")
-            .into());
-    }
+    let foot = variance_pair(nf.req("foot").map_err(e)?, "noise.foot", src)?;
+    let (risks, own) = controllers(&f, src)?;
     let threshold = match f.get("success") {
         Some(n) => {
             let sf = n.fields("success", &["base_velocity_error"]).map_err(e)?;
@@ -367,52 +354,28 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
         None => 0.3,
     };
 
-    let own = f
-        .opt("nominal", |n, w| n.word(w, &["shared", "own"]))
-        .map_err(e)?
-        .is_some_and(|a| a.value == "own");
-
     // The reference: FDDP on flat ground.
     let progress = |msg: &str| {
         if options.progress {
             eprintln!("{msg}");
         }
     };
-    let p = crate::dsl::load(&problem_path)?;
-    let model = p
-        .model
-        .clone()
-        .ok_or_else(|| src.error_at(root.pos, "the problem has no robot"))?;
-    let durations = p
-        .knot_durations()
-        .ok_or_else(|| src.error_at(root.pos, "the problem has knots of unknown duration"))?;
-    let plan = p.contact_plan().unwrap_or_default();
+    let reference = Reference::solve(&problem_path, src, root.pos)?;
+    let knot_times = reference.knot_times();
+    let Reference {
+        model,
+        durations,
+        plan,
+        feet,
+        horizon,
+        ddp,
+        seconds,
+        ..
+    } = reference;
     let window = landing_window(&plan, after);
-    let feet: Vec<String> = {
-        let mut names: Vec<String> = p.phases.iter().flat_map(|ph| ph.contacts.iter().cloned()).collect();
-        names.sort();
-        names.dedup();
-        names
-    };
-    let horizon = p.problem.horizon();
-    let (xs, us) = p.guess.clone().unwrap_or_default();
-    let started = Instant::now();
-    let mut fddp = Fddp::new(p.problem);
-    let report = if xs.is_empty() {
-        fddp.solve()
-    } else {
-        fddp.solve_from(&xs, &us, false)
-    }
-    .map_err(|e| ExperimentError::Controller {
-        controller: "DDP".into(),
-        message: e.to_string(),
-    })?;
-    let ddp = Solution::from_solver("DDP", &fddp, &report);
     progress(&format!(
-        "DDP: {} iterations, cost {:.6e} ({:.1} s)",
-        report.iter,
-        report.cost,
-        started.elapsed().as_secs_f64()
+        "DDP: {} iterations, cost {:.6e} ({seconds:.1} s)",
+        ddp.report.iter, ddp.report.cost
     ));
     let mut solutions = vec![ddp];
     for risk in &risks {
@@ -459,13 +422,6 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
             .error_at(root.pos, "the problem's feet never touch down after a swing")
             .into());
     }
-    let knot_times: Vec<f64> = durations
-        .iter()
-        .scan(0.0, |t, d| {
-            *t += d;
-            Some(*t)
-        })
-        .collect();
     let study = Study {
         file: src.path().display().to_string(),
         seed,
@@ -706,13 +662,6 @@ fn accumulators(f: &ShardFile) -> Result<Vec<Vec<Acc>>, ExperimentError> {
         })
 }
 
-fn create(out: &Path) -> Result<(), ExperimentError> {
-    std::fs::create_dir_all(out).map_err(|e| ExperimentError::Write {
-        path: out.to_path_buf(),
-        message: e.to_string(),
-    })
-}
-
 /// Combines the shard files of one study (every share `I/N` once) and writes
 /// the study's outputs into `out`.
 pub fn merge(files: &[PathBuf], out: &Path) -> Result<Outcome, ExperimentError> {
@@ -856,20 +805,20 @@ fn finish(study: &Study, records: &[SampleRecord], acc: &[Vec<Acc>], out: &Path)
         &mut files,
     )?;
     for (b, h) in study.h_max.iter().enumerate() {
-        let svg = out.join(format!("tracking_{:.0}mm.svg", 1e3 * h));
-        plot_tracking(&svg, study, &acc[b], *h).map_err(|e| ExperimentError::Write {
-            path: svg.clone(),
-            message: e.to_string(),
-        })?;
-        files.push(svg);
+        let stem = format!("tracking_{:.0}mm", 1e3 * h);
+        figure!(out, stem, (1100, 760), &mut files, |root| plot_tracking(
+            &root, study, &acc[b], *h
+        ));
     }
     Ok(Outcome { summary, table, files })
 }
 
 /// Fig. 11: the mean ± one standard deviation over the successful runs of
 /// the four base error norms against time, per controller.
-fn plot_tracking(file: &Path, study: &Study, acc: &[Acc], h: f64) -> Result<(), Box<dyn std::error::Error>> {
-    let root = SVGBackend::new(file, (1100, 760)).into_drawing_area();
+fn plot_tracking<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, study: &Study, acc: &[Acc], h: f64) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
     root.fill(&WHITE)?;
     let root = root.titled(
         &format!(
@@ -881,7 +830,6 @@ fn plot_tracking(file: &Path, study: &Study, acc: &[Acc], h: f64) -> Result<(), 
     let panels = root.split_evenly((2, 2));
     let stats: Vec<Vec<[(f64, f64); 4]>> = acc.iter().map(Acc::stats).collect();
     let t_end = study.knot_times.last().copied().unwrap_or(1.0);
-    let colours = [BLACK, BLUE, RED, GREEN];
     for (j, panel) in panels.iter().enumerate() {
         let hi = stats
             .iter()
@@ -900,7 +848,7 @@ fn plot_tracking(file: &Path, study: &Study, acc: &[Acc], h: f64) -> Result<(), 
             if acc[c].count == 0 {
                 continue;
             }
-            let colour = colours[c % colours.len()];
+            let colour = colour(c);
             let band: Vec<(f64, f64)> = study
                 .knot_times
                 .iter()
@@ -922,20 +870,12 @@ fn plot_tracking(file: &Path, study: &Study, acc: &[Acc], h: f64) -> Result<(), 
             ))?;
             if j == 0 {
                 let name = format!("{} ({} runs)", study.controllers[c], acc[c].count);
-                line.label(name)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour));
+                line.label(name).legend(key(colour));
             }
         }
         if j == 0 {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 11))
-                .draw()?;
+            legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         }
     }
-    root.present()?;
     Ok(())
 }

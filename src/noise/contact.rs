@@ -366,6 +366,22 @@ impl KnotContacts {
 /// touchdown a frame is in contact in the plan, but its uncertainty is what
 /// is modelled, so it does not constrain its own deviation.
 pub fn landing_window(plan: &[KnotContacts], after: usize) -> Vec<KnotContacts> {
+    swing_window(plan, WindowStart::Apex, after)
+}
+
+/// Where the contact term of a swing phase starts ([`swing_window`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WindowStart {
+    /// At the apex, the phase's middle knot (the paper's "landing").
+    Apex,
+    /// At lift-off, the phase's first knot (the original code's jump and
+    /// trot, research note §2.3–2.4).
+    LiftOff,
+}
+
+/// [`landing_window`] with the start of the term chosen: from the apex or
+/// from lift-off, until `after` knots past the planned touchdown.
+pub fn swing_window(plan: &[KnotContacts], start: WindowStart, after: usize) -> Vec<KnotContacts> {
     let n = plan.len();
     let mut active: Vec<BTreeSet<usize>> = vec![BTreeSet::new(); n];
     let frames: BTreeSet<usize> = plan.iter().flat_map(|k| k.swing.iter().copied()).collect();
@@ -383,7 +399,10 @@ pub fn landing_window(plan: &[KnotContacts], after: usize) -> Vec<KnotContacts> 
             }
             let b = t;
             let end = (b + after).min(n);
-            let mut k = a + (b - a) / 2;
+            let mut k = match start {
+                WindowStart::Apex => a + (b - a) / 2,
+                WindowStart::LiftOff => a,
+            };
             while k < end && (k < b || !swinging(k)) {
                 active[k].insert(f);
                 k += 1;
@@ -395,6 +414,24 @@ pub fn landing_window(plan: &[KnotContacts], after: usize) -> Vec<KnotContacts> 
         .map(|(knot, on)| KnotContacts {
             stance: knot.stance.iter().copied().filter(|f| !on.contains(f)).collect(),
             swing: on.into_iter().collect(),
+        })
+        .collect()
+}
+
+/// The plan with every frame of `feet` that is not in stance counted as
+/// swinging: a plan's phases may leave a foot in neither set (a ballistic
+/// phase that moves only the CoM), and a foot off the ground is uncertain
+/// wherever it goes.
+pub fn airborne(plan: &[KnotContacts], feet: &[usize]) -> Vec<KnotContacts> {
+    plan.iter()
+        .map(|k| {
+            let mut swing: Vec<usize> = feet.iter().copied().filter(|f| !k.stance.contains(f)).collect();
+            swing.sort_unstable();
+            swing.dedup();
+            KnotContacts {
+                stance: k.stance.clone(),
+                swing,
+            }
         })
         .collect()
 }

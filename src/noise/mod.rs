@@ -27,7 +27,10 @@ use crate::linalg::{gemm, zeros, Mat, Op};
 
 pub mod contact;
 
-pub use contact::{landing_window, ContactModel, ContactNoise, ContactNoiseError, FootVariances, KnotContacts};
+pub use contact::{
+    airborne, landing_window, swing_window, ContactModel, ContactNoise, ContactNoiseError, FootVariances, KnotContacts,
+    WindowStart,
+};
 
 /// Why a noise description was refused.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
