@@ -25,9 +25,9 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::plot::{figure, Drawn, Lines};
+use super::plot::{at_knot_starts, error_norms, figure, Drawn, Lines};
 use super::{
-    contact_noise, controllers, create, simulator, solve_risk, variance_pair, write, ExperimentError, Outcome,
+    contact_noise, controllers, create, noise_section, simulator, solve_risk, write, ExperimentError, Outcome,
     Reference,
 };
 use crate::dsl::tree::Node;
@@ -137,14 +137,10 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
         .map_or([0.0; 2], |a| a.value);
     let at = pf.opt("at", |n, w| n.non_negative(w)).map_err(e)?;
     // The noise.
-    let nf = f
-        .req("noise")
-        .map_err(e)?
-        .fields("noise", &["process", "full_state", "from", "after_touchdown", "foot"])
-        .map_err(e)?;
-    let process = nf.with("process", |n, w| n.non_negative(w)).map_err(e)?.value;
-    let full_state = nf.with("full_state", |n, w| n.positive(w)).map_err(e)?.value;
-    let start = match nf
+    let noise = noise_section(&f, src, &["from"], 0)?;
+    let (process, full_state, after, foot) = (noise.process, noise.full_state, noise.after_touchdown, noise.foot);
+    let start = match noise
+        .fields
         .opt("from", |n, w| n.word(w, &["lift_off", "apex"]))
         .map_err(e)?
         .map(|a| a.value)
@@ -153,11 +149,6 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
         Some("apex") => WindowStart::Apex,
         _ => WindowStart::LiftOff,
     };
-    let after = nf
-        .opt("after_touchdown", |n, w| n.count(w))
-        .map_err(e)?
-        .map_or(0, |a| a.value);
-    let foot = variance_pair(nf.req("foot").map_err(e)?, "noise.foot", src)?;
     let (risks, own) = controllers(&f, src)?;
 
     // The reference: FDDP on flat ground.
@@ -468,20 +459,10 @@ where
         let series: Vec<(String, Vec<(f64, f64)>)> = runs
             .iter()
             .map(|r| {
-                let points = if p < 4 {
-                    r.schedule
-                        .iter()
-                        .enumerate()
-                        .map(|(k, g)| (if k == 0 { 0.0 } else { knot_times[k - 1] }, g[p]))
-                        .collect()
-                } else {
-                    (0..r.log.knots_played())
-                        .map(|k| {
-                            let e = r.log.error(k);
-                            let part = if p == 4 { &e[..nv] } else { &e[nv..] };
-                            (knot_times[k], part.iter().map(|x| x * x).sum::<f64>().sqrt())
-                        })
-                        .collect()
+                let points = match p {
+                    0..4 => at_knot_starts(knot_times, r.schedule.iter().map(|g| g[p])),
+                    4 => error_norms(&r.log, knot_times, 0..nv),
+                    _ => error_norms(&r.log, knot_times, nv..2 * nv),
                 };
                 (r.name.clone(), points)
             })

@@ -252,6 +252,40 @@ fn variance_pair(n: &Node, what: &str, src: &Source) -> Result<(f64, f64), SpecE
     Ok((p, v))
 }
 
+/// The `noise:` section of a contact-uncertainty experiment: `process` (Ω,
+/// ≥ 0), `full_state` (Γ_fs, > 0), `after_touchdown` (knots, default
+/// `default_after`), `foot` (Γ_c, [`variance_pair`]), and the keys `extra`
+/// that the caller reads from the returned fields.
+struct NoiseSection<'a> {
+    process: f64,
+    full_state: f64,
+    after_touchdown: usize,
+    foot: (f64, f64),
+    fields: Fields<'a>,
+}
+
+fn noise_section<'a>(
+    f: &Fields<'a>,
+    src: &Source,
+    extra: &[&'static str],
+    default_after: usize,
+) -> Result<NoiseSection<'a>, SpecError> {
+    let e = |e| src.tree_error(e);
+    let mut keys = vec!["process", "full_state", "after_touchdown", "foot"];
+    keys.extend_from_slice(extra);
+    let nf = f.req("noise").map_err(e)?.fields("noise", &keys).map_err(e)?;
+    Ok(NoiseSection {
+        process: nf.with("process", |n, w| n.non_negative(w)).map_err(e)?.value,
+        full_state: nf.with("full_state", |n, w| n.positive(w)).map_err(e)?.value,
+        after_touchdown: nf
+            .opt("after_touchdown", |n, w| n.count(w))
+            .map_err(e)?
+            .map_or(default_after, |a| a.value),
+        foot: variance_pair(nf.req("foot").map_err(e)?, "noise.foot", src)?,
+        fields: nf,
+    })
+}
+
 /// The risk-sensitive controllers besides DDP (`controllers:`, at least
 /// one) and whether each runs around its own nominal trajectory
 /// (`nominal: own`) rather than DDP's (`shared`, the default).

@@ -22,10 +22,10 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::plot::{figure, Drawn, Lines};
+use super::plot::{at_knot_starts, error_norms, figure, Drawn, Lines};
 use super::{
-    contact_noise, controllers, create, simulator, solve_risk, variance_pair, write, ExperimentError, Outcome,
-    Reference,
+    contact_noise, controllers, create, noise_section, simulator, solve_risk, variance_pair, write, ExperimentError,
+    Outcome, Reference,
 };
 use crate::dsl::tree::Node;
 use crate::dsl::Source;
@@ -92,22 +92,17 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
         return Err(src.error_at(size.pos, "block.size: two positive numbers").into());
     }
     // The noise.
-    let nn = f.req("noise").map_err(e)?;
-    let nf = nn
-        .fields(
-            "noise",
-            &["process", "full_state", "after_touchdown", "swing_joints", "foot"],
-        )
-        .map_err(e)?;
+    let section = noise_section(&f, src, &["swing_joints"], 4)?;
     let noise = NoiseSpec {
-        process: nf.with("process", |n, w| n.non_negative(w)).map_err(e)?.value,
-        full_state: nf.with("full_state", |n, w| n.positive(w)).map_err(e)?.value,
-        after_touchdown: nf
-            .opt("after_touchdown", |n, w| n.count(w))
-            .map_err(e)?
-            .map_or(4, |a| a.value),
-        joints: variance_pair(nf.req("swing_joints").map_err(e)?, "noise.swing_joints", src)?,
-        foot: variance_pair(nf.req("foot").map_err(e)?, "noise.foot", src)?,
+        process: section.process,
+        full_state: section.full_state,
+        after_touchdown: section.after_touchdown,
+        joints: variance_pair(
+            section.fields.req("swing_joints").map_err(e)?,
+            "noise.swing_joints",
+            src,
+        )?,
+        foot: section.foot,
     };
     // The controllers besides DDP.
     let (risks, own) = controllers(&f, src)?;
@@ -346,45 +341,19 @@ where
     root.fill(&WHITE)?;
     let panels = root.split_evenly((2, 2));
     let t_end = knot_times.last().copied().unwrap_or(1.0);
-    type Series = Box<dyn Fn(&Run) -> Vec<(f64, f64)>>;
-    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let times = knot_times.to_vec();
-    let t2 = times.clone();
-    let errors = move |part: usize| -> Series {
-        let times = t2.clone();
-        Box::new(move |r: &Run| {
-            (0..r.log.knots_played())
-                .map(|k| {
-                    let e = r.log.error(k);
-                    (times[k], norm(if part == 0 { &e[..nv] } else { &e[nv..] }))
-                })
-                .collect()
-        })
-    };
-    let gains = move |which: usize| -> Series {
-        let times = times.clone();
-        Box::new(move |r: &Run| {
-            r.schedule
-                .iter()
-                .enumerate()
-                // The gains of knot k act from its start.
-                .map(|(k, g)| {
-                    (
-                        if k == 0 { 0.0 } else { times[k - 1] },
-                        if which == 0 { g.0 } else { g.1 },
-                    )
-                })
-                .collect()
-        })
-    };
-    let series: [(&str, Series); 4] = [
-        ("|δq| (end of each knot)", errors(0)),
-        ("|δv|", errors(1)),
-        ("|Kp|", gains(0)),
-        ("|Kd|", gains(1)),
-    ];
-    for (panel, (title, f)) in panels.iter().zip(series.iter()) {
-        let data: Vec<(String, Vec<(f64, f64)>)> = runs.iter().map(|r| (r.name.clone(), f(r))).collect();
+    let titles = ["|δq| (end of each knot)", "|δv|", "|Kp|", "|Kd|"];
+    for (p, (panel, title)) in panels.iter().zip(titles).enumerate() {
+        let data: Vec<(String, Vec<(f64, f64)>)> = runs
+            .iter()
+            .map(|r| {
+                let points = match p {
+                    0 => error_norms(&r.log, knot_times, 0..nv),
+                    1 => error_norms(&r.log, knot_times, nv..2 * nv),
+                    _ => at_knot_starts(knot_times, r.schedule.iter().map(|g| if p == 2 { g.0 } else { g.1 })),
+                };
+                (r.name.clone(), points)
+            })
+            .collect();
         Lines {
             caption_size: 16,
             shade: Some(gap),

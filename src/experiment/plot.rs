@@ -7,6 +7,7 @@
 //! the family `sans-serif` and measures its layout with the same font.
 
 use std::error::Error;
+use std::ops::Range;
 use std::path::PathBuf;
 use std::sync::Once;
 
@@ -14,6 +15,7 @@ use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 
 use super::ExperimentError;
+use crate::sim::Playback;
 
 /// DejaVu Sans 2.37 (Bitstream Vera licence, `assets/fonts/LICENSE-DejaVu.txt`).
 static SANS: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -107,6 +109,26 @@ where
         .label_font(("sans-serif", 11))
         .draw()?;
     Ok(())
+}
+
+/// `(t, v_k)` with `t` the start of knot `k` (`knot_times` are the knots'
+/// end times): a value that holds over each knot, such as a gain.
+pub(super) fn at_knot_starts(knot_times: &[f64], values: impl Iterator<Item = f64>) -> Vec<(f64, f64)> {
+    values
+        .enumerate()
+        .map(|(k, v)| (if k == 0 { 0.0 } else { knot_times[k - 1] }, v))
+        .collect()
+}
+
+/// `(end of knot k, |e_k[part]|)` over the knots played: the norm of a
+/// part of the tracking error `x ⊖ x̄` (`0..nv`: `δq`, `nv..2nv`: `δv`).
+pub(super) fn error_norms(log: &Playback, knot_times: &[f64], part: Range<usize>) -> Vec<(f64, f64)> {
+    (0..log.knots_played())
+        .map(|k| {
+            let e = &log.error(k)[part.clone()];
+            (knot_times[k], e.iter().map(|x| x * x).sum::<f64>().sqrt())
+        })
+        .collect()
 }
 
 /// One panel of lines against time: run `i`'s series in [`colour`]`(i)`.

@@ -38,7 +38,7 @@ use serde::{Deserialize, Serialize};
 
 use super::plot::{colour, figure, key, legend, Drawn};
 use super::{
-    contact_noise, controllers, create, simulator, solve_risk, variance_pair, write, ExperimentError, Outcome,
+    contact_noise, controllers, create, noise_section, simulator, solve_risk, write, ExperimentError, Outcome,
     Reference, RunOptions,
 };
 use crate::dsl::tree::Node;
@@ -334,17 +334,8 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
             )
             .into());
     }
-    let nn = f.req("noise").map_err(e)?;
-    let nf = nn
-        .fields("noise", &["process", "full_state", "after_touchdown", "foot"])
-        .map_err(e)?;
-    let process = nf.with("process", |n, w| n.non_negative(w)).map_err(e)?.value;
-    let full_state = nf.with("full_state", |n, w| n.positive(w)).map_err(e)?.value;
-    let after = nf
-        .opt("after_touchdown", |n, w| n.count(w))
-        .map_err(e)?
-        .map_or(0, |a| a.value);
-    let foot = variance_pair(nf.req("foot").map_err(e)?, "noise.foot", src)?;
+    let noise = noise_section(&f, src, &[], 0)?;
+    let (process, full_state, after, foot) = (noise.process, noise.full_state, noise.after_touchdown, noise.foot);
     let (risks, own) = controllers(&f, src)?;
     let threshold = match f.get("success") {
         Some(n) => {
