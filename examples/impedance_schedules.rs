@@ -141,6 +141,8 @@ fn plot(
     touchdown: usize,
     dt: f64,
 ) -> Result<(), Box<dyn std::error::Error>> {
+    // plotters measures text with a registered font: crocus bundles one.
+    crocus::experiment::register_font();
     let root = SVGBackend::new(file, (960, 680)).into_drawing_area();
     root.fill(&WHITE)?;
     let sigma = schedules.get(1).map_or(String::new(), |s| s.sigma.clone());

@@ -7,6 +7,7 @@
 pub mod jump;
 pub mod noise_models;
 mod plot;
+pub use plot::register_font;
 pub mod trot_monte_carlo;
 
 use std::path::{Path, PathBuf};

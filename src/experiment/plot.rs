@@ -20,8 +20,10 @@ use crate::sim::Playback;
 /// DejaVu Sans 2.37 (Bitstream Vera licence, `assets/fonts/LICENSE-DejaVu.txt`).
 static SANS: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
-/// Registers the bundled font as `sans-serif` (once per process).
-pub(super) fn register_font() {
+/// Registers the bundled font as `sans-serif` (once per process). Any
+/// plotters drawing needs it, SVG included (text is measured with it):
+/// call it before drawing a figure of your own.
+pub fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The bytes are a valid TrueType font: a failure here is a build defect.
