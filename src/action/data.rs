@@ -26,6 +26,13 @@ pub struct ActionData {
     pub Lxu: Mat<f64>,
     /// `∂²ℓ/∂u²`, `nu × nu`.
     pub Luu: Mat<f64>,
+    /// Constraint values `g(x, u)` (length `ng`, see
+    /// [`crate::pieces::constraint::ConstraintLayout`]; empty without constraints).
+    pub g: Vec<f64>,
+    /// `∂g/∂x`, `ng × ndx`.
+    pub Gx: Mat<f64>,
+    /// `∂g/∂u`, `ng × nu`.
+    pub Gu: Mat<f64>,
 }
 
 impl ActionData {
@@ -41,7 +48,18 @@ impl ActionData {
             Lxx: zeros(ndx, ndx),
             Lxu: zeros(ndx, nu),
             Luu: zeros(nu, nu),
+            g: Vec::new(),
+            Gx: zeros(0, ndx),
+            Gu: zeros(0, nu),
         }
+    }
+
+    /// The same buffers with room for `ng` constraint rows.
+    pub fn with_constraints(mut self, ng: usize) -> Self {
+        self.g = vec![0.0; ng];
+        self.Gx = zeros(ng, self.Lx.len());
+        self.Gu = zeros(ng, self.Lu.len());
+        self
     }
 }
 
@@ -68,6 +86,12 @@ pub struct DifferentialActionData {
     pub Lxu: Mat<f64>,
     /// `∂²ℓ/∂u²`.
     pub Luu: Mat<f64>,
+    /// Constraint values `g(x, u)` (length `ng`; empty without constraints).
+    pub g: Vec<f64>,
+    /// `∂g/∂x`, `ng × ndx`.
+    pub Gx: Mat<f64>,
+    /// `∂g/∂u`, `ng × nu`.
+    pub Gu: Mat<f64>,
 }
 
 impl DifferentialActionData {
@@ -83,6 +107,17 @@ impl DifferentialActionData {
             Lxx: zeros(ndx, ndx),
             Lxu: zeros(ndx, nu),
             Luu: zeros(nu, nu),
+            g: Vec::new(),
+            Gx: zeros(0, ndx),
+            Gu: zeros(0, nu),
         }
+    }
+
+    /// The same buffers with room for `ng` constraint rows.
+    pub fn with_constraints(mut self, ng: usize) -> Self {
+        self.g = vec![0.0; ng];
+        self.Gx = zeros(ng, self.Lx.len());
+        self.Gu = zeros(ng, self.Lu.len());
+        self
     }
 }

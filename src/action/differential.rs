@@ -1,6 +1,7 @@
 //! Continuous-time action models.
 
 use super::DifferentialActionData;
+use crate::pieces::constraint::ConstraintLayout;
 use crate::state::State;
 
 /// A differential action model: `a = a(x, u)` (the time derivative of the
@@ -24,6 +25,7 @@ pub trait DifferentialActionModel: Send + Sync {
     fn create_data(&self) -> DifferentialActionData {
         let s = self.state();
         DifferentialActionData::new(s.nv(), s.ndx(), self.nu())
+            .with_constraints(self.constraints().map_or(0, |c| c.ng()))
     }
 
     /// `xout = a(x, u)`, `cost = ℓ(x, u)`.
@@ -43,6 +45,13 @@ pub trait DifferentialActionModel: Send + Sync {
     /// Control bounds `(u_lb, u_ub)` (see [`super::ActionModel::control_limits`]),
     /// which the integrators pass on; `None` (the default): unbounded.
     fn control_limits(&self) -> Option<(&[f64], &[f64])> {
+        None
+    }
+
+    /// The rows of the hard constraints `g(x, u)` written into
+    /// [`DifferentialActionData::g`] (see [`super::ActionModel::constraints`]),
+    /// which the integrators pass on unscaled; `None` (the default): none.
+    fn constraints(&self) -> Option<&ConstraintLayout> {
         None
     }
 }

@@ -18,6 +18,7 @@ pub use data::{ActionData, DifferentialActionData};
 pub use differential::DifferentialActionModel;
 pub use limits::{clamp_controls, has_control_limits, ControlLimits, ControlLimitsError};
 
+use crate::pieces::constraint::ConstraintLayout;
 use crate::state::State;
 
 /// A discrete-time action model (one knot of a shooting problem).
@@ -46,7 +47,7 @@ pub trait ActionModel: Send + Sync {
     /// `calc_diff` only updates what changes.
     fn create_data(&self) -> ActionData {
         let s = self.state();
-        ActionData::new(s.nx(), s.ndx(), self.nu())
+        ActionData::new(s.nx(), s.ndx(), self.nu()).with_constraints(self.constraints().map_or(0, |c| c.ng()))
     }
 
     /// `xnext = f(x, u)`, `cost = ℓ(x, u)`.
@@ -69,6 +70,14 @@ pub trait ActionModel: Send + Sync {
     /// box-constrained solver ([`crate::solver::BoxFddp`]) reads them, and
     /// only if [`has_control_limits`] holds for them.
     fn control_limits(&self) -> Option<(&[f64], &[f64])> {
+        None
+    }
+
+    /// The rows of the hard constraints `g(x, u)` this model writes into
+    /// [`ActionData::g`] (with `Gx`, `Gu` in `calc_diff`); `None` (the
+    /// default): none. At a terminal knot `g = g(x)` and `Gu` is zero. Only
+    /// the constrained solver ([`crate::solver::Sqp`]) enforces them.
+    fn constraints(&self) -> Option<&ConstraintLayout> {
         None
     }
 }

@@ -8,5 +8,6 @@
 
 pub mod activation;
 pub mod actuation;
+pub mod constraint;
 pub mod cost;
 pub mod residual;

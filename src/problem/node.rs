@@ -3,6 +3,7 @@
 use std::sync::Arc;
 
 use crate::action::{ActionData, ActionModel};
+use crate::pieces::constraint::ConstraintLayout;
 use crate::state::State;
 
 /// One knot of a shooting problem: a shared model with the data it owns.
@@ -28,6 +29,10 @@ pub trait Node: Send {
     fn calc_diff_terminal(&mut self, x: &[f64]);
     /// The model's control bounds ([`ActionModel::control_limits`]).
     fn control_limits(&self) -> Option<(&[f64], &[f64])> {
+        None
+    }
+    /// The model's constraint rows ([`ActionModel::constraints`]).
+    fn constraints(&self) -> Option<&ConstraintLayout> {
         None
     }
 }
@@ -74,5 +79,8 @@ impl<M: ActionModel> Node for TypedNode<M> {
     }
     fn control_limits(&self) -> Option<(&[f64], &[f64])> {
         self.model.control_limits()
+    }
+    fn constraints(&self) -> Option<&ConstraintLayout> {
+        self.model.constraints()
     }
 }

@@ -109,6 +109,7 @@ mod engine;
 mod options;
 mod report;
 mod risk;
+mod sqp;
 mod workspace;
 
 pub use boxqp::{BoxQp, BoxQpNotPositiveDefinite, BoxQpOptions, BoxQpStatus};
@@ -116,6 +117,7 @@ pub use callback::{Callback, Logger, Sci, Verbose};
 pub use options::SolverOptions;
 pub use report::{IterationRecord, SolveReport, SolveStatus, SolverError};
 pub use risk::{RiskSensitive, RiskSensitiveRal2021};
+pub use sqp::{QpSettings, Sqp, SqpSettings};
 
 use crate::linalg::Mat;
 use crate::problem::ShootingProblem;

@@ -129,6 +129,34 @@ pub enum SolverError {
         /// Knot index.
         knot: usize,
     },
+    /// The constrained solver's QP has no solution: clarabel certified it
+    /// primal infeasible. `knots` are those whose rows carry the certificate
+    /// (T = terminal); the dynamics rows of `t → t+1` count for `t`.
+    #[error("the constrained QP of iteration {iter} is infeasible (certified by clarabel); knots involved: {knots:?}")]
+    QpInfeasible {
+        /// Iteration index.
+        iter: usize,
+        /// The knots involved.
+        knots: Vec<usize>,
+    },
+    /// clarabel ended without a solution or certificate.
+    #[error("the constrained QP of iteration {iter} failed: {status}")]
+    QpFailed {
+        /// Iteration index.
+        iter: usize,
+        /// clarabel's status.
+        status: String,
+    },
+    /// No step length decreased the SQP's merit function enough.
+    #[error("the SQP line search failed at iteration {iter}: no step decreases the merit {merit:e} (slope {slope:e})")]
+    LineSearchFailed {
+        /// Iteration index.
+        iter: usize,
+        /// The merit at the iterate.
+        merit: f64,
+        /// Its directional derivative along the QP step.
+        slope: f64,
+    },
     /// The line search kept failing until the regularisation reached its maximum.
     #[error("the line search failed at iteration {iter}: regularisation reached its maximum {preg:e}")]
     RegularizationExhausted {

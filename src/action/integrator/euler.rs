@@ -1,6 +1,6 @@
 //! Semi-implicit Euler integration (Crocoddyl's `IntegratedActionModelEuler`).
 
-use super::{check_dt, IntegratorError};
+use super::{check_dt, pass_constraints, IntegratorError};
 use crate::action::{ActionData, ActionModel, DifferentialActionData, DifferentialActionModel};
 use crate::linalg::{copy, fill_zero};
 use crate::state::{Jacobian, JacobianOp, State};
@@ -63,6 +63,9 @@ impl<D: DifferentialActionModel> ActionModel for Euler<D> {
     fn control_limits(&self) -> Option<(&[f64], &[f64])> {
         self.diff.control_limits()
     }
+    fn constraints(&self) -> Option<&crate::pieces::constraint::ConstraintLayout> {
+        self.diff.constraints()
+    }
     fn create_workspace(&self) -> Self::Workspace {
         EulerWorkspace {
             differential: self.diff.create_data(),
@@ -84,6 +87,7 @@ impl<D: DifferentialActionModel> ActionModel for Euler<D> {
         }
         s.integrate(x, &w.dx, &mut d.xnext);
         d.cost = dt * w.differential.cost;
+        pass_constraints(d, &w.differential, false);
     }
 
     fn calc_diff(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64], u: &[f64]) {
@@ -120,6 +124,7 @@ impl<D: DifferentialActionModel> ActionModel for Euler<D> {
         s.jintegrate_transport(x, &w.dx, d.Fu.as_mut(), Jacobian::Second);
         scale_into(&mut d.Lx, &dd.Lx, dt);
         scale_into(&mut d.Lu, &dd.Lu, dt);
+        pass_constraints(d, dd, true);
         // The Hessians move out of the differential data (buffer swap, then
         // an in-place scaling): `w.differential`'s are stale afterwards.
         let dd = &mut w.differential;
@@ -145,6 +150,7 @@ impl<D: DifferentialActionModel> ActionModel for Euler<D> {
         w.dx.fill(0.0);
         d.xnext.copy_from_slice(x);
         d.cost = w.differential.cost;
+        pass_constraints(d, &w.differential, false);
     }
 
     fn calc_diff_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]) {
@@ -157,6 +163,7 @@ impl<D: DifferentialActionModel> ActionModel for Euler<D> {
         let dd = &w.differential;
         d.Lx.copy_from_slice(&dd.Lx);
         copy(d.Lxx.as_mut(), dd.Lxx.as_ref());
+        pass_constraints(d, dd, true);
         d.Lu.fill(0.0);
         fill_zero(d.Lxu.as_mut());
         fill_zero(d.Luu.as_mut());

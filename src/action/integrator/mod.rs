@@ -31,3 +31,21 @@ fn check_dt(dt: f64) -> Result<f64, IntegratorError> {
         Err(IntegratorError::InvalidTimeStep(dt))
     }
 }
+
+/// Passes the differential model's constraints `g(x, u)` (and, with
+/// `derivatives`, `Gx`, `Gu`) on to the discrete knot unscaled: the
+/// constraint of a knot holds at its start `(x, u)`.
+pub(crate) fn pass_constraints(
+    d: &mut crate::action::ActionData,
+    dd: &crate::action::DifferentialActionData,
+    derivatives: bool,
+) {
+    if d.g.is_empty() {
+        return;
+    }
+    d.g.copy_from_slice(&dd.g);
+    if derivatives {
+        crate::linalg::copy(d.Gx.as_mut(), dd.Gx.as_ref());
+        crate::linalg::copy(d.Gu.as_mut(), dd.Gu.as_ref());
+    }
+}

@@ -1,7 +1,7 @@
 //! Classical fourth-order Runge–Kutta integration on the state manifold.
 
 use super::euler::{scale_into, scale_mat_into};
-use super::{check_dt, IntegratorError};
+use super::{check_dt, pass_constraints, IntegratorError};
 use crate::action::{ActionData, ActionModel, DifferentialActionData, DifferentialActionModel};
 use crate::linalg::{copy, fill_zero, gemm, gemv_t, zeros, Mat, Op};
 use crate::state::{Jacobian, JacobianOp, State};
@@ -88,6 +88,9 @@ impl<D: DifferentialActionModel> ActionModel for Rk4<D> {
     fn control_limits(&self) -> Option<(&[f64], &[f64])> {
         self.diff.control_limits()
     }
+    fn constraints(&self) -> Option<&crate::pieces::constraint::ConstraintLayout> {
+        self.diff.constraints()
+    }
     fn create_workspace(&self) -> Self::Workspace {
         let s = self.diff.state();
         let (nx, ndx, nu) = (s.nx(), s.ndx(), self.diff.nu());
@@ -128,6 +131,7 @@ impl<D: DifferentialActionModel> ActionModel for Rk4<D> {
             w.dx[j] = h * (w.k[0][j] + 2.0 * w.k[1][j] + 2.0 * w.k[2][j] + w.k[3][j]);
         }
         s.integrate(x, &w.dx, &mut d.xnext);
+        pass_constraints(d, &w.differential[0], false);
         d.cost = h
             * (B[0] * w.differential[0].cost
                 + B[1] * w.differential[1].cost
@@ -237,6 +241,7 @@ impl<D: DifferentialActionModel> ActionModel for Rk4<D> {
                 }
             }
         }
+        pass_constraints(d, &w.differential[0], true);
         // Fx = J₁ + J₂·∂dx/∂x, Fu = J₂·∂dx/∂u.
         copy(d.Fx.as_mut(), w.ddx_dx.as_ref());
         s.jintegrate_transport(x, &w.dx, d.Fx.as_mut(), Jacobian::Second);
@@ -251,6 +256,7 @@ impl<D: DifferentialActionModel> ActionModel for Rk4<D> {
         w.dx.fill(0.0);
         d.xnext.copy_from_slice(x);
         d.cost = w.differential[0].cost;
+        pass_constraints(d, &w.differential[0], false);
     }
 
     fn calc_diff_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]) {
@@ -263,6 +269,7 @@ impl<D: DifferentialActionModel> ActionModel for Rk4<D> {
         let dd = &w.differential[0];
         d.Lx.copy_from_slice(&dd.Lx);
         copy(d.Lxx.as_mut(), dd.Lxx.as_ref());
+        pass_constraints(d, dd, true);
         d.Lu.fill(0.0);
         fill_zero(d.Lxu.as_mut());
         fill_zero(d.Luu.as_mut());

@@ -22,13 +22,14 @@ use crate::multibody::contact::{contact_dynamics, contact_dynamics_derivatives, 
 use crate::multibody::jacobians::{get_frame_jacobian, ReferenceFrame};
 use crate::multibody::{Data, Model};
 use crate::pieces::actuation::Actuation;
+use crate::pieces::constraint::{ConstraintLayout, ConstraintSet, ConstraintSetData};
 use crate::pieces::cost::{CostSum, CostSumData};
 use crate::pieces::residual::Collector;
 use crate::state::{State, StateMultibody};
 
 use super::{
-    com_at_placements, effort_control_limits, running_cost_diff, terminal_cost, terminal_cost_diff, ForceBuffers,
-    MultibodyModelError,
+    com_at_placements, effort_control_limits, running_cost_diff, terminal_cost, terminal_cost_diff, ConstraintOut,
+    ForceBuffers, MultibodyModelError,
 };
 
 /// A named contact with the frame its force is expressed in.
@@ -49,6 +50,7 @@ pub struct ContactFwdDynamics {
     actuation: Actuation,
     contacts: Vec<ContactItem>,
     costs: CostSum,
+    constraints: ConstraintSet,
     damping: f64,
     force_derivatives: bool,
     limits: ControlLimits,
@@ -63,6 +65,8 @@ pub struct ContactFwdDynamicsWorkspace {
     pub contact: ContactDynamicsData,
     /// The cost terms.
     pub costs: CostSumData,
+    /// The constraint blocks.
+    pub constraints: ConstraintSetData,
     /// The forces in the contacts' reference frames and their derivatives.
     pub forces: ForceBuffers,
     tau: Vec<f64>,
@@ -107,11 +111,13 @@ impl ContactFwdDynamics {
             )));
         }
         let limits = effort_control_limits(model, actuation.nu())?;
+        let constraints = ConstraintSet::new(model.nv, actuation.nu());
         Ok(Self {
             state,
             actuation,
             contacts,
             costs,
+            constraints,
             damping,
             force_derivatives: true,
             limits,
@@ -143,6 +149,11 @@ impl ContactFwdDynamics {
                 t.name
             )));
         }
+        if let Some(name) = self.constraints.reads_contact_forces() {
+            return Err(MultibodyModelError::Dimension(format!(
+                "constraint '{name}' reads the contact forces: the model needs its force derivatives"
+            )));
+        }
         self.force_derivatives = false;
         Ok(self)
     }
@@ -160,6 +171,32 @@ impl ContactFwdDynamics {
     /// The cost sum.
     pub fn costs(&self) -> &CostSum {
         &self.costs
+    }
+
+    /// The same model with hard constraints (enforced by [`crate::solver::Sqp`]
+    /// only), sized for this state and actuation.
+    pub fn with_constraints(mut self, constraints: ConstraintSet) -> Result<Self, MultibodyModelError> {
+        if constraints.nu() != self.actuation.nu() {
+            return Err(MultibodyModelError::Dimension(format!(
+                "the constraints are sized for nu = {}, the actuation has nu = {}",
+                constraints.nu(),
+                self.actuation.nu()
+            )));
+        }
+        if !self.force_derivatives {
+            if let Some(name) = constraints.reads_contact_forces() {
+                return Err(MultibodyModelError::Dimension(format!(
+                    "constraint '{name}' reads the contact forces: the model needs its force derivatives"
+                )));
+            }
+        }
+        self.constraints = constraints;
+        Ok(self)
+    }
+
+    /// The hard constraints.
+    pub fn constraint_set(&self) -> &ConstraintSet {
+        &self.constraints
     }
 
     fn model(&self) -> &Model {
@@ -255,6 +292,9 @@ impl DifferentialActionModel for ContactFwdDynamics {
     fn control_limits(&self) -> Option<(&[f64], &[f64])> {
         Some(self.limits.as_slices())
     }
+    fn constraints(&self) -> Option<&ConstraintLayout> {
+        (!self.constraints.is_empty()).then(|| self.constraints.layout())
+    }
 
     fn create_workspace(&self) -> Self::Workspace {
         let model = self.model();
@@ -264,6 +304,7 @@ impl DifferentialActionModel for ContactFwdDynamics {
         ContactFwdDynamicsWorkspace {
             data: Data::new(model),
             costs: self.costs.create_data(),
+            constraints: self.constraints.create_data(),
             forces: ForceBuffers::new(model, &contacts, self.actuation.nu()),
             tau: vec![0.0; model.nv],
             jf: zeros(6, model.nv),
@@ -294,6 +335,9 @@ impl DifferentialActionModel for ContactFwdDynamics {
             impulse: None,
             terminal: false,
         };
+        if let Some(cons) = ConstraintOut::of(&self.constraints, &mut w.constraints, d) {
+            cons.calc(&c);
+        }
         d.cost = self.costs.calc(&mut w.costs, &c);
     }
 
@@ -325,16 +369,31 @@ impl DifferentialActionModel for ContactFwdDynamics {
             u,
             Some(w.forces.view()),
             true,
+            ConstraintOut::of(&self.constraints, &mut w.constraints, d),
         );
         move_cost_derivatives(d, &mut w.costs);
     }
 
     fn calc_terminal(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64]) {
-        d.cost = terminal_cost(self.model(), &mut w.data, &self.costs, &mut w.costs, x);
+        d.cost = terminal_cost(
+            self.model(),
+            &mut w.data,
+            &self.costs,
+            &mut w.costs,
+            x,
+            ConstraintOut::of(&self.constraints, &mut w.constraints, d),
+        );
     }
 
     fn calc_diff_terminal(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64]) {
-        terminal_cost_diff(self.model(), &mut w.data, &self.costs, &mut w.costs, x);
+        terminal_cost_diff(
+            self.model(),
+            &mut w.data,
+            &self.costs,
+            &mut w.costs,
+            x,
+            ConstraintOut::of(&self.constraints, &mut w.constraints, d),
+        );
         move_cost_derivatives(d, &mut w.costs);
     }
 }

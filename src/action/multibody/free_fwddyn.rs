@@ -10,13 +10,15 @@ use crate::multibody::algorithms::update_frame_placements;
 use crate::multibody::derivatives::{aba_derivatives, DerivativeData};
 use crate::multibody::{Data, Model};
 use crate::pieces::actuation::Actuation;
+use crate::pieces::constraint::{ConstraintLayout, ConstraintSet, ConstraintSetData};
 use crate::pieces::cost::{CostSum, CostSumData};
 use crate::pieces::residual::Collector;
 use crate::state::{State, StateMultibody};
 
 use super::contact_fwddyn::move_cost_derivatives;
 use super::{
-    com_at_placements, effort_control_limits, running_cost_diff, terminal_cost, terminal_cost_diff, MultibodyModelError,
+    com_at_placements, effort_control_limits, running_cost_diff, terminal_cost, terminal_cost_diff, ConstraintOut,
+    MultibodyModelError,
 };
 
 /// Free forward dynamics with a cost sum.
@@ -25,6 +27,7 @@ pub struct FreeFwdDynamics {
     state: Arc<StateMultibody>,
     actuation: Actuation,
     costs: CostSum,
+    constraints: ConstraintSet,
     limits: ControlLimits,
 }
 
@@ -36,6 +39,8 @@ pub struct FreeFwdDynamicsWorkspace {
     pub derivatives: DerivativeData,
     /// The cost terms.
     pub costs: CostSumData,
+    /// The constraint blocks.
+    pub constraints: ConstraintSetData,
     tau: Vec<f64>,
 }
 
@@ -52,10 +57,12 @@ impl FreeFwdDynamics {
             )));
         }
         let limits = effort_control_limits(state.model(), actuation.nu())?;
+        let constraints = ConstraintSet::new(state.model().nv, actuation.nu());
         Ok(Self {
             state,
             actuation,
             costs,
+            constraints,
             limits,
         })
     }
@@ -70,6 +77,30 @@ impl FreeFwdDynamics {
     /// actuated dofs (Crocoddyl's `DifferentialActionModelFreeFwdDynamics`).
     pub fn limits(&self) -> &ControlLimits {
         &self.limits
+    }
+
+    /// The same model with hard constraints (enforced by [`crate::solver::Sqp`]
+    /// only), sized for this state and actuation; none may read contact forces.
+    pub fn with_constraints(mut self, constraints: ConstraintSet) -> Result<Self, MultibodyModelError> {
+        if constraints.nu() != self.actuation.nu() {
+            return Err(MultibodyModelError::Dimension(format!(
+                "the constraints are sized for nu = {}, the actuation has nu = {}",
+                constraints.nu(),
+                self.actuation.nu()
+            )));
+        }
+        if let Some(name) = constraints.reads_contact_forces() {
+            return Err(MultibodyModelError::Dimension(format!(
+                "constraint '{name}' reads contact forces, but the dynamics are free"
+            )));
+        }
+        self.constraints = constraints;
+        Ok(self)
+    }
+
+    /// The hard constraints.
+    pub fn constraint_set(&self) -> &ConstraintSet {
+        &self.constraints
     }
 
     fn model(&self) -> &Model {
@@ -92,6 +123,9 @@ impl DifferentialActionModel for FreeFwdDynamics {
     fn control_limits(&self) -> Option<(&[f64], &[f64])> {
         Some(self.limits.as_slices())
     }
+    fn constraints(&self) -> Option<&ConstraintLayout> {
+        (!self.constraints.is_empty()).then(|| self.constraints.layout())
+    }
 
     fn create_workspace(&self) -> Self::Workspace {
         let model = self.model();
@@ -99,6 +133,7 @@ impl DifferentialActionModel for FreeFwdDynamics {
             data: Data::new(model),
             derivatives: DerivativeData::new(model),
             costs: self.costs.create_data(),
+            constraints: self.constraints.create_data(),
             tau: vec![0.0; model.nv],
         }
     }
@@ -120,6 +155,9 @@ impl DifferentialActionModel for FreeFwdDynamics {
             impulse: None,
             terminal: false,
         };
+        if let Some(cons) = ConstraintOut::of(&self.constraints, &mut w.constraints, d) {
+            cons.calc(&c);
+        }
         d.cost = self.costs.calc(&mut w.costs, &c);
     }
 
@@ -142,16 +180,40 @@ impl DifferentialActionModel for FreeFwdDynamics {
                 d.Fu[(r, k)] = dd.ddq_dtau[(r, o + k)];
             }
         }
-        running_cost_diff(model, &mut w.data, &self.costs, &mut w.costs, x, u, None, false);
+        running_cost_diff(
+            model,
+            &mut w.data,
+            &self.costs,
+            &mut w.costs,
+            x,
+            u,
+            None,
+            false,
+            ConstraintOut::of(&self.constraints, &mut w.constraints, d),
+        );
         move_cost_derivatives(d, &mut w.costs);
     }
 
     fn calc_terminal(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64]) {
-        d.cost = terminal_cost(self.model(), &mut w.data, &self.costs, &mut w.costs, x);
+        d.cost = terminal_cost(
+            self.model(),
+            &mut w.data,
+            &self.costs,
+            &mut w.costs,
+            x,
+            ConstraintOut::of(&self.constraints, &mut w.constraints, d),
+        );
     }
 
     fn calc_diff_terminal(&self, d: &mut DifferentialActionData, w: &mut Self::Workspace, x: &[f64]) {
-        terminal_cost_diff(self.model(), &mut w.data, &self.costs, &mut w.costs, x);
+        terminal_cost_diff(
+            self.model(),
+            &mut w.data,
+            &self.costs,
+            &mut w.costs,
+            x,
+            ConstraintOut::of(&self.constraints, &mut w.constraints, d),
+        );
         move_cost_derivatives(d, &mut w.costs);
     }
 }

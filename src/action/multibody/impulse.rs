@@ -243,11 +243,11 @@ impl ActionModel for ImpulseFwdDynamics {
 
     fn calc_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]) {
         d.xnext.copy_from_slice(x);
-        d.cost = terminal_cost(self.model(), &mut w.data, &self.costs, &mut w.costs, x);
+        d.cost = terminal_cost(self.model(), &mut w.data, &self.costs, &mut w.costs, x, None);
     }
 
     fn calc_diff_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]) {
-        terminal_cost_diff(self.model(), &mut w.data, &self.costs, &mut w.costs, x);
+        terminal_cost_diff(self.model(), &mut w.data, &self.costs, &mut w.costs, x, None);
         d.Lx.copy_from_slice(&w.costs.Lx);
         copy(d.Lxx.as_mut(), w.costs.Lxx.as_ref());
     }

@@ -20,11 +20,13 @@ use nalgebra::Vector3;
 
 use crate::action::ControlLimits;
 
+use crate::action::DifferentialActionData;
 use crate::linalg::{zeros, Mat};
 use crate::multibody::algorithms::{forward_kinematics, update_frame_placements, velocities_placed};
 use crate::multibody::contact::Contact;
 use crate::multibody::jacobians::{com_jacobian_placed, joint_jacobians_placed};
 use crate::multibody::{Data, Model};
+use crate::pieces::constraint::{ConstraintSet, ConstraintSetData};
 use crate::pieces::cost::{CostSum, CostSumData};
 use crate::pieces::residual::{Collector, ContactView};
 
@@ -112,23 +114,74 @@ pub(crate) fn com_at_placements(model: &Model, data: &Data) -> Vector3<f64> {
     }
 }
 
+/// Where a multibody knot writes its constraints: the set, its data, and
+/// the `g`, `Gx`, `Gu` of the knot's differential data.
+pub(crate) struct ConstraintOut<'a> {
+    set: &'a ConstraintSet,
+    data: &'a mut ConstraintSetData,
+    d: &'a mut DifferentialActionData,
+}
+
+impl<'a> ConstraintOut<'a> {
+    /// `None` when the set is empty (nothing to evaluate).
+    pub(crate) fn of(
+        set: &'a ConstraintSet,
+        data: &'a mut ConstraintSetData,
+        d: &'a mut DifferentialActionData,
+    ) -> Option<Self> {
+        (!set.is_empty()).then_some(Self { set, data, d })
+    }
+
+    /// `g` at the collector's point.
+    pub(crate) fn calc(self, c: &Collector<'_>) {
+        self.set.calc(self.data, c, &mut self.d.g);
+    }
+
+    /// `Gx`, `Gu` at the collector's point.
+    pub(crate) fn calc_diff(self, c: &Collector<'_>) {
+        self.set.calc_diff(self.data, c, self.d.Gx.as_mut(), self.d.Gu.as_mut());
+    }
+}
+
 /// The terminal cost of a multibody knot at `x` (no control, no dynamics, no
 /// forces): kinematics (placements and velocities), frame placements and CoM,
-/// then the cost sum.
-pub(crate) fn terminal_cost(model: &Model, data: &mut Data, costs: &CostSum, cd: &mut CostSumData, x: &[f64]) -> f64 {
+/// then the cost sum (and the constraints, if any).
+pub(crate) fn terminal_cost(
+    model: &Model,
+    data: &mut Data,
+    costs: &CostSum,
+    cd: &mut CostSumData,
+    x: &[f64],
+    cons: Option<ConstraintOut<'_>>,
+) -> f64 {
     forward_kinematics(model, data, &x[..model.nq]);
     velocities_placed(model, data, &x[model.nq..]);
     update_frame_placements(model, data);
     data.com = com_at_placements(model, data);
-    costs.calc(cd, &terminal_collector(model, data, x))
+    let c = terminal_collector(model, data, x);
+    if let Some(cons) = cons {
+        cons.calc(&c);
+    }
+    costs.calc(cd, &c)
 }
 
 /// The derivatives of [`terminal_cost`] into `cd`, at the placements and
 /// velocities its `calc` left (joint Jacobians and the CoM Jacobian first).
-pub(crate) fn terminal_cost_diff(model: &Model, data: &mut Data, costs: &CostSum, cd: &mut CostSumData, x: &[f64]) {
+pub(crate) fn terminal_cost_diff(
+    model: &Model,
+    data: &mut Data,
+    costs: &CostSum,
+    cd: &mut CostSumData,
+    x: &[f64],
+    cons: Option<ConstraintOut<'_>>,
+) {
     joint_jacobians_placed(model, data);
     com_jacobian_placed(model, data);
-    costs.calc_diff(cd, &terminal_collector(model, data, x));
+    let c = terminal_collector(model, data, x);
+    if let Some(cons) = cons {
+        cons.calc_diff(&c);
+    }
+    costs.calc_diff(cd, &c);
 }
 
 /// The cost derivatives of a running multibody knot at `(x, u)`, after its
@@ -145,6 +198,7 @@ pub(crate) fn running_cost_diff(
     u: &[f64],
     contacts: Option<ContactView<'_>>,
     jacobians_current: bool,
+    cons: Option<ConstraintOut<'_>>,
 ) {
     if !jacobians_current {
         joint_jacobians_placed(model, data);
@@ -159,6 +213,9 @@ pub(crate) fn running_cost_diff(
         impulse: None,
         terminal: false,
     };
+    if let Some(cons) = cons {
+        cons.calc_diff(&c);
+    }
     costs.calc_diff(cd, &c);
 }
 

@@ -4,7 +4,8 @@
 use super::quadratic::QuadraticScratch;
 use super::{check_len, check_shape, QuadraticCost, SplitMix, ToyModelError};
 use crate::action::{ActionData, ActionModel, ControlLimits, ControlLimitsError};
-use crate::linalg::Mat;
+use crate::linalg::{gemv, Mat, Op};
+use crate::pieces::constraint::ConstraintLayout;
 use crate::state::{State, StateVector};
 
 /// `x' = A x + B u + f`, `ℓ = ½ xᵀQx + ½ uᵀRu + xᵀNu + qᵀx + rᵀu`
@@ -21,6 +22,21 @@ pub struct Lqr {
     /// The cost.
     pub cost: QuadraticCost,
     limits: Option<ControlLimits>,
+    constraints: Option<LinearConstraints>,
+}
+
+/// Linear constraints `g = Cx x + Cu u + c` of an [`Lqr`] (terminal:
+/// `g = Cx x + c`), laid out by a [`ConstraintLayout`].
+#[derive(Clone, Debug)]
+pub struct LinearConstraints {
+    /// The rows.
+    pub layout: ConstraintLayout,
+    /// `Cx` (`ng × nx`).
+    pub Cx: Mat<f64>,
+    /// `Cu` (`ng × nu`).
+    pub Cu: Mat<f64>,
+    /// `c` (length `ng`).
+    pub c: Vec<f64>,
 }
 
 impl Lqr {
@@ -45,6 +61,7 @@ impl Lqr {
             f,
             cost,
             limits: None,
+            constraints: None,
         })
     }
 
@@ -63,12 +80,30 @@ impl Lqr {
             f,
             cost,
             limits: None,
+            constraints: None,
         }
     }
 
     /// The same LQR with control bounds `lb ≤ u ≤ ub`, read by [`crate::solver::BoxFddp`].
     pub fn with_control_limits(mut self, lb: Vec<f64>, ub: Vec<f64>) -> Result<Self, ControlLimitsError> {
         self.limits = Some(ControlLimits::new(self.B.ncols(), lb, ub)?);
+        Ok(self)
+    }
+
+    /// The same LQR with the linear constraints `lb ≤ Cx x + Cu u + c ≤ ub`
+    /// (or cones) of `layout`, read by [`crate::solver::Sqp`].
+    pub fn with_constraints(
+        mut self,
+        layout: ConstraintLayout,
+        Cx: Mat<f64>,
+        Cu: Mat<f64>,
+        c: Vec<f64>,
+    ) -> Result<Self, ToyModelError> {
+        let (ng, nx, nu) = (layout.ng(), self.A.nrows(), self.B.ncols());
+        check_shape("Cx", &Cx, ng, nx)?;
+        check_shape("Cu", &Cu, ng, nu)?;
+        check_len("c", &c, ng)?;
+        self.constraints = Some(LinearConstraints { layout, Cx, Cu, c });
         Ok(self)
     }
 }
@@ -91,12 +126,16 @@ impl ActionModel for Lqr {
     fn create_workspace(&self) -> QuadraticScratch {
         self.cost.scratch()
     }
+    fn constraints(&self) -> Option<&ConstraintLayout> {
+        self.constraints.as_ref().map(|c| &c.layout)
+    }
 
     /// The constant derivatives (`Fx = A`, `Fu = B`, `Lxx = Q`, `Lxu = N`,
     /// `Luu = R`) are written once, here; `calc_diff` only updates `Lx`, `Lu`.
     fn create_data(&self) -> ActionData {
         let (nx, nu) = (self.A.nrows(), self.B.ncols());
-        let mut d = ActionData::new(nx, nx, nu);
+        let ng = self.constraints.as_ref().map_or(0, |c| c.layout.ng());
+        let mut d = ActionData::new(nx, nx, nu).with_constraints(ng);
         d.Fx.copy_from(&self.A);
         d.Fu.copy_from(&self.B);
         self.cost.derivatives(
@@ -114,18 +153,33 @@ impl ActionModel for Lqr {
     fn calc(&self, d: &mut ActionData, w: &mut QuadraticScratch, x: &[f64], u: &[f64]) {
         super::quadratic::affine_into(&mut d.xnext, &self.f, &self.A, x, &self.B, u);
         d.cost = self.cost.value_with(w, x, u);
+        if let Some(c) = &self.constraints {
+            super::quadratic::affine_into(&mut d.g, &c.c, &c.Cx, x, &c.Cu, u);
+        }
     }
 
     fn calc_diff(&self, d: &mut ActionData, _: &mut QuadraticScratch, x: &[f64], u: &[f64]) {
         self.cost.gradients(x, u, &mut d.Lx, &mut d.Lu);
+        if let Some(c) = &self.constraints {
+            d.Gx.copy_from(&c.Cx);
+            d.Gu.copy_from(&c.Cu);
+        }
     }
 
     fn calc_terminal(&self, d: &mut ActionData, w: &mut QuadraticScratch, x: &[f64]) {
         d.xnext.copy_from_slice(x);
         d.cost = self.cost.value_terminal_with(w, x);
+        if let Some(c) = &self.constraints {
+            d.g.copy_from_slice(&c.c);
+            gemv(&mut d.g, Op::Add, c.Cx.as_ref(), x, 1.0);
+        }
     }
 
     fn calc_diff_terminal(&self, d: &mut ActionData, _: &mut QuadraticScratch, x: &[f64]) {
         self.cost.gradient_terminal(x, &mut d.Lx);
+        if let Some(c) = &self.constraints {
+            d.Gx.copy_from(&c.Cx);
+            d.Gu.fill(0.0);
+        }
     }
 }

@@ -14,7 +14,7 @@ mod unicycle;
 
 pub use cartpole::{CartPole, CartPoleParams, StateControlCost};
 pub use linear::LinearDifferential;
-pub use lqr::Lqr;
+pub use lqr::{LinearConstraints, Lqr};
 pub use quadratic::{QuadraticCost, QuadraticScratch};
 pub use unicycle::Unicycle;
 
