@@ -116,6 +116,8 @@ enum SolverKind {
     BoxFddp,
     #[value(alias = "risk_sensitive")]
     RiskSensitive,
+    /// The constrained SQP (clarabel).
+    Sqp,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -142,6 +144,7 @@ impl From<SolverKind> for crocus::dsl::spec::SolverKind {
             SolverKind::Fddp => Self::Fddp,
             SolverKind::BoxFddp => Self::BoxFddp,
             SolverKind::RiskSensitive => Self::RiskSensitive,
+            SolverKind::Sqp => Self::Sqp,
         }
     }
 }
@@ -256,7 +259,14 @@ fn main() -> ExitCode {
             let mut p = (entry.build)();
             p.set_parallel(!serial);
             cli::solve::print_sizes(entry.name, &p);
-            let mut s = cli::solve::solver(solver.into(), p, |o| o.max_iter = max_iter, quiet);
+            let options = |o: &mut crocus::solver::SolverOptions| {
+                if matches!(solver, SolverKind::Sqp) {
+                    *o = crocus::solver::Sqp::default_options();
+                }
+                o.max_iter = max_iter;
+            };
+            let settings = crocus::solver::SqpSettings::default();
+            let mut s = cli::solve::solver(solver.into(), p, options, settings, quiet);
             match cli::solve::run(s.as_mut(), |p| entry.guess.map(|g| g(p))) {
                 Ok(report) => {
                     let xt = s.xs().last().map(|x| x.as_slice()).unwrap_or(&[]);

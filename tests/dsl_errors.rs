@@ -241,6 +241,50 @@ const CASES: &[(&str, u32, u32, &str)] = &[
         22,
         "phases[0].costs[1]: a cost named 'ctrlReg' is already in this list",
     ),
+    // Hard constraints (the constrained solver's).
+    (
+        "constraint_unknown_frame",
+        11,
+        44,
+        "the robot has no frame named 'FL_FOTO'; did you mean 'FL_FOOT'?",
+    ),
+    (
+        "constraint_negative_mu",
+        11,
+        60,
+        "constraints[0].mu: -0.7 must be positive",
+    ),
+    (
+        "constraint_lower_above_upper",
+        11,
+        45,
+        "lower bound 1 is above upper bound -1 (row 0)",
+    ),
+    (
+        "constraint_bounds_length",
+        11,
+        85,
+        "2 bounds for a residual of dimension 3; give one per residual row",
+    ),
+    (
+        "constraint_cone_not_in_contact",
+        11,
+        44,
+        "'HL_FOOT' is not in contact in this phase (contacts: FL_FOOT, FR_FOOT)",
+    ),
+    (
+        "constraint_unknown_kind",
+        11,
+        22,
+        "unknown value 'torque_limits'; expected one of 'friction_cone', 'control_bounds'",
+    ),
+    ("constraint_unknown_key", 11, 50, "constraints[0]: unknown key 'weight'"),
+    (
+        "constraint_qp_without_sqp",
+        12,
+        26,
+        "`qp` is a setting of the constrained solver (`kind: sqp`)",
+    ),
     (
         "cone_not_in_contact",
         11,

@@ -23,7 +23,9 @@ fn yaml(name: &str) -> crocus::dsl::Problem {
 /// Solves `p` as its file says: the solver, its settings and the initial guess.
 fn solve(p: crocus::dsl::Problem) -> (Box<dyn Solver>, SolveReport) {
     let options = p.solver_options();
+    let sqp = p.sqp_settings();
     let mut s: Box<dyn Solver> = match p.solver.kind.value {
+        SolverKind::Sqp => Box::new(crocus::solver::Sqp::with_settings(p.problem, options, sqp)),
         SolverKind::Ddp => Box::new(Ddp::with_options(p.problem, options)),
         SolverKind::Fddp => Box::new(Fddp::with_options(p.problem, options)),
         SolverKind::BoxFddp => Box::new(BoxFddp::with_options(p.problem, options)),
@@ -267,16 +269,18 @@ fn every_problem_is_tested() {
             "examples/point_mass.yaml",
             "lqr.yaml",
             "pendulum.yaml",
-            "solo12/jump.yaml",          // dsl_solo12.rs
-            "solo12/jump_flight.yaml",   // experiment_jump.rs
-            "solo12/single_step.yaml",   // sim_playback.rs
-            "solo12/swing.yaml",         // dsl_solo12.rs
-            "solo12/swing_ral2021.yaml", // cli.rs
-            "solo12/swing_risk.yaml",    // here
-            "solo12/trot.yaml",          // dsl_solo12.rs
-            "solo12/trot_3s.yaml",       // experiment_trot.rs
-            "solo12/trot_long.yaml",     // here
-            "solo12/trot_stock.yaml",    // dsl_solo12.rs
+            "solo12/jump.yaml",             // dsl_solo12.rs
+            "solo12/jump_constrained.yaml", // sqp_solo12.rs
+            "solo12/jump_flight.yaml",      // experiment_jump.rs
+            "solo12/single_step.yaml",      // sim_playback.rs
+            "solo12/swing.yaml",            // dsl_solo12.rs
+            "solo12/swing_ral2021.yaml",    // cli.rs
+            "solo12/swing_risk.yaml",       // here
+            "solo12/trot.yaml",             // dsl_solo12.rs
+            "solo12/trot_3s.yaml",          // experiment_trot.rs
+            "solo12/trot_constrained.yaml", // sqp_solo12.rs
+            "solo12/trot_long.yaml",        // here
+            "solo12/trot_stock.yaml",       // dsl_solo12.rs
             "unicycle.yaml",
         ]
     );

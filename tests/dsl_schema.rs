@@ -55,7 +55,7 @@ fn check(text: &str, name: &str, keys: &[&str]) {
 #[test]
 fn every_section_matches_the_reader() {
     let text = reference();
-    let sections: [(&str, &[&str]); 20] = [
+    let sections: [(&str, &[&str]); 22] = [
         ("TOP_KEYS", spec::TOP_KEYS),
         ("ROBOT_KEYS", spec::ROBOT_KEYS),
         ("CONTACT_DEFAULT_KEYS", spec::CONTACT_DEFAULT_KEYS),
@@ -75,6 +75,11 @@ fn every_section_matches_the_reader() {
         ("MEASUREMENT_KEYS", spec::MEASUREMENT_KEYS),
         ("CONTACT_NOISE_KEYS", spec::CONTACT_NOISE_KEYS),
         ("OUTPUT_KEYS", spec::OUTPUT_KEYS),
+        ("QP_KEYS", spec::QP_KEYS),
+        (
+            "CONSTRAINTS",
+            &spec::CONSTRAINTS.iter().map(|(k, _)| *k).collect::<Vec<_>>(),
+        ),
         (
             "RESIDUALS",
             &spec::RESIDUALS.iter().map(|(k, _)| *k).collect::<Vec<_>>(),
@@ -98,6 +103,24 @@ fn each_residual_row_names_its_keys() {
             assert!(
                 row[1].contains(&format!("`{k}`")),
                 "residual {kind}: the reference does not name `{k}`"
+            );
+        }
+    }
+}
+
+#[test]
+fn each_constraint_row_names_its_keys() {
+    let text = reference();
+    let rows = table(&text, "CONSTRAINTS");
+    for (kind, keys) in spec::CONSTRAINTS {
+        let row = rows
+            .iter()
+            .find(|r| key(&r[0]).as_deref() == Some(kind))
+            .unwrap_or_else(|| panic!("no row for constraint {kind}"));
+        for k in *keys {
+            assert!(
+                row[1].contains(&format!("`{k}`")),
+                "constraint {kind}: the reference does not name `{k}`"
             );
         }
     }

@@ -47,6 +47,7 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
         Err(code) => return code,
     };
     let mut built_options = built.solver_options();
+    let sqp_settings = built.sqp_settings();
     if let Some(kind) = args.solver {
         // A solver chosen on the command line starts from its own defaults.
         let mut spec = built.solver.clone();
@@ -109,7 +110,7 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
     };
     let (solution, report) = match risk {
         None => {
-            let mut s = solve::solver(kind, problem, options, args.quiet);
+            let mut s = solve::solver(kind, problem, options, sqp_settings, args.quiet);
             let report = match solve::run(s.as_mut(), |_| guess.map(|(xs, us)| (xs, us, false))) {
                 Ok(r) => r,
                 Err(e) => {
@@ -334,6 +335,7 @@ fn summary(doc: &Document, p: &Problem) -> String {
             SolverKind::Fddp => "fddp",
             SolverKind::BoxFddp => "box_fddp",
             SolverKind::RiskSensitive => "risk_sensitive",
+            SolverKind::Sqp => "sqp",
         },
         spec.solver.max_iter.value,
         spec.solver

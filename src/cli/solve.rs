@@ -4,7 +4,9 @@
 use crocus::bundled::Guess;
 use crocus::dsl::spec::SolverKind;
 use crocus::problem::ShootingProblem;
-use crocus::solver::{BoxFddp, Ddp, Fddp, Sci, SolveReport, Solver, SolverError, SolverOptions, Verbose};
+use crocus::solver::{
+    BoxFddp, Ddp, Fddp, Sci, SolveReport, Solver, SolverError, SolverOptions, Sqp, SqpSettings, Verbose,
+};
 
 /// Prints the sizes of `problem`: "problem `name`: T = …, nx = …, ndx = …, nu = …".
 pub fn print_sizes(name: &str, problem: &ShootingProblem) {
@@ -17,18 +19,20 @@ pub fn print_sizes(name: &str, problem: &ShootingProblem) {
     );
 }
 
-/// The solver `kind` on `problem`, its options set by `options`, printing the
-/// iteration table unless `quiet`.
+/// The solver `kind` on `problem`, its options set by `options` (and, for
+/// the constrained solver, `sqp`), printing the iteration table unless `quiet`.
 pub fn solver(
     kind: SolverKind,
     problem: ShootingProblem,
     options: impl FnOnce(&mut SolverOptions),
+    sqp: SqpSettings,
     quiet: bool,
 ) -> Box<dyn Solver> {
     let mut s: Box<dyn Solver> = match kind {
         SolverKind::Ddp => Box::new(Ddp::new(problem)),
         SolverKind::Fddp => Box::new(Fddp::new(problem)),
         SolverKind::BoxFddp => Box::new(BoxFddp::new(problem)),
+        SolverKind::Sqp => Box::new(Sqp::with_settings(problem, Sqp::default_options(), sqp)),
         // It needs its noise: `problem_file::solve` builds it, and `main`
         // refuses it for bundled problems.
         SolverKind::RiskSensitive => unreachable!("the risk-sensitive solver is built with its noise"),

@@ -34,9 +34,9 @@ use super::registry::{ModelArgs, Registry};
 use super::robot::{self, Robot};
 use super::source::{Source, SpecError};
 use super::spec::{
-    ActivationSpec, Bounds, Com0, ComSpec, ContactPhase, ContactSpec, ContactType, CostSpec, ForceFrame, FrameSel,
-    ImpulsePhase, Init, Integrator, ModelPhase, OutputSpec, PhaseKind, PhaseSpec, Profile, ResidualSpec, SolverSpec,
-    Spec, StateRef, Weights, STATE_GROUPS,
+    ActivationSpec, Bounds, Com0, ComSpec, ConstraintSpec, ConstraintSpecKind, ContactPhase, ContactSpec, ContactType,
+    CostSpec, ForceFrame, FrameSel, ImpulsePhase, Init, Integrator, ModelPhase, OutputSpec, PhaseKind, PhaseSpec,
+    Profile, ResidualSpec, SolverSpec, Spec, StateRef, Weights, STATE_GROUPS,
 };
 use super::tree::{hint_or_list, At, Pos};
 use crate::action::integrator::{Euler, Rk4};
@@ -47,6 +47,7 @@ use crate::multibody::jacobians::ReferenceFrame;
 use crate::multibody::{Data, Model};
 use crate::pieces::activation::Activation;
 use crate::pieces::actuation::Actuation;
+use crate::pieces::constraint::{ConstraintKind, ConstraintSet};
 use crate::pieces::cost::CostSum;
 use crate::pieces::residual::{
     CentroidalMomentum, CoMPosition, ContactForce, Control, FramePlacement, FrameRotation, FrameTranslation,
@@ -112,11 +113,32 @@ impl Problem {
         Self::options_for(&self.solver)
     }
 
+    /// The constrained solver's settings of the file (`solver.feasibility`, `solver.qp`).
+    pub fn sqp_settings(&self) -> crate::solver::SqpSettings {
+        let mut s = crate::solver::SqpSettings::default();
+        if let Some(f) = &self.solver.feasibility {
+            s.th_feas = f.value;
+        }
+        if let Some(q) = &self.solver.qp {
+            if let Some(t) = &q.tolerance {
+                s.qp.tol_gap_abs = t.value;
+                s.qp.tol_gap_rel = t.value;
+                s.qp.tol_feas = t.value;
+            }
+            if let Some(m) = &q.max_iter {
+                s.qp.max_iter = m.value.min(u32::MAX as usize) as u32;
+            }
+            s.qp.verbose = q.verbose;
+        }
+        s
+    }
+
     /// The settings of `spec`: its solver's defaults (Crocoddyl's) with
     /// `max_iter`, `threshold` and `reg_init` applied.
     pub fn options_for(spec: &SolverSpec) -> crate::solver::SolverOptions {
         let mut o = match spec.kind.value {
             super::spec::SolverKind::BoxFddp => crate::solver::SolverOptions::box_fddp(),
+            super::spec::SolverKind::Sqp => crate::solver::Sqp::default_options(),
             _ => crate::solver::SolverOptions::default(),
         };
         o.max_iter = spec.max_iter.value;
@@ -154,6 +176,8 @@ pub struct PhaseSummary {
     /// The cost entries of the phase and how many terms each gave
     /// (`frictionCone` on four contacts: 4).
     pub terms: Vec<(String, usize)>,
+    /// Constraint block names of its first knot.
+    pub constraints: Vec<String>,
 }
 
 /// An initial guess: states (T + 1) and controls (T).
@@ -539,6 +563,7 @@ impl<'a> Builder<'a> {
                     swing: Vec::new(),
                     costs: Vec::new(),
                     terms: Vec::new(),
+                    constraints: Vec::new(),
                 });
                 self.push(Built::Model(built), n, terminal, running);
                 *prev_contacts = None;
@@ -650,6 +675,7 @@ impl<'a> Builder<'a> {
             swing: Vec::new(),
             terms,
             costs: names,
+            constraints: Vec::new(),
         });
         self.push(Built::Impulse(KnotModel::new(Arc::new(model))), 1, false, running);
         Ok(())
@@ -763,6 +789,7 @@ impl<'a> Builder<'a> {
         let mut built: Vec<Built> = Vec::with_capacity(knots_to_build);
         let mut cost_names = Vec::new();
         let mut cost_terms = Vec::new();
+        let mut constraint_names = Vec::new();
         let mut last_targets: Vec<(usize, Vector3<f64>)> = Vec::new();
         for k in 0..knots_to_build {
             let kf = k as f64;
@@ -797,9 +824,12 @@ impl<'a> Builder<'a> {
             let (nv, nu) = (self.model().nv, self.actuation.as_ref().map_or(0, Actuation::nu));
             let mut costs = CostSum::new(nv, nu);
             let (names, terms) = self.add_costs(&mut costs, &c.costs, &ctx)?;
+            let mut constraints = ConstraintSet::new(nv, nu);
+            let cnames = self.add_constraints(&mut constraints, &c.constraints, &ctx)?;
             if k == 0 {
                 cost_names = names;
                 cost_terms = terms;
+                constraint_names = cnames;
             }
             let dynamics = ContactFwdDynamics::new(
                 self.state.clone().expect("multibody"),
@@ -808,6 +838,7 @@ impl<'a> Builder<'a> {
                 costs,
                 self.spec.contact.damping.value,
             )
+            .and_then(|d| d.with_constraints(constraints))
             .map_err(self.fail(pos, path))?;
             let model = match self.spec.integrator {
                 Integrator::Euler => KnotModel::new(Arc::new(Euler::new(dynamics, dt).map_err(self.fail(pos, path))?)),
@@ -829,6 +860,7 @@ impl<'a> Builder<'a> {
                 .collect(),
             terms: cost_terms,
             costs: cost_names,
+            constraints: constraint_names,
         });
         if moving {
             for k in built {
@@ -865,33 +897,7 @@ impl<'a> Builder<'a> {
             // the library is written elsewhere: the name finds it).
             let what = format!("{}.costs[{j}] ('{}')", ctx.path, c.name.value);
             // The frames, each with its term's name and where it is named.
-            let frames: Vec<(Option<usize>, String, Pos)> = match frame_sel(&c.residual.value) {
-                None => vec![(None, c.name.value.clone(), c.residual.pos)],
-                Some(FrameSel::Named(f)) => vec![(Some(self.frame(f, &what)?), c.name.value.clone(), f.pos)],
-                Some(FrameSel::EachContact) => ctx
-                    .contacts
-                    .iter()
-                    .map(|&f| {
-                        let name = format!("{}_{}", self.model().frames[f].name, c.name.value);
-                        (Some(f), name, c.residual.pos)
-                    })
-                    .collect(),
-                Some(FrameSel::EachSwing) => {
-                    if ctx.impulse {
-                        return Err(self.err(
-                            c.residual.pos,
-                            format!("{what}: `for_each: swing` in an impulse, which has no swinging frames"),
-                        ));
-                    }
-                    ctx.swing
-                        .iter()
-                        .map(|&(f, _)| {
-                            let name = format!("{}_{}", self.model().frames[f].name, c.name.value);
-                            (Some(f), name, c.residual.pos)
-                        })
-                        .collect()
-                }
-            };
+            let frames = self.frames_of(frame_sel(&c.residual.value), &c.name.value, c.residual.pos, &what, ctx)?;
             terms.push((c.name.value.clone(), frames.len()));
             for (frame, name, at) in frames {
                 let (residual, default_activation) = self.residual(c, frame, at, &what, ctx)?;
@@ -910,6 +916,167 @@ impl<'a> Builder<'a> {
             }
         }
         Ok((names, terms))
+    }
+
+    /// The frames a frame selection names at knot `ctx`, each with its
+    /// term's name (`{frame}_{name}` for `for_each`) and where it is named;
+    /// `[(None, name, pos)]` without a selection.
+    fn frames_of(
+        &self,
+        sel: Option<&FrameSel>,
+        name: &str,
+        pos: Pos,
+        what: &str,
+        ctx: &Knot<'_>,
+    ) -> Result<Vec<(Option<usize>, String, Pos)>, SpecError> {
+        Ok(match sel {
+            None => vec![(None, name.to_string(), pos)],
+            Some(FrameSel::Named(f)) => vec![(Some(self.frame(f, what)?), name.to_string(), f.pos)],
+            Some(FrameSel::EachContact) => ctx
+                .contacts
+                .iter()
+                .map(|&f| (Some(f), format!("{}_{name}", self.model().frames[f].name), pos))
+                .collect(),
+            Some(FrameSel::EachSwing) => {
+                if ctx.impulse {
+                    return Err(self.err(
+                        pos,
+                        format!("{what}: `for_each: swing` in an impulse, which has no swinging frames"),
+                    ));
+                }
+                ctx.swing
+                    .iter()
+                    .map(|&(f, _)| (Some(f), format!("{}_{name}", self.model().frames[f].name), pos))
+                    .collect()
+            }
+        })
+    }
+
+    /// Adds the constraint blocks of `specs` at knot `ctx` to `set`; returns their names.
+    fn add_constraints(
+        &mut self,
+        set: &mut ConstraintSet,
+        specs: &[ConstraintSpec],
+        ctx: &Knot<'_>,
+    ) -> Result<Vec<String>, SpecError> {
+        let mut names = Vec::new();
+        let model = self.model().clone();
+        let (nv, nu) = (model.nv, self.actuation.as_ref().map_or(0, Actuation::nu));
+        for (j, c) in specs.iter().enumerate() {
+            let what = format!("{}.constraints[{j}] ('{}')", ctx.path, c.name.value);
+            let pos = c.kind.pos;
+            let mut blocks: Vec<(String, Box<dyn Residual>, ConstraintKind, Pos)> = Vec::new();
+            match &c.kind.value {
+                ConstraintSpecKind::FrictionCone { frame, mu, min_normal } => {
+                    for (f, name, at) in self.frames_of(Some(frame), &c.name.value, pos, &what, ctx)? {
+                        let f = f.expect("a frame");
+                        self.active(f, ctx, &what, at)?;
+                        blocks.push((
+                            name,
+                            Box::new(ContactForce::new(f, vec![0.0; 3])),
+                            ConstraintKind::friction_cone(mu.value, min_normal.value),
+                            mu.pos,
+                        ));
+                    }
+                }
+                ConstraintSpecKind::ControlBounds { bounds } => {
+                    if nu == 0 {
+                        return Err(self.err(pos, format!("{what}: the robot has no actuated joints")));
+                    }
+                    let (lb, ub, at) = match bounds {
+                        Some((l, u)) => {
+                            let (l, u) = if l.value.len() == 1 && nu > 1 {
+                                (vec![l.value[0]; nu], vec![u.value[0]; nu])
+                            } else {
+                                (l.value.clone(), u.value.clone())
+                            };
+                            if l.len() != nu {
+                                return Err(self.err(
+                                    bounds.as_ref().map_or(pos, |b| b.0.pos),
+                                    format!(
+                                        "{what}: {} bounds; expected one (for every control) or nu = {nu}",
+                                        l.len()
+                                    ),
+                                ));
+                            }
+                            (l, u, bounds.as_ref().map_or(pos, |b| b.0.pos))
+                        }
+                        None => {
+                            let e = model.effort_limit();
+                            let e = &e[nv - nu..];
+                            if let Some(k) = e.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+                                return Err(self.err(
+                                    pos,
+                                    format!(
+                                        "{what}: the URDF gives no positive effort limit for control {k} \
+                                         ({}); give `limit:` or `lower:`/`upper:`",
+                                        e[k]
+                                    ),
+                                ));
+                            }
+                            (e.iter().map(|v| -v).collect(), e.to_vec(), pos)
+                        }
+                    };
+                    blocks.push((
+                        c.name.value.clone(),
+                        Box::new(Control::new(vec![0.0; nu])),
+                        ConstraintKind::bounds(lb, ub),
+                        at,
+                    ));
+                }
+                ConstraintSpecKind::JointLimits { velocity } => {
+                    let state: Arc<dyn State> = self.state.clone().expect("multibody");
+                    let (lb, mut ub) = crate::gait::state_limits(&model);
+                    let mut lb = lb;
+                    if !velocity {
+                        for i in nv..2 * nv {
+                            lb[i] = f64::NEG_INFINITY;
+                            ub[i] = f64::INFINITY;
+                        }
+                    }
+                    let r = StateResidual::new(state.clone(), state.zero()).map_err(self.fail(pos, &what))?;
+                    blocks.push((c.name.value.clone(), Box::new(r), ConstraintKind::bounds(lb, ub), pos));
+                }
+                ConstraintSpecKind::Bounds { residual, .. } | ConstraintSpecKind::Equality { residual } => {
+                    let cost = CostSpec {
+                        name: c.name.clone(),
+                        residual: residual.clone(),
+                        activation: None,
+                        weight: At::unplaced(1.0),
+                    };
+                    for (f, name, at) in
+                        self.frames_of(frame_sel(&residual.value), &c.name.value, residual.pos, &what, ctx)?
+                    {
+                        let (r, _) = self.residual(&cost, f, at, &what, ctx)?;
+                        let nr = r.nr();
+                        let (kind, at) = match &c.kind.value {
+                            ConstraintSpecKind::Bounds { lower, upper, .. } => {
+                                if lower.value.len() != nr {
+                                    return Err(self.err(
+                                        lower.pos,
+                                        format!(
+                                            "{what}: {} bounds for a residual of dimension {nr}; give one per residual row",
+                                            lower.value.len()
+                                        ),
+                                    ));
+                                }
+                                (
+                                    ConstraintKind::bounds(lower.value.clone(), upper.value.clone()),
+                                    lower.pos,
+                                )
+                            }
+                            _ => (ConstraintKind::equality(vec![0.0; nr]), residual.pos),
+                        };
+                        blocks.push((name, r, kind, at));
+                    }
+                }
+            }
+            for (name, r, kind, at) in blocks {
+                set.add_boxed(&name, r, kind).map_err(self.fail(at, &what))?;
+                names.push(name);
+            }
+        }
+        Ok(names)
     }
 
     fn residual(

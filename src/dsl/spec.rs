@@ -227,6 +227,58 @@ pub struct ContactPhase {
     pub com: Option<At<ComSpec>>,
     /// Costs.
     pub costs: Vec<CostSpec>,
+    /// Hard constraints (enforced by `solver.kind: sqp` only).
+    pub constraints: Vec<ConstraintSpec>,
+}
+
+/// One hard constraint of a phase (`constraints:` entries).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConstraintSpec {
+    /// Its name (per frame: `{frame}_{name}`).
+    pub name: At<String>,
+    /// What it constrains (positioned at its `constraint:` word).
+    pub kind: At<ConstraintSpecKind>,
+}
+
+/// `(lower, upper)` bound lists, where each is written.
+pub type BoundLists = (At<Vec<f64>>, At<Vec<f64>>);
+
+/// The kinds of constraint.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ConstraintSpecKind {
+    /// The exact friction cone `‖f_t‖ ≤ μ f_n` of contact forces, `f_n ≥ min_normal`.
+    FrictionCone {
+        /// The contact frame(s).
+        frame: FrameSel,
+        /// Friction coefficient (> 0).
+        mu: At<f64>,
+        /// Minimum normal force (≥ 0).
+        min_normal: At<f64>,
+    },
+    /// `lower ≤ u ≤ upper` (`None`: the URDF effort limits `∓τ_max`).
+    ControlBounds {
+        /// `(lower, upper)`, or `None`.
+        bounds: Option<BoundLists>,
+    },
+    /// The URDF joint position limits (and velocity limits if `velocity`).
+    JointLimits {
+        /// Also the velocity limits.
+        velocity: bool,
+    },
+    /// `lower ≤ r(x, u) ≤ upper` on any residual.
+    Bounds {
+        /// The residual (as in a cost).
+        residual: At<ResidualSpec>,
+        /// Lower bounds (`-.inf` for none).
+        lower: At<Vec<f64>>,
+        /// Upper bounds (`.inf` for none).
+        upper: At<Vec<f64>>,
+    },
+    /// `r(x, u) = 0` on any residual (its reference is the target).
+    Equality {
+        /// The residual (as in a cost).
+        residual: At<ResidualSpec>,
+    },
 }
 
 /// One impulse knot.
@@ -461,7 +513,25 @@ pub const IMPACT_KEYS: &[&str] = &["costs", "restitution", "damping"];
 /// Keys of a repetition.
 pub const REPEAT_KEYS: &[&str] = &["repeat", "phases"];
 /// Keys of a multibody phase (a terminal one has no `knots`).
-pub const CONTACT_PHASE_KEYS: &[&str] = &["name", "knots", "dt", "contacts", "swing", "com", "costs"];
+pub const CONTACT_PHASE_KEYS: &[&str] = &[
+    "name",
+    "knots",
+    "dt",
+    "contacts",
+    "swing",
+    "com",
+    "costs",
+    "constraints",
+];
+/// Constraint kinds of `constraint:` and the keys each takes besides `name` and `constraint`
+/// (`bounds` and `equality` also take their residual's keys).
+pub const CONSTRAINTS: &[(&str, &[&str])] = &[
+    ("friction_cone", &["frame", "for_each", "mu", "min_normal"]),
+    ("control_bounds", &["lower", "upper", "limit"]),
+    ("joint_limits", &["velocity"]),
+    ("bounds", &["residual", "lower", "upper"]),
+    ("equality", &["residual"]),
+];
 /// Keys of a `swing` entry.
 pub const SWING_KEYS: &[&str] = &["frames", "step", "height", "profile", "land_z"];
 /// The word forms of `com`.
@@ -483,9 +553,13 @@ pub const SOLVER_KEYS: &[&str] = &[
     "warm_start",
     "recursion",
     "noise",
+    "feasibility",
+    "qp",
 ];
 /// Solvers of `solver.kind`.
-pub const SOLVER_KINDS: &[&str] = &["ddp", "fddp", "box_fddp", "risk_sensitive"];
+pub const SOLVER_KINDS: &[&str] = &["ddp", "fddp", "box_fddp", "risk_sensitive", "sqp"];
+/// Keys of `solver.qp` (the constrained solver's QP, clarabel).
+pub const QP_KEYS: &[&str] = &["tolerance", "max_iter", "verbose"];
 /// Warm starts of the risk-sensitive solver (`solver.warm_start`).
 pub const WARM_STARTS: &[&str] = &["fddp", "none"];
 /// Recursions of the risk-sensitive solver (`solver.recursion`).
@@ -595,6 +669,21 @@ pub struct SolverSpec {
     pub recursion: Option<At<Recursion>>,
     /// The uncertainty the risk-sensitive solver plans against.
     pub noise: Option<NoiseSpec>,
+    /// The constrained solver's feasibility tolerance (largest gap and constraint violation).
+    pub feasibility: Option<At<f64>>,
+    /// The constrained solver's QP settings.
+    pub qp: Option<QpSpec>,
+}
+
+/// `solver.qp`: clarabel's settings in the constrained solver.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QpSpec {
+    /// Duality-gap and feasibility tolerance (clarabel `tol_gap_abs`, `tol_gap_rel`, `tol_feas`).
+    pub tolerance: Option<At<f64>>,
+    /// Interior-point iteration limit.
+    pub max_iter: Option<At<usize>>,
+    /// clarabel's own log.
+    pub verbose: bool,
 }
 
 /// The recursion of the risk-sensitive solver.
@@ -710,6 +799,8 @@ pub enum SolverKind {
     BoxFddp,
     /// The risk-sensitive solver (`crocus::solver::RiskSensitive`).
     RiskSensitive,
+    /// The constrained SQP on clarabel (`crocus::solver::Sqp`).
+    Sqp,
 }
 
 /// Initial guesses.
@@ -960,6 +1051,8 @@ fn solver(n: Option<&Node>) -> Read<SolverSpec> {
         warm_start: None,
         recursion: None,
         noise: None,
+        feasibility: None,
+        qp: None,
     };
     let Some(n) = n else { return Ok(s) };
     let f = n.fields("solver", SOLVER_KEYS)?;
@@ -968,6 +1061,7 @@ fn solver(n: Option<&Node>) -> Read<SolverSpec> {
             "ddp" => SolverKind::Ddp,
             "box_fddp" => SolverKind::BoxFddp,
             "risk_sensitive" => SolverKind::RiskSensitive,
+            "sqp" => SolverKind::Sqp,
             _ => SolverKind::Fddp,
         };
         s.kind = At::new(kind, w.pos);
@@ -1003,6 +1097,21 @@ fn solver(n: Option<&Node>) -> Read<SolverSpec> {
         s.recursion = Some(At::new(r, w.pos));
     }
     s.noise = f.opt("noise", noise)?;
+    s.feasibility = f.opt("feasibility", |n, w| n.positive(w))?;
+    s.qp = f.opt("qp", qp)?;
+    if s.kind.value != SolverKind::Sqp {
+        for key in ["feasibility", "qp"] {
+            if let Some(v) = f.get(key) {
+                return error(
+                    v.pos,
+                    format!(
+                        "{}: `{key}` is a setting of the constrained solver (`kind: sqp`)",
+                        f.name(key)
+                    ),
+                );
+            }
+        }
+    }
     if s.kind.value == SolverKind::RiskSensitive {
         if s.noise.is_none() {
             return error(
@@ -1035,6 +1144,15 @@ fn solver(n: Option<&Node>) -> Read<SolverSpec> {
         }
     }
     Ok(s)
+}
+
+fn qp(n: &Node, what: &str) -> Read<QpSpec> {
+    let f = n.fields(what, QP_KEYS)?;
+    Ok(QpSpec {
+        tolerance: f.opt("tolerance", |n, w| n.positive(w))?,
+        max_iter: f.opt("max_iter", |n, w| n.positive_count(w))?,
+        verbose: f.opt("verbose", |n, w| n.bool(w))?.is_some_and(|b| b.value),
+    })
 }
 
 /// Variances: a number ≥ 0, a list of them, or a mapping of state parts.
@@ -1465,6 +1583,7 @@ impl Context<'_> {
                 swing,
                 com: f.opt("com", com)?,
                 costs: self.costs(f.get("costs"), &f.name("costs"))?,
+                constraints: constraints(f.get("constraints"), &f.name("constraints"))?,
             });
             (kind, f.opt("name", |n, w| n.string(w))?)
         };
@@ -1736,6 +1855,157 @@ fn cost(n: &Node, what: &str, library_name: Option<At<String>>) -> Read<CostSpec
         residual: At::new(residual, kind.pos),
         activation: f.opt("activation", activation)?,
         weight: f.opt("weight", |n, w| n.non_negative(w))?.unwrap_or(At::unplaced(1.0)),
+    })
+}
+
+/// A phase's `constraints:` list.
+fn constraints(n: Option<&Node>, what: &str) -> Read<Vec<ConstraintSpec>> {
+    let Some(n) = n else { return Ok(Vec::new()) };
+    let items = n.seq(what)?;
+    let mut out: Vec<ConstraintSpec> = Vec::with_capacity(items.len());
+    for (i, item) in items.iter().enumerate() {
+        let c = constraint(item, &format!("{what}[{i}]"))?;
+        if out.iter().any(|p| p.name.value == c.name.value) {
+            return error(
+                item.pos,
+                format!(
+                    "{what}[{i}]: a constraint named '{}' is already in this list; give it another `name:`",
+                    c.name.value
+                ),
+            );
+        }
+        out.push(c);
+    }
+    Ok(out)
+}
+
+fn constraint(n: &Node, what: &str) -> Read<ConstraintSpec> {
+    let Value::Map(entries) = &n.value else {
+        return error(
+            n.pos,
+            format!("{what}: expected a constraint (a mapping), found {}", n.kind()),
+        );
+    };
+    let kinds: Vec<&str> = CONSTRAINTS.iter().map(|(k, _)| *k).collect();
+    let Some((_, k)) = entries.iter().find(|(k, _)| k.name == "constraint") else {
+        return error(
+            n.pos,
+            format!("{what}: the key 'constraint' is missing (one of {})", kinds.join(", ")),
+        );
+    };
+    let kind = k.word(&format!("{what}.constraint"), &kinds)?;
+    let extra = CONSTRAINTS
+        .iter()
+        .find(|(k, _)| *k == kind.value)
+        .map(|(_, e)| *e)
+        .unwrap_or(&[]);
+    let residual_keys: &[&str] = match (kind.value.as_str(), entries.iter().find(|(k, _)| k.name == "residual")) {
+        ("bounds" | "equality", Some((_, r))) => {
+            let rk: Vec<&str> = RESIDUALS.iter().map(|(k, _)| *k).collect();
+            let word = r.word(&format!("{what}.residual"), &rk)?;
+            RESIDUALS
+                .iter()
+                .find(|(k, _)| *k == word.value)
+                .map(|(_, e)| *e)
+                .unwrap_or(&[])
+        }
+        _ => &[],
+    };
+    let keys: Vec<&'static str> = ["name", "constraint"]
+        .iter()
+        .chain(extra.iter())
+        .chain(residual_keys.iter())
+        .copied()
+        .collect();
+    let f = n.fields(what, &keys)?;
+    // The residual of `bounds` / `equality`, read as a cost's (without `lower`/`upper`).
+    let residual = || -> Read<At<ResidualSpec>> {
+        let rest: Vec<(Key, Node)> = entries
+            .iter()
+            .filter(|(k, _)| !["constraint", "lower", "upper"].contains(&k.name.as_str()))
+            .cloned()
+            .collect();
+        if !rest.iter().any(|(k, _)| k.name == "residual") {
+            return error(n.pos, format!("{what}: the key 'residual' is missing"));
+        }
+        Ok(cost(&Node::new(Value::Map(rest), n.pos), what, None)?.residual)
+    };
+    let spec = match kind.value.as_str() {
+        "friction_cone" => ConstraintSpecKind::FrictionCone {
+            frame: frame_sel(&f)?,
+            mu: f.with("mu", |n, w| n.positive(w))?,
+            min_normal: f
+                .opt("min_normal", |n, w| n.non_negative(w))?
+                .unwrap_or(At::unplaced(0.0)),
+        },
+        "control_bounds" => {
+            f.exclusive(&["limit", "lower"])?;
+            f.exclusive(&["limit", "upper"])?;
+            let bounds = if let Some(l) = f.opt("limit", |n, w| {
+                if n.is_seq() {
+                    n.vector(w)
+                } else {
+                    n.positive(w).map(|x| At::new(vec![x.value], x.pos))
+                }
+            })? {
+                if let Some(bad) = l.value.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                    return l.error(format!("{}: {bad} is not a positive limit", f.name("limit")));
+                }
+                Some((At::new(l.value.iter().map(|v| -v).collect(), l.pos), l))
+            } else {
+                match (f.opt("lower", |n, w| n.bounds(w))?, f.opt("upper", |n, w| n.bounds(w))?) {
+                    (None, None) => None,
+                    (Some(l), Some(u)) => Some((l, u)),
+                    (Some(l), None) => return l.error(format!("{what}: `lower` without `upper` (or give `limit:`)")),
+                    (None, Some(u)) => return u.error(format!("{what}: `upper` without `lower` (or give `limit:`)")),
+                }
+            };
+            ConstraintSpecKind::ControlBounds { bounds }
+        }
+        "joint_limits" => ConstraintSpecKind::JointLimits {
+            velocity: f.opt("velocity", |n, w| n.bool(w))?.is_some_and(|b| b.value),
+        },
+        "bounds" => {
+            let lower = f.with("lower", |n, w| n.bounds(w))?;
+            let upper = f.with("upper", |n, w| n.bounds(w))?;
+            ConstraintSpecKind::Bounds {
+                residual: residual()?,
+                lower,
+                upper,
+            }
+        }
+        _ => ConstraintSpecKind::Equality { residual: residual()? },
+    };
+    if let ConstraintSpecKind::Bounds { lower, upper, .. }
+    | ConstraintSpecKind::ControlBounds {
+        bounds: Some((lower, upper)),
+    } = &spec
+    {
+        if lower.value.len() != upper.value.len() {
+            return upper.error(format!(
+                "{what}: {} lower bounds but {} upper bounds",
+                lower.value.len(),
+                upper.value.len()
+            ));
+        }
+        let bad = |i: &usize| {
+            let (l, u) = (lower.value[*i], upper.value[*i]);
+            l.is_nan() || u.is_nan() || l > u
+        };
+        if let Some(i) = (0..lower.value.len()).find(bad) {
+            return lower.error(format!(
+                "{what}: lower bound {} is above upper bound {} (row {i})",
+                lower.value[i], upper.value[i]
+            ));
+        }
+    }
+    let name = match f.opt("name", |n, w| n.string(w))? {
+        Some(s) => s,
+        None => At::new(kind.value.clone(), kind.pos),
+    };
+    Ok(ConstraintSpec {
+        name,
+        kind: At::new(spec, kind.pos),
     })
 }
 

@@ -352,6 +352,19 @@ impl ShootingProblem {
         self.total_cost()
     }
 
+    /// Evaluates every knot at `(xs, us)` and returns, per knot (the
+    /// terminal knot last), the largest violation of its hard constraints
+    /// ([`crate::pieces::constraint::ConstraintLayout::max_violation`]; 0
+    /// without constraints). Any solver's solution can be checked this way.
+    pub fn constraint_violations(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>]) -> Vec<f64> {
+        self.calc(xs, us);
+        self.running
+            .iter()
+            .chain(std::iter::once(&self.terminal))
+            .map(|n| n.constraints().map_or(0.0, |l| l.max_violation(&n.data().g)))
+            .collect()
+    }
+
     /// The sum of the knots' last computed costs, in knot order.
     pub fn total_cost(&self) -> f64 {
         let mut c = 0.0;

@@ -184,7 +184,7 @@ pub(crate) fn active_set_gains(problem: &ShootingProblem, qp: &HorizonQp, fs: &[
         let (cx, cu, rest) = split_rows(all_x, all_u);
         pending = rest;
         let na = cu.nrows();
-        let scale = 1.0 + Quu.diagonal().abs().max();
+        let scale = 1.0 + Quu.diagonal().iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let mut kkt = DMatrix::zeros(nu + na, nu + na);
         kkt.view_mut((0, 0), (nu, nu)).copy_from(&Quu);
         for i in 0..nu {
@@ -199,7 +199,12 @@ pub(crate) fn active_set_gains(problem: &ShootingProblem, qp: &HorizonQp, fs: &[
         rhs.view_mut((0, 0), (nu, ndx)).copy_from(&Qxu.transpose());
         rhs.view_mut((nu, 0), (na, ndx)).copy_from(&cx);
         rhs.view_mut((0, ndx), (nu, 1)).copy_from(&Qu);
-        let sol = kkt.lu().solve(&rhs).unwrap_or_else(|| DMatrix::zeros(nu + na, ndx + 1));
+        // (An impulse knot has no control: nothing to solve.)
+        let sol = if nu + na == 0 {
+            rhs
+        } else {
+            kkt.lu().solve(&rhs).unwrap_or_else(|| DMatrix::zeros(nu + na, ndx + 1))
+        };
         let K = sol.view((0, 0), (nu, ndx)).into_owned();
         let k = sol.view((0, ndx), (nu, 1)).into_owned();
         // V(δx) = Q(δx, −Kδx − k).

@@ -10,8 +10,9 @@
 //!    linearised dynamics as equalities, the linearised constraints
 //!    ([`crate::pieces::constraint`]) as bounds and cones;
 //! 3. stop if the KKT residual of the nonlinear problem is small:
-//!    stationarity `‖∇ℓ + Jᵀz‖∞ ≤ th_stop` (the QP's Lagrangian gradient at
-//!    `δ = 0`, with its multipliers `z`) and feasibility
+//!    stationarity `‖∇ℓ + Jᵀz‖∞ ≤ th_stop · max(1, ‖∇ℓ‖∞)` (the QP's
+//!    Lagrangian gradient at `δ = 0`, with its multipliers `z`, relative to
+//!    the cost gradient: Crocoddyl-style weights reach 1e7) and feasibility
 //!    `max(‖f̄‖∞, max violation) ≤ th_feas`;
 //! 4. otherwise search along `δ` on the ℓ1 merit function
 //!    `φ = J + μ (Σ‖f̄_t‖₁ + Σ violation)` with `μ ≥ merit_scale·‖z‖∞`
@@ -169,18 +170,23 @@ pub struct Sqp {
 }
 
 impl Sqp {
-    /// A solver for `problem` with the default settings (`th_stop = 1e-6`
-    /// on the stationarity, `max_iter = 100`).
+    /// The shared options with the SQP's defaults: `th_stop = 1e-6` on the
+    /// stationarity (Crocoddyl's other defaults; `max_iter = 100`).
+    pub fn default_options() -> SolverOptions {
+        SolverOptions {
+            th_stop: 1e-6,
+            ..SolverOptions::default()
+        }
+    }
+
+    /// A solver for `problem` with the default settings ([`Sqp::default_options`], [`SqpSettings::default`]).
     pub fn new(problem: ShootingProblem) -> Self {
         let (xs, us) = problem.zero_trajectory();
         let t = problem.horizon();
         let ndx = problem.ndx();
         let nus: Vec<usize> = us.iter().map(Vec::len).collect();
         Self {
-            options: SolverOptions {
-                th_stop: 1e-6,
-                ..SolverOptions::default()
-            },
+            options: Self::default_options(),
             settings: SqpSettings::default(),
             callbacks: Vec::new(),
             qp: None,
@@ -234,19 +240,7 @@ impl Sqp {
     /// The largest constraint violation of every knot at the current iterate
     /// (after a solve: at the solution), in knot order (the terminal knot last).
     pub fn constraint_violations(&mut self) -> Vec<f64> {
-        let (xs, us) = (&self.xs, &self.us);
-        self.problem.calc(xs, us);
-        let t_max = self.problem.horizon();
-        (0..=t_max)
-            .map(|t| {
-                let n = if t < t_max {
-                    self.problem.node(t)
-                } else {
-                    self.problem.terminal()
-                };
-                n.constraints().map_or(0.0, |l| l.max_violation(&n.data().g))
-            })
-            .collect()
+        self.problem.constraint_violations(&self.xs, &self.us)
     }
 
     /// Consumes the solver and returns its problem.
@@ -323,7 +317,7 @@ impl Sqp {
                 Err(QpFailure::Status(status)) => return Err(SolverError::QpFailed { iter: i, status }),
             }
             self.qp_iterations.push(qp.iterations);
-            let stationarity = crate::linalg::norm_inf(&qp.grad_lagrangian);
+            let stationarity = crate::linalg::norm_inf(&qp.grad_lagrangian) / crate::linalg::norm_inf(&qp.q).max(1.0);
             self.kkt = (stationarity, gap_max, viol_max);
             let feas = gap_max.max(viol_max);
             last_stop = stationarity;
@@ -422,7 +416,7 @@ impl Sqp {
             let qp = self.qp.as_mut().expect("built above");
             qp.fill(&self.problem, &self.fs);
             if qp.solve().is_ok() {
-                last_stop = crate::linalg::norm_inf(&qp.grad_lagrangian);
+                last_stop = crate::linalg::norm_inf(&qp.grad_lagrangian) / crate::linalg::norm_inf(&qp.q).max(1.0);
             }
             self.kkt = (last_stop, gap_max, viol_max);
             self.is_feasible = gap_max <= self.settings.th_feas;

@@ -82,7 +82,8 @@ pub(crate) struct HorizonQp {
     /// The knot of each row of `A` (T for the terminal knot; the dynamics
     /// rows of `t → t+1` belong to `t`).
     row_knot: Vec<usize>,
-    q: Vec<f64>,
+    /// The cost gradient `q` of the last fill.
+    pub q: Vec<f64>,
     b: Vec<f64>,
     solver: Option<DefaultSolver<f64>>,
     cones: Vec<SupportedConeT<f64>>,
@@ -327,25 +328,21 @@ impl HorizonQp {
 
     /// Solves the QP with the values of the last [`HorizonQp::fill`].
     pub(crate) fn solve(&mut self) -> Result<(), QpFailure> {
-        let fresh = self.solver.is_none();
-        if fresh {
-            let s = DefaultSolver::new(
-                &self.p_pattern,
-                &self.q,
-                &self.a_pattern,
-                &self.b,
-                &self.cones,
-                self.settings.clone(),
-            )
-            .map_err(|e| QpFailure::Status(format!("clarabel refused the problem: {e}")))?;
-            self.solver = Some(s);
-        }
-        let solver = self.solver.as_mut().expect("created above");
-        if !fresh {
-            solver
-                .update_data(&self.p_pattern.nzval, &self.q, &self.a_pattern.nzval, &self.b)
-                .map_err(|e| QpFailure::Status(format!("clarabel refused the update: {e}")))?;
-        }
+        // clarabel's equilibration is computed when the solver is created and
+        // kept by its data updates; the knots' values change by orders of
+        // magnitude between SQP iterations (cold start to solution), and the
+        // updated problems then fail numerically. So every QP is set up
+        // afresh from the pattern (built once) and the values.
+        let s = DefaultSolver::new(
+            &self.p_pattern,
+            &self.q,
+            &self.a_pattern,
+            &self.b,
+            &self.cones,
+            self.settings.clone(),
+        )
+        .map_err(|e| QpFailure::Status(format!("clarabel refused the problem: {e}")))?;
+        let solver = self.solver.insert(s);
         solver.solve();
         let sol = &solver.solution;
         self.iterations = sol.iterations;
