@@ -271,6 +271,7 @@ fn every_problem_is_tested() {
             "pendulum.yaml",
             "solo12/jump.yaml",             // dsl_solo12.rs
             "solo12/jump_constrained.yaml", // sqp_solo12.rs
+            "solo12/jump_csqp.yaml",        // sqp_csqp.rs
             "solo12/jump_flight.yaml",      // experiment_jump.rs
             "solo12/single_step.yaml",      // sim_playback.rs
             "solo12/swing.yaml",            // dsl_solo12.rs

@@ -28,8 +28,8 @@ use crate::pieces::residual::Collector;
 use crate::state::{State, StateMultibody};
 
 use super::{
-    com_at_placements, effort_control_limits, running_cost_diff, terminal_cost, terminal_cost_diff, ConstraintOut,
-    ForceBuffers, MultibodyModelError,
+    check_constraints, com_at_placements, effort_control_limits, running_cost_diff, terminal_cost, terminal_cost_diff,
+    ConstraintOut, ForceBuffers, MultibodyModelError,
 };
 
 /// A named contact with the frame its force is expressed in.
@@ -176,20 +176,13 @@ impl ContactFwdDynamics {
     /// The same model with hard constraints (enforced by [`crate::solver::Sqp`]
     /// only), sized for this state and actuation.
     pub fn with_constraints(mut self, constraints: ConstraintSet) -> Result<Self, MultibodyModelError> {
-        if constraints.nu() != self.actuation.nu() {
-            return Err(MultibodyModelError::Dimension(format!(
-                "the constraints are sized for nu = {}, the actuation has nu = {}",
-                constraints.nu(),
-                self.actuation.nu()
-            )));
-        }
-        if !self.force_derivatives {
-            if let Some(name) = constraints.reads_contact_forces() {
-                return Err(MultibodyModelError::Dimension(format!(
-                    "constraint '{name}' reads the contact forces: the model needs its force derivatives"
-                )));
-            }
-        }
+        check_constraints(
+            &constraints,
+            self.actuation.nu(),
+            self.force_derivatives
+                .then_some(())
+                .ok_or("the model needs its force derivatives"),
+        )?;
         self.constraints = constraints;
         Ok(self)
     }

@@ -17,8 +17,8 @@ use crate::state::{State, StateMultibody};
 
 use super::contact_fwddyn::move_cost_derivatives;
 use super::{
-    com_at_placements, effort_control_limits, running_cost_diff, terminal_cost, terminal_cost_diff, ConstraintOut,
-    MultibodyModelError,
+    check_constraints, com_at_placements, effort_control_limits, running_cost_diff, terminal_cost, terminal_cost_diff,
+    ConstraintOut, MultibodyModelError,
 };
 
 /// Free forward dynamics with a cost sum.
@@ -82,18 +82,7 @@ impl FreeFwdDynamics {
     /// The same model with hard constraints (enforced by [`crate::solver::Sqp`]
     /// only), sized for this state and actuation; none may read contact forces.
     pub fn with_constraints(mut self, constraints: ConstraintSet) -> Result<Self, MultibodyModelError> {
-        if constraints.nu() != self.actuation.nu() {
-            return Err(MultibodyModelError::Dimension(format!(
-                "the constraints are sized for nu = {}, the actuation has nu = {}",
-                constraints.nu(),
-                self.actuation.nu()
-            )));
-        }
-        if let Some(name) = constraints.reads_contact_forces() {
-            return Err(MultibodyModelError::Dimension(format!(
-                "constraint '{name}' reads contact forces, but the dynamics are free"
-            )));
-        }
+        check_constraints(&constraints, self.actuation.nu(), Err("the dynamics are free"))?;
         self.constraints = constraints;
         Ok(self)
     }

@@ -114,6 +114,28 @@ pub(crate) fn com_at_placements(model: &Model, data: &Data) -> Vector3<f64> {
     }
 }
 
+/// Checks a constraint set for a model with `nu` controls; `forces` says
+/// whether the model can give constraints the contact-force derivatives
+/// (`Err(why not)` otherwise).
+pub(crate) fn check_constraints(
+    constraints: &ConstraintSet,
+    nu: usize,
+    forces: Result<(), &str>,
+) -> Result<(), MultibodyModelError> {
+    if constraints.nu() != nu {
+        return Err(MultibodyModelError::Dimension(format!(
+            "the constraints are sized for nu = {}, the actuation has nu = {nu}",
+            constraints.nu()
+        )));
+    }
+    if let (Some(name), Err(why)) = (constraints.reads_contact_forces(), forces) {
+        return Err(MultibodyModelError::Dimension(format!(
+            "constraint '{name}' reads the contact forces, but {why}"
+        )));
+    }
+    Ok(())
+}
+
 /// Where a multibody knot writes its constraints: the set, its data, and
 /// the `g`, `Gx`, `Gu` of the knot's differential data.
 pub(crate) struct ConstraintOut<'a> {
