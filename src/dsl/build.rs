@@ -960,8 +960,7 @@ impl<'a> Builder<'a> {
         ctx: &Knot<'_>,
     ) -> Result<Vec<String>, SpecError> {
         let mut names = Vec::new();
-        let model = self.model().clone();
-        let (nv, nu) = (model.nv, self.actuation.as_ref().map_or(0, Actuation::nu));
+        let (nv, nu) = (self.model().nv, self.actuation.as_ref().map_or(0, Actuation::nu));
         for (j, c) in specs.iter().enumerate() {
             let what = format!("{}.constraints[{j}] ('{}')", ctx.path, c.name.value);
             let pos = c.kind.pos;
@@ -1002,7 +1001,7 @@ impl<'a> Builder<'a> {
                             (l, u, bounds.as_ref().map_or(pos, |b| b.0.pos))
                         }
                         None => {
-                            let e = model.effort_limit();
+                            let e = self.model().effort_limit();
                             let e = &e[nv - nu..];
                             if let Some(k) = e.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
                                 return Err(self.err(
@@ -1026,7 +1025,7 @@ impl<'a> Builder<'a> {
                 }
                 ConstraintSpecKind::JointLimits { velocity } => {
                     let state: Arc<dyn State> = self.state.clone().expect("multibody");
-                    let (lb, mut ub) = crate::gait::state_limits(&model);
+                    let (lb, mut ub) = crate::gait::state_limits(self.model());
                     let mut lb = lb;
                     if !velocity {
                         for i in nv..2 * nv {

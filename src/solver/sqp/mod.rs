@@ -317,7 +317,7 @@ impl Sqp {
                 Err(QpFailure::Status(status)) => return Err(SolverError::QpFailed { iter: i, status }),
             }
             self.qp_iterations.push(qp.iterations);
-            let stationarity = crate::linalg::norm_inf(&qp.grad_lagrangian) / crate::linalg::norm_inf(&qp.q).max(1.0);
+            let stationarity = qp.relative_stationarity();
             self.kkt = (stationarity, gap_max, viol_max);
             let feas = gap_max.max(viol_max);
             last_stop = stationarity;
@@ -416,7 +416,7 @@ impl Sqp {
             let qp = self.qp.as_mut().expect("built above");
             qp.fill(&self.problem, &self.fs);
             if qp.solve().is_ok() {
-                last_stop = crate::linalg::norm_inf(&qp.grad_lagrangian) / crate::linalg::norm_inf(&qp.q).max(1.0);
+                last_stop = qp.relative_stationarity();
             }
             self.kkt = (last_stop, gap_max, viol_max);
             self.is_feasible = gap_max <= self.settings.th_feas;

@@ -82,8 +82,7 @@ pub(crate) struct HorizonQp {
     /// The knot of each row of `A` (T for the terminal knot; the dynamics
     /// rows of `t → t+1` belong to `t`).
     row_knot: Vec<usize>,
-    /// The cost gradient `q` of the last fill.
-    pub q: Vec<f64>,
+    q: Vec<f64>,
     b: Vec<f64>,
     solver: Option<DefaultSolver<f64>>,
     cones: Vec<SupportedConeT<f64>>,
@@ -357,7 +356,6 @@ impl HorizonQp {
                     .filter(|(z, _)| z.abs() > 1e-6 * zmax)
                     .map(|(_, &k)| k)
                     .collect();
-                knots.dedup();
                 knots.sort_unstable();
                 knots.dedup();
                 return Err(QpFailure::Infeasible(knots));
@@ -386,6 +384,12 @@ impl HorizonQp {
             Ok(k) => self.z[self.cone_rows[k].2],
             Err(_) => 0.0,
         }
+    }
+
+    /// `‖q + Aᵀz‖∞ / max(1, ‖q‖∞)`: the stationarity of the last solution's
+    /// Lagrangian at `δ = 0`, relative to the cost gradient.
+    pub(crate) fn relative_stationarity(&self) -> f64 {
+        crate::linalg::norm_inf(&self.grad_lagrangian) / crate::linalg::norm_inf(&self.q).max(1.0)
     }
 
     /// `qᵀδ` of the last solution (the first-order change of the cost along δ).
