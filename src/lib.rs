@@ -14,7 +14,11 @@
 //! | [`problem`](mod@problem) | shooting problems: knots, `calc`, `calc_diff`, rollout |
 //! | [`gait`] | quadruped gait problems (trot, jump, swing) as Crocoddyl builds them |
 //! | [`noise`] | process and measurement noise, initial-state uncertainty, per knot |
-//! | [`solver`] | DDP, FDDP, Box-FDDP and the risk-sensitive solver on one Riccati / line-search core |
+//! | [`solver`] | DDP, FDDP, Box-FDDP, the risk-sensitive solver and the constrained SQP |
+//! | [`dsl`] | problem files (YAML) and the `problem!` macro's schema, checked against the robot |
+//! | [`sim`] | the penalty-contact simulator and policy playback |
+//! | [`report`] | solutions and simulations as files |
+//! | [`view`] | the browser viewer: one self-contained HTML page per motion |
 //!
 //! ```
 //! use std::sync::Arc;
@@ -44,6 +48,7 @@ pub mod sim;
 pub mod solver;
 pub mod spatial;
 pub mod state;
+pub mod view;
 
 /// A problem description in crocus's problem language, written as Rust
 /// tokens and checked at compile time; it evaluates to a

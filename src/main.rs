@@ -78,6 +78,63 @@ enum Command {
         /// No progress output.
         #[arg(long)]
         quiet: bool,
+        /// Also write each controller's simulation to OUT/logs/NAME.json
+        /// (for `crocus view`; noise_models and jump).
+        #[arg(long)]
+        logs: bool,
+    },
+    /// Play a solution's feedback policy in the penalty-contact simulator
+    /// (1 kHz control, 0.1 ms steps) and write its simulation log.
+    Simulate {
+        /// A solution.json written by `crocus solve FILE.yaml --out DIR`.
+        file: std::path::PathBuf,
+        /// The log to write (default: simulation.json beside solution.json).
+        #[arg(long)]
+        out: Option<std::path::PathBuf>,
+        /// A box on the floor, `x,y,sx,sy,h` (m); repeat for more.
+        #[arg(long, allow_hyphen_values = true)]
+        block: Vec<String>,
+        /// Symmetric torque limit of every actuated joint (N·m).
+        #[arg(long)]
+        torque_limit: Option<f64>,
+        /// The robot's URDF, instead of the one the solution records.
+        #[arg(long)]
+        robot: Option<std::path::PathBuf>,
+        /// With --robot: the URDF's root link is carried by a free-flyer joint.
+        #[arg(long)]
+        free_flyer: bool,
+        /// Print only the file written.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Write a self-contained HTML page (WebGL, works offline) that animates
+    /// a solution.json or a simulation log; give two files to compare them.
+    View {
+        /// One solution or simulation file, or two to compare.
+        #[arg(required = true, num_args = 1..=2)]
+        files: Vec<std::path::PathBuf>,
+        /// The page to write (default: the first file with extension .html).
+        #[arg(long)]
+        out: Option<std::path::PathBuf>,
+        /// Open the page in the desktop's browser.
+        #[arg(long)]
+        open: bool,
+        /// How two files are shown.
+        #[arg(long, value_enum, default_value = "overlay")]
+        layout: LayoutArg,
+        /// The robot's URDF, instead of the one the files record.
+        #[arg(long)]
+        robot: Option<std::path::PathBuf>,
+        /// With --robot: the URDF's root link is carried by a free-flyer joint.
+        #[arg(long)]
+        free_flyer: bool,
+        /// At most this many poses per second are kept from a file (the page
+        /// interpolates between them).
+        #[arg(long, default_value_t = 200.0)]
+        rate: f64,
+        /// The page's title.
+        #[arg(long)]
+        title: Option<String>,
     },
     /// Print the dynamics of a robot model at one state (M, nle, rnea, aba, their
     /// derivatives, the CoM, frame placements and Jacobians).
@@ -118,6 +175,19 @@ enum SolverKind {
     RiskSensitive,
     /// The constrained SQP (clarabel).
     Sqp,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum LayoutArg {
+    /// Both robots in one view, the second tinted.
+    Overlay,
+    /// Two views side by side.
+    #[value(alias = "side")]
+    SideBySide,
+}
+
+fn robot_arg(robot: Option<std::path::PathBuf>, free_flyer: bool) -> Option<crocus::dsl::RobotSource> {
+    robot.map(|urdf| crocus::dsl::RobotSource { urdf, free_flyer })
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -190,6 +260,54 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::Check { file } => cli::problem_file::check(&file),
+        Command::Simulate {
+            file,
+            out,
+            block,
+            torque_limit,
+            robot,
+            free_flyer,
+            quiet,
+        } => {
+            let args = cli::simulate::Args {
+                file,
+                out,
+                blocks: block,
+                torque_limit,
+                robot: robot_arg(robot, free_flyer),
+                quiet,
+            };
+            match cli::simulate::run(&args) {
+                Ok(code) => code,
+                Err(msg) => {
+                    eprintln!("error: {msg}");
+                    ExitCode::from(1)
+                }
+            }
+        }
+        Command::View {
+            files,
+            out,
+            open,
+            layout,
+            robot,
+            free_flyer,
+            rate,
+            title,
+        } => cli::view::run(&cli::view::Args {
+            files,
+            out,
+            open,
+            options: crocus::view::ViewOptions {
+                layout: match layout {
+                    LayoutArg::Overlay => crocus::view::Layout::Overlay,
+                    LayoutArg::SideBySide => crocus::view::Layout::SideBySide,
+                },
+                robot: robot_arg(robot, free_flyer),
+                rate,
+                title,
+            },
+        }),
         Command::Experiment {
             files,
             out,
@@ -197,7 +315,8 @@ fn main() -> ExitCode {
             seed,
             shard,
             quiet,
-        } => match cli::experiment(&files, &out, samples, seed, shard, quiet) {
+            logs,
+        } => match cli::experiment(&files, &out, samples, seed, shard, quiet, logs) {
             Ok(outcome) => {
                 print!("{}", outcome.table);
                 for f in &outcome.files {

@@ -55,6 +55,7 @@ fn the_trot_study_does_not_depend_on_threads_or_shards() {
         seed: Some(7),
         shard,
         progress: false,
+        logs: false,
     };
     let one = dir.join("one");
     let o = pool(1)

@@ -2,7 +2,9 @@
 
 pub mod inspect;
 pub mod problem_file;
+pub mod simulate;
 pub mod solve;
+pub mod view;
 
 /// `crocus experiment FILE …` or `crocus experiment merge SHARD… --out DIR`.
 pub fn experiment(
@@ -12,6 +14,7 @@ pub fn experiment(
     seed: Option<u64>,
     shard: Option<crocus::sim::monte_carlo::Shard>,
     quiet: bool,
+    logs: bool,
 ) -> Result<crocus::experiment::Outcome, crocus::experiment::ExperimentError> {
     use crocus::experiment::{run_file_with, trot_monte_carlo, ExperimentError, RunOptions};
     if files[0].as_os_str() == "merge" {
@@ -33,6 +36,7 @@ pub fn experiment(
         seed,
         shard: shard.unwrap_or(crocus::sim::monte_carlo::Shard::ALL),
         progress: !quiet,
+        logs,
     };
     run_file_with(&files[0], out, &options)
 }

@@ -54,6 +54,8 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
         spec.kind.value = kind;
         built_options = crocus::dsl::Problem::options_for(&spec);
     }
+    // What solution.json records for `crocus view` and `crocus simulate`.
+    let (robot, timeline) = (built.robot.clone(), crocus::report::Timeline::of(&built));
     let Problem {
         name,
         mut problem,
@@ -206,6 +208,11 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
                 }
             }
         }
+    };
+    let solution = Solution {
+        robot,
+        timeline,
+        ..solution
     };
     write_solution(args, &solution, &report, output_dir, output.csv)
 }

@@ -80,6 +80,18 @@ pub struct Problem {
     pub model: Option<Arc<Model>>,
     /// The risk-sensitive solver's uncertainty (`solver.noise`), if the file gives one.
     pub noise: Option<ProblemNoise>,
+    /// Where the robot comes from (for multibody problems): what a viewer or
+    /// a simulator needs to rebuild the model from a solution file.
+    pub robot: Option<RobotSource>,
+}
+
+/// The robot description a problem was built on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotSource {
+    /// The URDF file (as resolved from the problem file, made absolute when possible).
+    pub urdf: PathBuf,
+    /// Whether a free-flyer joint carries the root link.
+    pub free_flyer: bool,
 }
 
 impl Problem {
@@ -361,6 +373,13 @@ pub fn build(spec: &Spec, src: &Source, registry: &Registry) -> Result<Problem, 
         phases,
         model,
         noise,
+        robot: spec.robot.as_ref().map(|r| {
+            let urdf = src.resolve(&r.urdf.value);
+            RobotSource {
+                urdf: std::fs::canonicalize(&urdf).unwrap_or(urdf),
+                free_flyer: r.base == super::spec::Base::FreeFlyer,
+            }
+        }),
     })
 }
 

@@ -28,7 +28,7 @@ pub mod tree;
 
 use std::path::Path;
 
-pub use build::{build, Guess, PhaseSummary, Problem};
+pub use build::{build, Guess, PhaseSummary, Problem, RobotSource};
 pub use noise::ProblemNoise;
 pub use registry::{ModelArgs, ModelBuilder, Registry};
 pub use source::{Source, SpecError};

@@ -27,8 +27,8 @@ use plotters::prelude::*;
 
 use super::plot::{at_knot_starts, error_norms, figure, Drawn, Lines};
 use super::{
-    contact_noise, controllers, create, noise_section, simulator, solve_risk, write, ExperimentError, Outcome,
-    Reference,
+    contact_noise, controllers, create, noise_section, simulator, solve_risk, write, write_log, ExperimentError,
+    Outcome, Reference,
 };
 use crate::dsl::tree::Node;
 use crate::dsl::Source;
@@ -113,7 +113,7 @@ pub(crate) fn block_norms(k: &Mat<f64>, nv: usize) -> [f64; 4] {
     [norm(0, 6), norm(nv, nv + 6), norm(6, nv), norm(nv + 6, 2 * nv)]
 }
 
-pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, ExperimentError> {
+pub(super) fn run(src: &Source, root: &Node, out: &Path, logs: bool) -> Result<Outcome, ExperimentError> {
     let e = |e| src.tree_error(e);
     let f = root.fields("the experiment", KEYS).map_err(e)?;
     let problem_path = src.resolve(&f.with("problem", |n, w| n.string(w)).map_err(e)?.value);
@@ -418,6 +418,19 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
     write(out, "table.md", &table, &mut files)?;
     let json = serde_json::to_string_pretty(&summary).expect("a JSON value");
     write(out, "summary.json", &json, &mut files)?;
+    if logs {
+        for (r, solution) in runs.iter().zip(&solutions) {
+            write_log(
+                out,
+                &reference,
+                &r.name,
+                solution,
+                &r.log,
+                (control_dt, params.dt),
+                &mut files,
+            )?;
+        }
+    }
     figure!(out, "gains_and_errors", (1100, 1000), &mut files, |root| {
         plot_gains_and_errors(&root, &runs, &knot_times, flight, nv)
     });

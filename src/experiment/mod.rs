@@ -55,6 +55,9 @@ pub struct RunOptions {
     pub shard: crate::sim::monte_carlo::Shard,
     /// Progress on standard error (a bar on a terminal).
     pub progress: bool,
+    /// Also write each controller's simulation to `OUT/logs/NAME.json` at
+    /// the control rate (`crocus experiment --logs`, for `crocus view`).
+    pub logs: bool,
 }
 
 impl Default for RunOptions {
@@ -64,6 +67,7 @@ impl Default for RunOptions {
             seed: None,
             shard: crate::sim::monte_carlo::Shard::ALL,
             progress: false,
+            logs: false,
         }
     }
 }
@@ -103,13 +107,22 @@ pub fn run_file_with(file: &Path, out: &Path, options: &RunOptions) -> Result<Ou
     match kind.value.as_str() {
         "noise_models" => {
             no_samples(file, "noise_models", options)?;
-            noise_models::run(&src, &root, out)
+            noise_models::run(&src, &root, out, options.logs)
         }
         "jump" => {
             no_samples(file, "jump", options)?;
-            jump::run(&src, &root, out)
+            jump::run(&src, &root, out, options.logs)
         }
-        "trot_monte_carlo" => trot_monte_carlo::run(&src, &root, out, options),
+        "trot_monte_carlo" => {
+            if options.logs {
+                return Err(ExperimentError::Usage(format!(
+                    "{}: --logs is for the noise_models and jump experiments; to see a trot, solve it and run \
+                     `crocus simulate OUT/solution.json`",
+                    file.display()
+                )));
+            }
+            trot_monte_carlo::run(&src, &root, out, options)
+        }
         _ => unreachable!("checked against KINDS"),
     }
 }
@@ -145,6 +158,10 @@ pub(crate) struct Reference {
     pub ddp: Solution,
     /// The wall time of the solve (s).
     pub seconds: f64,
+    /// Where the robot comes from (for the simulation logs).
+    pub robot: Option<crate::dsl::RobotSource>,
+    /// The problem's name.
+    pub name: String,
 }
 
 impl Reference {
@@ -184,6 +201,8 @@ impl Reference {
             horizon,
             ddp: Solution::from_solver("DDP", &fddp, &report),
             seconds: started.elapsed().as_secs_f64(),
+            robot: p.robot.clone(),
+            name: p.name.clone(),
         })
     }
 
@@ -406,6 +425,46 @@ fn create(out: &Path) -> Result<(), ExperimentError> {
         path: out.to_path_buf(),
         message: e.to_string(),
     })
+}
+
+/// Writes the simulation of `controller` (playing `solution`'s gains) to
+/// `out/logs/<slug>.json`, sampled at the control rate.
+fn write_log(
+    out: &Path,
+    reference: &Reference,
+    controller: &str,
+    solution: &Solution,
+    log: &crate::sim::Playback,
+    sampling: (f64, f64),
+    files: &mut Vec<PathBuf>,
+) -> Result<(), ExperimentError> {
+    let (kp, kd): (Vec<f64>, Vec<f64>) = solution
+        .K
+        .iter()
+        .map(|k| crate::report::impedance(k, reference.model.nv))
+        .unzip();
+    let mut knot_times = vec![0.0];
+    knot_times.extend(reference.knot_times());
+    let record = crate::report::SimulationLog {
+        controller: controller.to_string(),
+        problem: reference.name.clone(),
+        robot: reference.robot.clone(),
+        contacts: reference.feet.clone(),
+        playback: log,
+        every: ((sampling.0 / sampling.1).round() as usize).max(1),
+        knot_times,
+        Kp_norm: kp,
+        Kd_norm: kd,
+    };
+    let path = out
+        .join("logs")
+        .join(format!("{}.json", crate::report::slug(controller)));
+    let written = record.write(&path).map_err(|e| ExperimentError::Write {
+        path: e.path.clone(),
+        message: e.source.to_string(),
+    })?;
+    files.push(written);
+    Ok(())
 }
 
 /// Writes `text` to `dir/name`.

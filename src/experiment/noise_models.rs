@@ -24,8 +24,8 @@ use plotters::prelude::*;
 
 use super::plot::{at_knot_starts, error_norms, figure, Drawn, Lines};
 use super::{
-    contact_noise, controllers, create, noise_section, simulator, solve_risk, variance_pair, write, ExperimentError,
-    Outcome, Reference,
+    contact_noise, controllers, create, noise_section, simulator, solve_risk, variance_pair, write, write_log,
+    ExperimentError, Outcome, Reference,
 };
 use crate::dsl::tree::Node;
 use crate::dsl::Source;
@@ -69,7 +69,7 @@ struct Run {
     schedule: Vec<(f64, f64)>,
 }
 
-pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, ExperimentError> {
+pub(super) fn run(src: &Source, root: &Node, out: &Path, logs: bool) -> Result<Outcome, ExperimentError> {
     let e = |e| src.tree_error(e);
     let f = root.fields("the experiment", KEYS).map_err(e)?;
     let problem_path = src.resolve(&f.with("problem", |n, w| n.string(w)).map_err(e)?.value);
@@ -284,6 +284,19 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path) -> Result<Outcome, Expe
     write(out, "table.md", &table, &mut files)?;
     let json = serde_json::to_string_pretty(&summary).expect("a JSON value");
     write(out, "summary.json", &json, &mut files)?;
+    if logs {
+        for (r, (_, solution)) in runs.iter().zip(&controllers) {
+            write_log(
+                out,
+                &reference,
+                &r.name,
+                solution,
+                &r.log,
+                (control_dt, params.dt),
+                &mut files,
+            )?;
+        }
+    }
     // The front feet (FL and FR, or whichever frames the robot has), the
     // swinging one first.
     let mut front = vec![(foot, under.value.as_str())];

@@ -1,5 +1,9 @@
-//! Results as files (layer 11 of the design): solutions as JSON and CSV.
+//! Results as files (layer 11 of the design): solutions as JSON and CSV,
+//! simulation logs as JSON.
 
+pub mod read;
+mod simulation;
 mod solution;
 
-pub use solution::{impedance, RiskSolution, Solution, WriteError};
+pub use simulation::{slug, terrain_json, SimulationLog};
+pub use solution::{impedance, robot_json, RiskSolution, Solution, Timeline, WriteError};

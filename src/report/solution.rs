@@ -15,7 +15,13 @@
 //! backward pass; `null` for `ral2021`, whose first-order recursion has
 //! none), `covariances` (Σ₀ … Σ_T of the filter, `ndx × ndx`) and
 //! `filter_gains` (T Kalman gains, `ndx × ny`, `ndx × 0` without a
-//! measurement). Non-finite numbers are
+//! measurement). A solution of a problem file adds (fields `robot` and
+//! `timeline`, from [`Problem::robot`] and [`Timeline::of`])
+//! `robot` (`{"urdf": PATH, "base": "free_flyer" | "fixed"}`), `times` (the
+//! time of each of the T + 1 states, s; an impulse knot takes none) and
+//! `phases` (per phase `name`, `kind`, `first`, `knots`, `dt`, `contacts`,
+//! `swing`): what `crocus view` and `crocus simulate` need to rebuild the
+//! robot and play the motion in time. Non-finite numbers are
 //! written as `null`; innermost arrays (a state, a matrix row) are written
 //! on one line.
 
@@ -24,6 +30,8 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
 
+use crate::dsl::build::RobotSource;
+use crate::dsl::{PhaseSummary, Problem};
 use crate::linalg::Mat;
 use crate::solver::{RiskSensitive, RiskSensitiveRal2021, SolveReport, SolveStatus, Solver};
 
@@ -51,6 +59,62 @@ pub struct Solution {
     pub Kd_norm: Vec<f64>,
     /// What the risk-sensitive solver adds.
     pub risk: Option<RiskSolution>,
+    /// The robot the problem was built on, if it has one.
+    pub robot: Option<RobotSource>,
+    /// The knots in time and the contact phases, for a problem file whose
+    /// knots all have a duration.
+    pub timeline: Option<Timeline>,
+}
+
+/// A solution's knots in time and its phases.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Timeline {
+    /// The time of each state `x_0 … x_T` (s).
+    pub times: Vec<f64>,
+    /// The phases as built (impulses inserted), in order.
+    pub phases: Vec<PhaseSummary>,
+}
+
+impl Timeline {
+    /// The timeline of a problem built from a file (`None` if a knot's
+    /// duration is unknown: an action model given by name).
+    pub fn of(problem: &Problem) -> Option<Self> {
+        let durations = problem.knot_durations()?;
+        let mut times = Vec::with_capacity(durations.len() + 1);
+        times.push(0.0);
+        let mut t = 0.0;
+        for d in durations {
+            t += d;
+            times.push(t);
+        }
+        Some(Self {
+            times,
+            phases: problem.phases.clone(),
+        })
+    }
+
+    /// The JSON of its phases.
+    pub fn phases_json(&self) -> Value {
+        Value::Array(
+            self.phases
+                .iter()
+                .map(|p| {
+                    json!({
+                        "name": p.name, "kind": p.kind, "first": p.first, "knots": p.knots,
+                        "dt": p.dt.map_or(Value::Null, number), "contacts": p.contacts, "swing": p.swing,
+                    })
+                })
+                .collect(),
+        )
+    }
+}
+
+/// `{"urdf": PATH, "base": "free_flyer" | "fixed"}`.
+pub fn robot_json(r: &RobotSource) -> Value {
+    json!({
+        "urdf": r.urdf.display().to_string(),
+        "base": if r.free_flyer { "free_flyer" } else { "fixed" },
+    })
 }
 
 /// The risk-sensitive solver's part of a solution.
@@ -120,6 +184,8 @@ impl Solution {
             Kp_norm: kp,
             Kd_norm: kd,
             risk: None,
+            robot: None,
+            timeline: None,
         }
     }
 
@@ -205,6 +271,13 @@ impl Solution {
             "Kd_norm": numbers(&self.Kd_norm),
             "history": history,
         });
+        if let Some(r) = &self.robot {
+            j["robot"] = robot_json(r);
+        }
+        if let Some(tl) = &self.timeline {
+            j["times"] = numbers(&tl.times);
+            j["phases"] = tl.phases_json();
+        }
         if let Some(r) = &self.risk {
             j["sigma"] = number(r.sigma);
             j["recursion"] = json!(r.recursion);
@@ -241,7 +314,7 @@ impl Solution {
 }
 
 /// A JSON number, `null` when not finite.
-fn number(x: f64) -> Value {
+pub(crate) fn number(x: f64) -> Value {
     if x.is_finite() {
         json!(x)
     } else {
@@ -249,7 +322,7 @@ fn number(x: f64) -> Value {
     }
 }
 
-fn numbers(v: &[f64]) -> Value {
+pub(crate) fn numbers(v: &[f64]) -> Value {
     Value::Array(v.iter().map(|&x| number(x)).collect())
 }
 
@@ -269,7 +342,7 @@ fn matrices(ms: &[Mat<f64>]) -> Value {
 }
 
 /// Pretty JSON with the arrays of scalars (a state, a row) on one line.
-fn pretty(v: &Value, depth: usize, out: &mut String) {
+pub(crate) fn pretty(v: &Value, depth: usize, out: &mut String) {
     let pad = |d: usize| "  ".repeat(d);
     let scalar = |v: &Value| !matches!(v, Value::Array(_) | Value::Object(_));
     match v {
@@ -311,7 +384,7 @@ fn pretty(v: &Value, depth: usize, out: &mut String) {
     }
 }
 
-fn vectors(v: &[Vec<f64>]) -> Value {
+pub(crate) fn vectors(v: &[Vec<f64>]) -> Value {
     Value::Array(
         v.iter()
             .map(|r| Value::Array(r.iter().map(|&x| number(x)).collect()))

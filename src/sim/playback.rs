@@ -12,6 +12,7 @@
 use crate::linalg::Mat;
 
 use super::simulator::{SimError, Simulator};
+use super::terrain::Terrain;
 use crate::multibody::configuration::interpolate;
 use crate::state::{State, StateMultibody};
 
@@ -82,6 +83,9 @@ pub struct Playback {
     pub stopped_at: Option<usize>,
     /// The time at which the state stopped being finite, if it did.
     pub diverged_at: Option<f64>,
+    /// The terrain from each time on: the one at the start, then each one an
+    /// observer set before a knot (`(time, terrain)`, in time order).
+    pub terrains: Vec<(f64, Terrain)>,
 }
 
 impl Playback {
@@ -188,6 +192,7 @@ pub fn play_observed(
         nv,
         nu,
         contacts: sim.contacts().len(),
+        terrains: vec![(sim.time(), sim.terrain().clone())],
         ..Playback::default()
     };
     let (mut xref, mut x, mut dx) = (vec![0.0; nq + nv], vec![0.0; nq + nv], vec![0.0; 2 * nv]);
@@ -208,6 +213,9 @@ pub fn play_observed(
         let gain = &policy.gains[t];
         let n = controls[t];
         observer.before_knot(t, sim)?;
+        if log.terrains.last().is_none_or(|(_, last)| last != sim.terrain()) {
+            log.terrains.push((sim.time(), sim.terrain().clone()));
+        }
         for c in 0..n {
             let s = c as f64 / n as f64;
             interpolate(&model, &x_a[..nq], &x_b[..nq], s, &mut scratch, &mut xref[..nq]);

@@ -1,0 +1,170 @@
+//! `crocus simulate SOLUTION.json`: plays a solution's feedback policy in
+//! the penalty-contact simulator and writes `simulation.json`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+
+use crocus::dsl::RobotSource;
+use crocus::report::read::{self, ResultsFile};
+use crocus::report::{slug, SimulationLog};
+use crocus::sim::{play, Block, PlaybackOptions, Policy, SimParams, Simulator, Terrain};
+
+/// The command's arguments.
+pub struct Args {
+    pub file: PathBuf,
+    pub out: Option<PathBuf>,
+    /// `x,y,sx,sy,h` each: boxes on the floor.
+    pub blocks: Vec<String>,
+    pub torque_limit: Option<f64>,
+    pub robot: Option<RobotSource>,
+    pub quiet: bool,
+}
+
+/// Runs the command; the message of a failure.
+pub fn run(args: &Args) -> Result<ExitCode, String> {
+    let file = &args.file;
+    let solution = match read::read(file).map_err(|e| e.to_string())? {
+        ResultsFile::Solution(s) => s,
+        ResultsFile::Simulation(_) => {
+            return Err(format!(
+            "{}: this is a simulation already; `crocus simulate` plays a solution.json (`crocus view` shows this file)",
+            file.display()
+        ))
+        }
+    };
+    let (robot, model) =
+        read::load_robot(file, solution.robot.as_ref(), args.robot.as_ref()).map_err(|e| e.to_string())?;
+    let model = Arc::new(model);
+    let Some(times) = &solution.times else {
+        return Err(format!(
+            "{}: no `times` recorded (written by an older crocus, or a problem whose knots have no duration): \
+             solve its problem file again with `crocus solve FILE.yaml --out DIR`",
+            file.display()
+        ));
+    };
+    let durations: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    if solution.xs[0].len() != model.nq + model.nv {
+        return Err(format!(
+            "{}: its states have {} numbers but the robot {} has nq + nv = {}",
+            file.display(),
+            solution.xs[0].len(),
+            robot.urdf.display(),
+            model.nq + model.nv
+        ));
+    }
+    let mut feet: Vec<String> = solution
+        .phases
+        .iter()
+        .flat_map(|p| p.contacts.iter().cloned())
+        .collect();
+    feet.sort();
+    feet.dedup();
+    let names: Vec<&str> = feet.iter().map(String::as_str).collect();
+    // The floor under the feet in stance at the start.
+    let mut probe = Simulator::new(model.clone(), &names, Terrain::flat(), SimParams::default())
+        .map_err(|e| format!("{}: {e}", file.display()))?;
+    let x0 = &solution.xs[0];
+    probe
+        .reset(&x0[..model.nq], &x0[model.nq..])
+        .map_err(|e| format!("{}: {e}", file.display()))?;
+    let first: Vec<String> = solution.phases.first().map(|p| p.contacts.clone()).unwrap_or_default();
+    let floor = first
+        .iter()
+        .filter_map(|n| model.frame_id(n))
+        .map(|f| probe.frame_position(f).z)
+        .fold(f64::INFINITY, f64::min);
+    let floor = if floor.is_finite() { floor } else { 0.0 };
+    let mut blocks = Vec::new();
+    for b in &args.blocks {
+        let v: Vec<f64> = b
+            .split(',')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| block_usage(b))?;
+        if v.len() != 5 || v.iter().any(|x| !x.is_finite()) || v[2] <= 0.0 || v[3] <= 0.0 || v[4] <= 0.0 {
+            return Err(block_usage(b));
+        }
+        blocks.push(Block::on_floor(v[0], v[1], v[2], v[3], v[4], floor));
+    }
+    let params = SimParams::default();
+    let control_dt = 1e-3;
+    let options = PlaybackOptions {
+        control_dt,
+        torque_limit: args
+            .torque_limit
+            .map(|l| vec![l; solution.us.iter().map(Vec::len).max().unwrap_or(0)]),
+        log_every: 1,
+    };
+    let mut sim = Simulator::new(model.clone(), &names, Terrain { floor, blocks }, params)
+        .map_err(|e| format!("{}: {e}", file.display()))?;
+    let policy = Policy {
+        xs: &solution.xs,
+        us: &solution.us,
+        gains: &solution.K,
+        durations: &durations,
+    };
+    let log = play(&mut sim, &policy, &options).map_err(|e| format!("{}: {e}", file.display()))?;
+    let controller = if solution.solver.is_empty() {
+        "policy".to_string()
+    } else {
+        solution.solver.clone()
+    };
+    let (kp, kd) = if solution.Kp_norm.len() == solution.K.len() {
+        (solution.Kp_norm.clone(), solution.Kd_norm.clone())
+    } else {
+        solution
+            .K
+            .iter()
+            .map(|k| crocus::report::impedance(k, model.nv))
+            .unzip()
+    };
+    let record = SimulationLog {
+        controller: controller.clone(),
+        problem: solution.problem.clone(),
+        robot: Some(robot),
+        contacts: feet,
+        playback: &log,
+        every: (control_dt / params.dt).round() as usize,
+        knot_times: times.clone(),
+        Kp_norm: kp,
+        Kd_norm: kd,
+    };
+    let out = args.out.clone().unwrap_or_else(|| default_out(file, &controller));
+    let written = record.write(&out).map_err(|e| e.to_string())?;
+    if !args.quiet {
+        let end = log.t.last().copied().unwrap_or(0.0);
+        println!(
+            "played {} of {} knots ({end:.3} s at 1 kHz){}",
+            log.knots_played(),
+            policy.horizon(),
+            match log.diverged_at {
+                Some(t) => format!("; the state diverged at {t:.4} s"),
+                None => String::new(),
+            }
+        );
+    }
+    println!("wrote {}", written.display());
+    Ok(if log.diverged_at.is_some() {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+fn block_usage(b: &str) -> String {
+    format!("--block {b}: five numbers x,y,sx,sy,h (m), finite, the sizes and height positive")
+}
+
+/// `DIR/simulation.json` beside `DIR/solution.json`, else `STEM.simulation.json`.
+fn default_out(file: &Path, controller: &str) -> PathBuf {
+    let dir = file.parent().unwrap_or(Path::new("."));
+    if file.file_name().is_some_and(|n| n == "solution.json") {
+        dir.join("simulation.json")
+    } else {
+        let stem = file
+            .file_stem()
+            .map_or_else(|| slug(controller), |s| s.to_string_lossy().into_owned());
+        dir.join(format!("{stem}.simulation.json"))
+    }
+}
