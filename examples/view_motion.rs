@@ -71,7 +71,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // ANCHOR: view
     let files = [out.join("solution.json"), simulation];
-    let html = view::page(&files, &ViewOptions::default())?;
+    let html = view::page(&files, &ViewOptions::default())?.html;
     let page = out.join("single_step.html");
     std::fs::write(&page, &html)?;
     // ANCHOR_END: view

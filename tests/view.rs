@@ -71,6 +71,16 @@ fn a_solution_records_its_robot_times_and_phases() {
     assert_eq!(phases.len(), problem.phases.len());
     assert!(phases.iter().any(|p| p["kind"] == "impulse"));
     assert!(phases.iter().all(|p| p["contacts"].is_array()));
+    // A file without times (an older crocus) is shown, with a note.
+    let mut old = j.clone();
+    old.as_object_mut().unwrap().remove("times");
+    let older = dir.join("older.json");
+    std::fs::write(&older, old.to_string()).unwrap();
+    let (code, out, err) = crocus(&["view", s(&older)]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(err.contains("note:") && err.contains("no `times` recorded"), "{err}");
+    let data = page_data(&std::fs::read_to_string(dir.join("older.html")).unwrap());
+    assert_eq!(data["runs"][0]["notes"].as_array().unwrap().len(), 1);
 }
 
 #[test]
@@ -264,4 +274,34 @@ fn simulate_refuses_what_it_cannot_play() {
     let block = &j["terrain"][0]["blocks"][0];
     assert_eq!(block["size"][2].as_f64().unwrap(), 0.02);
     assert!((block["center"][0].as_f64().unwrap() - 0.5).abs() < 1e-12);
+}
+
+#[test]
+fn the_jump_logs_record_the_plate_that_appears_mid_flight() {
+    let dir = temp("jump");
+    let (code, out, err) = crocus(&[
+        "experiment",
+        &repo("problems/experiments/jump.yaml"),
+        "--out",
+        s(&dir),
+        "--logs",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    let log = dir.join("logs/ddp.json");
+    let j: Value = serde_json::from_str(&std::fs::read_to_string(&log).unwrap()).unwrap();
+    let terrain = j["terrain"].as_array().unwrap();
+    assert_eq!(terrain.len(), 2, "flat, then with the plate: {terrain:?}");
+    assert_eq!(terrain[0]["blocks"].as_array().unwrap().len(), 0);
+    assert_eq!(terrain[1]["blocks"].as_array().unwrap().len(), 1);
+    let (t0, t1) = (
+        terrain[0]["from"].as_f64().unwrap(),
+        terrain[1]["from"].as_f64().unwrap(),
+    );
+    assert!(t0 == 0.0 && t1 > 0.3, "the plate appears mid-flight, at {t1} s");
+    // The page carries the same timeline.
+    let page = dir.join("jump.html");
+    let (code, out, err) = crocus(&["view", s(&log), "--out", s(&page)]);
+    assert_eq!(code, 0, "{out}{err}");
+    let data = page_data(&std::fs::read_to_string(&page).unwrap());
+    assert_eq!(data["runs"][0]["terrain"], j["terrain"]);
 }

@@ -26,7 +26,12 @@ pub fn run(args: &Args) -> ExitCode {
         return ExitCode::from(2);
     }
     let (html, failure) = match view::page(&args.files, &args.options) {
-        Ok(html) => (html, None),
+        Ok(page) => {
+            for n in &page.notes {
+                eprintln!("note: {n}");
+            }
+            (page.html, None)
+        }
         Err(e) => {
             let code = if matches!(e, ViewError::Usage(_)) { 2 } else { 1 };
             if code == 2 {

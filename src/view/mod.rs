@@ -70,8 +70,18 @@ pub enum ViewError {
     Usage(String),
 }
 
+/// A page and what its reader should know about it.
+#[derive(Clone, Debug)]
+pub struct Page {
+    /// The HTML.
+    pub html: String,
+    /// Notes on what was assumed (shown in the page too): e.g. the knot
+    /// times of an older solution file.
+    pub notes: Vec<String>,
+}
+
 /// The page showing `files` (one, or two to compare).
-pub fn page(files: &[PathBuf], options: &ViewOptions) -> Result<String, ViewError> {
+pub fn page(files: &[PathBuf], options: &ViewOptions) -> Result<Page, ViewError> {
     if files.is_empty() || files.len() > 2 {
         return Err(ViewError::Usage(format!(
             "one file to show, or two to compare (got {})",
@@ -112,7 +122,17 @@ pub fn page(files: &[PathBuf], options: &ViewOptions) -> Result<String, ViewErro
         "runs": runs,
         "error": null,
     });
-    Ok(page_html(&title, &data))
+    let notes = data["runs"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .flat_map(|r| r["notes"].as_array().cloned().unwrap_or_default())
+        .filter_map(|n| n.as_str().map(str::to_string))
+        .collect();
+    Ok(Page {
+        html: page_html(&title, &data),
+        notes,
+    })
 }
 
 /// The default page of `file`: `FILE.html` beside it (`solution.json` →

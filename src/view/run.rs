@@ -57,11 +57,15 @@ pub fn run(file: &Path, given: Option<&RobotSource>, rate: f64) -> Result<Value,
         message,
     };
     let nq = model.nq;
+    let mut notes: Vec<String> = Vec::new();
     // Samples: times and configurations; feet; forces.
     let (label, kind, problem, times, qs, feet, forces, phases, gains, terrain) = match &results {
         ResultsFile::Solution(s) => {
             let times = s.times.clone().unwrap_or_else(|| {
-                // An older file: 10 ms per knot, shown as such.
+                notes.push(format!(
+                    "{}: no `times` recorded (an older solution file): shown at 10 ms per knot",
+                    file.display()
+                ));
                 (0..s.xs.len()).map(|i| i as f64 * 0.01).collect()
             });
             let mut feet: Vec<String> = s.phases.iter().flat_map(|p| p.contacts.iter().cloned()).collect();
@@ -231,6 +235,7 @@ pub fn run(file: &Path, given: Option<&RobotSource>, rate: f64) -> Result<Value,
         "phases": phases,
         "gains": gains,
         "terrain": terrain_json(&terrain),
+        "notes": notes,
     }))
 }
 

@@ -649,7 +649,9 @@
     viewLabels(side);
     $("play").textContent = playing ? "❚❚" : "▶";
     $("time").textContent = "t = " + time.toFixed(3) + " s";
-    $("phase").textContent = runs.map((run) => describe(run, Math.min(time, run.T))).join("   |   ");
+    const notes = runs.flatMap((run) => run.r.notes || []);
+    $("phase").textContent = runs.map((run) => describe(run, Math.min(time, run.T))).join("   |   ") +
+      (notes.length ? "   (note: " + notes.join("; ") + ")" : "");
     plot();
   }
   /** The runs' names over their views. */
