@@ -27,7 +27,7 @@ use plotters::prelude::*;
 
 use super::plot::{at_knot_starts, error_norms, figure, Drawn, Lines};
 use super::{
-    contact_noise, controllers, create, noise_section, simulator, solve_risk, write, write_log, ExperimentError,
+    contact_noise, controllers, create, noise_section, simulator, solve_risk, write, write_logs, ExperimentError,
     Outcome, Reference,
 };
 use crate::dsl::tree::Node;
@@ -419,17 +419,12 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, logs: bool) -> Result<O
     let json = serde_json::to_string_pretty(&summary).expect("a JSON value");
     write(out, "summary.json", &json, &mut files)?;
     if logs {
-        for (r, solution) in runs.iter().zip(&solutions) {
-            write_log(
-                out,
-                &reference,
-                &r.name,
-                solution,
-                &r.log,
-                (control_dt, params.dt),
-                &mut files,
-            )?;
-        }
+        let played: Vec<_> = runs
+            .iter()
+            .zip(&solutions)
+            .map(|(r, s)| (r.name.as_str(), s, &r.log))
+            .collect();
+        write_logs(out, &reference, &played, (control_dt, params.dt), &mut files)?;
     }
     figure!(out, "gains_and_errors", (1100, 1000), &mut files, |root| {
         plot_gains_and_errors(&root, &runs, &knot_times, flight, nv)

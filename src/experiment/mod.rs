@@ -427,43 +427,44 @@ fn create(out: &Path) -> Result<(), ExperimentError> {
     })
 }
 
-/// Writes the simulation of `controller` (playing `solution`'s gains) to
-/// `out/logs/<slug>.json`, sampled at the control rate.
-fn write_log(
+/// Writes the simulation of each controller `(name, solution whose gains
+/// were played, playback)` to `out/logs/<slug>.json`, sampled at the control
+/// rate (`sampling`: the control period and the simulator's step).
+fn write_logs(
     out: &Path,
     reference: &Reference,
-    controller: &str,
-    solution: &Solution,
-    log: &crate::sim::Playback,
+    runs: &[(&str, &Solution, &crate::sim::Playback)],
     sampling: (f64, f64),
     files: &mut Vec<PathBuf>,
 ) -> Result<(), ExperimentError> {
-    let (kp, kd): (Vec<f64>, Vec<f64>) = solution
-        .K
-        .iter()
-        .map(|k| crate::report::impedance(k, reference.model.nv))
-        .unzip();
     let mut knot_times = vec![0.0];
     knot_times.extend(reference.knot_times());
-    let record = crate::report::SimulationLog {
-        controller: controller.to_string(),
-        problem: reference.name.clone(),
-        robot: reference.robot.clone(),
-        contacts: reference.feet.clone(),
-        playback: log,
-        every: ((sampling.0 / sampling.1).round() as usize).max(1),
-        knot_times,
-        Kp_norm: kp,
-        Kd_norm: kd,
-    };
-    let path = out
-        .join("logs")
-        .join(format!("{}.json", crate::report::slug(controller)));
-    let written = record.write(&path).map_err(|e| ExperimentError::Write {
-        path: e.path.clone(),
-        message: e.source.to_string(),
-    })?;
-    files.push(written);
+    for (controller, solution, log) in runs {
+        let (kp, kd): (Vec<f64>, Vec<f64>) = solution
+            .K
+            .iter()
+            .map(|k| crate::report::impedance(k, reference.model.nv))
+            .unzip();
+        let record = crate::report::SimulationLog {
+            controller: controller.to_string(),
+            problem: reference.name.clone(),
+            robot: reference.robot.clone(),
+            contacts: reference.feet.clone(),
+            playback: log,
+            every: ((sampling.0 / sampling.1).round() as usize).max(1),
+            knot_times: knot_times.clone(),
+            Kp_norm: kp,
+            Kd_norm: kd,
+        };
+        let path = out
+            .join("logs")
+            .join(format!("{}.json", crate::report::slug(controller)));
+        let written = record.write(&path).map_err(|e| ExperimentError::Write {
+            path: e.path.clone(),
+            message: e.source.to_string(),
+        })?;
+        files.push(written);
+    }
     Ok(())
 }
 

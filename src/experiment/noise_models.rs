@@ -24,7 +24,7 @@ use plotters::prelude::*;
 
 use super::plot::{at_knot_starts, error_norms, figure, Drawn, Lines};
 use super::{
-    contact_noise, controllers, create, noise_section, simulator, solve_risk, variance_pair, write, write_log,
+    contact_noise, controllers, create, noise_section, simulator, solve_risk, variance_pair, write, write_logs,
     ExperimentError, Outcome, Reference,
 };
 use crate::dsl::tree::Node;
@@ -285,17 +285,12 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, logs: bool) -> Result<O
     let json = serde_json::to_string_pretty(&summary).expect("a JSON value");
     write(out, "summary.json", &json, &mut files)?;
     if logs {
-        for (r, (_, solution)) in runs.iter().zip(&controllers) {
-            write_log(
-                out,
-                &reference,
-                &r.name,
-                solution,
-                &r.log,
-                (control_dt, params.dt),
-                &mut files,
-            )?;
-        }
+        let played: Vec<_> = runs
+            .iter()
+            .zip(&controllers)
+            .map(|(r, (_, s))| (r.name.as_str(), s, &r.log))
+            .collect();
+        write_logs(out, &reference, &played, (control_dt, params.dt), &mut files)?;
     }
     // The front feet (FL and FR, or whichever frames the robot has), the
     // swinging one first.
