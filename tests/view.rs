@@ -298,3 +298,18 @@ fn the_jump_logs_record_the_plate_that_appears_mid_flight() {
     let data = page_data(&std::fs::read_to_string(&page).unwrap());
     assert_eq!(data["runs"][0]["terrain"], j["terrain"]);
 }
+
+#[test]
+fn a_fixed_base_robot_without_contacts_hangs_above_its_floor() {
+    let dir = temp("pendulum");
+    let file = solve("problems/pendulum.yaml", &dir);
+    let (code, out, err) = crocus(&["view", s(&file)]);
+    assert_eq!(code, 0, "{out}{err}");
+    let data = page_data(&std::fs::read_to_string(dir.join("solution.html")).unwrap());
+    let run = &data["runs"][0];
+    assert_eq!(run["robot"]["feet"].as_array().unwrap().len(), 0);
+    // The pole hangs 0.5 m below the hinge at the start: the floor is lower.
+    let floor = run["terrain"][0]["floor"].as_f64().unwrap();
+    assert!(floor < -0.5 && floor > -0.6, "floor at {floor}");
+    assert!((run["robot"]["extent"].as_f64().unwrap() - 0.5).abs() < 1e-9);
+}

@@ -151,9 +151,14 @@ pub fn run(file: &Path, given: Option<&RobotSource>, rate: f64) -> Result<Value,
     let keep = decimate(&times, rate);
     let mut data = Data::new(&model);
     let (mut poses, mut feet_at) = (Vec::with_capacity(keep.len()), Vec::with_capacity(keep.len()));
+    // The lowest joint or frame over the motion: the floor of a plan without contacts.
+    let mut lowest = f64::INFINITY;
     for &i in &keep {
         forward_kinematics(&model, &mut data, qs[i]);
         update_frame_placements(&model, &mut data);
+        for m in data.oMi.iter().skip(1).chain(data.oMf.iter().skip(1)) {
+            lowest = lowest.min(m.translation.z);
+        }
         let mut row = Vec::with_capacity(7 * bodies.len());
         for &j in &bodies {
             if let Value::Array(a) = pose_json(&data.oMi[j]) {
@@ -191,8 +196,9 @@ pub fn run(file: &Path, given: Option<&RobotSource>, rate: f64) -> Result<Value,
         None => (Value::Null, Value::Null),
     };
     let terrain: Vec<(f64, Terrain)> = if terrain.is_empty() {
-        // A solution: the floor under the feet in stance at the start.
-        let z = feet_at
+        // A solution: the floor under the feet in stance at the start, or
+        // below the lowest point of a robot without contacts.
+        let stance = feet_at
             .first()
             .and_then(Value::as_array)
             .map(|a| {
@@ -202,8 +208,14 @@ pub fn run(file: &Path, given: Option<&RobotSource>, rate: f64) -> Result<Value,
                     .filter_map(Value::as_f64)
                     .fold(f64::INFINITY, f64::min)
             })
-            .filter(|z| z.is_finite())
-            .unwrap_or(0.0);
+            .filter(|z| z.is_finite());
+        let z = stance.unwrap_or_else(|| {
+            if lowest.is_finite() {
+                r(lowest - 2.5 * figure.radius, 1e5)
+            } else {
+                0.0
+            }
+        });
         vec![(
             0.0,
             Terrain {
@@ -225,6 +237,7 @@ pub fn run(file: &Path, given: Option<&RobotSource>, rate: f64) -> Result<Value,
             "bodies": figure.to_json(&model),
             "feet": feet,
             "radius": figure.radius,
+            "extent": figure.radius / 0.02,
             "sticks": !figure.from_urdf,
         },
         "t": sampled,

@@ -67,8 +67,15 @@
           if (!nums(row) || row.length !== width)
             return where + "." + name + "[" + i + "]: expected " + width + " finite numbers";
       }
-      if (r.forces !== null && (!Array.isArray(r.forces) || r.forces.length !== r.t.length))
-        return where + ".forces: expected null or " + r.t.length + " samples";
+      if (r.forces !== null) {
+        if (!Array.isArray(r.forces) || r.forces.length !== r.t.length)
+          return where + ".forces: expected null or " + r.t.length + " samples";
+        for (const [i, row] of r.forces.entries())
+          if (!nums(row) || row.length !== 3 * nf)
+            return where + ".forces[" + i + "]: expected " + 3 * nf + " finite numbers";
+        if (!r.plot || !nums(r.plot.t) || !Array.isArray(r.plot.fz) || r.plot.fz.length !== r.plot.t.length)
+          return where + ".plot: expected the normal forces {t, fz} of the simulation";
+      }
       if (r.gains !== null && (!r.gains || !nums(r.gains.t) || !nums(r.gains.kp) || !nums(r.gains.kd)))
         return where + ".gains: expected null or {t, kp, kd}";
       if (!Array.isArray(r.terrain) || r.terrain.length < 1) return where + ".terrain: expected the ground";
@@ -363,7 +370,7 @@
         extent = Math.max(extent, Math.hypot(p0[7 * a] - p0[7 * b], p0[7 * a + 1] - p0[7 * b + 1], p0[7 * a + 2] - p0[7 * b + 2]));
     for (let f = 0; f < nf; f++)
       extent = Math.max(extent, Math.hypot(r.feet[0][3 * f] - p0[0], r.feet[0][3 * f + 1] - p0[1], r.feet[0][3 * f + 2] - p0[2]) * 2);
-    run.extent = Math.max(extent, 0.1);
+    run.extent = Math.max(extent, r.robot.extent || 0, 0.1);
     if (r.forces) {
       const mags = [];
       for (const row of r.forces)
@@ -677,6 +684,7 @@
     }
     const p = phaseAt(run, t), knot = locate(t, run.t)[0];
     if (!p) return label + "knot " + knot;
+    if (!run.nf) return label + "knot " + knot + " · phase “" + p.name + "” (" + p.kind + ")";
     const contacts = p.contacts.length ? p.contacts.join(" ") : "none (flight)";
     return label + "knot " + knot + " · phase “" + p.name + "” (" + p.kind + ") · contacts: " + contacts;
   }
@@ -689,7 +697,7 @@
     const foot = footSel.value;
     const hasForce = runs.some((r) => r.r.plot && r.r.robot.feet.includes(foot));
     const panels = [{ title: "impedance |Kp| (solid), |Kd| (dashed)" + ($("log-gains").checked ? ", log scale" : ""), kind: "gains" }];
-    panels.push({ title: hasForce ? "normal force of " + foot + " (N)" : "planned contact of " + foot, kind: hasForce ? "force" : "contact" });
+    if (foot) panels.push({ title: hasForce ? "normal force of " + foot + " (N)" : "planned contact of " + foot, kind: hasForce ? "force" : "contact" });
     const pw = w / panels.length;
     panels.forEach((p, k) => panel(ctx, p, k * pw, 0, pw, h, dpr, foot));
   }
