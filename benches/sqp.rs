@@ -1,6 +1,6 @@
 //! The constrained SQP on the Solo12 jump with ±2.7 N·m torque limits and
 //! linearised friction cones (`problems/solo12/jump_csqp.yaml`), the problem
-//! of the mim-solvers comparison (`tests/sqp_csqp.rs`): one full solve from
+//! of the mim-solvers comparison (`tests/solvers/sqp_csqp.rs`): one full solve from
 //! the quasi-static start, one thread. The number of iterations is printed
 //! once, for the time per iteration, next to mim-solvers' `SolverCSQP`
 //! figure recorded by `tools/gen_csqp_fixture.py`.

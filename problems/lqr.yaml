@@ -1,6 +1,6 @@
 # A random LQR with cross terms (nx = 6, nu = 3, seed 7; `Lqr::random`),
 # 50 knots: the bundled `crocus::bundled::lqr()`. DDP solves it in one
-# Newton step (tests/dsl_problems.rs checks it against the bundled one).
+# Newton step (tests/language/dsl_problems.rs checks it against the bundled one).
 name: lqr
 description: "a random LQR with cross terms: nx = 6, nu = 3, 50 knots"
 

@@ -114,7 +114,7 @@ pub fn find(name: &str) -> Option<&'static Bundled> {
 
 /// The bundled name closest to `name` (edit distance at most 3), for "did you mean" hints.
 pub fn closest(name: &str) -> Option<&'static str> {
-    crate::dsl::tree::nearest(name, PROBLEMS.iter().map(|p| p.name), 3)
+    crocus_spec::names::nearest(name, PROBLEMS.iter().map(|p| p.name), 3)
 }
 
 /// Crocoddyl's unicycle example.

@@ -33,21 +33,39 @@
 //! assert!(report.converged());
 //! ```
 
+#![deny(unsafe_op_in_unsafe_fn)]
+
+#[forbid(unsafe_code)]
 pub mod action;
+#[forbid(unsafe_code)]
 pub mod bundled;
+#[forbid(unsafe_code)]
 pub mod dsl;
+#[forbid(unsafe_code)]
 pub mod experiment;
+#[forbid(unsafe_code)]
 pub mod gait;
+// The one module with `unsafe` code (kernels; each block has a `SAFETY:` note).
 pub mod linalg;
+#[forbid(unsafe_code)]
 pub mod multibody;
+#[forbid(unsafe_code)]
 pub mod noise;
+#[forbid(unsafe_code)]
 pub mod pieces;
+#[forbid(unsafe_code)]
 pub mod problem;
+#[forbid(unsafe_code)]
 pub mod report;
+#[forbid(unsafe_code)]
 pub mod sim;
+#[forbid(unsafe_code)]
 pub mod solver;
+#[forbid(unsafe_code)]
 pub mod spatial;
+#[forbid(unsafe_code)]
 pub mod state;
+#[forbid(unsafe_code)]
 pub mod view;
 
 /// A problem description in crocus's problem language, written as Rust

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Crocoddyl's velocity residuals on Solo12, for `tests/crocoddyl_residuals.rs`.
+"""Crocoddyl's velocity residuals on Solo12, for `tests/models/crocoddyl_residuals.rs`.
 
 At seeded random states, the residual `r` and Jacobian `Rx` that Crocoddyl
 3.2.1 computes inside its own action models for

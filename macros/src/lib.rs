@@ -4,22 +4,19 @@
 //! chapter *The problem! macro* describes it.
 //!
 //! The macro reads its tokens into the same position-carrying tree the YAML
-//! reader produces (`crocus::dsl::tree`), every node at the line and column
-//! of its token, and reads the specification from it with crocus's own
-//! schema code (`src/dsl/tree.rs` and `src/dsl/spec.rs`, compiled into this
-//! crate too): a problem that compiles is one the YAML reader would accept,
+//! reader produces (`crocus_spec::tree`, also `crocus::dsl::tree`), every
+//! node at the line and column of its token, and reads the specification
+//! from it with the schema code the YAML reader uses (`crocus_spec::spec`):
+//! a problem that compiles is one the YAML reader would accept,
 //! and an error is a compile error at the offending token. The expansion
 //! constructs the tree and hands it to `crocus::dsl::Document::from_macro`.
 //!
-//! The crate has no dependencies; it reads `proc_macro` tokens directly.
+//! Its one dependency is crocus-spec (itself without dependencies); it
+//! reads `proc_macro` tokens directly.
 
-#[allow(dead_code)]
-#[path = "../../src/dsl/tree.rs"]
-mod tree;
+#![forbid(unsafe_code)]
 
-#[allow(dead_code)]
-#[path = "../../src/dsl/spec.rs"]
-mod spec;
+use crocus_spec::{spec, tree};
 
 mod scalar;
 

@@ -1,7 +1,7 @@
 # Solo12 trotting: two gait cycles of 25-knot steps on diagonal leg pairs.
 # This is Crocoddyl's reference `trot` (SimpleQuadrupedalGaitProblem
 # .createTrottingProblem, 0.15 m steps, 0.1 m apex, 10 ms knots), written
-# in crocus's problem language; tests/dsl_solo12.rs checks it knot by knot.
+# in crocus's problem language; tests/language/dsl_solo12.rs checks it knot by knot.
 name: solo12-trot
 description: Solo12 trotting, 2 cycles of 25-knot steps (Crocoddyl's reference `trot`, 125 knots)
 

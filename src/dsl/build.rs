@@ -21,7 +21,7 @@
 //!   `c + d·((k+1)/n)`, `offset: d` gives `c + d`, `anchor` gives `c`.
 //!
 //! These reproduce Crocoddyl's `SimpleQuadrupedalGaitProblem` bit for bit
-//! when written as in `problems/solo12/` (see `tests/dsl_solo12.rs`).
+//! when written as in `problems/solo12/` (see `tests/language/dsl_solo12.rs`).
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -30,13 +30,14 @@ use std::sync::Arc;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3, Vector6};
 
 use super::noise::ProblemNoise;
+use super::phases::PhaseSummary;
 use super::registry::{ModelArgs, Registry};
-use super::robot::{self, Robot};
+use super::robot::{self, state_parts, Robot};
 use super::source::{Source, SpecError};
 use super::spec::{
     ActivationSpec, Bounds, Com0, ComSpec, ConstraintSpec, ConstraintSpecKind, ContactPhase, ContactSpec, ContactType,
     CostSpec, ForceFrame, FrameSel, ImpulsePhase, Init, Integrator, ModelPhase, OutputSpec, PhaseKind, PhaseSpec,
-    Profile, ResidualSpec, SolverSpec, Spec, StateRef, Weights, STATE_GROUPS,
+    Profile, ResidualSpec, SolverSpec, Spec, StateRef, Weights,
 };
 use super::tree::{hint_or_list, At, Pos};
 use crate::action::integrator::{Euler, Rk4};
@@ -162,34 +163,6 @@ impl Problem {
         }
         o
     }
-}
-
-/// What one built phase is.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PhaseSummary {
-    /// Its name (given, or `phase N` / `impact`).
-    pub name: String,
-    /// `"contact"`, `"impulse"`, `"model"` or `"terminal"`.
-    pub kind: &'static str,
-    /// Its first knot.
-    pub first: usize,
-    /// Its knot count.
-    pub knots: usize,
-    /// The duration of each of its knots (s): the phase's time step, 0 for
-    /// an impulse; `None` for an action model given by name (its step is
-    /// its own).
-    pub dt: Option<f64>,
-    /// Active contact (or impact) frames.
-    pub contacts: Vec<String>,
-    /// Swinging frames.
-    pub swing: Vec<String>,
-    /// Cost names of its first knot.
-    pub costs: Vec<String>,
-    /// The cost entries of the phase and how many terms each gave
-    /// (`frictionCone` on four contacts: 4).
-    pub terms: Vec<(String, usize)>,
-    /// Constraint block names of its first knot.
-    pub constraints: Vec<String>,
 }
 
 /// An initial guess: states (T + 1) and controls (T).
@@ -1396,47 +1369,6 @@ impl<'a> Builder<'a> {
         }
         Ok(w)
     }
-}
-
-/// The parts of a multibody state's tangent and their sizes, after checking
-/// that every part of `groups` is one of them.
-pub(crate) fn state_parts(
-    src: &Source,
-    model: &Model,
-    groups: &[(At<String>, At<Vec<f64>>)],
-    what: &str,
-) -> Result<Vec<(&'static str, usize)>, SpecError> {
-    let nv = model.nv;
-    let free = model.joints.len() > 1 && model.joints[1].nq() == 7 && model.joints[1].nv() == 6;
-    let nj = if free { nv - 6 } else { nv };
-    let sizes: Vec<(&str, usize)> = if free {
-        vec![
-            ("base_position", 3),
-            ("base_orientation", 3),
-            ("joints", nj),
-            ("base_linear_velocity", 3),
-            ("base_angular_velocity", 3),
-            ("joint_velocities", nj),
-        ]
-    } else {
-        vec![("joints", nj), ("joint_velocities", nj)]
-    };
-    for (g, _) in groups {
-        if !sizes.iter().any(|(n, _)| *n == g.value) {
-            let known: Vec<&str> = sizes.iter().map(|(n, _)| *n).collect();
-            return Err(src.error_at(
-                g.pos,
-                format!(
-                    "{what}: '{}' is not a part of this robot's state (a {} base); its parts are {}",
-                    g.value,
-                    if free { "free-flyer" } else { "fixed" },
-                    known.join(", ")
-                ),
-            ));
-        }
-    }
-    debug_assert!(sizes.iter().all(|(n, _)| STATE_GROUPS.contains(n)));
-    Ok(sizes)
 }
 
 /// Cost names of a knot, and per cost entry its name and term count.

@@ -20,16 +20,20 @@
 
 pub mod build;
 pub mod noise;
+pub mod phases;
 pub mod registry;
 pub mod robot;
 pub mod source;
-pub mod spec;
-pub mod tree;
+/// The typed problem specification (the crate `crocus-spec`, shared with the `problem!` macro).
+pub use crocus_spec::spec;
+/// The position-carrying document tree (the crate `crocus-spec`, shared with the `problem!` macro).
+pub use crocus_spec::tree;
 
 use std::path::Path;
 
-pub use build::{build, Guess, PhaseSummary, Problem, RobotSource};
+pub use build::{build, Guess, Problem, RobotSource};
 pub use noise::ProblemNoise;
+pub use phases::PhaseSummary;
 pub use registry::{ModelArgs, ModelBuilder, Registry};
 pub use source::{Source, SpecError};
 pub use spec::Spec;

@@ -17,7 +17,8 @@
 
 use std::sync::Arc;
 
-use super::build::{state_parts, PhaseSummary};
+use super::phases::PhaseSummary;
+use super::robot::state_parts;
 use super::source::{Source, SpecError};
 use super::spec::{ContactNoiseKind, FormSpec, Recursion, SolverSpec, Variances, WarmStart};
 use super::tree::At;

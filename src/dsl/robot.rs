@@ -15,7 +15,7 @@
 use std::sync::Arc;
 
 use super::source::{Source, SpecError};
-use super::spec::{Base, RobotSpec, StateRef};
+use super::spec::{Base, RobotSpec, StateRef, STATE_GROUPS};
 use super::tree::{hint_or_list, At};
 use crate::multibody::{from_urdf_file, srdf, JointKind, Model, RootJoint};
 
@@ -123,4 +123,45 @@ impl Robot {
             }
         }
     }
+}
+
+/// The parts of a multibody state's tangent and their sizes, after checking
+/// that every part of `groups` is one of them.
+pub(crate) fn state_parts(
+    src: &Source,
+    model: &Model,
+    groups: &[(At<String>, At<Vec<f64>>)],
+    what: &str,
+) -> Result<Vec<(&'static str, usize)>, SpecError> {
+    let nv = model.nv;
+    let free = model.joints.len() > 1 && model.joints[1].nq() == 7 && model.joints[1].nv() == 6;
+    let nj = if free { nv - 6 } else { nv };
+    let sizes: Vec<(&str, usize)> = if free {
+        vec![
+            ("base_position", 3),
+            ("base_orientation", 3),
+            ("joints", nj),
+            ("base_linear_velocity", 3),
+            ("base_angular_velocity", 3),
+            ("joint_velocities", nj),
+        ]
+    } else {
+        vec![("joints", nj), ("joint_velocities", nj)]
+    };
+    for (g, _) in groups {
+        if !sizes.iter().any(|(n, _)| *n == g.value) {
+            let known: Vec<&str> = sizes.iter().map(|(n, _)| *n).collect();
+            return Err(src.error_at(
+                g.pos,
+                format!(
+                    "{what}: '{}' is not a part of this robot's state (a {} base); its parts are {}",
+                    g.value,
+                    if free { "free-flyer" } else { "fixed" },
+                    known.join(", ")
+                ),
+            ));
+        }
+    }
+    debug_assert!(sizes.iter().all(|(n, _)| STATE_GROUPS.contains(n)));
+    Ok(sizes)
 }

@@ -18,7 +18,7 @@
 //! the library's routine is used.
 
 #[cfg(target_arch = "x86_64")]
-use super::small::has_fma;
+use super::cpu::has_fma;
 use super::Op;
 use faer::{MatMut, MatRef};
 
@@ -78,10 +78,14 @@ pub(crate) fn lower_product(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: M
 #[cfg(target_arch = "x86_64")]
 const SCRATCH: usize = 4096;
 
+/// # Safety
+/// The CPU has AVX2 and FMA; `C` is `n × n` with unit row stride, `X` is
+/// `n × k` with unit row stride, `Y` is `k × n` (as [`lower_product`] checks).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn lower_product_fma(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
-    body::<false>(c, op, x, y, alpha)
+    // SAFETY: compiled for AVX2 and FMA; the shapes are the caller's.
+    unsafe { body::<false>(c, op, x, y, alpha) }
 }
 
 /// The lower part (`i ≥ j`) of a tall `C` (`m × n`, `m ≥ n`, column-major),
@@ -90,14 +94,15 @@ unsafe fn lower_product_fma(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: M
 /// Cholesky factorisation ([`super::small`]).
 ///
 /// # Safety
-/// The CPU has AVX2 and FMA, and the shapes and strides are as stated
-/// (checked in debug builds only): call it from code compiled for them.
+/// The CPU has AVX2 and FMA: call it from code compiled for them. The
+/// shapes and strides are checked (a violation panics).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 pub(super) unsafe fn lower_tall_avx2(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
-    debug_assert!(c.nrows() >= c.ncols() && c.row_stride() == 1 && x.row_stride() == 1);
-    debug_assert!(x.nrows() == c.nrows() && y.ncols() == c.ncols() && x.ncols() == y.nrows());
-    body::<false>(c, op, x, y, alpha)
+    assert!(c.nrows() >= c.ncols() && c.row_stride() == 1 && x.row_stride() == 1);
+    assert!(x.nrows() == c.nrows() && y.ncols() == c.ncols() && x.ncols() == y.nrows());
+    // SAFETY: AVX2 and FMA are the caller's; the shapes are checked above.
+    unsafe { body::<false>(c, op, x, y, alpha) }
 }
 
 /// The whole product `C (op)= α X Y` (`C` `m × n`, column-major, as `X`)
@@ -109,15 +114,21 @@ pub(super) unsafe fn lower_tall_avx2(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 pub(super) unsafe fn full_avx2(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
-    debug_assert!(c.row_stride() == 1 && x.row_stride() == 1);
-    debug_assert!(x.nrows() == c.nrows() && y.ncols() == c.ncols() && x.ncols() == y.nrows());
-    body::<true>(c, op, x, y, alpha)
+    assert!(c.row_stride() == 1 && x.row_stride() == 1);
+    assert!(x.nrows() == c.nrows() && y.ncols() == c.ncols() && x.ncols() == y.nrows());
+    // SAFETY: AVX2 and FMA are the caller's; the shapes are checked above.
+    unsafe { body::<true>(c, op, x, y, alpha) }
 }
 
+/// # Safety
+/// The CPU has AVX2 and FMA; `C` is `n × n` with unit row stride, `X` is
+/// `n × k` with unit column stride, `Y` is `k × n` with unit row stride
+/// (as [`lower_product`] checks).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn lower_product_dot_fma(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
-    body_dot(c, op, x, y, alpha)
+    // SAFETY: compiled for AVX2 and FMA; the shapes are the caller's.
+    unsafe { body_dot(c, op, x, y, alpha) }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -152,9 +163,14 @@ impl Operands {
     }
 }
 
+/// The tiles over `C` (`m × n`; its lower part unless `FULL`).
+///
+/// # Safety
+/// The CPU has AVX2 and FMA; `C` and `X` have unit row stride, `X` is
+/// `m × k` and `Y` `k × n`.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn body<const FULL: bool>(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
+unsafe fn body<const FULL: bool>(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
     let (m, n) = (c.nrows(), c.ncols());
     let o = Operands::new(&c, x, x.col_stride(), y);
     let mut j0 = 0;
@@ -164,7 +180,8 @@ fn body<const FULL: bool>(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: Mat
         while i0 < m {
             let mr = (m - i0).min(8);
             // SAFETY: the tile (i0..i0+mr, j0..j0+nc) lies inside C, its rows
-            // inside X and its columns inside Y (checked dimensions).
+            // inside X and its columns inside Y (the caller's shapes); AVX2
+            // and FMA are the caller's.
             unsafe {
                 match (mr, nc) {
                     (8, 4) => tile::<8, 4, FULL>(o, op, alpha, i0, j0),
@@ -184,8 +201,11 @@ fn body<const FULL: bool>(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: Mat
 /// by tiles of 4 rows × 2 columns (eight accumulators along `p`, reduced at
 /// the end). The row tiles of a column pair end at row `n`; the first one
 /// may start above the diagonal, its rows there are computed and not stored.
+///
+/// # Safety
+/// As [`lower_product_dot_fma`].
 #[inline(always)]
-fn body_dot(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
+unsafe fn body_dot(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, alpha: f64) {
     let n = c.nrows();
     // (Y is column-major here: yrs = 1.)
     let o = Operands::new(&c, x, x.row_stride(), y);
@@ -196,13 +216,14 @@ fn body_dot(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, 
         let mut i0 = n as isize - 4 * tiles as isize;
         if i0 < 0 {
             // n − j < 4 rows left and fewer than 4 above: entry by entry.
-            // SAFETY: inside C, X and Y.
+            // SAFETY: rows j..n and columns j..j+nc are inside C, X and Y.
             unsafe { tile_dot_any(o, op, alpha, j, n, j, nc) };
             j += nc;
             continue;
         }
         while (i0 as usize) < n {
-            // SAFETY: rows i0..i0+4 and columns j..j+nc are inside C, X, Y.
+            // SAFETY: rows i0..i0+4 and columns j..j+nc are inside C, X, Y;
+            // AVX2 and FMA are the caller's.
             unsafe { tile_dot(o, op, alpha, i0 as usize, j, nc) };
             i0 += 4;
         }
@@ -212,17 +233,23 @@ fn body_dot(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: MatRef<'_, f64>, 
 
 #[cfg(target_arch = "x86_64")]
 /// `(X[i, ·]·Y[·, j])` for rows `i0..i1` and columns `j0..j0+nc`, `i ≥ j`.
+///
+/// # Safety
+/// Rows `i0..i1` of `X` and `C`, columns `j0..j0 + nc` of `Y` and `C` exist.
 #[inline(always)]
 unsafe fn tile_dot_any(o: Operands, op: Op, alpha: f64, i0: usize, i1: usize, j0: usize, nc: usize) {
-    for j in j0..j0 + nc {
-        for i in i0.max(j)..i1 {
-            let xr = o.x.offset(i as isize * o.xcs);
-            let yc = o.y.offset(j as isize * o.ycs);
-            let mut s = 0.0f64;
-            for p in 0..o.k {
-                s = (*xr.add(p)).mul_add(*yc.add(p), s);
+    // SAFETY: every offset is of an entry in the caller's rows and columns of X, Y and C.
+    unsafe {
+        for j in j0..j0 + nc {
+            for i in i0.max(j)..i1 {
+                let xr = o.x.offset(i as isize * o.xcs);
+                let yc = o.y.offset(j as isize * o.ycs);
+                let mut s = 0.0f64;
+                for p in 0..o.k {
+                    s = (*xr.add(p)).mul_add(*yc.add(p), s);
+                }
+                store::<false>(o, op, alpha, i, j, s);
             }
-            store::<false>(o, op, alpha, i, j, s);
         }
     }
 }
@@ -231,57 +258,60 @@ unsafe fn tile_dot_any(o: Operands, op: Op, alpha: f64, i0: usize, i1: usize, j0
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn tile_dot(o: Operands, op: Op, alpha: f64, i0: usize, j0: usize, nc: usize) {
-    use std::arch::x86_64::*;
-    let k = o.k;
-    let xr = [0, 1, 2, 3].map(|r| o.x.offset((i0 + r) as isize * o.xcs));
-    let y0 = o.y.offset(j0 as isize * o.ycs);
-    // The second column repeats the first when nc = 1 (not stored).
-    let y1 = o.y.offset((j0 + nc - 1) as isize * o.ycs);
-    let z = _mm256_setzero_pd();
-    let mut acc = [[z; 2]; 4];
-    let mut p = 0;
-    while p + 4 <= k {
-        let yv = [_mm256_loadu_pd(y0.add(p)), _mm256_loadu_pd(y1.add(p))];
-        for r in 0..4 {
-            let xv = _mm256_loadu_pd(xr[r].add(p));
-            acc[r][0] = _mm256_fmadd_pd(xv, yv[0], acc[r][0]);
-            acc[r][1] = _mm256_fmadd_pd(xv, yv[1], acc[r][1]);
+    // SAFETY: the four rows from i0 and the nc columns from j0 are inside X, Y and C (the caller's); the masked loads read only the k entries of a row or column; AVX2 and FMA are the caller's.
+    unsafe {
+        use std::arch::x86_64::*;
+        let k = o.k;
+        let xr = [0, 1, 2, 3].map(|r| o.x.offset((i0 + r) as isize * o.xcs));
+        let y0 = o.y.offset(j0 as isize * o.ycs);
+        // The second column repeats the first when nc = 1 (not stored).
+        let y1 = o.y.offset((j0 + nc - 1) as isize * o.ycs);
+        let z = _mm256_setzero_pd();
+        let mut acc = [[z; 2]; 4];
+        let mut p = 0;
+        while p + 4 <= k {
+            let yv = [_mm256_loadu_pd(y0.add(p)), _mm256_loadu_pd(y1.add(p))];
+            for r in 0..4 {
+                let xv = _mm256_loadu_pd(xr[r].add(p));
+                acc[r][0] = _mm256_fmadd_pd(xv, yv[0], acc[r][0]);
+                acc[r][1] = _mm256_fmadd_pd(xv, yv[1], acc[r][1]);
+            }
+            p += 4;
         }
-        p += 4;
-    }
-    if p < k {
-        // The last 1–3 entries with masked loads.
-        let rem = (k - p) as i64;
-        let mask = _mm256_cmpgt_epi64(_mm256_set1_epi64x(rem), _mm256_set_epi64x(3, 2, 1, 0));
-        let yv = [_mm256_maskload_pd(y0.add(p), mask), _mm256_maskload_pd(y1.add(p), mask)];
-        for r in 0..4 {
-            let xv = _mm256_maskload_pd(xr[r].add(p), mask);
-            acc[r][0] = _mm256_fmadd_pd(xv, yv[0], acc[r][0]);
-            acc[r][1] = _mm256_fmadd_pd(xv, yv[1], acc[r][1]);
+        if p < k {
+            // The last 1–3 entries with masked loads.
+            let rem = (k - p) as i64;
+            let mask = _mm256_cmpgt_epi64(_mm256_set1_epi64x(rem), _mm256_set_epi64x(3, 2, 1, 0));
+            let yv = [_mm256_maskload_pd(y0.add(p), mask), _mm256_maskload_pd(y1.add(p), mask)];
+            for r in 0..4 {
+                let xv = _mm256_maskload_pd(xr[r].add(p), mask);
+                acc[r][0] = _mm256_fmadd_pd(xv, yv[0], acc[r][0]);
+                acc[r][1] = _mm256_fmadd_pd(xv, yv[1], acc[r][1]);
+            }
         }
-    }
-    let va = _mm256_set1_pd(alpha);
-    let lanes = _mm256_set_epi64x(3, 2, 1, 0);
-    let rows = _mm256_add_epi64(lanes, _mm256_set1_epi64x(i0 as i64));
-    for cc in 0..nc {
-        // [Σacc[0][cc], Σacc[1][cc], Σacc[2][cc], Σacc[3][cc]].
-        let h01 = _mm256_hadd_pd(acc[0][cc], acc[1][cc]);
-        let h23 = _mm256_hadd_pd(acc[2][cc], acc[3][cc]);
-        let v = _mm256_add_pd(
-            _mm256_permute2f128_pd(h01, h23, 0x20),
-            _mm256_permute2f128_pd(h01, h23, 0x31),
-        );
-        let j = j0 + cc;
-        let d = o.c.offset(i0 as isize + j as isize * o.ccs);
-        let r = match op {
-            Op::Set => _mm256_mul_pd(va, v),
-            Op::Add => _mm256_fmadd_pd(va, v, _mm256_loadu_pd(d)),
-        };
-        if i0 >= j {
-            _mm256_storeu_pd(d, r);
-        } else {
-            let keep = _mm256_cmpgt_epi64(rows, _mm256_set1_epi64x(j as i64 - 1));
-            _mm256_maskstore_pd(d, keep, r);
+        let va = _mm256_set1_pd(alpha);
+        let lanes = _mm256_set_epi64x(3, 2, 1, 0);
+        let rows = _mm256_add_epi64(lanes, _mm256_set1_epi64x(i0 as i64));
+        for cc in 0..nc {
+            // [Σacc[0][cc], Σacc[1][cc], Σacc[2][cc], Σacc[3][cc]].
+            let h01 = _mm256_hadd_pd(acc[0][cc], acc[1][cc]);
+            let h23 = _mm256_hadd_pd(acc[2][cc], acc[3][cc]);
+            let v = _mm256_add_pd(
+                _mm256_permute2f128_pd(h01, h23, 0x20),
+                _mm256_permute2f128_pd(h01, h23, 0x31),
+            );
+            let j = j0 + cc;
+            let d = o.c.offset(i0 as isize + j as isize * o.ccs);
+            let r = match op {
+                Op::Set => _mm256_mul_pd(va, v),
+                Op::Add => _mm256_fmadd_pd(va, v, _mm256_loadu_pd(d)),
+            };
+            if i0 >= j {
+                _mm256_storeu_pd(d, r);
+            } else {
+                let keep = _mm256_cmpgt_epi64(rows, _mm256_set1_epi64x(j as i64 - 1));
+                _mm256_maskstore_pd(d, keep, r);
+            }
         }
     }
 }
@@ -290,12 +320,15 @@ unsafe fn tile_dot(o: Operands, op: Op, alpha: f64, i0: usize, j0: usize, nc: us
 /// Stores `α·acc` into `C[i, j]` for `i ≥ j` (any `i` with `FULL`).
 #[inline(always)]
 unsafe fn store<const FULL: bool>(o: Operands, op: Op, alpha: f64, i: usize, j: usize, v: f64) {
-    if FULL || i >= j {
-        let p = o.c.offset(i as isize + j as isize * o.ccs);
-        *p = match op {
-            Op::Set => alpha * v,
-            Op::Add => alpha.mul_add(v, *p),
-        };
+    // SAFETY: (i, j) is inside C (the caller's).
+    unsafe {
+        if FULL || i >= j {
+            let p = o.c.offset(i as isize + j as isize * o.ccs);
+            *p = match op {
+                Op::Set => alpha * v,
+                Op::Add => alpha.mul_add(v, *p),
+            };
+        }
     }
 }
 
@@ -309,55 +342,58 @@ unsafe fn tile<const MR: usize, const NC: usize, const FULL: bool>(
     i0: usize,
     j0: usize,
 ) {
-    use std::arch::x86_64::*;
-    debug_assert!(NC == 4 && (MR == 4 || MR == 8));
-    let z = _mm256_setzero_pd();
-    let (mut a0, mut a1, mut a2, mut a3) = (z, z, z, z);
-    let (mut b0, mut b1, mut b2, mut b3) = (z, z, z, z);
-    let mut xp = o.x.add(i0);
-    let mut yp = o.y.offset(j0 as isize * o.ycs);
-    let ycs = o.ycs;
-    for _ in 0..o.k {
-        let x0 = _mm256_loadu_pd(xp);
-        let y0 = _mm256_broadcast_sd(&*yp);
-        let y1 = _mm256_broadcast_sd(&*yp.offset(ycs));
-        let y2 = _mm256_broadcast_sd(&*yp.offset(2 * ycs));
-        let y3 = _mm256_broadcast_sd(&*yp.offset(3 * ycs));
-        a0 = _mm256_fmadd_pd(x0, y0, a0);
-        a1 = _mm256_fmadd_pd(x0, y1, a1);
-        a2 = _mm256_fmadd_pd(x0, y2, a2);
-        a3 = _mm256_fmadd_pd(x0, y3, a3);
-        if MR == 8 {
-            let x1 = _mm256_loadu_pd(xp.add(4));
-            b0 = _mm256_fmadd_pd(x1, y0, b0);
-            b1 = _mm256_fmadd_pd(x1, y1, b1);
-            b2 = _mm256_fmadd_pd(x1, y2, b2);
-            b3 = _mm256_fmadd_pd(x1, y3, b3);
+    // SAFETY: the MR rows from i0 and the four columns from j0 are inside X, Y and C (the caller's); AVX2 and FMA are the caller's.
+    unsafe {
+        use std::arch::x86_64::*;
+        debug_assert!(NC == 4 && (MR == 4 || MR == 8));
+        let z = _mm256_setzero_pd();
+        let (mut a0, mut a1, mut a2, mut a3) = (z, z, z, z);
+        let (mut b0, mut b1, mut b2, mut b3) = (z, z, z, z);
+        let mut xp = o.x.add(i0);
+        let mut yp = o.y.offset(j0 as isize * o.ycs);
+        let ycs = o.ycs;
+        for _ in 0..o.k {
+            let x0 = _mm256_loadu_pd(xp);
+            let y0 = _mm256_broadcast_sd(&*yp);
+            let y1 = _mm256_broadcast_sd(&*yp.offset(ycs));
+            let y2 = _mm256_broadcast_sd(&*yp.offset(2 * ycs));
+            let y3 = _mm256_broadcast_sd(&*yp.offset(3 * ycs));
+            a0 = _mm256_fmadd_pd(x0, y0, a0);
+            a1 = _mm256_fmadd_pd(x0, y1, a1);
+            a2 = _mm256_fmadd_pd(x0, y2, a2);
+            a3 = _mm256_fmadd_pd(x0, y3, a3);
+            if MR == 8 {
+                let x1 = _mm256_loadu_pd(xp.add(4));
+                b0 = _mm256_fmadd_pd(x1, y0, b0);
+                b1 = _mm256_fmadd_pd(x1, y1, b1);
+                b2 = _mm256_fmadd_pd(x1, y2, b2);
+                b3 = _mm256_fmadd_pd(x1, y3, b3);
+            }
+            xp = xp.offset(o.xcs);
+            yp = yp.offset(o.yrs);
         }
-        xp = xp.offset(o.xcs);
-        yp = yp.offset(o.yrs);
-    }
-    // α·acc (+ C) into C: whole columns below the diagonal, masked stores
-    // (rows i ≥ j) on it.
-    let va = _mm256_set1_pd(alpha);
-    let below = FULL || i0 >= j0 + NC - 1;
-    let lanes = _mm256_set_epi64x(3, 2, 1, 0);
-    for (cc, (lo, hi)) in [(a0, b0), (a1, b1), (a2, b2), (a3, b3)].into_iter().enumerate() {
-        let j = j0 + cc;
-        let cp = o.c.offset(i0 as isize + j as isize * o.ccs);
-        for (h, v) in [lo, hi].into_iter().enumerate().take(MR / 4) {
-            let d = cp.add(4 * h);
-            let r = match op {
-                Op::Set => _mm256_mul_pd(va, v),
-                Op::Add => _mm256_fmadd_pd(va, v, _mm256_loadu_pd(d)),
-            };
-            if below {
-                _mm256_storeu_pd(d, r);
-            } else {
-                // Lane l is row i0 + 4h + l: kept when it is ≥ j.
-                let rows = _mm256_add_epi64(lanes, _mm256_set1_epi64x((i0 + 4 * h) as i64));
-                let keep = _mm256_cmpgt_epi64(rows, _mm256_set1_epi64x(j as i64 - 1));
-                _mm256_maskstore_pd(d, keep, r);
+        // α·acc (+ C) into C: whole columns below the diagonal, masked stores
+        // (rows i ≥ j) on it.
+        let va = _mm256_set1_pd(alpha);
+        let below = FULL || i0 >= j0 + NC - 1;
+        let lanes = _mm256_set_epi64x(3, 2, 1, 0);
+        for (cc, (lo, hi)) in [(a0, b0), (a1, b1), (a2, b2), (a3, b3)].into_iter().enumerate() {
+            let j = j0 + cc;
+            let cp = o.c.offset(i0 as isize + j as isize * o.ccs);
+            for (h, v) in [lo, hi].into_iter().enumerate().take(MR / 4) {
+                let d = cp.add(4 * h);
+                let r = match op {
+                    Op::Set => _mm256_mul_pd(va, v),
+                    Op::Add => _mm256_fmadd_pd(va, v, _mm256_loadu_pd(d)),
+                };
+                if below {
+                    _mm256_storeu_pd(d, r);
+                } else {
+                    // Lane l is row i0 + 4h + l: kept when it is ≥ j.
+                    let rows = _mm256_add_epi64(lanes, _mm256_set1_epi64x((i0 + 4 * h) as i64));
+                    let keep = _mm256_cmpgt_epi64(rows, _mm256_set1_epi64x(j as i64 - 1));
+                    _mm256_maskstore_pd(d, keep, r);
+                }
             }
         }
     }
@@ -367,20 +403,23 @@ unsafe fn tile<const MR: usize, const NC: usize, const FULL: bool>(
 /// An edge tile of at most 4 × 4, entry by entry.
 #[inline(always)]
 unsafe fn tile_any<const FULL: bool>(o: Operands, op: Op, alpha: f64, i0: usize, j0: usize, mr: usize, nc: usize) {
-    for cc in 0..nc {
-        let j = j0 + cc;
-        for r in 0..mr {
-            let i = i0 + r;
-            if !FULL && i < j {
-                continue;
+    // SAFETY: the mr rows from i0 and the nc columns from j0 are inside X, Y and C (the caller's).
+    unsafe {
+        for cc in 0..nc {
+            let j = j0 + cc;
+            for r in 0..mr {
+                let i = i0 + r;
+                if !FULL && i < j {
+                    continue;
+                }
+                let mut s = 0.0f64;
+                for p in 0..o.k {
+                    let xv = *o.x.offset(i as isize + p as isize * o.xcs);
+                    let yv = *o.y.offset(p as isize * o.yrs + j as isize * o.ycs);
+                    s = xv.mul_add(yv, s);
+                }
+                store::<FULL>(o, op, alpha, i, j, s);
             }
-            let mut s = 0.0f64;
-            for p in 0..o.k {
-                let xv = *o.x.offset(i as isize + p as isize * o.xcs);
-                let yv = *o.y.offset(p as isize * o.yrs + j as isize * o.ycs);
-                s = xv.mul_add(yv, s);
-            }
-            store::<FULL>(o, op, alpha, i, j, s);
         }
     }
 }

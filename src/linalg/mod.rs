@@ -13,6 +13,7 @@ use faer::{Accum, ColMut, ColRef, Par};
 pub use faer::reborrow::{Reborrow, ReborrowMut};
 pub use faer::{Mat, MatMut, MatRef};
 
+pub(crate) mod cpu;
 mod lower_product;
 pub(crate) mod small;
 

@@ -6,6 +6,7 @@
 //! Where the CPU has AVX2 and FMA (checked at run time) the same code is
 //! compiled for them, with fused multiply-adds.
 
+use super::cpu::has_fma;
 use super::{col_slice, col_slice_mut, dot, Op};
 use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{MatMut, MatRef};
@@ -217,7 +218,9 @@ unsafe fn cholesky_fma(mut a: MatMut<'_, f64>) -> Result<(), usize> {
             let y = left.submatrix(j0, 0, w, j0).transpose();
             // SAFETY: compiled for AVX2 and FMA; C and X are column-major
             // views of the same rows, Y has j₀ rows and w columns.
-            super::lower_product::lower_tall_avx2(right.submatrix_mut(j0, 0, m - j0, w), Op::Add, x, y, -1.0);
+            unsafe {
+                super::lower_product::lower_tall_avx2(right.submatrix_mut(j0, 0, m - j0, w), Op::Add, x, y, -1.0)
+            };
         }
         cholesky_columns::<true>(&mut a, j0..j0 + w)?;
         j0 += w;
@@ -243,7 +246,7 @@ unsafe fn solve_right_lt_fma(mut b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
         if j0 > 0 {
             let y = l.submatrix(j0, 0, w, j0).transpose();
             // SAFETY: compiled for AVX2 and FMA; column-major C and X.
-            super::lower_product::full_avx2(right.submatrix_mut(0, 0, m, w), Op::Add, left, y, -1.0);
+            unsafe { super::lower_product::full_avx2(right.submatrix_mut(0, 0, m, w), Op::Add, left, y, -1.0) };
         }
         solve_right_lt_columns::<true>(&mut b, l, j0..j0 + w);
         j0 += w;
@@ -266,7 +269,9 @@ unsafe fn solve_right_l_fma(mut b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
         if j1 < n {
             let y = l.submatrix(j1, j0, n - j1, j1 - j0);
             // SAFETY: compiled for AVX2 and FMA; column-major C and X.
-            super::lower_product::full_avx2(left.submatrix_mut(0, j0, m, j1 - j0), Op::Add, right.rb(), y, -1.0);
+            unsafe {
+                super::lower_product::full_avx2(left.submatrix_mut(0, j0, m, j1 - j0), Op::Add, right.rb(), y, -1.0)
+            };
         }
         solve_right_l_columns::<true>(&mut b, l, j0..j1);
         j1 = j0;
@@ -328,37 +333,13 @@ fn prefetch_raw(p: *const f64, m: usize, n: usize, cs: isize) {
             let bytes = m * 8;
             let mut off = 0;
             while off < bytes {
+                // SAFETY: a prefetch never faults and reads nothing (SSE, always on x86-64).
                 unsafe { _mm_prefetch::<_MM_HINT_T1>(col.wrapping_add(off)) };
                 off += 64;
             }
+            // SAFETY: as above.
             unsafe { _mm_prefetch::<_MM_HINT_T1>(col.wrapping_add(bytes - 1)) };
         }
-    }
-}
-
-/// Whether the CPU has AVX2 (checked at run time; for code compiled for it).
-#[inline]
-pub(crate) fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
-/// Whether the CPU has AVX2 and FMA.
-#[inline]
-pub(crate) fn has_fma() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        has_avx2() && std::arch::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
     }
 }
 
@@ -370,7 +351,12 @@ pub(crate) fn has_fma() -> bool {
 /// run down its whole height and leave `[L; B L⁻ᵀ]` — the factor and the
 /// right-hand solve in one pass, over columns of `n + m` entries.
 pub(crate) fn cholesky_in_place(a: MatMut<'_, f64>) -> Result<(), usize> {
-    debug_assert!(a.nrows() >= a.ncols());
+    assert!(
+        a.nrows() >= a.ncols(),
+        "cholesky_in_place: a {}×{} is not tall",
+        a.nrows(),
+        a.ncols()
+    );
     #[cfg(target_arch = "x86_64")]
     if has_fma() {
         // SAFETY: the CPU has the features the function is compiled for.
@@ -382,7 +368,10 @@ pub(crate) fn cholesky_in_place(a: MatMut<'_, f64>) -> Result<(), usize> {
 /// `B := B L⁻ᵀ` (solves `X Lᵀ = B` in place), `L` lower triangular `n × n`,
 /// `B` column-major `m × n`.
 pub(crate) fn solve_right_lower_transpose(b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
-    debug_assert_eq!(b.ncols(), l.nrows());
+    assert!(
+        b.ncols() == l.nrows() && l.nrows() == l.ncols(),
+        "solve_right_lower_transpose: shapes"
+    );
     #[cfg(target_arch = "x86_64")]
     if has_fma() {
         // SAFETY: the CPU has the features the function is compiled for.
@@ -394,7 +383,10 @@ pub(crate) fn solve_right_lower_transpose(b: MatMut<'_, f64>, l: MatRef<'_, f64>
 /// `B := B L⁻¹` (solves `X L = B` in place), shapes as
 /// [`solve_right_lower_transpose`].
 pub(crate) fn solve_right_lower(b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
-    debug_assert_eq!(b.ncols(), l.nrows());
+    assert!(
+        b.ncols() == l.nrows() && l.nrows() == l.ncols(),
+        "solve_right_lower: shapes"
+    );
     #[cfg(target_arch = "x86_64")]
     if has_fma() {
         // SAFETY: the CPU has the features the function is compiled for.

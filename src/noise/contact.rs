@@ -122,7 +122,7 @@ pub fn frame_id(model: &Model, name: &str) -> Result<usize, ContactNoiseError> {
         let known: Vec<&str> = model.frames.iter().map(|f| f.name.as_str()).collect();
         ContactNoiseError::UnknownFrame {
             name: name.to_string(),
-            hint: match crate::dsl::tree::closest(name, &known) {
+            hint: match crocus_spec::names::closest(name, &known) {
                 Some(k) => format!("; did you mean '{k}'?"),
                 None => format!("; the model's frames are {}", known.join(", ")),
             },

@@ -1,12 +1,15 @@
-//! The DDP-family iteration shared by DDP, FDDP and Box-FDDP: one Riccati
-//! sweep, one line search, one regularisation schedule; the variants differ
-//! only in the gains (Box-FDDP: a box QP at knots with control bounds), the
-//! forward pass, the expected improvement and the acceptance test.
+//! The one solve loop of the DDP-family solvers: evaluation, a direction
+//! (with regularisation increased until it succeeds), a line search over the
+//! step lengths, the regularisation schedule, the iteration record and the
+//! stopping test. A solver family plugs in through [`Direction`], which
+//! carries the family's own data: the backward pass (Riccati sweep, box-QP
+//! gains, the risk-sensitive recursions), the expected improvement, the
+//! acceptance test, whether trial controls are clamped. The defaults are
+//! Crocoddyl 3.x's rules for DDP and FDDP (Mastalli et al., ICRA 2020).
 
 use super::callback::Callback;
 use super::options::SolverOptions;
 use super::report::{IterationRecord, SolveReport, SolveStatus, SolverError};
-use super::risk::{Ral2021Part, RiskFailure, RiskPart};
 use super::workspace::{BackwardFailure, Workspace};
 use crate::action::{clamp_controls, has_control_limits};
 use crate::linalg::{dot, gemv, Op};
@@ -15,39 +18,186 @@ use crate::problem::ShootingProblem;
 /// A guess `(xs, us)`.
 pub(crate) type WarmStart<'a> = (&'a [Vec<f64>], &'a [Vec<f64>]);
 
-/// Which member of the family.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Variant {
-    /// Classical DDP: every trial is a full nonlinear rollout from `x0`.
-    Ddp,
-    /// Feasibility-driven DDP (Mastalli et al., ICRA 2020): gaps shrink by `(1 − α)`.
-    Fddp,
-    /// FDDP with control bounds (Mastalli et al., 2022): box-QP gains at a
-    /// feasible iterate, trial controls clamped to the bounds.
-    BoxFddp,
-    /// FDDP's iteration on the risk-sensitive backward pass ([`super::risk`]).
-    RiskSensitive,
-    /// The original RA-L 2021 code's first-order recursion and its own
-    /// single-shooting loop ([`super::risk::RiskSensitiveRal2021`]).
-    Ral2021,
+/// How a direction failed: in a way more regularisation may cure, or fatally.
+pub(crate) enum DirectionFailure {
+    /// `Quu` not positive definite or a non-finite value function at a knot.
+    Backward(BackwardFailure),
+    /// Anything else (a risk breakdown, a singular innovation).
+    Fatal(SolverError),
 }
 
-impl Variant {
+/// How the line search of one iteration ended.
+pub(crate) struct LineSearch {
+    /// Whether a trial was accepted.
+    pub accepted: bool,
+    /// The index in `alphas` of the last step length tried.
+    pub last: usize,
+    /// Whether any trial rollout was finite.
+    pub any_finite: bool,
+    /// The knot of the last non-finite trial rollout.
+    pub last_nonfinite: Option<usize>,
+}
+
+/// What an iteration reports: the stopping criterion, the gradient and the
+/// expected improvement of the step taken.
+pub(crate) struct Measures {
+    pub stop: f64,
+    pub grad: f64,
+    pub dv_exp: f64,
+}
+
+/// A solver family's part of the iteration. The engine owns the problem,
+/// the workspace and the loop; a direction owns what its family adds.
+pub(crate) trait Direction: Send {
     /// The solver's name, as Crocoddyl's class without `Solver`.
-    pub(crate) fn name(self) -> &'static str {
-        match self {
-            Variant::Ddp => "DDP",
-            Variant::Fddp => "FDDP",
-            Variant::BoxFddp => "BoxFDDP",
-            Variant::RiskSensitive => "RiskSensitive",
-            Variant::Ral2021 => "RiskSensitiveRal2021",
+    fn name(&self) -> &'static str;
+
+    /// Whether the iteration is FDDP's (gap-closing rollouts, its expected
+    /// improvement and acceptance test) rather than DDP's.
+    fn feasibility_driven(&self) -> bool;
+
+    /// Whether trial controls are clamped to the knots' control bounds (Box-FDDP).
+    fn clamps_controls(&self) -> bool {
+        false
+    }
+
+    /// Checks the family's own settings before a solve.
+    fn validate(&self) -> Result<(), SolverError> {
+        Ok(())
+    }
+
+    /// Resets what the family counts over one solve.
+    fn start(&mut self) {}
+
+    /// Work at a new iterate, after the knots' derivatives and the gaps
+    /// (the risk-sensitive filter pass).
+    fn prepare(&mut self, _problem: &ShootingProblem, _ws: &mut Workspace) -> Result<(), SolverError> {
+        Ok(())
+    }
+
+    /// The backward pass at the current derivatives and regularisation
+    /// `ws.preg`: writes the gains `K`, `k` and the value function into `ws`.
+    fn backward(&mut self, problem: &ShootingProblem, ws: &mut Workspace) -> Result<(), DirectionFailure>;
+
+    /// The expected improvement `ws.d = [d₀, d₁]` of the new direction.
+    fn expected_improvement(&mut self, _problem: &ShootingProblem, ws: &mut Workspace) {
+        expected_improvement(ws, self.feasibility_driven());
+    }
+
+    /// Whether the trial of step `alpha` (rolled out, `ws.dV = cost − cost_try`) is accepted.
+    fn accepts(&mut self, problem: &ShootingProblem, ws: &mut Workspace, alpha: f64, o: &SolverOptions) -> bool {
+        trial_expected_improvement(problem, ws, alpha, self.feasibility_driven());
+        accepts(ws, o, self.feasibility_driven())
+    }
+
+    /// Takes the accepted trial as the iterate.
+    fn take_trial(&mut self, ws: &mut Workspace, alpha: f64) {
+        ws.was_feasible = ws.is_feasible;
+        let feasible = !self.feasibility_driven() || ws.was_feasible || alpha == 1.0;
+        ws.accept_trial(feasible);
+        ws.cost = ws.cost_try;
+    }
+
+    /// The regularisation after the line search (Crocoddyl's schedule).
+    fn regularize(&mut self, ws: &mut Workspace, o: &SolverOptions, search: &LineSearch) -> Result<(), SolverError> {
+        if ws.steplength > o.th_stepdec {
+            ws.decrease_regularization(o.reg_dec_factor, o.reg_min);
+        }
+        if ws.steplength <= o.th_stepinc {
+            ws.increase_regularization(o.reg_inc_factor, o.reg_min, o.reg_max);
+            if ws.preg >= o.reg_max {
+                return Err(match (search.any_finite, search.last_nonfinite) {
+                    (false, Some(node)) => SolverError::NonFiniteRollout { iter: ws.iter, node },
+                    _ => SolverError::RegularizationExhausted {
+                        iter: ws.iter,
+                        preg: ws.preg,
+                    },
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The iteration's stopping criterion, gradient and expected improvement:
+    /// `|d₀ + ½d₁|`, `|d₀|`, `α(d₀ + ½αd₁)`.
+    fn measures(&self, ws: &Workspace) -> Measures {
+        Measures {
+            stop: (ws.d[0] + 0.5 * ws.d[1]).abs(),
+            grad: ws.d[0].abs(),
+            dv_exp: ws.dV_exp,
         }
     }
 
-    /// Whether the iteration is FDDP's (gap-closing rollout, its expected
-    /// improvement and acceptance test).
-    fn feasibility_driven(self) -> bool {
-        matches!(self, Variant::Fddp | Variant::BoxFddp | Variant::RiskSensitive)
+    /// Whether the solve has converged after the iteration (`ws.stop` set).
+    fn converged(&self, ws: &Workspace, o: &SolverOptions) -> bool {
+        ws.was_feasible && ws.stop < o.th_stop
+    }
+}
+
+/// DDP's expected improvement, and FDDP's with the gaps:
+/// `dg = Σ Quᵀk − Σ Vxᵀf̄`, `dq = −Σ kᵀQuu k + Σ f̄ᵀVxx f̄` (Mastalli et al. 2020, eq. 19).
+pub(crate) fn expected_improvement(ws: &mut Workspace, feasibility_driven: bool) {
+    ws.expected_improvement_ddp();
+    if feasibility_driven {
+        let [mut dg, mut dq] = ws.d;
+        if !ws.is_feasible {
+            for t in 0..ws.fs.len() {
+                dg -= dot(&ws.Vx[t], &ws.fs[t]);
+                gemv(&mut ws.tmp_dx, Op::Set, ws.Vxx[t].as_ref(), &ws.fs[t], 1.0);
+                dq += dot(&ws.fs[t], &ws.tmp_dx);
+            }
+        }
+        ws.dg = dg;
+        ws.dq = dq;
+        ws.d = [dg, dq];
+    }
+}
+
+/// The expected improvement of the trial of step `alpha`,
+/// `ws.dV_exp = α(d₀ + ½αd₁)`; for FDDP first
+/// `dv = −Σ f̄ᵀVxx (x̂ ⊖ x)`, `d₀ = dg + dv`, `d₁ = dq − 2dv`.
+pub(crate) fn trial_expected_improvement(
+    problem: &ShootingProblem,
+    ws: &mut Workspace,
+    alpha: f64,
+    feasibility_driven: bool,
+) {
+    if feasibility_driven {
+        let mut dv = 0.0;
+        if !ws.is_feasible {
+            let horizon = problem.horizon();
+            for t in 0..=horizon {
+                let s = if t < horizon {
+                    problem.node(t).state()
+                } else {
+                    problem.terminal().state()
+                };
+                s.diff(&ws.xs_try[t], &ws.xs[t], &mut ws.dx[t]);
+                gemv(&mut ws.tmp_dx, Op::Set, ws.Vxx[t].as_ref(), &ws.dx[t], 1.0);
+                dv -= dot(&ws.fs[t], &ws.tmp_dx);
+            }
+        }
+        ws.d = [ws.dg + dv, ws.dq - 2.0 * dv];
+    }
+    ws.dV_exp = alpha * (ws.d[0] + 0.5 * alpha * ws.d[1]);
+}
+
+/// Crocoddyl's acceptance test of a trial against its expected improvement.
+pub(crate) fn accepts(ws: &Workspace, o: &SolverOptions, feasibility_driven: bool) -> bool {
+    if !feasibility_driven {
+        ws.dV_exp >= 0.0 && (ws.d[0].abs() < o.th_grad || !ws.is_feasible || ws.dV > o.th_acceptstep * ws.dV_exp)
+    } else if ws.dV_exp >= 0.0 {
+        ws.d[0].abs() < o.th_grad || ws.dV > o.th_acceptstep * ws.dV_exp
+    } else {
+        !ws.is_feasible && ws.dV > o.th_acceptnegstep * ws.dV_exp
+    }
+}
+
+/// The error of a backward pass that failed at the regularisation `preg`.
+pub(crate) fn backward_error(f: BackwardFailure, iter: usize, preg: f64) -> SolverError {
+    match f {
+        BackwardFailure::NotPositiveDefinite(node) => SolverError::QuuNotPositiveDefinite { iter, node, preg },
+        BackwardFailure::NonFinite(node) => SolverError::NonFiniteValueFunction { iter, node, preg },
     }
 }
 
@@ -56,53 +206,41 @@ pub(crate) struct NonFinite {
     pub node: usize,
 }
 
-pub(crate) struct Engine {
-    pub variant: Variant,
+/// The engine: a problem, its workspace, the settings, the callbacks and
+/// the iteration history, driven by the direction `D` of one family.
+pub(crate) struct Engine<D> {
+    pub dir: D,
     pub problem: ShootingProblem,
     pub ws: Workspace,
     pub options: SolverOptions,
     pub callbacks: Vec<Box<dyn Callback>>,
     pub history: Vec<IterationRecord>,
-    /// The risk-sensitive variant's noise, filter and backward pass.
-    pub risk: Option<Box<RiskPart>>,
-    /// The `ral2021` variant's filter and recursion.
-    pub ral: Option<Box<Ral2021Part>>,
 }
 
-impl Engine {
-    pub(crate) fn new(variant: Variant, problem: ShootingProblem) -> Self {
-        let mut ws = Workspace::new(&problem);
-        let options = match variant {
-            Variant::BoxFddp => {
-                ws.enable_box(&problem);
-                SolverOptions::box_fddp()
-            }
-            _ => SolverOptions::default(),
-        };
+impl<D: Direction> Engine<D> {
+    /// An engine for `problem` with the direction `dir`, its workspace
+    /// `ws` (sized for `problem`) and the settings `options`.
+    pub(crate) fn new(dir: D, problem: ShootingProblem, ws: Workspace, options: SolverOptions) -> Self {
         let history = Vec::with_capacity(options.max_iter);
         Self {
-            variant,
+            dir,
             problem,
             ws,
             options,
             callbacks: Vec::new(),
             history,
-            risk: None,
-            ral: None,
         }
     }
 
     pub(crate) fn name(&self) -> &'static str {
-        self.variant.name()
+        self.dir.name()
     }
 
     /// Solves from `(xs, us)`, or from zero states and controls (Crocoddyl's
     /// cold start) when `warm` is `None`.
     pub(crate) fn solve(&mut self, warm: Option<WarmStart<'_>>, is_feasible: bool) -> Result<SolveReport, SolverError> {
         self.options.validate().map_err(SolverError::InvalidOptions)?;
-        if let Some(b) = &self.ws.boxed {
-            b.qp.options().validate().map_err(SolverError::InvalidOptions)?;
-        }
+        self.dir.validate()?;
         match warm {
             Some((xs, us)) => self.set_candidate(xs, us, is_feasible)?,
             None => {
@@ -118,8 +256,9 @@ impl Engine {
         self.ws.is_feasible = is_feasible;
         self.history.clear();
         self.history.reserve(self.options.max_iter);
+        let name = self.dir.name();
         for cb in self.callbacks.iter_mut() {
-            cb.on_start(self.variant.name());
+            cb.on_start(name);
         }
         let result = if self.problem.parallel() && rayon::current_thread_index().is_none() {
             // Run the whole solve on a worker of the pool, so that the knots'
@@ -163,12 +302,14 @@ impl Engine {
         ws.cost
     }
 
-    /// One Riccati sweep at the current derivatives and regularisation.
+    /// The direction's preparation and one backward pass at the current
+    /// derivatives and regularisation (Crocoddyl's `backwardPass`).
     pub(crate) fn backward_pass(&mut self) -> Result<(), SolverError> {
         let (iter, preg) = (self.ws.iter, self.ws.preg);
-        self.ws.backward_pass(&self.problem).map_err(|f| match f {
-            BackwardFailure::NotPositiveDefinite(node) => SolverError::QuuNotPositiveDefinite { iter, node, preg },
-            BackwardFailure::NonFinite(node) => SolverError::NonFiniteValueFunction { iter, node, preg },
+        self.dir.prepare(&self.problem, &mut self.ws)?;
+        self.dir.backward(&self.problem, &mut self.ws).map_err(|f| match f {
+            DirectionFailure::Backward(b) => backward_error(b, iter, preg),
+            DirectionFailure::Fatal(e) => e,
         })
     }
 
@@ -193,205 +334,102 @@ impl Engine {
         }
     }
 
-    fn iterate(&mut self) -> Result<SolveReport, SolverError> {
-        if self.variant == Variant::Ral2021 {
-            return self.iterate_ral2021();
+    /// At iteration 0 the initial cost must be finite; then `calc_diff` of
+    /// the iterate, its gaps and the direction's preparation.
+    fn evaluate(&mut self) -> Result<(), SolverError> {
+        let ws = &mut self.ws;
+        if ws.iter == 0 {
+            let cost = self.problem.calc(&ws.xs, &ws.us);
+            if !cost.is_finite() {
+                let node = (0..self.problem.horizon())
+                    .find(|&t| !self.problem.node(t).data().cost.is_finite())
+                    .or(Some(self.problem.horizon()));
+                return Err(SolverError::NonFiniteInitialCost { cost, node });
+            }
         }
+        ws.cost = self.problem.calc_diff(&ws.xs, &ws.us);
+        ws.compute_gaps(&self.problem);
+        self.dir.prepare(&self.problem, ws)
+    }
+
+    fn iterate(&mut self) -> Result<SolveReport, SolverError> {
         let o = self.options.clone();
         let ws = &mut self.ws;
         ws.xs_try[0].copy_from_slice(self.problem.x0());
         ws.preg = o.reg_init.unwrap_or(o.reg_min);
         ws.was_feasible = false;
+        self.dir.start();
         let mut recalc = true;
-        ws.iter = 0;
+        self.ws.iter = 0;
         while self.ws.iter < o.max_iter {
-            // Direction, with regularisation increased until the sweep succeeds.
+            if recalc {
+                self.evaluate()?;
+            }
+            // Direction, with regularisation increased until the backward pass succeeds.
             loop {
-                match self.compute_direction(recalc) {
+                match self.dir.backward(&self.problem, &mut self.ws) {
                     Ok(()) => break,
-                    Err(DirectionError::Fatal(e)) => return Err(e),
-                    Err(DirectionError::Backward(f)) => {
-                        recalc = false;
+                    Err(DirectionFailure::Fatal(e)) => return Err(e),
+                    Err(DirectionFailure::Backward(f)) => {
                         self.ws.increase_regularization(o.reg_inc_factor, o.reg_min, o.reg_max);
                         if self.ws.preg >= o.reg_max {
-                            let (iter, preg) = (self.ws.iter, self.ws.preg);
-                            return Err(match f {
-                                BackwardFailure::NotPositiveDefinite(node) => {
-                                    SolverError::QuuNotPositiveDefinite { iter, node, preg }
-                                }
-                                BackwardFailure::NonFinite(node) => {
-                                    SolverError::NonFiniteValueFunction { iter, node, preg }
-                                }
-                            });
+                            return Err(backward_error(f, self.ws.iter, self.ws.preg));
                         }
                     }
                 }
             }
-            self.update_expected_improvement();
+            self.dir.expected_improvement(&self.problem, &mut self.ws);
             recalc = false;
             let ffeas = self.ws.ffeas;
-            let mut accepted = false;
-            let mut last_nonfinite: Option<usize> = None;
-            let mut any_finite = false;
-            for &alpha in &o.alphas {
+            let mut search = LineSearch {
+                accepted: false,
+                last: 0,
+                any_finite: false,
+                last_nonfinite: None,
+            };
+            for (i, &alpha) in o.alphas.iter().enumerate() {
+                search.last = i;
                 self.ws.steplength = alpha;
                 if let Err(NonFinite { node }) = self.forward_pass(alpha) {
-                    last_nonfinite = Some(node);
+                    search.last_nonfinite = Some(node);
                     continue;
                 }
-                any_finite = true;
+                search.any_finite = true;
                 let ws = &mut self.ws;
                 ws.dV = ws.cost - ws.cost_try;
-                if self.variant.feasibility_driven() {
-                    self.trial_expected_improvement();
-                }
-                let ws = &mut self.ws;
-                ws.dV_exp = alpha * (ws.d[0] + 0.5 * alpha * ws.d[1]);
-                if let Some(r) = &self.risk {
-                    // The merit: the deterministic cost plus the risk part
-                    // of the objective, as the local model predicts it.
-                    ws.dV += r.risk_improvement(ws, alpha);
-                }
-                if self.accepts(&o) {
-                    let ws = &mut self.ws;
-                    ws.was_feasible = ws.is_feasible;
-                    let feasible = match self.variant {
-                        Variant::Ddp | Variant::Ral2021 => true,
-                        Variant::Fddp | Variant::BoxFddp | Variant::RiskSensitive => ws.was_feasible || alpha == 1.0,
-                    };
-                    ws.accept_trial(feasible);
-                    ws.cost = ws.cost_try;
+                if self.dir.accepts(&self.problem, ws, alpha, &o) {
+                    self.dir.take_trial(ws, alpha);
                     recalc = true;
-                    accepted = true;
+                    search.accepted = true;
                     break;
                 }
             }
+            self.dir.regularize(&mut self.ws, &o, &search)?;
+            let m = self.dir.measures(&self.ws);
             let ws = &mut self.ws;
-            if ws.steplength > o.th_stepdec {
-                ws.decrease_regularization(o.reg_dec_factor, o.reg_min);
-            }
-            if ws.steplength <= o.th_stepinc {
-                ws.increase_regularization(o.reg_inc_factor, o.reg_min, o.reg_max);
-                if ws.preg >= o.reg_max {
-                    return Err(match (any_finite, last_nonfinite) {
-                        (false, Some(node)) => SolverError::NonFiniteRollout { iter: ws.iter, node },
-                        _ => SolverError::RegularizationExhausted {
-                            iter: ws.iter,
-                            preg: ws.preg,
-                        },
-                    });
-                }
-            }
-            ws.stop = (ws.d[0] + 0.5 * ws.d[1]).abs();
+            ws.stop = m.stop;
             let record = IterationRecord {
                 iter: ws.iter,
                 cost: ws.cost,
                 stop: ws.stop,
-                grad: ws.d[0].abs(),
+                grad: m.grad,
                 preg: ws.preg,
                 step: ws.steplength,
                 ffeas,
-                dv_exp: ws.dV_exp,
+                dv_exp: m.dv_exp,
                 dv: ws.dV,
-                accepted,
+                accepted: search.accepted,
             };
             self.history.push(record);
             for cb in self.callbacks.iter_mut() {
                 cb.on_iteration(&record);
             }
-            let ws = &mut self.ws;
-            if ws.was_feasible && ws.stop < o.th_stop {
+            if self.dir.converged(&self.ws, &o) {
                 return Ok(self.report(SolveStatus::Converged));
             }
-            ws.iter += 1;
+            self.ws.iter += 1;
         }
         Ok(self.report(SolveStatus::MaxIterations))
-    }
-
-    fn compute_direction(&mut self, recalc: bool) -> Result<(), DirectionError> {
-        if recalc {
-            let ws = &mut self.ws;
-            if ws.iter == 0 {
-                let cost = self.problem.calc(&ws.xs, &ws.us);
-                if !cost.is_finite() {
-                    let node = (0..self.problem.horizon())
-                        .find(|&t| !self.problem.node(t).data().cost.is_finite())
-                        .or(Some(self.problem.horizon()));
-                    return Err(DirectionError::Fatal(SolverError::NonFiniteInitialCost { cost, node }));
-                }
-            }
-            ws.cost = self.problem.calc_diff(&ws.xs, &ws.us);
-            ws.compute_gaps(&self.problem);
-            if let Some(r) = self.risk.as_mut() {
-                r.filter(&self.problem, ws.iter).map_err(DirectionError::Fatal)?;
-            }
-        }
-        match self.risk.as_mut() {
-            None => self.ws.backward_pass(&self.problem).map_err(DirectionError::Backward),
-            Some(r) => r.sweep(&self.problem, &mut self.ws).map_err(|f| match f {
-                RiskFailure::Fatal(e) => DirectionError::Fatal(e),
-                RiskFailure::Backward(b) => DirectionError::Backward(b),
-            }),
-        }
-    }
-
-    fn update_expected_improvement(&mut self) {
-        let ws = &mut self.ws;
-        match self.variant {
-            Variant::Ddp | Variant::Ral2021 => ws.expected_improvement_ddp(),
-            Variant::Fddp | Variant::BoxFddp | Variant::RiskSensitive => {
-                // dg = Σ Quᵀk − Σ Vxᵀf̄, dq = −Σ kᵀQuu k + Σ f̄ᵀVxx f̄ (Mastalli et al. 2020, eq. 19).
-                ws.expected_improvement_ddp();
-                let [mut dg, mut dq] = ws.d;
-                if !ws.is_feasible {
-                    for t in 0..ws.fs.len() {
-                        dg -= dot(&ws.Vx[t], &ws.fs[t]);
-                        gemv(&mut ws.tmp_dx, Op::Set, ws.Vxx[t].as_ref(), &ws.fs[t], 1.0);
-                        dq += dot(&ws.fs[t], &ws.tmp_dx);
-                    }
-                }
-                ws.dg = dg;
-                ws.dq = dq;
-                ws.d = [dg, dq];
-            }
-        }
-    }
-
-    /// FDDP: `dv = −Σ f̄ᵀVxx (x ⊖ x̂)`, `d₀ = dg + dv`, `d₁ = dq − 2dv`.
-    fn trial_expected_improvement(&mut self) {
-        let ws = &mut self.ws;
-        let mut dv = 0.0;
-        if !ws.is_feasible {
-            let horizon = self.problem.horizon();
-            for t in 0..=horizon {
-                let s = if t < horizon {
-                    self.problem.node(t).state()
-                } else {
-                    self.problem.terminal().state()
-                };
-                s.diff(&ws.xs_try[t], &ws.xs[t], &mut ws.dx[t]);
-                gemv(&mut ws.tmp_dx, Op::Set, ws.Vxx[t].as_ref(), &ws.dx[t], 1.0);
-                dv -= dot(&ws.fs[t], &ws.tmp_dx);
-            }
-        }
-        ws.d = [ws.dg + dv, ws.dq - 2.0 * dv];
-    }
-
-    fn accepts(&self, o: &SolverOptions) -> bool {
-        let ws = &self.ws;
-        match self.variant {
-            Variant::Ddp | Variant::Ral2021 => {
-                ws.dV_exp >= 0.0
-                    && (ws.d[0].abs() < o.th_grad || !ws.is_feasible || ws.dV > o.th_acceptstep * ws.dV_exp)
-            }
-            Variant::Fddp | Variant::BoxFddp | Variant::RiskSensitive => {
-                if ws.dV_exp >= 0.0 {
-                    ws.d[0].abs() < o.th_grad || ws.dV > o.th_acceptstep * ws.dV_exp
-                } else {
-                    !ws.is_feasible && ws.dV > o.th_acceptnegstep * ws.dV_exp
-                }
-            }
-        }
     }
 
     /// The trial `û_t = u_t − αk_t − K_t(x̂_t ⊖ x_t)`, `x̂_{t+1} = f(x̂_t, û_t)`;
@@ -400,8 +438,8 @@ impl Engine {
     pub(crate) fn forward_pass(&mut self, alpha: f64) -> Result<(), NonFinite> {
         let ws = &mut self.ws;
         let horizon = self.problem.horizon();
-        let fddp = self.variant.feasibility_driven();
-        let clamp = self.variant == Variant::BoxFddp;
+        let fddp = self.dir.feasibility_driven();
+        let clamp = self.dir.clamps_controls();
         let shrink_gaps = fddp && !(ws.is_feasible || alpha == 1.0);
         ws.cost_try = 0.0;
         ws.tmp_x.copy_from_slice(self.problem.x0());
@@ -448,9 +486,4 @@ impl Engine {
         }
         Ok(())
     }
-}
-
-enum DirectionError {
-    Backward(BackwardFailure),
-    Fatal(SolverError),
 }

@@ -11,7 +11,7 @@
 //! the forward pass. After setup, an iteration allocates nothing.
 
 /// The [`Solver`] methods of a solver that wraps the shared engine
-/// (`Self(Engine)`), and the inherent steps of an iteration it shares.
+/// (`Self(Engine<D>)`), and the inherent steps of an iteration it shares.
 macro_rules! engine_solver {
     ($name:ident) => {
         impl $name {
@@ -105,6 +105,7 @@ macro_rules! engine_solver {
 
 mod boxqp;
 mod callback;
+mod ddp;
 mod engine;
 mod options;
 mod report;
@@ -114,6 +115,7 @@ mod workspace;
 
 pub use boxqp::{BoxQp, BoxQpNotPositiveDefinite, BoxQpOptions, BoxQpStatus};
 pub use callback::{Callback, Logger, Sci, Verbose};
+pub use ddp::{BoxFddp, Ddp, Fddp};
 pub use options::SolverOptions;
 pub use report::{IterationRecord, SolveReport, SolveStatus, SolverError};
 pub use risk::{RiskSensitive, RiskSensitiveRal2021};
@@ -121,7 +123,6 @@ pub use sqp::{QpSettings, Sqp, SqpSettings};
 
 use crate::linalg::Mat;
 use crate::problem::ShootingProblem;
-use engine::{Engine, Variant};
 
 /// What every solver offers: solve, and read back the solution and its policy.
 #[allow(non_snake_case)]
@@ -161,92 +162,4 @@ pub trait Solver {
     fn fs(&self) -> &[Vec<f64>];
     /// Whether the current iterate is dynamically feasible.
     fn is_feasible(&self) -> bool;
-}
-
-macro_rules! ddp_family {
-    ($(#[$doc:meta])* $name:ident, $variant:expr) => {
-        $(#[$doc])*
-        pub struct $name(Engine);
-
-        impl $name {
-            /// A solver for `problem`, with Crocoddyl's default settings.
-            pub fn new(problem: ShootingProblem) -> Self {
-                Self(Engine::new($variant, problem))
-            }
-            /// A solver with the given settings.
-            pub fn with_options(problem: ShootingProblem, options: SolverOptions) -> Self {
-                let mut s = Self::new(problem);
-                s.0.options = options;
-                s
-            }
-            /// One Riccati sweep (Crocoddyl's `backwardPass`) at the current
-            /// derivatives; the regularisation is the solver's current one.
-            pub fn backward_pass(&mut self) -> Result<(), SolverError> {
-                self.0.backward_pass()
-            }
-        }
-
-        engine_solver!($name);
-    };
-}
-
-ddp_family!(
-    /// Differential dynamic programming (Crocoddyl's `SolverDDP`): every trial
-    /// is a nonlinear rollout from `x0`, so the iterate is feasible after the first accepted step.
-    Ddp,
-    Variant::Ddp
-);
-
-ddp_family!(
-    /// Feasibility-driven DDP (Mastalli et al., ICRA 2020; Crocoddyl's
-    /// `SolverFDDP`): a step of length α closes the gaps by the factor `1 − α`,
-    /// so infeasible warm starts (multiple shooting) are handled gracefully.
-    Fddp,
-    Variant::Fddp
-);
-
-ddp_family!(
-    /// Box-constrained FDDP (Mastalli et al., "A feasibility-driven approach
-    /// to control-limited DDP", Autonomous Robots 2022; Crocoddyl's
-    /// `SolverBoxFDDP`). At a knot whose model has control bounds
-    /// ([`crate::action::ActionModel::control_limits`], under Crocoddyl's
-    /// [`crate::action::has_control_limits`] rule) and while the iterate is
-    /// feasible, the feed-forward step solves the box QP
-    /// `min ½δuᵀQuuδu + Quᵀδu` s.t. `u_lb − u ≤ δu ≤ u_ub − u` (`k = −δu`),
-    /// the feedback gain acts on the free controls only (`K = Quu_ff⁻¹Qxuᵀ`,
-    /// zero rows on the clamped ones), and `Qu` is zeroed on the clamped
-    /// controls for the expected improvement; every trial control is clamped
-    /// to the bounds. Elsewhere it is FDDP. Its default `th_stop` is 5e-5
-    /// ([`SolverOptions::box_fddp`]); the QP uses [`BoxQpOptions::box_fddp`].
-    BoxFddp,
-    Variant::BoxFddp
-);
-
-impl BoxFddp {
-    /// `Quu⁻¹` on the free controls of each knot's last box QP (zero on the
-    /// clamped ones; knots solved without the QP keep their previous value,
-    /// zero at first), Crocoddyl's `Quu_inv`.
-    pub fn quu_inv(&self) -> &[Mat<f64>] {
-        &self.boxed().quu_inv
-    }
-
-    /// The settings of the box QP.
-    pub fn box_qp_options(&self) -> &BoxQpOptions {
-        self.boxed().qp.options()
-    }
-
-    /// The settings of the box QP, mutably.
-    pub fn box_qp_options_mut(&mut self) -> &mut BoxQpOptions {
-        self.0
-            .ws
-            .boxed
-            .as_mut()
-            .expect("BoxFddp has box gains")
-            .qp
-            .options_mut()
-    }
-
-    fn boxed(&self) -> &workspace::BoxGains {
-        self.0.ws.boxed.as_ref().expect("BoxFddp has box gains")
-    }
 }

@@ -31,6 +31,19 @@ pub(crate) struct BoxGains {
     du_ub: Vec<f64>,
 }
 
+impl BoxGains {
+    /// The box-constrained gains (Box-FDDP) for `problem`, whose workspace is `ws`.
+    pub(crate) fn new(problem: &ShootingProblem, ws: &Workspace) -> Self {
+        let nu_max = problem.nu_max();
+        Self {
+            qp: BoxQp::with_options(nu_max, BoxQpOptions::box_fddp()),
+            quu_inv: ws.Quu.iter().map(|q| zeros(q.nrows(), q.ncols())).collect(),
+            du_lb: vec![0.0; nu_max],
+            du_ub: vec![0.0; nu_max],
+        }
+    }
+}
+
 /// Buffers and scalars of one solver (Crocoddyl's `SolverDDP` members).
 pub(crate) struct Workspace {
     pub xs: Vec<Vec<f64>>,
@@ -74,8 +87,6 @@ pub(crate) struct Workspace {
     /// FDDP's gap terms of the expected improvement.
     pub dg: f64,
     pub dq: f64,
-    /// Box-FDDP: gains from the box QP at knots with control bounds.
-    pub boxed: Option<BoxGains>,
 }
 
 impl Workspace {
@@ -120,19 +131,7 @@ impl Workspace {
             iter: 0,
             dg: 0.0,
             dq: 0.0,
-            boxed: None,
         }
-    }
-
-    /// Turns on the box-constrained gains (Box-FDDP).
-    pub(crate) fn enable_box(&mut self, problem: &ShootingProblem) {
-        let nu_max = problem.nu_max();
-        self.boxed = Some(BoxGains {
-            qp: BoxQp::with_options(nu_max, BoxQpOptions::box_fddp()),
-            quu_inv: self.Quu.iter().map(|q| zeros(q.nrows(), q.ncols())).collect(),
-            du_lb: vec![0.0; nu_max],
-            du_ub: vec![0.0; nu_max],
-        });
     }
 
     /// Copies the trial into the iterate (Crocoddyl's `setCandidate`).
@@ -166,8 +165,13 @@ impl Workspace {
     /// the gains `K = Quu⁻¹Qxuᵀ`, `k = Quu⁻¹Qu`, and the value function
     /// `Vx = Qx − KᵀQu`, `Vxx = sym(Qxx − QxuK) + μI`, with `Vx += Vxx f̄`
     /// when the iterate has gaps. `Lxx` is taken as symmetric (its lower
-    /// triangle is read).
-    pub(crate) fn backward_pass(&mut self, problem: &ShootingProblem) -> Result<(), BackwardFailure> {
+    /// triangle is read). With `boxed` (Box-FDDP), knots with control bounds
+    /// take their gains from the box QP while the iterate is feasible.
+    pub(crate) fn backward_pass(
+        &mut self,
+        problem: &ShootingProblem,
+        mut boxed: Option<&mut BoxGains>,
+    ) -> Result<(), BackwardFailure> {
         let horizon = problem.horizon();
         let preg = self.preg;
         let dt = problem.terminal().data();
@@ -220,13 +224,13 @@ impl Workspace {
 
                 // Gains: from the box QP at a knot with control bounds when
                 // the iterate is feasible (Box-FDDP), else K = Quu⁻¹Qxuᵀ, k = Quu⁻¹Qu.
-                let limits = match (&self.boxed, self.is_feasible) {
+                let limits = match (&boxed, self.is_feasible) {
                     (Some(_), true) => node.control_limits().filter(|(lb, ub)| has_control_limits(lb, ub)),
                     _ => None,
                 };
                 let K = &mut self.K[t];
                 let k = &mut self.k[t];
-                match (limits, self.boxed.as_mut()) {
+                match (limits, boxed.as_deref_mut()) {
                     (Some((lb, ub)), Some(bx)) => {
                         // δu = argmin ½δuᵀQuuδu + Quᵀδu on u_lb − u ≤ δu ≤ u_ub − u,
                         // warm-started (as Crocoddyl does) from the previous k.

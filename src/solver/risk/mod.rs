@@ -30,11 +30,10 @@ mod filter;
 mod ral2021;
 mod sweep;
 
-pub(crate) use ral2021::Ral2021Part;
 pub use ral2021::RiskSensitiveRal2021;
 
 use super::callback::Callback;
-use super::engine::{Engine, Variant};
+use super::engine::{accepts, trial_expected_improvement, Direction, DirectionFailure, Engine};
 use super::options::SolverOptions;
 use super::report::{SolveReport, SolverError};
 use super::workspace::{BackwardFailure, Workspace};
@@ -45,9 +44,9 @@ use crate::problem::ShootingProblem;
 use filter::{Filter, SingularInnovation};
 use sweep::{Objective, Sweep, SweepFailure};
 
-/// What the risk-sensitive variant adds to the engine: the noise, the
-/// estimator and the backward pass, and the objective of the last pass.
-pub(crate) struct RiskPart {
+/// The risk-sensitive direction: the noise, the estimator and the exact
+/// backward pass, and the objective of the last pass; FDDP's iteration.
+pub(crate) struct RiskDirection {
     noise: Noise,
     sigma: f64,
     filter: Filter,
@@ -55,40 +54,48 @@ pub(crate) struct RiskPart {
     objective: Objective,
 }
 
-/// How the risk-sensitive direction failed: fatally (breakdown, singular
-/// innovation) or in a way more regularisation may cure.
-pub(crate) enum RiskFailure {
-    Fatal(SolverError),
-    Backward(BackwardFailure),
-}
+impl Direction for RiskDirection {
+    fn name(&self) -> &'static str {
+        "RiskSensitive"
+    }
 
-impl RiskPart {
+    fn feasibility_driven(&self) -> bool {
+        true
+    }
+
     /// The filter pass at the knots' current derivatives.
-    pub(crate) fn filter(&mut self, problem: &ShootingProblem, iter: usize) -> Result<(), SolverError> {
+    fn prepare(&mut self, problem: &ShootingProblem, ws: &mut Workspace) -> Result<(), SolverError> {
+        let iter = ws.iter;
         self.filter
             .run(problem, &self.noise)
             .map_err(|SingularInnovation(knot)| SolverError::SingularInnovation { iter, knot })
     }
 
-    /// The risk part of the expected improvement of the trial of step
-    /// `alpha` (after the engine's `trial_expected_improvement`): the
-    /// risk-sensitive model's `dV_exp` minus the deterministic model's.
-    pub(crate) fn risk_improvement(&self, ws: &Workspace, alpha: f64) -> f64 {
-        ws.dV_exp - self.sweep.deterministic_expected(alpha)
-    }
-
-    /// The backward pass, writing the gains into `ws`.
-    pub(crate) fn sweep(&mut self, problem: &ShootingProblem, ws: &mut Workspace) -> Result<(), RiskFailure> {
+    /// The exact LEQG backward pass, writing the gains into `ws`.
+    fn backward(&mut self, problem: &ShootingProblem, ws: &mut Workspace) -> Result<(), DirectionFailure> {
         let (iter, preg, sigma) = (ws.iter, ws.preg, self.sigma);
         self.objective = self
             .sweep
             .run(problem, &self.filter, &self.noise, ws, sigma, preg)
             .map_err(|f| match f {
-                SweepFailure::Breakdown(knot) => RiskFailure::Fatal(SolverError::RiskBreakdown { iter, knot, sigma }),
-                SweepFailure::NotPositiveDefinite(t) => RiskFailure::Backward(BackwardFailure::NotPositiveDefinite(t)),
-                SweepFailure::NonFinite(t) => RiskFailure::Backward(BackwardFailure::NonFinite(t)),
+                SweepFailure::Breakdown(knot) => {
+                    DirectionFailure::Fatal(SolverError::RiskBreakdown { iter, knot, sigma })
+                }
+                SweepFailure::NotPositiveDefinite(t) => {
+                    DirectionFailure::Backward(BackwardFailure::NotPositiveDefinite(t))
+                }
+                SweepFailure::NonFinite(t) => DirectionFailure::Backward(BackwardFailure::NonFinite(t)),
             })?;
         Ok(())
+    }
+
+    /// FDDP's test on a merit: the deterministic cost plus the risk part of
+    /// the objective as the local model predicts it (the risk-sensitive
+    /// model's `dV_exp` minus the deterministic model's).
+    fn accepts(&mut self, problem: &ShootingProblem, ws: &mut Workspace, alpha: f64, o: &SolverOptions) -> bool {
+        trial_expected_improvement(problem, ws, alpha, true);
+        ws.dV += ws.dV_exp - self.sweep.deterministic_expected(alpha);
+        accepts(ws, o, true)
     }
 }
 
@@ -106,24 +113,24 @@ fn check(problem: &ShootingProblem, noise: &Noise, sigma: f64) -> Result<(), Noi
 }
 
 /// The risk-sensitive solver (see the module documentation).
-pub struct RiskSensitive(Engine);
+pub struct RiskSensitive(Engine<RiskDirection>);
 
 impl RiskSensitive {
     /// A solver for `problem` with the uncertainty `noise` and sensitivity
     /// `sigma`; the noise must fit the problem's horizon and tangent space.
     pub fn new(problem: ShootingProblem, noise: Noise, sigma: f64) -> Result<Self, NoiseError> {
         check(&problem, &noise, sigma)?;
-        let mut engine = Engine::new(Variant::RiskSensitive, problem);
-        let filter = Filter::new(&engine.problem, &noise);
-        let sweep = Sweep::new(&engine.problem, &filter, &noise);
-        engine.risk = Some(Box::new(RiskPart {
+        let filter = Filter::new(&problem, &noise);
+        let sweep = Sweep::new(&problem, &filter, &noise);
+        let dir = RiskDirection {
             noise,
             sigma,
             filter,
             sweep,
             objective: Objective::default(),
-        }));
-        Ok(Self(engine))
+        };
+        let ws = Workspace::new(&problem);
+        Ok(Self(Engine::new(dir, problem, ws, SolverOptions::default())))
     }
 
     /// A solver with the given settings.
@@ -138,8 +145,8 @@ impl RiskSensitive {
         Ok(s)
     }
 
-    fn part(&self) -> &RiskPart {
-        self.0.risk.as_deref().expect("the risk-sensitive engine has its part")
+    fn part(&self) -> &RiskDirection {
+        &self.0.dir
     }
 
     /// The risk sensitivity σ.
@@ -155,19 +162,7 @@ impl RiskSensitive {
     /// The filter pass and one risk-sensitive backward pass at the current
     /// derivatives (with the solver's current regularisation).
     pub fn backward_pass(&mut self) -> Result<(), SolverError> {
-        let e = &mut self.0;
-        let (iter, preg) = (e.ws.iter, e.ws.preg);
-        let r = e.risk.as_mut().expect("the risk-sensitive engine has its part");
-        r.filter(&e.problem, iter)?;
-        r.sweep(&e.problem, &mut e.ws).map_err(|f| match f {
-            RiskFailure::Fatal(err) => err,
-            RiskFailure::Backward(BackwardFailure::NotPositiveDefinite(node)) => {
-                SolverError::QuuNotPositiveDefinite { iter, node, preg }
-            }
-            RiskFailure::Backward(BackwardFailure::NonFinite(node)) => {
-                SolverError::NonFiniteValueFunction { iter, node, preg }
-            }
-        })
+        self.0.backward_pass()
     }
 
     /// The risk-sensitive objective `(1/σ) log E exp(σL)` of the iterate of
@@ -199,8 +194,7 @@ impl RiskSensitive {
     /// matrices of size `2ndx` instead of `T + 1`).
     pub fn keep_value_hessians(&mut self, keep: bool) {
         let horizon = self.0.problem.horizon();
-        let r = self.0.risk.as_mut().expect("the risk-sensitive engine has its part");
-        r.sweep.keep_value_hessians(keep, horizon);
+        self.0.dir.sweep.keep_value_hessians(keep, horizon);
     }
 
     /// The quadratic value functions `S_t` in `(δx, e)`, `e = δx − δx̂` the

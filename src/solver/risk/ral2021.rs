@@ -76,9 +76,9 @@ use crate::linalg::{
 use crate::noise::{MeasurementForm, Noise, NoiseError};
 use crate::problem::ShootingProblem;
 use crate::solver::callback::Callback;
-use crate::solver::engine::{Engine, Variant};
+use crate::solver::engine::{Direction, DirectionFailure, Engine, LineSearch, Measures};
 use crate::solver::options::SolverOptions;
-use crate::solver::report::{IterationRecord, SolveReport, SolveStatus, SolverError};
+use crate::solver::report::{SolveReport, SolverError};
 use crate::solver::workspace::{BackwardFailure, Workspace};
 use crate::solver::Solver;
 
@@ -88,7 +88,7 @@ const LITTLE_IMPROVEMENTS: usize = 6;
 const COST_GUARD: f64 = 1e30;
 
 /// The variant's noise, filter and recursion storage.
-pub(crate) struct Ral2021Part {
+pub(crate) struct Ral2021Direction {
     noise: Noise,
     sigma: f64,
     measured: bool,
@@ -116,7 +116,7 @@ pub(crate) struct Ral2021Part {
     v: [Vec<f64>; 2],
 }
 
-impl Ral2021Part {
+impl Ral2021Direction {
     fn new(problem: &ShootingProblem, noise: Noise, sigma: f64) -> Result<Self, NoiseError> {
         let n = problem.ndx();
         let horizon = problem.horizon();
@@ -507,7 +507,7 @@ fn add_ref(a: &mut Mat<f64>, b: MatRef<'_, f64>, c: f64) {
 /// single-shooting loop of the code behind the RA-L 2021 paper, for
 /// comparison with the exact [`RiskSensitive`]. Built by
 /// [`RiskSensitive::ral2021`].
-pub struct RiskSensitiveRal2021(Engine);
+pub struct RiskSensitiveRal2021(Engine<Ral2021Direction>);
 
 impl RiskSensitive {
     /// The `ral2021` variant ([`RiskSensitiveRal2021`]): the original code's
@@ -527,9 +527,9 @@ impl RiskSensitiveRal2021 {
     /// See [`RiskSensitive::ral2021`].
     pub fn new(problem: ShootingProblem, noise: Noise, sigma: f64) -> Result<Self, NoiseError> {
         super::check(&problem, &noise, sigma)?;
-        let mut engine = Engine::new(Variant::Ral2021, problem);
-        engine.ral = Some(Box::new(Ral2021Part::new(&engine.problem, noise, sigma)?));
-        Ok(Self(engine))
+        let dir = Ral2021Direction::new(&problem, noise, sigma)?;
+        let ws = Workspace::new(&problem);
+        Ok(Self(Engine::new(dir, problem, ws, SolverOptions::default())))
     }
 
     /// A solver with the given settings.
@@ -544,8 +544,8 @@ impl RiskSensitiveRal2021 {
         Ok(s)
     }
 
-    fn part(&self) -> &Ral2021Part {
-        self.0.ral.as_deref().expect("the ral2021 engine has its part")
+    fn part(&self) -> &Ral2021Direction {
+        &self.0.dir
     }
 
     /// The risk sensitivity σ.
@@ -561,10 +561,7 @@ impl RiskSensitiveRal2021 {
     /// The filter pass and one backward pass at the current derivatives
     /// (with the solver's current regularisation).
     pub fn backward_pass(&mut self) -> Result<(), SolverError> {
-        self.0.ral2021_direction(true).map_err(|e| match e {
-            DirectionError::Fatal(e) => e,
-            DirectionError::Backward(f, iter, preg) => backward_error(f, iter, preg),
-        })
+        self.0.backward_pass()
     }
 
     /// The Kalman gains `G_t` of the last filter pass (`ndx × ndx`; empty without a measurement).
@@ -597,138 +594,82 @@ impl RiskSensitiveRal2021 {
 
 engine_solver!(RiskSensitiveRal2021);
 
-pub(crate) enum DirectionError {
-    Fatal(SolverError),
-    Backward(BackwardFailure, usize, f64),
-}
-
-fn backward_error(f: BackwardFailure, iter: usize, preg: f64) -> SolverError {
-    match f {
-        BackwardFailure::NotPositiveDefinite(node) => SolverError::QuuNotPositiveDefinite { iter, node, preg },
-        BackwardFailure::NonFinite(node) => SolverError::NonFiniteValueFunction { iter, node, preg },
-    }
-}
-
-impl Engine {
-    /// The filter (if `recalc`, at the knots' current derivatives) and the
-    /// backward pass at the current regularisation.
-    fn ral2021_direction(&mut self, recalc: bool) -> Result<(), DirectionError> {
-        let part = self.ral.as_mut().expect("the ral2021 engine has its part");
-        let (iter, preg) = (self.ws.iter, self.ws.preg);
-        if recalc {
-            part.filter(&self.problem)
-                .map_err(|knot| DirectionError::Fatal(SolverError::SingularInnovation { iter, knot }))?;
-        }
-        part.sweep(&self.problem, &mut self.ws, preg)
-            .map_err(|f| DirectionError::Backward(f, iter, preg))
+/// The original code's outer loop (see the module documentation) as the
+/// engine's hooks: acceptance of any decrease of the deterministic cost,
+/// its regularisation schedule and its stopping rules.
+impl Direction for Ral2021Direction {
+    fn name(&self) -> &'static str {
+        "RiskSensitiveRal2021"
     }
 
-    /// The original code's outer loop (module documentation of `ral2021`).
-    pub(crate) fn iterate_ral2021(&mut self) -> Result<SolveReport, SolverError> {
-        let o = &self.options;
-        let (max_iter, reg_init, th_stop, th_stepdec) =
-            (o.max_iter, o.reg_init.unwrap_or(o.reg_min), o.th_stop, o.th_stepdec);
-        let (inc, dec, reg_min, reg_max) = (o.reg_inc_factor, o.reg_dec_factor, o.reg_min, o.reg_max);
-        let n_alphas = o.alphas.len();
-        self.ws.xs_try[0].copy_from_slice(self.problem.x0());
-        self.ws.preg = reg_init;
-        self.ral.as_mut().expect("the ral2021 engine has its part").n_little = 0;
-        let mut recalc = true;
-        self.ws.iter = 0;
-        while self.ws.iter < max_iter {
-            if recalc {
-                let ws = &mut self.ws;
-                if ws.iter == 0 {
-                    let cost = self.problem.calc(&ws.xs, &ws.us);
-                    if !cost.is_finite() {
-                        let node = (0..self.problem.horizon())
-                            .find(|&t| !self.problem.node(t).data().cost.is_finite())
-                            .or(Some(self.problem.horizon()));
-                        return Err(SolverError::NonFiniteInitialCost { cost, node });
-                    }
-                }
-                ws.cost = self.problem.calc_diff(&ws.xs, &ws.us);
-                ws.compute_gaps(&self.problem);
-            }
-            // Direction, μ ×10 until Quu is positive definite (the filter is not rerun).
-            let mut first = recalc;
-            loop {
-                match self.ral2021_direction(first) {
-                    Ok(()) => break,
-                    Err(DirectionError::Fatal(e)) => return Err(e),
-                    Err(DirectionError::Backward(f, iter, _)) => {
-                        first = false;
-                        self.ws.increase_regularization(inc, reg_min, reg_max);
-                        if self.ws.preg >= reg_max {
-                            return Err(backward_error(f, iter, self.ws.preg));
-                        }
-                    }
-                }
-            }
-            recalc = false;
-            let ws = &mut self.ws;
-            ws.stop = ws.k.iter().map(|k| dot(k, k).sqrt()).sum();
-            let grad: f64 = ws.k.iter().zip(&ws.Qu).map(|(k, q)| dot(k, q)).sum();
-            let ffeas = ws.ffeas;
-            // Line search: any decrease of the deterministic cost (anything finite at iteration 0).
-            let reference = if ws.iter == 0 { f64::INFINITY } else { ws.cost };
-            let mut accepted = false;
-            let mut last = 0;
-            for i in 0..n_alphas {
-                let alpha = self.options.alphas[i];
-                last = i;
-                self.ws.steplength = alpha;
-                if self.forward_pass(alpha).is_err() {
-                    continue;
-                }
-                let ws = &mut self.ws;
-                ws.dV = ws.cost - ws.cost_try;
-                if ws.cost_try <= COST_GUARD && ws.cost_try < reference {
-                    ws.accept_trial(true);
-                    ws.was_feasible = true;
-                    ws.cost = ws.cost_try;
-                    recalc = true;
-                    accepted = true;
-                    break;
-                }
-            }
-            let ws = &mut self.ws;
-            if accepted && ws.steplength > th_stepdec {
-                ws.decrease_regularization(dec, reg_min);
-            }
-            let little = last + 1 == n_alphas;
-            let part = self.ral.as_mut().expect("the ral2021 engine has its part");
-            if little {
-                part.n_little += 1;
-                ws.increase_regularization(inc, reg_min, reg_max);
-                if ws.preg >= reg_max {
-                    return Err(SolverError::RegularizationExhausted {
-                        iter: ws.iter,
-                        preg: ws.preg,
-                    });
-                }
-            }
-            let record = IterationRecord {
-                iter: ws.iter,
-                cost: ws.cost,
-                stop: ws.stop,
-                grad: grad.abs(),
-                preg: ws.preg,
-                step: ws.steplength,
-                ffeas,
-                dv_exp: 0.0,
-                dv: ws.dV,
-                accepted,
-            };
-            self.history.push(record);
-            for cb in self.callbacks.iter_mut() {
-                cb.on_iteration(&record);
-            }
-            if self.ws.stop < th_stop || part.n_little >= LITTLE_IMPROVEMENTS {
-                return Ok(self.report(SolveStatus::Converged));
-            }
-            self.ws.iter += 1;
+    /// Single-shooting rollouts from `x0`.
+    fn feasibility_driven(&self) -> bool {
+        false
+    }
+
+    fn start(&mut self) {
+        self.n_little = 0;
+    }
+
+    /// The filter at the knots' current derivatives.
+    fn prepare(&mut self, problem: &ShootingProblem, ws: &mut Workspace) -> Result<(), SolverError> {
+        let iter = ws.iter;
+        self.filter(problem)
+            .map_err(|knot| SolverError::SingularInnovation { iter, knot })
+    }
+
+    fn backward(&mut self, problem: &ShootingProblem, ws: &mut Workspace) -> Result<(), DirectionFailure> {
+        let preg = ws.preg;
+        self.sweep(problem, ws, preg).map_err(DirectionFailure::Backward)
+    }
+
+    /// The original loop has no expected improvement.
+    fn expected_improvement(&mut self, _problem: &ShootingProblem, _ws: &mut Workspace) {}
+
+    /// Any decrease of the deterministic cost (anything finite at iteration
+    /// 0); a cost above the guard is a failed trial.
+    fn accepts(&mut self, _problem: &ShootingProblem, ws: &mut Workspace, _alpha: f64, _o: &SolverOptions) -> bool {
+        let reference = if ws.iter == 0 { f64::INFINITY } else { ws.cost };
+        ws.cost_try <= COST_GUARD && ws.cost_try < reference
+    }
+
+    fn take_trial(&mut self, ws: &mut Workspace, _alpha: f64) {
+        ws.accept_trial(true);
+        ws.was_feasible = true;
+        ws.cost = ws.cost_try;
+    }
+
+    /// `μ ÷ reg_dec_factor` after an accepted step longer than `th_stepdec`;
+    /// `μ × reg_inc_factor` when the search ended at its last step length
+    /// (a little improvement); failure at `reg_max`.
+    fn regularize(&mut self, ws: &mut Workspace, o: &SolverOptions, search: &LineSearch) -> Result<(), SolverError> {
+        if search.accepted && ws.steplength > o.th_stepdec {
+            ws.decrease_regularization(o.reg_dec_factor, o.reg_min);
         }
-        Ok(self.report(SolveStatus::MaxIterations))
+        if search.last + 1 == o.alphas.len() {
+            self.n_little += 1;
+            ws.increase_regularization(o.reg_inc_factor, o.reg_min, o.reg_max);
+            if ws.preg >= o.reg_max {
+                return Err(SolverError::RegularizationExhausted {
+                    iter: ws.iter,
+                    preg: ws.preg,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// `Σ_t ‖k_t‖₂`, `|Σ_t k_tᵀQu_t|`, and no expected improvement.
+    fn measures(&self, ws: &Workspace) -> Measures {
+        Measures {
+            stop: ws.k.iter().map(|k| dot(k, k).sqrt()).sum(),
+            grad: ws.k.iter().zip(&ws.Qu).map(|(k, q)| dot(k, q)).sum::<f64>().abs(),
+            dv_exp: 0.0,
+        }
+    }
+
+    /// `Σ_t ‖k_t‖₂ < th_stop`, or after six little improvements.
+    fn converged(&self, ws: &Workspace, o: &SolverOptions) -> bool {
+        ws.stop < o.th_stop || self.n_little >= LITTLE_IMPROVEMENTS
     }
 }

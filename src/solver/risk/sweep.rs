@@ -200,29 +200,12 @@ impl Sweep {
         sigma: f64,
         preg: f64,
     ) -> Result<Objective, SweepFailure> {
-        #[cfg(target_arch = "x86_64")]
-        if crate::linalg::small::has_avx2() {
-            // SAFETY: the CPU has the features `run_avx2` is compiled for.
-            return unsafe { self.run_avx2(problem, filter, noise, ws, sigma, preg) };
-        }
-        self.run_body(problem, filter, noise, ws, sigma, preg)
-    }
-
-    /// [`Self::run`] compiled for AVX2 (the element-wise loops of the sweep
-    /// vectorise wider; the results are the same: no operation is fused or
-    /// reordered).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn run_avx2(
-        &mut self,
-        problem: &ShootingProblem,
-        filter: &Filter,
-        noise: &Noise,
-        ws: &mut Workspace,
-        sigma: f64,
-        preg: f64,
-    ) -> Result<Objective, SweepFailure> {
-        self.run_body(problem, filter, noise, ws, sigma, preg)
+        // The element-wise loops of the sweep vectorise wider with AVX2; the
+        // results are the same bits.
+        crate::linalg::cpu::with_avx2(
+            #[inline(always)]
+            || self.run_body(problem, filter, noise, ws, sigma, preg),
+        )
     }
 
     #[inline(always)]
@@ -744,26 +727,35 @@ fn transpose_s12(a: MatMut<'_, f64>, n: usize) {
 }
 
 /// Factorisations, one per matrix size, shared by the knots.
-struct CholPool(Vec<Cholesky>);
+struct CholPool {
+    chols: Vec<Cholesky>,
+    panel: usize,
+}
 
 impl CholPool {
     /// One factorisation of each size, each with a panel of `panel` rows.
     fn new(sizes: impl Iterator<Item = usize>, panel: usize) -> Self {
-        let mut v: Vec<Cholesky> = Vec::new();
+        let mut pool = Self {
+            chols: Vec::new(),
+            panel,
+        };
         for n in sizes {
-            if !v.iter().any(|c| c.dim() == n) {
-                v.push(Cholesky::with_panel(n, panel));
-            }
+            pool.get(n);
         }
-        Self(v)
+        pool
     }
 
-    /// The factorisation of size `n` (one of the sizes given at construction).
+    /// The factorisation of size `n`, made on first use (every size the
+    /// sweep asks for is made at construction, so a solve allocates none).
     fn get(&mut self, n: usize) -> &mut Cholesky {
-        self.0
-            .iter_mut()
-            .find(|c| c.dim() == n)
-            .expect("a factorisation of every size")
+        let i = match self.chols.iter().position(|c| c.dim() == n) {
+            Some(i) => i,
+            None => {
+                self.chols.push(Cholesky::with_panel(n, self.panel));
+                self.chols.len() - 1
+            }
+        };
+        &mut self.chols[i]
     }
 }
 

@@ -290,9 +290,6 @@ impl Sqp {
     }
 
     fn iterate(&mut self) -> Result<SolveReport, SolverError> {
-        if self.qp.is_none() {
-            self.qp = Some(HorizonQp::new(&self.problem, self.settings.clarabel()));
-        }
         let mut history = Vec::with_capacity(self.options.max_iter);
         self.qp_iterations.clear();
         self.merit_weight = self.settings.merit_min;
@@ -309,7 +306,9 @@ impl Sqp {
         for i in 0..self.options.max_iter {
             self.problem.calc_diff(&self.xs, &self.us);
             let (h0, gap_max, viol_max) = Self::infeasibility(&self.problem, &self.xs, &mut self.fs);
-            let qp = self.qp.as_mut().expect("built above");
+            let qp = self
+                .qp
+                .get_or_insert_with(|| HorizonQp::new(&self.problem, self.settings.clarabel()));
             qp.fill(&self.problem, &self.fs);
             match qp.solve() {
                 Ok(()) => {}
@@ -413,7 +412,9 @@ impl Sqp {
             self.problem.calc(&self.xs, &self.us);
             self.problem.calc_diff(&self.xs, &self.us);
             let (_, gap_max, viol_max) = Self::infeasibility(&self.problem, &self.xs, &mut self.fs);
-            let qp = self.qp.as_mut().expect("built above");
+            let qp = self
+                .qp
+                .get_or_insert_with(|| HorizonQp::new(&self.problem, self.settings.clarabel()));
             qp.fill(&self.problem, &self.fs);
             if qp.solve().is_ok() {
                 last_stop = qp.relative_stationarity();
@@ -421,7 +422,9 @@ impl Sqp {
             self.kkt = (last_stop, gap_max, viol_max);
             self.is_feasible = gap_max <= self.settings.th_feas;
         }
-        let qp = self.qp.as_ref().expect("built above");
+        let qp = self
+            .qp
+            .get_or_insert_with(|| HorizonQp::new(&self.problem, self.settings.clarabel()));
         let g = gains::active_set_gains(&self.problem, qp, &self.fs, self.settings.active_tol);
         self.K = g.K;
         self.k = g.k;

@@ -1,0 +1,10 @@
+// A phase without its required `knots`: an error at the phase's mapping.
+fn main() {
+    let _ = crocus_macros::problem! {
+        robot: {urdf: "problems/robots/solo12.urdf", srdf: "problems/robots/solo12.srdf", base: free_flyer},
+        x0: standing,
+        dt: 0.01,
+        costs: {ctrlReg: {residual: control, weight: 0.1}},
+        phases: [{contacts: [FL_FOOT, FR_FOOT, HL_FOOT, HR_FOOT], costs: [ctrlReg]}],
+    };
+}

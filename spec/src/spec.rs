@@ -1,0 +1,2146 @@
+//! The problem specification: the typed form of a problem file, read from
+//! a [`Node`] tree (YAML or `problem!`) with every structural check —
+//! unknown keys, wrong types, missing keys, non-finite numbers, negative
+//! weights, empty phase sequences — reported at the offending node.
+//! Checks that need the robot (frame names, vector lengths) are made when
+//! the problem is built (crocus's `dsl::build`).
+//!
+//! Templates (`templates:` + `use:`), repetitions (`repeat:`) and the cost
+//! library (`costs:`) are expanded here, so a [`Spec`] holds the flat list
+//! of phases, each with its resolved costs. The schema is documented in the
+//! book's *Problem file reference*; `tests/language/dsl_schema.rs` checks that the
+//! two agree.
+
+use crate::tree::{error, hint_or_list, At, Fields, Key, Node, Pos, Read, Value, ROOT};
+
+/// A whole problem.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spec {
+    /// The problem's name (default: the file's stem).
+    pub name: Option<At<String>>,
+    /// A one-line description.
+    pub description: Option<String>,
+    /// The robot, for multibody phases.
+    pub robot: Option<RobotSpec>,
+    /// The initial state.
+    pub x0: At<StateRef>,
+    /// The time step of multibody phases (s).
+    pub dt: Option<At<f64>>,
+    /// How multibody phases are integrated.
+    pub integrator: Integrator,
+    /// Defaults of every contact.
+    pub contact: ContactDefaults,
+    /// Automatic impacts: an impulse knot wherever frames come into contact.
+    pub impact: Option<ImpactSpec>,
+    /// The CoM anchor at the start.
+    pub com0: At<Com0>,
+    /// The phases, templates and repetitions expanded.
+    pub phases: Vec<PhaseSpec>,
+    /// The terminal knot (`None`: the model of the last running knot).
+    pub terminal: Option<PhaseSpec>,
+    /// The solver.
+    pub solver: SolverSpec,
+    /// Where and what to write.
+    pub output: OutputSpec,
+}
+
+/// Top-level keys, in the order the reference documents them.
+pub const TOP_KEYS: &[&str] = &[
+    "name",
+    "description",
+    "robot",
+    "x0",
+    "dt",
+    "integrator",
+    "contact",
+    "impact",
+    "com0",
+    "costs",
+    "templates",
+    "phases",
+    "terminal",
+    "solver",
+    "output",
+];
+
+/// The robot section.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotSpec {
+    /// The URDF, relative to the problem file.
+    pub urdf: At<String>,
+    /// An SRDF with named postures, relative to the problem file.
+    pub srdf: Option<At<String>>,
+    /// Fixed or free-flyer base.
+    pub base: Base,
+}
+
+/// How the robot is attached to the world.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Base {
+    /// The root link is fixed.
+    Fixed,
+    /// A free-flyer joint carries the root link.
+    FreeFlyer,
+}
+
+/// A state: a posture, the initial state, the neutral state or numbers.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StateRef {
+    /// An SRDF posture at zero velocity.
+    Posture(String),
+    /// `x0` (only as a cost reference).
+    X0,
+    /// The neutral configuration at zero velocity.
+    Neutral,
+    /// `nq + nv` numbers.
+    Values(Vec<f64>),
+}
+
+/// Integrators of multibody phases.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integrator {
+    /// Semi-implicit Euler (Crocoddyl's `IntegratedActionModelEuler`).
+    Euler,
+    /// Runge–Kutta 4.
+    Rk4,
+}
+
+/// A contact type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ContactType {
+    /// A 3D point contact (force only).
+    Point,
+    /// A 6D frame contact (force and moment).
+    Frame,
+}
+
+/// The frame in which contact forces are expressed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ForceFrame {
+    /// The contact frame.
+    Local,
+    /// The contact frame's origin, world axes.
+    LocalWorldAligned,
+    /// The world frame (as `LocalWorldAligned`, like Crocoddyl 3.2.1).
+    World,
+}
+
+/// The `contact:` defaults.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactDefaults {
+    /// Point or frame contact.
+    pub kind: ContactType,
+    /// Baumgarte gains `[kp, kd]`.
+    pub gains: At<[f64; 2]>,
+    /// Frame of the forces.
+    pub force_frame: ForceFrame,
+    /// Damping of the contact KKT system (Crocoddyl's `JMinvJt_damping`).
+    pub damping: At<f64>,
+}
+
+/// One active contact of a phase.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactSpec {
+    /// The frame.
+    pub frame: At<String>,
+    /// Point or frame contact.
+    pub kind: ContactType,
+    /// Baumgarte gains `[kp, kd]`.
+    pub gains: At<[f64; 2]>,
+    /// Frame of the forces.
+    pub force_frame: ForceFrame,
+}
+
+/// The `impact:` section (automatic impulses).
+#[derive(Clone, Debug)]
+pub struct ImpactSpec {
+    /// The impulse knots' costs.
+    pub costs: Vec<CostSpec>,
+    /// Restitution coefficient.
+    pub restitution: At<f64>,
+    /// Damping of the impulse KKT system.
+    pub damping: At<f64>,
+    /// Where the section is.
+    pub pos: Pos,
+}
+
+/// Equality ignores where the section is written (as [`At`]'s does).
+impl PartialEq for ImpactSpec {
+    fn eq(&self, other: &Self) -> bool {
+        self.costs == other.costs && self.restitution == other.restitution && self.damping == other.damping
+    }
+}
+
+/// The CoM anchor at the start.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Com0 {
+    /// The CoM at `x0`.
+    X0,
+    /// The mean of the first phase's contact frames in x and y, at the CoM
+    /// height of `x0` (Crocoddyl's gait convention).
+    OverFeet,
+    /// A point.
+    Point([f64; 3]),
+}
+
+/// A phase.
+#[derive(Clone, Debug)]
+pub struct PhaseSpec {
+    /// Its name, for messages and summaries.
+    pub name: Option<At<String>>,
+    /// What it is.
+    pub kind: PhaseKind,
+    /// Where it is written.
+    pub pos: Pos,
+}
+
+/// Equality ignores where the phase is written (as [`At`]'s does).
+impl PartialEq for PhaseSpec {
+    fn eq(&self, other: &Self) -> bool {
+        self.name == other.name && self.kind == other.kind
+    }
+}
+
+/// The kinds of phase.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PhaseKind {
+    /// Multibody knots with (or without) contacts.
+    Contact(ContactPhase),
+    /// One impulse knot.
+    Impulse(ImpulsePhase),
+    /// Knots of a registered action model.
+    Model(ModelPhase),
+}
+
+/// Multibody knots (contact forward dynamics on the active contacts).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactPhase {
+    /// Number of knots (`None` in a terminal phase).
+    pub knots: Option<At<usize>>,
+    /// A time step for this phase only.
+    pub dt: Option<At<f64>>,
+    /// Active contacts.
+    pub contacts: Vec<ContactSpec>,
+    /// Moving frames.
+    pub swing: Vec<SwingSpec>,
+    /// The CoM reference.
+    pub com: Option<At<ComSpec>>,
+    /// Costs.
+    pub costs: Vec<CostSpec>,
+    /// Hard constraints (enforced by `solver.kind: sqp` only).
+    pub constraints: Vec<ConstraintSpec>,
+}
+
+/// One hard constraint of a phase (`constraints:` entries).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConstraintSpec {
+    /// Its name (per frame: `{frame}_{name}`).
+    pub name: At<String>,
+    /// What it constrains (positioned at its `constraint:` word).
+    pub kind: At<ConstraintSpecKind>,
+}
+
+/// `(lower, upper)` bound lists, where each is written.
+pub type BoundLists = (At<Vec<f64>>, At<Vec<f64>>);
+
+/// The kinds of constraint.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ConstraintSpecKind {
+    /// The exact friction cone `‖f_t‖ ≤ μ f_n` of contact forces, `f_n ≥ min_normal`.
+    FrictionCone {
+        /// The contact frame(s).
+        frame: FrameSel,
+        /// Friction coefficient (> 0).
+        mu: At<f64>,
+        /// Minimum normal force (≥ 0).
+        min_normal: At<f64>,
+    },
+    /// `lower ≤ u ≤ upper` (`None`: the URDF effort limits `∓τ_max`).
+    ControlBounds {
+        /// `(lower, upper)`, or `None`.
+        bounds: Option<BoundLists>,
+    },
+    /// The URDF joint position limits (and velocity limits if `velocity`).
+    JointLimits {
+        /// Also the velocity limits.
+        velocity: bool,
+    },
+    /// `lower ≤ r(x, u) ≤ upper` on any residual.
+    Bounds {
+        /// The residual (as in a cost).
+        residual: At<ResidualSpec>,
+        /// Lower bounds (`-.inf` for none).
+        lower: At<Vec<f64>>,
+        /// Upper bounds (`.inf` for none).
+        upper: At<Vec<f64>>,
+    },
+    /// `r(x, u) = 0` on any residual (its reference is the target).
+    Equality {
+        /// The residual (as in a cost).
+        residual: At<ResidualSpec>,
+    },
+}
+
+/// One impulse knot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImpulsePhase {
+    /// The frames that hit the ground.
+    pub frames: Vec<At<String>>,
+    /// Costs.
+    pub costs: Vec<CostSpec>,
+    /// Restitution coefficient.
+    pub restitution: At<f64>,
+    /// Damping of the impulse KKT system.
+    pub damping: At<f64>,
+}
+
+/// Knots of a registered action model.
+#[derive(Clone, Debug)]
+pub struct ModelPhase {
+    /// Number of knots (`None` in a terminal phase).
+    pub knots: Option<At<usize>>,
+    /// The registered name.
+    pub model: At<String>,
+    /// The model's parameters (the `model:` mapping without `type`), read by
+    /// the model's builder.
+    pub params: Node,
+}
+
+impl PartialEq for ModelPhase {
+    fn eq(&self, other: &Self) -> bool {
+        self.knots == other.knots && self.model == other.model && same_tree(&self.params, &other.params)
+    }
+}
+
+/// Whether two trees hold the same values (positions ignored).
+pub fn same_tree(a: &Node, b: &Node) -> bool {
+    match (&a.value, &b.value) {
+        (Value::Null, Value::Null) => true,
+        (Value::Bool(x), Value::Bool(y)) => x == y,
+        (Value::Str(x), Value::Str(y)) => x == y,
+        (Value::Int(_) | Value::Float(_), Value::Int(_) | Value::Float(_)) => as_f64(&a.value) == as_f64(&b.value),
+        (Value::Seq(x), Value::Seq(y)) => x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same_tree(p, q)),
+        (Value::Map(x), Value::Map(y)) => {
+            x.len() == y.len()
+                && x.iter()
+                    .zip(y)
+                    .all(|((k, p), (l, q))| k.name == l.name && same_tree(p, q))
+        }
+        _ => false,
+    }
+}
+
+fn as_f64(v: &Value) -> f64 {
+    match *v {
+        Value::Int(i) => i as f64,
+        Value::Float(x) => x,
+        _ => f64::NAN,
+    }
+}
+
+/// Frames moving along generated trajectories during a phase.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SwingSpec {
+    /// The frames.
+    pub frames: Vec<At<String>>,
+    /// Displacement over the phase.
+    pub step: At<[f64; 3]>,
+    /// Apex height above the straight line.
+    pub height: At<f64>,
+    /// The height profile.
+    pub profile: Profile,
+    /// Land at this height instead of `start.z + step.z`.
+    pub land_z: Option<At<f64>>,
+}
+
+/// Swing height profiles over the `n` knots `k = 0 … n−1` of a phase.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Profile {
+    /// Crocoddyl's: `h·k/(n/2)` up to `k = n/2`, then down by the same
+    /// slope, so the last knot is `h/(n/2)` above the landing point.
+    Triangle,
+    /// `h·sin(π (k+1)/n)`: zero at the last knot.
+    Sine,
+    /// A cycloid: height `h·(1 − cos 2πs)/2` and horizontal progress
+    /// `s − sin(2πs)/(2π)` along the step, `s = (k+1)/n`: the foot leaves
+    /// and lands with zero velocity.
+    Cycloid,
+}
+
+/// The CoM reference of a phase.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ComSpec {
+    /// The anchor plus the mean displacement of the phase's contact and
+    /// swing frames (the anchor advances with them).
+    FollowFeet,
+    /// The anchor.
+    Anchor,
+    /// The anchor plus `d·(k+1)/n` at knot `k` of `n`.
+    Ramp([f64; 3]),
+    /// The anchor plus a constant.
+    Offset([f64; 3]),
+    /// A fixed point.
+    Point([f64; 3]),
+}
+
+/// One cost term.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CostSpec {
+    /// Its name (per frame: `{frame}_{name}`).
+    pub name: At<String>,
+    /// The residual.
+    pub residual: At<ResidualSpec>,
+    /// The activation (`None`: the residual's default).
+    pub activation: Option<At<ActivationSpec>>,
+    /// The weight (≥ 0).
+    pub weight: At<f64>,
+}
+
+/// Which frames a frame residual applies to.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FrameSel {
+    /// One named frame.
+    Named(At<String>),
+    /// Each active contact (each impact frame in an impulse phase).
+    EachContact,
+    /// Each swinging frame.
+    EachSwing,
+}
+
+/// Residuals.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ResidualSpec {
+    /// `x ⊖ x_ref` (default reference: `x0`).
+    State {
+        /// The reference.
+        reference: Option<At<StateRef>>,
+    },
+    /// `u − u_ref` (default: zero).
+    Control {
+        /// The reference.
+        reference: Option<At<Vec<f64>>>,
+    },
+    /// A frame's position minus a reference (default: the frame's target in the phase).
+    FrameTranslation {
+        /// The frame(s).
+        frame: FrameSel,
+        /// The reference.
+        reference: Option<At<[f64; 3]>>,
+    },
+    /// `log(M_ref⁻¹ M)` of a frame's placement (default reference: at `x0`).
+    FramePlacement {
+        /// The frame(s).
+        frame: FrameSel,
+        /// Translation and quaternion `(x, y, z, w)`.
+        reference: Option<At<([f64; 3], [f64; 4])>>,
+    },
+    /// `log(R_ref⁻¹ R)` of a frame's orientation (default: at `x0`).
+    FrameRotation {
+        /// The frame(s).
+        frame: FrameSel,
+        /// Quaternion `(x, y, z, w)`.
+        reference: Option<At<[f64; 4]>>,
+    },
+    /// A frame's spatial velocity minus a reference (default zero).
+    FrameVelocity {
+        /// The frame(s).
+        frame: FrameSel,
+        /// `(linear, angular)`.
+        reference: Option<At<[f64; 6]>>,
+        /// Where the velocity is expressed.
+        reference_frame: ForceFrame,
+    },
+    /// CoM position minus a reference (default: the phase's CoM reference).
+    ComPosition {
+        /// The reference.
+        reference: Option<At<[f64; 3]>>,
+    },
+    /// A contact's force minus a reference (default zero).
+    ContactForce {
+        /// The contact frame(s).
+        frame: FrameSel,
+        /// The reference (3 or 6 numbers).
+        reference: Option<At<Vec<f64>>>,
+    },
+    /// A contact's linearised friction cone.
+    FrictionCone {
+        /// The contact frame(s).
+        frame: FrameSel,
+        /// Friction coefficient.
+        mu: At<f64>,
+        /// Number of facets (even).
+        facets: At<usize>,
+        /// Inner (true) or outer approximation.
+        inner: bool,
+        /// Normal-force bounds.
+        normal_force: At<[f64; 2]>,
+    },
+    /// Centroidal momentum minus a reference (default zero).
+    CentroidalMomentum {
+        /// `(linear, angular)`.
+        reference: Option<At<[f64; 6]>>,
+    },
+    /// The CoM velocity after an impact (impulse phases).
+    ImpulseCom,
+}
+
+/// Residual kinds and the keys each takes besides the common ones.
+pub const RESIDUALS: &[(&str, &[&str])] = &[
+    ("state", &["reference"]),
+    ("control", &["reference"]),
+    ("frame_translation", &["frame", "for_each", "reference"]),
+    ("frame_placement", &["frame", "for_each", "reference"]),
+    ("frame_rotation", &["frame", "for_each", "reference"]),
+    ("frame_velocity", &["frame", "for_each", "reference", "reference_frame"]),
+    ("com_position", &["reference"]),
+    ("contact_force", &["frame", "for_each", "reference"]),
+    (
+        "friction_cone",
+        &["frame", "for_each", "mu", "facets", "inner", "normal_force"],
+    ),
+    ("centroidal_momentum", &["reference"]),
+    ("impulse_com", &[]),
+];
+
+/// Keys of the `robot` section.
+pub const ROBOT_KEYS: &[&str] = &["urdf", "srdf", "base"];
+/// Keys of the `contact` defaults.
+pub const CONTACT_DEFAULT_KEYS: &[&str] = &["type", "gains", "force_frame", "damping"];
+/// Keys of a contact given as a mapping.
+pub const CONTACT_KEYS: &[&str] = &["frame", "type", "gains", "force_frame"];
+/// Keys of the `impact` section.
+pub const IMPACT_KEYS: &[&str] = &["costs", "restitution", "damping"];
+/// Keys of a repetition.
+pub const REPEAT_KEYS: &[&str] = &["repeat", "phases"];
+/// Keys of a multibody phase (a terminal one has no `knots`).
+pub const CONTACT_PHASE_KEYS: &[&str] = &[
+    "name",
+    "knots",
+    "dt",
+    "contacts",
+    "swing",
+    "com",
+    "costs",
+    "constraints",
+];
+/// Constraint kinds of `constraint:` and the keys each takes besides `name` and `constraint`
+/// (`bounds` and `equality` also take their residual's keys).
+pub const CONSTRAINTS: &[(&str, &[&str])] = &[
+    ("friction_cone", &["frame", "for_each", "mu", "min_normal"]),
+    ("control_bounds", &["lower", "upper", "limit"]),
+    ("joint_limits", &["velocity"]),
+    ("bounds", &["residual", "lower", "upper"]),
+    ("equality", &["residual"]),
+];
+/// Keys of a `swing` entry.
+pub const SWING_KEYS: &[&str] = &["frames", "step", "height", "profile", "land_z"];
+/// The word forms of `com`.
+pub const COM_WORDS: &[&str] = &["follow_feet", "anchor"];
+/// The mapping forms of `com`.
+pub const COM_KEYS: &[&str] = &["ramp", "offset"];
+/// Keys of an impulse phase.
+pub const IMPULSE_PHASE_KEYS: &[&str] = &["name", "impulse", "costs", "restitution", "damping"];
+/// Keys of a model phase (a terminal one has no `knots`).
+pub const MODEL_PHASE_KEYS: &[&str] = &["name", "knots", "model"];
+/// Keys of the `solver` section.
+pub const SOLVER_KEYS: &[&str] = &[
+    "kind",
+    "max_iter",
+    "threshold",
+    "reg_init",
+    "init",
+    "sigma",
+    "warm_start",
+    "recursion",
+    "noise",
+    "feasibility",
+    "qp",
+];
+/// Solvers of `solver.kind`.
+pub const SOLVER_KINDS: &[&str] = &["ddp", "fddp", "box_fddp", "risk_sensitive", "sqp"];
+/// Keys of `solver.qp` (the constrained solver's QP, clarabel).
+pub const QP_KEYS: &[&str] = &["tolerance", "max_iter", "verbose"];
+/// Warm starts of the risk-sensitive solver (`solver.warm_start`).
+pub const WARM_STARTS: &[&str] = &["fddp", "none"];
+/// Recursions of the risk-sensitive solver (`solver.recursion`).
+pub const RECURSIONS: &[&str] = &["exact", "ral2021"];
+/// Keys of `solver.noise`.
+pub const NOISE_KEYS: &[&str] = &["process", "measurement", "initial"];
+/// Keys of `solver.noise.measurement`.
+pub const MEASUREMENT_KEYS: &[&str] = &["form", "full_state", "contact"];
+/// Forms of `solver.noise.measurement.form`.
+pub const MEASUREMENT_FORMS: &[&str] = &["predictor", "filtered"];
+/// Keys of `solver.noise.measurement.contact`.
+pub const CONTACT_NOISE_KEYS: &[&str] = &["model", "position", "velocity", "after_touchdown"];
+/// The contact-uncertainty models of `solver.noise.measurement.contact.model` (paper §IV).
+pub const CONTACT_NOISE_MODELS: &[&str] = &["uniform", "swing_joints", "unconstrained", "contact"];
+/// Keys of the `output` section.
+pub const OUTPUT_KEYS: &[&str] = &["dir", "csv"];
+
+/// `keys` without `knots` for a terminal phase.
+fn phase_keys(keys: &[&'static str], terminal: bool) -> Vec<&'static str> {
+    keys.iter().copied().filter(|k| !terminal || *k != "knots").collect()
+}
+
+/// Keys of every cost.
+pub const COST_KEYS: &[&str] = &["name", "residual", "activation", "weight"];
+
+/// Activations.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ActivationSpec {
+    /// `½‖r‖²`.
+    Quad,
+    /// `½ Σ wᵢ rᵢ²`.
+    WeightedQuad(At<Weights>),
+    /// The quadratic barrier on bounds.
+    Barrier(At<Bounds>),
+    /// The weighted quadratic barrier.
+    WeightedBarrier(At<Bounds>, At<Weights>),
+    /// `Σ √(ε + rᵢ²)`.
+    Smooth1Norm(At<f64>),
+    /// `√(ε + ‖r‖²)`.
+    Smooth2Norm(At<f64>),
+}
+
+/// Activation kinds.
+pub const ACTIVATIONS: &[&str] = &[
+    "quad",
+    "weighted_quad",
+    "barrier",
+    "weighted_barrier",
+    "smooth1_norm",
+    "smooth2_norm",
+];
+
+/// Activation weights.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Weights {
+    /// One per residual row.
+    List(Vec<f64>),
+    /// Per part of a multibody state's tangent (state residuals): each
+    /// entry one number (repeated) or one per coordinate.
+    Groups(Vec<(At<String>, At<Vec<f64>>)>),
+}
+
+/// Parts of a multibody state's tangent `(dq, dv)`, for grouped weights.
+pub const STATE_GROUPS: &[&str] = &[
+    "base_position",
+    "base_orientation",
+    "joints",
+    "base_linear_velocity",
+    "base_angular_velocity",
+    "joint_velocities",
+];
+
+/// Barrier bounds.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Bounds {
+    /// Given bounds.
+    Given {
+        /// Lower bounds.
+        lower: Vec<f64>,
+        /// Upper bounds.
+        upper: Vec<f64>,
+    },
+    /// The robot's joint position and velocity limits (state residuals).
+    StateLimits,
+    /// The friction cone's own bounds (friction-cone residuals).
+    Cone,
+}
+
+/// The solver section.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolverSpec {
+    /// Which solver.
+    pub kind: At<SolverKind>,
+    /// Maximum iterations.
+    pub max_iter: At<usize>,
+    /// Stopping threshold (`None`: the solver's default, Crocoddyl's).
+    pub threshold: Option<At<f64>>,
+    /// Initial regularisation.
+    pub reg_init: Option<At<f64>>,
+    /// The initial guess (`None`: quasi-static with a robot, cold without).
+    pub init: Option<At<Init>>,
+    /// The risk sensitivity σ of the risk-sensitive solver.
+    pub sigma: Option<At<f64>>,
+    /// How the risk-sensitive solver starts (`None`: [`WarmStart::Fddp`]).
+    pub warm_start: Option<At<WarmStart>>,
+    /// The risk-sensitive solver's recursion (`None`: [`Recursion::Exact`]).
+    pub recursion: Option<At<Recursion>>,
+    /// The uncertainty the risk-sensitive solver plans against.
+    pub noise: Option<NoiseSpec>,
+    /// The constrained solver's feasibility tolerance (largest gap and constraint violation).
+    pub feasibility: Option<At<f64>>,
+    /// The constrained solver's QP settings.
+    pub qp: Option<QpSpec>,
+}
+
+/// `solver.qp`: clarabel's settings in the constrained solver.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QpSpec {
+    /// Duality-gap and feasibility tolerance (clarabel `tol_gap_abs`, `tol_gap_rel`, `tol_feas`).
+    pub tolerance: Option<At<f64>>,
+    /// Interior-point iteration limit.
+    pub max_iter: Option<At<usize>>,
+    /// clarabel's own log.
+    pub verbose: bool,
+}
+
+/// The recursion of the risk-sensitive solver.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Recursion {
+    /// The exact risk-sensitive recursion (`crocus::solver::RiskSensitive`).
+    Exact,
+    /// The first-order recursion and outer loop of the code behind the RA-L
+    /// 2021 paper, for comparison (`crocus::solver::RiskSensitiveRal2021`):
+    /// the measurement must be the full state; no objective.
+    Ral2021,
+}
+
+impl Recursion {
+    /// Its word in a problem file.
+    pub fn word(self) -> &'static str {
+        match self {
+            Recursion::Exact => "exact",
+            Recursion::Ral2021 => "ral2021",
+        }
+    }
+}
+
+/// How the risk-sensitive solver starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WarmStart {
+    /// Solve with FDDP from the initial guess first, and start from its
+    /// solution (the paper's protocol).
+    Fddp,
+    /// Start from the initial guess.
+    None,
+}
+
+/// Variances of a Gaussian noise on the `ndx` tangent coordinates of the state.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Variances {
+    /// The same variance on every coordinate (isotropic).
+    Scalar(f64),
+    /// One variance per tangent coordinate (`ndx`).
+    List(Vec<f64>),
+    /// Per part of a multibody state's tangent ([`STATE_GROUPS`]): one
+    /// variance (repeated) or one per coordinate; parts not listed get none.
+    Groups(Vec<(At<String>, At<Vec<f64>>)>),
+}
+
+/// `solver.noise`: the uncertainty of the risk-sensitive solver (paper eqs. 10, 13).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NoiseSpec {
+    /// The process noise `Ω` of every running knot.
+    pub process: At<Variances>,
+    /// The measurement (`None`: the state is measured exactly, iterative LEQG).
+    pub measurement: Option<MeasurementSpec>,
+    /// The initial-state covariance `P₀` (`None`: known exactly).
+    pub initial: Option<At<Variances>>,
+}
+
+/// The measurement form (`crocus::noise::MeasurementForm`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FormSpec {
+    /// `y_{t+1} = F_t δx_t + D_t γ_t` (paper eq. 13).
+    Predictor,
+    /// `y_{t+1} = H_{t+1} δx_{t+1} + D_t γ_t`.
+    Filtered,
+}
+
+/// `solver.noise.measurement`: the full state measured with noise `Γ_fs`,
+/// to which a contact-uncertainty model may add (paper eq. 24).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeasurementSpec {
+    /// Predictor or filtered.
+    pub form: At<FormSpec>,
+    /// `Γ_fs`.
+    pub full_state: At<Variances>,
+    /// A contact-uncertainty model.
+    pub contact: Option<ContactNoiseSpec>,
+}
+
+/// The contact-uncertainty models (`crocus::noise::ContactModel`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ContactNoiseKind {
+    /// Risk-Uniform: `Γ = Γ_fs`.
+    Uniform,
+    /// Risk-SwingJoints: variances added on the swing legs' joints.
+    SwingJoints,
+    /// Risk-Unconstrained: the foot's deviation mapped into the state (eq. 22).
+    Unconstrained,
+    /// Risk-Contact: the same, projected so as not to move the stance feet (eqs. 23–24).
+    Contact,
+}
+
+/// `solver.noise.measurement.contact`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactNoiseSpec {
+    /// The model.
+    pub model: At<ContactNoiseKind>,
+    /// `Γ_c,p`: one variance or three (x, y, z; m²), or for `swing_joints`
+    /// one (rad²); `None`: the paper's 5e-4 (`swing_joints`: required).
+    pub position: Option<At<Vec<f64>>>,
+    /// `Γ_c,ṗ`: as `position` (m²/s², rad²/s²); `None`: the paper's 1e-4.
+    pub velocity: Option<At<Vec<f64>>>,
+    /// Knots after the planned touchdown the window lasts (it starts at the swing's apex).
+    pub after_touchdown: At<usize>,
+}
+
+/// Solvers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolverKind {
+    /// DDP.
+    Ddp,
+    /// Feasibility-driven DDP.
+    Fddp,
+    /// Box-constrained FDDP (control limits of the models).
+    BoxFddp,
+    /// The risk-sensitive solver (`crocus::solver::RiskSensitive`).
+    RiskSensitive,
+    /// The constrained SQP on clarabel (`crocus::solver::Sqp`).
+    Sqp,
+}
+
+/// Initial guesses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Init {
+    /// The solver's cold start (zero states and controls).
+    Cold,
+    /// `x0` at every knot, zero controls.
+    X0,
+    /// `x0` at every knot, quasi-static controls (multibody knots).
+    QuasiStatic,
+}
+
+/// The output section.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutputSpec {
+    /// Directory (relative to the problem file).
+    pub dir: Option<At<String>>,
+    /// Write `xs.csv` and `us.csv`.
+    pub csv: bool,
+}
+
+// ----------------------------------------------------------------------------
+// Reading.
+
+impl Spec {
+    /// Reads a specification from its tree.
+    pub fn from_tree(root: &Node) -> Read<Spec> {
+        let f = root.fields(ROOT, TOP_KEYS)?;
+        let name = f.opt("name", |n, w| n.string(w))?;
+        let description = f.opt("description", |n, w| n.string(w))?.map(|s| s.value);
+        let robot = f.opt("robot", robot)?;
+        let x0 = f.with("x0", state_ref)?;
+        if x0.value == StateRef::X0 {
+            return x0.error("x0: `x0` cannot refer to itself; give a posture or numbers");
+        }
+        let dt = f.opt("dt", |n, w| n.positive(w))?;
+        let integrator = match f.opt("integrator", |n, w| n.word(w, &["euler", "rk4"]))? {
+            Some(w) if w.value == "rk4" => Integrator::Rk4,
+            _ => Integrator::Euler,
+        };
+        let contact = match f.get("contact") {
+            Some(n) => contact_defaults(n)?,
+            None => ContactDefaults {
+                kind: ContactType::Point,
+                gains: At::unplaced([0.0, 0.0]),
+                force_frame: ForceFrame::LocalWorldAligned,
+                damping: At::unplaced(0.0),
+            },
+        };
+        let library = match f.get("costs") {
+            Some(n) => n.entries("costs")?,
+            None => &[],
+        };
+        let templates = match f.get("templates") {
+            Some(n) => n.entries("templates")?,
+            None => &[],
+        };
+        let ctx = Context {
+            library,
+            templates,
+            contact: &contact,
+        };
+        let impact = f.opt("impact", |n, w| ctx.impact(n, w))?;
+        let com0 = match f.get("com0") {
+            None => At::unplaced(Com0::X0),
+            Some(n) if n.is_seq() => {
+                let p = n.fixed::<3>("com0")?;
+                At::new(Com0::Point(p.value), p.pos)
+            }
+            Some(n) => {
+                let w = n.word("com0", &["x0", "over_feet"])?;
+                At::new(if w.value == "x0" { Com0::X0 } else { Com0::OverFeet }, w.pos)
+            }
+        };
+        let items = f.with("phases", |n, w| n.seq(w))?;
+        let expanded = ctx.expand(items, "phases", 0)?;
+        if expanded.is_empty() {
+            return error(f.req("phases")?.pos, "phases: the problem has no phases");
+        }
+        let mut phases = Vec::with_capacity(expanded.len());
+        let mut horizon = 0usize;
+        for (i, n) in expanded.iter().enumerate() {
+            let p = ctx.phase(n, &format!("phases[{i}]"), false)?;
+            let knots = match &p.kind {
+                PhaseKind::Contact(ContactPhase { knots: Some(k), .. })
+                | PhaseKind::Model(ModelPhase { knots: Some(k), .. }) => k.clone(),
+                _ => At::new(1, p.pos),
+            };
+            horizon = horizon.saturating_add(knots.value);
+            if horizon > MAX_KNOTS {
+                return knots.error(format!(
+                    "phases[{i}]: the horizon reaches {horizon} knots here; a problem has at most {MAX_KNOTS}"
+                ));
+            }
+            phases.push(p);
+        }
+        if impact.is_some() {
+            if let Some(i) = phases.iter().position(|p| matches!(p.kind, PhaseKind::Impulse(_))) {
+                return error(
+                    phases[i].pos,
+                    format!(
+                        "phases[{i}]: an explicit impulse phase conflicts with the `impact:` section, \
+                         which inserts impulses automatically; remove one of them"
+                    ),
+                );
+            }
+        }
+        let terminal = match f.get("terminal") {
+            None => None,
+            Some(n) => {
+                let n = ctx.apply_template(n, "terminal", 0)?;
+                let n = without_template_knots(&n, f.get("terminal"));
+                Some(ctx.phase(&n, "terminal", true)?)
+            }
+        };
+        let solver = solver(f.get("solver"))?;
+        let output = output(f.get("output"))?;
+        let needs_robot = phases
+            .iter()
+            .chain(terminal.iter())
+            .any(|p| !matches!(p.kind, PhaseKind::Model(_)));
+        if needs_robot {
+            if robot.is_none() {
+                return error(root.pos, "the problem has multibody phases but no `robot:` section");
+            }
+            if dt.is_none()
+                && phases
+                    .iter()
+                    .any(|p| matches!(&p.kind, PhaseKind::Contact(c) if c.dt.is_none()))
+            {
+                return error(root.pos, "the problem has multibody phases but no time step `dt:`");
+            }
+        }
+        Ok(Spec {
+            name,
+            description,
+            robot,
+            x0,
+            dt,
+            integrator,
+            contact,
+            impact,
+            com0,
+            phases,
+            terminal,
+            solver,
+            output,
+        })
+    }
+}
+
+/// The terminal phase without a `knots:` that came from its template (a
+/// `knots:` written in the terminal section itself stays, to be reported).
+fn without_template_knots(n: &Node, written: Option<&Node>) -> Node {
+    let written_knots = match written.map(|w| &w.value) {
+        Some(Value::Map(e)) => e.iter().any(|(k, _)| k.name == "knots"),
+        _ => false,
+    };
+    match &n.value {
+        Value::Map(e) if !written_knots => Node::new(
+            Value::Map(e.iter().filter(|(k, _)| k.name != "knots").cloned().collect()),
+            n.pos,
+        ),
+        _ => n.clone(),
+    }
+}
+
+fn robot(n: &Node, what: &str) -> Read<RobotSpec> {
+    let f = n.fields(what, ROBOT_KEYS)?;
+    let base = match f.opt("base", |n, w| n.word(w, &["fixed", "free_flyer"]))? {
+        Some(w) if w.value == "free_flyer" => Base::FreeFlyer,
+        _ => Base::Fixed,
+    };
+    Ok(RobotSpec {
+        urdf: f.with("urdf", |n, w| n.string(w))?,
+        srdf: f.opt("srdf", |n, w| n.string(w))?,
+        base,
+    })
+}
+
+fn state_ref(n: &Node, what: &str) -> Read<At<StateRef>> {
+    if n.is_seq() {
+        let v = n.vector(what)?;
+        return Ok(At::new(StateRef::Values(v.value), v.pos));
+    }
+    let s = n.string(what)?;
+    let r = match s.value.as_str() {
+        "x0" => StateRef::X0,
+        "neutral" => StateRef::Neutral,
+        p => StateRef::Posture(p.to_string()),
+    };
+    Ok(At::new(r, s.pos))
+}
+
+fn force_frame(n: &Node, what: &str) -> Read<ForceFrame> {
+    let w = n.word(what, &["local", "local_world_aligned", "world"])?;
+    Ok(match w.value.as_str() {
+        "local" => ForceFrame::Local,
+        "world" => ForceFrame::World,
+        _ => ForceFrame::LocalWorldAligned,
+    })
+}
+
+fn contact_type(n: &Node, what: &str) -> Read<ContactType> {
+    let w = n.word(what, &["point", "frame"])?;
+    Ok(if w.value == "frame" {
+        ContactType::Frame
+    } else {
+        ContactType::Point
+    })
+}
+
+fn gains(n: &Node, what: &str) -> Read<At<[f64; 2]>> {
+    let g = n.fixed::<2>(what)?;
+    if let Some(i) = g.value.iter().position(|&x| x < 0.0) {
+        return error(
+            n.seq(what)?[i].pos,
+            format!(
+                "{what}[{i}]: {} is negative; the Baumgarte gains [kp, kd] must be ≥ 0",
+                g.value[i]
+            ),
+        );
+    }
+    Ok(g)
+}
+
+fn contact_defaults(n: &Node) -> Read<ContactDefaults> {
+    let f = n.fields("contact", CONTACT_DEFAULT_KEYS)?;
+    Ok(ContactDefaults {
+        kind: f.opt("type", contact_type)?.unwrap_or(ContactType::Point),
+        gains: f.opt("gains", gains)?.unwrap_or(At::unplaced([0.0, 0.0])),
+        force_frame: f
+            .opt("force_frame", force_frame)?
+            .unwrap_or(ForceFrame::LocalWorldAligned),
+        damping: f.opt("damping", |n, w| n.non_negative(w))?.unwrap_or(At::unplaced(0.0)),
+    })
+}
+
+fn solver(n: Option<&Node>) -> Read<SolverSpec> {
+    let mut s = SolverSpec {
+        kind: At::unplaced(SolverKind::Fddp),
+        max_iter: At::unplaced(100),
+        threshold: None,
+        reg_init: None,
+        init: None,
+        sigma: None,
+        warm_start: None,
+        recursion: None,
+        noise: None,
+        feasibility: None,
+        qp: None,
+    };
+    let Some(n) = n else { return Ok(s) };
+    let f = n.fields("solver", SOLVER_KEYS)?;
+    if let Some(w) = f.opt("kind", |n, w| n.word(w, SOLVER_KINDS))? {
+        let kind = match w.value.as_str() {
+            "ddp" => SolverKind::Ddp,
+            "box_fddp" => SolverKind::BoxFddp,
+            "risk_sensitive" => SolverKind::RiskSensitive,
+            "sqp" => SolverKind::Sqp,
+            _ => SolverKind::Fddp,
+        };
+        s.kind = At::new(kind, w.pos);
+    }
+    if let Some(m) = f.opt("max_iter", |n, w| n.count(w))? {
+        s.max_iter = m;
+    }
+    s.threshold = f.opt("threshold", |n, w| n.positive(w))?;
+    s.reg_init = f.opt("reg_init", |n, w| n.non_negative(w))?;
+    if let Some(w) = f.opt("init", |n, w| n.word(w, &["cold", "x0", "quasi_static"]))? {
+        let i = match w.value.as_str() {
+            "cold" => Init::Cold,
+            "x0" => Init::X0,
+            _ => Init::QuasiStatic,
+        };
+        s.init = Some(At::new(i, w.pos));
+    }
+    s.sigma = f.opt("sigma", |n, w| n.f64(w))?;
+    if let Some(w) = f.opt("warm_start", |n, w| n.word(w, WARM_STARTS))? {
+        let ws = if w.value == "none" {
+            WarmStart::None
+        } else {
+            WarmStart::Fddp
+        };
+        s.warm_start = Some(At::new(ws, w.pos));
+    }
+    if let Some(w) = f.opt("recursion", |n, w| n.word(w, RECURSIONS))? {
+        let r = if w.value == "ral2021" {
+            Recursion::Ral2021
+        } else {
+            Recursion::Exact
+        };
+        s.recursion = Some(At::new(r, w.pos));
+    }
+    s.noise = f.opt("noise", noise)?;
+    s.feasibility = f.opt("feasibility", |n, w| n.positive(w))?;
+    s.qp = f.opt("qp", qp)?;
+    if s.kind.value != SolverKind::Sqp {
+        for key in ["feasibility", "qp"] {
+            if let Some(v) = f.get(key) {
+                return error(
+                    v.pos,
+                    format!(
+                        "{}: `{key}` is a setting of the constrained solver (`kind: sqp`)",
+                        f.name(key)
+                    ),
+                );
+            }
+        }
+    }
+    if s.kind.value == SolverKind::RiskSensitive {
+        if s.noise.is_none() {
+            return error(
+                s.kind.pos,
+                "solver.kind: the risk-sensitive solver needs a `noise:` section (the process noise, \
+                 and the measurement if the state is not measured exactly)",
+            );
+        }
+        if s.sigma.is_none() {
+            return error(
+                s.kind.pos,
+                "solver.kind: the risk-sensitive solver needs `sigma:` (the risk sensitivity σ: > 0 risk-averse, \
+                 < 0 risk-seeking, 0 risk-neutral)",
+            );
+        }
+    }
+    if s.noise.is_none() {
+        // σ, the warm start and the recursion belong to the risk-sensitive solver, which needs the noise.
+        for key in ["sigma", "warm_start", "recursion"] {
+            if let Some(v) = f.get(key) {
+                return error(
+                    v.pos,
+                    format!(
+                        "{}: `{key}` is a setting of the risk-sensitive solver, but the solver section has no \
+                         `noise:` (the uncertainty it plans against)",
+                        f.name(key)
+                    ),
+                );
+            }
+        }
+    }
+    Ok(s)
+}
+
+fn qp(n: &Node, what: &str) -> Read<QpSpec> {
+    let f = n.fields(what, QP_KEYS)?;
+    Ok(QpSpec {
+        tolerance: f.opt("tolerance", |n, w| n.positive(w))?,
+        max_iter: f.opt("max_iter", |n, w| n.positive_count(w))?,
+        verbose: f.opt("verbose", |n, w| n.bool(w))?.is_some_and(|b| b.value),
+    })
+}
+
+/// Variances: a number ≥ 0, a list of them, or a mapping of state parts.
+fn variances(n: &Node, what: &str) -> Read<At<Variances>> {
+    let non_negative = |v: &[f64], nodes: &[Node]| -> Read<()> {
+        match v.iter().position(|&x| x < 0.0) {
+            Some(i) => error(
+                nodes[i].pos,
+                format!("{what}[{i}]: {} is negative; variances must be ≥ 0", v[i]),
+            ),
+            None => Ok(()),
+        }
+    };
+    if n.is_seq() {
+        let v = n.vector(what)?;
+        non_negative(&v.value, n.seq(what)?)?;
+        return Ok(At::new(Variances::List(v.value), v.pos));
+    }
+    if n.is_map() {
+        let f = n.fields(what, STATE_GROUPS)?;
+        let mut groups = Vec::new();
+        for g in STATE_GROUPS {
+            if let Some(v) = f.get(g) {
+                let w = f.name(g);
+                let vals = if v.is_seq() {
+                    let vals = v.vector(&w)?;
+                    if let Some(i) = vals.value.iter().position(|&x| x < 0.0) {
+                        return error(
+                            v.seq(&w)?[i].pos,
+                            format!("{w}[{i}]: {} is negative; variances must be ≥ 0", vals.value[i]),
+                        );
+                    }
+                    vals
+                } else {
+                    let x = v.f64(&w)?;
+                    if x.value < 0.0 {
+                        return x.error(format!("{w}: {} is negative; variances must be ≥ 0", x.value));
+                    }
+                    At::new(vec![x.value], x.pos)
+                };
+                groups.push((At::new(g.to_string(), v.pos), vals));
+            }
+        }
+        return Ok(At::new(Variances::Groups(groups), n.pos));
+    }
+    let x = match n.f64(what) {
+        Ok(x) => x,
+        Err(_) if !matches!(n.value, Value::Int(_) | Value::Float(_)) => {
+            return error(
+                n.pos,
+                format!(
+                    "{what}: expected variances (a number ≥ 0, a list of ndx numbers or a mapping of state parts), \
+                     found {}",
+                    n.kind()
+                ),
+            )
+        }
+        Err(e) => return Err(e),
+    };
+    if x.value < 0.0 {
+        return x.error(format!("{what}: {} is negative; variances must be ≥ 0", x.value));
+    }
+    Ok(At::new(Variances::Scalar(x.value), x.pos))
+}
+
+fn noise(n: &Node, what: &str) -> Read<NoiseSpec> {
+    // The contact models are measurement noise (paper eq. 24): say where they go.
+    if let Value::Map(entries) = &n.value {
+        if let Some((k, _)) = entries.iter().find(|(k, _)| k.name == "contact") {
+            return error(
+                k.pos,
+                format!(
+                    "{what}: unknown key 'contact'; the contact-uncertainty models add to the measurement noise \
+                     (paper eq. 24): write it under `measurement:`"
+                ),
+            );
+        }
+    }
+    let f = n.fields(what, NOISE_KEYS)?;
+    Ok(NoiseSpec {
+        process: f.with("process", variances)?,
+        measurement: f.opt("measurement", measurement)?,
+        initial: f.opt("initial", variances)?,
+    })
+}
+
+fn measurement(n: &Node, what: &str) -> Read<MeasurementSpec> {
+    let f = n.fields(what, MEASUREMENT_KEYS)?;
+    let form = match f.opt("form", |n, w| n.word(w, MEASUREMENT_FORMS))? {
+        Some(w) => At::new(
+            if w.value == "filtered" {
+                FormSpec::Filtered
+            } else {
+                FormSpec::Predictor
+            },
+            w.pos,
+        ),
+        None => At::new(FormSpec::Predictor, n.pos),
+    };
+    Ok(MeasurementSpec {
+        form,
+        full_state: f.with("full_state", variances)?,
+        contact: f.opt("contact", contact_noise)?,
+    })
+}
+
+fn contact_noise(n: &Node, what: &str) -> Read<ContactNoiseSpec> {
+    let f = n.fields(what, CONTACT_NOISE_KEYS)?;
+    let w = f.with("model", |n, w| n.word(w, CONTACT_NOISE_MODELS))?;
+    let kind = match w.value.as_str() {
+        "uniform" => ContactNoiseKind::Uniform,
+        "swing_joints" => ContactNoiseKind::SwingJoints,
+        "unconstrained" => ContactNoiseKind::Unconstrained,
+        _ => ContactNoiseKind::Contact,
+    };
+    let model = At::new(kind, w.pos);
+    // One variance, or (foot models) one per axis.
+    let per_axis = matches!(kind, ContactNoiseKind::Unconstrained | ContactNoiseKind::Contact);
+    let foot = |key: &str| -> Read<Option<At<Vec<f64>>>> {
+        let Some(v) = f.get(key) else { return Ok(None) };
+        let w = f.name(key);
+        let vals = if v.is_seq() {
+            let vals = v.vector(&w)?;
+            if !per_axis || vals.value.len() != 3 {
+                return vals.error(format!(
+                    "{w}: {} numbers; give {}",
+                    vals.value.len(),
+                    if per_axis {
+                        "one variance or three (x, y, z)"
+                    } else {
+                        "one variance (the same on every joint of the swing legs)"
+                    }
+                ));
+            }
+            if let Some(i) = vals.value.iter().position(|&x| x < 0.0) {
+                return error(
+                    v.seq(&w)?[i].pos,
+                    format!("{w}[{i}]: {} is negative; variances must be ≥ 0", vals.value[i]),
+                );
+            }
+            vals
+        } else {
+            let x = v.f64(&w)?;
+            if x.value < 0.0 {
+                return x.error(format!("{w}: {} is negative; variances must be ≥ 0", x.value));
+            }
+            At::new(vec![x.value], x.pos)
+        };
+        Ok(Some(vals))
+    };
+    let position = foot("position")?;
+    let velocity = foot("velocity")?;
+    match kind {
+        ContactNoiseKind::Uniform => {
+            for key in ["position", "velocity"] {
+                if let Some(v) = f.get(key) {
+                    return error(
+                        v.pos,
+                        format!(
+                            "{}: the `uniform` model adds nothing to Γ_fs; `{key}` is for the other models",
+                            f.name(key)
+                        ),
+                    );
+                }
+            }
+        }
+        ContactNoiseKind::SwingJoints => {
+            for key in ["position", "velocity"] {
+                if !f.has(key) {
+                    return error(
+                        n.pos,
+                        format!(
+                            "{what}: the key '{key}' is missing (the `swing_joints` model's variance on the \
+                             swing legs' joint {key}s)"
+                        ),
+                    );
+                }
+            }
+        }
+        _ => {}
+    }
+    let after_touchdown = f.opt("after_touchdown", |n, w| n.count(w))?.unwrap_or(At::unplaced(4));
+    if after_touchdown.value > MAX_KNOTS {
+        return after_touchdown.error(format!(
+            "{what}.after_touchdown: {} knots; a problem has at most {MAX_KNOTS}",
+            after_touchdown.value
+        ));
+    }
+    Ok(ContactNoiseSpec {
+        model,
+        position,
+        velocity,
+        after_touchdown,
+    })
+}
+
+fn output(n: Option<&Node>) -> Read<OutputSpec> {
+    let mut o = OutputSpec { dir: None, csv: true };
+    let Some(n) = n else { return Ok(o) };
+    let f = n.fields("output", OUTPUT_KEYS)?;
+    o.dir = f.opt("dir", |n, w| n.string(w))?;
+    if let Some(b) = f.opt("csv", |n, w| n.bool(w))? {
+        o.csv = b.value;
+    }
+    Ok(o)
+}
+
+/// What phases and costs are read against: the cost library, the
+/// templates and the contact defaults.
+struct Context<'a> {
+    library: &'a [(Key, Node)],
+    templates: &'a [(Key, Node)],
+    contact: &'a ContactDefaults,
+}
+
+/// How deep templates may refer to templates.
+const MAX_DEPTH: usize = 16;
+
+/// The longest horizon (and the most phases) a file may ask for: a guard
+/// against sizes no one means, such as `knots: 1.0e7` for `1.0e-7`, which
+/// would exhaust the memory instead of being reported (a Solo12 knot takes
+/// about 0.3 MB).
+pub const MAX_KNOTS: usize = 100_000;
+
+/// The most facets of a linearised friction cone (each knot of each contact
+/// holds a row per facet; Crocoddyl's examples use 4 to 16).
+pub const MAX_FACETS: usize = 100;
+
+/// `base`'s entries overridden by `over`'s (without the key `skip`).
+fn merge(base: &Node, over: &[(Key, Node)], skip: &str, pos: Pos) -> Node {
+    let mut entries: Vec<(Key, Node)> = match &base.value {
+        Value::Map(e) => e.clone(),
+        _ => Vec::new(),
+    };
+    for (k, v) in over {
+        if k.name == skip {
+            continue;
+        }
+        match entries.iter_mut().find(|(j, _)| j.name == k.name) {
+            Some(slot) => *slot = (k.clone(), v.clone()),
+            None => entries.push((k.clone(), v.clone())),
+        }
+    }
+    Node::new(Value::Map(entries), pos)
+}
+
+fn lookup<'a>(table: &'a [(Key, Node)], name: &At<String>, what: &str, section: &str) -> Read<&'a Node> {
+    match table.iter().find(|(k, _)| k.name == name.value) {
+        Some((_, n)) => Ok(n),
+        None => {
+            let known: Vec<&str> = table.iter().map(|(k, _)| k.name.as_str()).collect();
+            let hint = hint_or_list(&name.value, &known).replace("known keys", "known");
+            name.error(format!("{what}: no {section} named '{}'{hint}", name.value))
+        }
+    }
+}
+
+impl Context<'_> {
+    /// The phase `n` with its `use:` template applied (recursively).
+    fn apply_template(&self, n: &Node, what: &str, depth: usize) -> Read<Node> {
+        let Value::Map(entries) = &n.value else {
+            return Ok(n.clone());
+        };
+        let Some((_, t)) = entries.iter().find(|(k, _)| k.name == "use") else {
+            return Ok(n.clone());
+        };
+        if depth >= MAX_DEPTH {
+            return error(t.pos, format!("{what}: templates refer to each other in a cycle"));
+        }
+        let name = t.string(&format!("{what}.use"))?;
+        let base = lookup(self.templates, &name, &format!("{what}.use"), "template")?;
+        if !base.is_map() {
+            return error(
+                base.pos,
+                format!("templates.{}: expected a mapping, found {}", name.value, base.kind()),
+            );
+        }
+        let base = self.apply_template(base, &format!("templates.{}", name.value), depth + 1)?;
+        let mut merged = merge(&base, entries, "use", n.pos);
+        // A phase made from a template is named after it unless it has a name.
+        if let Value::Map(e) = &mut merged.value {
+            if !e.iter().any(|(k, _)| k.name == "name") {
+                let key = Key {
+                    name: "name".into(),
+                    pos: t.pos,
+                };
+                e.insert(0, (key, Node::new(Value::Str(name.value.clone()), t.pos)));
+            }
+        }
+        Ok(merged)
+    }
+
+    /// The phase list with repetitions unrolled and templates applied.
+    fn expand(&self, items: &[Node], what: &str, depth: usize) -> Read<Vec<Node>> {
+        let mut out = Vec::new();
+        for (i, item) in items.iter().enumerate() {
+            let w = format!("{what}[{i}]");
+            if let Value::Map(entries) = &item.value {
+                if entries.iter().any(|(k, _)| k.name == "repeat") {
+                    if depth >= MAX_DEPTH {
+                        return error(item.pos, format!("{w}: repetitions nested too deeply"));
+                    }
+                    let f = item.fields(&w, REPEAT_KEYS)?;
+                    let times = f.with("repeat", |n, w| n.count(w))?;
+                    let inner = f.with("phases", |n, w| n.seq(w))?;
+                    let body = self.expand(inner, &f.name("phases"), depth + 1)?;
+                    if body.is_empty() {
+                        return error(item.pos, format!("{w}: a repetition of no phases"));
+                    }
+                    let total = times.value.saturating_mul(body.len()).saturating_add(out.len());
+                    if total > MAX_KNOTS {
+                        return times.error(format!(
+                            "{}: {} repetitions of {} phases make {total} phases; a problem has at most {MAX_KNOTS} knots",
+                            f.name("repeat"),
+                            times.value,
+                            body.len()
+                        ));
+                    }
+                    for _ in 0..times.value {
+                        out.extend(body.iter().cloned());
+                    }
+                    continue;
+                }
+            } else {
+                return error(
+                    item.pos,
+                    format!("{w}: expected a phase (a mapping), found {}", item.kind()),
+                );
+            }
+            out.push(self.apply_template(item, &w, 0)?);
+        }
+        Ok(out)
+    }
+
+    fn phase(&self, n: &Node, what: &str, terminal: bool) -> Read<PhaseSpec> {
+        let entries = match &n.value {
+            Value::Map(e) => e,
+            _ => {
+                return error(
+                    n.pos,
+                    format!("{what}: expected a phase (a mapping), found {}", n.kind()),
+                )
+            }
+        };
+        let has = |k: &str| entries.iter().any(|(j, _)| j.name == k);
+        let (kind, name) = if has("impulse") {
+            if terminal {
+                return error(n.pos, format!("{what}: the terminal knot cannot be an impulse"));
+            }
+            let f = n.fields(what, IMPULSE_PHASE_KEYS)?;
+            let frames = f.with("impulse", frame_list)?;
+            if frames.is_empty() {
+                return error(
+                    f.req("impulse")?.pos,
+                    format!("{what}.impulse: an impulse needs at least one frame"),
+                );
+            }
+            let kind = PhaseKind::Impulse(ImpulsePhase {
+                frames,
+                costs: self.costs(f.get("costs"), &f.name("costs"))?,
+                restitution: restitution(&f)?,
+                damping: f
+                    .opt("damping", |n, w| n.non_negative(w))?
+                    .unwrap_or(At::unplaced(1e-12)),
+            });
+            (kind, f.opt("name", |n, w| n.string(w))?)
+        } else if has("model") {
+            let f = n.fields(what, &phase_keys(MODEL_PHASE_KEYS, terminal))?;
+            let m = f.req("model")?;
+            let (model, params) = if m.is_str() {
+                (m.string(&f.name("model"))?, Node::new(Value::Map(Vec::new()), m.pos))
+            } else {
+                let entries = m.entries(&f.name("model"))?;
+                let Some((_, t)) = entries.iter().find(|(k, _)| k.name == "type") else {
+                    return error(
+                        m.pos,
+                        format!("{}: the key 'type' (the model's name) is missing", f.name("model")),
+                    );
+                };
+                let rest: Vec<(Key, Node)> = entries.iter().filter(|(k, _)| k.name != "type").cloned().collect();
+                (
+                    t.string(&format!("{}.type", f.name("model")))?,
+                    Node::new(Value::Map(rest), m.pos),
+                )
+            };
+            let knots = if terminal {
+                None
+            } else {
+                Some(f.with("knots", |n, w| n.positive_count(w))?)
+            };
+            (
+                PhaseKind::Model(ModelPhase { knots, model, params }),
+                f.opt("name", |n, w| n.string(w))?,
+            )
+        } else {
+            let f = n.fields(what, &phase_keys(CONTACT_PHASE_KEYS, terminal))?;
+            let knots = if terminal {
+                None
+            } else {
+                Some(f.with("knots", |n, w| n.positive_count(w))?)
+            };
+            let contacts = match f.get("contacts") {
+                None => Vec::new(),
+                Some(c) => {
+                    let items = c.seq(&f.name("contacts"))?;
+                    let mut v = Vec::with_capacity(items.len());
+                    for (i, item) in items.iter().enumerate() {
+                        v.push(self.contact_spec(item, &format!("{}[{i}]", f.name("contacts")))?);
+                    }
+                    v
+                }
+            };
+            let swing = match f.get("swing") {
+                None => Vec::new(),
+                Some(s) if s.is_seq() => {
+                    let mut v = Vec::new();
+                    for (i, item) in s.seq("swing")?.iter().enumerate() {
+                        v.push(swing(item, &format!("{}[{i}]", f.name("swing")))?);
+                    }
+                    v
+                }
+                Some(s) => vec![swing(s, &f.name("swing"))?],
+            };
+            let kind = PhaseKind::Contact(ContactPhase {
+                knots,
+                dt: f.opt("dt", |n, w| n.positive(w))?,
+                contacts,
+                swing,
+                com: f.opt("com", com)?,
+                costs: self.costs(f.get("costs"), &f.name("costs"))?,
+                constraints: constraints(f.get("constraints"), &f.name("constraints"))?,
+            });
+            (kind, f.opt("name", |n, w| n.string(w))?)
+        };
+        Ok(PhaseSpec { name, kind, pos: n.pos })
+    }
+
+    fn impact(&self, n: &Node, what: &str) -> Read<ImpactSpec> {
+        let f = n.fields(what, IMPACT_KEYS)?;
+        Ok(ImpactSpec {
+            costs: self.costs(f.get("costs"), &f.name("costs"))?,
+            restitution: restitution(&f)?,
+            damping: f
+                .opt("damping", |n, w| n.non_negative(w))?
+                .unwrap_or(At::unplaced(1e-12)),
+            pos: n.pos,
+        })
+    }
+
+    fn contact_spec(&self, n: &Node, what: &str) -> Read<ContactSpec> {
+        let d = self.contact;
+        if !n.is_map() {
+            return Ok(ContactSpec {
+                frame: n.string(what)?,
+                kind: d.kind,
+                gains: d.gains.clone(),
+                force_frame: d.force_frame,
+            });
+        }
+        let f = n.fields(what, CONTACT_KEYS)?;
+        Ok(ContactSpec {
+            frame: f.with("frame", |n, w| n.string(w))?,
+            kind: f.opt("type", contact_type)?.unwrap_or(d.kind),
+            gains: f.opt("gains", gains)?.unwrap_or_else(|| d.gains.clone()),
+            force_frame: f.opt("force_frame", force_frame)?.unwrap_or(d.force_frame),
+        })
+    }
+
+    /// A list of costs: names from the library, `{use: name, …overrides}`, or inline costs.
+    fn costs(&self, n: Option<&Node>, what: &str) -> Read<Vec<CostSpec>> {
+        let Some(n) = n else { return Ok(Vec::new()) };
+        let items = n.seq(what)?;
+        let mut out: Vec<CostSpec> = Vec::with_capacity(items.len());
+        for (i, item) in items.iter().enumerate() {
+            let w = format!("{what}[{i}]");
+            let (node, name) = if item.is_str() {
+                let name = item.string(&w)?;
+                let base = lookup(self.library, &name, &w, "cost in the `costs:` library")?;
+                (base.clone(), Some(name))
+            } else if let Value::Map(entries) = &item.value {
+                match entries.iter().find(|(k, _)| k.name == "use") {
+                    Some((_, u)) => {
+                        let name = u.string(&format!("{w}.use"))?;
+                        let base = lookup(self.library, &name, &format!("{w}.use"), "cost in the `costs:` library")?;
+                        (merge(base, entries, "use", item.pos), Some(name))
+                    }
+                    None => (item.clone(), None),
+                }
+            } else {
+                return error(
+                    item.pos,
+                    format!("{w}: expected a cost name or a cost (a mapping), found {}", item.kind()),
+                );
+            };
+            // A cost of the library is read (and its errors are named) where it is written.
+            let cw = match &name {
+                Some(n) if item.is_str() => format!("costs.{}", n.value),
+                _ => w.clone(),
+            };
+            let c = cost(&node, &cw, name)?;
+            if out.iter().any(|p| p.name.value == c.name.value) {
+                return error(
+                    item.pos,
+                    format!(
+                        "{w}: a cost named '{}' is already in this list; give it another `name:`",
+                        c.name.value
+                    ),
+                );
+            }
+            out.push(c);
+        }
+        Ok(out)
+    }
+}
+
+fn restitution(f: &Fields<'_>) -> Read<At<f64>> {
+    let r = f
+        .opt("restitution", |n, w| n.non_negative(w))?
+        .unwrap_or(At::unplaced(0.0));
+    if r.value > 1.0 {
+        return r.error(format!("{}: {} is above 1", f.name("restitution"), r.value));
+    }
+    Ok(r)
+}
+
+fn frame_list(n: &Node, what: &str) -> Read<Vec<At<String>>> {
+    let items = n.seq(what)?;
+    let mut v: Vec<At<String>> = Vec::with_capacity(items.len());
+    for (i, item) in items.iter().enumerate() {
+        let s = item.string(&format!("{what}[{i}]"))?;
+        if v.iter().any(|p| p.value == s.value) {
+            return s.error(format!("{what}[{i}]: the frame '{}' is listed twice", s.value));
+        }
+        v.push(s);
+    }
+    Ok(v)
+}
+
+fn swing(n: &Node, what: &str) -> Read<SwingSpec> {
+    let f = n.fields(what, SWING_KEYS)?;
+    let frames = f.with("frames", frame_list)?;
+    if frames.is_empty() {
+        return error(f.req("frames")?.pos, format!("{what}.frames: no frames"));
+    }
+    let profile = match f.opt("profile", |n, w| n.word(w, &["triangle", "sine", "cycloid"]))? {
+        Some(w) if w.value == "sine" => Profile::Sine,
+        Some(w) if w.value == "cycloid" => Profile::Cycloid,
+        _ => Profile::Triangle,
+    };
+    Ok(SwingSpec {
+        frames,
+        step: f.opt("step", |n, w| n.fixed::<3>(w))?.unwrap_or(At::unplaced([0.0; 3])),
+        height: f.opt("height", |n, w| n.non_negative(w))?.unwrap_or(At::unplaced(0.0)),
+        profile,
+        land_z: f.opt("land_z", |n, w| n.f64(w))?,
+    })
+}
+
+fn com(n: &Node, what: &str) -> Read<At<ComSpec>> {
+    if n.is_seq() {
+        let p = n.fixed::<3>(what)?;
+        return Ok(At::new(ComSpec::Point(p.value), p.pos));
+    }
+    if n.is_str() {
+        let w = n.word(what, COM_WORDS)?;
+        let c = if w.value == "anchor" {
+            ComSpec::Anchor
+        } else {
+            ComSpec::FollowFeet
+        };
+        return Ok(At::new(c, w.pos));
+    }
+    let f = n.fields(what, COM_KEYS)?;
+    f.exclusive(&["ramp", "offset"])?;
+    if let Some(d) = f.opt("ramp", |n, w| n.fixed::<3>(w))? {
+        return Ok(At::new(ComSpec::Ramp(d.value), n.pos));
+    }
+    match f.opt("offset", |n, w| n.fixed::<3>(w))? {
+        Some(d) => Ok(At::new(ComSpec::Offset(d.value), n.pos)),
+        None => error(
+            n.pos,
+            format!("{what}: expected 'ramp: [dx, dy, dz]' or 'offset: [dx, dy, dz]'"),
+        ),
+    }
+}
+
+fn frame_sel(f: &Fields<'_>) -> Read<FrameSel> {
+    f.exclusive(&["frame", "for_each"])?;
+    if let Some(s) = f.opt("frame", |n, w| n.string(w))? {
+        return Ok(FrameSel::Named(s));
+    }
+    match f.opt("for_each", |n, w| n.word(w, &["contact", "swing"]))? {
+        Some(w) if w.value == "swing" => Ok(FrameSel::EachSwing),
+        Some(_) => Ok(FrameSel::EachContact),
+        None => error(
+            f.pos(),
+            format!(
+                "{}: give the frame (`frame: NAME`) or `for_each: contact` / `for_each: swing`",
+                f.what()
+            ),
+        ),
+    }
+}
+
+fn cost(n: &Node, what: &str, library_name: Option<At<String>>) -> Read<CostSpec> {
+    let Value::Map(entries) = &n.value else {
+        return error(
+            n.pos,
+            format!("{what}: expected a cost (a mapping), found {}", n.kind()),
+        );
+    };
+    let kinds: Vec<&str> = RESIDUALS.iter().map(|(k, _)| *k).collect();
+    let Some((_, r)) = entries.iter().find(|(k, _)| k.name == "residual") else {
+        return error(
+            n.pos,
+            format!("{what}: the key 'residual' is missing (one of {})", kinds.join(", ")),
+        );
+    };
+    let kind = r.word(&format!("{what}.residual"), &kinds)?;
+    let extra = RESIDUALS
+        .iter()
+        .find(|(k, _)| *k == kind.value)
+        .map(|(_, e)| *e)
+        .unwrap_or(&[]);
+    let keys: Vec<&'static str> = COST_KEYS.iter().chain(extra.iter()).copied().collect();
+    let f = n.fields(what, &keys)?;
+    let residual = match kind.value.as_str() {
+        "state" => ResidualSpec::State {
+            reference: f.opt("reference", state_ref)?,
+        },
+        "control" => ResidualSpec::Control {
+            reference: f.opt("reference", |n, w| n.vector(w))?,
+        },
+        "frame_translation" => ResidualSpec::FrameTranslation {
+            frame: frame_sel(&f)?,
+            reference: f.opt("reference", |n, w| n.fixed::<3>(w))?,
+        },
+        "frame_placement" => ResidualSpec::FramePlacement {
+            frame: frame_sel(&f)?,
+            reference: f.opt("reference", placement)?,
+        },
+        "frame_rotation" => ResidualSpec::FrameRotation {
+            frame: frame_sel(&f)?,
+            reference: f.opt("reference", quaternion)?,
+        },
+        "frame_velocity" => ResidualSpec::FrameVelocity {
+            frame: frame_sel(&f)?,
+            reference: f.opt("reference", |n, w| n.fixed::<6>(w))?,
+            reference_frame: f.opt("reference_frame", force_frame)?.unwrap_or(ForceFrame::Local),
+        },
+        "com_position" => ResidualSpec::ComPosition {
+            reference: f.opt("reference", |n, w| n.fixed::<3>(w))?,
+        },
+        "contact_force" => ResidualSpec::ContactForce {
+            frame: frame_sel(&f)?,
+            reference: f.opt("reference", |n, w| n.vector(w))?,
+        },
+        "friction_cone" => {
+            let facets = f.opt("facets", |n, w| n.count(w))?.unwrap_or(At::unplaced(4));
+            if facets.value < 2 || facets.value % 2 != 0 || facets.value > MAX_FACETS {
+                return facets.error(format!(
+                    "{}: {} facets; the cone needs an even number, at least 2 and at most {MAX_FACETS}",
+                    f.name("facets"),
+                    facets.value
+                ));
+            }
+            let normal_force = match f.opt("normal_force", |n, w| n.bounds(w))? {
+                None => At::unplaced([0.0, f64::INFINITY]),
+                Some(b) => {
+                    let ok = b.value.len() == 2 && b.value[0] >= 0.0 && b.value[0] <= b.value[1];
+                    if !ok {
+                        return b.error(format!(
+                            "{}: expected [min, max] with 0 ≤ min ≤ max, found {:?}",
+                            f.name("normal_force"),
+                            b.value
+                        ));
+                    }
+                    At::new([b.value[0], b.value[1]], b.pos)
+                }
+            };
+            ResidualSpec::FrictionCone {
+                frame: frame_sel(&f)?,
+                mu: f.with("mu", |n, w| n.positive(w))?,
+                facets,
+                inner: f.opt("inner", |n, w| n.bool(w))?.is_some_and(|b| b.value),
+                normal_force,
+            }
+        }
+        "centroidal_momentum" => ResidualSpec::CentroidalMomentum {
+            reference: f.opt("reference", |n, w| n.fixed::<6>(w))?,
+        },
+        _ => ResidualSpec::ImpulseCom,
+    };
+    let name = match f.opt("name", |n, w| n.string(w))? {
+        Some(s) => s,
+        None => library_name.unwrap_or_else(|| At::new(kind.value.clone(), kind.pos)),
+    };
+    Ok(CostSpec {
+        name,
+        residual: At::new(residual, kind.pos),
+        activation: f.opt("activation", activation)?,
+        weight: f.opt("weight", |n, w| n.non_negative(w))?.unwrap_or(At::unplaced(1.0)),
+    })
+}
+
+/// A phase's `constraints:` list.
+fn constraints(n: Option<&Node>, what: &str) -> Read<Vec<ConstraintSpec>> {
+    let Some(n) = n else { return Ok(Vec::new()) };
+    let items = n.seq(what)?;
+    let mut out: Vec<ConstraintSpec> = Vec::with_capacity(items.len());
+    for (i, item) in items.iter().enumerate() {
+        let c = constraint(item, &format!("{what}[{i}]"))?;
+        if out.iter().any(|p| p.name.value == c.name.value) {
+            return error(
+                item.pos,
+                format!(
+                    "{what}[{i}]: a constraint named '{}' is already in this list; give it another `name:`",
+                    c.name.value
+                ),
+            );
+        }
+        out.push(c);
+    }
+    Ok(out)
+}
+
+fn constraint(n: &Node, what: &str) -> Read<ConstraintSpec> {
+    let Value::Map(entries) = &n.value else {
+        return error(
+            n.pos,
+            format!("{what}: expected a constraint (a mapping), found {}", n.kind()),
+        );
+    };
+    let kinds: Vec<&str> = CONSTRAINTS.iter().map(|(k, _)| *k).collect();
+    let Some((_, k)) = entries.iter().find(|(k, _)| k.name == "constraint") else {
+        return error(
+            n.pos,
+            format!("{what}: the key 'constraint' is missing (one of {})", kinds.join(", ")),
+        );
+    };
+    let kind = k.word(&format!("{what}.constraint"), &kinds)?;
+    let extra = CONSTRAINTS
+        .iter()
+        .find(|(k, _)| *k == kind.value)
+        .map(|(_, e)| *e)
+        .unwrap_or(&[]);
+    let residual_keys: &[&str] = match (kind.value.as_str(), entries.iter().find(|(k, _)| k.name == "residual")) {
+        ("bounds" | "equality", Some((_, r))) => {
+            let rk: Vec<&str> = RESIDUALS.iter().map(|(k, _)| *k).collect();
+            let word = r.word(&format!("{what}.residual"), &rk)?;
+            RESIDUALS
+                .iter()
+                .find(|(k, _)| *k == word.value)
+                .map(|(_, e)| *e)
+                .unwrap_or(&[])
+        }
+        _ => &[],
+    };
+    let keys: Vec<&'static str> = ["name", "constraint"]
+        .iter()
+        .chain(extra.iter())
+        .chain(residual_keys.iter())
+        .copied()
+        .collect();
+    let f = n.fields(what, &keys)?;
+    // The residual of `bounds` / `equality`, read as a cost's (without `lower`/`upper`).
+    let residual = || -> Read<At<ResidualSpec>> {
+        let rest: Vec<(Key, Node)> = entries
+            .iter()
+            .filter(|(k, _)| !["constraint", "lower", "upper"].contains(&k.name.as_str()))
+            .cloned()
+            .collect();
+        if !rest.iter().any(|(k, _)| k.name == "residual") {
+            return error(n.pos, format!("{what}: the key 'residual' is missing"));
+        }
+        Ok(cost(&Node::new(Value::Map(rest), n.pos), what, None)?.residual)
+    };
+    let spec = match kind.value.as_str() {
+        "friction_cone" => ConstraintSpecKind::FrictionCone {
+            frame: frame_sel(&f)?,
+            mu: f.with("mu", |n, w| n.positive(w))?,
+            min_normal: f
+                .opt("min_normal", |n, w| n.non_negative(w))?
+                .unwrap_or(At::unplaced(0.0)),
+        },
+        "control_bounds" => {
+            f.exclusive(&["limit", "lower"])?;
+            f.exclusive(&["limit", "upper"])?;
+            let bounds = if let Some(l) = f.opt("limit", |n, w| {
+                if n.is_seq() {
+                    n.vector(w)
+                } else {
+                    n.positive(w).map(|x| At::new(vec![x.value], x.pos))
+                }
+            })? {
+                if let Some(bad) = l.value.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                    return l.error(format!("{}: {bad} is not a positive limit", f.name("limit")));
+                }
+                Some((At::new(l.value.iter().map(|v| -v).collect(), l.pos), l))
+            } else {
+                match (f.opt("lower", |n, w| n.bounds(w))?, f.opt("upper", |n, w| n.bounds(w))?) {
+                    (None, None) => None,
+                    (Some(l), Some(u)) => Some((l, u)),
+                    (Some(l), None) => return l.error(format!("{what}: `lower` without `upper` (or give `limit:`)")),
+                    (None, Some(u)) => return u.error(format!("{what}: `upper` without `lower` (or give `limit:`)")),
+                }
+            };
+            ConstraintSpecKind::ControlBounds { bounds }
+        }
+        "joint_limits" => ConstraintSpecKind::JointLimits {
+            velocity: f.opt("velocity", |n, w| n.bool(w))?.is_some_and(|b| b.value),
+        },
+        "bounds" => {
+            let lower = f.with("lower", |n, w| n.bounds(w))?;
+            let upper = f.with("upper", |n, w| n.bounds(w))?;
+            ConstraintSpecKind::Bounds {
+                residual: residual()?,
+                lower,
+                upper,
+            }
+        }
+        _ => ConstraintSpecKind::Equality { residual: residual()? },
+    };
+    if let ConstraintSpecKind::Bounds { lower, upper, .. }
+    | ConstraintSpecKind::ControlBounds {
+        bounds: Some((lower, upper)),
+    } = &spec
+    {
+        if lower.value.len() != upper.value.len() {
+            return upper.error(format!(
+                "{what}: {} lower bounds but {} upper bounds",
+                lower.value.len(),
+                upper.value.len()
+            ));
+        }
+        let bad = |i: &usize| {
+            let (l, u) = (lower.value[*i], upper.value[*i]);
+            l.is_nan() || u.is_nan() || l > u
+        };
+        if let Some(i) = (0..lower.value.len()).find(bad) {
+            return lower.error(format!(
+                "{what}: lower bound {} is above upper bound {} (row {i})",
+                lower.value[i], upper.value[i]
+            ));
+        }
+    }
+    let name = match f.opt("name", |n, w| n.string(w))? {
+        Some(s) => s,
+        None => At::new(kind.value.clone(), kind.pos),
+    };
+    Ok(ConstraintSpec {
+        name,
+        kind: At::new(spec, kind.pos),
+    })
+}
+
+fn quaternion(n: &Node, what: &str) -> Read<At<[f64; 4]>> {
+    let q = n.fixed::<4>(what)?;
+    let norm = q.value.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if (norm - 1.0).abs() > 1e-6 {
+        return q.error(format!("{what}: the quaternion (x, y, z, w) has norm {norm}, not 1"));
+    }
+    Ok(q)
+}
+
+fn placement(n: &Node, what: &str) -> Read<At<([f64; 3], [f64; 4])>> {
+    let f = n.fields(what, &["translation", "rotation"])?;
+    let t = f.with("translation", |n, w| n.fixed::<3>(w))?;
+    let r = f
+        .opt("rotation", quaternion)?
+        .unwrap_or(At::unplaced([0.0, 0.0, 0.0, 1.0]));
+    Ok(At::new((t.value, r.value), n.pos))
+}
+
+fn weights(n: &Node, what: &str) -> Read<At<Weights>> {
+    if n.is_seq() {
+        let v = n.vector(what)?;
+        if let Some(i) = v.value.iter().position(|&w| w < 0.0) {
+            return error(
+                n.seq(what)?[i].pos,
+                format!("{what}[{i}]: {} is negative; weights must be ≥ 0", v.value[i]),
+            );
+        }
+        return Ok(At::new(Weights::List(v.value), v.pos));
+    }
+    let f = n.fields(what, STATE_GROUPS)?;
+    let mut groups = Vec::new();
+    for g in STATE_GROUPS {
+        if let Some(v) = f.get(g) {
+            let w = f.name(g);
+            let vals = if v.is_seq() {
+                v.vector(&w)?
+            } else {
+                let x = v.f64(&w)?;
+                At::new(vec![x.value], x.pos)
+            };
+            if vals.value.iter().any(|&x| x < 0.0) {
+                return vals.error(format!("{w}: weights must be ≥ 0, found {:?}", vals.value));
+            }
+            groups.push((At::new(g.to_string(), v.pos), vals));
+        }
+    }
+    Ok(At::new(Weights::Groups(groups), n.pos))
+}
+
+fn bounds(n: &Node, what: &str) -> Read<At<Bounds>> {
+    if n.is_str() {
+        let w = n.word(what, &["state_limits", "cone"])?;
+        let b = if w.value == "cone" {
+            Bounds::Cone
+        } else {
+            Bounds::StateLimits
+        };
+        return Ok(At::new(b, w.pos));
+    }
+    let f = n.fields(what, &["lower", "upper"])?;
+    let lower = f.with("lower", |n, w| n.bounds(w))?;
+    let upper = f.with("upper", |n, w| n.bounds(w))?;
+    if lower.value.len() != upper.value.len() {
+        return upper.error(format!(
+            "{what}: {} lower and {} upper bounds",
+            lower.value.len(),
+            upper.value.len()
+        ));
+    }
+    if let Some(i) = (0..lower.value.len()).find(|&i| lower.value[i] > upper.value[i]) {
+        return upper.error(format!(
+            "{what}: lower[{i}] = {} is above upper[{i}] = {}",
+            lower.value[i], upper.value[i]
+        ));
+    }
+    Ok(At::new(
+        Bounds::Given {
+            lower: lower.value,
+            upper: upper.value,
+        },
+        n.pos,
+    ))
+}
+
+fn activation(n: &Node, what: &str) -> Read<At<ActivationSpec>> {
+    if n.is_str() {
+        let w = n.word(what, ACTIVATIONS)?;
+        if w.value != "quad" {
+            return w.error(format!(
+                "{what}: '{}' needs parameters: write `{{{}: …}}`",
+                w.value, w.value
+            ));
+        }
+        return Ok(At::new(ActivationSpec::Quad, w.pos));
+    }
+    let entries = n.entries(what)?;
+    let [(k, v)] = entries else {
+        return error(
+            n.pos,
+            format!(
+                "{what}: expected one activation, e.g. `{{weighted_quad: [...]}}`; found {} keys",
+                entries.len()
+            ),
+        );
+    };
+    let w = format!("{what}.{}", k.name);
+    let a = match k.name.as_str() {
+        "quad" => ActivationSpec::Quad,
+        "weighted_quad" => ActivationSpec::WeightedQuad(weights(v, &w)?),
+        "barrier" => ActivationSpec::Barrier(bounds(v, &w)?),
+        "weighted_barrier" => {
+            let f = v.fields(&w, &["bounds", "weights"])?;
+            ActivationSpec::WeightedBarrier(f.with("bounds", bounds)?, f.with("weights", weights)?)
+        }
+        "smooth1_norm" | "smooth2_norm" => {
+            let f = v.fields(&w, &["eps"])?;
+            let eps = f.with("eps", |n, w| n.positive(w))?;
+            if k.name == "smooth1_norm" {
+                ActivationSpec::Smooth1Norm(eps)
+            } else {
+                ActivationSpec::Smooth2Norm(eps)
+            }
+        }
+        other => {
+            return error(
+                k.pos,
+                format!(
+                    "{what}: unknown activation '{other}'{}",
+                    crate::tree::hint(other, ACTIVATIONS)
+                ),
+            )
+        }
+    };
+    Ok(At::new(a, k.pos))
+}

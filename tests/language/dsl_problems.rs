@@ -1,0 +1,435 @@
+//! The YAML problems of `problems/` (the Solo12 ones are checked in
+//! `language/dsl_solo12.rs`): each loads, builds and converges with the solver its
+//! file configures; `unicycle.yaml` and `lqr.yaml` are the bundled Rust
+//! problems (`crocus::bundled`). `examples/point_mass.yaml` needs the model
+//! that `examples/custom_model.rs` registers.
+
+use crocus::dsl::spec::{Init, SolverKind, WarmStart};
+use crocus::multibody::algorithms::center_of_mass;
+use crocus::multibody::Data;
+use crocus::noise::contact::{landing_window, ContactModel, ContactNoise, FootVariances, KnotContacts};
+use crocus::noise::{Channel, MeasurementForm, Noise};
+use crocus::problem::ShootingProblem;
+use crocus::solver::{BoxFddp, Ddp, Fddp, RiskSensitive, SolveReport, Solver};
+
+fn path(name: &str) -> String {
+    format!("{}/problems/{name}.yaml", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn yaml(name: &str) -> crocus::dsl::Problem {
+    crocus::dsl::load(path(name)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Solves `p` as its file says: the solver, its settings and the initial guess.
+fn solve(p: crocus::dsl::Problem) -> (Box<dyn Solver>, SolveReport) {
+    let options = p.solver_options();
+    let sqp = p.sqp_settings();
+    let mut s: Box<dyn Solver> = match p.solver.kind.value {
+        SolverKind::Sqp => Box::new(crocus::solver::Sqp::with_settings(p.problem, options, sqp)),
+        SolverKind::Ddp => Box::new(Ddp::with_options(p.problem, options)),
+        SolverKind::Fddp => Box::new(Fddp::with_options(p.problem, options)),
+        SolverKind::BoxFddp => Box::new(BoxFddp::with_options(p.problem, options)),
+        SolverKind::RiskSensitive => {
+            let (s, report) = solve_risk(p);
+            return (Box::new(s), report);
+        }
+    };
+    let report = match &p.guess {
+        Some((xs, us)) => s.solve_from(xs, us, false),
+        None => s.solve(),
+    }
+    .unwrap_or_else(|e| panic!("{}: {e}", p.name));
+    (s, report)
+}
+
+/// The risk-sensitive protocol of `crocus solve`: FDDP from the guess
+/// (with `warm_start: fddp`), the noise evaluated at the start, the
+/// risk-sensitive solver from there.
+fn solve_risk(p: crocus::dsl::Problem) -> (RiskSensitive, SolveReport) {
+    let options = p.solver_options();
+    let plan = p.noise.expect("a noise section");
+    let (xs, us) = p.guess.clone().expect("an initial guess");
+    let (problem, (xs, us, feasible)) = match plan.warm_start() {
+        WarmStart::Fddp => {
+            let mut f = Fddp::with_options(p.problem, options.clone());
+            let r = f.solve_from(&xs, &us, false).unwrap();
+            let start = (f.xs().to_vec(), f.us().to_vec(), r.is_feasible);
+            (f.into_problem(), start)
+        }
+        WarmStart::None => (p.problem, (xs, us, false)),
+    };
+    let noise = plan.noise(&xs).unwrap_or_else(|e| panic!("{}: {e}", p.name));
+    let sigma = plan.sigma().expect("σ");
+    let mut rs = RiskSensitive::with_options(problem, noise, sigma, options).unwrap();
+    let report = rs
+        .solve_from(&xs, &us, feasible)
+        .unwrap_or_else(|e| panic!("{}: {e}", p.name));
+    (rs, report)
+}
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * a.abs().max(b.abs()).max(1.0)
+}
+
+/// The YAML problem is the bundled one: the same shape, the same cost and
+/// derivatives at the cold start, and the same DDP run.
+fn same_as_bundled(name: &str, mut y: ShootingProblem, mut b: ShootingProblem) {
+    assert_eq!(y.horizon(), b.horizon(), "{name}: horizon");
+    assert_eq!(y.x0(), b.x0(), "{name}: x0");
+    assert_eq!(
+        (y.nx(), y.ndx(), y.nu_max()),
+        (b.nx(), b.ndx(), b.nu_max()),
+        "{name}: dimensions"
+    );
+    let (xs, us) = b.zero_trajectory();
+    let (cy, cb) = (y.calc(&xs, &us), b.calc(&xs, &us));
+    assert!(close(cy, cb, 1e-12), "{name}: cost at the cold start {cy} vs {cb}");
+    y.calc_diff(&xs, &us);
+    b.calc_diff(&xs, &us);
+    for k in 0..=b.horizon() {
+        let (p, q) = if k < b.horizon() {
+            (y.node(k).data(), b.node(k).data())
+        } else {
+            (y.terminal().data(), b.terminal().data())
+        };
+        assert!(
+            close(p.cost, q.cost, 1e-12),
+            "{name}, knot {k}: cost {} vs {}",
+            p.cost,
+            q.cost
+        );
+        for (u, v) in p.Lx.iter().zip(&q.Lx).chain(p.Lu.iter().zip(&q.Lu)) {
+            assert!(close(*u, *v, 1e-12), "{name}, knot {k}: gradient {u} vs {v}");
+        }
+    }
+    let mut sy = Ddp::new(y);
+    let mut sb = Ddp::new(b);
+    let ry = sy.solve().unwrap();
+    let rb = sb.solve().unwrap();
+    assert!(ry.converged() && rb.converged(), "{name}: DDP converges");
+    assert_eq!(ry.iter, rb.iter, "{name}: DDP iterations");
+    assert_eq!(ry.history.len(), rb.history.len(), "{name}: DDP history");
+    assert!(
+        close(ry.cost, rb.cost, 1e-12),
+        "{name}: DDP final cost {} vs {}",
+        ry.cost,
+        rb.cost
+    );
+    for (a, b) in sy.xs().iter().zip(sb.xs()) {
+        for (x, z) in a.iter().zip(b) {
+            assert!(close(*x, *z, 1e-12), "{name}: DDP solution {x} vs {z}");
+        }
+    }
+}
+
+#[test]
+fn unicycle_is_the_bundled_unicycle() {
+    let y = yaml("unicycle");
+    assert_eq!(y.name, "unicycle");
+    assert_eq!(y.solver.kind.value, SolverKind::Ddp);
+    assert_eq!(y.solver.init.as_ref().map(|i| i.value), Some(Init::Cold));
+    assert!(y.guess.is_none(), "cold start");
+    same_as_bundled("unicycle", y.problem, crocus::bundled::unicycle());
+}
+
+#[test]
+fn unicycle_converges() {
+    let (s, r) = solve(yaml("unicycle"));
+    assert!(r.converged(), "unicycle: {r:?}");
+    let xt = s.xs().last().unwrap();
+    assert!(
+        xt.iter().all(|v| v.abs() < 0.1),
+        "unicycle ends near the origin: {xt:?}"
+    );
+}
+
+#[test]
+fn lqr_is_the_bundled_lqr() {
+    let y = yaml("lqr");
+    assert!(y.guess.is_none(), "cold start");
+    same_as_bundled("lqr", y.problem, crocus::bundled::lqr());
+}
+
+#[test]
+fn lqr_converges() {
+    let (_, r) = solve(yaml("lqr"));
+    assert!(r.converged(), "lqr: {r:?}");
+    assert!(r.iter <= 2, "an LQR takes one Newton step: {} iterations", r.iter);
+}
+
+#[test]
+fn pendulum_swings_up() {
+    let y = yaml("pendulum");
+    let model = y.model.clone().expect("a multibody problem");
+    assert_eq!((model.nq, model.nv), (1, 1), "one revolute joint on a fixed base");
+    assert_eq!(y.problem.nu_max(), 1, "the hinge is actuated (full actuation)");
+    assert_eq!(y.problem.horizon(), 100);
+    assert_eq!(y.phases.len(), 2, "the swing-up and the terminal knot");
+    assert_eq!(y.phases[0].costs, ["upright", "effort", "torque_limit"]);
+    let (xs, us) = y.guess.clone().expect("quasi-static guess");
+    assert!(xs.iter().all(|x| x == &[0.0, 0.0]), "x0 at every knot");
+    assert!(
+        us.iter().all(|u| u.len() == 1 && u[0].abs() < 1e-12),
+        "hanging: no torque"
+    );
+    let (s, r) = solve(y);
+    assert!(r.converged(), "pendulum: {r:?}");
+    assert!(r.iter < 60, "pendulum: {} iterations", r.iter);
+    let xt = s.xs().last().unwrap();
+    assert!(
+        (xt[0] - std::f64::consts::PI).abs() < 0.02 && xt[1].abs() < 0.1,
+        "upright at rest: {xt:?}"
+    );
+    let peak = s.us().iter().map(|u| u[0].abs()).fold(0.0, f64::max);
+    assert!(peak < 1.05, "the torque stays within ±1 N m: {peak}");
+    // With the torque below m g L / 2, the pendulum has to swing: it goes
+    // the other way before it goes up.
+    let (lo, hi) = s
+        .xs()
+        .iter()
+        .fold((0.0f64, 0.0f64), |(lo, hi), x| (lo.min(x[0]), hi.max(x[0])));
+    assert!(
+        lo < -0.2 || hi > std::f64::consts::PI + 0.2,
+        "a swing: q in [{lo}, {hi}]"
+    );
+}
+
+/// The example's model, registry and problem file.
+#[allow(dead_code)]
+#[path = "../../examples/custom_model.rs"]
+mod custom_model;
+
+#[test]
+fn point_mass_needs_its_registration() {
+    let path = path("examples/point_mass");
+    let e = match crocus::dsl::load(&path) {
+        Ok(_) => panic!("point_mass is not a built-in model"),
+        Err(e) => e.to_string(),
+    };
+    assert!(e.contains("no model named 'point_mass'"), "{e}");
+    assert!(
+        e.contains("unicycle, lqr, cartpole"),
+        "the registered models are listed: {e}"
+    );
+    let p = crocus::dsl::load_with(&path, &custom_model::registry()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(p.problem.horizon(), 40);
+    let (s, r) = solve(p);
+    assert!(r.converged(), "point_mass: {r:?}");
+    let xt = s.xs().last().unwrap();
+    assert!(
+        (xt[0] - 1.0).abs() < 0.05 && xt[1].abs() < 0.05,
+        "at rest at the target: {xt:?}"
+    );
+}
+
+#[test]
+fn point_mass_parameters_are_checked_where_written() {
+    let registry = custom_model::registry();
+    let cases = [
+        ("mass: -2, target: 1", "4:37", "mass: -2 must be positive"),
+        ("mass: 2", "4:12", "the key 'target' is missing"),
+        ("mass: 2, target: 1, weigths: {}", "4:51", "did you mean 'weights'?"),
+        (
+            "mass: 2, target: 1, weights: {control: 0}",
+            "4:70",
+            "the control weight must be positive",
+        ),
+        ("mass: 2, target: 1, weights: {position: -1}", "4:71", "-1 is negative"),
+    ];
+    for (params, at, message) in cases {
+        let text = format!("x0: [0, 0]\nphases:\n  - knots: 40\n    model: {{type: point_mass, {params}}}\n");
+        let e = match crocus::dsl::Document::from_text("p.yaml", text).and_then(|d| d.build_with(&registry)) {
+            Ok(_) => panic!("{params}: accepted"),
+            Err(e) => e.to_string(),
+        };
+        assert!(
+            e.contains(&format!("p.yaml:{at}:")) && e.contains(message),
+            "{params}: {e}"
+        );
+    }
+}
+
+/// Every YAML problem of `problems/` is tested (here or in `language/dsl_solo12.rs`)..
+#[test]
+fn every_problem_is_tested() {
+    let dir = format!("{}/problems", env!("CARGO_MANIFEST_DIR"));
+    let mut found = Vec::new();
+    for sub in ["", "/examples", "/solo12"] {
+        for e in std::fs::read_dir(format!("{dir}{sub}")).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "yaml") {
+                found.push(p.strip_prefix(&dir).unwrap().display().to_string());
+            }
+        }
+    }
+    found.sort();
+    assert_eq!(
+        found,
+        [
+            "examples/point_mass.yaml",
+            "lqr.yaml",
+            "pendulum.yaml",
+            "solo12/jump.yaml",             // dsl_solo12.rs
+            "solo12/jump_constrained.yaml", // sqp_solo12.rs
+            "solo12/jump_csqp.yaml",        // sqp_csqp.rs
+            "solo12/jump_flight.yaml",      // experiment_jump.rs
+            "solo12/single_step.yaml",      // sim_playback.rs
+            "solo12/swing.yaml",            // dsl_solo12.rs
+            "solo12/swing_ral2021.yaml",    // cli.rs
+            "solo12/swing_risk.yaml",       // here
+            "solo12/trot.yaml",             // dsl_solo12.rs
+            "solo12/trot_3s.yaml",          // experiment_trot.rs
+            "solo12/trot_constrained.yaml", // sqp_solo12.rs
+            "solo12/trot_long.yaml",        // here
+            "solo12/trot_stock.yaml",       // dsl_solo12.rs
+            "unicycle.yaml",
+        ]
+    );
+}
+
+/// `solo12/trot_long.yaml`: a 3 s trot written with `repeat:` — 300 contact
+/// knots, 14 contact switches (7 lift-offs, 7 touch-downs, each with its
+/// impulse knot) — converges, and its CoM follows the feet.
+#[test]
+fn long_trot_has_14_switches_and_converges() {
+    let y = yaml("solo12/trot_long");
+    let contact: usize = y.phases.iter().filter(|p| p.kind == "contact").map(|p| p.knots).sum();
+    let impulses = y.phases.iter().filter(|p| p.kind == "impulse").count();
+    assert_eq!((contact, impulses), (300, 7));
+    assert_eq!(y.problem.horizon(), 307);
+    // Contact switches: changes of the contact set between consecutive
+    // contact phases.
+    let sets: Vec<&Vec<String>> = y
+        .phases
+        .iter()
+        .filter(|p| p.kind == "contact")
+        .map(|p| &p.contacts)
+        .collect();
+    let switches: usize = sets
+        .windows(2)
+        .map(|w| {
+            w[0].iter().filter(|f| !w[1].contains(f)).count().min(1)
+                + w[1].iter().filter(|f| !w[0].contains(f)).count().min(1)
+        })
+        .sum();
+    assert_eq!(switches, 14, "{sets:?}");
+    // Touch-down knots of the steps.
+    let touchdowns: Vec<usize> = y
+        .phases
+        .iter()
+        .filter(|p| p.swing.len() == 2)
+        .map(|p| p.first + p.knots)
+        .collect();
+    assert_eq!(touchdowns.len(), 7);
+    let model = y.model.clone().unwrap();
+    let mut data = Data::new(&model);
+    let mut com = |x: &[f64]| center_of_mass(&model, &mut data, &x[..model.nq]);
+    let (s, r) = solve(y);
+    assert!(r.converged(), "trot_long: {r:?}");
+    // Over the last gait cycle (two steps) the CoM targets advance by
+    // 0.15 m: half of each step (two of the four feet move 0.15 m); the
+    // CoM follows them within millimetres (observed 3 mm).
+    let advance = com(&s.xs()[touchdowns[6]]) - com(&s.xs()[touchdowns[4]]);
+    assert!(
+        (advance.x - 0.15).abs() < 5e-3 && advance.y.abs() < 5e-3 && advance.z.abs() < 5e-3,
+        "over the last cycle the CoM moved by {advance:?}, its targets by [0.15, 0, 0]"
+    );
+}
+
+/// The contact plan of a built problem, as `tests/solvers/risk_solo12.rs` writes it
+/// by hand: per running knot the frames in contact (impulse knots: their
+/// frames) and those swinging.
+fn plan(p: &crocus::dsl::Problem) -> Vec<KnotContacts> {
+    let model = p.model.as_ref().unwrap();
+    let ids = |names: &[String]| names.iter().map(|n| model.frame_id(n).unwrap()).collect::<Vec<_>>();
+    let mut plan = vec![];
+    for ph in p.phases.iter().filter(|ph| ph.kind != "terminal") {
+        for _ in 0..ph.knots {
+            plan.push(KnotContacts {
+                stance: ids(&ph.contacts),
+                swing: ids(&ph.swing),
+            });
+        }
+    }
+    plan
+}
+
+/// `solo12/swing_risk.yaml` is `swing.yaml` with the risk-sensitive solver,
+/// and its `solver.noise` section builds exactly the noise that
+/// `tests/solvers/risk_solo12.rs` builds by hand: Ω = 1e-6·I, the full state
+/// measured with Γ_fs = 5e-3·I in the predictor form, the Contact model
+/// with the paper's foot variances on the landing window from the apex to 4
+/// knots after touchdown; the same channels and measurements at every knot,
+/// at the initial guess and along FDDP's solution.
+#[test]
+fn swing_risk_noise_is_the_hand_built_noise() {
+    let p = yaml("solo12/swing_risk");
+    let swing = yaml("solo12/swing");
+    assert_eq!(p.phases, swing.phases);
+    assert_eq!(p.solver.kind.value, SolverKind::RiskSensitive);
+    let plan_noise = p.noise.as_ref().expect("a noise section");
+    assert_eq!(plan_noise.sigma(), Some(1e-3));
+    assert_eq!(plan_noise.warm_start(), WarmStart::Fddp);
+    assert_eq!(plan_noise.form(), Some(MeasurementForm::Predictor));
+    assert_eq!(
+        plan_noise.contact_model(),
+        Some(ContactModel::Contact(FootVariances::paper()))
+    );
+    let schedule = landing_window(&plan(&swing), 4);
+    assert_eq!(plan_noise.schedule(), Some(schedule.as_slice()));
+    let fl = p.model.as_ref().unwrap().frame_id("FL_FOOT").unwrap();
+    // The swing is knots 5..55: from its apex (30) to 4 knots after touchdown (55..59).
+    let on: Vec<usize> = (0..schedule.len()).filter(|&t| schedule[t].swing == [fl]).collect();
+    assert_eq!(on, (30..59).collect::<Vec<_>>());
+
+    let (horizon, ndx) = (p.problem.horizon(), p.problem.ndx());
+    let model = p.model.clone().unwrap();
+    let by_hand = |xs: &[Vec<f64>]| -> Noise {
+        let full = Channel::isotropic("Γ_fs", ndx, 5e-3).unwrap();
+        let ms = ContactNoise::new(full, ContactModel::Contact(FootVariances::paper()))
+            .measurements(&model, &xs[..horizon], &schedule)
+            .unwrap();
+        Noise {
+            process: vec![Channel::isotropic("Ω", ndx, 1e-6).unwrap(); horizon],
+            measurement: Some((MeasurementForm::Predictor, ms)),
+            initial: Channel::none(ndx),
+        }
+    };
+    let (xs0, us0) = p.guess.clone().unwrap();
+    let mut fddp = Fddp::new(swing.problem);
+    assert!(fddp.solve_from(&xs0, &us0, false).unwrap().converged());
+    for (what, xs) in [("the guess", xs0.as_slice()), ("FDDP's solution", fddp.xs())] {
+        let yaml = plan_noise.noise(xs).unwrap();
+        let hand = by_hand(xs);
+        assert_eq!(yaml.process, hand.process, "{what}: process noise");
+        assert_eq!(yaml.initial, hand.initial, "{what}: initial covariance");
+        let (Some((fy, my)), Some((fh, mh))) = (&yaml.measurement, &hand.measurement) else {
+            panic!("{what}: no measurement");
+        };
+        assert_eq!(fy, fh);
+        assert_eq!(my.len(), horizon);
+        for t in 0..horizon {
+            assert_eq!(my[t], mh[t], "{what}: measurement of knot {t}");
+        }
+        // The contact term is there on the window only.
+        assert_eq!(my[40].noise.sources(), ndx + 6, "{what}");
+        assert_eq!(my[10].noise.sources(), ndx, "{what}");
+    }
+}
+
+/// `solo12/swing_risk.yaml` converges as `crocus solve` runs it (FDDP, then
+/// the risk-sensitive solver from FDDP's solution) to a stationary point of
+/// the risk-sensitive model, with a finite objective above the cost.
+#[test]
+fn swing_risk_converges() {
+    let (rs, report) = solve_risk(yaml("solo12/swing_risk"));
+    assert!(report.converged(), "{report:?}");
+    assert_eq!(rs.sigma(), 1e-3);
+    assert!(
+        rs.objective().is_finite() && rs.objective() > report.cost,
+        "{}",
+        rs.objective()
+    );
+    assert_eq!(rs.covariances().len(), 62);
+    assert_eq!(rs.filter_gains().len(), 61);
+}
