@@ -10,14 +10,9 @@
 
 use std::sync::Arc;
 
-use crocus::action::numdiff::NumDiff;
-use crocus::action::{ActionData, ActionModel};
 use crocus::dsl::tree::Read;
 use crocus::dsl::{Document, ModelArgs, Registry};
-use crocus::linalg::fill_zero;
-use crocus::problem::{KnotModel, ShootingProblem};
-use crocus::solver::{Fddp, Solver};
-use crocus::state::{State, StateVector};
+use crocus::prelude::*;
 
 // ANCHOR: model
 /// x = (position, velocity), u = (force); `x' = (p + v·dt, v + u/m·dt)`,
@@ -109,43 +104,7 @@ impl ActionModel for PointMass {
 /// The largest difference between the derivatives of `model` and of its
 /// finite-difference twin, at `(x, u)` (running knot) and at `x` (terminal).
 pub fn numdiff_error(model: &PointMass, x: &[f64], u: &[f64]) -> f64 {
-    let numeric = NumDiff::new(model.clone());
-    let (mut da, mut dn) = (model.create_data(), numeric.create_data());
-    let mut wn = numeric.create_workspace();
-    // Running knot: calc, then calc_diff at the same point.
-    model.calc(&mut da, &mut (), x, u);
-    model.calc_diff(&mut da, &mut (), x, u);
-    numeric.calc(&mut dn, &mut wn, x, u);
-    numeric.calc_diff(&mut dn, &mut wn, x, u);
-    let running = largest_difference(&da, &dn);
-    // Terminal knot.
-    model.calc_terminal(&mut da, &mut (), x);
-    model.calc_diff_terminal(&mut da, &mut (), x);
-    numeric.calc_terminal(&mut dn, &mut wn, x);
-    numeric.calc_diff_terminal(&mut dn, &mut wn, x);
-    running.max(largest_difference(&da, &dn))
-}
-
-/// `max |a − b|` over the derivatives `Fx, Fu, Lx, Lu, Lxx, Lxu, Luu`.
-fn largest_difference(a: &ActionData, b: &ActionData) -> f64 {
-    let mut m = 0.0f64;
-    for (p, q) in [
-        (&a.Fx, &b.Fx),
-        (&a.Fu, &b.Fu),
-        (&a.Lxx, &b.Lxx),
-        (&a.Lxu, &b.Lxu),
-        (&a.Luu, &b.Luu),
-    ] {
-        for i in 0..p.nrows() {
-            for j in 0..p.ncols() {
-                m = m.max((p[(i, j)] - q[(i, j)]).abs());
-            }
-        }
-    }
-    for (p, q) in a.Lx.iter().zip(&b.Lx).chain(a.Lu.iter().zip(&b.Lu)) {
-        m = m.max((p - q).abs());
-    }
-    m
+    NumDiff::new(model.clone()).max_error(x, u)
 }
 // ANCHOR_END: numdiff
 

@@ -18,7 +18,12 @@
 //! | [`dsl`] | problem files (YAML) and the `problem!` macro's schema, checked against the robot |
 //! | [`sim`] | the penalty-contact simulator and policy playback |
 //! | [`report`] | solutions and simulations as files |
-//! | [`view`] | the browser viewer: one self-contained HTML page per motion |
+//! | `experiment` | the paper's three experiments, with figures (feature `app`) |
+//! | `view` | the browser viewer: one self-contained HTML page per motion (feature `app`) |
+//!
+//! The feature `app` (on by default) adds the application layers —
+//! `experiment`, `view` and the `crocus` binary — and their dependencies
+//! (plotters, indicatif, clap); `default-features = false` gives the core.
 //!
 //! ```
 //! use std::sync::Arc;
@@ -41,6 +46,7 @@ pub mod action;
 pub mod bundled;
 #[forbid(unsafe_code)]
 pub mod dsl;
+#[cfg(feature = "app")]
 #[forbid(unsafe_code)]
 pub mod experiment;
 #[forbid(unsafe_code)]
@@ -54,6 +60,8 @@ pub mod noise;
 #[forbid(unsafe_code)]
 pub mod pieces;
 #[forbid(unsafe_code)]
+pub mod prelude;
+#[forbid(unsafe_code)]
 pub mod problem;
 #[forbid(unsafe_code)]
 pub mod report;
@@ -65,6 +73,7 @@ pub mod solver;
 pub mod spatial;
 #[forbid(unsafe_code)]
 pub mod state;
+#[cfg(feature = "app")]
 #[forbid(unsafe_code)]
 pub mod view;
 

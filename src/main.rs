@@ -380,14 +380,20 @@ fn main() -> ExitCode {
             let mut p = (entry.build)();
             p.set_parallel(!serial);
             cli::solve::print_sizes(entry.name, &p);
-            let options = |o: &mut crocus::solver::SolverOptions| {
-                if matches!(solver, SolverKind::Sqp) {
-                    *o = crocus::solver::Sqp::default_options();
-                }
-                o.max_iter = max_iter;
+            // (The risk-sensitive solver was refused above: it needs a noise.)
+            let Some(choice) = cli::solve::plain_choice(solver.into(), crocus::solver::SqpSettings::default()) else {
+                eprintln!("error: the risk-sensitive solver needs a problem file with a `solver.noise` section");
+                return ExitCode::from(2);
             };
-            let settings = crocus::solver::SqpSettings::default();
-            let mut s = cli::solve::solver(solver.into(), p, options, settings, quiet);
+            let mut options = choice.default_options();
+            options.max_iter = max_iter;
+            let mut s = match cli::solve::solver(choice, p, options, quiet) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(1);
+                }
+            };
             match cli::solve::run(s.as_mut(), |p| entry.guess.map(|g| g(p))) {
                 Ok(report) => {
                     let xt = s.xs().last().map(|x| x.as_slice()).unwrap_or(&[]);

@@ -45,6 +45,50 @@ impl<M: ActionModel> NumDiff<M> {
     pub fn inner(&self) -> &M {
         &self.inner
     }
+
+    /// The largest entry-wise difference `max |a − n|` between the wrapped
+    /// model's analytical derivatives (`Fx, Fu, Lx, Lu, Lxx, Lxu, Luu`) and
+    /// their finite differences, at the running knot `(x, u)` and at the
+    /// terminal knot `x` (`calc` then `calc_diff` at the same point, as a
+    /// solver calls them). About 1e-8 or less on a well-scaled model whose
+    /// derivatives are right.
+    pub fn max_error(&self, x: &[f64], u: &[f64]) -> f64 {
+        let m = &self.inner;
+        let (mut da, mut dn) = (m.create_data(), self.create_data());
+        let (mut wa, mut wn) = (m.create_workspace(), self.create_workspace());
+        m.calc(&mut da, &mut wa, x, u);
+        m.calc_diff(&mut da, &mut wa, x, u);
+        self.calc(&mut dn, &mut wn, x, u);
+        self.calc_diff(&mut dn, &mut wn, x, u);
+        let running = max_difference(&da, &dn);
+        m.calc_terminal(&mut da, &mut wa, x);
+        m.calc_diff_terminal(&mut da, &mut wa, x);
+        self.calc_terminal(&mut dn, &mut wn, x);
+        self.calc_diff_terminal(&mut dn, &mut wn, x);
+        running.max(max_difference(&da, &dn))
+    }
+}
+
+/// `max |a − b|` over the derivatives `Fx, Fu, Lx, Lu, Lxx, Lxu, Luu` of two data.
+pub fn max_difference(a: &ActionData, b: &ActionData) -> f64 {
+    let mut m = 0.0f64;
+    for (p, q) in [
+        (&a.Fx, &b.Fx),
+        (&a.Fu, &b.Fu),
+        (&a.Lxx, &b.Lxx),
+        (&a.Lxu, &b.Lxu),
+        (&a.Luu, &b.Luu),
+    ] {
+        for j in 0..p.ncols() {
+            for i in 0..p.nrows() {
+                m = m.max((p[(i, j)] - q[(i, j)]).abs());
+            }
+        }
+    }
+    for (p, q) in a.Lx.iter().zip(&b.Lx).chain(a.Lu.iter().zip(&b.Lu)) {
+        m = m.max((p - q).abs());
+    }
+    m
 }
 
 impl<M: ActionModel> NumDiff<M> {

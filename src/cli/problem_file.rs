@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use crocus::dsl::spec::{Init, Recursion, SolverKind, WarmStart};
 use crocus::dsl::{Document, Problem};
 use crocus::report::Solution;
-use crocus::solver::{Fddp, RiskSensitive, RiskSensitiveRal2021, SolveReport, Solver, SolverOptions, Verbose};
+use crocus::solver::{Fddp, RiskRecursion, SolveReport, Solver, SolverChoice, SolverOptions, Verbose};
 
 use super::solve;
 
@@ -104,15 +104,23 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
         None
     };
     solve::print_sizes(&name, &problem);
-    let options = |o: &mut SolverOptions| {
-        *o = built_options;
-        if let Some(m) = args.max_iter {
-            o.max_iter = m;
-        }
-    };
+    let mut o: SolverOptions = built_options;
+    if let Some(m) = args.max_iter {
+        o.max_iter = m;
+    }
     let (solution, report) = match risk {
         None => {
-            let mut s = solve::solver(kind, problem, options, sqp_settings, args.quiet);
+            let Some(choice) = solve::plain_choice(kind, sqp_settings) else {
+                eprintln!("error: the risk-sensitive solver needs its noise");
+                return ExitCode::from(2);
+            };
+            let mut s = match solve::solver(choice, problem, o, args.quiet) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(1);
+                }
+            };
             let report = match solve::run(s.as_mut(), |_| guess.map(|(xs, us)| (xs, us, false))) {
                 Ok(r) => r,
                 Err(e) => {
@@ -123,8 +131,6 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
             (Solution::from_solver(&name, s.as_ref(), &report), report)
         }
         Some((noise, sigma, recursion)) => {
-            let mut o = SolverOptions::default();
-            options(&mut o);
             // The start: FDDP's solution (the paper's protocol) or the guess.
             let (problem, (xs, us, feasible)) = match noise.warm_start() {
                 WarmStart::Fddp => {
@@ -157,56 +163,52 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
                     return ExitCode::from(1);
                 }
             };
-            match recursion {
-                Recursion::Exact => {
-                    let mut rs = match RiskSensitive::with_options(problem, noise, sigma, o) {
-                        Ok(s) => s,
-                        Err(e) => {
-                            eprintln!("error: the risk-sensitive solver refused the noise of `{name}`: {e}");
-                            return ExitCode::from(1);
-                        }
-                    };
-                    if !args.quiet {
-                        println!("risk-sensitive solver, σ = {sigma:e}");
-                        rs.add_callback(Box::new(Verbose::new()));
-                    }
-                    let report = match solve::run(&mut rs, |_| Some((xs, us, feasible))) {
-                        Ok(r) => r,
-                        Err(e) => {
-                            eprintln!("error: {} failed on `{name}`: {e}", rs.name());
-                            return ExitCode::from(1);
-                        }
-                    };
-                    if !args.quiet {
-                        println!("risk-sensitive objective {:.6e}", rs.objective());
-                    }
-                    (Solution::from_risk_sensitive(&name, &rs, &report), report)
+            let recursion = match recursion {
+                Recursion::Exact => RiskRecursion::Exact,
+                Recursion::Ral2021 => RiskRecursion::Ral2021,
+            };
+            let choice = SolverChoice::RiskSensitive {
+                noise,
+                sigma,
+                recursion,
+            };
+            // The risk-sensitive solver prints its own header below.
+            let mut rs = match solve::solver(choice, problem, o, true) {
+                Ok(s) => s,
+                Err(e) if recursion == RiskRecursion::Ral2021 => {
+                    eprintln!(
+                        "error: the risk-sensitive solver's `ral2021` recursion refused the noise of \
+                         `{name}`: {e} (it needs the full state measured; use `recursion: exact`)"
+                    );
+                    return ExitCode::from(1);
                 }
-                Recursion::Ral2021 => {
-                    let mut rs = match RiskSensitiveRal2021::with_options(problem, noise, sigma, o) {
-                        Ok(s) => s,
-                        Err(e) => {
-                            eprintln!(
-                                "error: the risk-sensitive solver's `ral2021` recursion refused the noise of \
-                                 `{name}`: {e} (it needs the full state measured; use `recursion: exact`)"
-                            );
-                            return ExitCode::from(1);
-                        }
-                    };
-                    if !args.quiet {
-                        println!("risk-sensitive solver, ral2021 recursion (first order, no objective), σ = {sigma:e}");
-                        rs.add_callback(Box::new(Verbose::new()));
+                Err(e) => {
+                    eprintln!("error: the risk-sensitive solver refused the noise of `{name}`: {e}");
+                    return ExitCode::from(1);
+                }
+            };
+            if !args.quiet {
+                match recursion {
+                    RiskRecursion::Exact => println!("risk-sensitive solver, σ = {sigma:e}"),
+                    RiskRecursion::Ral2021 => {
+                        println!("risk-sensitive solver, ral2021 recursion (first order, no objective), σ = {sigma:e}")
                     }
-                    let report = match solve::run(&mut rs, |_| Some((xs, us, feasible))) {
-                        Ok(r) => r,
-                        Err(e) => {
-                            eprintln!("error: {} failed on `{name}`: {e}", rs.name());
-                            return ExitCode::from(1);
-                        }
-                    };
-                    (Solution::from_ral2021(&name, &rs, &report), report)
+                }
+                rs.add_callback(Box::new(Verbose::new()));
+            }
+            let report = match solve::run(rs.as_mut(), |_| Some((xs, us, feasible))) {
+                Ok(r) => r,
+                Err(e) => {
+                    eprintln!("error: {} failed on `{name}`: {e}", rs.name());
+                    return ExitCode::from(1);
+                }
+            };
+            if !args.quiet {
+                if let Some(objective) = rs.risk().and_then(|r| r.objective) {
+                    println!("risk-sensitive objective {objective:.6e}");
                 }
             }
+            (Solution::from_solver(&name, rs.as_ref(), &report), report)
         }
     };
     let solution = Solution {

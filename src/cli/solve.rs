@@ -3,10 +3,9 @@
 
 use crocus::bundled::Guess;
 use crocus::dsl::spec::SolverKind;
+use crocus::noise::NoiseError;
 use crocus::problem::ShootingProblem;
-use crocus::solver::{
-    BoxFddp, Ddp, Fddp, Sci, SolveReport, Solver, SolverError, SolverOptions, Sqp, SqpSettings, Verbose,
-};
+use crocus::solver::{Sci, SolveReport, Solver, SolverChoice, SolverError, SolverOptions, SqpSettings, Verbose};
 
 /// Prints the sizes of `problem`: "problem `name`: T = …, nx = …, ndx = …, nu = …".
 pub fn print_sizes(name: &str, problem: &ShootingProblem) {
@@ -19,29 +18,32 @@ pub fn print_sizes(name: &str, problem: &ShootingProblem) {
     );
 }
 
-/// The solver `kind` on `problem`, its options set by `options` (and, for
-/// the constrained solver, `sqp`), printing the iteration table unless `quiet`.
+/// The choice of a solver that needs nothing but the problem (and, for
+/// the constrained solver, `sqp`); `None` for the risk-sensitive solver,
+/// which needs its noise ([`SolverChoice::RiskSensitive`]).
+pub fn plain_choice(kind: SolverKind, sqp: SqpSettings) -> Option<SolverChoice> {
+    match kind {
+        SolverKind::Ddp => Some(SolverChoice::Ddp),
+        SolverKind::Fddp => Some(SolverChoice::Fddp),
+        SolverKind::BoxFddp => Some(SolverChoice::BoxFddp),
+        SolverKind::Sqp => Some(SolverChoice::Sqp(sqp)),
+        SolverKind::RiskSensitive => None,
+    }
+}
+
+/// The solver `choice` on `problem` with the settings `options`, printing
+/// the iteration table unless `quiet`.
 pub fn solver(
-    kind: SolverKind,
+    choice: SolverChoice,
     problem: ShootingProblem,
-    options: impl FnOnce(&mut SolverOptions),
-    sqp: SqpSettings,
+    options: SolverOptions,
     quiet: bool,
-) -> Box<dyn Solver> {
-    let mut s: Box<dyn Solver> = match kind {
-        SolverKind::Ddp => Box::new(Ddp::new(problem)),
-        SolverKind::Fddp => Box::new(Fddp::new(problem)),
-        SolverKind::BoxFddp => Box::new(BoxFddp::new(problem)),
-        SolverKind::Sqp => Box::new(Sqp::with_settings(problem, Sqp::default_options(), sqp)),
-        // It needs its noise: `problem_file::solve` builds it, and `main`
-        // refuses it for bundled problems.
-        SolverKind::RiskSensitive => unreachable!("the risk-sensitive solver is built with its noise"),
-    };
-    options(s.options_mut());
+) -> Result<Box<dyn Solver>, NoiseError> {
+    let mut s = choice.build(problem, options)?;
     if !quiet {
         s.add_callback(Box::new(Verbose::new()));
     }
-    s
+    Ok(s)
 }
 
 /// Solves from the initial guess that `guess` gives for the problem (the cold

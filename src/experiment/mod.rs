@@ -21,7 +21,7 @@ use crate::noise::contact::{ContactModel, ContactNoise, KnotContacts};
 use crate::noise::{Channel, MeasurementForm, Noise};
 use crate::report::Solution;
 use crate::sim::{ContactParams, SimError, SimParams};
-use crate::solver::{Fddp, RiskSensitive, RiskSensitiveRal2021, Solver};
+use crate::solver::{Fddp, RiskRecursion, Solver, SolverChoice, SolverOptions};
 
 /// Why an experiment could not run.
 #[derive(Debug, thiserror::Error)]
@@ -408,15 +408,21 @@ pub(crate) fn solve_risk(
         controller: label.to_string(),
         message,
     };
-    if risk.exact {
-        let mut rs = RiskSensitive::new(problem, noise, risk.sigma).map_err(|e| fail(e.to_string()))?;
-        let r = rs.solve_from(&ddp.xs, &ddp.us, true).map_err(|e| fail(e.to_string()))?;
-        Ok(Solution::from_risk_sensitive(label, &rs, &r))
+    let recursion = if risk.exact {
+        RiskRecursion::Exact
     } else {
-        let mut rs = RiskSensitiveRal2021::new(problem, noise, risk.sigma).map_err(|e| fail(e.to_string()))?;
-        let r = rs.solve_from(&ddp.xs, &ddp.us, true).map_err(|e| fail(e.to_string()))?;
-        Ok(Solution::from_ral2021(label, &rs, &r))
-    }
+        RiskRecursion::Ral2021
+    };
+    let choice = SolverChoice::RiskSensitive {
+        noise,
+        sigma: risk.sigma,
+        recursion,
+    };
+    let mut rs = choice
+        .build(problem, SolverOptions::default())
+        .map_err(|e| fail(e.to_string()))?;
+    let r = rs.solve_from(&ddp.xs, &ddp.us, true).map_err(|e| fail(e.to_string()))?;
+    Ok(Solution::from_solver(label, rs.as_ref(), &r))
 }
 
 /// Creates the output directory `out` (and its parents) if needed.

@@ -33,7 +33,7 @@ use serde_json::{json, Value};
 use crate::dsl::build::RobotSource;
 use crate::dsl::{PhaseSummary, Problem};
 use crate::linalg::Mat;
-use crate::solver::{RiskSensitive, RiskSensitiveRal2021, SolveReport, SolveStatus, Solver};
+use crate::solver::{RiskSummary, SolveReport, SolveStatus, Solver};
 
 /// A solution and how it was obtained.
 #[derive(Clone, Debug)]
@@ -117,22 +117,9 @@ pub fn robot_json(r: &RobotSource) -> Value {
     })
 }
 
-/// The risk-sensitive solver's part of a solution.
-#[derive(Clone, Debug)]
-pub struct RiskSolution {
-    /// The risk sensitivity σ.
-    pub sigma: f64,
-    /// The recursion: `"exact"` ([`RiskSensitive`]) or `"ral2021"` ([`RiskSensitiveRal2021`]).
-    pub recursion: &'static str,
-    /// The risk-sensitive objective `(1/σ) log E exp(σL)` of the last
-    /// backward pass (`None` for `ral2021`: its first-order recursion has no
-    /// constant term).
-    pub objective: Option<f64>,
-    /// The estimation-error covariances `Σ₀ … Σ_T` of the last filter pass (`ndx × ndx`).
-    pub covariances: Vec<Mat<f64>>,
-    /// The Kalman gains `G_t` of the last filter pass (`ndx × ny`; `ndx × 0` without a measurement).
-    pub filter_gains: Vec<Mat<f64>>,
-}
+/// The risk-sensitive solver's part of a solution (what
+/// [`Solver::risk`] gives).
+pub type RiskSolution = RiskSummary;
 
 /// `(‖K[:, :split]‖_F, ‖K[:, split:]‖_F)`.
 pub fn impedance(k: &Mat<f64>, split: usize) -> (f64, f64) {
@@ -161,7 +148,8 @@ pub struct WriteError {
 }
 
 impl Solution {
-    /// The solution held by `solver` after a solve that returned `report`.
+    /// The solution held by `solver` after a solve that returned `report`
+    /// (with the risk-sensitive part, [`Solver::risk`], of a risk-sensitive solver).
     pub fn from_solver(problem: &str, solver: &dyn Solver, report: &SolveReport) -> Self {
         let p = solver.problem();
         let (kp, kd): (Vec<f64>, Vec<f64>) = solver
@@ -183,38 +171,10 @@ impl Solution {
             k: solver.k().to_vec(),
             Kp_norm: kp,
             Kd_norm: kd,
-            risk: None,
+            risk: solver.risk(),
             robot: None,
             timeline: None,
         }
-    }
-
-    /// The solution held by the risk-sensitive `solver`, with its σ,
-    /// objective, filter covariances and gains.
-    pub fn from_risk_sensitive(problem: &str, solver: &RiskSensitive, report: &SolveReport) -> Self {
-        let mut s = Self::from_solver(problem, solver, report);
-        s.risk = Some(RiskSolution {
-            sigma: solver.sigma(),
-            recursion: "exact",
-            objective: Some(solver.objective()),
-            covariances: solver.covariances().to_vec(),
-            filter_gains: solver.filter_gains().cloned().collect(),
-        });
-        s
-    }
-
-    /// The solution held by the `ral2021` variant `solver`, with its σ,
-    /// filter covariances and gains (no objective).
-    pub fn from_ral2021(problem: &str, solver: &RiskSensitiveRal2021, report: &SolveReport) -> Self {
-        let mut s = Self::from_solver(problem, solver, report);
-        s.risk = Some(RiskSolution {
-            sigma: solver.sigma(),
-            recursion: "ral2021",
-            objective: None,
-            covariances: solver.covariances().to_vec(),
-            filter_gains: solver.filter_gains().to_vec(),
-        });
-        s
     }
 
     /// The solution's feedback policy (`xs`, `us`, `K`) with the knots'

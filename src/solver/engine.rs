@@ -9,7 +9,7 @@
 
 use super::callback::Callback;
 use super::options::SolverOptions;
-use super::report::{IterationRecord, SolveReport, SolveStatus, SolverError};
+use super::report::{IterationRecord, RiskSummary, SolveReport, SolveStatus, SolverError};
 use super::workspace::{BackwardFailure, Workspace};
 use crate::action::{clamp_controls, has_control_limits};
 use crate::linalg::{dot, gemv, Op};
@@ -131,6 +131,12 @@ pub(crate) trait Direction: Send {
     /// Whether the solve has converged after the iteration (`ws.stop` set).
     fn converged(&self, ws: &Workspace, o: &SolverOptions) -> bool {
         ws.was_feasible && ws.stop < o.th_stop
+    }
+
+    /// What the family adds to a solution (a risk-sensitive one: σ, the
+    /// objective, the filter), for [`super::Solver::risk`].
+    fn solution_extras(&self) -> Option<RiskSummary> {
+        None
     }
 }
 

@@ -99,12 +99,16 @@ macro_rules! engine_solver {
             fn is_feasible(&self) -> bool {
                 self.0.ws.is_feasible
             }
+            fn risk(&self) -> Option<$crate::solver::RiskSummary> {
+                self.0.dir.solution_extras()
+            }
         }
     };
 }
 
 mod boxqp;
 mod callback;
+mod choice;
 mod ddp;
 mod engine;
 mod options;
@@ -115,9 +119,10 @@ mod workspace;
 
 pub use boxqp::{BoxQp, BoxQpNotPositiveDefinite, BoxQpOptions, BoxQpStatus};
 pub use callback::{Callback, Logger, Sci, Verbose};
+pub use choice::{RiskRecursion, SolverChoice};
 pub use ddp::{BoxFddp, Ddp, Fddp};
 pub use options::SolverOptions;
-pub use report::{IterationRecord, SolveReport, SolveStatus, SolverError};
+pub use report::{IterationRecord, RiskSummary, SolveReport, SolveStatus, SolverError};
 pub use risk::{RiskSensitive, RiskSensitiveRal2021};
 pub use sqp::{QpSettings, Sqp, SqpSettings};
 
@@ -162,4 +167,9 @@ pub trait Solver {
     fn fs(&self) -> &[Vec<f64>];
     /// Whether the current iterate is dynamically feasible.
     fn is_feasible(&self) -> bool;
+    /// What a risk-sensitive solver adds to its solution (σ, recursion,
+    /// objective, the filter's covariances and gains); `None` for the others.
+    fn risk(&self) -> Option<RiskSummary> {
+        None
+    }
 }

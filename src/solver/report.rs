@@ -1,5 +1,6 @@
 //! What a solve returns, and the typed ways it can fail.
 
+use crate::linalg::Mat;
 use crate::problem::ProblemError;
 
 /// One row of the iteration history (the columns of Crocoddyl's verbose table).
@@ -165,4 +166,21 @@ pub enum SolverError {
         /// Regularisation reached.
         preg: f64,
     },
+}
+
+/// What a risk-sensitive solver adds to a solution ([`super::Solver::risk`]).
+#[derive(Clone, Debug)]
+pub struct RiskSummary {
+    /// The risk sensitivity σ.
+    pub sigma: f64,
+    /// The recursion: `"exact"` or `"ral2021"`.
+    pub recursion: &'static str,
+    /// The risk-sensitive objective `(1/σ) log E exp(σL)` of the last
+    /// backward pass (`None` for `ral2021`: its first-order recursion has no
+    /// constant term).
+    pub objective: Option<f64>,
+    /// The estimation-error covariances `Σ₀ … Σ_T` of the last filter pass (`ndx × ndx`).
+    pub covariances: Vec<Mat<f64>>,
+    /// The Kalman gains `G_t` of the last filter pass (`ndx × ny`; `ndx × 0` without a measurement).
+    pub filter_gains: Vec<Mat<f64>>,
 }

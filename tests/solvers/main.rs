@@ -7,6 +7,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod choice;
 mod crocoddyl_boxfddp;
 mod crocoddyl_solo12;
 mod crocoddyl_unicycle;

@@ -35,7 +35,7 @@ pub use ral2021::RiskSensitiveRal2021;
 use super::callback::Callback;
 use super::engine::{accepts, trial_expected_improvement, Direction, DirectionFailure, Engine};
 use super::options::SolverOptions;
-use super::report::{SolveReport, SolverError};
+use super::report::{RiskSummary, SolveReport, SolverError};
 use super::workspace::{BackwardFailure, Workspace};
 use super::Solver;
 use crate::linalg::Mat;
@@ -96,6 +96,16 @@ impl Direction for RiskDirection {
         trial_expected_improvement(problem, ws, alpha, true);
         ws.dV += ws.dV_exp - self.sweep.deterministic_expected(alpha);
         accepts(ws, o, true)
+    }
+
+    fn solution_extras(&self) -> Option<RiskSummary> {
+        Some(RiskSummary {
+            sigma: self.sigma,
+            recursion: "exact",
+            objective: Some(self.objective.merit),
+            covariances: self.filter.sigma.to_vec(),
+            filter_gains: self.filter.knots.iter().map(|k| k.G.clone()).collect(),
+        })
     }
 }
 

@@ -78,7 +78,7 @@ use crate::problem::ShootingProblem;
 use crate::solver::callback::Callback;
 use crate::solver::engine::{Direction, DirectionFailure, Engine, LineSearch, Measures};
 use crate::solver::options::SolverOptions;
-use crate::solver::report::{SolveReport, SolverError};
+use crate::solver::report::{RiskSummary, SolveReport, SolverError};
 use crate::solver::workspace::{BackwardFailure, Workspace};
 use crate::solver::Solver;
 
@@ -671,5 +671,15 @@ impl Direction for Ral2021Direction {
     /// `Σ_t ‖k_t‖₂ < th_stop`, or after six little improvements.
     fn converged(&self, ws: &Workspace, o: &SolverOptions) -> bool {
         ws.stop < o.th_stop || self.n_little >= LITTLE_IMPROVEMENTS
+    }
+
+    fn solution_extras(&self) -> Option<RiskSummary> {
+        Some(RiskSummary {
+            sigma: self.sigma,
+            recursion: "ral2021",
+            objective: None,
+            covariances: self.cov.to_vec(),
+            filter_gains: self.G.to_vec(),
+        })
     }
 }

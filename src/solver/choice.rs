@@ -1,0 +1,68 @@
+//! Which solver to build: chosen once, for the command line, the problem
+//! files and the experiments alike.
+
+use super::{BoxFddp, Ddp, Fddp, RiskSensitive, RiskSensitiveRal2021, Solver, SolverOptions, Sqp, SqpSettings};
+use crate::noise::{Noise, NoiseError};
+use crate::problem::ShootingProblem;
+
+/// The recursion of the risk-sensitive solver.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RiskRecursion {
+    /// The exact LEQG recursion ([`RiskSensitive`]).
+    Exact,
+    /// The original RA-L 2021 code's first-order recursion ([`RiskSensitiveRal2021`]).
+    Ral2021,
+}
+
+/// A solver and what it needs beyond the problem.
+pub enum SolverChoice {
+    /// [`Ddp`].
+    Ddp,
+    /// [`Fddp`].
+    Fddp,
+    /// [`BoxFddp`].
+    BoxFddp,
+    /// [`Sqp`] with its settings.
+    Sqp(SqpSettings),
+    /// The risk-sensitive solver: its noise, sensitivity σ and recursion.
+    RiskSensitive {
+        noise: Noise,
+        sigma: f64,
+        recursion: RiskRecursion,
+    },
+}
+
+impl SolverChoice {
+    /// The solver's default settings (Crocoddyl's; Box-FDDP's `th_stop`
+    /// 5e-5, [`SolverOptions::box_fddp`]; the SQP's [`Sqp::default_options`]).
+    pub fn default_options(&self) -> SolverOptions {
+        match self {
+            SolverChoice::BoxFddp => SolverOptions::box_fddp(),
+            SolverChoice::Sqp(_) => Sqp::default_options(),
+            SolverChoice::Ddp | SolverChoice::Fddp | SolverChoice::RiskSensitive { .. } => SolverOptions::default(),
+        }
+    }
+
+    /// The solver on `problem` with the settings `options`. Only the
+    /// risk-sensitive solver can refuse: a noise that does not fit the
+    /// problem, a non-finite σ, or (`ral2021`) a measurement that is not
+    /// the full state.
+    pub fn build(self, problem: ShootingProblem, options: SolverOptions) -> Result<Box<dyn Solver>, NoiseError> {
+        Ok(match self {
+            SolverChoice::Ddp => Box::new(Ddp::with_options(problem, options)),
+            SolverChoice::Fddp => Box::new(Fddp::with_options(problem, options)),
+            SolverChoice::BoxFddp => Box::new(BoxFddp::with_options(problem, options)),
+            SolverChoice::Sqp(settings) => Box::new(Sqp::with_settings(problem, options, settings)),
+            SolverChoice::RiskSensitive {
+                noise,
+                sigma,
+                recursion: RiskRecursion::Exact,
+            } => Box::new(RiskSensitive::with_options(problem, noise, sigma, options)?),
+            SolverChoice::RiskSensitive {
+                noise,
+                sigma,
+                recursion: RiskRecursion::Ral2021,
+            } => Box::new(RiskSensitiveRal2021::with_options(problem, noise, sigma, options)?),
+        })
+    }
+}
