@@ -240,7 +240,7 @@ pub fn build(spec: &Spec, src: &Source, registry: &Registry) -> Result<Problem, 
             .rev()
             .find(|(first, ..)| *first <= k)
             .unwrap_or(&starts[0]);
-        return Err(if m.nx() != x0.len() && b.robot.is_some() {
+        return Err(if m.nx() != x0.len() && b.rc.is_some() {
             // x0 was checked against the robot: the phase is the odd one.
             src.error_at(
                 *pos,
@@ -283,7 +283,7 @@ pub fn build(spec: &Spec, src: &Source, registry: &Registry) -> Result<Problem, 
         .map_err(|e| src.error_at(Pos::default(), e.to_string()))?;
     let init = match &spec.solver.init {
         Some(i) => i.value,
-        None if b.robot.is_some() => Init::QuasiStatic,
+        None if b.rc.is_some() => Init::QuasiStatic,
         None => Init::Cold,
     };
     let guess = match init {
@@ -292,7 +292,7 @@ pub fn build(spec: &Spec, src: &Source, registry: &Registry) -> Result<Problem, 
             let xs = vec![x0.clone(); running.len() + 1];
             let mut us: Vec<Vec<f64>> = running.iter().map(|k| vec![0.0; k.model().nu()]).collect();
             if init == Init::QuasiStatic {
-                if let Some(r) = &b.robot {
+                if let Some(r) = b.rc.as_ref().map(|rc| &rc.robot) {
                     let contacts: Vec<Option<&[ContactItem]>> = running
                         .iter()
                         .map(|k| match k {
@@ -300,7 +300,7 @@ pub fn build(spec: &Spec, src: &Source, registry: &Registry) -> Result<Problem, 
                             _ => None,
                         })
                         .collect();
-                    let nu = b.actuation.as_ref().map_or(0, Actuation::nu);
+                    let nu = b.nu();
                     let qs = crate::gait::quasi_static(&r.model, nu, &contacts, &x0);
                     for (t, k) in running.iter().enumerate() {
                         if matches!(k, Built::Contact(..)) {
@@ -319,7 +319,7 @@ pub fn build(spec: &Spec, src: &Source, registry: &Registry) -> Result<Problem, 
             .file_stem()
             .map_or_else(|| "problem".to_string(), |s| s.to_string_lossy().into_owned()),
     };
-    let model = b.robot.as_ref().map(|r| r.model.clone());
+    let model = b.rc.as_ref().map(|rc| rc.robot.model.clone());
     let guess_states = match &guess {
         Some((xs, _)) => xs.clone(),
         None => vec![x0.clone(); running.len()],
@@ -365,16 +365,22 @@ struct Names {
 }
 
 /// The robot-dependent context of the build and the generated references' state.
+/// What the multibody knots of a problem with a robot are built from: all
+/// of it or (without a `robot:` section) none of it.
+struct RobotContext {
+    robot: Robot,
+    state: Arc<StateMultibody>,
+    actuation: Actuation,
+    /// Kinematics at `x0`.
+    data0: Data,
+}
+
 struct Builder<'a> {
     spec: &'a Spec,
     src: &'a Source,
     registry: &'a Registry,
-    robot: Option<Robot>,
-    state: Option<Arc<StateMultibody>>,
-    actuation: Option<Actuation>,
+    rc: Option<RobotContext>,
     x0: Vec<f64>,
-    /// Kinematics at `x0`.
-    data0: Option<Data>,
     anchors: HashMap<usize, Vector3<f64>>,
     targets: HashMap<usize, Vector3<f64>>,
     com: Option<Vector3<f64>>,
@@ -393,7 +399,7 @@ struct SwingPlan {
 impl<'a> Builder<'a> {
     fn new(spec: &'a Spec, src: &'a Source, registry: &'a Registry) -> Result<Self, SpecError> {
         let robot = spec.robot.as_ref().map(|r| robot::load(r, src)).transpose()?;
-        let (state, actuation, x0, data0) = match &robot {
+        let (rc, x0) = match robot {
             Some(r) => {
                 let x0 = r.state(&spec.x0, None, "x0", src)?;
                 let model = &r.model;
@@ -413,10 +419,16 @@ impl<'a> Builder<'a> {
                     ));
                 }
                 let state = Arc::new(StateMultibody::new(model.clone()));
-                (Some(state), Some(actuation), x0, Some(d))
+                let rc = RobotContext {
+                    robot: r,
+                    state,
+                    actuation,
+                    data0: d,
+                };
+                (Some(rc), x0)
             }
             None => match &spec.x0.value {
-                StateRef::Values(v) => (None, None, v.clone(), None),
+                StateRef::Values(v) => (None, v.clone()),
                 _ => {
                     return Err(src.error_at(
                         spec.x0.pos,
@@ -429,11 +441,8 @@ impl<'a> Builder<'a> {
             spec,
             src,
             registry,
-            robot,
-            state,
-            actuation,
+            rc,
             x0,
-            data0,
             anchors: HashMap::new(),
             targets: HashMap::new(),
             com: None,
@@ -453,14 +462,27 @@ impl<'a> Builder<'a> {
     }
 
     fn robot(&self, pos: Pos, what: &str) -> Result<(&Robot, &Arc<StateMultibody>), SpecError> {
-        match (&self.robot, &self.state) {
-            (Some(r), Some(s)) => Ok((r, s)),
-            _ => Err(self.err(pos, format!("{what} needs a `robot:` section"))),
+        match &self.rc {
+            Some(rc) => Ok((&rc.robot, &rc.state)),
+            None => Err(self.err(pos, format!("{what} needs a `robot:` section"))),
         }
     }
 
-    fn model(&self) -> &Model {
-        &self.robot.as_ref().expect("multibody phases have a robot").model
+    /// The robot context of a multibody phase (whose robot was checked
+    /// where the phase starts; an error, not a panic, if it is missing).
+    fn rc(&self) -> Result<&RobotContext, SpecError> {
+        self.rc
+            .as_ref()
+            .ok_or_else(|| self.err(Pos::default(), "a multibody phase needs a `robot:` section"))
+    }
+
+    fn model(&self) -> Result<&Model, SpecError> {
+        Ok(&self.rc()?.robot.model)
+    }
+
+    /// The control dimension of the multibody knots (0 without a robot).
+    fn nu(&self) -> usize {
+        self.rc.as_ref().map_or(0, |rc| rc.actuation.nu())
     }
 
     /// The id of the frame `name`, or an error at it with a "did you mean".
@@ -476,14 +498,17 @@ impl<'a> Builder<'a> {
         })
     }
 
-    fn anchor(&mut self, f: usize) -> Vector3<f64> {
-        let d = self.data0.as_ref().expect("multibody phases have kinematics at x0");
-        *self.anchors.entry(f).or_insert(d.oMf[f].translation)
+    fn anchor(&mut self, f: usize) -> Result<Vector3<f64>, SpecError> {
+        let rc = self.rc.as_ref().ok_or_else(|| {
+            self.src
+                .error_at(Pos::default(), "a frame anchor needs a `robot:` section")
+        })?;
+        Ok(*self.anchors.entry(f).or_insert(rc.data0.oMf[f].translation))
     }
 
-    fn target(&mut self, f: usize) -> Vector3<f64> {
+    fn target(&mut self, f: usize) -> Result<Vector3<f64>, SpecError> {
         match self.targets.get(&f) {
-            Some(t) => *t,
+            Some(t) => Ok(*t),
             None => self.anchor(f),
         }
     }
@@ -501,7 +526,7 @@ impl<'a> Builder<'a> {
                 .collect::<Result<_, _>>()?,
             _ => Vec::new(),
         };
-        let model = self.model().clone();
+        let model = self.model()?.clone();
         let mut d = Data::new(&model);
         let com_x0 = center_of_mass(&model, &mut d, &self.x0[..model.nq]);
         let c = match &self.spec.com0.value {
@@ -516,7 +541,7 @@ impl<'a> Builder<'a> {
                 }
                 let mut sum = Vector3::zeros();
                 for &f in &first_contacts {
-                    sum += self.anchor(f);
+                    sum += self.anchor(f)?;
                 }
                 let mut c = sum / first_contacts.len() as f64;
                 c.z = com_x0.z;
@@ -643,7 +668,7 @@ impl<'a> Builder<'a> {
     ) -> Result<(), SpecError> {
         let (_, state) = self.robot(Pos::default(), &format!("{}: an impulse", name.path))?;
         let state = state.clone();
-        let nv = self.model().nv;
+        let nv = self.model()?.nv;
         let mut costs = CostSum::new(nv, 0);
         let ctx = Knot {
             path: &name.path,
@@ -654,16 +679,17 @@ impl<'a> Builder<'a> {
             impulse: true,
         };
         let (names, terms) = self.add_costs(&mut costs, &p.costs, &ctx)?;
-        let items = self.items(frames, &vec![None; frames.len()], "impulse");
+        let items = self.items(frames, &vec![None; frames.len()], "impulse")?;
         let model = ImpulseFwdDynamics::new(state, items, costs, p.restitution.value, p.damping.value)
             .map_err(self.fail(p.restitution.pos, &name.path))?;
+        let model_frames = &self.model()?.frames;
         phases.push(PhaseSummary {
             name: name.label.clone(),
             kind: "impulse",
             first: self.knot,
             knots: 1,
             dt: Some(0.0),
-            contacts: frames.iter().map(|&f| self.model().frames[f].name.clone()).collect(),
+            contacts: frames.iter().map(|&f| model_frames[f].name.clone()).collect(),
             swing: Vec::new(),
             terms,
             costs: names,
@@ -673,9 +699,15 @@ impl<'a> Builder<'a> {
         Ok(())
     }
 
-    fn items(&self, frames: &[usize], specs: &[Option<&ContactSpec>], suffix: &str) -> Vec<ContactItem> {
-        let model = self.model();
-        frames
+    fn items(
+        &self,
+        frames: &[usize],
+        specs: &[Option<&ContactSpec>],
+        suffix: &str,
+    ) -> Result<Vec<ContactItem>, SpecError> {
+        let rc = self.rc()?;
+        let (model, d) = (&rc.robot.model, &rc.data0);
+        Ok(frames
             .iter()
             .zip(specs)
             .map(|(&f, s)| {
@@ -689,7 +721,6 @@ impl<'a> Builder<'a> {
                 };
                 let mut contact = Contact::new(f, kind);
                 if let Some(g) = gains {
-                    let d = self.data0.as_ref().expect("multibody");
                     let mut reference = if kind == ContactKind::Frame6D {
                         d.oMf[f]
                     } else {
@@ -709,7 +740,7 @@ impl<'a> Builder<'a> {
                     },
                 }
             })
-            .collect()
+            .collect())
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -750,7 +781,7 @@ impl<'a> Builder<'a> {
                 if plans.iter().any(|p| p.frame == f) {
                     return Err(self.err(name.pos, format!("{path}.swing: '{}' swings twice", name.value)));
                 }
-                let a = self.anchor(f);
+                let a = self.anchor(f)?;
                 let mut step = Vector3::from(s.step.value);
                 if let Some(z) = &s.land_z {
                     step.z = z.value - a.z;
@@ -769,7 +800,7 @@ impl<'a> Builder<'a> {
             None => None,
         };
         let specs: Vec<Option<&ContactSpec>> = c.contacts.iter().map(Some).collect();
-        let items = self.items(contacts, &specs, "contact");
+        let items = self.items(contacts, &specs, "contact")?;
         let dims: Vec<usize> = c
             .contacts
             .iter()
@@ -789,7 +820,7 @@ impl<'a> Builder<'a> {
             let mut swing_targets: Vec<(usize, Vector3<f64>)> = Vec::with_capacity(plans.len());
             let mut moved = Vector3::zeros();
             for p in &plans {
-                let a = self.anchor(p.frame);
+                let a = self.anchor(p.frame)?;
                 let lin = p.step * along(p.profile, k, n);
                 moved += lin;
                 let z = height(p.profile, p.height, k, n);
@@ -813,7 +844,7 @@ impl<'a> Builder<'a> {
                 com,
                 impulse: false,
             };
-            let (nv, nu) = (self.model().nv, self.actuation.as_ref().map_or(0, Actuation::nu));
+            let (nv, nu) = (self.model()?.nv, self.nu());
             let mut costs = CostSum::new(nv, nu);
             let (names, terms) = self.add_costs(&mut costs, &c.costs, &ctx)?;
             let mut constraints = ConstraintSet::new(nv, nu);
@@ -824,8 +855,8 @@ impl<'a> Builder<'a> {
                 constraint_names = cnames;
             }
             let dynamics = ContactFwdDynamics::new(
-                self.state.clone().expect("multibody"),
-                self.actuation.clone().expect("multibody"),
+                self.rc()?.state.clone(),
+                self.rc()?.actuation.clone(),
                 items.clone(),
                 costs,
                 self.spec.contact.damping.value,
@@ -839,17 +870,15 @@ impl<'a> Builder<'a> {
             built.push(Built::Contact(model, items.clone()));
             last_targets = swing_targets;
         }
+        let model_frames = &self.model()?.frames;
         phases.push(PhaseSummary {
             name: names.label.clone(),
             kind: if terminal { "terminal" } else { "contact" },
             first: self.knot,
             knots: n,
             dt: Some(dt),
-            contacts: contacts.iter().map(|&f| self.model().frames[f].name.clone()).collect(),
-            swing: swing_frames
-                .iter()
-                .map(|&f| self.model().frames[f].name.clone())
-                .collect(),
+            contacts: contacts.iter().map(|&f| model_frames[f].name.clone()).collect(),
+            swing: swing_frames.iter().map(|&f| model_frames[f].name.clone()).collect(),
             terms: cost_terms,
             costs: cost_names,
             constraints: constraint_names,
@@ -864,7 +893,7 @@ impl<'a> Builder<'a> {
         // Advance the anchors, the targets and the CoM anchor.
         let mut total = Vector3::zeros();
         for p in &plans {
-            let a = self.anchor(p.frame);
+            let a = self.anchor(p.frame)?;
             self.anchors.insert(p.frame, a + p.step);
             total += p.step;
         }
@@ -921,13 +950,14 @@ impl<'a> Builder<'a> {
         what: &str,
         ctx: &Knot<'_>,
     ) -> Result<Vec<(Option<usize>, String, Pos)>, SpecError> {
+        let frames = &self.model()?.frames;
         Ok(match sel {
             None => vec![(None, name.to_string(), pos)],
             Some(FrameSel::Named(f)) => vec![(Some(self.frame(f, what)?), name.to_string(), f.pos)],
             Some(FrameSel::EachContact) => ctx
                 .contacts
                 .iter()
-                .map(|&f| (Some(f), format!("{}_{name}", self.model().frames[f].name), pos))
+                .map(|&f| (Some(f), format!("{}_{name}", frames[f].name), pos))
                 .collect(),
             Some(FrameSel::EachSwing) => {
                 if ctx.impulse {
@@ -938,7 +968,7 @@ impl<'a> Builder<'a> {
                 }
                 ctx.swing
                     .iter()
-                    .map(|&(f, _)| (Some(f), format!("{}_{name}", self.model().frames[f].name), pos))
+                    .map(|&(f, _)| (Some(f), format!("{}_{name}", frames[f].name), pos))
                     .collect()
             }
         })
@@ -952,15 +982,16 @@ impl<'a> Builder<'a> {
         ctx: &Knot<'_>,
     ) -> Result<Vec<String>, SpecError> {
         let mut names = Vec::new();
-        let (nv, nu) = (self.model().nv, self.actuation.as_ref().map_or(0, Actuation::nu));
+        let (nv, nu) = (self.model()?.nv, self.nu());
         for (j, c) in specs.iter().enumerate() {
             let what = format!("{}.constraints[{j}] ('{}')", ctx.path, c.name.value);
             let pos = c.kind.pos;
             let mut blocks: Vec<(String, Box<dyn Residual>, ConstraintKind, Pos)> = Vec::new();
             match &c.kind.value {
                 ConstraintSpecKind::FrictionCone { frame, mu, min_normal } => {
-                    for (f, name, at) in self.frames_of(Some(frame), &c.name.value, pos, &what, ctx)? {
-                        let f = f.expect("a frame");
+                    // `frames_of` with a frame selection gives a frame for each entry.
+                    let framed = self.frames_of(Some(frame), &c.name.value, pos, &what, ctx)?;
+                    for (f, name, at) in framed.into_iter().filter_map(|(f, n, at)| Some((f?, n, at))) {
                         self.active(f, ctx, &what, at)?;
                         blocks.push((
                             name,
@@ -993,7 +1024,7 @@ impl<'a> Builder<'a> {
                             (l, u, bounds.as_ref().map_or(pos, |b| b.0.pos))
                         }
                         None => {
-                            let e = self.model().effort_limit();
+                            let e = self.model()?.effort_limit();
                             let e = &e[nv - nu..];
                             if let Some(k) = e.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
                                 return Err(self.err(
@@ -1016,8 +1047,8 @@ impl<'a> Builder<'a> {
                     ));
                 }
                 ConstraintSpecKind::JointLimits { velocity } => {
-                    let state: Arc<dyn State> = self.state.clone().expect("multibody");
-                    let (lb, mut ub) = crate::gait::state_limits(self.model());
+                    let state: Arc<dyn State> = self.rc()?.state.clone();
+                    let (lb, mut ub) = crate::gait::state_limits(self.model()?);
                     let mut lb = lb;
                     if !velocity {
                         for i in nv..2 * nv {
@@ -1079,13 +1110,13 @@ impl<'a> Builder<'a> {
         ctx: &Knot<'_>,
     ) -> Result<(Box<dyn Residual>, Option<Activation>), SpecError> {
         let pos = c.residual.pos;
-        let state: Arc<dyn State> = self.state.clone().expect("multibody");
-        let nu = self.actuation.as_ref().map_or(0, Actuation::nu);
+        let state: Arc<dyn State> = self.rc()?.state.clone();
+        let nu = self.nu();
         let f = frame.unwrap_or(0);
-        let data0 = self.data0.as_ref().expect("multibody");
+        let data0 = &self.rc()?.data0;
         Ok(match &c.residual.value {
             ResidualSpec::State { reference } => {
-                let r = self.robot.as_ref().expect("multibody");
+                let r = &self.rc()?.robot;
                 let xref = match reference {
                     None => self.x0.clone(),
                     Some(s) => r.state(s, Some(&self.x0), &format!("{what}: the reference"), self.src)?,
@@ -1119,7 +1150,7 @@ impl<'a> Builder<'a> {
                     Some(p) => Vector3::from(p.value),
                     None => match ctx.swing.iter().find(|(g, _)| *g == f) {
                         Some((_, t)) => *t,
-                        None => self.target(f),
+                        None => self.target(f)?,
                     },
                 };
                 (Box::new(FrameTranslation::new(f, p)), None)
@@ -1157,7 +1188,7 @@ impl<'a> Builder<'a> {
                     ForceFrame::LocalWorldAligned => ReferenceFrame::LocalWorldAligned,
                 };
                 (
-                    Box::new(FrameVelocity::new(self.model(), f, m, rf).map_err(self.fail(pos, what))?),
+                    Box::new(FrameVelocity::new(self.model()?, f, m, rf).map_err(self.fail(pos, what))?),
                     None,
                 )
             }
@@ -1230,13 +1261,10 @@ impl<'a> Builder<'a> {
 
     /// The index of `f` among the knot's active contacts.
     fn active(&self, f: usize, ctx: &Knot<'_>, what: &str, pos: Pos) -> Result<usize, SpecError> {
+        let frames = &self.model()?.frames;
         ctx.contacts.iter().position(|&g| g == f).ok_or_else(|| {
-            let name = &self.model().frames[f].name;
-            let active: Vec<&str> = ctx
-                .contacts
-                .iter()
-                .map(|&g| self.model().frames[g].name.as_str())
-                .collect();
+            let name = &frames[f].name;
+            let active: Vec<&str> = ctx.contacts.iter().map(|&g| frames[g].name.as_str()).collect();
             self.err(
                 pos,
                 format!(
@@ -1277,7 +1305,7 @@ impl<'a> Builder<'a> {
         let bounds = |b: &At<Bounds>| -> Result<(Vec<f64>, Vec<f64>), SpecError> {
             let (lb, ub) = match &b.value {
                 Bounds::Given { lower, upper } => (lower.clone(), upper.clone()),
-                Bounds::StateLimits if is_state => crate::gait::state_limits(self.model()),
+                Bounds::StateLimits if is_state => crate::gait::state_limits(self.model()?),
                 Bounds::StateLimits => {
                     return Err(self.err(b.pos, format!("{what}: state_limits bound state residuals only")))
                 }
@@ -1348,7 +1376,7 @@ impl<'a> Builder<'a> {
         what: &str,
         pos: Pos,
     ) -> Result<Vec<f64>, SpecError> {
-        let model = self.model();
+        let model = self.model()?;
         let nv = model.nv;
         let sizes = state_parts(self.src, model, groups, what)?;
         let mut w = Vec::with_capacity(2 * nv);

@@ -140,7 +140,7 @@ fn the_trot_plays_in_a_browser_and_bad_files_show_their_error() {
                 changed += 1;
             }
             // The robot's dark blue base, the legs' grey-blue: not floor grey.
-            if p.0[2] > p.0[0] + 40 {
+            if u16::from(p.0[2]) > u16::from(p.0[0]) + 40 {
                 drawn += 1;
             }
         }
