@@ -16,86 +16,39 @@ use crocus::prelude::*;
 
 // ANCHOR: model
 /// x = (position, velocity), u = (force); `x' = (p + v·dt, v + u/m·dt)`,
-/// `ℓ = ½ w_p (p − p*)² + ½ w_u u²`, terminal `½ w_T ((p − p*)² + v²)`.
+/// `ℓ = ½ w_p (p − p*)² + ½ w_v v² + ½ w_u u²` with `weights = [w_p, w_v, w_u]`.
+/// As a terminal knot it is `ℓ(x, 0)` (the trait's default terminal methods).
 #[derive(Clone)]
 pub struct PointMass {
-    state: StateVector,
-    mass: f64,
-    dt: f64,
-    target: f64,
-    w_p: f64,
-    w_u: f64,
-    w_t: f64,
-}
-
-impl PointMass {
-    /// A point mass of `mass` kg, time step `dt`, going to `target`, with
-    /// the weights `[w_p, w_u, w_T]`.
-    pub fn new(mass: f64, dt: f64, target: f64, [w_p, w_u, w_t]: [f64; 3]) -> Self {
-        Self {
-            state: StateVector::new(2),
-            mass,
-            dt,
-            target,
-            w_p,
-            w_u,
-            w_t,
-        }
-    }
+    pub state: StateVector,
+    pub mass: f64,
+    pub dt: f64,
+    pub target: f64,
+    pub weights: [f64; 3],
 }
 
 impl ActionModel for PointMass {
-    // Nothing to keep between calc and calc_diff: no workspace.
-    type Workspace = ();
-
+    type Workspace = (); // nothing kept between calc and calc_diff
     fn state(&self) -> &dyn State {
         &self.state
     }
     fn nu(&self) -> usize {
         1
     }
-    fn name(&self) -> &str {
-        "point mass"
-    }
     fn create_workspace(&self) {}
-
     fn calc(&self, d: &mut ActionData, _: &mut (), x: &[f64], u: &[f64]) {
+        let [wp, wv, wu] = self.weights;
         d.xnext[0] = x[0] + x[1] * self.dt;
         d.xnext[1] = x[1] + u[0] / self.mass * self.dt;
-        d.cost = 0.5 * self.w_p * (x[0] - self.target).powi(2) + 0.5 * self.w_u * u[0] * u[0];
+        d.cost = 0.5 * (wp * (x[0] - self.target).powi(2) + wv * x[1] * x[1] + wu * u[0] * u[0]);
     }
-
     fn calc_diff(&self, d: &mut ActionData, _: &mut (), x: &[f64], u: &[f64]) {
-        // Fx = [1 dt; 0 1], Fu = [0; dt/m].
-        d.Fx[(0, 0)] = 1.0;
-        d.Fx[(0, 1)] = self.dt;
-        d.Fx[(1, 0)] = 0.0;
-        d.Fx[(1, 1)] = 1.0;
-        d.Fu[(0, 0)] = 0.0;
+        // The data start at zero: only the non-zero entries are written.
+        let [wp, wv, wu] = self.weights;
+        (d.Fx[(0, 0)], d.Fx[(0, 1)], d.Fx[(1, 1)]) = (1.0, self.dt, 1.0);
         d.Fu[(1, 0)] = self.dt / self.mass;
-        d.Lx[0] = self.w_p * (x[0] - self.target);
-        d.Lx[1] = 0.0;
-        d.Lu[0] = self.w_u * u[0];
-        fill_zero(d.Lxx.as_mut());
-        d.Lxx[(0, 0)] = self.w_p;
-        fill_zero(d.Lxu.as_mut());
-        d.Luu[(0, 0)] = self.w_u;
-    }
-
-    fn calc_terminal(&self, d: &mut ActionData, _: &mut (), x: &[f64]) {
-        d.xnext.copy_from_slice(x);
-        d.cost = 0.5 * self.w_t * ((x[0] - self.target).powi(2) + x[1] * x[1]);
-    }
-
-    fn calc_diff_terminal(&self, d: &mut ActionData, _: &mut (), x: &[f64]) {
-        fill_zero(d.Fx.as_mut());
-        d.Fx[(0, 0)] = 1.0;
-        d.Fx[(1, 1)] = 1.0;
-        d.Lx[0] = self.w_t * (x[0] - self.target);
-        d.Lx[1] = self.w_t * x[1];
-        fill_zero(d.Lxx.as_mut());
-        d.Lxx[(0, 0)] = self.w_t;
-        d.Lxx[(1, 1)] = self.w_t;
+        (d.Lx[0], d.Lx[1], d.Lu[0]) = (wp * (x[0] - self.target), wv * x[1], wu * u[0]);
+        (d.Lxx[(0, 0)], d.Lxx[(1, 1)], d.Luu[(0, 0)]) = (wp, wv, wu);
     }
 }
 // ANCHOR_END: model
@@ -145,12 +98,20 @@ pub fn point_mass(args: &ModelArgs<'_>) -> Read<KnotModel> {
             ]
         }
     };
-    // `args.terminal` says whether this is the terminal knot; the point mass
-    // is the same model in both roles (its `calc_terminal` is used there).
-    let _ = args.terminal;
-    Ok(KnotModel::new(Arc::new(PointMass::new(
-        mass.value, dt, target, weights,
-    ))))
+    // `args.terminal` says whether this is the terminal knot: there the
+    // cost is `½ w_T ((p − p*)² + v²)`, elsewhere `½ w_p (p − p*)² + ½ w_u u²`.
+    let [w_p, w_u, w_t] = weights;
+    Ok(KnotModel::new(Arc::new(PointMass {
+        state: StateVector::new(2),
+        mass: mass.value,
+        dt,
+        target,
+        weights: if args.terminal {
+            [w_t, w_t, 0.0]
+        } else {
+            [w_p, 0.0, w_u]
+        },
+    })))
 }
 
 /// The built-in models and the point mass.
@@ -171,8 +132,19 @@ pub const YAML: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/examples/p
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     // ANCHOR: check
     // 1. Check the hand-written derivatives against finite differences.
-    let model = PointMass::new(2.0, 0.05, 1.0, [1.0, 0.01, 100.0]);
-    let err = numdiff_error(&model, &[0.3, -0.2], &[0.7]);
+    let model = PointMass {
+        state: StateVector::new(2),
+        mass: 2.0,
+        dt: 0.05,
+        target: 1.0,
+        weights: [1.0, 0.0, 0.01],
+    };
+    // The terminal knot: `½ w_T ((p − p*)² + v²)`, w_T = 100.
+    let terminal = PointMass {
+        weights: [100.0, 100.0, 0.0],
+        ..model.clone()
+    };
+    let err = numdiff_error(&model, &[0.3, -0.2], &[0.7]).max(numdiff_error(&terminal, &[0.3, -0.2], &[0.7]));
     println!("largest |analytic − finite-difference| derivative: {err:.2e}");
     assert!(err < 1e-5);
     // ANCHOR_END: check
@@ -180,7 +152,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // ANCHOR: rust
     // 2. Solve from Rust: move from rest at 0 to rest at the target in 2 s.
     let model = Arc::new(model);
-    let problem = ShootingProblem::new(vec![0.0, 0.0], vec![model.clone(); 40], model)?;
+    let problem = ShootingProblem::new(vec![0.0, 0.0], vec![model.clone(); 40], Arc::new(terminal))?;
     let mut fddp = Fddp::new(problem);
     let report = fddp.solve()?;
     let xt = fddp.xs().last().unwrap();

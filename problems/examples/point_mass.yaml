@@ -3,8 +3,9 @@
 # (`cargo run --release --example custom_model` solves this file). Without
 # that registration, loading this file reports "no model named 'point_mass'".
 #
-# From rest at 0 to rest at 1 m in 2 s: 40 knots of 50 ms; the terminal knot
-# is the model of the last running knot (its terminal cost weighs `terminal`).
+# From rest at 0 to rest at 1 m in 2 s: 40 knots of 50 ms, and a terminal
+# knot whose cost `½ w_T ((p − p*)² + v²)` weighs `terminal` (the builder
+# makes it when it is asked for the terminal knot).
 name: point_mass
 description: "a 2 kg point mass from rest at 0 to rest at 1 m in 2 s (a model registered from Rust)"
 
@@ -18,5 +19,8 @@ phases:
       dt: 0.05         # s
       target: 1.0      # m
       weights: {position: 1, control: 0.01, terminal: 100}
+
+terminal:
+  model: {type: point_mass, mass: 2.0, dt: 0.05, target: 1.0, weights: {terminal: 100}}
 
 solver: {kind: fddp, init: cold}

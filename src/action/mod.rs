@@ -31,6 +31,17 @@ use crate::state::State;
 /// None of the four methods may allocate. Failures (a singular system inside
 /// the model, say) are signalled by writing non-finite values, which the
 /// solvers detect and report as typed errors.
+/// Runs `f` on a zero control of length `nu` (from a static buffer up to
+/// 64 controls, so that the default terminal methods do not allocate).
+fn with_zero_control<R>(nu: usize, f: impl FnOnce(&[f64]) -> R) -> R {
+    static ZEROS: [f64; 64] = [0.0; 64];
+    if nu <= ZEROS.len() {
+        f(&ZEROS[..nu])
+    } else {
+        f(&vec![0.0; nu])
+    }
+}
+
 pub trait ActionModel: Send + Sync {
     /// Model-specific scratch and intermediate results, one per knot.
     type Workspace: Send;
@@ -54,11 +65,23 @@ pub trait ActionModel: Send + Sync {
     fn calc(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64], u: &[f64]);
     /// Derivatives of `f` and `ℓ` at `(x, u)`.
     fn calc_diff(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64], u: &[f64]);
-    /// Terminal evaluation: `xnext = x`, `cost = ℓ_T(x)`.
-    fn calc_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]);
+    /// Terminal evaluation: `xnext = x`, `cost = ℓ_T(x)`. By default
+    /// (Crocoddyl's `calc(data, x)`) `ℓ_T(x) = ℓ(x, 0)`, the running cost at
+    /// zero control.
+    fn calc_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]) {
+        with_zero_control(self.nu(), |u| self.calc(d, w, x, u));
+        d.xnext.copy_from_slice(x);
+    }
     /// Terminal derivatives: `Lx` and `Lxx` (a terminal knot's `Fx`, `Fu`,
-    /// `Lu`, `Lxu`, `Luu` are not read by the solvers).
-    fn calc_diff_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]);
+    /// `Lu`, `Lxu`, `Luu` are not read by the solvers). By default those of
+    /// `ℓ(x, 0)` ([`Self::calc_terminal`]), with `Fx = I`.
+    fn calc_diff_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]) {
+        with_zero_control(self.nu(), |u| self.calc_diff(d, w, x, u));
+        crate::linalg::fill_zero(d.Fx.as_mut());
+        for i in 0..d.Fx.nrows().min(d.Fx.ncols()) {
+            d.Fx[(i, i)] = 1.0;
+        }
+    }
 
     /// A short name, used in error messages and reports.
     fn name(&self) -> &str {

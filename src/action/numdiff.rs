@@ -47,10 +47,10 @@ impl<M: ActionModel> NumDiff<M> {
     }
 
     /// The largest entry-wise difference `max |a − n|` between the wrapped
-    /// model's analytical derivatives (`Fx, Fu, Lx, Lu, Lxx, Lxu, Luu`) and
-    /// their finite differences, at the running knot `(x, u)` and at the
-    /// terminal knot `x` (`calc` then `calc_diff` at the same point, as a
-    /// solver calls them). About 1e-8 or less on a well-scaled model whose
+    /// model's analytical derivatives and their finite differences: `Fx, Fu,
+    /// Lx, Lu, Lxx, Lxu, Luu` at the running knot `(x, u)`, `Lx, Lxx` (what
+    /// the solvers read) at the terminal knot `x` (`calc` then `calc_diff`
+    /// at the same point, as a solver calls them). About 1e-8 or less on a well-scaled model whose
     /// derivatives are right.
     pub fn max_error(&self, x: &[f64], u: &[f64]) -> f64 {
         let m = &self.inner;
@@ -65,7 +65,12 @@ impl<M: ActionModel> NumDiff<M> {
         m.calc_diff_terminal(&mut da, &mut wa, x);
         self.calc_terminal(&mut dn, &mut wn, x);
         self.calc_diff_terminal(&mut dn, &mut wn, x);
-        running.max(max_difference(&da, &dn))
+        // What the solvers read of a terminal knot: `Lx`, `Lxx`.
+        let mut terminal = max_abs_difference(da.Lxx.as_ref(), dn.Lxx.as_ref());
+        for (p, q) in da.Lx.iter().zip(&dn.Lx) {
+            terminal = terminal.max((p - q).abs());
+        }
+        running.max(terminal)
     }
 }
 
@@ -79,11 +84,7 @@ pub fn max_difference(a: &ActionData, b: &ActionData) -> f64 {
         (&a.Lxu, &b.Lxu),
         (&a.Luu, &b.Luu),
     ] {
-        for j in 0..p.ncols() {
-            for i in 0..p.nrows() {
-                m = m.max((p[(i, j)] - q[(i, j)]).abs());
-            }
-        }
+        m = m.max(max_abs_difference(p.as_ref(), q.as_ref()));
     }
     for (p, q) in a.Lx.iter().zip(&b.Lx).chain(a.Lu.iter().zip(&b.Lu)) {
         m = m.max((p - q).abs());
@@ -218,4 +219,15 @@ impl<M: ActionModel> ActionModel for NumDiff<M> {
     fn calc_diff_terminal(&self, d: &mut ActionData, w: &mut Self::Workspace, x: &[f64]) {
         self.differentiate(d, w, x, None);
     }
+}
+
+/// `max |a − b|` entry-wise over two matrices of the same shape.
+fn max_abs_difference(a: crate::linalg::MatRef<'_, f64>, b: crate::linalg::MatRef<'_, f64>) -> f64 {
+    let mut m = 0.0f64;
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            m = m.max((a[(i, j)] - b[(i, j)]).abs());
+        }
+    }
+    m
 }

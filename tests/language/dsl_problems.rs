@@ -199,6 +199,29 @@ fn pendulum_swings_up() {
 #[path = "../../examples/custom_model.rs"]
 mod custom_model;
 
+/// Writing a custom action model takes at most 40 lines: the model of
+/// `examples/custom_model.rs` (between its `ANCHOR: model` markers, the part
+/// the book shows), with the trait's default terminal methods.
+#[test]
+fn the_custom_model_example_is_at_most_40_lines() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/custom_model.rs")).unwrap();
+    let start = text.find("// ANCHOR: model\n").expect("the model's start marker");
+    let end = text.find("// ANCHOR_END: model").expect("the model's end marker");
+    let body = &text[start..end];
+    let lines = body.lines().count() - 1;
+    assert!(body.contains("impl ActionModel for PointMass"), "{body}");
+    assert!(lines <= 40, "the custom model takes {lines} lines");
+    // And it is a whole model: the solver runs on it (the example's main).
+    let model = custom_model::PointMass {
+        state: crocus::state::StateVector::new(2),
+        mass: 2.0,
+        dt: 0.05,
+        target: 1.0,
+        weights: [1.0, 0.0, 0.01],
+    };
+    assert!(custom_model::numdiff_error(&model, &[0.3, -0.2], &[0.7]) < 1e-6);
+}
+
 #[test]
 fn point_mass_needs_its_registration() {
     let path = path("examples/point_mass");
