@@ -1757,26 +1757,39 @@ fn frame_sel(f: &Fields<'_>) -> Read<FrameSel> {
     }
 }
 
-fn cost(n: &Node, what: &str, library_name: Option<At<String>>) -> Read<CostSpec> {
+/// A kind of tagged mapping: its name and the keys it adds.
+type Kinds = [(&'static str, &'static [&'static str])];
+
+/// A tagged mapping as read: its entries, its kind, the keys the kind adds.
+type Tagged<'n> = (&'n [(Key, Node)], At<String>, &'static [&'static str]);
+
+/// The entries of a mapping whose `tag` key names its kind among `kinds`
+/// (a cost's `residual:`, a constraint's `constraint:`): the entries, the
+/// kind, and the keys that kind adds. `noun` names the mapping in messages.
+fn tagged<'n>(n: &'n Node, what: &str, noun: &str, tag: &str, kinds: &Kinds) -> Read<Tagged<'n>> {
     let Value::Map(entries) = &n.value else {
         return error(
             n.pos,
-            format!("{what}: expected a cost (a mapping), found {}", n.kind()),
+            format!("{what}: expected {noun} (a mapping), found {}", n.kind()),
         );
     };
-    let kinds: Vec<&str> = RESIDUALS.iter().map(|(k, _)| *k).collect();
-    let Some((_, r)) = entries.iter().find(|(k, _)| k.name == "residual") else {
+    let names: Vec<&str> = kinds.iter().map(|(k, _)| *k).collect();
+    let Some((_, t)) = entries.iter().find(|(k, _)| k.name == tag) else {
         return error(
             n.pos,
-            format!("{what}: the key 'residual' is missing (one of {})", kinds.join(", ")),
+            format!("{what}: the key '{tag}' is missing (one of {})", names.join(", ")),
         );
     };
-    let kind = r.word(&format!("{what}.residual"), &kinds)?;
-    let extra = RESIDUALS
+    let kind = t.word(&format!("{what}.{tag}"), &names)?;
+    let extra = kinds
         .iter()
         .find(|(k, _)| *k == kind.value)
-        .map(|(_, e)| *e)
-        .unwrap_or(&[]);
+        .map_or(&[][..], |(_, e)| *e);
+    Ok((entries, kind, extra))
+}
+
+fn cost(n: &Node, what: &str, library_name: Option<At<String>>) -> Read<CostSpec> {
+    let (_, kind, extra) = tagged(n, what, "a cost", "residual", RESIDUALS)?;
     let keys: Vec<&'static str> = COST_KEYS.iter().chain(extra.iter()).copied().collect();
     let f = n.fields(what, &keys)?;
     let residual = match kind.value.as_str() {
@@ -1880,35 +1893,10 @@ fn constraints(n: Option<&Node>, what: &str) -> Read<Vec<ConstraintSpec>> {
 }
 
 fn constraint(n: &Node, what: &str) -> Read<ConstraintSpec> {
-    let Value::Map(entries) = &n.value else {
-        return error(
-            n.pos,
-            format!("{what}: expected a constraint (a mapping), found {}", n.kind()),
-        );
-    };
-    let kinds: Vec<&str> = CONSTRAINTS.iter().map(|(k, _)| *k).collect();
-    let Some((_, k)) = entries.iter().find(|(k, _)| k.name == "constraint") else {
-        return error(
-            n.pos,
-            format!("{what}: the key 'constraint' is missing (one of {})", kinds.join(", ")),
-        );
-    };
-    let kind = k.word(&format!("{what}.constraint"), &kinds)?;
-    let extra = CONSTRAINTS
-        .iter()
-        .find(|(k, _)| *k == kind.value)
-        .map(|(_, e)| *e)
-        .unwrap_or(&[]);
-    let residual_keys: &[&str] = match (kind.value.as_str(), entries.iter().find(|(k, _)| k.name == "residual")) {
-        ("bounds" | "equality", Some((_, r))) => {
-            let rk: Vec<&str> = RESIDUALS.iter().map(|(k, _)| *k).collect();
-            let word = r.word(&format!("{what}.residual"), &rk)?;
-            RESIDUALS
-                .iter()
-                .find(|(k, _)| *k == word.value)
-                .map(|(_, e)| *e)
-                .unwrap_or(&[])
-        }
+    let (entries, kind, extra) = tagged(n, what, "a constraint", "constraint", CONSTRAINTS)?;
+    // `bounds` and `equality` take a residual, with that residual's keys.
+    let residual_keys: &[&str] = match (kind.value.as_str(), entries.iter().any(|(k, _)| k.name == "residual")) {
+        ("bounds" | "equality", true) => tagged(n, what, "a constraint", "residual", RESIDUALS)?.2,
         _ => &[],
     };
     let keys: Vec<&'static str> = ["name", "constraint"]

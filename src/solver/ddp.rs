@@ -10,30 +10,22 @@ use super::Solver;
 use crate::linalg::Mat;
 use crate::problem::ShootingProblem;
 
-/// DDP's direction: the Riccati sweep, single-shooting rollouts.
-pub(crate) struct DdpDirection;
-
-impl Direction for DdpDirection {
-    fn name(&self) -> &'static str {
-        "DDP"
-    }
-    fn feasibility_driven(&self) -> bool {
-        false
-    }
-    fn backward(&mut self, problem: &ShootingProblem, ws: &mut Workspace) -> Result<(), DirectionFailure> {
-        ws.backward_pass(problem, None).map_err(DirectionFailure::Backward)
-    }
+/// DDP's and FDDP's direction: the Riccati sweep (with the gaps, for
+/// FDDP), and DDP's single-shooting or FDDP's gap-closing iteration.
+pub(crate) struct RiccatiDirection {
+    fddp: bool,
 }
 
-/// FDDP's direction: the Riccati sweep with the gaps, gap-closing rollouts.
-pub(crate) struct FddpDirection;
-
-impl Direction for FddpDirection {
+impl Direction for RiccatiDirection {
     fn name(&self) -> &'static str {
-        "FDDP"
+        if self.fddp {
+            "FDDP"
+        } else {
+            "DDP"
+        }
     }
     fn feasibility_driven(&self) -> bool {
-        true
+        self.fddp
     }
     fn backward(&mut self, problem: &ShootingProblem, ws: &mut Workspace) -> Result<(), DirectionFailure> {
         ws.backward_pass(problem, None).map_err(DirectionFailure::Backward)
@@ -97,8 +89,8 @@ ddp_family!(
     /// Differential dynamic programming (Crocoddyl's `SolverDDP`): every trial
     /// is a nonlinear rollout from `x0`, so the iterate is feasible after the first accepted step.
     Ddp,
-    DdpDirection,
-    |_, _| DdpDirection,
+    RiccatiDirection,
+    |_, _| RiccatiDirection { fddp: false },
     SolverOptions::default()
 );
 
@@ -107,8 +99,8 @@ ddp_family!(
     /// `SolverFDDP`): a step of length α closes the gaps by the factor `1 − α`,
     /// so infeasible warm starts (multiple shooting) are handled gracefully.
     Fddp,
-    FddpDirection,
-    |_, _| FddpDirection,
+    RiccatiDirection,
+    |_, _| RiccatiDirection { fddp: true },
     SolverOptions::default()
 );
 
