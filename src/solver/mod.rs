@@ -111,6 +111,7 @@ mod callback;
 mod choice;
 mod ddp;
 mod engine;
+mod gains;
 mod options;
 mod report;
 mod risk;

@@ -9,6 +9,7 @@ use crate::linalg::{
     Cholesky, Mat, Op,
 };
 use crate::problem::ShootingProblem;
+use crate::solver::gains::feedback_gains;
 
 /// Why a backward pass failed at a knot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -261,15 +262,8 @@ impl Workspace {
                             Qu[c] = 0.0;
                         }
                     }
-                    _ => {
-                        let llt = &mut self.llt[t];
-                        llt.factor(Quu.as_ref())
-                            .map_err(|_| BackwardFailure::NotPositiveDefinite(t))?;
-                        copy(K.as_mut(), Qxu.transpose());
-                        llt.solve_in_place(K.as_mut());
-                        k.copy_from_slice(Qu);
-                        llt.solve_vec_in_place(k);
-                    }
+                    _ => feedback_gains(&mut self.llt[t], Quu.as_ref(), Qxu.transpose(), None, Qu, K.as_mut(), k)
+                        .map_err(|_| BackwardFailure::NotPositiveDefinite(t))?,
                 }
 
                 // Value function.

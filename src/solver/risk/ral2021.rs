@@ -77,6 +77,7 @@ use crate::noise::{MeasurementForm, Noise, NoiseError};
 use crate::problem::ShootingProblem;
 use crate::solver::callback::Callback;
 use crate::solver::engine::{Direction, DirectionFailure, Engine, LineSearch, Measures};
+use crate::solver::gains::feedback_gains;
 use crate::solver::options::SolverOptions;
 use crate::solver::report::{RiskSummary, SolveReport, SolverError};
 use crate::solver::workspace::{BackwardFailure, Workspace};
@@ -474,18 +475,7 @@ fn gains<'a>(
 ) -> Result<(&'a Mat<f64>, &'a [f64]), crate::linalg::NotPositiveDefinite> {
     symmetrize(Quu.as_mut());
     add_diagonal(Quu.as_mut(), preg);
-    chol.factor(Quu.as_ref())?;
-    copy(K.as_mut(), qux);
-    if let Some(h) = quxh {
-        for j in 0..K.ncols() {
-            for i in 0..K.nrows() {
-                K[(i, j)] += h[(i, j)];
-            }
-        }
-    }
-    chol.solve_in_place(K.as_mut());
-    k.copy_from_slice(Qu);
-    chol.solve_vec_in_place(k);
+    feedback_gains(chol, Quu.as_ref(), qux, quxh, Qu, K.as_mut(), k)?;
     Ok((K, k))
 }
 

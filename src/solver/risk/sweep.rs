@@ -57,6 +57,7 @@ use crate::linalg::{
 };
 use crate::noise::Noise;
 use crate::problem::ShootingProblem;
+use crate::solver::gains::feedback_gains;
 use crate::solver::workspace::Workspace;
 
 /// Why a risk-sensitive sweep failed.
@@ -476,15 +477,10 @@ impl Sweep {
                 let Quu = &mut ws.Quu[t];
                 copy(Quu.as_mut(), quu.rb());
                 add_diagonal(Quu.as_mut(), preg);
-                let chol = self.chols.get(nu);
-                chol.factor(Quu.as_ref())
+                let (K, k) = (&mut ws.K[t], &mut ws.k[t]);
+                let qux = Quz.as_ref().submatrix(0, 0, nu, n);
+                feedback_gains(self.chols.get(nu), Quu.as_ref(), qux, None, Qu, K.as_mut(), k)
                     .map_err(|_| SweepFailure::NotPositiveDefinite(t))?;
-                let K = &mut ws.K[t];
-                copy(K.as_mut(), Quz.as_ref().submatrix(0, 0, nu, n));
-                chol.solve_in_place(K.as_mut());
-                let k = &mut ws.k[t];
-                k.copy_from_slice(Qu);
-                chol.solve_vec_in_place(k);
                 gemv_cols(&mut ws.Quuk[t], Op::Set, Quu.as_ref(), k, 1.0);
                 // The value of δu = −k − K̃z, K̃ = [K, −K] (with the true Quu):
                 // with U = Quu K − Qux and U' = Quu K + Que,
