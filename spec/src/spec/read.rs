@@ -355,23 +355,7 @@ fn variances(n: &Node, what: &str) -> Read<At<Variances>> {
         let mut groups = Vec::new();
         for g in STATE_GROUPS {
             if let Some(v) = f.get(g) {
-                let w = f.name(g);
-                let vals = if v.is_seq() {
-                    let vals = v.vector(&w)?;
-                    if let Some(i) = vals.value.iter().position(|&x| x < 0.0) {
-                        return error(
-                            v.seq(&w)?[i].pos,
-                            format!("{w}[{i}]: {} is negative; variances must be ≥ 0", vals.value[i]),
-                        );
-                    }
-                    vals
-                } else {
-                    let x = v.f64(&w)?;
-                    if x.value < 0.0 {
-                        return x.error(format!("{w}: {} is negative; variances must be ≥ 0", x.value));
-                    }
-                    At::new(vec![x.value], x.pos)
-                };
+                let vals = variance_list(v, &f.name(g), |_| Ok(()))?;
                 groups.push((At::new(g.to_string(), v.pos), vals));
             }
         }
@@ -453,8 +437,7 @@ fn contact_noise(n: &Node, what: &str) -> Read<ContactNoiseSpec> {
     let foot = |key: &str| -> Read<Option<At<Vec<f64>>>> {
         let Some(v) = f.get(key) else { return Ok(None) };
         let w = f.name(key);
-        let vals = if v.is_seq() {
-            let vals = v.vector(&w)?;
+        let vals = variance_list(v, &w, |vals| {
             if !per_axis || vals.value.len() != 3 {
                 return vals.error(format!(
                     "{w}: {} numbers; give {}",
@@ -466,20 +449,8 @@ fn contact_noise(n: &Node, what: &str) -> Read<ContactNoiseSpec> {
                     }
                 ));
             }
-            if let Some(i) = vals.value.iter().position(|&x| x < 0.0) {
-                return error(
-                    v.seq(&w)?[i].pos,
-                    format!("{w}[{i}]: {} is negative; variances must be ≥ 0", vals.value[i]),
-                );
-            }
-            vals
-        } else {
-            let x = v.f64(&w)?;
-            if x.value < 0.0 {
-                return x.error(format!("{w}: {} is negative; variances must be ≥ 0", x.value));
-            }
-            At::new(vec![x.value], x.pos)
-        };
+            Ok(())
+        })?;
         Ok(Some(vals))
     };
     let position = foot("position")?;
@@ -1310,4 +1281,25 @@ fn activation(n: &Node, what: &str) -> Read<At<ActivationSpec>> {
         }
     };
     Ok(At::new(a, k.pos))
+}
+
+/// One variance or a list of them at `v`, each ≥ 0 (a list is first checked by `on_list`).
+fn variance_list(v: &Node, w: &str, on_list: impl Fn(&At<Vec<f64>>) -> Read<()>) -> Read<At<Vec<f64>>> {
+    if v.is_seq() {
+        let vals = v.vector(w)?;
+        on_list(&vals)?;
+        if let Some(i) = vals.value.iter().position(|&x| x < 0.0) {
+            return error(
+                v.seq(w)?[i].pos,
+                format!("{w}[{i}]: {} is negative; variances must be ≥ 0", vals.value[i]),
+            );
+        }
+        Ok(vals)
+    } else {
+        let x = v.f64(w)?;
+        if x.value < 0.0 {
+            return x.error(format!("{w}: {} is negative; variances must be ≥ 0", x.value));
+        }
+        Ok(At::new(vec![x.value], x.pos))
+    }
 }
