@@ -499,11 +499,8 @@ impl<'a> Builder<'a> {
     }
 
     fn anchor(&mut self, f: usize) -> Result<Vector3<f64>, SpecError> {
-        let rc = self.rc.as_ref().ok_or_else(|| {
-            self.src
-                .error_at(Pos::default(), "a frame anchor needs a `robot:` section")
-        })?;
-        Ok(*self.anchors.entry(f).or_insert(rc.data0.oMf[f].translation))
+        let at_x0 = self.rc()?.data0.oMf[f].translation;
+        Ok(*self.anchors.entry(f).or_insert(at_x0))
     }
 
     fn target(&mut self, f: usize) -> Result<Vector3<f64>, SpecError> {
