@@ -188,7 +188,14 @@ impl CostSum {
     /// Buffers for one knot.
     pub fn create_data(&self) -> CostSumData {
         let (nv, nu) = (self.nv, self.nu);
-        let nr_max = self.terms.iter().map(|t| t.residual.nr()).max().unwrap_or(0);
+        // The gather scratch serves the terms that can take the dense path.
+        let nr_max = self
+            .terms
+            .iter()
+            .filter(|t| self.may_be_dense(t))
+            .map(|t| t.residual.nr())
+            .max()
+            .unwrap_or(0);
         CostSumData {
             terms: self
                 .terms
@@ -209,6 +216,16 @@ impl CostSum {
             wu: zeros(nr_max, nu),
             rx: zeros(nr_max, 2 * nv),
             ru: zeros(nr_max, nu),
+        }
+    }
+
+    /// Whether `calc_diff` may add term `t` through [`Self::add_dense`]
+    /// (the only user of the gather scratch `wx`, `wu`, `rx`, `ru`).
+    fn may_be_dense(&self, t: &CostTerm) -> bool {
+        match t.residual.structure() {
+            Structure::BlockDiagonalX(_) => !t.activation.hessian_is_diagonal(),
+            // (with a shorter `u` than `nu`, a control term falls back to it)
+            Structure::IdentityU | Structure::Dense => true,
         }
     }
 

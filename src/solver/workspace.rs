@@ -57,10 +57,8 @@ pub(crate) struct Workspace {
     pub fs: Vec<Vec<f64>>,
     pub Vxx: Vec<Mat<f64>>,
     pub Vx: Vec<Vec<f64>>,
-    pub Qxx: Vec<Mat<f64>>,
     pub Qxu: Vec<Mat<f64>>,
     pub Quu: Vec<Mat<f64>>,
-    pub Qx: Vec<Vec<f64>>,
     pub Qu: Vec<Vec<f64>>,
     pub K: Vec<Mat<f64>>,
     pub k: Vec<Vec<f64>>,
@@ -105,10 +103,8 @@ impl Workspace {
             fs: vec![vec![0.0; ndx]; t + 1],
             Vxx: vec![zeros(ndx, ndx); t + 1],
             Vx: vec![vec![0.0; ndx]; t + 1],
-            Qxx: vec![zeros(ndx, ndx); t],
             Qxu: nus.iter().map(|&nu| zeros(ndx, nu)).collect(),
             Quu: nus.iter().map(|&nu| zeros(nu, nu)).collect(),
-            Qx: vec![vec![0.0; ndx]; t],
             Qu: nus.iter().map(|&nu| vec![0.0; nu]).collect(),
             K: nus.iter().map(|&nu| zeros(nu, ndx)).collect(),
             k: nus.iter().map(|&nu| vec![0.0; nu]).collect(),
@@ -197,18 +193,15 @@ impl Workspace {
             let (vxcur, vxnext) = self.Vx.split_at_mut(t + 1);
             let Vx_n = &vxnext[0];
 
-            let Qxx = &mut self.Qxx[t];
-            let Qx = &mut self.Qx[t];
-            copy(Qxx.as_mut(), d.Lxx.as_ref());
-            Qx.copy_from_slice(&d.Lx);
-            gemm(self.FxTVxx.as_mut(), Op::Set, d.Fx.transpose(), Vxx_n.as_ref(), 1.0);
-            gemm_lower(Qxx.as_mut(), Op::Add, self.FxTVxx.as_ref(), d.Fx.as_ref(), 1.0);
-            gemv_t(Qx, Op::Add, d.Fx.as_ref(), Vx_n, 1.0);
-
+            // Qxx and Qx are built in Vxx and Vx, which the control terms
+            // then update (Qxx, Qx are not needed after the knot).
             let Vxx = &mut vcur[t];
             let Vx = &mut vxcur[t];
-            Vx.copy_from_slice(Qx);
-            copy(Vxx.as_mut(), Qxx.as_ref());
+            copy(Vxx.as_mut(), d.Lxx.as_ref());
+            Vx.copy_from_slice(&d.Lx);
+            gemm(self.FxTVxx.as_mut(), Op::Set, d.Fx.transpose(), Vxx_n.as_ref(), 1.0);
+            gemm_lower(Vxx.as_mut(), Op::Add, self.FxTVxx.as_ref(), d.Fx.as_ref(), 1.0);
+            gemv_t(Vx, Op::Add, d.Fx.as_ref(), Vx_n, 1.0);
             if nu > 0 {
                 let Qxu = &mut self.Qxu[t];
                 let Quu = &mut self.Quu[t];
