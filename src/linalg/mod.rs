@@ -340,6 +340,24 @@ pub struct Cholesky {
     stack: MemBuffer,
 }
 
+impl Clone for Cholesky {
+    /// The same factor, with a scratch of its own.
+    fn clone(&self) -> Self {
+        let n = self.l.ncols();
+        let mut c = Self::with_panel(n, self.l.nrows() - n);
+        c.l.copy_from(&self.l);
+        c
+    }
+}
+
+impl std::fmt::Debug for Cholesky {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Cholesky")
+            .field("dim", &self.l.ncols())
+            .finish_non_exhaustive()
+    }
+}
+
 /// The factorisation met a non-positive pivot: the matrix is not positive definite.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct NotPositiveDefinite {

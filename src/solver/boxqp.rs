@@ -21,7 +21,7 @@
 //! its feedback gains). Everything is preallocated for a maximum dimension;
 //! a solve allocates nothing.
 
-use crate::linalg::{zeros, Mat, MatRef};
+use crate::linalg::{add_diagonal, fill_zero, zeros, Cholesky, Mat, MatRef, NotPositiveDefinite, ReborrowMut};
 
 /// Settings of [`BoxQp`]. The defaults are those of Crocoddyl's `BoxQP`
 /// constructor (100 iterations, acceptance 0.1, gradient threshold 1e-9,
@@ -124,10 +124,11 @@ pub struct BoxQp {
     clamped: Vec<usize>,
     /// Free part of the gradient (first `nf` entries).
     gf: Vec<f64>,
-    /// Size of the free set `l` and `hff_inv` belong to.
+    /// Size of the free set the factor and `hff_inv` belong to.
     nf: usize,
-    /// Cholesky factor of `H_ff` (lower triangle of the top-left `nf × nf`).
-    l: Mat<f64>,
+    /// Cholesky factorisations of `H_ff`, one per free-set size `0..=capacity`
+    /// (the shared [`Cholesky`]; `chol[nf]` holds the current one).
+    chol: Vec<Cholesky>,
     hff_inv: Mat<f64>,
     iterations: usize,
     status: BoxQpStatus,
@@ -154,7 +155,7 @@ impl BoxQp {
             clamped: Vec::with_capacity(capacity),
             gf: vec![0.0; capacity],
             nf: 0,
-            l: zeros(capacity, capacity),
+            chol: (0..=capacity).map(Cholesky::new).collect(),
             hff_inv: zeros(capacity, capacity),
             iterations: 0,
             status: BoxQpStatus::Converged,
@@ -250,7 +251,7 @@ impl BoxQp {
                     gf_max.max(r.abs())
                 };
             }
-            chol_solve(self.l.as_ref(), &mut self.rhs[..nf]);
+            self.chol[nf].solve_vec_in_place(&mut self.rhs[..nf]);
             self.dx[..n].fill(0.0);
             for (a, &fi) in self.free.iter().enumerate() {
                 self.dx[fi] = self.rhs[a];
@@ -284,31 +285,34 @@ impl BoxQp {
     }
 
     /// Cholesky factor and inverse of `H_ff + reg·I` on the current free set.
-    fn factor_free(&mut self, h: MatRef<'_, f64>) -> Result<(), ()> {
+    fn factor_free(&mut self, h: MatRef<'_, f64>) -> Result<(), NotPositiveDefinite> {
         let nf = self.free.len();
+        let chol = &mut self.chol[nf];
+        let mut l = chol.storage_mut();
         for (b, &fj) in self.free.iter().enumerate() {
             for (a, &fi) in self.free.iter().enumerate().skip(b) {
-                self.l[(a, b)] = h[(fi, fj)];
+                l[(a, b)] = h[(fi, fj)];
             }
-            self.l[(b, b)] += self.options.reg;
+            l[(b, b)] += self.options.reg;
         }
         self.nf = 0;
-        chol_factor(&mut self.l, nf)?;
+        chol.factor_in_place()?;
         self.nf = nf;
-        // H_ff⁻¹ column by column (L Lᵀ X = I).
-        for j in 0..nf {
-            let col = &mut self.rhs[..nf];
-            col.fill(0.0);
-            col[j] = 1.0;
-            chol_solve(self.l.as_ref(), col);
-            for i in 0..nf {
-                self.hff_inv[(i, j)] = col[i];
-            }
-        }
+        // H_ff⁻¹ = (L Lᵀ)⁻¹ I.
+        let mut inv = self.hff_inv.as_mut().submatrix_mut(0, 0, nf, nf);
+        fill_zero(inv.rb_mut());
+        add_diagonal(inv.rb_mut(), 1.0);
+        chol.solve_in_place(inv);
         Ok(())
     }
 
-    /// The solution of the last solve.
+    /// The free set of the last solve and the Cholesky factorisation of
+    /// `H_ff + reg·I` on it, for solves with it such as the
+    /// feedback gains of Box-FDDP ([`crate::solver::gains`]).
+    pub(crate) fn free_and_factor(&mut self) -> (&[usize], &mut Cholesky) {
+        (&self.free, &mut self.chol[self.nf])
+    }
+
     pub fn x(&self) -> &[f64] {
         &self.x[..self.n]
     }
@@ -368,49 +372,6 @@ fn objective(h: MatRef<'_, f64>, q: &[f64], reg: f64, x: &[f64], tmp: &mut [f64]
         f + 0.5 * reg * x.iter().map(|v| v * v).sum::<f64>()
     } else {
         f
-    }
-}
-
-/// In-place Cholesky `A = L Lᵀ` of the top-left `n × n` block (lower triangle
-/// read and overwritten); fails on a non-positive (or NaN) pivot.
-fn chol_factor(a: &mut Mat<f64>, n: usize) -> Result<(), ()> {
-    for j in 0..n {
-        let mut d = a[(j, j)];
-        for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
-        }
-        if d.is_nan() || d <= 0.0 {
-            return Err(());
-        }
-        let d = d.sqrt();
-        a[(j, j)] = d;
-        for i in (j + 1)..n {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
-            }
-            a[(i, j)] = s / d;
-        }
-    }
-    Ok(())
-}
-
-/// Solves `L Lᵀ y = b` in place with the factor of [`chol_factor`].
-fn chol_solve(l: MatRef<'_, f64>, b: &mut [f64]) {
-    let n = b.len();
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[(i, k)] * b[k];
-        }
-        b[i] = s / l[(i, i)];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in (i + 1)..n {
-            s -= l[(k, i)] * b[k];
-        }
-        b[i] = s / l[(i, i)];
     }
 }
 
@@ -487,8 +448,9 @@ mod tests {
                     a[(p, r)] = h[(fi, fj)];
                 }
             }
-            chol_factor(&mut a, nf).unwrap();
-            chol_solve(a.as_ref().submatrix(0, 0, nf, nf), &mut b);
+            let mut chol = Cholesky::new(nf);
+            chol.factor(a.as_ref().submatrix(0, 0, nf, nf)).unwrap();
+            chol.solve_vec_in_place(&mut b);
             for (p, &fi) in free.iter().enumerate() {
                 x[fi] = b[p];
             }

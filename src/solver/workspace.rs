@@ -9,7 +9,7 @@ use crate::linalg::{
     Cholesky, Mat, Op,
 };
 use crate::problem::ShootingProblem;
-use crate::solver::gains::feedback_gains;
+use crate::solver::gains::{feedback_gains, gains_from_factor};
 
 /// Why a backward pass failed at a knot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -27,6 +27,9 @@ pub(crate) struct BoxGains {
     /// `Quu⁻¹` restricted to the free controls (zero rows and columns on
     /// the clamped ones), at the knots where the box QP ran.
     pub quu_inv: Vec<Mat<f64>>,
+    /// Rows of `Qux` on the free controls, and their gains (nu_max × ndx).
+    qux_f: Mat<f64>,
+    kf: Mat<f64>,
     /// Bounds of the control step, `u_lb − u`, `u_ub − u` (length nu_max).
     du_lb: Vec<f64>,
     du_ub: Vec<f64>,
@@ -39,6 +42,8 @@ impl BoxGains {
         Self {
             qp: BoxQp::with_options(nu_max, BoxQpOptions::box_fddp()),
             quu_inv: ws.Quu.iter().map(|q| zeros(q.nrows(), q.ncols())).collect(),
+            qux_f: zeros(nu_max, problem.ndx()),
+            kf: zeros(nu_max, problem.ndx()),
             du_lb: vec![0.0; nu_max],
             du_ub: vec![0.0; nu_max],
         }
@@ -236,7 +241,7 @@ impl Workspace {
                         bx.qp
                             .solve(Quu.as_ref(), Qu, &bx.du_lb[..nu], &bx.du_ub[..nu], k)
                             .map_err(|_| BackwardFailure::NotPositiveDefinite(t))?;
-                        let qp = &bx.qp;
+                        let qp = &mut bx.qp;
                         let inv = qp.hff_inv();
                         let quu_inv = &mut bx.quu_inv[t];
                         fill_zero(quu_inv.as_mut());
@@ -245,7 +250,25 @@ impl Workspace {
                                 quu_inv[(fa, fb)] = inv[(a, b)];
                             }
                         }
-                        gemm(K.as_mut(), Op::Set, quu_inv.as_ref(), Qxu.transpose(), 1.0);
+                        // K = Quu⁻¹Qux on the free controls (the QP's factor
+                        // of H_ff, through the shared kernel), 0 on the clamped.
+                        let (free, factor) = qp.free_and_factor();
+                        let nf = free.len();
+                        let mut qux_f = bx.qux_f.as_mut().submatrix_mut(0, 0, nf, K.ncols());
+                        for (a, &fa) in free.iter().enumerate() {
+                            for j in 0..K.ncols() {
+                                qux_f[(a, j)] = Qxu[(j, fa)];
+                            }
+                        }
+                        let mut kf = bx.kf.as_mut().submatrix_mut(0, 0, nf, K.ncols());
+                        gains_from_factor(factor, qux_f.as_ref(), None, kf.as_mut());
+                        fill_zero(K.as_mut());
+                        for (a, &fa) in free.iter().enumerate() {
+                            for j in 0..K.ncols() {
+                                K[(fa, j)] = kf[(a, j)];
+                            }
+                        }
+                        let qp = &bx.qp;
                         for (ki, xi) in k.iter_mut().zip(qp.x()) {
                             *ki = -xi;
                         }
