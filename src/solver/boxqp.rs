@@ -313,6 +313,7 @@ impl BoxQp {
         (&self.free, &mut self.chol[self.nf])
     }
 
+    /// The solution of the last solve.
     pub fn x(&self) -> &[f64] {
         &self.x[..self.n]
     }
