@@ -268,7 +268,6 @@ impl Workspace {
                                 K[(fa, j)] = kf[(a, j)];
                             }
                         }
-                        let qp = &bx.qp;
                         for (ki, xi) in k.iter_mut().zip(qp.x()) {
                             *ki = -xi;
                         }
