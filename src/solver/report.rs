@@ -158,6 +158,15 @@ pub enum SolverError {
         /// Its directional derivative along the QP step.
         slope: f64,
     },
+    /// The SQP's solution has no feedback gains at a knot: `Quu` is not
+    /// positive definite on the null space of the active constraints there.
+    #[error("the constrained solution has no feedback gains at knot {knot}: Quu is not positive definite on the null space of the active constraints (iteration {iter})")]
+    ActiveSetNotPositive {
+        /// Iteration index.
+        iter: usize,
+        /// Knot index.
+        knot: usize,
+    },
     /// The line search kept failing until the regularisation reached its maximum.
     #[error("the line search failed at iteration {iter}: regularisation reached its maximum {preg:e}")]
     RegularizationExhausted {

@@ -26,6 +26,7 @@
 #![allow(non_snake_case)]
 
 mod gains;
+use gains::ActiveSetGains;
 mod qp;
 
 use clarabel::solver::DefaultSettings;
@@ -158,10 +159,8 @@ pub struct Sqp {
     us_try: Vec<Vec<f64>>,
     fs: Vec<Vec<f64>>,
     step: Vec<f64>,
-    K: Vec<Mat<f64>>,
-    k: Vec<Vec<f64>>,
-    Vx: Vec<Vec<f64>>,
-    Vxx: Vec<Mat<f64>>,
+    /// The feedback gains and value function of the solution.
+    gains: ActiveSetGains,
     is_feasible: bool,
     merit_weight: f64,
     /// The KKT parts of the last iteration: (stationarity, gaps, violation).
@@ -184,7 +183,6 @@ impl Sqp {
         let (xs, us) = problem.zero_trajectory();
         let t = problem.horizon();
         let ndx = problem.ndx();
-        let nus: Vec<usize> = us.iter().map(Vec::len).collect();
         Self {
             options: Self::default_options(),
             settings: SqpSettings::default(),
@@ -194,10 +192,7 @@ impl Sqp {
             us_try: us.clone(),
             fs: vec![vec![0.0; ndx]; t + 1],
             step: vec![0.0; ndx],
-            K: nus.iter().map(|&nu| Mat::zeros(nu, ndx)).collect(),
-            k: nus.iter().map(|&nu| vec![0.0; nu]).collect(),
-            Vx: vec![vec![0.0; ndx]; t + 1],
-            Vxx: vec![Mat::zeros(ndx, ndx); t + 1],
+            gains: ActiveSetGains::new(&problem),
             xs,
             us,
             is_feasible: false,
@@ -425,11 +420,9 @@ impl Sqp {
         let qp = self
             .qp
             .get_or_insert_with(|| HorizonQp::new(&self.problem, self.settings.clarabel()));
-        let g = gains::active_set_gains(&self.problem, qp, &self.fs, self.settings.active_tol);
-        self.K = g.K;
-        self.k = g.k;
-        self.Vx = g.Vx;
-        self.Vxx = g.Vxx;
+        self.gains
+            .compute(&self.problem, qp, &self.fs, self.settings.active_tol)
+            .map_err(|e| SolverError::ActiveSetNotPositive { iter, knot: e.knot })?;
         Ok(SolveReport {
             status,
             iter,
@@ -504,16 +497,16 @@ impl Solver for Sqp {
         &self.us
     }
     fn K(&self) -> &[Mat<f64>] {
-        &self.K
+        &self.gains.K
     }
     fn k(&self) -> &[Vec<f64>] {
-        &self.k
+        &self.gains.k
     }
     fn Vx(&self) -> &[Vec<f64>] {
-        &self.Vx
+        &self.gains.Vx
     }
     fn Vxx(&self) -> &[Mat<f64>] {
-        &self.Vxx
+        &self.gains.Vxx
     }
     fn fs(&self) -> &[Vec<f64>] {
         &self.fs
