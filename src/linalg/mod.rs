@@ -11,10 +11,12 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, ColMut, ColRef, Par};
 
 pub use faer::reborrow::{Reborrow, ReborrowMut};
-pub use faer::{Mat, MatMut, MatRef};
+pub use faer::{MatMut, MatRef};
+pub use mat::Mat;
 
 pub(crate) mod cpu;
 mod lower_product;
+mod mat;
 pub(crate) mod small;
 
 /// Whether a kernel overwrites its destination or accumulates into it.

@@ -228,7 +228,7 @@ pub fn min_norm_inverse(what: &str, a: &Mat<f64>) -> Result<Mat<f64>, ContactNoi
     // (A Aᵀ) Y = A, so A† = Yᵀ.
     let mut y = a.clone();
     llt.solve_in_place(y.as_mut());
-    Ok(y.transpose().to_owned())
+    Ok(Mat::from_view(y.transpose()))
 }
 
 /// The null-space projector of eq. (23), `P = I − A†A` (`n × n`, `n =
@@ -521,7 +521,7 @@ impl ContactNoise {
                     let a_s = state_jacobian(model, data, x, &[s])?;
                     let mut map = min_norm_inverse(&format!("swing {}", frame_names(model, &[s])), &a_s)?;
                     for (c, &sc) in sd.iter().enumerate() {
-                        map.col_mut(c).iter_mut().for_each(|e| *e *= sc);
+                        map.col_as_slice_mut(c).iter_mut().for_each(|e| *e *= sc);
                     }
                     if let Some(p) = &projector {
                         let mut t = zeros(ndx, 6);
@@ -536,7 +536,10 @@ impl ContactNoise {
         let mut factor = zeros(ndx, cols);
         let mut c0 = 0;
         for b in &blocks {
-            factor.as_mut().submatrix_mut(0, c0, ndx, b.ncols()).copy_from(b);
+            factor
+                .as_mut()
+                .submatrix_mut(0, c0, ndx, b.ncols())
+                .copy_from(b.as_ref());
             c0 += b.ncols();
         }
         check_finite("contact noise factor", &factor)?;

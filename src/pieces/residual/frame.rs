@@ -4,7 +4,6 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::{Collector, Dependence, Residual, ResidualData};
-use crate::linalg::ReborrowMut;
 use crate::multibody::jacobians::{get_frame_jacobian, ReferenceFrame};
 use crate::spatial::{explog, Se3};
 
@@ -51,7 +50,7 @@ impl Residual for FrameTranslation {
             c.data,
             self.frame,
             ReferenceFrame::LocalWorldAligned,
-            d.J.rb_mut(),
+            d.J.as_mut(),
         );
         for k in 0..nv {
             for r in 0..3 {
@@ -94,7 +93,7 @@ impl Residual for FramePlacement {
         let nv = c.model.nv;
         let m = self.mref.inverse_compose(&c.data.oMf[self.frame]);
         let jl = explog::jlog6(&m);
-        get_frame_jacobian(c.model, c.data, self.frame, ReferenceFrame::Local, d.J.rb_mut());
+        get_frame_jacobian(c.model, c.data, self.frame, ReferenceFrame::Local, d.J.as_mut());
         for k in 0..nv {
             for r in 0..6 {
                 let mut s = 0.0;
@@ -139,7 +138,7 @@ impl Residual for FrameRotation {
         let nv = c.model.nv;
         let r = self.rref.transpose() * c.data.oMf[self.frame].rotation;
         let jl = explog::jlog3(&r);
-        get_frame_jacobian(c.model, c.data, self.frame, ReferenceFrame::Local, d.J.rb_mut());
+        get_frame_jacobian(c.model, c.data, self.frame, ReferenceFrame::Local, d.J.as_mut());
         for k in 0..nv {
             for row in 0..3 {
                 let mut s = 0.0;

@@ -1,7 +1,6 @@
 //! The jump of the centre-of-mass velocity at an impulse.
 
 use super::{Collector, Dependence, Residual, ResidualData};
-use crate::linalg::ReborrowMut;
 use crate::multibody::jacobians::com_velocity_derivatives;
 
 /// `r = J_com(q) (v⁺ − v)` (nr = 3, world axes): the jump of the
@@ -59,7 +58,7 @@ impl Residual for ImpulseCoM {
         for k in 0..nv {
             d.w[k] = imp.vnext[k] - c.x[nq + k];
         }
-        com_velocity_derivatives(model, data, &d.w, d.Rx.rb_mut().subcols_mut(0, nv));
+        com_velocity_derivatives(model, data, &d.w, d.Rx.as_mut().subcols_mut(0, nv));
         let jcom = &data.Jcom;
         for col in 0..nv {
             for r in 0..3 {

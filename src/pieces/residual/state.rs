@@ -3,7 +3,6 @@
 use std::sync::Arc;
 
 use super::{Collector, Dependence, Residual, ResidualData, Structure};
-use crate::linalg::ReborrowMut;
 use crate::state::State;
 
 /// `r = x ⊖ x_ref` (nr = ndx), `Rx = ∂(x ⊖ x_ref)/∂x` (Crocoddyl's `ResidualModelState`).
@@ -57,7 +56,7 @@ impl Residual for StateResidual {
     }
     fn calc_diff(&self, d: &mut ResidualData, c: &Collector<'_>) {
         // Only the blocks change; the rest of Rx stays at its initial zeros.
-        self.state.jdiff_second_blocks(&self.xref, c.x, d.Rx.rb_mut());
+        self.state.jdiff_second_blocks(&self.xref, c.x, d.Rx.as_mut());
     }
     fn name(&self) -> &str {
         "ResidualModelState"
