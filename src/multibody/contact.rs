@@ -171,8 +171,18 @@ pub struct ContactDynamicsData {
 }
 
 impl ContactDynamicsData {
-    /// Buffers for `contacts` on `model`.
+    /// Buffers for `contacts` on `model`, for the contact and the impulse
+    /// dynamics and their derivatives.
     pub fn new(model: &Model, contacts: &[Contact]) -> Self {
+        let mut cd = Self::for_contact_dynamics(model, contacts);
+        cd.dd.reserve_kinematics(model);
+        cd
+    }
+
+    /// Buffers for the contact dynamics and their derivatives only: without
+    /// the kinematics-derivative buffers that only
+    /// [`impulse_dynamics_derivatives`] uses (it makes them on its first call).
+    pub fn for_contact_dynamics(model: &Model, contacts: &[Contact]) -> Self {
         let nv = model.nv;
         let nc: usize = contacts.iter().map(Contact::dim).sum();
         Self {
@@ -194,7 +204,7 @@ impl ContactDynamicsData {
                 la: zeros(nc, nv),
                 ll: zeros(nc, nc),
             },
-            dd: DerivativeData::new(model),
+            dd: DerivativeData::for_dynamics(model),
             jm: zeros(nc, nv),
             s: zeros(nc, nc),
             s_llt: Cholesky::new(nc),

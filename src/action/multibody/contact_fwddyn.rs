@@ -292,7 +292,7 @@ impl DifferentialActionModel for ContactFwdDynamics {
     fn create_workspace(&self) -> Self::Workspace {
         let model = self.model();
         let contacts: Vec<Contact> = self.contacts.iter().map(|c| c.contact).collect();
-        let mut contact = ContactDynamicsData::new(model, &contacts);
+        let mut contact = ContactDynamicsData::for_contact_dynamics(model, &contacts);
         contact.set_force_derivatives(self.force_derivatives);
         ContactFwdDynamicsWorkspace {
             data: Data::new(model),

@@ -19,6 +19,7 @@ use crate::spatial::Motion;
 /// gravity) and their derivatives with respect to `q` and `v`.
 fn forward_sweep(model: &Model, data: &mut Data, dd: &mut DerivativeData, q: &[f64], v: &[f64], a: &[f64]) {
     let n = model.njoints();
+    dd.reserve_kinematics(model);
     forward_kinematics(model, data, q);
     data.v[0] = Motion::zero();
     data.a[0] = Motion::zero();

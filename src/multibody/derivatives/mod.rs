@@ -60,13 +60,22 @@ pub struct DerivativeData {
 impl DerivativeData {
     /// Buffers for `model`.
     pub fn new(model: &Model) -> Self {
+        let mut d = Self::for_dynamics(model);
+        d.reserve_kinematics(model);
+        d
+    }
+
+    /// Buffers for `model`'s dynamics derivatives (RNEA, ABA) only: without
+    /// the per-joint buffers of [`forward_kinematics_derivatives`] (four
+    /// `njoints × nv` motions), which that function then makes on its first
+    /// call ([`Self::reserve_kinematics`] makes them beforehand).
+    pub fn for_dynamics(model: &Model) -> Self {
         let (n, nv) = (model.njoints(), model.nv);
-        let m = || vec![vec![Motion::zero(); nv]; n];
         Self {
-            dv_dq: m(),
-            dv_dv: m(),
-            da_dq: m(),
-            da_dv: m(),
+            dv_dq: Vec::new(),
+            dv_dv: Vec::new(),
+            da_dq: Vec::new(),
+            da_dv: Vec::new(),
             J: vec![Motion::zero(); nv],
             dVdq: vec![Motion::zero(); nv],
             dAdq: vec![Motion::zero(); nv],
@@ -85,6 +94,19 @@ impl DerivativeData {
             ddq_dv: zeros(nv, nv),
             ddq_dtau: zeros(nv, nv),
             acc: vec![0.0; nv],
+        }
+    }
+
+    /// Makes the buffers of [`forward_kinematics_derivatives`] if they are
+    /// not there yet (a no-op otherwise).
+    pub fn reserve_kinematics(&mut self, model: &Model) {
+        let (n, nv) = (model.njoints(), model.nv);
+        if self.dv_dq.len() != n {
+            let m = || vec![vec![Motion::zero(); nv]; n];
+            self.dv_dq = m();
+            self.dv_dv = m();
+            self.da_dq = m();
+            self.da_dv = m();
         }
     }
 }
