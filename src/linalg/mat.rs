@@ -134,16 +134,28 @@ impl std::ops::Index<(usize, usize)> for Mat<f64> {
     type Output = f64;
     #[inline]
     fn index(&self, (i, j): (usize, usize)) -> &f64 {
-        assert!(i < self.nrows, "row {i} out of {} rows", self.nrows);
-        &self.data[j * self.nrows + i]
+        assert!(
+            i < self.nrows && j < self.ncols,
+            "({i}, {j}) outside a {} × {} matrix",
+            self.nrows,
+            self.ncols
+        );
+        // SAFETY: i < nrows and j < ncols, so j·nrows + i < nrows·ncols = data.len().
+        unsafe { self.data.get_unchecked(j * self.nrows + i) }
     }
 }
 
 impl std::ops::IndexMut<(usize, usize)> for Mat<f64> {
     #[inline]
     fn index_mut(&mut self, (i, j): (usize, usize)) -> &mut f64 {
-        assert!(i < self.nrows, "row {i} out of {} rows", self.nrows);
-        &mut self.data[j * self.nrows + i]
+        assert!(
+            i < self.nrows && j < self.ncols,
+            "({i}, {j}) outside a {} × {} matrix",
+            self.nrows,
+            self.ncols
+        );
+        // SAFETY: i < nrows and j < ncols, so j·nrows + i < nrows·ncols = data.len().
+        unsafe { self.data.get_unchecked_mut(j * self.nrows + i) }
     }
 }
 

@@ -123,6 +123,7 @@ pub(crate) fn crba_placed(model: &Model, data: &mut Data) {
     for i in 0..model.njoints() {
         data.Ycrb[i] = OriginInertia::from_inertia(&model.inertias[i]);
     }
+    let nv = model.nv;
     for i in (1..model.njoints()).rev() {
         let ji = &model.joints[i];
         for k in 0..ji.nv() {
@@ -132,10 +133,12 @@ pub(crate) fn crba_placed(model: &Model, data: &mut Data) {
             let mut j = i;
             loop {
                 let jj = &model.joints[j];
+                let m = data.M.as_mut_slice();
                 for r in 0..jj.nv() {
                     let val = jj.kind.project(r, &f);
-                    data.M[(jj.idx_v + r, col)] = val;
-                    data.M[(col, jj.idx_v + r)] = val;
+                    let row = jj.idx_v + r;
+                    m[col * nv + row] = val;
+                    m[row * nv + col] = val;
                 }
                 if jj.parent == 0 {
                     break;
