@@ -309,6 +309,27 @@ fn every_bad_fixture_exits_with_2_and_a_positioned_message() {
     }
 }
 
+/// `crocus check FILE` succeeds and its description holds every fragment.
+fn check_describes(file: &str, fragments: &[&str]) {
+    let (code, out, err) = crocus(&["check", file]);
+    assert_eq!(code, 0, "{err}");
+    for fragment in fragments {
+        assert!(out.contains(fragment), "no `{fragment}` in\n{out}");
+    }
+}
+
+/// `crocus solve FILE --out DIR` (a fresh temporary DIR named by `tag`)
+/// succeeds: its output and the solution.json it wrote.
+fn solve_to_json(file: &str, tag: &str) -> (String, serde_json::Value) {
+    let out_dir = std::env::temp_dir().join(format!("crocus-cli-{tag}-{}", std::process::id()));
+    let out_arg = out_dir.display().to_string();
+    let (code, out, err) = crocus(&["solve", file, "--out", &out_arg]);
+    assert_eq!(code, 0, "{out}{err}");
+    let j = serde_json::from_str(&std::fs::read_to_string(out_dir.join("solution.json")).unwrap()).unwrap();
+    std::fs::remove_dir_all(&out_dir).unwrap();
+    (out, j)
+}
+
 /// The risk-sensitive swing (`problems/solo12/swing_risk.yaml`): `check`
 /// describes its noise; `solve` runs FDDP then the risk-sensitive solver and
 /// writes solution.json with the impedance schedule (`Kp_norm`, `Kd_norm`:
@@ -319,28 +340,20 @@ fn every_bad_fixture_exits_with_2_and_a_positioned_message() {
 #[test]
 fn solve_the_risk_sensitive_swing_writes_the_impedance_schedule() {
     let file = problem_file("solo12/swing_risk.yaml");
-    let (code, out, err) = crocus(&["check", &file]);
-    assert_eq!(code, 0, "{err}");
-    for fragment in [
-        "solver: risk_sensitive",
-        "risk-sensitive: σ = 1e-3, warm start fddp",
-        "process Ω = 1e-6·I",
-        "predictor form, Γ_fs = 5e-3·I",
-        "contact model `contact` (position 5e-4, velocity 1e-4) on 29 knots",
-    ] {
-        assert!(out.contains(fragment), "no `{fragment}` in\n{out}");
-    }
-
-    let out_dir = std::env::temp_dir().join(format!("crocus-cli-risk-{}", std::process::id()));
-    let out_arg = out_dir.display().to_string();
-    let (code, out, err) = crocus(&["solve", &file, "--out", &out_arg]);
-    assert_eq!(code, 0, "{out}{err}");
+    check_describes(
+        &file,
+        &[
+            "solver: risk_sensitive",
+            "risk-sensitive: σ = 1e-3, warm start fddp",
+            "process Ω = 1e-6·I",
+            "predictor form, Γ_fs = 5e-3·I",
+            "contact model `contact` (position 5e-4, velocity 1e-4) on 29 knots",
+        ],
+    );
+    let (out, j) = solve_to_json(&file, "risk");
     assert!(out.contains("warm start: FDDP"), "{out}");
     assert!(out.contains("FDDP: converged in"), "{out}");
     assert!(out.contains("RiskSensitive: converged in"), "{out}");
-    let j: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out_dir.join("solution.json")).unwrap()).unwrap();
-    std::fs::remove_dir_all(&out_dir).unwrap();
     assert_eq!(j["solver"], "RiskSensitive");
     assert_eq!(j["converged"], true);
     assert_eq!(j["sigma"], 1e-3);
@@ -422,27 +435,19 @@ fn solve_the_risk_sensitive_swing_writes_the_impedance_schedule() {
 #[test]
 fn solve_the_ral2021_swing() {
     let file = problem_file("solo12/swing_ral2021.yaml");
-    let (code, out, err) = crocus(&["check", &file]);
-    assert_eq!(code, 0, "{err}");
-    for fragment in [
-        "risk-sensitive: σ = 1e1, warm start fddp, recursion ral2021",
-        "process Ω = 1e-11·I; initial P₀ = 1e-7·I",
-        "filtered form, Γ_fs = 1e-7·I",
-        "contact model `contact` (position 5e-5, velocity 1e-5) on 29 knots",
-    ] {
-        assert!(out.contains(fragment), "no `{fragment}` in\n{out}");
-    }
-
-    let out_dir = std::env::temp_dir().join(format!("crocus-cli-ral2021-{}", std::process::id()));
-    let out_arg = out_dir.display().to_string();
-    let (code, out, err) = crocus(&["solve", &file, "--out", &out_arg]);
-    assert_eq!(code, 0, "{out}{err}");
+    check_describes(
+        &file,
+        &[
+            "risk-sensitive: σ = 1e1, warm start fddp, recursion ral2021",
+            "process Ω = 1e-11·I; initial P₀ = 1e-7·I",
+            "filtered form, Γ_fs = 1e-7·I",
+            "contact model `contact` (position 5e-5, velocity 1e-5) on 29 knots",
+        ],
+    );
+    let (out, j) = solve_to_json(&file, "ral2021");
     assert!(out.contains("FDDP: converged in"), "{out}");
     assert!(out.contains("ral2021 recursion"), "{out}");
     assert!(out.contains("RiskSensitiveRal2021: converged in"), "{out}");
-    let j: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out_dir.join("solution.json")).unwrap()).unwrap();
-    std::fs::remove_dir_all(&out_dir).unwrap();
     assert_eq!(j["solver"], "RiskSensitiveRal2021");
     assert_eq!(j["converged"], true);
     assert_eq!(j["sigma"], 10.0);

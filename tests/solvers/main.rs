@@ -11,6 +11,7 @@ mod choice;
 mod crocoddyl_boxfddp;
 mod crocoddyl_solo12;
 mod crocoddyl_unicycle;
+mod dense_lq;
 mod errors;
 mod fddp_infeasible;
 mod gait_solo12;

@@ -11,19 +11,14 @@
 //!   loop (plant, estimator, policy).
 #![allow(non_snake_case)]
 
-use std::sync::Arc;
-
-use crocus::action::toy::{Lqr, QuadraticCost};
 use crocus::linalg::Mat;
 use crocus::noise::{Channel, Measurement, MeasurementForm, Noise};
 use crocus::problem::ShootingProblem;
 use crocus::solver::{Ddp, RiskSensitive, Solver, SolverError};
-use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-type M = DMatrix<f64>;
-type V = DVector<f64>;
+use super::dense_lq::*;
 
 /// A time-varying linear-quadratic problem and its noise, as plain matrices.
 struct Lq {
@@ -54,27 +49,6 @@ fn normal(rng: &mut ChaCha8Rng) -> f64 {
     let u1: f64 = rng.random::<f64>().max(1e-300);
     let u2: f64 = rng.random::<f64>();
     (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-}
-
-fn rand_mat(rng: &mut ChaCha8Rng, r: usize, c: usize, scale: f64) -> M {
-    M::from_fn(r, c, |_, _| scale * (2.0 * rng.random::<f64>() - 1.0))
-}
-
-fn rand_pd(rng: &mut ChaCha8Rng, n: usize, scale: f64) -> M {
-    let a = rand_mat(rng, n, n, 1.0);
-    (&a * a.transpose() / n as f64 + M::identity(n, n) * 0.2) * scale
-}
-
-fn rand_vec(rng: &mut ChaCha8Rng, n: usize, scale: f64) -> V {
-    V::from_fn(n, |_, _| scale * (2.0 * rng.random::<f64>() - 1.0))
-}
-
-fn to_mat(a: &M) -> Mat<f64> {
-    Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)])
-}
-
-fn to_dm(a: &Mat<f64>) -> M {
-    M::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)])
 }
 
 impl Lq {
@@ -139,39 +113,19 @@ impl Lq {
     }
 
     fn problem(&self) -> ShootingProblem {
-        let (n, m) = (self.n, self.m);
-        let running: Vec<Arc<Lqr>> = (0..self.horizon())
-            .map(|t| {
-                let cost = QuadraticCost::new(
-                    to_mat(&self.Q[t]),
-                    to_mat(&self.R[t]),
-                    to_mat(&self.N[t]),
-                    self.q[t].as_slice().to_vec(),
-                    self.r[t].as_slice().to_vec(),
-                )
-                .unwrap();
-                Arc::new(
-                    Lqr::new(
-                        to_mat(&self.A[t]),
-                        to_mat(&self.B[t]),
-                        self.f[t].as_slice().to_vec(),
-                        cost,
-                    )
-                    .unwrap(),
-                )
-            })
-            .collect();
-        let cost = QuadraticCost::new(
-            to_mat(&self.QT),
-            to_mat(&M::identity(m, m)),
-            to_mat(&M::zeros(n, m)),
-            self.qT.as_slice().to_vec(),
-            vec![0.0; m],
-        )
-        .unwrap();
-        let terminal =
-            Arc::new(Lqr::new(to_mat(&M::identity(n, n)), to_mat(&M::zeros(n, m)), vec![0.0; n], cost).unwrap());
-        ShootingProblem::new(self.x0.as_slice().to_vec(), running, terminal).unwrap()
+        lq_problem(LqMatrices {
+            A: &self.A,
+            B: &self.B,
+            f: Some(&self.f),
+            Q: &self.Q,
+            R: &self.R,
+            N: &self.N,
+            q: &self.q,
+            r: &self.r,
+            QT: &self.QT,
+            qT: &self.qT,
+            x0: &self.x0,
+        })
     }
 
     fn noise(&self, form: Option<MeasurementForm>, initial: bool) -> Noise {
@@ -225,28 +179,6 @@ struct Dense {
     s: Vec<V>,
     c: Vec<f64>,
     J: f64,
-}
-
-fn blockdiag(a: &M, b: &M) -> M {
-    let mut out = M::zeros(a.nrows() + b.nrows(), a.ncols() + b.ncols());
-    out.view_mut((0, 0), a.shape()).copy_from(a);
-    out.view_mut(a.shape(), b.shape()).copy_from(b);
-    out
-}
-
-fn stack2(a: &M, b: &M, c: &M, d: &M) -> M {
-    let (r1, c1) = a.shape();
-    let (r2, c2) = d.shape();
-    let mut out = M::zeros(r1 + r2, c1 + c2);
-    out.view_mut((0, 0), (r1, c1)).copy_from(a);
-    out.view_mut((0, c1), (r1, c2)).copy_from(b);
-    out.view_mut((r1, 0), (r2, c1)).copy_from(c);
-    out.view_mut((r1, c1), (r2, c2)).copy_from(d);
-    out
-}
-
-fn inv(a: &M) -> M {
-    a.clone().try_inverse().expect("invertible")
 }
 
 /// `(1/σ) log E exp(σ(½ξᵀSξ + gᵀξ))`, `ξ = Lη`… written with `W = (Σ⁻¹ − σ S)⁻¹`
@@ -403,25 +335,6 @@ fn dense(lq: &Lq, form: Option<MeasurementForm>, initial: bool, sigma: f64, use_
         s,
         c,
         J,
-    }
-}
-
-fn close(a: f64, b: f64, tol: f64) -> bool {
-    (a - b).abs() <= tol * a.abs().max(b.abs()).max(1.0)
-}
-
-fn assert_mat(what: &str, a: &M, b: &M, tol: f64) {
-    assert_eq!(a.shape(), b.shape(), "{what}: shapes");
-    for i in 0..a.nrows() {
-        for j in 0..a.ncols() {
-            assert!(
-                close(a[(i, j)], b[(i, j)], tol),
-                "{what}[{i},{j}]: {} vs {} (diff {:e})\n{a}\n{b}",
-                a[(i, j)],
-                b[(i, j)],
-                a[(i, j)] - b[(i, j)]
-            );
-        }
     }
 }
 

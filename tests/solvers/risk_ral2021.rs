@@ -9,19 +9,14 @@
 //! - its outer loop on a linear-quadratic problem and on the Solo12 swing.
 #![allow(non_snake_case)]
 
-use std::sync::Arc;
-
-use crocus::action::toy::{Lqr, QuadraticCost};
 use crocus::linalg::Mat;
 use crocus::noise::{Channel, Measurement, MeasurementForm, Noise, NoiseError};
 use crocus::problem::ShootingProblem;
 use crocus::solver::{Ddp, RiskSensitive, RiskSensitiveRal2021, Solver};
-use nalgebra::{DMatrix, DVector};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-type M = DMatrix<f64>;
-type V = DVector<f64>;
+use super::dense_lq::*;
 
 /// A time-varying linear-quadratic problem and its noise as plain matrices.
 struct Lq {
@@ -48,31 +43,6 @@ struct Lq {
 /// current state (`F = I`), none.
 const FORMS: [Option<MeasurementForm>; 3] = [Some(MeasurementForm::Filtered), Some(MeasurementForm::Predictor), None];
 const FILTERED: Option<MeasurementForm> = Some(MeasurementForm::Filtered);
-
-fn rand_mat(rng: &mut ChaCha8Rng, r: usize, c: usize, scale: f64) -> M {
-    M::from_fn(r, c, |_, _| scale * (2.0 * rng.random::<f64>() - 1.0))
-}
-
-fn rand_pd(rng: &mut ChaCha8Rng, n: usize, scale: f64) -> M {
-    let a = rand_mat(rng, n, n, 1.0);
-    (&a * a.transpose() / n as f64 + M::identity(n, n) * 0.2) * scale
-}
-
-fn rand_vec(rng: &mut ChaCha8Rng, n: usize, scale: f64) -> V {
-    V::from_fn(n, |_, _| scale * (2.0 * rng.random::<f64>() - 1.0))
-}
-
-fn to_mat(a: &M) -> Mat<f64> {
-    Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)])
-}
-
-fn to_dm(a: &Mat<f64>) -> M {
-    M::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)])
-}
-
-fn inv(a: &M) -> M {
-    a.clone().try_inverse().expect("invertible")
-}
 
 fn sym(a: &M) -> M {
     (a + a.transpose()) * 0.5
@@ -121,31 +91,19 @@ impl Lq {
     }
 
     fn problem(&self) -> ShootingProblem {
-        let (n, m) = (self.n, self.m);
-        let running: Vec<Arc<Lqr>> = (0..self.horizon())
-            .map(|t| {
-                let cost = QuadraticCost::new(
-                    to_mat(&self.Q[t]),
-                    to_mat(&self.R[t]),
-                    to_mat(&self.N[t]),
-                    self.q[t].as_slice().to_vec(),
-                    self.r[t].as_slice().to_vec(),
-                )
-                .unwrap();
-                Arc::new(Lqr::new(to_mat(&self.A[t]), to_mat(&self.B[t]), vec![0.0; n], cost).unwrap())
-            })
-            .collect();
-        let cost = QuadraticCost::new(
-            to_mat(&self.QT),
-            to_mat(&M::identity(m, m)),
-            to_mat(&M::zeros(n, m)),
-            self.qT.as_slice().to_vec(),
-            vec![0.0; m],
-        )
-        .unwrap();
-        let terminal =
-            Arc::new(Lqr::new(to_mat(&M::identity(n, n)), to_mat(&M::zeros(n, m)), vec![0.0; n], cost).unwrap());
-        ShootingProblem::new(self.x0.as_slice().to_vec(), running, terminal).unwrap()
+        lq_problem(LqMatrices {
+            A: &self.A,
+            B: &self.B,
+            f: None,
+            Q: &self.Q,
+            R: &self.R,
+            N: &self.N,
+            q: &self.q,
+            r: &self.r,
+            QT: &self.QT,
+            qT: &self.qT,
+            x0: &self.x0,
+        })
     }
 
     /// The noise: process `C Ω Cᵀ`, and (if `form`) the full state
@@ -191,24 +149,6 @@ struct Dense {
     k: Vec<V>,
     S: Vec<M>,
     s: Vec<V>,
-}
-
-fn blockdiag(a: &M, b: &M) -> M {
-    let mut out = M::zeros(a.nrows() + b.nrows(), a.ncols() + b.ncols());
-    out.view_mut((0, 0), a.shape()).copy_from(a);
-    out.view_mut(a.shape(), b.shape()).copy_from(b);
-    out
-}
-
-fn stack2(a: &M, b: &M, c: &M, d: &M) -> M {
-    let (r1, c1) = a.shape();
-    let (r2, c2) = d.shape();
-    let mut out = M::zeros(r1 + r2, c1 + c2);
-    out.view_mut((0, 0), (r1, c1)).copy_from(a);
-    out.view_mut((0, c1), (r1, c2)).copy_from(b);
-    out.view_mut((r1, 0), (r2, c1)).copy_from(c);
-    out.view_mut((r1, c1), (r2, c2)).copy_from(d);
-    out
 }
 
 /// The research note's §1.2 filter with `F = A` and §1.4 recursion, written
@@ -331,25 +271,6 @@ fn dense_at(lq: &Lq, form: Option<MeasurementForm>, sigma: f64, xs: &[V], us: &[
         k[t] = kt;
     }
     Dense { G, Sigma, K, k, S, s }
-}
-
-fn close(a: f64, b: f64, tol: f64) -> bool {
-    (a - b).abs() <= tol * a.abs().max(b.abs()).max(1.0)
-}
-
-fn assert_mat(what: &str, a: &M, b: &M, tol: f64) {
-    assert_eq!(a.shape(), b.shape(), "{what}: shapes");
-    for i in 0..a.nrows() {
-        for j in 0..a.ncols() {
-            assert!(
-                close(a[(i, j)], b[(i, j)], tol),
-                "{what}[{i},{j}]: {} vs {} (diff {:e})",
-                a[(i, j)],
-                b[(i, j)],
-                a[(i, j)] - b[(i, j)]
-            );
-        }
-    }
 }
 
 fn assert_vec(what: &str, a: &[f64], b: &V, tol: f64) {
