@@ -5,7 +5,7 @@
 //!
 //! | module | layer |
 //! |---|---|
-//! | [`linalg`] | dense kernels (faer) used by every layer |
+//! | [`linalg`] | crocus's matrix and views, dense kernels (on faer, kept private) |
 //! | [`spatial`] | SE3, motions, forces, inertias, exp/log and their Jacobians |
 //! | [`multibody`] | rigid-body models from URDF, kinematics, dynamics, contacts and derivatives |
 //! | [`state`] | states on manifolds: `⊕`, `⊖` and their Jacobians (Euclidean, multibody) |

@@ -515,3 +515,38 @@ fn the_solver_core_has_no_expect() {
         assert_eq!(n, 0, "{}: {n} `.expect(` outside tests", f.display());
     }
 }
+
+/// faer is crocus's private matrix library: no module but `linalg` names it,
+/// and no public item of `linalg` has it in its signature (a faer upgrade is
+/// not a breaking change for users).
+#[test]
+fn faer_stays_inside_linalg() {
+    let krate = collect(&src().join("lib.rs"));
+    let mut found = Vec::new();
+    for (path, code) in &krate.modules {
+        let name = path.join("::");
+        let words = |s: &str| s.split(|c: char| !c.is_alphanumeric() && c != '_').any(|w| w == "faer");
+        if path.first().map(String::as_str) != Some("linalg") {
+            if words(code) {
+                found.push(format!("crate::{name} names faer"));
+            }
+            continue;
+        }
+        // A public item's signature: from `pub ` to its first `{` or `;`.
+        for (i, _) in code.match_indices("pub ") {
+            if i > 0 && !code[..i].ends_with(|c: char| c.is_whitespace()) {
+                continue;
+            }
+            let rest = &code[i..];
+            let end = rest.find(['{', ';']).unwrap_or(rest.len());
+            if words(&rest[..end]) {
+                found.push(format!("crate::{name}: `{}`", rest[..end].trim()));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "faer outside linalg's private code:\n  {}",
+        found.join("\n  ")
+    );
+}

@@ -20,7 +20,7 @@
 #[cfg(target_arch = "x86_64")]
 use super::cpu::has_fma;
 use super::Op;
-use faer::{MatMut, MatRef};
+use super::{MatMut, MatRef};
 
 /// `tril(C) (op)= α tril(X Y)`, `C` `n × n`, `X` `n × k`, `Y` `k × n`; the
 /// strict upper triangle of `C` is left untouched.
@@ -65,7 +65,9 @@ pub(crate) fn lower_product(c: MatMut<'_, f64>, op: Op, x: MatRef<'_, f64>, y: M
                 }
             }
             // SAFETY: the first n·k entries were written above.
-            let xc = unsafe { MatRef::from_raw_parts(buf.as_ptr() as *const f64, n, k, 1, n as isize) };
+            let xc = MatRef::from_faer(unsafe {
+                faer::MatRef::from_raw_parts(buf.as_ptr() as *const f64, n, k, 1, n as isize)
+            });
             // SAFETY: the CPU has AVX2 and FMA (checked above).
             unsafe { lower_product_fma(c, op, xc, y, alpha) };
             return;
@@ -427,7 +429,7 @@ unsafe fn tile_any<const FULL: bool>(o: Operands, op: Op, alpha: f64, i0: usize,
 #[cfg(test)]
 mod tests {
     use super::*;
-    use faer::Mat;
+    use crate::linalg::Mat;
 
     fn rand_mat(m: usize, n: usize, seed: &mut u64) -> Mat<f64> {
         Mat::from_fn(m, n, |_, _| {

@@ -6,7 +6,7 @@
 //! ([`Mat::as_ref`], [`Mat::as_mut`]). The storage is crocus's own, so the
 //! matrix library behind the kernels can change without changing this type.
 
-use faer::{MatMut, MatRef};
+use super::{MatMut, MatRef};
 
 /// A dense column-major matrix of `f64` (the parameter is always `f64`; it
 /// keeps the spelling `Mat<f64>` of the signatures).
@@ -114,13 +114,19 @@ impl Mat<f64> {
     /// A view, for the kernels of [`crate::linalg`].
     #[inline]
     pub fn as_ref(&self) -> MatRef<'_, f64> {
-        MatRef::from_column_major_slice(&self.data, self.nrows, self.ncols)
+        MatRef::from_faer(faer::MatRef::from_column_major_slice(
+            &self.data, self.nrows, self.ncols,
+        ))
     }
 
     /// A mutable view, for the kernels of [`crate::linalg`].
     #[inline]
     pub fn as_mut(&mut self) -> MatMut<'_, f64> {
-        MatMut::from_column_major_slice_mut(&mut self.data, self.nrows, self.ncols)
+        MatMut::from_faer(faer::MatMut::from_column_major_slice_mut(
+            &mut self.data,
+            self.nrows,
+            self.ncols,
+        ))
     }
 
     /// The transposed view.

@@ -8,16 +8,17 @@
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt;
 use faer::linalg::matmul::matmul;
+use faer::reborrow::ReborrowMut;
 use faer::{Accum, ColMut, ColRef, Par};
 
-pub use faer::reborrow::{Reborrow, ReborrowMut};
-pub use faer::{MatMut, MatRef};
 pub use mat::Mat;
+pub use view::{MatMut, MatRef};
 
 pub(crate) mod cpu;
 mod lower_product;
 mod mat;
 pub(crate) mod small;
+mod view;
 
 /// Whether a kernel overwrites its destination or accumulates into it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -53,7 +54,7 @@ pub fn identity(n: usize) -> Mat<f64> {
 /// `dst (op)= alpha · lhs · rhs`. Transposes are free: pass `a.transpose()`.
 #[inline]
 pub fn gemm(dst: MatMut<'_, f64>, op: Op, lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>, alpha: f64) {
-    matmul(dst, op.accum(), lhs, rhs, alpha, Par::Seq);
+    matmul(dst.faer(), op.accum(), lhs.faer(), rhs.faer(), alpha, Par::Seq);
 }
 
 /// `dst (op)= alpha · lhs · rhs` on the lower triangle of `dst` only (diagonal
@@ -69,12 +70,12 @@ pub fn gemm_lower(dst: MatMut<'_, f64>, op: Op, lhs: MatRef<'_, f64>, rhs: MatRe
 fn gemm_lower_faer(dst: MatMut<'_, f64>, op: Op, lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>, alpha: f64) {
     use faer::linalg::matmul::triangular::{matmul as tri, BlockStructure};
     tri(
-        dst,
+        dst.faer(),
         BlockStructure::TriangularLower,
         op.accum(),
-        lhs,
+        lhs.faer(),
         BlockStructure::Rectangular,
-        rhs,
+        rhs.faer(),
         BlockStructure::Rectangular,
         alpha,
         Par::Seq,
@@ -86,7 +87,8 @@ fn gemm_lower_faer(dst: MatMut<'_, f64>, op: Op, lhs: MatRef<'_, f64>, rhs: MatR
 /// Column-major views go by tiles of 8 columns: the strict upper part of
 /// column `i` is row `i` of the lower triangle, read with unit stride down
 /// the columns `j < i` of the tile (no bounds checks in the inner loop).
-pub fn mirror_lower(mut a: MatMut<'_, f64>) {
+pub fn mirror_lower(a: MatMut<'_, f64>) {
+    let mut a = a.faer();
     let n = a.nrows();
     assert_eq!(n, a.ncols());
     if n < 2 {
@@ -125,7 +127,8 @@ pub fn mirror_lower(mut a: MatMut<'_, f64>) {
 
 /// `dst := srcᵀ` (`dst` column-major, `m × n` for `src` `n × m`), by
 /// tiles of 8 columns of `src`, without bounds checks in the inner loop.
-pub fn copy_transpose(mut dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
+pub fn copy_transpose(dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
+    let (mut dst, src) = (dst.faer(), src.faer());
     let (m, n) = (dst.nrows(), dst.ncols());
     assert!(src.nrows() == n && src.ncols() == m);
     let (dcs, scs) = (dst.col_stride(), src.col_stride());
@@ -164,7 +167,7 @@ pub fn copy_transpose(mut dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
 pub fn gemv(dst: &mut [f64], op: Op, a: MatRef<'_, f64>, x: &[f64], alpha: f64) {
     let dst = ColMut::from_slice_mut(dst);
     let x = ColRef::from_slice(x);
-    matmul(dst, op.accum(), a, x, alpha, Par::Seq);
+    matmul(dst, op.accum(), a.faer(), x, alpha, Par::Seq);
 }
 
 /// `dst (op)= alpha · aᵀ · x` for a vector `x`.
@@ -252,6 +255,7 @@ pub fn mat_finite(a: &Mat<f64>) -> bool {
 
 /// Whether every entry of a matrix is finite.
 pub fn all_finite(a: MatRef<'_, f64>) -> bool {
+    let a = a.faer();
     let mut ok = true;
     for j in 0..a.ncols() {
         let c = a.col(j);
@@ -267,7 +271,7 @@ pub fn all_finite(a: MatRef<'_, f64>) -> bool {
 /// `memcpy` when both are column-major (faer's generic `copy_from` costs
 /// several times more on the small matrices of a knot).
 #[inline]
-pub fn copy(mut dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
+pub fn copy(dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
     assert!(dst.nrows() == src.nrows() && dst.ncols() == src.ncols());
     // A transposed view on one side: the tiled transposition.
     if src.nrows() > 1 && src.ncols() > 1 {
@@ -280,6 +284,7 @@ pub fn copy(mut dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
             return;
         }
     }
+    let (mut dst, src) = (dst.faer(), src.faer());
     for j in 0..src.ncols() {
         match (
             src.col(j).try_as_col_major(),
@@ -297,16 +302,13 @@ pub fn copy(mut dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
 /// Column `j` of a column-major view as a slice.
 #[inline]
 pub fn col_slice(a: MatRef<'_, f64>, j: usize) -> &[f64] {
-    a.col(j).try_as_col_major().expect("column-major").as_slice()
+    a.col_as_slice(j)
 }
 
 /// Column `j` of a column-major view as a mutable slice.
 #[inline]
 pub fn col_slice_mut(a: MatMut<'_, f64>, j: usize) -> &mut [f64] {
-    a.col_mut(j)
-        .try_as_col_major_mut()
-        .expect("column-major")
-        .as_slice_mut()
+    a.col_as_slice_mut(j)
 }
 
 /// Adds `s` to every diagonal entry of a square matrix.
@@ -450,7 +452,7 @@ impl Cholesky {
         }
         let n = self.l.ncols();
         let stack = MemStack::new(&mut self.stack);
-        llt::solve::solve_in_place(self.l.as_ref().submatrix(0, 0, n, n), b, Par::Seq, stack);
+        llt::solve::solve_in_place(self.l.as_ref().submatrix(0, 0, n, n).faer(), b.faer(), Par::Seq, stack);
     }
 
     /// The factor `L` (lower triangle; the strict upper triangle is not
@@ -464,7 +466,7 @@ impl Cholesky {
         if self.l.ncols() == 0 {
             return;
         }
-        faer::linalg::triangular_solve::solve_lower_triangular_in_place(self.sq(), b, Par::Seq);
+        faer::linalg::triangular_solve::solve_lower_triangular_in_place(self.sq().faer(), b.faer(), Par::Seq);
     }
 
     /// Solves `L x = b` in place for a vector.
@@ -473,8 +475,7 @@ impl Cholesky {
             small::solve_lower_vec(self.sq(), b);
             return;
         }
-        let b = ColMut::from_slice_mut(b);
-        self.solve_lower_in_place(b.as_mat_mut());
+        self.solve_lower_in_place(MatMut::from_column_mut(b));
     }
 
     /// `log det A = 2 Σ log Lᵢᵢ` for `A = I + E`, accurate also when `E` is
@@ -508,7 +509,12 @@ impl Cholesky {
         let n = self.l.ncols();
         let stack = MemStack::new(&mut self.stack);
         let b = ColMut::from_slice_mut(b);
-        llt::solve::solve_in_place(self.l.as_ref().submatrix(0, 0, n, n), b.as_mat_mut(), Par::Seq, stack);
+        llt::solve::solve_in_place(
+            self.l.as_ref().submatrix(0, 0, n, n).faer(),
+            b.as_mat_mut(),
+            Par::Seq,
+            stack,
+        );
     }
 }
 

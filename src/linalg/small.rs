@@ -8,8 +8,7 @@
 
 use super::cpu::has_fma;
 use super::{col_slice, col_slice_mut, dot, Op};
-use faer::reborrow::{Reborrow, ReborrowMut};
-use faer::{MatMut, MatRef};
+use super::{MatMut, MatRef};
 
 /// `y −= a₀x₀ + a₁x₁ + a₂x₂ + a₃x₃` (`FMA`: fused).
 #[inline(always)]
@@ -398,7 +397,7 @@ pub(crate) fn solve_right_lower(b: MatMut<'_, f64>, l: MatRef<'_, f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use faer::Mat;
+    use crate::linalg::Mat;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -411,6 +410,13 @@ mod tests {
         let m = random(rng, n, n);
         Mat::from_fn(n, n, |i, j| {
             (0..n).map(|k| m[(k, i)] * m[(k, j)]).sum::<f64>() + if i == j { 1.0 } else { 0.0 }
+        })
+    }
+
+    /// The product `A B` by its definition.
+    fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+        Mat::from_fn(a.nrows(), b.ncols(), |i, j| {
+            (0..a.ncols()).map(|k| a[(i, k)] * b[(k, j)]).sum()
         })
     }
 
@@ -453,7 +459,7 @@ mod tests {
                     .collect();
                 assert_eq!(upper, kept, "n = {n}");
                 let ll = lower(&l);
-                let llt = &ll * ll.transpose();
+                let llt = mul(ll.as_ref(), ll.transpose());
                 assert!(max_diff(&llt, &a) <= 1e-12 * n as f64, "n = {n}, fma {fma}: LLᵀ − A");
                 for m in [1, 5, 72] {
                     let b = random(&mut rng, m, n);
@@ -464,7 +470,7 @@ mod tests {
                         solve_right_lt_body::<false>(x.as_mut(), l.as_ref());
                     }
                     assert!(
-                        max_diff(&(&x * ll.transpose()), &b) < 1e-11,
+                        max_diff(&mul(x.as_ref(), ll.transpose()), &b) < 1e-11,
                         "n = {n}, m = {m}: X Lᵀ − B"
                     );
                     let mut x = b.clone();
@@ -473,7 +479,10 @@ mod tests {
                     } else {
                         solve_right_l_body::<false>(x.as_mut(), l.as_ref());
                     }
-                    assert!(max_diff(&(&x * &ll), &b) < 1e-11, "n = {n}, m = {m}: X L − B");
+                    assert!(
+                        max_diff(&mul(x.as_ref(), ll.as_ref()), &b) < 1e-11,
+                        "n = {n}, m = {m}: X L − B"
+                    );
                 }
             }
         }

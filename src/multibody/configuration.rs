@@ -3,7 +3,6 @@
 
 use super::{JointKind, Model};
 use crate::linalg::MatMut;
-use crate::linalg::ReborrowMut;
 use crate::spatial::{explog, Motion};
 
 /// With respect to which argument a Jacobian is taken.

@@ -21,7 +21,7 @@
 //! its feedback gains). Everything is preallocated for a maximum dimension;
 //! a solve allocates nothing.
 
-use crate::linalg::{add_diagonal, fill_zero, zeros, Cholesky, Mat, MatRef, NotPositiveDefinite, ReborrowMut};
+use crate::linalg::{add_diagonal, fill_zero, zeros, Cholesky, Mat, MatRef, NotPositiveDefinite};
 
 /// Settings of [`BoxQp`]. The defaults are those of Crocoddyl's `BoxQP`
 /// constructor (100 iterations, acceptance 0.1, gradient threshold 1e-9,

@@ -10,8 +10,7 @@
 #![allow(non_snake_case)]
 
 use crate::linalg::{
-    copy, gemm, gemv, gemv_t, symmetrize, zeros, Cholesky, Mat, MatMut, MatRef, NotPositiveDefinite, Op, Reborrow,
-    ReborrowMut,
+    copy, gemm, gemv, gemv_t, symmetrize, zeros, Cholesky, Mat, MatMut, MatRef, NotPositiveDefinite, Op,
 };
 
 /// Factors `Quu` into `chol`, then `K = Quu⁻¹ (Qux [+ Qux_extra])` and

@@ -12,7 +12,7 @@ use std::sync::Arc;
 use nalgebra::Matrix6;
 
 use super::{Jacobian, JacobianOp, State};
-use crate::linalg::{MatMut, ReborrowMut};
+use crate::linalg::MatMut;
 use crate::multibody::configuration::{self, Argument};
 use crate::multibody::{JointKind, Model};
 use crate::spatial::{explog, Motion};

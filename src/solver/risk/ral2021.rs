@@ -71,7 +71,7 @@
 use super::RiskSensitive;
 use crate::linalg::{
     add_diagonal, copy, dot, gemm, gemv, gemv_t, identity, mat_finite, mirror_lower, slice_finite, symmetrize, zeros,
-    Cholesky, Mat, MatRef, Op, ReborrowMut,
+    Cholesky, Mat, MatRef, Op,
 };
 use crate::noise::{MeasurementForm, Noise, NoiseError};
 use crate::problem::ShootingProblem;

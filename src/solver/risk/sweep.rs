@@ -52,8 +52,7 @@ use super::filter::{Filter, KnotFilter};
 use crate::linalg::small::{gemv_cols, gemv_t_cols, Prefetch};
 use crate::linalg::{
     add_diagonal, col_slice, col_slice_mut, copy, copy_transpose, dot, fill_zero, gemm, gemm_lower, mat_finite,
-    mirror_lower, quad_form, quad_form_lower, slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op, Reborrow,
-    ReborrowMut,
+    mirror_lower, quad_form, quad_form_lower, slice_finite, zeros, Cholesky, Mat, MatMut, MatRef, Op,
 };
 use crate::noise::Noise;
 use crate::problem::ShootingProblem;
