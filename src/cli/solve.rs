@@ -48,7 +48,9 @@ pub fn solver(
 
 /// Solves from the initial guess that `guess` gives for the problem (the cold
 /// start if none), timing it from before the guess; on success prints
-/// "SOLVER: converged in N iterations (… ms), cost …, stop …".
+/// "SOLVER: converged in N iterations (… ms), cost …, stop …", then where
+/// the time went (derivatives, backward passes, rollouts, the rest: the
+/// initial guess and bookkeeping).
 pub fn run(
     s: &mut dyn Solver,
     guess: impl FnOnce(&ShootingProblem) -> Option<Guess>,
@@ -72,5 +74,20 @@ pub fn run(
         Sci(report.cost, 6),
         Sci(report.stop, 3)
     );
+    let p = &report.phases;
+    if p.calc_diff_count > 0 {
+        let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+        let per = |d: std::time::Duration, n: usize| ms(d) / n.max(1) as f64;
+        println!(
+            "  time: derivatives {} × {:.3} ms, backward passes {} × {:.3} ms, rollouts {} × {:.3} ms, rest {:.3} ms",
+            p.calc_diff_count,
+            per(p.calc_diff, p.calc_diff_count),
+            p.backward_count,
+            per(p.backward, p.backward_count),
+            p.rollout_count,
+            per(p.rollouts, p.rollout_count),
+            ms(elapsed) - ms(p.calc_diff) - ms(p.backward) - ms(p.rollouts)
+        );
+    }
     Ok(report)
 }

@@ -9,11 +9,12 @@
 
 use super::callback::Callback;
 use super::options::SolverOptions;
-use super::report::{IterationRecord, RiskSummary, SolveReport, SolveStatus, SolverError};
+use super::report::{IterationRecord, PhaseTimes, RiskSummary, SolveReport, SolveStatus, SolverError};
 use super::workspace::{BackwardFailure, Workspace};
 use crate::action::{clamp_controls, has_control_limits};
 use crate::linalg::{dot, gemv, Op};
 use crate::problem::ShootingProblem;
+use std::time::Instant;
 
 /// A guess `(xs, us)`.
 pub(crate) type WarmStart<'a> = (&'a [Vec<f64>], &'a [Vec<f64>]);
@@ -221,6 +222,7 @@ pub(crate) struct Engine<D> {
     pub options: SolverOptions,
     pub callbacks: Vec<Box<dyn Callback>>,
     pub history: Vec<IterationRecord>,
+    pub phases: PhaseTimes,
 }
 
 impl<D: Direction> Engine<D> {
@@ -235,6 +237,7 @@ impl<D: Direction> Engine<D> {
             options,
             callbacks: Vec::new(),
             history,
+            phases: PhaseTimes::default(),
         }
     }
 
@@ -337,6 +340,7 @@ impl<D: Direction> Engine<D> {
             preg: self.ws.preg,
             is_feasible: self.ws.is_feasible,
             history: self.history.clone(),
+            phases: self.phases,
         }
     }
 
@@ -367,12 +371,18 @@ impl<D: Direction> Engine<D> {
         self.dir.start();
         let mut recalc = true;
         self.ws.iter = 0;
+        self.phases = PhaseTimes::default();
         while self.ws.iter < o.max_iter {
             if recalc {
+                let t0 = Instant::now();
                 self.evaluate()?;
+                self.phases.calc_diff += t0.elapsed();
+                self.phases.calc_diff_count += 1;
             }
             // Direction, with regularisation increased until the backward pass succeeds.
+            let t0 = Instant::now();
             loop {
+                self.phases.backward_count += 1;
                 match self.dir.backward(&self.problem, &mut self.ws) {
                     Ok(()) => break,
                     Err(DirectionFailure::Fatal(e)) => return Err(e),
@@ -385,6 +395,7 @@ impl<D: Direction> Engine<D> {
                 }
             }
             self.dir.expected_improvement(&self.problem, &mut self.ws);
+            self.phases.backward += t0.elapsed();
             recalc = false;
             let ffeas = self.ws.ffeas;
             let mut search = LineSearch {
@@ -396,7 +407,11 @@ impl<D: Direction> Engine<D> {
             for (i, &alpha) in o.alphas.iter().enumerate() {
                 search.last = i;
                 self.ws.steplength = alpha;
-                if let Err(NonFinite { node }) = self.forward_pass(alpha) {
+                let t0 = Instant::now();
+                let rollout = self.forward_pass(alpha);
+                self.phases.rollouts += t0.elapsed();
+                self.phases.rollout_count += 1;
+                if let Err(NonFinite { node }) = rollout {
                     search.last_nonfinite = Some(node);
                     continue;
                 }

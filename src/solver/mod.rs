@@ -123,7 +123,7 @@ pub use callback::{Callback, Logger, Sci, Verbose};
 pub use choice::{RiskRecursion, SolverChoice};
 pub use ddp::{BoxFddp, Ddp, Fddp};
 pub use options::SolverOptions;
-pub use report::{IterationRecord, RiskSummary, SolveReport, SolveStatus, SolverError};
+pub use report::{IterationRecord, PhaseTimes, RiskSummary, SolveReport, SolveStatus, SolverError};
 pub use risk::{RiskSensitive, RiskSensitiveRal2021};
 pub use sqp::{QpSettings, Sqp, SqpSettings};
 

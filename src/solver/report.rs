@@ -37,6 +37,28 @@ pub enum SolveStatus {
     MaxIterations,
 }
 
+/// Where a solve's time went, by phase (wall clock, measured around each
+/// phase: four clock reads per iteration). Solvers that are not built on the
+/// DDP engine (the SQP) report zeros.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhaseTimes {
+    /// `calc_diff` of every knot at the iterate, its gaps and the direction's
+    /// preparation (Crocoddyl's `calcDiff`), and the initial `calc`.
+    pub calc_diff: std::time::Duration,
+    /// Backward passes, regularisation retries included, and the expected
+    /// improvement (Crocoddyl's `backwardPass`, `updateExpectedImprovement`).
+    pub backward: std::time::Duration,
+    /// Trial rollouts of the line search (Crocoddyl's `forwardPass`: `calc` of
+    /// every knot along the rollout).
+    pub rollouts: std::time::Duration,
+    /// Number of derivative evaluations.
+    pub calc_diff_count: usize,
+    /// Number of backward passes (retries included).
+    pub backward_count: usize,
+    /// Number of trial rollouts.
+    pub rollout_count: usize,
+}
+
 /// The outcome of a solve.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolveReport {
@@ -55,6 +77,8 @@ pub struct SolveReport {
     pub is_feasible: bool,
     /// One record per iteration.
     pub history: Vec<IterationRecord>,
+    /// Where the time went.
+    pub phases: PhaseTimes,
 }
 
 impl SolveReport {

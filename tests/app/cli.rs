@@ -19,6 +19,20 @@ fn solve_unicycle_prints_the_iteration_table_and_succeeds() {
         assert!(out.contains("iter") && out.contains("||ffeas||") && out.contains("dV-exp"));
         assert!(out.contains("converged in 8 iterations"), "{out}");
         assert!(out.contains("2.495609e+02"), "{out}");
+        // Where the time went: one derivative evaluation per iteration, at
+        // least one backward pass and one rollout each.
+        let line = out
+            .lines()
+            .find(|l| l.trim_start().starts_with("time: "))
+            .unwrap_or_else(|| panic!("{out}"));
+        let counts: Vec<usize> = line
+            .split(['×', ','])
+            .filter_map(|w| w.split_whitespace().last()?.parse().ok())
+            .collect();
+        assert_eq!(counts.len(), 3, "{line}");
+        assert_eq!(counts[0], 8, "{line}");
+        assert!(counts[1] >= 8 && counts[2] >= 8, "{line}");
+        assert!(line.contains("rest "), "{line}");
     }
 }
 

@@ -431,6 +431,7 @@ impl Sqp {
             preg: 0.0,
             is_feasible: self.is_feasible,
             history,
+            phases: Default::default(),
         })
     }
 
