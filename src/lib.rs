@@ -15,6 +15,7 @@
 //! | [`gait`] | quadruped gait problems (trot, jump, swing) as Crocoddyl builds them |
 //! | [`noise`] | process and measurement noise, initial-state uncertainty, per knot |
 //! | [`solver`] | DDP, FDDP, Box-FDDP, the risk-sensitive solver and the constrained SQP |
+//! | [`plan`] | reference motions: contact plans and the centroidal momentum planner |
 //! | [`dsl`] | problem files (YAML) and the `problem!` macro's schema, checked against the robot |
 //! | [`sim`] | the penalty-contact simulator and policy playback |
 //! | [`report`] | solutions and simulations as files |
@@ -59,6 +60,8 @@ pub mod multibody;
 pub mod noise;
 #[forbid(unsafe_code)]
 pub mod pieces;
+#[forbid(unsafe_code)]
+pub mod plan;
 #[forbid(unsafe_code)]
 pub mod prelude;
 #[forbid(unsafe_code)]

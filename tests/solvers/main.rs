@@ -7,6 +7,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod centroidal_plan;
 mod choice;
 mod crocoddyl_boxfddp;
 mod crocoddyl_solo12;

@@ -1,0 +1,64 @@
+//! Reference motions planned before the whole-body problem: a
+//! [`ContactPlan`] (which feet touch where and when) and the centroidal
+//! momentum plan that respects it ([`CentroidalProblem`]), on clarabel.
+
+mod centroidal;
+mod contact_plan;
+
+pub use centroidal::{CentroidalPlan, CentroidalProblem, CentroidalWeights, ScpIteration, ScpSettings};
+pub use contact_plan::{ContactPlan, Stance};
+
+/// Why a plan could not be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    /// A bad input value (the message names it).
+    #[error("{0}")]
+    Input(String),
+    /// No motion satisfies the plan's constraints; the knots carry clarabel's
+    /// certificate of infeasibility.
+    #[error("the plan is infeasible (certificate at knots {})", knot_list(.knots))]
+    Infeasible {
+        /// Knots of the constraints in the certificate.
+        knots: Vec<usize>,
+    },
+    /// A foothold the CoM cannot reach.
+    #[error("knot {knot}: {what} the reach {reach} m")]
+    OutOfReach {
+        /// The first knot where it happens.
+        knot: usize,
+        /// What is too far.
+        what: String,
+        /// The reach.
+        reach: f64,
+    },
+    /// clarabel failed for another reason.
+    #[error("the convex solver failed: {0}")]
+    Solver(String),
+    /// The sequential convex programme stopped short of its tolerances.
+    #[error("the centroidal plan did not converge in {iterations} subproblems (largest dynamics defect {defect:.3e})")]
+    NotConverged {
+        /// Subproblems solved.
+        iterations: usize,
+        /// Largest dynamics defect at the last iterate.
+        defect: f64,
+    },
+}
+
+/// `a, b, c–d` for a sorted list of knots (runs shortened).
+fn knot_list(knots: &[usize]) -> String {
+    let mut parts = Vec::new();
+    let mut i = 0;
+    while i < knots.len() {
+        let mut j = i;
+        while j + 1 < knots.len() && knots[j + 1] == knots[j] + 1 {
+            j += 1;
+        }
+        parts.push(if j > i {
+            format!("{}–{}", knots[i], knots[j])
+        } else {
+            knots[i].to_string()
+        });
+        i = j + 1;
+    }
+    parts.join(", ")
+}
