@@ -317,6 +317,7 @@ fn multibody_algorithms_do_not_allocate() {
     let mut d = Data::new(&m);
     let mut dd = DerivativeData::new(&m);
     let mut cd = ContactDynamicsData::new(&m, &feet);
+    let mut cen = crocus::multibody::centroidal::CentroidalData::new(&m);
     let mut j6 = crocus::linalg::zeros(6, m.nv);
     let mut j6b = crocus::linalg::zeros(6, m.nv);
     let mut j6c = crocus::linalg::zeros(6, m.nv);
@@ -377,6 +378,8 @@ fn multibody_algorithms_do_not_allocate() {
         contact_dynamics_derivatives(&m, &mut d, &mut cd, &v);
         impulse_dynamics(&m, &mut d, &mut cd, &q, &v, 0.2, 0.0).unwrap();
         impulse_dynamics_derivatives(&m, &mut d, &mut cd, &q, &v, 0.2);
+        crocus::multibody::centroidal::centroidal_momentum_matrix(&m, &mut d, &mut cen, &q, &v);
+        crocus::multibody::centroidal::centroidal_momentum_derivatives(&m, &mut d, &mut cen, &q, &v);
         configuration::integrate(&m, &q, &v, &mut qo);
         configuration::difference(&m, &q, &qo, &mut vo);
         configuration::interpolate(&m, &q, &qo, 0.3, &mut scratch, &mut qi);

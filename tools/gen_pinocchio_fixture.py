@@ -6,7 +6,9 @@ tests/fixtures/robots/testbot.urdf, which covers continuous, prismatic,
 unaligned revolute and fixed joints) the script records the model structure
 (joint and frame names in Pinocchio's order, idx_q, idx_v, nq, nv, mass) and,
 at seeded random points (q, v, a, tau): the frame placements oMf, RNEA,
-nonlinear effects, CRBA, ABA, the centre of mass, integrate and difference.
+nonlinear effects, CRBA, ABA, the centre of mass, the centroidal momentum
+matrix and momentum (ccrba) and the momentum's configuration derivative,
+integrate and difference.
 
 Usage (see tools/README.md):
     .venv/bin/python tools/gen_pinocchio_fixture.py
@@ -92,6 +94,9 @@ def main():
             dtau_dq, dtau_dv = dtau_dq.copy(), dtau_dv.copy()
             ddq_dq, ddq_dv, ddq_dtau = pin.computeABADerivatives(model, data, q, v, tau)
             ddq_dq, ddq_dv = ddq_dq.copy(), ddq_dv.copy()
+            Ag = pin.ccrba(model, data, q, v).copy()
+            hg = data.hg.vector.copy()
+            dh_dq = pin.computeCentroidalDynamicsDerivatives(model, data, q, v, a)[0].copy()
             pin.computeJointJacobiansTimeVariation(model, data, q, v)
             dJ = {}
             for fname in FRAMES[name]:
@@ -135,6 +140,9 @@ def main():
                     "dtau_dv": dtau_dv.tolist(),
                     "ddq_dq": ddq_dq.tolist(),
                     "ddq_dv": ddq_dv.tolist(),
+                    "Ag": Ag.tolist(),
+                    "hg": hg.tolist(),
+                    "dh_dq": dh_dq.tolist(),
                     "integrate": pin.integrate(model, q, v).tolist(),
                     "difference": pin.difference(model, q, q1).tolist(),
                     "dintegrate_dq": pin.dIntegrate(model, q, v, pin.ARG0).tolist(),

@@ -7,6 +7,7 @@
 //! follow Pinocchio, so that results agree to the last digits.
 
 pub mod algorithms;
+pub mod centroidal;
 pub mod configuration;
 pub mod contact;
 mod data;

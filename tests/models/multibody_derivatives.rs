@@ -6,6 +6,7 @@ use crate::common;
 use common::{random_vec, rng};
 use crocus::linalg::{zeros, Mat};
 use crocus::multibody::algorithms::{aba, center_of_mass, forward_kinematics, rnea, update_frame_placements};
+use crocus::multibody::centroidal::{centroidal_momentum_derivatives, centroidal_momentum_matrix, CentroidalData};
 use crocus::multibody::configuration::{self, Argument};
 use crocus::multibody::derivatives::{aba_derivatives, rnea_derivatives, DerivativeData};
 use crocus::multibody::jacobians::{
@@ -222,6 +223,35 @@ fn com_velocity_derivatives_match_finite_differences() {
                     .collect()
             });
             assert_close(&format!("{}: ∂(Jcom w)/∂q", m.name), &out, &n);
+        }
+    }
+}
+
+#[test]
+fn centroidal_momentum_derivatives_match_finite_differences() {
+    // ∂h_g/∂q at fixed v, and ∂h_g/∂v = A_g.
+    for m in robots() {
+        let mut r = rng(12);
+        let mut d = Data::new(&m);
+        let mut cd = CentroidalData::new(&m);
+        let mut d2 = Data::new(&m);
+        let mut cd2 = CentroidalData::new(&m);
+        for _ in 0..5 {
+            let q = random_q(&m, &mut r);
+            let v = random_vec(&mut r, m.nv, 2.0);
+            centroidal_momentum_derivatives(&m, &mut d, &mut cd, &q, &v);
+            let dq = fd(6, m.nv, |c, h| {
+                centroidal_momentum_matrix(&m, &mut d2, &mut cd2, &perturb(&m, &q, c, h), &v);
+                cd2.hg.to_vector().as_slice().to_vec()
+            });
+            assert_close(&format!("{}: ∂h_g/∂q", m.name), &cd.dh_dq, &dq);
+            let dv = fd(6, m.nv, |c, h| {
+                let mut vp = v.clone();
+                vp[c] += h;
+                centroidal_momentum_matrix(&m, &mut d2, &mut cd2, &q, &vp);
+                cd2.hg.to_vector().as_slice().to_vec()
+            });
+            assert_close(&format!("{}: ∂h_g/∂v", m.name), &cd.Ag, &dv);
         }
     }
 }

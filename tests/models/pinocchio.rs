@@ -7,6 +7,7 @@ use crocus::multibody::algorithms::{
     aba, center_of_mass, crba, forward_kinematics, forward_kinematics_va, nonlinear_effects, rnea,
     update_frame_placements,
 };
+use crocus::multibody::centroidal::{centroidal_momentum_derivatives, centroidal_momentum_matrix, CentroidalData};
 use crocus::multibody::configuration::Argument;
 use crocus::multibody::contact::{contact_dynamics, impulse_dynamics, Contact, ContactDynamicsData, ContactKind};
 use crocus::multibody::derivatives::{aba_derivatives, rnea_derivatives, DerivativeData};
@@ -84,6 +85,10 @@ struct Point {
     dtau_dv: Vec<Vec<f64>>,
     ddq_dq: Vec<Vec<f64>>,
     ddq_dv: Vec<Vec<f64>>,
+    #[serde(rename = "Ag")]
+    ag: Vec<Vec<f64>>,
+    hg: Vec<f64>,
+    dh_dq: Vec<Vec<f64>>,
     dintegrate_dq: Vec<Vec<f64>>,
     dintegrate_dv: Vec<Vec<f64>>,
     ddifference_dq0: Vec<Vec<f64>>,
@@ -247,6 +252,19 @@ fn check_points(f: &Fixture, m: &Model) {
             &flat(&dd.ddq_dv),
             &p.ddq_dv.concat(),
             sc(&p.ddq_dv),
+        );
+        // Centroidal momentum matrix, momentum and its configuration derivative.
+        let mut cd = CentroidalData::new(m);
+        centroidal_momentum_matrix(m, &mut d, &mut cd, &p.q, &p.v);
+        close(&format!("point {k}: Ag"), &flat(&cd.Ag), &p.ag.concat(), sc(&p.ag));
+        close(&format!("point {k}: hg"), cd.hg.to_vector().as_slice(), &p.hg, 1.0);
+        cd.dh_dq.fill(f64::NAN);
+        centroidal_momentum_derivatives(m, &mut d, &mut cd, &p.q, &p.v);
+        close(
+            &format!("point {k}: dh_dq"),
+            &flat(&cd.dh_dq),
+            &p.dh_dq.concat(),
+            sc(&p.dh_dq),
         );
         // Jacobians, frame kinematics, CoM Jacobian, M⁻¹.
         com_jacobian(m, &mut d, &p.q);
