@@ -2,31 +2,36 @@
 //! mass, `h_g = (l, k_g) = A_g(q) v` (world axes, linear part first), the
 //! centroidal momentum matrix `A_g` (Pinocchio's `ccrba`), and the
 //! momentum's configuration derivative `∂h_g/∂q` (Pinocchio's `dh_dq` of
-//! `computeCentroidalDynamicsDerivatives`).
+//! `computeCentroidalDynamicsDerivatives`). The centroidal-momentum cost
+//! residual and the planner's kinematic stage both use these functions.
 //!
-//! In the world frame, about the world origin, with `Y_i` the world spatial
-//! inertia of body `i`, `V_i` its world velocity, `Yc_k = Σ_{i ⪰ k} Y_i` the
-//! composite inertia of joint `k`'s subtree and `S_k` its world motion
-//! subspace (the columns of the world joint Jacobian):
+//! With `Y_i` the world (origin-form) inertia of body `i`, `V_i` its world
+//! spatial velocity, `h_i = Y_i V_i`, and `S_k` the world motion subspace of
+//! dof `k` (the columns of the world joint Jacobian): `h_o = Σ_i h_i` (about
+//! the world origin) and `h_g = (h_lin, h_o,ang − c × h_lin)`.
 //!
-//! ```text
-//! h_o = Σ_i Y_i V_i = Σ_k Yc_k S_k v_k                 (column k of A_o: Yc_k S_k)
-//! ∂h_o/∂q_k = S_k ×* H_k − Yc_k (S_k × V_λ)            (H_k = Σ_{i ⪰ k} Y_i V_i, λ the parent of k)
-//! ```
+//! Derivatives. A tangent step along dof `k` (`λ` the parent body of its
+//! joint) moves every body `i` of the subtree of its joint by `S_k`:
+//! `∂Y_i/∂q_k · m = S_k ×* (Y_i m) − Y_i (S_k × m)` and
+//! `∂V_i/∂q_k = S_k × (V_i − V_λ)`, hence
 //!
-//! The second line: a tangent step along `k` moves the subtree rigidly by
-//! `S_k`, so `∂Y_i/∂q_k = S_k ×* Y_i − Y_i S_k ×` and
-//! `∂V_i/∂q_k = S_k × (V_i − V_λ)`. About the CoM `c`:
-//! `l = l_o`, `k_g = k_o − c × l`, with `∂c/∂q_k = (Yc_k S_k)_lin / m`.
+//! - `∂h_o/∂q_k = Σ_{i ⪰ k} (S_k ×* h_i + Y_i (V_λ × S_k))`,
+//! - `∂h_o/∂v_k = Σ_{i ⪰ k} Y_i S_k` (`A_o`, the momentum matrix at the origin),
+//!
+//! and with `∂c/∂q = J_com = (A_o)_lin / m`, `∂c/∂v = 0`:
+//! `∂h_g,ang/∂q = ∂h_o,ang/∂q − J_com × h_lin − c × ∂h_lin/∂q`,
+//! `∂h_g,ang/∂v = ∂h_o,ang/∂v − c × ∂h_lin/∂v` (so `∂h_g/∂v = A_g`).
 
-use crate::linalg::Mat;
-use crate::spatial::{Force, Inertia, Motion};
+use nalgebra::Vector3;
+
+use crate::linalg::{Mat, MatMut};
+use crate::spatial::{Force, Motion, OriginInertia};
 
 use super::algorithms::forward_kinematics_v;
 use super::jacobians::joint_jacobians_placed;
 use super::{Data, Model};
 
-/// Buffers and results of the centroidal algorithms (sized for one model).
+/// Results of the centroidal algorithms, and their scratch (sized for one model).
 #[allow(non_snake_case)]
 #[derive(Clone, Debug)]
 pub struct CentroidalData {
@@ -38,27 +43,22 @@ pub struct CentroidalData {
     /// [`centroidal_momentum_derivatives`].
     pub dh_dq: Mat<f64>,
     /// The centre of mass.
-    pub com: nalgebra::Vector3<f64>,
+    pub com: Vector3<f64>,
     /// The total mass.
     pub mass: f64,
-    composite: Vec<Inertia<f64>>,
-    momentum: Vec<Force<f64>>,
-    velocity: Vec<Motion<f64>>,
+    scratch: Mat<f64>,
 }
 
 impl CentroidalData {
     /// Buffers for `model`.
     pub fn new(model: &Model) -> Self {
-        let n = model.njoints();
         Self {
             Ag: Mat::zeros(6, model.nv),
             hg: Force::zero(),
             dh_dq: Mat::zeros(6, model.nv),
-            com: nalgebra::Vector3::zeros(),
+            com: Vector3::zeros(),
             mass: 0.0,
-            composite: vec![Inertia::zero(); n],
-            momentum: vec![Force::zero(); n],
-            velocity: vec![Motion::zero(); n],
+            scratch: Mat::zeros(6, model.nv),
         }
     }
 }
@@ -66,71 +66,134 @@ impl CentroidalData {
 /// `A_g(q)` and `h_g = A_g v` into `cd` (Pinocchio's `ccrba`); also runs the
 /// forward kinematics with velocities and the joint Jacobians into `data`.
 pub fn centroidal_momentum_matrix(model: &Model, data: &mut Data, cd: &mut CentroidalData, q: &[f64], v: &[f64]) {
-    forward_kinematics_v(model, data, q, v);
-    joint_jacobians_placed(model, data);
-    centroidal_placed(model, data, cd, false);
+    prepare(model, data, cd, q, v);
+    momentum_jacobians(model, data, &cd.com, cd.mass, None, cd.Ag.as_mut(), cd.scratch.as_mut());
 }
 
 /// [`centroidal_momentum_matrix`] and `∂h_g/∂q` into `cd.dh_dq`.
 pub fn centroidal_momentum_derivatives(model: &Model, data: &mut Data, cd: &mut CentroidalData, q: &[f64], v: &[f64]) {
-    forward_kinematics_v(model, data, q, v);
-    joint_jacobians_placed(model, data);
-    centroidal_placed(model, data, cd, true);
+    prepare(model, data, cd, q, v);
+    momentum_jacobians(
+        model,
+        data,
+        &cd.com,
+        cd.mass,
+        Some(cd.dh_dq.as_mut()),
+        cd.Ag.as_mut(),
+        cd.scratch.as_mut(),
+    );
 }
 
-/// The centroidal quantities from the placements, velocities and world joint
-/// Jacobians already in `data`.
-pub(crate) fn centroidal_placed(model: &Model, data: &Data, cd: &mut CentroidalData, derivatives: bool) {
-    let nj = model.njoints();
-    for i in 1..nj {
-        let vw = data.v[i].act(&data.oMi[i]);
-        let y = model.inertias[i].act(&data.oMi[i]);
-        cd.velocity[i] = vw;
-        cd.momentum[i] = y.mul_motion(&vw);
-        cd.composite[i] = y;
+/// Kinematics, Jacobians, CoM and momentum at `(q, v)`.
+fn prepare(model: &Model, data: &mut Data, cd: &mut CentroidalData, q: &[f64], v: &[f64]) {
+    forward_kinematics_v(model, data, q, v);
+    joint_jacobians_placed(model, data);
+    let (mass, com) = mass_and_com(model, data);
+    cd.mass = mass;
+    cd.com = com;
+    cd.hg = momentum_about(model, data, &com);
+}
+
+/// The total mass and the centre of mass from the placements in `data`.
+pub(crate) fn mass_and_com(model: &Model, data: &Data) -> (f64, Vector3<f64>) {
+    let mut m = 0.0;
+    let mut c = Vector3::zeros();
+    for i in 1..model.njoints() {
+        let y = &model.inertias[i];
+        m += y.mass;
+        c += data.oMi[i].act_point(&y.lever) * y.mass;
     }
-    let mut total = Inertia::zero();
-    let mut h_o = Force::zero();
-    for i in (1..nj).rev() {
-        let p = model.joints[i].parent;
-        if p > 0 {
-            cd.composite[p] = cd.composite[p].add(&cd.composite[i]);
-            let mi = cd.momentum[i];
-            cd.momentum[p] += mi;
-        } else {
-            total = total.add(&cd.composite[i]);
-            h_o += cd.momentum[i];
+    (m, if m > 0.0 { c / m } else { c })
+}
+
+/// `h_g` about the point `com` (world axes), from the placements and local
+/// velocities in `data`.
+pub(crate) fn momentum_about(model: &Model, data: &Data, com: &Vector3<f64>) -> Force<f64> {
+    let mut h = Force::zero();
+    for i in 1..model.njoints() {
+        h += model.inertias[i].mul_motion(&data.v[i]).act(&data.oMi[i]);
+    }
+    Force::new(h.linear, h.angular - com.cross(&h.linear))
+}
+
+/// The world spatial velocity of joint `i` (zero for the universe).
+#[inline]
+fn world_velocity(data: &Data, i: usize) -> Motion<f64> {
+    if i == 0 {
+        Motion::zero()
+    } else {
+        data.v[i].act(&data.oMi[i])
+    }
+}
+
+/// `∂h_g/∂q` into `dq` (if given) and `A_g = ∂h_g/∂v` into `dv` (both
+/// 6 × nv), from the placements, local velocities and world joint Jacobians
+/// in `data`, the CoM `com` and the total `mass`; `tmp` (6 × nv) is scratch.
+pub(crate) fn momentum_jacobians(
+    model: &Model,
+    data: &Data,
+    com: &Vector3<f64>,
+    mass: f64,
+    mut dq: Option<MatMut<'_, f64>>,
+    mut dv: MatMut<'_, f64>,
+    mut tmp: MatMut<'_, f64>,
+) {
+    let nv = model.nv;
+    // tmp[:, k] = V_λ × S_k.
+    if dq.is_some() {
+        for k in 1..model.njoints() {
+            let j = &model.joints[k];
+            let vl = world_velocity(data, j.parent);
+            for col in j.idx_v..j.idx_v + j.nv() {
+                let e = vl.cross(&Motion::from_slice(data.J.col_as_slice(col))).to_vector();
+                tmp.rb_mut().col_as_slice_mut(col).copy_from_slice(e.as_slice());
+            }
         }
     }
-    let c = total.lever;
-    cd.mass = total.mass;
-    cd.com = c;
-    cd.hg = Force::new(h_o.linear, h_o.angular - c.cross(&h_o.linear));
-    for k in 1..nj {
-        let j = &model.joints[k];
-        let v_parent = if j.parent > 0 {
-            cd.velocity[j.parent]
-        } else {
-            Motion::zero()
-        };
-        for col in j.idx_v..j.idx_v + j.nv() {
-            let s = Motion::from_slice(data.J.col_as_slice(col));
-            let f = cd.composite[k].mul_motion(&s);
-            let ag = cd.Ag.col_as_slice_mut(col);
-            ag[..3].copy_from_slice(f.linear.as_slice());
-            ag[3..].copy_from_slice((f.angular - c.cross(&f.linear)).as_slice());
-            if derivatives {
-                let dh_o = s.cross_force(&cd.momentum[k]) - cd.composite[k].mul_motion(&s.cross(&v_parent));
-                let dc = if cd.mass > 0.0 {
-                    f.linear / cd.mass
-                } else {
-                    f.linear * 0.0
-                };
-                let dk = dh_o.angular - dc.cross(&h_o.linear) - c.cross(&dh_o.linear);
-                let d = cd.dh_dq.col_as_slice_mut(col);
-                d[..3].copy_from_slice(dh_o.linear.as_slice());
-                d[3..].copy_from_slice(dk.as_slice());
+    // ∂h_o/∂q, ∂h_o/∂v, accumulated body by body over the support.
+    if let Some(dq) = dq.as_mut() {
+        dq.fill(0.0);
+    }
+    dv.fill(0.0);
+    let mut hlin = Vector3::zeros();
+    for i in 1..model.njoints() {
+        let y = OriginInertia::from_inertia(&model.inertias[i].act(&data.oMi[i]));
+        let hi = y.mul_motion(&world_velocity(data, i));
+        hlin += hi.linear;
+        let mut k = i;
+        while k != 0 {
+            let j = &model.joints[k];
+            for col in j.idx_v..j.idx_v + j.nv() {
+                let s = Motion::from_slice(data.J.col_as_slice(col));
+                let a = y.mul_motion(&s).to_vector();
+                for r in 0..6 {
+                    dv[(r, col)] += a[r];
+                }
+                if let Some(dq) = dq.as_mut() {
+                    let t = Motion::from_slice(tmp.rb().col_as_slice(col));
+                    let e = (s.cross_force(&hi) + y.mul_motion(&t)).to_vector();
+                    for r in 0..6 {
+                        dq[(r, col)] += e[r];
+                    }
+                }
             }
+            k = j.parent;
+        }
+    }
+    // Shift the angular rows to the centre of mass.
+    let col3 = |m: &MatMut<'_, f64>, c: usize| Vector3::new(m[(0, c)], m[(1, c)], m[(2, c)]);
+    for col in 0..nv {
+        let lin_v = col3(&dv, col);
+        if let Some(dq) = dq.as_mut() {
+            let jcom = if mass > 0.0 { lin_v / mass } else { Vector3::zeros() };
+            let shift = com.cross(&col3(dq, col)) + jcom.cross(&hlin);
+            for r in 0..3 {
+                dq[(3 + r, col)] -= shift[r];
+            }
+        }
+        let shift = com.cross(&lin_v);
+        for r in 0..3 {
+            dv[(3 + r, col)] -= shift[r];
         }
     }
 }
