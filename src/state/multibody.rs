@@ -17,16 +17,32 @@ use crate::multibody::configuration::{self, Argument};
 use crate::multibody::{JointKind, Model};
 use crate::spatial::{explog, Motion};
 
-/// `x = (q, v)` for a rigid-body model; `nx = nq + nv`, `ndx = 2 nv`.
+/// `x = (q, v)` for a rigid-body model; `nx = nq + nv`, `ndx = 2 nv`. Or,
+/// built by [`StateMultibody::configuration`], the configuration alone:
+/// `x = q`, `nx = nq`, `ndx = nv` (the state of kinematic models, whose
+/// control is the velocity).
 #[derive(Clone, Debug)]
 pub struct StateMultibody {
     model: Arc<Model>,
+    /// The size of the velocity part: `nv`, or 0 for the configuration alone.
+    nvel: usize,
 }
 
 impl StateMultibody {
-    /// The state space of `model`.
+    /// The state space `(q, v)` of `model`.
     pub fn new(model: Arc<Model>) -> Self {
-        Self { model }
+        let nvel = model.nv;
+        Self { model, nvel }
+    }
+
+    /// The configuration space of `model` alone (`x = q`).
+    pub fn configuration(model: Arc<Model>) -> Self {
+        Self { model, nvel: 0 }
+    }
+
+    /// Whether the state is the configuration alone.
+    pub fn is_configuration(&self) -> bool {
+        self.nvel == 0
     }
 
     /// The rigid-body model.
@@ -65,7 +81,7 @@ impl StateMultibody {
         }
     }
 
-    /// Writes `∂(x ⊕ dx)/∂(x or dx)` into `j` (2nv × 2nv) according to `op`.
+    /// Writes `∂(x ⊕ dx)/∂(x or dx)` into `j` (ndx × ndx) according to `op`.
     fn write_jintegrate(&self, dx: &[f64], mut j: MatMut<'_, f64>, which: Jacobian, op: JacobianOp) {
         let nv = self.model.nv;
         if op == JacobianOp::Set {
@@ -82,7 +98,7 @@ impl StateMultibody {
                 _ => put_block(&mut j, iv, &one, 1, op),
             }
         }
-        for k in nv..2 * nv {
+        for k in nv..nv + self.nvel {
             put_block(&mut j, k, &one, 1, op);
         }
     }
@@ -90,16 +106,16 @@ impl StateMultibody {
 
 impl State for StateMultibody {
     fn nx(&self) -> usize {
-        self.model.nq + self.model.nv
+        self.model.nq + self.nvel
     }
     fn ndx(&self) -> usize {
-        2 * self.model.nv
+        self.model.nv + self.nvel
     }
     fn nq(&self) -> usize {
         self.model.nq
     }
     fn nv(&self) -> usize {
-        self.model.nv
+        self.nvel
     }
     fn jdiff_second_blocks(&self, x0: &[f64], x1: &[f64], mut j: MatMut<'_, f64>) {
         let (nq, nv) = (self.model.nq, self.model.nv);
@@ -110,7 +126,7 @@ impl State for StateMultibody {
             Argument::Second,
             j.rb_mut().submatrix_mut(0, 0, nv, nv),
         );
-        for k in nv..2 * nv {
+        for k in nv..nv + self.nvel {
             j[(k, k)] = 1.0;
         }
     }
@@ -118,7 +134,10 @@ impl State for StateMultibody {
     fn tangent_blocks(&self) -> Vec<(usize, usize)> {
         let nv = self.model.nv;
         let joints = self.model.joints[1..].iter().map(|j| (j.idx_v, j.nv()));
-        joints.filter(|b| b.1 > 0).chain((0..nv).map(|k| (nv + k, 1))).collect()
+        joints
+            .filter(|b| b.1 > 0)
+            .chain((0..self.nvel).map(|k| (nv + k, 1)))
+            .collect()
     }
 
     fn zero_into(&self, x: &mut [f64]) {
@@ -131,7 +150,7 @@ impl State for StateMultibody {
     fn diff(&self, x0: &[f64], x1: &[f64], dxout: &mut [f64]) {
         let (nq, nv) = (self.model.nq, self.model.nv);
         configuration::difference(&self.model, &x0[..nq], &x1[..nq], &mut dxout[..nv]);
-        for k in 0..nv {
+        for k in 0..self.nvel {
             dxout[nv + k] = x1[nq + k] - x0[nq + k];
         }
     }
@@ -139,7 +158,7 @@ impl State for StateMultibody {
     fn integrate(&self, x: &[f64], dx: &[f64], xout: &mut [f64]) {
         let (nq, nv) = (self.model.nq, self.model.nv);
         configuration::integrate(&self.model, &x[..nq], &dx[..nv], &mut xout[..nq]);
-        for k in 0..nv {
+        for k in 0..self.nvel {
             xout[nq + k] = x[nq + k] + dx[nv + k];
         }
     }
@@ -151,7 +170,7 @@ impl State for StateMultibody {
             if let Some(mut j) = j {
                 j.fill(0.0);
                 configuration::d_difference(&self.model, q0, q1, arg, j.rb_mut().submatrix_mut(0, 0, nv, nv));
-                for k in nv..2 * nv {
+                for k in nv..nv + self.nvel {
                     j[(k, k)] = sign;
                 }
             }

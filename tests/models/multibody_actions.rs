@@ -14,7 +14,7 @@ use std::sync::Arc;
 
 use common::{assert_mat_close, assert_vec_close, random_vec, rng};
 use crocus::action::integrator::Euler;
-use crocus::action::multibody::{ContactFwdDynamics, ContactItem, FreeFwdDynamics, ImpulseFwdDynamics};
+use crocus::action::multibody::{ContactFwdDynamics, ContactItem, FreeFwdDynamics, ImpulseFwdDynamics, KinematicModel};
 use crocus::action::numdiff::NumDiff;
 use crocus::action::ActionModel;
 use crocus::multibody::contact::{Contact, ContactKind};
@@ -396,6 +396,104 @@ fn frame_contacts_and_impulses_match_finite_differences() {
             let u = random_vec(&mut r, 12, 2.0);
             check(&m, &nd, &x, &u, 1e-4);
             check(&mi, &ndi, &x, &[], 1e-4);
+        }
+    }
+}
+
+/// The kinematic model (`x = q`, `u = v`, `q⁺ = q ⊕ v dt`) with costs on
+/// `(q, v)`: CoM, feet, centroidal momentum (which reads `u` as the
+/// velocity), a frame velocity and a posture on the full state.
+fn kinematic_model() -> KinematicModel {
+    let s = state();
+    let model = s.model_arc().clone();
+    let nv = model.nv;
+    let mut c = CostSum::new(nv, 0);
+    c.add(
+        "com",
+        CoMPosition::new(Vector3::new(0.1, 0.0, 0.2)),
+        Activation::Quad { nr: 3 },
+        10.0,
+    )
+    .unwrap();
+    for (i, n) in FEET.iter().enumerate() {
+        let p = Vector3::new(0.2 * i as f64, 0.1, 0.0);
+        c.add(
+            n,
+            FrameTranslation::new(model.frame_id(n).unwrap(), p),
+            Activation::Quad { nr: 3 },
+            1e2,
+        )
+        .unwrap();
+    }
+    c.add(
+        "momentum",
+        CentroidalMomentum::new(Vector6::new(0.3, 0.0, 0.1, 0.0, 0.05, 0.0)).unwrap(),
+        Activation::Quad { nr: 6 },
+        1.0,
+    )
+    .unwrap();
+    let vref = Motion::new(Vector3::new(0.1, 0.0, -0.2), Vector3::zeros());
+    c.add(
+        "swing",
+        FrameVelocity::new(
+            &model,
+            model.frame_id("HR_FOOT").unwrap(),
+            vref,
+            ReferenceFrame::LocalWorldAligned,
+        )
+        .unwrap(),
+        Activation::Quad { nr: 6 },
+        1.0,
+    )
+    .unwrap();
+    let xref = s.zero();
+    c.add(
+        "posture",
+        StateResidual::new(s.clone(), xref).unwrap(),
+        Activation::Quad { nr: 2 * nv },
+        1e-2,
+    )
+    .unwrap();
+    KinematicModel::new(model, c, 0.02).unwrap()
+}
+
+#[test]
+fn the_kinematic_model_matches_finite_differences() {
+    let model = kinematic_model();
+    let nd = NumDiff::new(kinematic_model());
+    let full = state();
+    let cs = model.state();
+    assert_eq!((cs.nx(), cs.ndx(), model.nu()), (19, 18, 18));
+    let mut r = rng(21);
+    for _ in 0..5 {
+        let x = random_state(&full, &mut r);
+        let q = &x[..19];
+        let v = random_vec(&mut r, 18, 1.0);
+        check(&model, &nd, q, &v, 1e-4);
+        // Every residual is linear in v, so the Gauss–Newton Luu is the
+        // exact Hessian: the central differences of Lu.
+        let (mut d, mut w) = (model.create_data(), model.create_workspace());
+        model.calc(&mut d, &mut w, q, &v);
+        model.calc_diff(&mut d, &mut w, q, &v);
+        let luu = d.Luu.clone();
+        let h = 1e-6;
+        for k in 0..18 {
+            let mut grad = |sign: f64| {
+                let mut vp = v.clone();
+                vp[k] += sign * h;
+                model.calc(&mut d, &mut w, q, &vp);
+                model.calc_diff(&mut d, &mut w, q, &vp);
+                d.Lu.clone()
+            };
+            let (gp, gm) = (grad(1.0), grad(-1.0));
+            for i in 0..18 {
+                let fd = (gp[i] - gm[i]) / (2.0 * h);
+                assert!(
+                    (luu[(i, k)] - fd).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "Luu[{i},{k}] {} vs {fd}",
+                    luu[(i, k)]
+                );
+            }
         }
     }
 }

@@ -22,10 +22,20 @@ fn random_state(s: &StateMultibody, r: &mut rand_chacha::ChaCha8Rng) -> Vec<f64>
 
 fn check(path: &str, root: RootJoint, seed: u64) {
     let model = Arc::new(from_urdf_file(path, root).unwrap());
-    let s = StateMultibody::new(model);
+    let nv = model.nv;
+    check_state(&StateMultibody::new(model.clone()), seed);
+    assert_eq!(StateMultibody::new(model.clone()).ndx(), 2 * nv);
+    // The configuration alone (the state of kinematic models).
+    let s = StateMultibody::configuration(model);
+    assert!(s.is_configuration());
+    assert_eq!((s.nx(), s.ndx(), s.nv()), (s.nq(), nv, 0));
+    check_state(&s, seed + 100);
+}
+
+fn check_state(s: &StateMultibody, seed: u64) {
+    let s = s.clone();
     let (nx, ndx) = (s.nx(), s.ndx());
     assert_eq!(nx, s.nq() + s.nv());
-    assert_eq!(ndx, 2 * s.nv());
     let mut r = rng(seed);
     for _ in 0..10 {
         let x0 = random_state(&s, &mut r);

@@ -11,10 +11,12 @@
 mod contact_fwddyn;
 mod free_fwddyn;
 mod impulse;
+mod kinematic;
 
 pub use contact_fwddyn::{ContactFwdDynamics, ContactFwdDynamicsWorkspace, ContactItem};
 pub use free_fwddyn::{FreeFwdDynamics, FreeFwdDynamicsWorkspace};
 pub use impulse::{ImpulseFwdDynamics, ImpulseFwdDynamicsWorkspace};
+pub use kinematic::{KinematicModel, KinematicWorkspace};
 
 use nalgebra::Vector3;
 
