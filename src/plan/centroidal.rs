@@ -44,13 +44,14 @@ use super::{ContactPlan, PlanError};
 /// Weights of the planner's cost `J = ½ Σ w ‖·‖²` (see [`CentroidalProblem`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct CentroidalWeights {
-    /// CoM against the straight line from the initial to the goal CoM, per axis.
+    /// CoM against its reference (by default the straight line from the
+    /// initial to the goal CoM), per axis.
     pub com: [f64; 3],
     /// Final CoM against the goal.
     pub com_final: f64,
-    /// Linear momentum against the line's constant momentum.
+    /// Linear momentum against the reference's.
     pub lmom: f64,
-    /// Angular momentum against zero.
+    /// Angular momentum against its reference (by default zero).
     pub amom: f64,
     /// Each force against its share `−m g / n` of the weight (`n` feet on the ground).
     pub force: f64,
@@ -122,6 +123,12 @@ pub struct CentroidalProblem {
     pub final_rest: bool,
     /// Largest distance from the CoM to a foot on the ground (m), if any.
     pub max_reach: Option<f64>,
+    /// The CoM reference per knot (`N + 1` entries) instead of the straight
+    /// line to the goal; the momentum reference is then its finite difference.
+    pub com_ref: Option<Vec<[f64; 3]>>,
+    /// The angular-momentum reference per knot (`N + 1` entries) instead of
+    /// zero (the kino-dynamic loop passes the whole-body motion's).
+    pub amom_ref: Option<Vec<[f64; 3]>>,
     /// The cost's weights.
     pub weights: CentroidalWeights,
     /// The SCP's settings.
@@ -167,6 +174,13 @@ pub struct CentroidalPlan {
     pub rollout_change: f64,
     /// One record per convex subproblem.
     pub iterations: Vec<ScpIteration>,
+}
+
+/// Per-knot references of the cost (see `CentroidalProblem::references`).
+struct References {
+    com: Vec<[f64; 3]>,
+    lmom: Vec<[f64; 3]>,
+    amom: Vec<[f64; 3]>,
 }
 
 /// `a × b`.
@@ -332,6 +346,8 @@ impl CentroidalProblem {
             com_goal,
             final_rest: true,
             max_reach: None,
+            com_ref: None,
+            amom_ref: None,
             weights: CentroidalWeights::default(),
             settings: ScpSettings::default(),
         };
@@ -365,6 +381,21 @@ impl CentroidalProblem {
         ] {
             if v.iter().any(|x| !x.is_finite()) {
                 return bad(format!("the {name} {v:?} is not finite"));
+            }
+        }
+        for (name, r) in [("CoM", &self.com_ref), ("angular momentum", &self.amom_ref)] {
+            if let Some(r) = r {
+                if r.len() != self.plan.knots() + 1 {
+                    return bad(format!(
+                        "the {name} reference has {} entries for {} knots (needs {})",
+                        r.len(),
+                        self.plan.knots(),
+                        self.plan.knots() + 1
+                    ));
+                }
+                if r.iter().flatten().any(|x| !x.is_finite()) {
+                    return bad(format!("the {name} reference is not finite"));
+                }
             }
         }
         let w = &self.weights;
@@ -437,19 +468,40 @@ impl CentroidalProblem {
         Ok(())
     }
 
-    /// The CoM reference at knot `t` (the straight line to the goal) and
-    /// the line's momentum.
-    fn references(&self) -> (Vec<[f64; 3]>, [f64; 3]) {
+    /// The references per knot: CoM (the straight line to the goal, or
+    /// `com_ref`), linear momentum (the line's, or `com_ref`'s finite
+    /// difference `m (c_t − c_{t−1}) / dt`), angular momentum (zero, or
+    /// `amom_ref`).
+    fn references(&self) -> References {
         let n = self.plan.knots();
-        let c = (0..=n)
-            .map(|t| {
-                let s = t as f64 / n as f64;
-                [0, 1, 2].map(|k| self.com0[k] + s * (self.com_goal[k] - self.com0[k]))
-            })
-            .collect();
-        let tf = n as f64 * self.plan.dt();
-        let l = [0, 1, 2].map(|k| self.mass * (self.com_goal[k] - self.com0[k]) / tf);
-        (c, l)
+        let (m, dt) = (self.mass, self.plan.dt());
+        let (com, lmom) = match &self.com_ref {
+            Some(c) => {
+                let l = (0..=n)
+                    .map(|t| {
+                        if t == 0 {
+                            self.lmom0
+                        } else {
+                            [0, 1, 2].map(|k| m * (c[t][k] - c[t - 1][k]) / dt)
+                        }
+                    })
+                    .collect();
+                (c.clone(), l)
+            }
+            None => {
+                let c = (0..=n)
+                    .map(|t| {
+                        let s = t as f64 / n as f64;
+                        [0, 1, 2].map(|k| self.com0[k] + s * (self.com_goal[k] - self.com0[k]))
+                    })
+                    .collect();
+                let tf = n as f64 * dt;
+                let l = [0, 1, 2].map(|k| m * (self.com_goal[k] - self.com0[k]) / tf);
+                (c, vec![l; n + 1])
+            }
+        };
+        let amom = self.amom_ref.clone().unwrap_or_else(|| vec![[0.0; 3]; n + 1]);
+        References { com, lmom, amom }
     }
 
     /// Each foot's share of the weight at knot `t`.
@@ -461,16 +513,16 @@ impl CentroidalProblem {
     /// The cost `J(x)`.
     fn cost(&self, lay: &Layout, x: &[f64]) -> f64 {
         let w = &self.weights;
-        let (cref, lref) = self.references();
+        let r = self.references();
         let mut j = 0.0;
         for t in 0..=lay.horizon {
             let c = get3(x, lay.c(t));
             let l = get3(x, lay.l(t));
             let k = get3(x, lay.k(t));
             for a in 0..3 {
-                j += 0.5 * w.com[a] * (c[a] - cref[t][a]).powi(2);
-                j += 0.5 * w.lmom * (l[a] - lref[a]).powi(2);
-                j += 0.5 * w.amom * k[a].powi(2);
+                j += 0.5 * w.com[a] * (c[a] - r.com[t][a]).powi(2);
+                j += 0.5 * w.lmom * (l[a] - r.lmom[t][a]).powi(2);
+                j += 0.5 * w.amom * (k[a] - r.amom[t][a]).powi(2);
             }
         }
         let cn = get3(x, lay.c(lay.horizon));
@@ -534,14 +586,14 @@ impl CentroidalProblem {
         let (m, dt, mu) = (self.mass, self.plan.dt(), self.friction);
         let w = &self.weights;
         let n = lay.n;
-        let (cref, lref) = self.references();
+        let refs = self.references();
         // Cost: P (upper triangle), q.
         let mut pt = Vec::new();
         let mut q = vec![0.0; n];
         for t in 0..=lay.horizon {
             for a in 0..3 {
                 let mut wc = w.com[a];
-                let mut target = w.com[a] * cref[t][a];
+                let mut target = w.com[a] * refs.com[t][a];
                 if t == lay.horizon {
                     wc += w.com_final;
                     target += w.com_final * self.com_goal[a];
@@ -549,8 +601,9 @@ impl CentroidalProblem {
                 pt.push((lay.c(t) + a, lay.c(t) + a, wc));
                 q[lay.c(t) + a] = -target;
                 pt.push((lay.l(t) + a, lay.l(t) + a, w.lmom));
-                q[lay.l(t) + a] = -w.lmom * lref[a];
+                q[lay.l(t) + a] = -w.lmom * refs.lmom[t][a];
                 pt.push((lay.k(t) + a, lay.k(t) + a, w.amom));
+                q[lay.k(t) + a] = -w.amom * refs.amom[t][a];
             }
         }
         for t in 0..lay.horizon {
@@ -676,11 +729,11 @@ impl CentroidalProblem {
     /// The initial linearisation point: the CoM on its reference line, each
     /// force its share of the weight, the momenta of the line.
     fn guess(&self, lay: &Layout) -> Vec<f64> {
-        let (cref, lref) = self.references();
+        let r = self.references();
         let mut x = vec![0.0; lay.n];
         for t in 0..=lay.horizon {
-            x[lay.c(t)..lay.c(t) + 3].copy_from_slice(&cref[t]);
-            x[lay.l(t)..lay.l(t) + 3].copy_from_slice(&lref);
+            x[lay.c(t)..lay.c(t) + 3].copy_from_slice(&r.com[t]);
+            x[lay.l(t)..lay.l(t) + 3].copy_from_slice(&r.lmom[t]);
         }
         for t in 0..lay.horizon {
             let fr = self.force_ref(t);

@@ -1,12 +1,18 @@
 //! Reference motions planned before the whole-body problem: a
-//! [`ContactPlan`] (which feet touch where and when) and the centroidal
-//! momentum plan that respects it ([`CentroidalProblem`]), on clarabel.
+//! [`ContactPlan`] (which feet touch where and when), the centroidal
+//! momentum plan that respects it ([`CentroidalProblem`], on clarabel), the
+//! whole-body motion that follows the plan ([`whole_body`], FDDP on
+//! kinematic models), and the loop between the two ([`kinodynamic`]).
 
 mod centroidal;
 mod contact_plan;
+mod kinodynamic;
+mod whole_body;
 
 pub use centroidal::{CentroidalPlan, CentroidalProblem, CentroidalWeights, ScpIteration, ScpSettings};
 pub use contact_plan::{ContactPlan, Stance};
+pub use kinodynamic::{kinodynamic, KinodynamicPlan, KinodynamicRound, KinodynamicSettings};
+pub use whole_body::{foot_targets, whole_body, WholeBodyPlan, WholeBodySettings, WholeBodyWeights};
 
 /// Why a plan could not be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -31,6 +37,9 @@ pub enum PlanError {
         /// The reach.
         reach: f64,
     },
+    /// FDDP failed on the whole-body stage.
+    #[error("the whole-body stage failed: {0}")]
+    WholeBody(crate::solver::SolverError),
     /// clarabel failed for another reason.
     #[error("the convex solver failed: {0}")]
     Solver(String),

@@ -24,18 +24,25 @@ fn footholds() -> [[f64; 3]; 4] {
 /// The original trot's contact schedule (300 knots of 10 ms; diagonal pairs,
 /// FR+HL first), each foot stepping `step` m forward per swing.
 fn trot(step: f64) -> ContactPlan {
-    let fr_hl = [26..50, 96..120, 166..190, 235..259];
-    let fl_hr = [61..85, 131..155, 201..224];
+    let swings = diagonal_swings(&[26..50, 96..120, 166..190, 235..259], &[61..85, 131..155, 201..224]);
+    ContactPlan::from_swings(feet(), &footholds(), 300, 0.01, &swings, [step, 0.0, 0.0]).unwrap()
+}
+
+/// The swings of a trot: FR and HL together over `fr_hl`, FL and HR over `fl_hr`.
+fn diagonal_swings(
+    fr_hl: &[std::ops::Range<usize>],
+    fl_hr: &[std::ops::Range<usize>],
+) -> Vec<(usize, std::ops::Range<usize>)> {
     let mut swings = Vec::new();
     for r in fr_hl {
         swings.push((1, r.clone()));
-        swings.push((2, r));
+        swings.push((2, r.clone()));
     }
     for r in fl_hr {
         swings.push((0, r.clone()));
-        swings.push((3, r));
+        swings.push((3, r.clone()));
     }
-    ContactPlan::from_swings(feet(), &footholds(), 300, 0.01, &swings, [step, 0.0, 0.0]).unwrap()
+    swings
 }
 
 /// The largest dynamics residual of `p` (momentum units), recomputed from
@@ -239,4 +246,65 @@ fn bad_plans_and_numbers_are_input_errors() {
     let mut p = CentroidalProblem::new(plan, 1.0, [0.0; 3], [0.0; 3]).unwrap();
     p.friction = 0.0;
     assert!(matches!(p.solve(), Err(PlanError::Input(m)) if m.contains("friction")));
+}
+
+/// Solo12 standing (the SRDF's posture): the model, `q0`, its feet and CoM.
+fn solo12_standing() -> (
+    std::sync::Arc<crocus::multibody::Model>,
+    Vec<f64>,
+    [[f64; 3]; 4],
+    [f64; 3],
+) {
+    use crocus::multibody::{algorithms, from_urdf_file, srdf, Data, RootJoint};
+    let root = env!("CARGO_MANIFEST_DIR");
+    let m = from_urdf_file(format!("{root}/problems/robots/solo12.urdf"), RootJoint::FreeFlyer).unwrap();
+    let postures = srdf::read_postures(&m, format!("{root}/problems/robots/solo12.srdf")).unwrap();
+    let q0 = postures.iter().find(|(n, _)| n == "standing").unwrap().1.clone();
+    let mut d = Data::new(&m);
+    algorithms::forward_kinematics(&m, &mut d, &q0);
+    algorithms::update_frame_placements(&m, &mut d);
+    let feet = FEET.map(|f| {
+        let p = d.oMf[m.frame_id(f).unwrap()].translation;
+        [p.x, p.y, p.z]
+    });
+    let c = algorithms::center_of_mass(&m, &mut d, &q0);
+    (std::sync::Arc::new(m), q0, feet, [c.x, c.y, c.z])
+}
+
+#[test]
+fn the_whole_body_stage_follows_the_trot_plan() {
+    use crocus::plan::{kinodynamic, whole_body, KinodynamicSettings, WholeBodySettings};
+    let (robot, q0, feet_pos, com0) = solo12_standing();
+    let mass: f64 = robot.inertias[1..].iter().map(|y| y.mass).sum();
+    let swings = diagonal_swings(&[26..50, 96..120], std::slice::from_ref(&(61..85)));
+    let plan = ContactPlan::from_swings(feet(), &feet_pos, 140, 0.01, &swings, [0.08, 0.0, 0.0]).unwrap();
+    let goal = [com0[0] + 0.12, com0[1], com0[2]];
+    let mut problem = CentroidalProblem::new(plan.clone(), mass, com0, goal).unwrap();
+    problem.max_reach = Some(0.45);
+    let cp = problem.solve().unwrap();
+    let wb = whole_body(&robot, &q0, &plan, &cp, &WholeBodySettings::default()).unwrap();
+    eprintln!(
+        "whole body: {} iterations, converged {}, CoM error {:.3e} m, stance error {:.3e} m, \
+         momentum error {:.3e} (lin) {:.3e} (ang)",
+        wb.iterations, wb.converged, wb.com_error, wb.stance_error, wb.lmom_error, wb.amom_error
+    );
+    assert!(wb.converged);
+    assert!(wb.com_error < 1e-3, "CoM error {}", wb.com_error);
+    assert!(wb.stance_error < 1e-3, "stance error {}", wb.stance_error);
+    let peak = cp.lmom.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(wb.lmom_error < 1e-3 * peak.max(1.0) && wb.amom_error < 1e-3, "{wb:?}");
+    // The kino-dynamic loop: here the first round already meets its tolerance.
+    let kd = kinodynamic(&problem, &robot, &q0, &KinodynamicSettings::default()).unwrap();
+    for (i, r) in kd.rounds.iter().enumerate() {
+        eprintln!(
+            "round {i}: {} SCP, {} FDDP iterations, momentum error {:.3e} (lin) {:.3e} (ang)",
+            r.scp_iterations, r.fddp_iterations, r.lmom_error, r.amom_error
+        );
+    }
+    assert!(kd.converged && kd.rounds.len() == 1, "{:?}", kd.rounds);
+    let w = &kd.whole_body;
+    eprintln!(
+        "kino-dynamic: CoM error {:.3e} m, stance error {:.3e} m, momentum error {:.3e} {:.3e}",
+        w.com_error, w.stance_error, w.lmom_error, w.amom_error
+    );
 }
