@@ -50,6 +50,18 @@ enum Command {
         #[arg(long)]
         serial: bool,
     },
+    /// Plan a reference motion (centroidal momentum, then whole body) from a plan file
+    /// (problems/plans/), and write it with --out.
+    Plan {
+        /// The YAML plan file.
+        file: std::path::PathBuf,
+        /// Write reference.json, motion.json (for `crocus view`) and plan.svg/png here.
+        #[arg(long)]
+        out: Option<std::path::PathBuf>,
+        /// Print the summary line only.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Check a problem file against its robot without solving, and print a summary.
     Check {
         /// The YAML problem file.
@@ -262,6 +274,7 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::Check { file } => cli::problem_file::check(&file),
+        Command::Plan { file, out, quiet } => cli::plan::run(&file, out.as_deref(), quiet),
         Command::Simulate {
             file,
             out,

@@ -1,6 +1,7 @@
 //! Subcommands of the `crocus` binary.
 
 pub mod inspect;
+pub mod plan;
 pub mod problem_file;
 pub mod simulate;
 pub mod solve;

@@ -98,6 +98,13 @@ pub fn run(args: &Args) -> Result<ExitCode, String> {
     };
     let mut sim = Simulator::new(model.clone(), &names, Terrain { floor, blocks }, params)
         .map_err(|e| format!("{}: {e}", file.display()))?;
+    if solution.K.is_empty() {
+        return Err(format!(
+            "{}: the file holds a motion without feedback gains (a planned reference); \
+             solve a problem on it and simulate that solution",
+            file.display()
+        ));
+    }
     let policy = Policy {
         xs: &solution.xs,
         us: &solution.us,

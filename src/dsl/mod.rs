@@ -21,6 +21,7 @@
 pub mod build;
 pub mod noise;
 pub mod phases;
+pub mod plan_file;
 pub mod registry;
 pub mod robot;
 pub mod source;

@@ -6,6 +6,7 @@
 
 pub mod jump;
 pub mod noise_models;
+pub mod plan_figure;
 mod plot;
 pub use plot::register_font;
 pub mod trot_monte_carlo;

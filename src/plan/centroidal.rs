@@ -44,7 +44,7 @@ use super::{ContactPlan, PlanError};
 /// Weights of the planner's cost `J = ½ Σ w ‖·‖²` (see [`CentroidalProblem`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct CentroidalWeights {
-    /// CoM against its reference (by default the straight line from the
+    /// CoM against its reference (by default a minimum-jerk path from the
     /// initial to the goal CoM), per axis.
     pub com: [f64; 3],
     /// Final CoM against the goal.
@@ -468,10 +468,11 @@ impl CentroidalProblem {
         Ok(())
     }
 
-    /// The references per knot: CoM (the straight line to the goal, or
-    /// `com_ref`), linear momentum (the line's, or `com_ref`'s finite
-    /// difference `m (c_t − c_{t−1}) / dt`), angular momentum (zero, or
-    /// `amom_ref`).
+    /// The references per knot: CoM (from the initial CoM to the goal along
+    /// the minimum-jerk profile `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵`, at rest at both
+    /// ends; or `com_ref`), linear momentum (the profile's `m ċ`, or
+    /// `com_ref`'s finite difference `m (c_t − c_{t−1}) / dt`), angular
+    /// momentum (zero, or `amom_ref`).
     fn references(&self) -> References {
         let n = self.plan.knots();
         let (m, dt) = (self.mass, self.plan.dt());
@@ -489,15 +490,17 @@ impl CentroidalProblem {
                 (c.clone(), l)
             }
             None => {
-                let c = (0..=n)
-                    .map(|t| {
-                        let s = t as f64 / n as f64;
-                        [0, 1, 2].map(|k| self.com0[k] + s * (self.com_goal[k] - self.com0[k]))
-                    })
-                    .collect();
+                // Minimum jerk from rest to rest: s(τ) = 10τ³ − 15τ⁴ + 6τ⁵.
                 let tf = n as f64 * dt;
-                let l = [0, 1, 2].map(|k| m * (self.com_goal[k] - self.com0[k]) / tf);
-                (c, vec![l; n + 1])
+                let (mut c, mut l) = (Vec::with_capacity(n + 1), Vec::with_capacity(n + 1));
+                for t in 0..=n {
+                    let tau = t as f64 / n as f64;
+                    let s = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau);
+                    let ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / tf;
+                    c.push([0, 1, 2].map(|k| self.com0[k] + s * (self.com_goal[k] - self.com0[k])));
+                    l.push([0, 1, 2].map(|k| m * ds * (self.com_goal[k] - self.com0[k])));
+                }
+                (c, l)
             }
         };
         let amom = self.amom_ref.clone().unwrap_or_else(|| vec![[0.0; 3]; n + 1]);

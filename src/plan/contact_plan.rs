@@ -19,6 +19,18 @@ pub struct Stance {
     pub position: [f64; 3],
 }
 
+/// One foot in the air over the knots `knots`, landing `step` away from
+/// where it lifted off (see [`ContactPlan::from_swings`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Swing {
+    /// Index of the foot in [`ContactPlan::feet`].
+    pub foot: usize,
+    /// The knots in the air.
+    pub knots: std::ops::Range<usize>,
+    /// Landing point minus lift-off point (m).
+    pub step: [f64; 3],
+}
+
 /// The feet, the horizon and the stances of a motion (see the module
 /// documentation).
 #[derive(Clone, Debug, PartialEq)]
@@ -93,20 +105,20 @@ impl ContactPlan {
         })
     }
 
-    /// The plan of a gait given by its swing intervals: every foot stands
-    /// on its initial point `feet_start` until its first swing, and after
-    /// each swing `[a, b)` lands at its previous point moved by `step`
-    /// (stances are the complements of the swings).
+    /// The plan of a gait given by its swings: every foot stands on its
+    /// initial point `feet_start` until its first swing, and after each
+    /// swing lands at its previous point moved by the swing's `step` (the
+    /// stances are the complements of the swings).
     ///
     /// # Errors
-    /// As [`ContactPlan::new`]; also when a swing names an unknown foot.
+    /// As [`ContactPlan::new`]; also when a swing names an unknown foot, is
+    /// empty or outside the horizon, or overlaps another swing of its foot.
     pub fn from_swings(
         feet: Vec<String>,
         feet_start: &[[f64; 3]],
         knots: usize,
         dt: f64,
-        swings: &[(usize, std::ops::Range<usize>)],
-        step: [f64; 3],
+        swings: &[Swing],
     ) -> Result<Self, PlanError> {
         if feet_start.len() != feet.len() {
             return Err(PlanError::Input(format!(
@@ -115,17 +127,27 @@ impl ContactPlan {
                 feet.len()
             )));
         }
+        if let Some(s) = swings.iter().find(|s| s.foot >= feet.len()) {
+            return Err(PlanError::Input(format!(
+                "a swing is on foot {} but the plan has {} feet",
+                s.foot,
+                feet.len()
+            )));
+        }
         let mut stances = Vec::new();
         for (foot, p0) in feet_start.iter().enumerate() {
-            let mut own: Vec<std::ops::Range<usize>> = swings
-                .iter()
-                .filter(|(f, _)| *f == foot)
-                .map(|(_, r)| r.clone())
-                .collect();
-            own.sort_by_key(|r| r.start);
+            let mut own: Vec<&Swing> = swings.iter().filter(|s| s.foot == foot).collect();
+            own.sort_by_key(|s| s.knots.start);
             let mut p = *p0;
             let mut start = 0;
-            for r in own {
+            for s in own {
+                let r = &s.knots;
+                if r.start < start || r.start >= r.end || r.end > knots {
+                    return Err(PlanError::Input(format!(
+                        "the swing {}..{} of {} is empty, outside 0..{knots} or overlaps the previous one",
+                        r.start, r.end, feet[foot]
+                    )));
+                }
                 if r.start > start {
                     stances.push(Stance {
                         foot,
@@ -135,7 +157,7 @@ impl ContactPlan {
                     });
                 }
                 for k in 0..3 {
-                    p[k] += step[k];
+                    p[k] += s.step[k];
                 }
                 start = r.end;
             }
@@ -147,12 +169,6 @@ impl ContactPlan {
                     position: p,
                 });
             }
-        }
-        if let Some((f, _)) = swings.iter().find(|(f, _)| *f >= feet.len()) {
-            return Err(PlanError::Input(format!(
-                "a swing is on foot {f} but the plan has {} feet",
-                feet.len()
-            )));
         }
         Self::new(feet, knots, dt, stances)
     }

@@ -10,7 +10,7 @@ mod kinodynamic;
 mod whole_body;
 
 pub use centroidal::{CentroidalPlan, CentroidalProblem, CentroidalWeights, ScpIteration, ScpSettings};
-pub use contact_plan::{ContactPlan, Stance};
+pub use contact_plan::{ContactPlan, Stance, Swing};
 pub use kinodynamic::{kinodynamic, KinodynamicPlan, KinodynamicRound, KinodynamicSettings};
 pub use whole_body::{foot_targets, whole_body, WholeBodyPlan, WholeBodySettings, WholeBodyWeights};
 

@@ -312,9 +312,10 @@ fn solution(root: &At<'_>) -> Result<SolutionFile, String> {
             us.len()
         ));
     }
+    // No gains at all (`K: []`): a motion without feedback, as `crocus plan` writes.
     let gains = root.key("K")?.items()?;
-    if gains.len() != horizon {
-        return Err(format!("`K`: expected {horizon} gains, got {}", gains.len()));
+    if !gains.is_empty() && gains.len() != horizon {
+        return Err(format!("`K`: expected {horizon} gains (or none), got {}", gains.len()));
     }
     let mut k = Vec::with_capacity(horizon);
     for (t, g) in gains.iter().enumerate() {
@@ -373,8 +374,13 @@ fn solution(root: &At<'_>) -> Result<SolutionFile, String> {
         match root.opt(key) {
             Some(a) => {
                 let v = a.numbers()?;
-                if v.len() != horizon {
-                    return Err(format!("`{key}`: expected {horizon} numbers, got {}", v.len()));
+                // Empty with the gains of a motion without feedback.
+                if v.len() != k.len() {
+                    return Err(format!(
+                        "`{key}`: expected {} numbers (one per gain), got {}",
+                        k.len(),
+                        v.len()
+                    ));
                 }
                 Ok(v)
             }

@@ -248,6 +248,20 @@ impl Solution {
         j
     }
 
+    /// Writes the JSON alone to `path` (its directory must exist); `path`.
+    ///
+    /// # Errors
+    /// [`WriteError`] naming the file.
+    pub fn write_json(&self, path: &Path) -> Result<PathBuf, WriteError> {
+        let mut text = String::new();
+        pretty(&self.to_json(), 0, &mut text);
+        std::fs::write(path, text + "\n").map_err(|source| WriteError {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Ok(path.to_path_buf())
+    }
+
     /// Writes `dir/solution.json` and, with `csv`, `dir/xs.csv` and
     /// `dir/us.csv` (creating `dir`); returns the files written.
     pub fn write(&self, dir: &Path, csv: bool) -> Result<Vec<PathBuf>, WriteError> {
@@ -256,12 +270,7 @@ impl Solution {
             move |source| WriteError { path, source }
         };
         std::fs::create_dir_all(dir).map_err(fail(dir))?;
-        let mut written = Vec::new();
-        let path = dir.join("solution.json");
-        let mut text = String::new();
-        pretty(&self.to_json(), 0, &mut text);
-        std::fs::write(&path, text + "\n").map_err(fail(&path))?;
-        written.push(path);
+        let mut written = vec![self.write_json(&dir.join("solution.json"))?];
         if csv {
             for (name, rows, var) in [("xs.csv", &self.xs, "x"), ("us.csv", &self.us, "u")] {
                 let path = dir.join(name);

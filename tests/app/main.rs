@@ -11,6 +11,7 @@ mod cli;
 mod experiment_jump;
 mod experiment_trot;
 mod experiments;
+mod plan;
 mod sim;
 mod sim_playback;
 mod view;

@@ -2,7 +2,7 @@
 //! unilaterality and dynamics, checked here from the returned numbers alone;
 //! infeasible plans and bad inputs are typed errors.
 
-use crocus::plan::{CentroidalPlan, CentroidalProblem, ContactPlan, PlanError, Stance};
+use crocus::plan::{CentroidalPlan, CentroidalProblem, ContactPlan, PlanError, Stance, Swing};
 
 const FEET: [&str; 4] = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"];
 const MASS: f64 = 2.5;
@@ -24,23 +24,27 @@ fn footholds() -> [[f64; 3]; 4] {
 /// The original trot's contact schedule (300 knots of 10 ms; diagonal pairs,
 /// FR+HL first), each foot stepping `step` m forward per swing.
 fn trot(step: f64) -> ContactPlan {
-    let swings = diagonal_swings(&[26..50, 96..120, 166..190, 235..259], &[61..85, 131..155, 201..224]);
-    ContactPlan::from_swings(feet(), &footholds(), 300, 0.01, &swings, [step, 0.0, 0.0]).unwrap()
+    let swings = diagonal_swings(
+        &[26..50, 96..120, 166..190, 235..259],
+        &[61..85, 131..155, 201..224],
+        step,
+    );
+    ContactPlan::from_swings(feet(), &footholds(), 300, 0.01, &swings).unwrap()
 }
 
 /// The swings of a trot: FR and HL together over `fr_hl`, FL and HR over `fl_hr`.
-fn diagonal_swings(
-    fr_hl: &[std::ops::Range<usize>],
-    fl_hr: &[std::ops::Range<usize>],
-) -> Vec<(usize, std::ops::Range<usize>)> {
+fn diagonal_swings(fr_hl: &[std::ops::Range<usize>], fl_hr: &[std::ops::Range<usize>], step: f64) -> Vec<Swing> {
+    let swing = |foot, knots: &std::ops::Range<usize>| Swing {
+        foot,
+        knots: knots.clone(),
+        step: [step, 0.0, 0.0],
+    };
     let mut swings = Vec::new();
     for r in fr_hl {
-        swings.push((1, r.clone()));
-        swings.push((2, r.clone()));
+        swings.extend([swing(1, r), swing(2, r)]);
     }
     for r in fl_hr {
-        swings.push((0, r.clone()));
-        swings.push((3, r.clone()));
+        swings.extend([swing(0, r), swing(3, r)]);
     }
     swings
 }
@@ -276,8 +280,8 @@ fn the_whole_body_stage_follows_the_trot_plan() {
     use crocus::plan::{kinodynamic, whole_body, KinodynamicSettings, WholeBodySettings};
     let (robot, q0, feet_pos, com0) = solo12_standing();
     let mass: f64 = robot.inertias[1..].iter().map(|y| y.mass).sum();
-    let swings = diagonal_swings(&[26..50, 96..120], std::slice::from_ref(&(61..85)));
-    let plan = ContactPlan::from_swings(feet(), &feet_pos, 140, 0.01, &swings, [0.08, 0.0, 0.0]).unwrap();
+    let swings = diagonal_swings(&[26..50, 96..120], std::slice::from_ref(&(61..85)), 0.08);
+    let plan = ContactPlan::from_swings(feet(), &feet_pos, 140, 0.01, &swings).unwrap();
     let goal = [com0[0] + 0.12, com0[1], com0[2]];
     let mut problem = CentroidalProblem::new(plan.clone(), mass, com0, goal).unwrap();
     problem.max_reach = Some(0.45);
