@@ -15,7 +15,12 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("solo12_trot/centroidal", |b| b.iter(|| f.problem.solve().unwrap().cost));
     g.bench_function("solo12_trot/kinodynamic", |b| {
-        b.iter(|| kinodynamic(&f.problem, &f.robot, &f.q0, &f.settings).unwrap().rounds.len())
+        b.iter(|| {
+            kinodynamic(&f.problem, &f.robot, &f.q0, &f.settings)
+                .unwrap()
+                .rounds
+                .len()
+        })
     });
     g.finish();
 }

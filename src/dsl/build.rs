@@ -31,6 +31,7 @@ use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3, Vector6};
 
 use super::noise::ProblemNoise;
 use super::phases::PhaseSummary;
+use super::reference::{read_reference, Reference};
 use super::registry::{ModelArgs, Registry};
 use super::robot::{self, state_parts, Robot};
 use super::source::{Source, SpecError};
@@ -386,6 +387,8 @@ struct Builder<'a> {
     com: Option<Vector3<f64>>,
     knot: usize,
     terminal_knot: Vec<Built>,
+    /// The planned references read so far, by path as written.
+    trajectories: HashMap<String, Arc<Reference>>,
 }
 
 /// A frame's motion in one phase.
@@ -401,7 +404,14 @@ impl<'a> Builder<'a> {
         let robot = spec.robot.as_ref().map(|r| robot::load(r, src)).transpose()?;
         let (rc, x0) = match robot {
             Some(r) => {
-                let x0 = r.state(&spec.x0, None, "x0", src)?;
+                let x0 = match &spec.x0.value {
+                    StateRef::Trajectory(file) => {
+                        let reference = load_reference(file, spec.x0.pos, src)?;
+                        check_reference(&reference, &r.model, spec.x0.pos, src, "x0")?;
+                        reference.state(0)
+                    }
+                    _ => r.state(&spec.x0, None, "x0", src)?,
+                };
                 let model = &r.model;
                 let actuation = if model.joints.len() > 1 && model.joints[1].nv() == 6 && model.joints[1].nq() == 7 {
                     Actuation::floating_base(model).map_err(|e| src.error_at(Pos::default(), e.to_string()))?
@@ -448,6 +458,7 @@ impl<'a> Builder<'a> {
             com: None,
             knot: 0,
             terminal_knot: Vec::new(),
+            trajectories: HashMap::new(),
         })
     }
 
@@ -669,6 +680,7 @@ impl<'a> Builder<'a> {
         let mut costs = CostSum::new(nv, 0);
         let ctx = Knot {
             path: &name.path,
+            index: self.knot,
             contacts: frames,
             contact_dims: frames.iter().map(|_| 3).collect(),
             swing: &[],
@@ -803,7 +815,13 @@ impl<'a> Builder<'a> {
             .iter()
             .map(|s| if s.kind == ContactType::Frame { 6 } else { 3 })
             .collect();
-        let moving = !plans.is_empty() || matches!(c.com.as_ref().map(|c| &c.value), Some(ComSpec::Ramp(_)));
+        let tracks = c.costs.iter().any(|cost| {
+            matches!(
+                &cost.residual.value,
+                ResidualSpec::State { reference: Some(r) } if matches!(r.value, StateRef::Trajectory(_))
+            )
+        });
+        let moving = tracks || !plans.is_empty() || matches!(c.com.as_ref().map(|c| &c.value), Some(ComSpec::Ramp(_)));
         let knots_to_build = if moving { n } else { 1 };
         let feet = (contacts.len() + plans.len()).max(1) as f64;
         let mut built: Vec<Built> = Vec::with_capacity(knots_to_build);
@@ -835,6 +853,7 @@ impl<'a> Builder<'a> {
             };
             let ctx = Knot {
                 path,
+                index: self.knot + k,
                 contacts,
                 contact_dims: dims.clone(),
                 swing: &swing_targets,
@@ -1098,6 +1117,18 @@ impl<'a> Builder<'a> {
         Ok(names)
     }
 
+    /// The planned reference `file`, read once per problem.
+    fn trajectory(&mut self, file: &str, pos: Pos, what: &str) -> Result<Arc<Reference>, SpecError> {
+        if let Some(t) = self.trajectories.get(file) {
+            return Ok(t.clone());
+        }
+        let t = load_reference(file, pos, self.src)?;
+        check_reference(&t, self.model()?, pos, self.src, &format!("{what}: the reference"))?;
+        let t = Arc::new(t);
+        self.trajectories.insert(file.to_string(), t.clone());
+        Ok(t)
+    }
+
     fn residual(
         &mut self,
         c: &CostSpec,
@@ -1116,6 +1147,13 @@ impl<'a> Builder<'a> {
                 let r = &self.rc()?.robot;
                 let xref = match reference {
                     None => self.x0.clone(),
+                    Some(At {
+                        value: StateRef::Trajectory(file),
+                        pos,
+                    }) => {
+                        let t = self.trajectory(file, *pos, what)?;
+                        t.state(ctx.index)
+                    }
                     Some(s) => r.state(s, Some(&self.x0), &format!("{what}: the reference"), self.src)?,
                 };
                 (
@@ -1403,6 +1441,8 @@ type Terms = (Vec<String>, Vec<(String, usize)>);
 struct Knot<'a> {
     /// The phase's key path (`phases[2]`, `terminal`, `impact`).
     path: &'a str,
+    /// The knot's index in the problem (the terminal knot's is the horizon).
+    index: usize,
     contacts: &'a [usize],
     contact_dims: Vec<usize>,
     swing: &'a [(usize, Vector3<f64>)],
@@ -1420,6 +1460,48 @@ fn frame_sel(r: &ResidualSpec) -> Option<&FrameSel> {
         | ResidualSpec::FrictionCone { frame, .. } => Some(frame),
         _ => None,
     }
+}
+
+/// Reads the planned reference `file` (relative to the problem file): a
+/// `reference.json` of `crocus plan`, or a plan file (`.yaml`), planned here.
+fn load_reference(file: &str, pos: Pos, src: &Source) -> Result<Reference, SpecError> {
+    let path = src.resolve(file);
+    if matches!(path.extension().and_then(|e| e.to_str()), Some("yaml" | "yml")) {
+        // Plans are memoised by file and text: building many problems on
+        // one plan (a study, the mutation tests) plans it once.
+        static PLANS: std::sync::OnceLock<std::sync::Mutex<HashMap<(std::path::PathBuf, String), Reference>>> =
+            std::sync::OnceLock::new();
+        let text = std::fs::read_to_string(&path).unwrap_or_default();
+        let key = (path.clone(), text);
+        let plans = PLANS.get_or_init(Default::default);
+        if let Some(r) = plans.lock().ok().and_then(|m| m.get(&key).cloned()) {
+            return Ok(r);
+        }
+        let pf = super::plan_file::read_plan(&path)?;
+        let kd = crate::plan::kinodynamic(&pf.problem, &pf.robot, &pf.q0, &pf.settings)
+            .map_err(|e| src.error_at(pos, format!("reference: planning {}: {e}", path.display())))?;
+        let r = Reference::from_plan(&pf.problem.plan, &kd);
+        if let Ok(mut m) = plans.lock() {
+            m.insert(key, r.clone());
+        }
+        return Ok(r);
+    }
+    read_reference(&path).map_err(|e| src.error_at(pos, format!("reference: {e}")))
+}
+
+/// The reference's states fit `model`.
+fn check_reference(r: &Reference, model: &Model, pos: Pos, src: &Source, what: &str) -> Result<(), SpecError> {
+    let (nq, nv) = (r.q[0].len(), r.v[0].len());
+    if nq != model.nq || nv != model.nv {
+        return Err(src.error_at(
+            pos,
+            format!(
+                "{what}: the trajectory's states have nq = {nq}, nv = {nv}; this robot has nq = {}, nv = {}",
+                model.nq, model.nv
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The height profile at knot `k` of `n`.

@@ -22,6 +22,7 @@ pub mod build;
 pub mod noise;
 pub mod phases;
 pub mod plan_file;
+pub mod reference;
 pub mod registry;
 pub mod robot;
 pub mod source;

@@ -83,6 +83,10 @@ impl Robot {
                 }
             },
             StateRef::X0 => Ok(x0.map(<[f64]>::to_vec).unwrap_or_default()),
+            StateRef::Trajectory(_) => Err(src.error_at(
+                spec.pos,
+                format!("{what}: a trajectory is a reference of state costs (knot by knot) and of x0 only"),
+            )),
             StateRef::Neutral => Ok(self
                 .model
                 .neutral()

@@ -10,8 +10,9 @@
 //!   plan's semi-implicit step `c_{t+1} = c_t + dt l_{t+1}/m` is the
 //!   kinematic `c(q_t ⊕ v_t dt) ≈ c(q_t) + dt J_c v_t`);
 //! - each foot on its foothold while it stands, and on a swing profile
-//!   between two footholds otherwise (the straight line, raised by
-//!   `4 s (1 − s) h` at the fraction `s` of the swing);
+//!   between two footholds otherwise: at the fraction `s` of the swing, the
+//!   minimum-jerk point `10s³ − 15s⁴ + 6s⁵` of the line raised by
+//!   `64 s³(1 − s)³ h` (at rest at lift-off and touchdown);
 //! - the posture on the initial one (base orientation and joints) and small
 //!   velocities.
 //!
@@ -128,8 +129,11 @@ pub fn foot_targets(plan: &ContactPlan, t: usize, height: f64) -> Vec<[f64; 3]> 
                 (Some(a), Some(b)) => {
                     let (t0, t1) = (a.end - 1, b.start);
                     let s = (t - t0) as f64 / (t1 - t0) as f64;
-                    let mut p = [0, 1, 2].map(|k| a.position[k] + s * (b.position[k] - a.position[k]));
-                    p[2] += 4.0 * s * (1.0 - s) * height;
+                    // Minimum jerk along the line, and a bump 64 s³(1 − s)³:
+                    // the foot lifts off and lands at rest.
+                    let m = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+                    let mut p = [0, 1, 2].map(|k| a.position[k] + m * (b.position[k] - a.position[k]));
+                    p[2] += 64.0 * (s * (1.0 - s)).powi(3) * height;
                     p
                 }
                 (Some(a), None) => a.position,

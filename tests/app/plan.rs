@@ -197,9 +197,20 @@ fn bad_plan_files_are_located_errors() {
             2,
             "no posture named 'sitting'",
         ),
+        (
+            "mass",
+            "urdf: ../robots/solo12.urdf",
+            "urdf: NEGATIVE_MASS",
+            2,
+            "has a negative mass",
+        ),
         ("reach", "reach: 0.45", "reach: 0.1", 1, "knot 0: the initial CoM is"),
     ] {
-        let file = variant(name, from, to);
+        let to = to.replace(
+            "NEGATIVE_MASS",
+            &format!("{ROOT}/tests/fixtures/bad_urdf/negative_mass.urdf"),
+        );
+        let file = variant(name, from, &to);
         let (c, out, err) = crocus_cli(&["plan", file.to_str().unwrap()]);
         assert_eq!(c, code, "{name}: {out}{err}");
         assert!(err.contains(expect), "{name}: expected «{expect}» in\n{err}");

@@ -240,3 +240,41 @@ fn a_monte_carlo_study_is_the_same_whatever_the_threads() {
     by_height.sort_by(|a, b| a.0.total_cmp(&b.0));
     assert!(by_height.windows(2).all(|w| w[1].1 <= w[0].1), "{by_height:?}");
 }
+
+/// The paper's tracking setting (`problems/solo12/trot_tracking.yaml`: the
+/// kino-dynamic reference of `problems/plans/solo12_trot.yaml`, tracked with
+/// weight 1e5): DDP's policy plays the whole 3 s trot on flat ground at
+/// 1 kHz, its worst base linear-velocity error after a knot below 0.1 m/s
+/// (the paper's failure threshold is 0.3 m/s).
+#[test]
+fn the_tracking_trot_plays_on_flat_ground_under_ddp() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/solo12/trot_tracking.yaml");
+    let p = crocus::dsl::load(path).unwrap_or_else(|e| panic!("{e}"));
+    let model = p.model.clone().unwrap();
+    let durations = p.knot_durations().unwrap();
+    let (xs, us) = p.guess.clone().unwrap();
+    let mut ddp = crocus::solver::Ddp::new(p.problem);
+    let report = ddp.solve_from(&xs, &us, false).unwrap();
+    assert!(report.converged());
+    let sol = Solution::from_solver("trot_tracking", &ddp, &report);
+    let policy = sol.policy(&durations);
+    let mut sim = Simulator::new(model.clone(), &FEET, Terrain::flat(), SimParams::default()).unwrap();
+    sim.reset(&sol.xs[0][..model.nq], &sol.xs[0][model.nq..]).unwrap();
+    let floor = sim.frame_position(model.frame_id("FL_FOOT").unwrap()).z;
+    let mut sim = Simulator::new(
+        model.clone(),
+        &FEET,
+        Terrain { floor, blocks: vec![] },
+        SimParams::default(),
+    )
+    .unwrap();
+    let log = play(&mut sim, &policy, &PlaybackOptions::default()).unwrap();
+    assert_eq!(log.diverged_at, None);
+    assert_eq!(log.knots_played(), 300);
+    let nv = model.nv;
+    let worst = (0..300)
+        .map(|k| log.error(k)[nv..nv + 3].iter().map(|e| e * e).sum::<f64>().sqrt())
+        .fold(0.0f64, f64::max);
+    eprintln!("tracking trot under DDP: worst base linear-velocity error {worst:.4} m/s");
+    assert!(worst < 0.1, "worst base linear-velocity error {worst} m/s");
+}

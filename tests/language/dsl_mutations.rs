@@ -36,7 +36,8 @@ fn valid_files() -> Vec<PathBuf> {
         let Ok(entries) = std::fs::read_dir(dir) else { return };
         for e in entries.flatten() {
             let p = e.path();
-            if p.is_dir() {
+            // Plan files (problems/plans/) are not problem files.
+            if p.is_dir() && !p.ends_with("plans") {
                 walk(&p, out);
             } else if p.extension().is_some_and(|x| x == "yaml" || x == "yml") {
                 out.push(p);

@@ -305,6 +305,7 @@ fn every_problem_is_tested() {
             "solo12/trot_constrained.yaml", // sqp_solo12.rs
             "solo12/trot_long.yaml",        // here
             "solo12/trot_stock.yaml",       // dsl_solo12.rs
+            "solo12/trot_tracking.yaml",    // here and sim_playback.rs
             "unicycle.yaml",
         ]
     );
@@ -455,4 +456,59 @@ fn swing_risk_converges() {
     );
     assert_eq!(rs.covariances().len(), 62);
     assert_eq!(rs.filter_gains().len(), 61);
+}
+
+/// `reference: {trajectory: FILE}`: a state cost tracks a planned reference
+/// knot by knot (here the plan file, planned when the problem is built, and
+/// the `reference.json` that `crocus plan` writes give the same problem);
+/// a missing file or a reference of another robot is a located error.
+#[test]
+fn state_costs_track_a_planned_reference_knot_by_knot() {
+    use crocus::dsl::reference::Reference;
+    use crocus::plan::kinodynamic;
+    let root = env!("CARGO_MANIFEST_DIR");
+    let pf = crocus::dsl::plan_file::read_plan(format!("{root}/problems/plans/solo12_trot.yaml")).unwrap();
+    let kd = kinodynamic(&pf.problem, &pf.robot, &pf.q0, &pf.settings).unwrap();
+    let r = Reference::from_plan(&pf.problem.plan, &kd);
+    let p = yaml("solo12/trot_tracking");
+    assert_eq!(p.problem.horizon(), 300);
+    assert_eq!(p.problem.x0(), r.state(0).as_slice());
+    // At knot k the tracking cost vanishes on the reference's state, and
+    // moving the base 1 cm up adds exactly its quadratic cost.
+    let mut problem = p.problem;
+    let k = 137;
+    let node = problem.node_mut(k);
+    let u = vec![0.0; node.nu()];
+    node.calc(&r.state(k), &u);
+    let on = node.data().cost;
+    let mut off = r.state(k);
+    off[2] += 0.01;
+    node.calc(&off, &u);
+    // ½ · 1e5 · 0.1 · (1 cm)², times dt = 0.01 (Euler's running cost).
+    let want = 0.5 * 1e5 * 0.1 * 1e-4 * 0.01;
+    assert!(
+        (node.data().cost - on - want).abs() < 1e-3 * want,
+        "{} vs {on}",
+        node.data().cost
+    );
+    // Errors point at the line.
+    let dir = std::env::temp_dir().join(format!("crocus-trajectory-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(path("solo12/trot_tracking"))
+        .unwrap()
+        .replace("../robots/", &format!("{root}/problems/robots/"))
+        .replace("../plans/", &format!("{root}/problems/plans/"));
+    let bad = text.replacen(
+        &format!("reference: {{trajectory: {root}/problems/plans/solo12_trot.yaml}}"),
+        "reference: {trajectory: missing.json}",
+        1,
+    );
+    assert_ne!(bad, text);
+    let f = dir.join("bad.yaml");
+    std::fs::write(&f, bad).unwrap();
+    let Err(e) = crocus::dsl::load(&f) else {
+        panic!("a missing trajectory file is an error")
+    };
+    assert!(e.position.is_some() && e.message.contains("missing.json"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -97,6 +97,10 @@ pub enum StateRef {
     Neutral,
     /// `nq + nv` numbers.
     Values(Vec<f64>),
+    /// Knot `k` of a planned reference (`reference: {trajectory: FILE}`,
+    /// a `reference.json` of `crocus plan`): its `(q_k, v_k)`; only as a
+    /// cost reference.
+    Trajectory(String),
 }
 
 /// Integrators of multibody phases.

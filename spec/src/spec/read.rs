@@ -162,6 +162,11 @@ fn robot(n: &Node, what: &str) -> Read<RobotSpec> {
 }
 
 fn state_ref(n: &Node, what: &str) -> Read<At<StateRef>> {
+    if n.is_map() {
+        let f = n.fields(what, &["trajectory"])?;
+        let file = f.with("trajectory", |n, w| n.string(w))?;
+        return Ok(At::new(StateRef::Trajectory(file.value), file.pos));
+    }
     if n.is_seq() {
         let v = n.vector(what)?;
         return Ok(At::new(StateRef::Values(v.value), v.pos));
