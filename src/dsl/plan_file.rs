@@ -99,13 +99,12 @@ pub fn from_source(src: &Source) -> Result<PlanFile, SpecError> {
         Some((_, q)) => q.clone(),
         None => {
             let known: Vec<&str> = robot.postures.iter().map(|(n, _)| n.as_str()).collect();
-            return Err(src.error_at(
-                posture.pos,
-                format!(
-                    "robot.posture: no posture named '{}'{}",
-                    posture.value,
-                    hint_or_list(&posture.value, &known).replace("known keys", "known")
-                ),
+            return Err(unknown(
+                src,
+                &posture,
+                "robot.posture: no posture named",
+                &known,
+                "known",
             ));
         }
     };
@@ -120,14 +119,8 @@ pub fn from_source(src: &Source) -> Result<PlanFile, SpecError> {
         let f = n.string(&format!("plan.feet[{i}]")).map_err(e)?;
         if model.frame_id(&f.value).is_none() {
             let known: Vec<&str> = model.frames.iter().map(|fr| fr.name.as_str()).collect();
-            return Err(src.error_at(
-                f.pos,
-                format!(
-                    "plan.feet[{i}]: the robot has no frame '{}'{}",
-                    f.value,
-                    hint_or_list(&f.value, &known).replace("known keys", "known frames")
-                ),
-            ));
+            let what = format!("plan.feet[{i}]: the robot has no frame");
+            return Err(unknown(src, &f, &what, &known, "known frames"));
         }
         if feet.iter().any(|g| g.value == f.value) {
             return Err(src.error_at(f.pos, format!("plan.feet[{i}]: '{}' is listed twice", f.value)));
@@ -144,14 +137,8 @@ pub fn from_source(src: &Source) -> Result<PlanFile, SpecError> {
         for (j, fnode) in sf.with("feet", |n, w| n.seq(w)).map_err(e)?.iter().enumerate() {
             let f = fnode.string(&format!("{what}.feet[{j}]")).map_err(e)?;
             let Some(k) = names.iter().position(|n| *n == f.value) else {
-                return Err(src.error_at(
-                    f.pos,
-                    format!(
-                        "{what}.feet[{j}]: '{}' is not one of plan.feet{}",
-                        f.value,
-                        hint_or_list(&f.value, &names).replace("known keys", "plan.feet")
-                    ),
-                ));
+                let what = format!("{what}.feet[{j}]: not one of plan.feet:");
+                return Err(unknown(src, &f, &what, &names, "plan.feet"));
             };
             swings.push((k, range.clone(), own_step));
         }
@@ -215,6 +202,12 @@ pub fn from_source(src: &Source) -> Result<PlanFile, SpecError> {
         problem,
         settings,
     })
+}
+
+/// "`what` 'name'; did you mean …?" at the name.
+fn unknown(src: &Source, name: &At<String>, what: &str, known: &[&str], list: &str) -> SpecError {
+    let hint = hint_or_list(&name.value, known).replace("known keys", list);
+    src.error_at(name.pos, format!("{what} '{}'{hint}", name.value))
 }
 
 /// The `knots: [a, b]` of a swing, inside `0..knots` and non-empty.

@@ -26,6 +26,35 @@ pub struct MatMut<'a, T = f64> {
     inner: faer::MatMut<'a, T>,
 }
 
+/// The shape and strides of a view (the same for both kinds).
+macro_rules! shape_accessors {
+    () => {
+        /// Number of rows.
+        #[inline]
+        pub fn nrows(&self) -> usize {
+            self.inner.nrows()
+        }
+
+        /// Number of columns.
+        #[inline]
+        pub fn ncols(&self) -> usize {
+            self.inner.ncols()
+        }
+
+        /// Distance in memory (entries) between two rows.
+        #[inline]
+        pub fn row_stride(&self) -> isize {
+            self.inner.row_stride()
+        }
+
+        /// Distance in memory (entries) between two columns.
+        #[inline]
+        pub fn col_stride(&self) -> isize {
+            self.inner.col_stride()
+        }
+    };
+}
+
 impl<'a> MatRef<'a, f64> {
     /// The view of `data` as an `nrows × ncols` column-major matrix
     /// (column `j` is `data[j·nrows..(j+1)·nrows]`).
@@ -60,29 +89,7 @@ impl<'a> MatRef<'a, f64> {
         self.inner
     }
 
-    /// Number of rows.
-    #[inline]
-    pub fn nrows(&self) -> usize {
-        self.inner.nrows()
-    }
-
-    /// Number of columns.
-    #[inline]
-    pub fn ncols(&self) -> usize {
-        self.inner.ncols()
-    }
-
-    /// Distance in memory (entries) between two rows.
-    #[inline]
-    pub fn row_stride(&self) -> isize {
-        self.inner.row_stride()
-    }
-
-    /// Distance in memory (entries) between two columns.
-    #[inline]
-    pub fn col_stride(&self) -> isize {
-        self.inner.col_stride()
-    }
+    shape_accessors!();
 
     /// Pointer to entry `(0, 0)`, for the kernels of [`crate::linalg`].
     #[inline]
@@ -184,29 +191,7 @@ impl<'a> MatMut<'a, f64> {
         self.inner
     }
 
-    /// Number of rows.
-    #[inline]
-    pub fn nrows(&self) -> usize {
-        self.inner.nrows()
-    }
-
-    /// Number of columns.
-    #[inline]
-    pub fn ncols(&self) -> usize {
-        self.inner.ncols()
-    }
-
-    /// Distance in memory (entries) between two rows.
-    #[inline]
-    pub fn row_stride(&self) -> isize {
-        self.inner.row_stride()
-    }
-
-    /// Distance in memory (entries) between two columns.
-    #[inline]
-    pub fn col_stride(&self) -> isize {
-        self.inner.col_stride()
-    }
+    shape_accessors!();
 
     /// A read-only view of the same entries, for as long as `self` is borrowed.
     #[inline]

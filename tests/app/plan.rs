@@ -186,7 +186,7 @@ fn bad_plan_files_are_located_errors() {
             "{feet: [FL_FOOT, HR_FOOT], knots: [61, 85]}",
             "{feet: [FL_FOOT, HX_FOOT], knots: [61, 85]}",
             2,
-            "plan.swings[1].feet[1]: 'HX_FOOT' is not one of plan.feet",
+            "plan.swings[1].feet[1]: not one of plan.feet: 'HX_FOOT'",
         ),
         ("dt", "dt: 0.01", "dt: -0.01", 2, "plan.dt"),
         ("key", "friction: 0.7", "fricton: 0.7", 2, "unknown key 'fricton'"),

@@ -21,6 +21,20 @@ fn single_step() -> (Solution, Vec<f64>, std::sync::Arc<crocus::multibody::Model
     (Solution::from_solver("single_step", &fddp, &report), durations, model)
 }
 
+/// Plays `policy` from `x0` on a flat floor at the height of the FL foot in `x0`.
+fn play_on_the_feet_floor(
+    model: &std::sync::Arc<crocus::multibody::Model>,
+    x0: &[f64],
+    policy: &Policy<'_>,
+) -> Playback {
+    let mut sim = Simulator::new(model.clone(), &FEET, Terrain::flat(), SimParams::default()).unwrap();
+    sim.reset(&x0[..model.nq], &x0[model.nq..]).unwrap();
+    let floor = sim.frame_position(model.frame_id("FL_FOOT").unwrap()).z;
+    let terrain = Terrain { floor, blocks: vec![] };
+    let mut sim = Simulator::new(model.clone(), &FEET, terrain, SimParams::default()).unwrap();
+    play(&mut sim, policy, &PlaybackOptions::default()).unwrap()
+}
+
 fn first_contact_after(log: &Playback, foot: usize, after: f64) -> Option<f64> {
     (0..log.len())
         .find(|&i| log.t[i] > after && log.forces(i)[foot][2] > 0.0)
@@ -56,12 +70,7 @@ fn a_standing_policy_tracks_its_plan_at_1_khz() {
     assert!(report.converged());
     let sol = Solution::from_solver("stand", &fddp, &report);
     let policy = sol.policy(&durations);
-    let mut sim = Simulator::new(model.clone(), &FEET, Terrain::flat(), SimParams::default()).unwrap();
-    sim.reset(&sol.xs[0][..model.nq], &sol.xs[0][model.nq..]).unwrap();
-    let floor = sim.frame_position(model.frame_id("FL_FOOT").unwrap()).z;
-    let terrain = Terrain { floor, blocks: vec![] };
-    let mut sim = Simulator::new(model.clone(), &FEET, terrain, SimParams::default()).unwrap();
-    let log = play(&mut sim, &policy, &PlaybackOptions::default()).unwrap();
+    let log = play_on_the_feet_floor(&model, &sol.xs[0], &policy);
     assert_eq!(log.diverged_at, None);
     assert_eq!((log.knots_played(), log.len()), (40, 4000));
     let nv = model.nv;
@@ -258,17 +267,7 @@ fn the_tracking_trot_plays_on_flat_ground_under_ddp() {
     assert!(report.converged());
     let sol = Solution::from_solver("trot_tracking", &ddp, &report);
     let policy = sol.policy(&durations);
-    let mut sim = Simulator::new(model.clone(), &FEET, Terrain::flat(), SimParams::default()).unwrap();
-    sim.reset(&sol.xs[0][..model.nq], &sol.xs[0][model.nq..]).unwrap();
-    let floor = sim.frame_position(model.frame_id("FL_FOOT").unwrap()).z;
-    let mut sim = Simulator::new(
-        model.clone(),
-        &FEET,
-        Terrain { floor, blocks: vec![] },
-        SimParams::default(),
-    )
-    .unwrap();
-    let log = play(&mut sim, &policy, &PlaybackOptions::default()).unwrap();
+    let log = play_on_the_feet_floor(&model, &sol.xs[0], &policy);
     assert_eq!(log.diverged_at, None);
     assert_eq!(log.knots_played(), 300);
     let nv = model.nv;
