@@ -3,8 +3,10 @@
 # reference with weight 1e5 (problems/solo12/trot_tracking.yaml, planned
 # from problems/plans/solo12_trot.yaml), instead of the FDDP trot with
 # swing-foot and CoM costs of trot_monte_carlo.yaml. Everything else is the
-# same study: the same blocks, seeds, batches, noise, controllers and
-# success criterion.
+# same study: the same seeds, batches, noise, controllers and success
+# criterion; the blocks are drawn as the original code drew them
+# (`draw: original`: 1 to 13 footholds with repetition, never the first;
+# `draw: distinct`, the default, is trot_monte_carlo.yaml's draw).
 #
 #   crocus experiment problems/experiments/trot_tracking_monte_carlo.yaml --out results/trot_tracking
 experiment: trot_monte_carlo
@@ -16,7 +18,7 @@ samples: 500
 batches:
   - {max_height: 0.045}
   - {max_height: 0.034}
-blocks: {count: [1, 13], size: 0.1, min_height: 0.005}
+blocks: {count: [1, 13], size: 0.1, min_height: 0.005, draw: original}
 
 # The noise is the original code's effective covariances for this
 # experiment (Ω̄ = 1e-9, Γ̄_fs = 1e-5, Γ_c = 5e-3 m² / 1e-5 m²/s²; research

@@ -3,9 +3,10 @@
 //! terrains with unexpected blocks at some of the planned footholds.
 //!
 //! Each sample of a batch draws a number of blocks uniform in
-//! `blocks.count`, as many distinct planned footholds, and for each a height
-//! uniform in `[blocks.min_height, h_max]`; every controller meets the same
-//! blocks. A run succeeds if the simulation stays finite and the base
+//! `blocks.count`, as many planned footholds (distinct ones, or with
+//! `blocks.draw: original` the original code's draw: with repetition, never
+//! the first foothold), and for each a height uniform in
+//! `[blocks.min_height, h_max]`; every controller meets the same blocks. A run succeeds if the simulation stays finite and the base
 //! linear-velocity error `‖(x ⊖ x̄)_{v, base}‖` stays below
 //! `success.base_velocity_error` after every knot (the original code's
 //! criterion, research note §3.4); a run is stopped at the first knot that
@@ -45,7 +46,7 @@ use crate::dsl::tree::Node;
 use crate::dsl::Source;
 use crate::noise::contact::{landing_window, ContactModel, FootVariances};
 use crate::report::impedance;
-use crate::sim::monte_carlo::{blocks_at_footholds, sample_rng, uniform_index, Shard};
+use crate::sim::monte_carlo::{blocks_at_footholds, sample_rng, uniform_index, BlockDraw, Shard};
 use crate::sim::{play_observed, Block, KnotObserver, PlaybackOptions, Policy, SimParams, Simulator, Terrain};
 
 const KEYS: &[&str] = &[
@@ -93,6 +94,9 @@ pub struct Study {
     pub count: [usize; 2],
     /// The blocks' side (m).
     pub size: f64,
+    /// How the disturbed footholds are drawn (omitted in the records when distinct).
+    #[serde(default, skip_serializing_if = "BlockDraw::is_distinct")]
+    pub draw: BlockDraw,
     /// The success threshold on the base linear-velocity error (m/s).
     pub threshold: f64,
     /// The controllers, DDP first.
@@ -313,7 +317,13 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
         return Err(src.error_at(f.pos(), "batches: at least one batch").into());
     }
     let bn = f.req("blocks").map_err(e)?;
-    let bf = bn.fields("blocks", &["count", "size", "min_height"]).map_err(e)?;
+    let bf = bn
+        .fields("blocks", &["count", "size", "min_height", "draw"])
+        .map_err(e)?;
+    let draw = match bf.opt("draw", |n, w| n.word(w, &["distinct", "original"])).map_err(e)? {
+        Some(w) if w.value == "original" => BlockDraw::Original,
+        _ => BlockDraw::Distinct,
+    };
     let count = bf.with("count", |n, w| n.fixed::<2>(w)).map_err(e)?;
     let size = bf.with("size", |n, w| n.positive(w)).map_err(e)?.value;
     let min_height = bf.with("min_height", |n, w| n.non_negative(w)).map_err(e)?;
@@ -421,6 +431,7 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
         min_height: min_height.value,
         count: [c0 as usize, c1 as usize],
         size,
+        draw,
         threshold,
         controllers: solutions.iter().map(|s| s.problem.clone()).collect(),
         mean_gains: solutions
@@ -548,7 +559,8 @@ impl Runner<'_> {
             .map(|&(b, i)| {
                 let mut rng = sample_rng(s.seed, (b << 32) | i);
                 let n = uniform_index(&mut rng, s.count[0]..s.count[1] + 1);
-                let blocks = blocks_at_footholds(&mut rng, &footholds, n, (s.min_height, s.h_max[b]), s.size, s.floor);
+                let heights = (s.min_height, s.h_max[b]);
+                let blocks = blocks_at_footholds(&mut rng, &footholds, n, heights, s.size, s.floor, s.draw);
                 let terrain = Terrain {
                     floor: s.floor,
                     blocks: blocks.clone(),

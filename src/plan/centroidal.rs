@@ -781,6 +781,7 @@ impl CentroidalProblem {
             let step = (0..=lay.horizon)
                 .map(|t| norm_inf3(sub(get3(&x, lay.c(t)), get3(&bar, lay.c(t)))))
                 .fold(0.0, f64::max);
+            let used = delta.unwrap_or(f64::INFINITY);
             let accepted = match delta {
                 None => true,
                 Some(dl) => {
@@ -805,7 +806,7 @@ impl CentroidalProblem {
                 merit,
                 defect: dmax(&d),
                 step,
-                trust_region: delta.unwrap_or(f64::INFINITY),
+                trust_region: used,
                 accepted,
                 qp_iterations,
             });

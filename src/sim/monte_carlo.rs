@@ -125,11 +125,28 @@ pub fn merge<T>(parts: Vec<Vec<(usize, T)>>, samples: usize) -> Result<Vec<T>, S
     Ok(all.into_iter().map(|(_, t)| t).collect())
 }
 
-/// The unexpected blocks of one sample of the trot study: `count` distinct
-/// footholds, drawn uniformly among `footholds`, each under a block of
+/// How a sample of the trot study picks the footholds it disturbs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BlockDraw {
+    /// `count` distinct footholds, uniformly among all of them.
+    #[default]
+    Distinct,
+    /// As the original code (research note §3.3): `count` footholds drawn
+    /// with repetition (overlapping boxes), never the first one.
+    Original,
+}
+
+impl BlockDraw {
+    /// Whether this is the default draw (for the records, which omit it).
+    pub fn is_distinct(&self) -> bool {
+        *self == BlockDraw::Distinct
+    }
+}
+
+/// The unexpected blocks of one sample of the trot study: `count` footholds
+/// drawn among `footholds` as `draw` says, each under a block of
 /// `size × size` and of a height uniform in `heights`, standing on the floor.
-/// (The original code drew the footholds with repetition and never the first
-/// one; research note §3.3.)
 pub fn blocks_at_footholds(
     rng: &mut impl RngCore,
     footholds: &[Vector3<f64>],
@@ -137,21 +154,61 @@ pub fn blocks_at_footholds(
     heights: (f64, f64),
     size: f64,
     floor: f64,
+    draw: BlockDraw,
 ) -> Vec<Block> {
-    let mut pool: Vec<usize> = (0..footholds.len()).collect();
-    let mut blocks = Vec::with_capacity(count.min(pool.len()));
-    for _ in 0..count.min(footholds.len()) {
-        let k = uniform_index(rng, 0..pool.len());
-        let f = footholds[pool.swap_remove(k)];
+    fn block(rng: &mut impl RngCore, f: Vector3<f64>, heights: (f64, f64), size: f64, floor: f64) -> Block {
         let h = heights.0 + (heights.1 - heights.0) * uniform(rng);
-        blocks.push(Block::on_floor(f.x, f.y, size, size, h, floor));
+        Block::on_floor(f.x, f.y, size, size, h, floor)
     }
-    blocks
+    match draw {
+        BlockDraw::Distinct => {
+            let mut pool: Vec<usize> = (0..footholds.len()).collect();
+            let mut blocks = Vec::with_capacity(count.min(pool.len()));
+            for _ in 0..count.min(footholds.len()) {
+                let k = uniform_index(rng, 0..pool.len());
+                let f = footholds[pool.swap_remove(k)];
+                blocks.push(block(rng, f, heights, size, floor));
+            }
+            blocks
+        }
+        BlockDraw::Original if footholds.len() < 2 => Vec::new(),
+        BlockDraw::Original => (0..count)
+            .map(|_| {
+                let f = footholds[uniform_index(rng, 1..footholds.len())];
+                block(rng, f, heights, size, floor)
+            })
+            .collect(),
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The original draw never disturbs the first foothold and repeats
+    /// footholds; the distinct one never repeats.
+    #[test]
+    fn the_block_draws() {
+        let footholds: Vec<Vector3<f64>> = (0..14).map(|i| Vector3::new(i as f64, 0.0, 0.0)).collect();
+        let (mut first, mut repeated) = (false, false);
+        for i in 0..400 {
+            let mut rng = sample_rng(3, i);
+            let b = blocks_at_footholds(&mut rng, &footholds, 13, (0.005, 0.035), 0.1, 0.0, BlockDraw::Original);
+            assert_eq!(b.len(), 13);
+            let xs: Vec<i64> = b.iter().map(|b| b.center.x.round() as i64).collect();
+            assert!(!xs.contains(&0), "foothold 0 disturbed");
+            repeated |= (1..xs.len()).any(|k| xs[..k].contains(&xs[k]));
+            let mut rng = sample_rng(3, i);
+            let d = blocks_at_footholds(&mut rng, &footholds, 13, (0.005, 0.035), 0.1, 0.0, BlockDraw::Distinct);
+            let ds: Vec<i64> = d.iter().map(|b| b.center.x.round() as i64).collect();
+            assert!(
+                (1..ds.len()).all(|k| !ds[..k].contains(&ds[k])),
+                "a distinct draw repeated"
+            );
+            first |= ds.contains(&0);
+        }
+        assert!(repeated && first);
+    }
 
     #[test]
     fn shards_partition_the_samples() {
@@ -204,7 +261,15 @@ mod tests {
         let footholds: Vec<_> = (0..14).map(|k| Vector3::new(0.1 * k as f64, 0.0, 0.0)).collect();
         let mut rng = sample_rng(1, 0);
         for count in [1, 5, 13, 20] {
-            let blocks = blocks_at_footholds(&mut rng, &footholds, count, (0.005, 0.045), 0.1, 0.02);
+            let blocks = blocks_at_footholds(
+                &mut rng,
+                &footholds,
+                count,
+                (0.005, 0.045),
+                0.1,
+                0.02,
+                BlockDraw::Distinct,
+            );
             assert_eq!(blocks.len(), count.min(14));
             let mut xs: Vec<i64> = blocks.iter().map(|b| (b.center.x * 10.0).round() as i64).collect();
             xs.sort();
