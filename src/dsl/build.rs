@@ -1152,6 +1152,17 @@ impl<'a> Builder<'a> {
                         pos,
                     }) => {
                         let t = self.trajectory(file, *pos, what)?;
+                        if ctx.index >= t.q.len() {
+                            return Err(self.err(
+                                *pos,
+                                format!(
+                                    "{what}: knot {} is beyond the trajectory's {} knots (its states 0..={})",
+                                    ctx.index,
+                                    t.q.len() - 1,
+                                    t.q.len() - 1
+                                ),
+                            ));
+                        }
                         t.state(ctx.index)
                     }
                     Some(s) => r.state(s, Some(&self.x0), &format!("{what}: the reference"), self.src)?,

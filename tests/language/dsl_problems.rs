@@ -510,5 +510,16 @@ fn state_costs_track_a_planned_reference_knot_by_knot() {
         panic!("a missing trajectory file is an error")
     };
     assert!(e.position.is_some() && e.message.contains("missing.json"), "{e}");
+    // A problem longer than its reference.
+    let long = text.replacen("- {use: support, knots: 41}", "- {use: support, knots: 60}", 1);
+    assert_ne!(long, text);
+    std::fs::write(&f, long).unwrap();
+    let Err(e) = crocus::dsl::load(&f) else {
+        panic!("a problem longer than its reference is an error")
+    };
+    assert!(
+        e.position.is_some() && e.message.contains("beyond the trajectory's 300 knots"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
