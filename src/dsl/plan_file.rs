@@ -164,7 +164,7 @@ pub fn from_source(src: &Source) -> Result<PlanFile, SpecError> {
             [p.x, p.y, p.z]
         })
         .collect();
-    let (mass, com) = crate::multibody::centroidal::mass_and_com(&model, &data);
+    let (mass, com) = crate::multibody::algorithms::mass_and_com_placed(&model, &data);
     let com0 = [com.x, com.y, com.z];
     let goal = [0, 1, 2].map(|k| com0[k] + shift[k]);
     let here = |m: String| src.error_at(pn.pos, format!("plan: {m}"));

@@ -25,19 +25,12 @@ pub struct Reference {
 impl Reference {
     /// The reference of a kino-dynamic plan (what `reference.json` holds).
     pub fn from_plan(plan: &crate::plan::ContactPlan, kd: &crate::plan::KinodynamicPlan) -> Self {
-        let n = plan.knots();
         Self {
             dt: plan.dt(),
             feet: plan.feet().to_vec(),
             q: kd.whole_body.q.clone(),
             v: kd.whole_body.v.clone(),
-            contact: (0..=n)
-                .map(|t| {
-                    (0..plan.feet().len())
-                        .map(|f| plan.in_contact(t.min(n - 1), f))
-                        .collect()
-                })
-                .collect(),
+            contact: plan.contact_rows(),
         }
     }
 

@@ -301,6 +301,14 @@ pub(crate) fn aba_solve<'a>(model: &Model, data: &'a mut Data, tau: &[f64], fext
 /// into `data.com`.
 pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> nalgebra::Vector3<f64> {
     forward_kinematics(model, data, q);
+    data.com = mass_and_com_placed(model, data).1;
+    data.com
+}
+
+/// The total mass `M` of the moving bodies and their centre of mass
+/// `Σ mᵢ cᵢ / M`, from the placements in `data` (Pinocchio's convention:
+/// bodies fixed to the universe are excluded).
+pub(crate) fn mass_and_com_placed(model: &Model, data: &Data) -> (f64, nalgebra::Vector3<f64>) {
     let mut s = nalgebra::Vector3::zeros();
     let mut m = 0.0;
     for i in 1..model.njoints() {
@@ -308,6 +316,5 @@ pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> nalgebra::Ve
         s += data.oMi[i].act_point(&y.lever) * y.mass;
         m += y.mass;
     }
-    data.com = if m > 0.0 { s / m } else { s };
-    data.com
+    (m, if m > 0.0 { s / m } else { s })
 }

@@ -27,7 +27,7 @@ use nalgebra::Vector3;
 use crate::linalg::{Mat, MatMut};
 use crate::spatial::{Force, Motion, OriginInertia};
 
-use super::algorithms::forward_kinematics_v;
+use super::algorithms::{forward_kinematics_v, mass_and_com_placed};
 use super::jacobians::joint_jacobians_placed;
 use super::{Data, Model};
 
@@ -88,22 +88,10 @@ pub fn centroidal_momentum_derivatives(model: &Model, data: &mut Data, cd: &mut 
 fn prepare(model: &Model, data: &mut Data, cd: &mut CentroidalData, q: &[f64], v: &[f64]) {
     forward_kinematics_v(model, data, q, v);
     joint_jacobians_placed(model, data);
-    let (mass, com) = mass_and_com(model, data);
+    let (mass, com) = mass_and_com_placed(model, data);
     cd.mass = mass;
     cd.com = com;
     cd.hg = momentum_about(model, data, &com);
-}
-
-/// The total mass and the centre of mass from the placements in `data`.
-pub(crate) fn mass_and_com(model: &Model, data: &Data) -> (f64, Vector3<f64>) {
-    let mut m = 0.0;
-    let mut c = Vector3::zeros();
-    for i in 1..model.njoints() {
-        let y = &model.inertias[i];
-        m += y.mass;
-        c += data.oMi[i].act_point(&y.lever) * y.mass;
-    }
-    (m, if m > 0.0 { c / m } else { c })
 }
 
 /// `h_g` about the point `com` (world axes), from the placements and local

@@ -213,14 +213,8 @@ pub fn com_jacobian(model: &Model, data: &mut Data, q: &[f64]) {
 
 /// [`com_jacobian`] from the placements and joint Jacobians already in `data`.
 pub(crate) fn com_jacobian_placed(model: &Model, data: &mut Data) {
-    let mut total = 0.0;
-    let mut com = Vector3::zeros();
-    for i in 1..model.njoints() {
-        let y = &model.inertias[i];
-        total += y.mass;
-        com += data.oMi[i].act_point(&y.lever) * y.mass;
-    }
-    data.com = if total > 0.0 { com / total } else { com };
+    let (total, com) = super::algorithms::mass_and_com_placed(model, data);
+    data.com = com;
     data.Jcom.fill(0.0);
     // ∂c/∂q̇_k = Σ_{i supported by k} m_i (v_k + ω_k × c_i) / M.
     for i in 1..model.njoints() {

@@ -514,9 +514,8 @@ impl CentroidalProblem {
     }
 
     /// The cost `J(x)`.
-    fn cost(&self, lay: &Layout, x: &[f64]) -> f64 {
+    fn cost(&self, lay: &Layout, r: &References, x: &[f64]) -> f64 {
         let w = &self.weights;
-        let r = self.references();
         let mut j = 0.0;
         for t in 0..=lay.horizon {
             let c = get3(x, lay.c(t));
@@ -585,11 +584,10 @@ impl CentroidalProblem {
     }
 
     /// The QP around `bar` (the previous iterate), with trust region `delta`.
-    fn qp(&self, lay: &Layout, bar: &[f64], delta: Option<f64>) -> Qp {
+    fn qp(&self, lay: &Layout, refs: &References, bar: &[f64], delta: Option<f64>) -> Qp {
         let (m, dt, mu) = (self.mass, self.plan.dt(), self.friction);
         let w = &self.weights;
         let n = lay.n;
-        let refs = self.references();
         // Cost: P (upper triangle), q.
         let mut pt = Vec::new();
         let mut q = vec![0.0; n];
@@ -731,8 +729,7 @@ impl CentroidalProblem {
 
     /// The initial linearisation point: the CoM on its reference line, each
     /// force its share of the weight, the momenta of the line.
-    fn guess(&self, lay: &Layout) -> Vec<f64> {
-        let r = self.references();
+    fn guess(&self, lay: &Layout, r: &References) -> Vec<f64> {
         let mut x = vec![0.0; lay.n];
         for t in 0..=lay.horizon {
             x[lay.c(t)..lay.c(t) + 3].copy_from_slice(&r.com[t]);
@@ -759,15 +756,17 @@ impl CentroidalProblem {
         self.check_reach()?;
         let lay = Layout::new(&self.plan);
         let s = &self.settings;
-        let mut bar = self.guess(&lay);
+        let refs = self.references();
+        let mut bar = self.guess(&lay, &refs);
         let mut rho = 1.0f64;
         let mut delta: Option<f64> = None;
         let mut iterations = Vec::new();
         let l1 = |d: &[f64]| d.iter().map(|v| v.abs()).sum::<f64>();
         let dmax = |d: &[f64]| d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let mut defect_bar = f64::INFINITY;
+        // The accepted iterate's cost, ℓ1 and largest defect.
+        let (mut cost_bar, mut l1_bar, mut defect_bar) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
         for _ in 0..s.max_iter {
-            let qp = self.qp(&lay, &bar, delta);
+            let qp = self.qp(&lay, &refs, &bar, delta);
             let (x, z, qp_iterations) = solve_qp(&qp, lay.horizon)?;
             // ρ above the multipliers of the linearised (angular-momentum) rows.
             for t in 0..lay.horizon {
@@ -776,7 +775,7 @@ impl CentroidalProblem {
                 }
             }
             let d = self.defects(&lay, &x);
-            let cost = self.cost(&lay, &x);
+            let cost = self.cost(&lay, &refs, &x);
             let merit = cost + rho * l1(&d);
             let step = (0..=lay.horizon)
                 .map(|t| norm_inf3(sub(get3(&x, lay.c(t)), get3(&bar, lay.c(t)))))
@@ -785,8 +784,7 @@ impl CentroidalProblem {
             let accepted = match delta {
                 None => true,
                 Some(dl) => {
-                    let d_bar = self.defects(&lay, &bar);
-                    let phi_bar = self.cost(&lay, &bar) + rho * l1(&d_bar);
+                    let phi_bar = cost_bar + rho * l1_bar;
                     let predicted = phi_bar - cost;
                     let actual = phi_bar - merit;
                     let ratio = if predicted > 0.0 { actual / predicted } else { 0.0 };
@@ -812,11 +810,11 @@ impl CentroidalProblem {
             });
             if accepted {
                 bar = x;
-                defect_bar = dmax(&d);
+                (cost_bar, l1_bar, defect_bar) = (cost, l1(&d), dmax(&d));
                 if delta.is_none() {
                     delta = Some(s.trust_region);
                 } else if defect_bar <= s.defect_tol && step <= s.step_tol {
-                    return Ok(self.finish(&lay, &bar, defect_bar, iterations));
+                    return Ok(self.finish(&lay, &refs, &bar, defect_bar, iterations));
                 }
             }
             if delta.is_some_and(|dl| dl < s.min_trust_region) {
@@ -824,7 +822,7 @@ impl CentroidalProblem {
             }
         }
         if defect_bar <= s.defect_tol {
-            return Ok(self.finish(&lay, &bar, defect_bar, iterations));
+            return Ok(self.finish(&lay, &refs, &bar, defect_bar, iterations));
         }
         Err(PlanError::NotConverged {
             iterations: iterations.len(),
@@ -833,7 +831,14 @@ impl CentroidalProblem {
     }
 
     /// The exact rollout of the iterate's forces, projected onto their cones.
-    fn finish(&self, lay: &Layout, x: &[f64], scp_defect: f64, iterations: Vec<ScpIteration>) -> CentroidalPlan {
+    fn finish(
+        &self,
+        lay: &Layout,
+        refs: &References,
+        x: &[f64],
+        scp_defect: f64,
+        iterations: Vec<ScpIteration>,
+    ) -> CentroidalPlan {
         let (m, dt, mu) = (self.mass, self.plan.dt(), self.friction);
         let nf = self.plan.feet().len();
         let n = lay.horizon;
@@ -877,7 +882,7 @@ impl CentroidalProblem {
             y[lay.k(t)..lay.k(t) + 3].copy_from_slice(&amom[t]);
         }
         CentroidalPlan {
-            cost: self.cost(lay, &y),
+            cost: self.cost(lay, refs, &y),
             com,
             lmom,
             amom,

@@ -198,6 +198,18 @@ impl ContactPlan {
         &self.active[t]
     }
 
+    /// Per state `0..=N`, which feet are on the ground (the last state
+    /// keeps the last knot's contacts).
+    pub fn contact_rows(&self) -> Vec<Vec<bool>> {
+        (0..=self.knots)
+            .map(|t| {
+                (0..self.feet.len())
+                    .map(|f| self.in_contact(t.min(self.knots - 1), f))
+                    .collect()
+            })
+            .collect()
+    }
+
     /// Whether foot `foot` is on the ground at knot `t`.
     pub fn in_contact(&self, t: usize, foot: usize) -> bool {
         self.active[t].iter().any(|&i| self.stances[i].foot == foot)

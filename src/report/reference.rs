@@ -24,11 +24,8 @@ fn rows3(v: &[[f64; 3]]) -> Value {
 /// The JSON of a kino-dynamic plan named `name` (see the module documentation).
 pub fn reference_json(name: &str, plan: &ContactPlan, kd: &KinodynamicPlan, robot: &RobotSource) -> Value {
     let n = plan.knots();
-    let nf = plan.feet().len();
     let wb = &kd.whole_body;
-    let contact: Vec<Value> = (0..=n)
-        .map(|t| Value::Array((0..nf).map(|f| json!(plan.in_contact(t.min(n - 1), f))).collect()))
-        .collect();
+    let contact = plan.contact_rows();
     let stances: Vec<Value> = plan
         .stances()
         .iter()

@@ -28,8 +28,8 @@ use crate::pieces::residual::Collector;
 use crate::state::{State, StateMultibody};
 
 use super::{
-    check_constraints, com_at_placements, effort_control_limits, running_cost_diff, terminal_cost, terminal_cost_diff,
-    ConstraintOut, ForceBuffers, MultibodyModelError,
+    check_constraints, effort_control_limits, running_cost_diff, terminal_cost, terminal_cost_diff, ConstraintOut,
+    ForceBuffers, MultibodyModelError,
 };
 
 /// A named contact with the frame its force is expressed in.
@@ -318,7 +318,7 @@ impl DifferentialActionModel for ContactFwdDynamics {
         d.xout.copy_from_slice(&w.contact.out);
         self.express_forces(w);
         update_frame_placements(model, &mut w.data);
-        w.data.com = com_at_placements(model, &w.data);
+        w.data.com = crate::multibody::algorithms::mass_and_com_placed(model, &w.data).1;
         let c = Collector {
             model,
             data: &w.data,

@@ -17,8 +17,8 @@ use crate::state::{State, StateMultibody};
 
 use super::contact_fwddyn::move_cost_derivatives;
 use super::{
-    check_constraints, com_at_placements, effort_control_limits, running_cost_diff, terminal_cost, terminal_cost_diff,
-    ConstraintOut, MultibodyModelError,
+    check_constraints, effort_control_limits, running_cost_diff, terminal_cost, terminal_cost_diff, ConstraintOut,
+    MultibodyModelError,
 };
 
 /// Free forward dynamics with a cost sum.
@@ -134,7 +134,7 @@ impl DifferentialActionModel for FreeFwdDynamics {
         let a = crate::multibody::algorithms::aba(model, &mut w.data, q, v, &w.tau);
         d.xout.copy_from_slice(a);
         update_frame_placements(model, &mut w.data);
-        w.data.com = com_at_placements(model, &w.data);
+        w.data.com = crate::multibody::algorithms::mass_and_com_placed(model, &w.data).1;
         let c = Collector {
             model,
             data: &w.data,

@@ -18,8 +18,6 @@ pub use free_fwddyn::{FreeFwdDynamics, FreeFwdDynamicsWorkspace};
 pub use impulse::{ImpulseFwdDynamics, ImpulseFwdDynamicsWorkspace};
 pub use kinematic::{KinematicModel, KinematicWorkspace};
 
-use nalgebra::Vector3;
-
 use crate::action::ControlLimits;
 
 use crate::action::DifferentialActionData;
@@ -99,23 +97,6 @@ pub(crate) fn effort_control_limits(model: &Model, nu: usize) -> Result<ControlL
     Ok(ControlLimits::symmetric(&effort[model.nv - nu..])?)
 }
 
-/// The centre of mass of the moving bodies from the placements in `data`
-/// (Pinocchio's convention: bodies fixed to the universe are excluded).
-pub(crate) fn com_at_placements(model: &Model, data: &Data) -> Vector3<f64> {
-    let mut s = Vector3::zeros();
-    let mut m = 0.0;
-    for i in 1..model.njoints() {
-        let y = &model.inertias[i];
-        s += data.oMi[i].act_point(&y.lever) * y.mass;
-        m += y.mass;
-    }
-    if m > 0.0 {
-        s / m
-    } else {
-        s
-    }
-}
-
 /// Checks a constraint set for a model with `nu` controls; `forces` says
 /// whether the model can give constraints the contact-force derivatives
 /// (`Err(why not)` otherwise).
@@ -181,7 +162,7 @@ pub(crate) fn terminal_cost(
     forward_kinematics(model, data, &x[..model.nq]);
     velocities_placed(model, data, &x[model.nq..]);
     update_frame_placements(model, data);
-    data.com = com_at_placements(model, data);
+    data.com = crate::multibody::algorithms::mass_and_com_placed(model, data).1;
     let c = terminal_collector(model, data, x);
     if let Some(cons) = cons {
         cons.calc(&c);
