@@ -37,6 +37,10 @@ enum Command {
         /// The recursion of the risk-sensitive solver (default: the file's `solver.recursion`, else exact).
         #[arg(long, value_enum)]
         recursion: Option<Recursion>,
+        /// What the ral2021 recursion does when its regularisation reaches its cap (default:
+        /// the file's `solver.on_breakdown`, else fail).
+        #[arg(long, value_enum)]
+        on_breakdown: Option<OnBreakdown>,
         /// Maximum number of iterations (default: the file's `solver.max_iter`, else 100).
         #[arg(long)]
         max_iter: Option<usize>,
@@ -212,6 +216,23 @@ enum Recursion {
     Ral2021,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum OnBreakdown {
+    /// Fail with the typed error.
+    Fail,
+    /// Keep the last iterate and gains, as the RA-L code did (reported per knot).
+    KeepLastGains,
+}
+
+impl From<OnBreakdown> for crocus::solver::OnBreakdown {
+    fn from(b: OnBreakdown) -> Self {
+        match b {
+            OnBreakdown::Fail => Self::Fail,
+            OnBreakdown::KeepLastGains => Self::KeepLastGains,
+        }
+    }
+}
+
 impl From<Recursion> for crocus::dsl::spec::Recursion {
     fn from(r: Recursion) -> Self {
         match r {
@@ -349,6 +370,7 @@ fn main() -> ExitCode {
             solver,
             sigma,
             recursion,
+            on_breakdown,
             max_iter,
             out,
             quiet,
@@ -360,6 +382,7 @@ fn main() -> ExitCode {
                     solver: solver.map(Into::into),
                     sigma,
                     recursion: recursion.map(Into::into),
+                    on_breakdown: on_breakdown.map(Into::into),
                     max_iter,
                     out,
                     quiet,
@@ -370,9 +393,14 @@ fn main() -> ExitCode {
                 eprintln!("error: --out is for problem files; `{problem}` is a bundled problem");
                 return ExitCode::from(2);
             }
-            if matches!(solver, Some(SolverKind::RiskSensitive)) || sigma.is_some() || recursion.is_some() {
+            if matches!(solver, Some(SolverKind::RiskSensitive))
+                || sigma.is_some()
+                || recursion.is_some()
+                || on_breakdown.is_some()
+            {
                 eprintln!(
-                    "error: the risk-sensitive solver (--solver risk_sensitive, --sigma, --recursion) needs a problem file \
+                    "error: the risk-sensitive solver (--solver risk_sensitive, --sigma, --recursion, --on-breakdown) \
+                     needs a problem file \
                      with a `solver.noise` section; `{problem}` is a bundled problem \
                      (try problems/solo12/swing_risk.yaml)"
                 );

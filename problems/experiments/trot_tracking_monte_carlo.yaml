@@ -22,8 +22,9 @@ blocks: {count: [1, 13], size: 0.1, min_height: 0.005, draw: original}
 
 # The noise is the original code's effective covariances for this
 # experiment (Ω̄ = 1e-9, Γ̄_fs = 1e-5, Γ_c = 5e-3 m² / 1e-5 m²/s²; research
-# note §2.6), on both swinging feet from the apex of each swing until
-# touchdown, projected onto the null space of the stance feet (Risk-Contact,
+# note §2.6), on both swinging feet for the whole swing, as the trot script
+# applied it (`from: lift_off`; the paper says from the apex, `from: apex`),
+# projected onto the null space of the stance feet (Risk-Contact,
 # eqs. 23–24). With the paper's stated values (Ω = 1e-6, Γ_fs = 5e-3,
 # Γ_c = 5e-4 / 1e-4) both recursions break down on this problem, whose
 # value Hessians are large (cost weights up to 1e6), for every σ that moves
@@ -31,16 +32,25 @@ blocks: {count: [1, 13], size: 0.1, min_height: 0.005, draw: original}
 noise:
   process: 1.0e-9
   full_state: 1.0e-5
+  from: lift_off
   after_touchdown: 0
   foot: {position: 5.0e-3, velocity: 1.0e-5}
 
-# The exact recursion (σ = 1; it breaks down from σ ≈ 5) and the original
-# code's (σ = −1; −3 and the script's +10 break down). Every controller runs
-# around DDP's nominal trajectory and feed-forward (`nominal: shared`, the
-# default; `own`: each around its own).
+# The controllers of trot_monte_carlo.yaml (the exact recursion at σ = 1,
+# the original code's at σ = −1), the exact recursion at the paper's
+# σ = 10 (in this setting neither recursion breaks down at σ = 10), and the
+# paper's Risk-Contact as its code ran it: the `ral2021` recursion at the
+# script's σ = 10, measuring the next state (`form: filtered`, F = A_t,
+# cab8a29), keeping its last gains if its regularisation reached the cap
+# (`on_breakdown: keep_last_gains`; here it does not), and played around
+# its own nominal trajectory and feed-forward (`nominal: own`). The others
+# play around DDP's (`nominal: shared`, the default), so that only the
+# gains differ.
 controllers:
   - {recursion: exact, sigma: 1.0}
   - {recursion: ral2021, sigma: -1.0}
+  - {recursion: exact, sigma: 10.0}
+  - {recursion: ral2021, sigma: 10.0, form: filtered, on_breakdown: keep_last_gains, nominal: own}
 
 # The original code's criterion (research note §3.4).
 success: {base_velocity_error: 0.3}

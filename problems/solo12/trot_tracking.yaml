@@ -6,8 +6,11 @@
 # and no swing-foot or CoM cost. The reference is planned from
 # ../plans/solo12_trot.yaml when the problem is built (0.3 s); a
 # reference.json written by `crocus plan` can be given instead.
-# Contact points: the feet (`*_FOOT` frames; the original used ankle frames
-# 1.5 cm above them).
+# Contact points: the feet (`*_FOOT` frames, the centres of the foot
+# spheres). The original named the `*_ANKLE` frames, which in this URDF (and
+# in robot_properties_solo's) are the same points: the fixed ankle joints'
+# frames; its 1.5 cm "ankle offset" shifted the reference instead (see the
+# book's planning chapter). `FL_ANKLE` … here give the same problem.
 name: solo12-trot-tracking
 description: Solo12 trot tracking a kino-dynamic reference (the paper's Table I setting, 300 knots)
 
@@ -40,36 +43,16 @@ templates:
   support:
     contacts: [FL_FOOT, FR_FOOT, HL_FOOT, HR_FOOT]
     costs: [stateTrack, frictionCone, ctrlReg]
-  # FR and HL in the air (`swing:` only names them: no swing cost; the
-  # studies place their blocks where swinging feet land).
-  fl_hr:
-    contacts: [FL_FOOT, HR_FOOT]
-    swing: {frames: [FR_FOOT, HL_FOOT]}
-    costs: [stateTrack, frictionCone, ctrlReg]
-  # FL and HR in the air.
-  fr_hl:
-    contacts: [FR_FOOT, HL_FOOT]
-    swing: {frames: [FL_FOOT, HR_FOOT]}
-    costs: [stateTrack, frictionCone, ctrlReg]
 
-# The swings of ../plans/solo12_trot.yaml: [26,50) [61,85) [96,120) [131,155)
-# [166,190) [201,224) [235,259).
+# The contact schedule of the same reference: a phase per run of knots with
+# the same feet down (the swings of ../plans/solo12_trot.yaml: [26,50)
+# [61,85) [96,120) [131,155) [166,190) [201,224) [235,259), FR+HL first);
+# the lifted feet are `swing` frames without a swing cost (the studies place
+# their blocks where they land).
 phases:
-  - {use: support, knots: 26}
-  - {use: fl_hr, knots: 24}
-  - {use: support, knots: 11}
-  - {use: fr_hl, knots: 24}
-  - {use: support, knots: 11}
-  - {use: fl_hr, knots: 24}
-  - {use: support, knots: 11}
-  - {use: fr_hl, knots: 24}
-  - {use: support, knots: 11}
-  - {use: fl_hr, knots: 24}
-  - {use: support, knots: 11}
-  - {use: fr_hl, knots: 23}
-  - {use: support, knots: 11}
-  - {use: fl_hr, knots: 24}
-  - {use: support, knots: 41}
+  - name: trot
+    schedule: {trajectory: ../plans/solo12_trot.yaml}
+    costs: [stateTrack, frictionCone, ctrlReg]
 terminal: {use: support, costs: [stateTrack]}
 
 solver: {kind: fddp, max_iter: 200, init: quasi_static}

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use crocus::dsl::spec::{Init, Recursion, SolverKind, WarmStart};
 use crocus::dsl::{Document, Problem};
 use crocus::report::Solution;
-use crocus::solver::{Fddp, RiskRecursion, SolveReport, Solver, SolverChoice, SolverOptions, Verbose};
+use crocus::solver::{Fddp, OnBreakdown, RiskRecursion, SolveReport, Solver, SolverChoice, SolverOptions, Verbose};
 
 use super::solve;
 
@@ -22,6 +22,7 @@ pub struct SolveArgs<'a> {
     pub solver: Option<SolverKind>,
     pub sigma: Option<f64>,
     pub recursion: Option<Recursion>,
+    pub on_breakdown: Option<OnBreakdown>,
     pub max_iter: Option<usize>,
     pub out: Option<PathBuf>,
     pub quiet: bool,
@@ -95,6 +96,7 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
         for (flag, given) in [
             ("--sigma", args.sigma.is_some()),
             ("--recursion", args.recursion.is_some()),
+            ("--on-breakdown", args.on_breakdown.is_some()),
         ] {
             if given {
                 eprintln!("error: {flag} is a setting of the risk-sensitive solver; the solver is {kind:?}");
@@ -156,6 +158,7 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
                     (problem, (xs, us, false))
                 }
             };
+            let noise_on_breakdown = args.on_breakdown.unwrap_or(noise.on_breakdown());
             let noise = match noise.noise(&xs) {
                 Ok(n) => n,
                 Err(e) => {
@@ -167,14 +170,23 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
                 Recursion::Exact => RiskRecursion::Exact,
                 Recursion::Ral2021 => RiskRecursion::Ral2021,
             };
+            let on_breakdown = noise_on_breakdown;
             let choice = SolverChoice::RiskSensitive {
                 noise,
                 sigma,
                 recursion,
+                on_breakdown,
             };
             // The risk-sensitive solver prints its own header below.
             let mut rs = match solve::solver(choice, problem, o, true) {
                 Ok(s) => s,
+                Err(_) if recursion == RiskRecursion::Exact && on_breakdown == OnBreakdown::KeepLastGains => {
+                    eprintln!(
+                        "error: `{name}` asks for `on_breakdown: keep_last_gains`, a setting of the ral2021 \
+                         recursion; the exact recursion fails with a typed error instead"
+                    );
+                    return ExitCode::from(2);
+                }
                 Err(e) if recursion == RiskRecursion::Ral2021 => {
                     eprintln!(
                         "error: the risk-sensitive solver's `ral2021` recursion refused the noise of \
@@ -203,6 +215,10 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
                     return ExitCode::from(1);
                 }
             };
+            if let Some(kept) = rs.risk().and_then(|r| r.kept_gains) {
+                // Said even with --quiet: the gains are not a solver's answer.
+                eprintln!("warning: {}", kept.summary());
+            }
             if !args.quiet {
                 if let Some(objective) = rs.risk().and_then(|r| r.objective) {
                     println!("risk-sensitive objective {objective:.6e}");

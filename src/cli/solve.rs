@@ -5,7 +5,9 @@ use crocus::bundled::Guess;
 use crocus::dsl::spec::SolverKind;
 use crocus::noise::NoiseError;
 use crocus::problem::ShootingProblem;
-use crocus::solver::{Sci, SolveReport, Solver, SolverChoice, SolverError, SolverOptions, SqpSettings, Verbose};
+use crocus::solver::{
+    Sci, SolveReport, SolveStatus, Solver, SolverChoice, SolverError, SolverOptions, SqpSettings, Verbose,
+};
 
 /// Prints the sizes of `problem`: "problem `name`: T = …, nx = …, ndx = …, nu = …".
 pub fn print_sizes(name: &str, problem: &ShootingProblem) {
@@ -64,10 +66,10 @@ pub fn run(
     println!(
         "{}: {} in {} iterations ({:.3} ms), cost {}, stop {}",
         s.name(),
-        if report.converged() {
-            "converged"
-        } else {
-            "not converged"
+        match report.status {
+            SolveStatus::Converged => "converged",
+            SolveStatus::MaxIterations => "not converged",
+            SolveStatus::KeptLastGains => "stopped at its regularisation cap, kept its last gains,",
         },
         report.history.len(),
         elapsed.as_secs_f64() * 1e3,

@@ -38,7 +38,7 @@ use super::source::{Source, SpecError};
 use super::spec::{
     ActivationSpec, Bounds, Com0, ComSpec, ConstraintSpec, ConstraintSpecKind, ContactPhase, ContactSpec, ContactType,
     CostSpec, ForceFrame, FrameSel, ImpulsePhase, Init, Integrator, ModelPhase, OutputSpec, PhaseKind, PhaseSpec,
-    Profile, ResidualSpec, SolverSpec, Spec, StateRef, Weights,
+    Profile, ResidualSpec, SolverSpec, Spec, StateRef, SwingSpec, Weights,
 };
 use super::tree::{hint_or_list, At, Pos};
 use crate::action::integrator::{Euler, Rk4};
@@ -191,6 +191,8 @@ impl Built {
 /// Builds the problem of `spec`, read from `src` (for paths and messages),
 /// with the models of `registry`.
 pub fn build(spec: &Spec, src: &Source, registry: &Registry) -> Result<Problem, SpecError> {
+    let expanded = expand_schedules(spec, src)?;
+    let spec = expanded.as_ref();
     let mut b = Builder::new(spec, src, registry)?;
     let mut running: Vec<Built> = Vec::new();
     let mut phases = Vec::new();
@@ -571,6 +573,10 @@ impl<'a> Builder<'a> {
         phases: &mut Vec<PhaseSummary>,
     ) -> Result<(), SpecError> {
         match &phase.kind {
+            // `build` expands every schedule first (`expand_schedules`).
+            PhaseKind::Schedule(_) => {
+                return Err(self.err(phase.pos, format!("{}: a schedule phase was not expanded", name.path)))
+            }
             PhaseKind::Model(m) => {
                 let built = self.model_phase(m, terminal, &name.path)?;
                 let n = if terminal {
@@ -1498,6 +1504,98 @@ fn load_reference(file: &str, pos: Pos, src: &Source) -> Result<Reference, SpecE
         return Ok(r);
     }
     read_reference(&path).map_err(|e| src.error_at(pos, format!("reference: {e}")))
+}
+
+/// `spec` with every `schedule: {trajectory: FILE}` phase replaced by its
+/// contact phases: one per run of running knots with the same feet on the
+/// ground in the reference (its `N + 1` contact rows; knot `t` takes row
+/// `t`), those feet as contacts with the phase's contact settings, the
+/// others as swing frames without a swing cost, and the phase's costs and
+/// constraints. Named `NAME: support` or `NAME: swing F1 F2` (`NAME`: the
+/// phase's name, else `schedule`).
+fn expand_schedules<'s>(spec: &'s Spec, src: &Source) -> Result<std::borrow::Cow<'s, Spec>, SpecError> {
+    if !spec.phases.iter().any(|p| matches!(p.kind, PhaseKind::Schedule(_))) {
+        return Ok(std::borrow::Cow::Borrowed(spec));
+    }
+    let mut out = spec.clone();
+    out.phases.clear();
+    for p in &spec.phases {
+        let PhaseKind::Schedule(sp) = &p.kind else {
+            out.phases.push(p.clone());
+            continue;
+        };
+        let pos = sp.trajectory.pos;
+        let r = load_reference(&sp.trajectory.value, pos, src)?;
+        // Without `dt:` the phases' builder says so.
+        let dt = spec.dt.as_ref().map_or(r.dt, |d| d.value);
+        if (r.dt - dt).abs() > 1e-12 * dt {
+            return Err(src.error_at(
+                pos,
+                format!(
+                    "schedule.trajectory: the reference's knots last {} s, the problem's dt is {dt} s",
+                    r.dt
+                ),
+            ));
+        }
+        let knots = r.contact.len().saturating_sub(1);
+        if knots == 0 {
+            return Err(src.error_at(pos, "schedule.trajectory: the reference has no knots"));
+        }
+        let base = p.name.as_ref().map_or("schedule", |n| n.value.as_str());
+        let mut t = 0;
+        while t < knots {
+            let row = &r.contact[t];
+            let end = (t..knots).find(|&e| r.contact[e] != *row).unwrap_or(knots);
+            let frames = |down: bool| -> Vec<At<String>> {
+                r.feet
+                    .iter()
+                    .zip(row)
+                    .filter(|(_, &c)| c == down)
+                    .map(|(f, _)| At::new(f.clone(), pos))
+                    .collect()
+            };
+            let contacts = frames(true)
+                .into_iter()
+                .map(|frame| ContactSpec {
+                    frame,
+                    ..sp.contact.clone()
+                })
+                .collect();
+            let lifted = frames(false);
+            let name = if lifted.is_empty() {
+                format!("{base}: support")
+            } else {
+                let names: Vec<&str> = lifted.iter().map(|f| f.value.as_str()).collect();
+                format!("{base}: swing {}", names.join(" "))
+            };
+            let swing = if lifted.is_empty() {
+                Vec::new()
+            } else {
+                vec![SwingSpec {
+                    frames: lifted,
+                    step: At::unplaced([0.0; 3]),
+                    height: At::unplaced(0.0),
+                    profile: Profile::Triangle,
+                    land_z: None,
+                }]
+            };
+            out.phases.push(PhaseSpec {
+                name: Some(At::new(name, p.pos)),
+                kind: PhaseKind::Contact(ContactPhase {
+                    knots: Some(At::new(end - t, pos)),
+                    dt: None,
+                    contacts,
+                    swing,
+                    com: None,
+                    costs: sp.costs.clone(),
+                    constraints: sp.constraints.clone(),
+                }),
+                pos: p.pos,
+            });
+            t = end;
+        }
+    }
+    Ok(std::borrow::Cow::Owned(out))
 }
 
 /// The reference's states fit `model`.

@@ -27,6 +27,7 @@ use crate::noise::{
     landing_window, Channel, ContactModel, ContactNoise, ContactNoiseError, FootVariances, KnotContacts, Measurement,
     MeasurementForm, Noise,
 };
+use crate::solver::OnBreakdown;
 
 /// The uncertainty of a problem file (`solver.noise`), built against the
 /// problem (see the module documentation).
@@ -35,6 +36,7 @@ pub struct ProblemNoise {
     sigma: Option<f64>,
     warm_start: WarmStart,
     recursion: Recursion,
+    on_breakdown: OnBreakdown,
     horizon: usize,
     process: Channel,
     measurement: Option<MeasurementNoise>,
@@ -71,6 +73,12 @@ impl ProblemNoise {
     /// The recursion of the risk-sensitive solver (the file's `solver.recursion`).
     pub fn recursion(&self) -> Recursion {
         self.recursion
+    }
+
+    /// What the `ral2021` recursion does at its regularisation cap (the
+    /// file's `solver.on_breakdown`).
+    pub fn on_breakdown(&self) -> OnBreakdown {
+        self.on_breakdown
     }
 
     /// The measurement form (`None`: the state is measured exactly).
@@ -363,10 +371,15 @@ pub(crate) fn build(spec: &SolverSpec, cx: &Context<'_>) -> Result<Option<Proble
     };
     let warm_start = spec.warm_start.as_ref().map_or(WarmStart::Fddp, |w| w.value);
     let recursion = spec.recursion.as_ref().map_or(Recursion::Exact, |r| r.value);
+    let on_breakdown = match spec.on_breakdown.as_ref().map(|b| b.value) {
+        Some(super::spec::OnBreakdown::KeepLastGains) => OnBreakdown::KeepLastGains,
+        _ => OnBreakdown::Fail,
+    };
     let noise = ProblemNoise {
         sigma: spec.sigma.as_ref().map(|s| s.value),
         warm_start,
         recursion,
+        on_breakdown,
         horizon: cx.horizon,
         process,
         measurement,

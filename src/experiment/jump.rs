@@ -27,8 +27,8 @@ use plotters::prelude::*;
 
 use super::plot::{at_knot_starts, error_norms, figure, Drawn, Lines};
 use super::{
-    contact_noise, controllers, create, noise_section, simulator, solve_risk, write, write_logs, ExperimentError,
-    Outcome, Reference,
+    contact_noise, controllers, create, noise_section, simulator, solve_risk, window_start, write, write_logs,
+    ExperimentError, Outcome, Reference,
 };
 use crate::dsl::tree::Node;
 use crate::dsl::Source;
@@ -139,17 +139,8 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, logs: bool) -> Result<O
     // The noise.
     let noise = noise_section(&f, src, &["from"], 0)?;
     let (process, full_state, after, foot) = (noise.process, noise.full_state, noise.after_touchdown, noise.foot);
-    let start = match noise
-        .fields
-        .opt("from", |n, w| n.word(w, &["lift_off", "apex"]))
-        .map_err(e)?
-        .map(|a| a.value)
-        .as_deref()
-    {
-        Some("apex") => WindowStart::Apex,
-        _ => WindowStart::LiftOff,
-    };
-    let (risks, own) = controllers(&f, src)?;
+    let start = window_start(&noise, src, WindowStart::LiftOff)?;
+    let risks = controllers(&f, src)?;
 
     // The reference: FDDP on flat ground.
     let reference = Reference::solve(&problem_path, src, root.pos)?;
@@ -213,7 +204,7 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, logs: bool) -> Result<O
     let window = swing_window(&airborne(plan, &ids), start, after);
     let mut solutions: Vec<Solution> = vec![ddp.clone()];
     for risk in &risks {
-        let label = format!("Risk-Contact ({}, σ = {})", risk.recursion(), risk.sigma);
+        let label = risk.label("Risk-Contact");
         let noise = contact_noise(
             &label,
             model,
@@ -260,7 +251,7 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, logs: bool) -> Result<O
     let stance: Vec<usize> = (touchdown..horizon).collect();
     let mut runs = Vec::new();
     for (i, s) in solutions.iter().enumerate() {
-        let nominal = if own { s } else { ddp };
+        let nominal = if i > 0 && risks[i - 1].own { s } else { ddp };
         let policy = Policy {
             xs: &nominal.xs,
             us: &nominal.us,

@@ -18,11 +18,11 @@ use std::time::Instant;
 use crate::dsl::tree::{Fields, Node};
 use crate::dsl::{Source, SpecError};
 use crate::multibody::Model;
-use crate::noise::contact::{ContactModel, ContactNoise, KnotContacts};
+use crate::noise::contact::{ContactModel, ContactNoise, KnotContacts, WindowStart};
 use crate::noise::{Channel, MeasurementForm, Noise};
 use crate::report::Solution;
 use crate::sim::{ContactParams, SimError, SimParams};
-use crate::solver::{Fddp, RiskRecursion, Solver, SolverChoice, SolverOptions};
+use crate::solver::{Fddp, OnBreakdown, RiskRecursion, Solver, SolverChoice, SolverOptions};
 
 /// Why an experiment could not run.
 #[derive(Debug, thiserror::Error)]
@@ -285,6 +285,21 @@ struct NoiseSection<'a> {
     fields: Fields<'a>,
 }
 
+/// The section's `from: lift_off | apex` (where each swing's contact term
+/// starts, [`crate::noise::WindowStart`]; `default` when absent): the caller
+/// lists `"from"` among its extra keys.
+fn window_start(noise: &NoiseSection<'_>, src: &Source, default: WindowStart) -> Result<WindowStart, SpecError> {
+    let w = noise
+        .fields
+        .opt("from", |n, w| n.word(w, &["lift_off", "apex"]))
+        .map_err(|e| src.tree_error(e))?;
+    Ok(match w.as_ref().map(|a| a.value.as_str()) {
+        Some("apex") => WindowStart::Apex,
+        Some(_) => WindowStart::LiftOff,
+        None => default,
+    })
+}
+
 fn noise_section<'a>(
     f: &Fields<'a>,
     src: &Source,
@@ -308,23 +323,24 @@ fn noise_section<'a>(
 }
 
 /// The risk-sensitive controllers besides DDP (`controllers:`, at least
-/// one) and whether each runs around its own nominal trajectory
-/// (`nominal: own`) rather than DDP's (`shared`, the default).
-fn controllers(f: &Fields<'_>, src: &Source) -> Result<(Vec<Risk>, bool), SpecError> {
+/// one), each with whether it runs around its own nominal trajectory
+/// (`nominal: own`) rather than DDP's (`shared`): the controller's
+/// `nominal`, else the file's, else `shared`.
+fn controllers(f: &Fields<'_>, src: &Source) -> Result<Vec<Risk>, SpecError> {
     let e = |e| src.tree_error(e);
     let list = f.with("controllers", |n, w| n.seq(w)).map_err(e)?;
-    let mut risks = Vec::new();
-    for (i, c) in list.iter().enumerate() {
-        risks.push(Risk::read(c, &format!("controllers[{i}]"), src)?);
-    }
-    if risks.is_empty() {
-        return Err(src.error_at(f.pos(), "controllers: at least one risk-sensitive controller"));
-    }
     let own = f
         .opt("nominal", |n, w| n.word(w, &["shared", "own"]))
         .map_err(e)?
         .is_some_and(|a| a.value == "own");
-    Ok((risks, own))
+    let mut risks = Vec::new();
+    for (i, c) in list.iter().enumerate() {
+        risks.push(Risk::read(c, &format!("controllers[{i}]"), src, own)?);
+    }
+    if risks.is_empty() {
+        return Err(src.error_at(f.pos(), "controllers: at least one risk-sensitive controller"));
+    }
+    Ok(risks)
 }
 
 /// One risk-sensitive configuration of an experiment: the recursion (the
@@ -333,20 +349,67 @@ fn controllers(f: &Fields<'_>, src: &Source) -> Result<(Vec<Risk>, bool), SpecEr
 pub(crate) struct Risk {
     pub exact: bool,
     pub sigma: f64,
+    /// `ral2021` only: keep the last gains at the regularisation cap, as
+    /// the RA-L code did (`on_breakdown: keep_last_gains`).
+    pub keep_last_gains: bool,
+    /// Played around its own nominal trajectory and feed-forward (`nominal:
+    /// own`, as the RA-L code did) rather than DDP's.
+    pub own: bool,
+    /// When the measurement is taken (`form: predictor`, the default: the
+    /// current state; `filtered`: the next one, `F = A_t` for `ral2021`, as
+    /// the RA-L code at cab8a29).
+    pub form: MeasurementForm,
 }
 
 impl Risk {
-    /// Reads `{recursion: exact | ral2021, sigma: S}`.
-    fn read(n: &Node, what: &str, src: &Source) -> Result<Self, SpecError> {
+    /// Reads `{recursion: exact | ral2021, sigma: S[, on_breakdown: fail |
+    /// keep_last_gains][, nominal: shared | own][, form: predictor |
+    /// filtered]}` (`own`: the file's default).
+    fn read(n: &Node, what: &str, src: &Source, own: bool) -> Result<Self, SpecError> {
         let e = |e| src.tree_error(e);
-        let cf = n.fields(what, &["recursion", "sigma"]).map_err(e)?;
+        let cf = n
+            .fields(what, &["recursion", "sigma", "on_breakdown", "nominal", "form"])
+            .map_err(e)?;
+        let form = match cf
+            .opt("form", |n, w| n.word(w, &["predictor", "filtered"]))
+            .map_err(e)?
+        {
+            Some(f) if f.value == "filtered" => MeasurementForm::Filtered,
+            _ => MeasurementForm::Predictor,
+        };
+        let own = cf
+            .opt("nominal", |n, w| n.word(w, &["shared", "own"]))
+            .map_err(e)?
+            .map_or(own, |a| a.value == "own");
         let rec = cf
             .with("recursion", |n, w| n.word(w, &["exact", "ral2021"]))
             .map_err(e)?;
         let sigma = cf.with("sigma", |n, w| n.number(w)).map_err(e)?.value;
+        let exact = rec.value == "exact";
+        let keep = cf
+            .opt("on_breakdown", |n, w| n.word(w, &["fail", "keep_last_gains"]))
+            .map_err(e)?;
+        let keep_last_gains = match keep {
+            Some(k) if k.value == "keep_last_gains" => {
+                if exact {
+                    return Err(src.error_at(
+                        k.pos,
+                        format!(
+                            "{what}.on_breakdown: `keep_last_gains` is what the ral2021 recursion can do at its \
+                             regularisation cap (the RA-L code's behaviour); the exact recursion fails instead"
+                        ),
+                    ));
+                }
+                true
+            }
+            _ => false,
+        };
         Ok(Self {
-            exact: rec.value == "exact",
+            exact,
             sigma,
+            keep_last_gains,
+            own,
+            form,
         })
     }
 
@@ -357,6 +420,23 @@ impl Risk {
         } else {
             "ral2021"
         }
+    }
+
+    /// The controller's name in tables: `Risk-Contact (ral2021, σ = 10,
+    /// filtered, last gains, own nominal)`.
+    pub fn label(&self, model: &str) -> String {
+        format!(
+            "{model} ({}, σ = {}{}{}{})",
+            self.recursion(),
+            self.sigma,
+            if self.form == MeasurementForm::Filtered {
+                ", filtered"
+            } else {
+                ""
+            },
+            if self.keep_last_gains { ", last gains" } else { "" },
+            if self.own { ", own nominal" } else { "" }
+        )
     }
 }
 
@@ -404,6 +484,10 @@ pub(crate) fn solve_risk(
     risk: Risk,
     ddp: &Solution,
 ) -> Result<Solution, ExperimentError> {
+    let mut noise = noise;
+    if let Some((form, _)) = &mut noise.measurement {
+        *form = risk.form;
+    }
     let problem = crate::dsl::load(problem_path)?.problem;
     let fail = |message: String| ExperimentError::Controller {
         controller: label.to_string(),
@@ -418,6 +502,11 @@ pub(crate) fn solve_risk(
         noise,
         sigma: risk.sigma,
         recursion,
+        on_breakdown: if risk.keep_last_gains {
+            OnBreakdown::KeepLastGains
+        } else {
+            OnBreakdown::Fail
+        },
     };
     let mut rs = choice
         .build(problem, SolverOptions::default())

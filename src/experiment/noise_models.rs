@@ -105,7 +105,7 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, logs: bool) -> Result<O
         foot: section.foot,
     };
     // The controllers besides DDP.
-    let (risks, own) = controllers(&f, src)?;
+    let risks = controllers(&f, src)?;
 
     // The reference: FDDP on flat ground.
     let reference = Reference::solve(&problem_path, src, root.pos)?;
@@ -160,10 +160,10 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, logs: bool) -> Result<O
             ContactModel::Contact(FootVariances::isotropic(noise.foot.0, noise.foot.1)),
         ),
     ];
-    let mut controllers = vec![("DDP".to_string(), ddp.clone())];
+    let mut controllers = vec![("DDP".to_string(), ddp.clone(), false)];
     for risk in &risks {
         for (name, m) in &models {
-            let label = format!("Risk-{name} ({}, σ = {})", risk.recursion(), risk.sigma);
+            let label = risk.label(&format!("Risk-{name}"));
             let n = contact_noise(
                 &label,
                 model,
@@ -173,7 +173,7 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, logs: bool) -> Result<O
                 *m,
             )?;
             let solution = solve_risk(&label, &problem_path, n, *risk, ddp)?;
-            controllers.push((label, solution));
+            controllers.push((label, solution, risk.own));
         }
     }
 
@@ -204,11 +204,11 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, logs: bool) -> Result<O
     };
     let impact_knot = ((impact_time / durations[0]).round() as usize).min(horizon - 1);
     let mut runs = Vec::new();
-    for (name, solution) in &controllers {
+    for (name, solution, own) in &controllers {
         let mut sim = Simulator::new(model.clone(), &names, terrain.clone(), params)?;
         // Around DDP's nominal trajectory and feed-forward, so that only the
         // gains differ (or, with `nominal: own`, around the controller's own).
-        let nominal = if own { solution } else { ddp };
+        let nominal = if *own { solution } else { ddp };
         let policy = Policy {
             xs: &nominal.xs,
             us: &nominal.us,
@@ -288,7 +288,7 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, logs: bool) -> Result<O
         let played: Vec<_> = runs
             .iter()
             .zip(&controllers)
-            .map(|(r, (_, s))| (r.name.as_str(), s, &r.log))
+            .map(|(r, (_, s, _))| (r.name.as_str(), s, &r.log))
             .collect();
         write_logs(out, &reference, &played, (control_dt, params.dt), &mut files)?;
     }
@@ -311,8 +311,8 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, logs: bool) -> Result<O
     );
     let rows: Vec<(&str, &Mat<f64>)> = controllers
         .iter()
-        .filter(|(name, _)| name == "DDP" || name.starts_with("Risk-Contact"))
-        .map(|(name, s)| (name.as_str(), &s.K[impact_knot]))
+        .filter(|(name, _, _)| name == "DDP" || name.starts_with("Risk-Contact"))
+        .map(|(name, s, _)| (name.as_str(), &s.K[impact_knot]))
         .collect();
     figure!(
         out,

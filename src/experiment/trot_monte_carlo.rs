@@ -11,7 +11,11 @@
 //! `success.base_velocity_error` after every knot (the original code's
 //! criterion, research note §3.4); a run is stopped at the first knot that
 //! breaks it. The controllers share DDP's nominal trajectory and
-//! feed-forward, so that only the gains differ, as in the paper.
+//! feed-forward, so that only the gains differ, as in the paper (or, with
+//! `nominal: own`, for the file or one controller, each plays around its
+//! own, as the original code did). The noise's contact term starts at each
+//! swing's apex (`noise.from: apex`, the paper's "landing") or at lift-off
+//! (`from: lift_off`, the original trot script's whole swing).
 //!
 //! Samples run in parallel; sample `i` of batch `b` draws from its own
 //! stream ([`sample_rng`]`(seed, b·2³² + i)`), so results do not depend on
@@ -24,7 +28,11 @@
 //!
 //! Outputs: `table.md` (Table I), `summary.json`, `samples.json` (per sample:
 //! its blocks and, per controller, success, the knot where it failed and the
-//! worst velocity error), and `tracking_<h_max>.svg` and `.png` per batch (Fig. 11).
+//! worst velocity error), `tracking_<h_max>.svg` and `.png` per batch (Fig. 11),
+//! and `gains.svg` and `.png` (per knot `|Kp|`, `|Kd|` of every controller and
+//! their ratios to DDP's). A `ral2021` controller with `on_breakdown:
+//! keep_last_gains` that reached its regularisation cap is named with the
+//! knots whose gains come from a failed pass, below the table.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -39,12 +47,12 @@ use serde::{Deserialize, Serialize};
 
 use super::plot::{colour, figure, key, legend, Drawn};
 use super::{
-    contact_noise, controllers, create, noise_section, simulator, solve_risk, write, ExperimentError, Outcome,
-    Reference, RunOptions,
+    contact_noise, controllers, create, noise_section, simulator, solve_risk, window_start, write, ExperimentError,
+    Outcome, Reference, RunOptions,
 };
 use crate::dsl::tree::Node;
 use crate::dsl::Source;
-use crate::noise::contact::{landing_window, ContactModel, FootVariances};
+use crate::noise::contact::{swing_window, ContactModel, FootVariances, WindowStart};
 use crate::report::impedance;
 use crate::sim::monte_carlo::{blocks_at_footholds, sample_rng, uniform_index, BlockDraw, Shard};
 use crate::sim::{play_observed, Block, KnotObserver, PlaybackOptions, Policy, SimParams, Simulator, Terrain};
@@ -104,6 +112,13 @@ pub struct Study {
     /// Per controller, the mean over the knots of `(|Kp|, |Kd|)` (Frobenius
     /// norms of the position and velocity columns of `K`).
     pub mean_gains: Vec<[f64; 2]>,
+    /// Per controller and knot, `(|Kp|, |Kd|)`: the impedance schedule.
+    #[serde(default)]
+    pub knot_gains: Vec<Vec<[f64; 2]>>,
+    /// Per controller, how its solve ended when it kept its last gains
+    /// (`on_breakdown: keep_last_gains`; [`crate::solver::KeptGains::summary`]).
+    #[serde(default)]
+    pub kept_gains: Vec<Option<String>>,
     /// The end time of every knot (s).
     pub knot_times: Vec<f64>,
     /// The planned footholds `[x, y, z]`, in touchdown order.
@@ -344,9 +359,10 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
             )
             .into());
     }
-    let noise = noise_section(&f, src, &[], 0)?;
+    let noise = noise_section(&f, src, &["from"], 0)?;
+    let start = window_start(&noise, src, WindowStart::Apex)?;
     let (process, full_state, after, foot) = (noise.process, noise.full_state, noise.after_touchdown, noise.foot);
-    let (risks, own) = controllers(&f, src)?;
+    let risks = controllers(&f, src)?;
     let threshold = match f.get("success") {
         Some(n) => {
             let sf = n.fields("success", &["base_velocity_error"]).map_err(e)?;
@@ -373,14 +389,14 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
         seconds,
         ..
     } = reference;
-    let window = landing_window(&plan, after);
+    let window = swing_window(&plan, start, after);
     progress(&format!(
         "DDP: {} iterations, cost {:.6e} ({seconds:.1} s)",
         ddp.report.iter, ddp.report.cost
     ));
     let mut solutions = vec![ddp];
     for risk in &risks {
-        let label = format!("Risk-Contact ({}, σ = {})", risk.recursion(), risk.sigma);
+        let label = risk.label("Risk-Contact");
         let started = Instant::now();
         let ddp = &solutions[0];
         let noise = contact_noise(
@@ -393,10 +409,14 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
         )?;
         let risky = solve_risk(&label, &problem_path, noise, *risk, ddp)?;
         progress(&format!(
-            "{label}: {} iterations ({:.1} s)",
+            "{label}: {} iterations, final regularisation {:e} ({:.1} s)",
             risky.report.iter,
+            risky.report.preg,
             started.elapsed().as_secs_f64()
         ));
+        if let Some(k) = risky.risk.as_ref().and_then(|r| r.kept_gains.as_ref()) {
+            progress(&format!("{label}: {}", k.summary()));
+        }
         solutions.push(risky);
     }
     let ddp = &solutions[0];
@@ -445,6 +465,21 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
                 [kp / n, kd / n]
             })
             .collect(),
+        knot_gains: solutions
+            .iter()
+            .map(|s| {
+                s.K.iter()
+                    .map(|k| {
+                        let (kp, kd) = impedance(k, model.nv);
+                        [kp, kd]
+                    })
+                    .collect()
+            })
+            .collect(),
+        kept_gains: solutions
+            .iter()
+            .map(|s| s.risk.as_ref().and_then(|r| r.kept_gains.as_ref()).map(|k| k.summary()))
+            .collect(),
         knot_times,
         footholds,
         floor,
@@ -454,8 +489,9 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
     // with `nominal: own`, each around its own).
     let policies: Vec<Policy<'_>> = solutions
         .iter()
-        .map(|s| {
-            let nominal = if own { s } else { ddp };
+        .enumerate()
+        .map(|(i, s)| {
+            let nominal = if i > 0 && risks[i - 1].own { s } else { ddp };
             Policy {
                 xs: &nominal.xs,
                 us: &nominal.us,
@@ -783,12 +819,18 @@ fn finish(study: &Study, records: &[SampleRecord], acc: &[Vec<Acc>], out: &Path)
             velocity(f)
         );
     }
+    for (c, k) in study.controllers.iter().zip(&study.kept_gains) {
+        if let Some(k) = k {
+            let _ = writeln!(table, "\n{c}: {k}.");
+        }
+    }
     let summary = serde_json::json!({
         "experiment": "trot_monte_carlo",
         "file": study.file,
         "seed": study.seed,
         "controllers": study.controllers,
         "mean_gains": study.mean_gains,
+        "kept_gains": study.kept_gains,
         "criterion": {"base_velocity_error_below": study.threshold},
         "batches": batches,
     });
@@ -807,6 +849,9 @@ fn finish(study: &Study, records: &[SampleRecord], acc: &[Vec<Acc>], out: &Path)
         &serde_json::to_string(&samples).expect("JSON"),
         &mut files,
     )?;
+    if !study.knot_gains.is_empty() {
+        figure!(out, "gains", (1100, 760), &mut files, |root| plot_gains(&root, study));
+    }
     for (b, h) in study.h_max.iter().enumerate() {
         let stem = format!("tracking_{:.0}mm", 1e3 * h);
         figure!(out, stem, (1100, 760), &mut files, |root| plot_tracking(
@@ -814,6 +859,74 @@ fn finish(study: &Study, records: &[SampleRecord], acc: &[Vec<Acc>], out: &Path)
         ));
     }
     Ok(Outcome { summary, table, files })
+}
+
+/// The controllers' impedance schedules: per knot `|Kp|` and `|Kd|`
+/// (Frobenius norms of the position and velocity columns of `K`), and their
+/// ratios to DDP's.
+fn plot_gains<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, study: &Study) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let root = root.titled(
+        "Impedance schedules: the gains each controller plays",
+        ("sans-serif", 18),
+    )?;
+    let panels = root.split_evenly((2, 2));
+    let ddp = &study.knot_gains[0];
+    let captions = [
+        "|Kp| per knot",
+        "|Kd| per knot",
+        "|Kp| / |Kp| of DDP",
+        "|Kd| / |Kd| of DDP",
+    ];
+    for (j, panel) in panels.iter().enumerate() {
+        let (col, ratio) = (j % 2, j >= 2);
+        let value = |c: usize, t: usize| {
+            let v = study.knot_gains[c][t][col];
+            if ratio {
+                v / ddp[t][col]
+            } else {
+                v
+            }
+        };
+        let knots = ddp.len().min(study.knot_times.len());
+        let values = || (0..study.knot_gains.len()).flat_map(move |c| (0..knots).map(move |t| value(c, t)));
+        let lo = values().filter(|v| v.is_finite()).fold(f64::INFINITY, f64::min);
+        let hi = values().filter(|v| v.is_finite()).fold(f64::NEG_INFINITY, f64::max);
+        let (lo, hi) = if lo.is_finite() && hi > lo {
+            (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+        } else if lo.is_finite() {
+            (lo - 0.5, lo + 0.5)
+        } else {
+            (0.0, 1.0)
+        };
+        let t_end = study.knot_times.last().copied().unwrap_or(1.0);
+        let mut chart = ChartBuilder::on(panel)
+            .caption(captions[j], ("sans-serif", 15))
+            .margin(8)
+            .x_label_area_size(32)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..t_end, lo..hi)?;
+        chart.configure_mesh().x_desc("t (s)").light_line_style(WHITE).draw()?;
+        for c in 0..study.knot_gains.len() {
+            let colour = colour(c);
+            let line = chart.draw_series(LineSeries::new(
+                (0..knots)
+                    .map(|t| (study.knot_times[t], value(c, t)))
+                    .filter(|p| p.1.is_finite()),
+                colour,
+            ))?;
+            if j == 0 {
+                line.label(study.controllers[c].as_str()).legend(key(colour));
+            }
+        }
+        if j == 0 {
+            legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+        }
+    }
+    Ok(())
 }
 
 /// Fig. 11: the mean ± one standard deviation over the successful runs of

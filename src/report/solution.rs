@@ -15,7 +15,12 @@
 //! backward pass; `null` for `ral2021`, whose first-order recursion has
 //! none), `covariances` (Σ₀ … Σ_T of the filter, `ndx × ndx`) and
 //! `filter_gains` (T Kalman gains, `ndx × ny`, `ndx × 0` without a
-//! measurement). A solution of a problem file adds (fields `robot` and
+//! measurement); a `ral2021` solve that kept its last gains
+//! (`status: "kept_last_gains"`, `on_breakdown: keep_last_gains`) adds
+//! `kept_gains`: `cause` (the error it would have returned),
+//! `failed_knots`, and per knot the `iteration` and `preg` of the backward
+//! pass that wrote its gains (`null`: none did) and `from_failed_pass`. A
+//! solution of a problem file adds (fields `robot` and
 //! `timeline`, from [`Problem::robot`] and [`Timeline::of`])
 //! `robot` (`{"urdf": PATH, "base": "free_flyer" | "fixed"}`), `times` (the
 //! time of each of the T + 1 states, s; an impulse knot takes none) and
@@ -218,6 +223,7 @@ impl Solution {
             "status": match self.report.status {
                 SolveStatus::Converged => "converged",
                 SolveStatus::MaxIterations => "max_iterations",
+                SolveStatus::KeptLastGains => "kept_last_gains",
             },
             "iterations": self.report.history.len(),
             "cost": number(self.report.cost),
@@ -244,6 +250,15 @@ impl Solution {
             j["objective"] = r.objective.map_or(Value::Null, number);
             j["covariances"] = matrices(&r.covariances);
             j["filter_gains"] = matrices(&r.filter_gains);
+            if let Some(k) = &r.kept_gains {
+                j["kept_gains"] = json!({
+                    "cause": k.cause.to_string(),
+                    "failed_knots": k.failed_knots(),
+                    "iteration": k.written.iter().map(|w| w.map(|(i, _)| i)).collect::<Vec<_>>(),
+                    "preg": k.written.iter().map(|w| w.map_or(Value::Null, |(_, p)| number(p))).collect::<Vec<_>>(),
+                    "from_failed_pass": k.from_failed_pass,
+                });
+            }
         }
         j
     }

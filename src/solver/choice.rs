@@ -1,7 +1,9 @@
 //! Which solver to build: chosen once, for the command line, the problem
 //! files and the experiments alike.
 
-use super::{BoxFddp, Ddp, Fddp, RiskSensitive, RiskSensitiveRal2021, Solver, SolverOptions, Sqp, SqpSettings};
+use super::{
+    BoxFddp, Ddp, Fddp, OnBreakdown, RiskSensitive, RiskSensitiveRal2021, Solver, SolverOptions, Sqp, SqpSettings,
+};
 use crate::noise::{Noise, NoiseError};
 use crate::problem::ShootingProblem;
 
@@ -24,11 +26,14 @@ pub enum SolverChoice {
     BoxFddp,
     /// [`Sqp`] with its settings.
     Sqp(SqpSettings),
-    /// The risk-sensitive solver: its noise, sensitivity σ and recursion.
+    /// The risk-sensitive solver: its noise, sensitivity σ, recursion and
+    /// what `ral2021` does at its regularisation cap (the exact recursion
+    /// only fails: it refuses [`OnBreakdown::KeepLastGains`]).
     RiskSensitive {
         noise: Noise,
         sigma: f64,
         recursion: RiskRecursion,
+        on_breakdown: OnBreakdown,
     },
 }
 
@@ -45,8 +50,8 @@ impl SolverChoice {
 
     /// The solver on `problem` with the settings `options`. Only the
     /// risk-sensitive solver can refuse: a noise that does not fit the
-    /// problem, a non-finite σ, or (`ral2021`) a measurement that is not
-    /// the full state.
+    /// problem, a non-finite σ, (`ral2021`) a measurement that is not the
+    /// full state, or (`exact`) `keep_last_gains`.
     pub fn build(self, problem: ShootingProblem, options: SolverOptions) -> Result<Box<dyn Solver>, NoiseError> {
         Ok(match self {
             SolverChoice::Ddp => Box::new(Ddp::with_options(problem, options)),
@@ -54,15 +59,32 @@ impl SolverChoice {
             SolverChoice::BoxFddp => Box::new(BoxFddp::with_options(problem, options)),
             SolverChoice::Sqp(settings) => Box::new(Sqp::with_settings(problem, options, settings)),
             SolverChoice::RiskSensitive {
+                recursion: RiskRecursion::Exact,
+                on_breakdown: OnBreakdown::KeepLastGains,
+                ..
+            } => {
+                return Err(NoiseError::Unsupported {
+                    what: "on_breakdown: keep_last_gains".into(),
+                    why: "only the ral2021 recursion keeps its last gains; the exact one fails with a typed error"
+                        .into(),
+                })
+            }
+            SolverChoice::RiskSensitive {
                 noise,
                 sigma,
                 recursion: RiskRecursion::Exact,
+                on_breakdown: OnBreakdown::Fail,
             } => Box::new(RiskSensitive::with_options(problem, noise, sigma, options)?),
             SolverChoice::RiskSensitive {
                 noise,
                 sigma,
                 recursion: RiskRecursion::Ral2021,
-            } => Box::new(RiskSensitiveRal2021::with_options(problem, noise, sigma, options)?),
+                on_breakdown,
+            } => {
+                let mut s = RiskSensitiveRal2021::with_options(problem, noise, sigma, options)?;
+                s.set_on_breakdown(on_breakdown);
+                Box::new(s)
+            }
         })
     }
 }

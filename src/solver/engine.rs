@@ -119,6 +119,16 @@ pub(crate) trait Direction: Send {
         Ok(())
     }
 
+    /// When the regularisation reaches `reg_max` (a backward pass that fails
+    /// at every regularisation, or the schedule's cap after the line
+    /// search): `Err(error)` fails the solve, as every family does by
+    /// default; `Ok(())` ends it with [`SolveStatus::KeptLastGains`], the
+    /// last accepted iterate and the gains as the backward passes left them
+    /// (`ral2021`'s `on_breakdown: keep_last_gains`).
+    fn on_exhausted(&mut self, _ws: &Workspace, error: SolverError) -> Result<(), SolverError> {
+        Err(error)
+    }
+
     /// The iteration's stopping criterion, gradient and expected improvement:
     /// `|d₀ + ½d₁|`, `|d₀|`, `α(d₀ + ½αd₁)`.
     fn measures(&self, ws: &Workspace) -> Measures {
@@ -389,7 +399,10 @@ impl<D: Direction> Engine<D> {
                     Err(DirectionFailure::Backward(f)) => {
                         self.ws.increase_regularization(o.reg_inc_factor, o.reg_min, o.reg_max);
                         if self.ws.preg >= o.reg_max {
-                            return Err(backward_error(f, self.ws.iter, self.ws.preg));
+                            let error = backward_error(f, self.ws.iter, self.ws.preg);
+                            self.phases.backward += t0.elapsed();
+                            self.dir.on_exhausted(&self.ws, error)?;
+                            return Ok(self.report(SolveStatus::KeptLastGains));
                         }
                     }
                 }
@@ -425,7 +438,13 @@ impl<D: Direction> Engine<D> {
                     break;
                 }
             }
-            self.dir.regularize(&mut self.ws, &o, &search)?;
+            let exhausted = match self.dir.regularize(&mut self.ws, &o, &search) {
+                Ok(()) => false,
+                Err(error) => {
+                    self.dir.on_exhausted(&self.ws, error)?;
+                    true
+                }
+            };
             let m = self.dir.measures(&self.ws);
             let ws = &mut self.ws;
             ws.stop = m.stop;
@@ -444,6 +463,9 @@ impl<D: Direction> Engine<D> {
             self.history.push(record);
             for cb in self.callbacks.iter_mut() {
                 cb.on_iteration(&record);
+            }
+            if exhausted {
+                return Ok(self.report(SolveStatus::KeptLastGains));
             }
             if self.dir.converged(&self.ws, &o) {
                 return Ok(self.report(SolveStatus::Converged));

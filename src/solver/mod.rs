@@ -123,8 +123,8 @@ pub use callback::{Callback, Logger, Sci, Verbose};
 pub use choice::{RiskRecursion, SolverChoice};
 pub use ddp::{BoxFddp, Ddp, Fddp};
 pub use options::SolverOptions;
-pub use report::{IterationRecord, PhaseTimes, RiskSummary, SolveReport, SolveStatus, SolverError};
-pub use risk::{RiskSensitive, RiskSensitiveRal2021};
+pub use report::{IterationRecord, KeptGains, KeptRun, PhaseTimes, RiskSummary, SolveReport, SolveStatus, SolverError};
+pub use risk::{OnBreakdown, RiskSensitive, RiskSensitiveRal2021};
 pub use sqp::{QpSettings, Sqp, SqpSettings};
 
 use crate::linalg::Mat;

@@ -35,6 +35,12 @@ pub enum SolveStatus {
     Converged,
     /// `max_iter` iterations ran without meeting the stopping test.
     MaxIterations,
+    /// The regularisation reached `reg_max` and the solver, told to
+    /// (`ral2021`'s `on_breakdown: keep_last_gains`), kept its last arrays
+    /// instead of failing: the iterate is the last accepted one, the gains
+    /// are what the backward passes last wrote ([`KeptGains`] says which
+    /// knots' come from a failed pass).
+    KeptLastGains,
 }
 
 /// Where a solve's time went, by phase (wall clock, measured around each
@@ -216,4 +222,89 @@ pub struct RiskSummary {
     pub covariances: Vec<Mat<f64>>,
     /// The Kalman gains `G_t` of the last filter pass (`ndx × ny`; `ndx × 0` without a measurement).
     pub filter_gains: Vec<Mat<f64>>,
+    /// When the solve ended with [`SolveStatus::KeptLastGains`]: why, and
+    /// where each knot's gains come from.
+    pub kept_gains: Option<KeptGains>,
+}
+
+/// What a solve that kept its last arrays ([`SolveStatus::KeptLastGains`])
+/// played: the error it would otherwise have returned, and per knot the
+/// backward pass that last wrote the knot's gains `K_t`, `k_t`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KeptGains {
+    /// The error the solve would have returned
+    /// ([`SolverError::RegularizationExhausted`], or a backward pass that
+    /// failed at a knot at every regularisation).
+    pub cause: SolverError,
+    /// Per knot `t < T`: the iteration and regularisation `μ` of the
+    /// backward pass that last wrote the knot's gains, or `None` if none did
+    /// (the gains are the warm start's, zero).
+    pub written: Vec<Option<(usize, f64)>>,
+    /// Per knot: whether that pass failed (it stopped at a lower knot, so
+    /// the knot's gains were never used by a line search).
+    pub from_failed_pass: Vec<bool>,
+}
+
+/// Consecutive knots `first ..= last` whose gains have the same origin
+/// ([`KeptGains::runs`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeptRun {
+    /// The first knot.
+    pub first: usize,
+    /// The last knot.
+    pub last: usize,
+    /// The iteration and `μ` of the pass that wrote them (`None`: none did).
+    pub written: Option<(usize, f64)>,
+    /// Whether that pass failed.
+    pub from_failed_pass: bool,
+}
+
+impl KeptGains {
+    /// The knots whose gains come from a failed pass or from no pass.
+    pub fn failed_knots(&self) -> Vec<usize> {
+        (0..self.written.len())
+            .filter(|&t| self.from_failed_pass[t] || self.written[t].is_none())
+            .collect()
+    }
+
+    /// The knots in runs of the same origin, in order.
+    pub fn runs(&self) -> Vec<KeptRun> {
+        let mut runs: Vec<KeptRun> = Vec::new();
+        for (t, (&written, &failed)) in self.written.iter().zip(&self.from_failed_pass).enumerate() {
+            match runs.last_mut() {
+                Some(r) if r.written == written && r.from_failed_pass == failed => r.last = t,
+                _ => runs.push(KeptRun {
+                    first: t,
+                    last: t,
+                    written,
+                    from_failed_pass: failed,
+                }),
+            }
+        }
+        runs
+    }
+
+    /// One sentence: why, and where the gains of each run of knots come from.
+    pub fn summary(&self) -> String {
+        let runs: Vec<String> = self
+            .runs()
+            .iter()
+            .map(|r| {
+                let (a, b, w, failed) = (r.first, r.last, r.written, r.from_failed_pass);
+                let knots = if a == b {
+                    format!("knot {a}")
+                } else {
+                    format!("knots {a}–{b}")
+                };
+                match w {
+                    None => format!("{knots}: no pass (zero gains)"),
+                    Some((iter, preg)) => format!(
+                        "{knots}: {} pass of iteration {iter} at μ = {preg:e}",
+                        if failed { "a failed" } else { "the" }
+                    ),
+                }
+            })
+            .collect();
+        format!("kept the last gains ({}); {}", self.cause, runs.join("; "))
+    }
 }

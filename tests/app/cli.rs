@@ -618,3 +618,67 @@ fn risk_sensitive_overrides() {
     assert_eq!(code, 0, "{out}{err}");
     assert!(out.contains("RiskSensitive: converged"), "{out}");
 }
+
+/// `--on-breakdown keep-last-gains` on the ral2021 swing at σ = 100, where
+/// every backward pass of iteration 0 fails at knot 27: the solve keeps
+/// its last arrays as the RA-L code did, says so (even with `--quiet`),
+/// exits 1 (not converged) and writes solution.json with
+/// `status: kept_last_gains` and the per-knot record; without the flag it
+/// is the typed error; with the exact recursion the flag is refused.
+#[test]
+fn ral2021_keeps_its_last_gains_when_asked() {
+    let file = problem_file("solo12/swing_ral2021.yaml");
+    let dir = std::env::temp_dir().join(format!("crocus-cli-kept-{}", std::process::id()));
+    let out_arg = dir.display().to_string();
+    let (code, out, err) = crocus(&[
+        "solve",
+        &file,
+        "--sigma",
+        "100",
+        "--on-breakdown",
+        "keep-last-gains",
+        "--quiet",
+        "--out",
+        &out_arg,
+    ]);
+    assert_eq!(code, 1, "{out}{err}");
+    assert!(out.contains("kept its last gains"), "{out}");
+    assert!(
+        err.contains("warning: kept the last gains (Quu is not positive definite at knot 27 (iteration 0)"),
+        "{err}"
+    );
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("solution.json")).unwrap()).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(j["status"], "kept_last_gains");
+    assert_eq!(j["converged"], false);
+    let kept = &j["kept_gains"];
+    assert!(kept["cause"].as_str().unwrap().contains("knot 27"), "{kept}");
+    let preg: Vec<Option<f64>> = serde_json::from_value(kept["preg"].clone()).unwrap();
+    let failed: Vec<bool> = serde_json::from_value(kept["from_failed_pass"].clone()).unwrap();
+    assert_eq!(preg.len(), 61);
+    // Knots after 27 come from the last, failed, pass; knots never reached are null.
+    assert!(preg[28..].iter().all(|p| p.is_some()) && failed[28..].iter().all(|&f| f));
+    assert!(preg[0].is_none());
+    let knots: Vec<usize> = serde_json::from_value(kept["failed_knots"].clone()).unwrap();
+    assert_eq!(knots, (0..61).collect::<Vec<_>>());
+    // The K of a knot no pass reached is zero; of a kept knot, not.
+    let k: Vec<Vec<Vec<f64>>> = serde_json::from_value(j["K"].clone()).unwrap();
+    assert!(k[0].iter().flatten().all(|&v| v == 0.0));
+    assert!(k[40].iter().flatten().any(|&v| v != 0.0));
+
+    let (code, _, err) = crocus(&["solve", &file, "--sigma", "100", "--quiet"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("Quu is not positive definite at knot 27"), "{err}");
+    let (code, _, err) = crocus(&[
+        "solve",
+        &file,
+        "--recursion",
+        "exact",
+        "--on-breakdown",
+        "keep-last-gains",
+        "--quiet",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("a setting of the ral2021 recursion"), "{err}");
+}

@@ -174,6 +174,54 @@ fn the_trot_study_does_not_depend_on_threads_or_shards() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// The trot script's σ = 10 with the original recursion breaks down at
+/// iteration 0 on this trot; told to keep its last gains, the controller
+/// plays them, the table and the summary say which knots' gains came from a
+/// failed pass, and the per-knot gains (`knot_gains`, the `gains` figure)
+/// show the zero gains it played; played around its own nominal
+/// (`nominal: own`, which here is DDP's: no step was accepted).
+#[test]
+fn a_controller_that_keeps_its_last_gains_is_reported() {
+    let dir = temp("kept");
+    let path = file(
+        &dir,
+        &[
+            (
+                "  - {recursion: exact, sigma: 1.0}\n",
+                "  - {recursion: ral2021, sigma: 10.0, on_breakdown: keep_last_gains, nominal: own}\n",
+            ),
+            ("  - {recursion: ral2021, sigma: -1.0}\n", ""),
+        ],
+    );
+    let options = RunOptions {
+        samples: Some(1),
+        seed: Some(7),
+        shard: Shard::ALL,
+        progress: false,
+        logs: false,
+    };
+    let out = dir.join("out");
+    let o = run_file_with(&path, &out, &options).unwrap();
+    let name = "Risk-Contact (ral2021, σ = 10, last gains, own nominal)";
+    assert_eq!(o.summary["controllers"][1], name);
+    let kept = o.summary["kept_gains"][1].as_str().expect("a kept-gains record");
+    assert!(o.summary["kept_gains"][0].is_null());
+    assert!(
+        kept.starts_with("kept the last gains (Quu is not positive definite at knot"),
+        "{kept}"
+    );
+    assert!(kept.contains(": no pass (zero gains)"), "{kept}");
+    assert!(o.table.contains(&format!("{name}: {kept}")), "{}", o.table);
+    assert!(out.join("gains.svg").is_file());
+    let samples: serde_json::Value = serde_json::from_str(&read(&out.join("samples.json"))).unwrap();
+    let gains: Vec<Vec<[f64; 2]>> = serde_json::from_value(samples["study"]["knot_gains"].clone()).unwrap();
+    assert_eq!(gains.len(), 2);
+    assert_eq!(gains[0].len(), gains[1].len());
+    assert!(gains[0].iter().all(|g| g[0] > 0.0 && g[1] > 0.0), "DDP's gains");
+    assert_eq!(gains[1][0], [0.0, 0.0], "no pass reached knot 0");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn bad_trot_files_and_options_are_clear_errors() {
     let dir = temp("bad");
@@ -197,6 +245,31 @@ fn bad_trot_files_and_options_are_clear_errors() {
             "success.base_velocity_error",
         ),
         (("problem: ../solo12/", "problem: ../solo13/"), "solo13"),
+        (
+            (
+                "{recursion: exact, sigma: 1.0}",
+                "{recursion: exact, sigma: 1.0, on_breakdown: keep_last_gains}",
+            ),
+            "controllers[0].on_breakdown: `keep_last_gains` is what the ral2021 recursion can do",
+        ),
+        (
+            (
+                "{recursion: ral2021, sigma: -1.0}",
+                "{recursion: ral2021, sigma: -1.0, nominal: mine}",
+            ),
+            "controllers[1].nominal",
+        ),
+        (
+            (
+                "{recursion: ral2021, sigma: -1.0}",
+                "{recursion: ral2021, sigma: -1.0, form: later}",
+            ),
+            "controllers[1].form",
+        ),
+        (
+            ("  after_touchdown: 0\n", "  after_touchdown: 0\n  from: sideways\n"),
+            "noise.from",
+        ),
     ] {
         // Edit the relative path before making it absolute.
         let text = std::fs::read_to_string(FILE).unwrap().replace(edit.0, edit.1).replace(

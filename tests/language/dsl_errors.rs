@@ -409,6 +409,12 @@ const CASES: &[(&str, u32, u32, &str)] = &[
         "solver.recursion: expected one of 'exact' or 'ral2021', found a mapping",
     ),
     (
+        "risk_keep_last_gains_exact",
+        21,
+        17,
+        "solver.on_breakdown: `keep_last_gains` is what the `ral2021` recursion can do at its regularisation cap",
+    ),
+    (
         "risk_recursion_without_noise",
         19,
         14,

@@ -511,7 +511,7 @@ fn state_costs_track_a_planned_reference_knot_by_knot() {
     };
     assert!(e.position.is_some() && e.message.contains("missing.json"), "{e}");
     // A problem longer than its reference.
-    let long = text.replacen("- {use: support, knots: 41}", "- {use: support, knots: 60}", 1);
+    let long = text.replacen("terminal:", "  - {use: support, knots: 19}\nterminal:", 1);
     assert_ne!(long, text);
     std::fs::write(&f, long).unwrap();
     let Err(e) = crocus::dsl::load(&f) else {
@@ -521,5 +521,115 @@ fn state_costs_track_a_planned_reference_knot_by_knot() {
         e.position.is_some() && e.message.contains("beyond the trajectory's 300 knots"),
         "{e}"
     );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `schedule: {trajectory: FILE}` (the bundled `trot_tracking.yaml`) makes
+/// the phases the file used to list by hand (one per run of knots with the
+/// same feet down, the lifted feet as swing frames): the same knots,
+/// contacts and costs, so the same solution to the bit; the `*_ANKLE`
+/// frames, which in this URDF are the `*_FOOT` points, give the same
+/// problem too. A schedule in the terminal phase, a reference of another
+/// knot duration and a missing reference are located errors.
+#[test]
+fn a_schedule_phase_takes_the_contacts_of_its_reference() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let dir = std::env::temp_dir().join(format!("crocus-schedule-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(path("solo12/trot_tracking"))
+        .unwrap()
+        .replace("../robots/", &format!("{root}/problems/robots/"))
+        .replace("../plans/", &format!("{root}/problems/plans/"));
+    let schedule_start = text.find("phases:\n").unwrap();
+    let schedule_end = text.find("terminal:").unwrap();
+    // The swings [26,50) [61,85) [96,120) [131,155) [166,190) [201,224)
+    // [235,259), FR+HL first, written out.
+    let mut listed = String::from("  fl_hr:\n    contacts: [FL_FOOT, HR_FOOT]\n    swing: {frames: [FR_FOOT, HL_FOOT]}\n    costs: [stateTrack, frictionCone, ctrlReg]\n  fr_hl:\n    contacts: [FR_FOOT, HL_FOOT]\n    swing: {frames: [FL_FOOT, HR_FOOT]}\n    costs: [stateTrack, frictionCone, ctrlReg]\nphases:\n");
+    let swings = [
+        (26, 50),
+        (61, 85),
+        (96, 120),
+        (131, 155),
+        (166, 190),
+        (201, 224),
+        (235, 259),
+    ];
+    let mut t = 0;
+    for (i, (a, b)) in swings.iter().enumerate() {
+        listed += &format!("  - {{use: support, knots: {}}}\n", a - t);
+        listed += &format!(
+            "  - {{use: {}, knots: {}}}\n",
+            if i % 2 == 0 { "fl_hr" } else { "fr_hl" },
+            b - a
+        );
+        t = *b;
+    }
+    listed += &format!("  - {{use: support, knots: {}}}\n", 300 - t);
+    let by_hand = format!("{}{listed}{}", &text[..schedule_start], &text[schedule_end..]);
+    let load = |name: &str, text: &str| {
+        let f = dir.join(name);
+        std::fs::write(&f, text).unwrap();
+        crocus::dsl::load(&f)
+    };
+    let scheduled = load("scheduled.yaml", &text).unwrap();
+    let listed = load("listed.yaml", &by_hand).unwrap();
+    let ankles = load("ankles.yaml", &by_hand.replace("_FOOT", "_ANKLE")).unwrap();
+    assert_eq!(scheduled.phases.len(), 16);
+    assert_eq!(scheduled.phases[1].name, "trot: swing FR_FOOT HL_FOOT");
+    for p in [&listed, &ankles] {
+        assert_eq!(p.phases.len(), scheduled.phases.len());
+        for (a, b) in scheduled.phases.iter().zip(&p.phases) {
+            assert_eq!((a.first, a.knots), (b.first, b.knots));
+        }
+    }
+    for (a, b) in scheduled.phases.iter().zip(&listed.phases) {
+        assert_eq!(
+            (&a.contacts, &a.swing, &a.costs),
+            (&b.contacts, &b.swing, &b.costs),
+            "{}",
+            a.name
+        );
+    }
+    let solution = |p: crocus::dsl::Problem| {
+        let (s, r) = solve(p);
+        (s.xs().to_vec(), s.us().to_vec(), r.cost)
+    };
+    let want = solution(scheduled);
+    assert_eq!(solution(listed), want, "the listed phases");
+    assert_eq!(solution(ankles), want, "the ankle frames");
+    // Errors point at the line.
+    let cases = [
+        (
+            text.replacen(
+                "terminal: {use: support, costs: [stateTrack]}",
+                &format!("terminal: {{schedule: {{trajectory: {root}/problems/plans/solo12_trot.yaml}}}}"),
+                1,
+            ),
+            "the terminal knot cannot be a schedule",
+        ),
+        (
+            text.replacen("dt: 0.01", "dt: 0.02", 1),
+            "the reference's knots last 0.01 s, the problem's dt is 0.02 s",
+        ),
+        (
+            text.replacen(
+                &format!("schedule: {{trajectory: {root}/problems/plans/solo12_trot.yaml}}"),
+                "schedule: {trajectory: nowhere.json}",
+                1,
+            ),
+            "nowhere.json",
+        ),
+        (
+            text.replacen("schedule: {trajectory:", "schedule: {trajectroy:", 1),
+            "did you mean 'trajectory'?",
+        ),
+    ];
+    for (bad, want) in cases {
+        assert_ne!(bad, text, "{want}");
+        let Err(e) = load("bad.yaml", &bad) else {
+            panic!("expected an error with `{want}`")
+        };
+        assert!(e.position.is_some() && e.message.contains(want), "{want}: {e}");
+    }
     std::fs::remove_dir_all(&dir).ok();
 }

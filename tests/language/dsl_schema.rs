@@ -55,7 +55,7 @@ fn check(text: &str, name: &str, keys: &[&str]) {
 #[test]
 fn every_section_matches_the_reader() {
     let text = reference();
-    let sections: [(&str, &[&str]); 22] = [
+    let sections: [(&str, &[&str]); 23] = [
         ("TOP_KEYS", spec::TOP_KEYS),
         ("ROBOT_KEYS", spec::ROBOT_KEYS),
         ("CONTACT_DEFAULT_KEYS", spec::CONTACT_DEFAULT_KEYS),
@@ -67,6 +67,7 @@ fn every_section_matches_the_reader() {
         ("COM_KEYS", &[spec::COM_WORDS, spec::COM_KEYS].concat()),
         ("IMPULSE_PHASE_KEYS", spec::IMPULSE_PHASE_KEYS),
         ("MODEL_PHASE_KEYS", spec::MODEL_PHASE_KEYS),
+        ("SCHEDULE_PHASE_KEYS", spec::SCHEDULE_PHASE_KEYS),
         ("COST_KEYS", spec::COST_KEYS),
         ("ACTIVATIONS", spec::ACTIVATIONS),
         ("STATE_GROUPS", spec::STATE_GROUPS),

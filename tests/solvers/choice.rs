@@ -5,7 +5,7 @@
 
 use crocus::bundled;
 use crocus::noise::{Channel, Noise};
-use crocus::solver::{RiskRecursion, SolverChoice, SolverOptions, Sqp, SqpSettings};
+use crocus::solver::{OnBreakdown, RiskRecursion, SolverChoice, SolverOptions, Sqp, SqpSettings};
 
 fn noise(ndx: usize, horizon: usize, variance: f64) -> Noise {
     Noise {
@@ -50,6 +50,7 @@ fn the_risk_sensitive_choices_carry_their_noise() {
             noise: noise(ndx, horizon, 1e-4),
             sigma: 0.1,
             recursion,
+            on_breakdown: OnBreakdown::Fail,
         };
         let mut s = choice.build(bundled::unicycle(), SolverOptions::default()).unwrap();
         assert_eq!(s.name(), name);
@@ -63,10 +64,23 @@ fn the_risk_sensitive_choices_carry_their_noise() {
             noise: noise(ndx + 1, horizon, 1e-4),
             sigma: 0.1,
             recursion,
+            on_breakdown: OnBreakdown::Fail,
         };
         assert!(
             wrong.build(bundled::unicycle(), SolverOptions::default()).is_err(),
             "{name}"
         );
     }
+    // Only ral2021 keeps its last gains.
+    let exact = SolverChoice::RiskSensitive {
+        noise: noise(ndx, horizon, 1e-4),
+        sigma: 0.1,
+        recursion: RiskRecursion::Exact,
+        on_breakdown: OnBreakdown::KeepLastGains,
+    };
+    let e = exact
+        .build(bundled::unicycle(), SolverOptions::default())
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("keep_last_gains"), "{e}");
 }

@@ -12,7 +12,7 @@
 use crocus::linalg::Mat;
 use crocus::noise::{Channel, Measurement, MeasurementForm, Noise, NoiseError};
 use crocus::problem::ShootingProblem;
-use crocus::solver::{Ddp, RiskSensitive, RiskSensitiveRal2021, Solver};
+use crocus::solver::{Ddp, OnBreakdown, RiskSensitive, RiskSensitiveRal2021, SolveStatus, Solver, SolverError};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -493,6 +493,100 @@ fn ral2021_loop_converges_on_a_linear_quadratic_problem() {
                 assert!(r.converged(), "{what}, μ = 0: {r:?}");
             } else {
                 assert!(r.converged() && r.iter <= 1 && r.stop < 1e-9, "{what}, μ = 0: {r:?}");
+            }
+        }
+    }
+}
+
+/// `on_breakdown: keep_last_gains` when a backward pass fails at a middle
+/// knot at every regularisation: a large process noise at knot 6 with
+/// σ < 0 makes `Quu` there indefinite beyond `reg_max`. Failing, the solve
+/// is the typed error; keeping, it ends with the guess (nothing was
+/// accepted), the gains the failed passes wrote after knot 6 (those of the
+/// last pass, at the last `μ`), zeros up to knot 6, and a record saying so.
+#[test]
+fn keep_last_gains_after_a_backward_pass_that_fails_at_every_regularisation() {
+    let mut lq = Lq::random(3, 4, 2, 12);
+    lq.Om[6] = &lq.Om[6] * 1e4;
+    let (bad, sigma) = (6, -50.0);
+    let options = |rs: &mut RiskSensitiveRal2021| {
+        rs.options_mut().reg_max = 1e3;
+    };
+    let mut failing = RiskSensitive::ral2021(lq.problem(), lq.noise(None), sigma).unwrap();
+    options(&mut failing);
+    assert_eq!(failing.on_breakdown(), OnBreakdown::Fail);
+    let e = failing.solve().unwrap_err();
+    let SolverError::QuuNotPositiveDefinite { iter: 0, node, preg } = e.clone() else {
+        panic!("expected Quu not positive definite at iteration 0: {e:?}")
+    };
+    assert_eq!(node, bad, "{e}");
+
+    let mut keeping = RiskSensitive::ral2021(lq.problem(), lq.noise(None), sigma).unwrap();
+    options(&mut keeping);
+    keeping.set_on_breakdown(OnBreakdown::KeepLastGains);
+    let (xs0, us0) = keeping.problem().zero_trajectory();
+    let r = keeping.solve().unwrap();
+    assert_eq!(r.status, SolveStatus::KeptLastGains);
+    assert!(!r.converged());
+    assert_eq!(keeping.xs(), &xs0[..], "no step was accepted");
+    assert_eq!(keeping.us(), &us0[..]);
+    let kept = keeping.kept_gains().expect("a record of the kept gains").clone();
+    assert_eq!(kept.cause, e);
+    // The last pass ran at μ = preg / 10 (the increase that reached the cap
+    // followed it) and failed at knot 6, having written knots 7…11.
+    let last = preg / 10.0;
+    for t in 0..12 {
+        if t <= bad {
+            assert_eq!(kept.written[t], None, "knot {t}");
+            assert!(keeping.K()[t].norm_l2() == 0.0, "knot {t}: never written");
+        } else {
+            assert_eq!(kept.written[t], Some((0, last)), "knot {t}");
+            assert!(kept.from_failed_pass[t], "knot {t}");
+            assert!(keeping.K()[t].norm_l2() > 0.0, "knot {t}");
+        }
+    }
+    assert_eq!(kept.failed_knots(), (0..12).collect::<Vec<_>>());
+    // Those gains are the failing solver's, which the same passes wrote.
+    for t in bad + 1..12 {
+        assert_eq!(keeping.K()[t], failing.K()[t], "knot {t}");
+    }
+    let risk = keeping.risk().expect("the risk part");
+    assert_eq!(risk.kept_gains.as_ref(), Some(&kept));
+    let summary = kept.summary();
+    assert!(
+        summary.contains("knots 0–6: no pass") && summary.contains("knots 7–11: a failed pass of iteration 0"),
+        "{summary}"
+    );
+}
+
+/// `keep_last_gains` when the schedule's cap is reached after little
+/// improvements (a small `reg_max`): the gains are the last successful
+/// pass's, at every knot.
+#[test]
+fn keep_last_gains_at_the_regularisation_cap_of_the_line_search() {
+    let lq = Lq::random(7, 4, 2, 12);
+    for keep in [false, true] {
+        let mut rs = RiskSensitive::ral2021(lq.problem(), lq.noise(FILTERED), 0.5).unwrap();
+        rs.options_mut().reg_max = 1e-7;
+        if keep {
+            rs.set_on_breakdown(OnBreakdown::KeepLastGains);
+        }
+        match rs.solve() {
+            Err(e) => {
+                assert!(!keep, "{e}");
+                assert!(matches!(e, SolverError::RegularizationExhausted { .. }), "{e}");
+            }
+            Ok(r) => {
+                assert!(keep, "{r:?}");
+                assert_eq!(r.status, SolveStatus::KeptLastGains);
+                let kept = rs.kept_gains().unwrap();
+                assert!(matches!(kept.cause, SolverError::RegularizationExhausted { .. }));
+                assert!(kept.failed_knots().is_empty(), "{kept:?}");
+                let last = r.history.last().unwrap().iter;
+                assert!(
+                    kept.written.iter().all(|w| w.is_some_and(|(i, _)| i == last)),
+                    "{kept:?}"
+                );
             }
         }
     }

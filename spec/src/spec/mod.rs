@@ -217,6 +217,27 @@ pub enum PhaseKind {
     Impulse(ImpulsePhase),
     /// Knots of a registered action model.
     Model(ModelPhase),
+    /// Contact phases read from a planned reference's contact schedule
+    /// (`schedule: {trajectory: FILE}`), expanded when the problem is built.
+    Schedule(SchedulePhase),
+}
+
+/// `schedule: {trajectory: FILE}`: one contact phase per run of knots with
+/// the same feet on the ground in the reference `FILE` (a `reference.json`
+/// of `crocus plan`, or a plan file planned at build time), over its whole
+/// horizon. Each phase has those feet as contacts (the file's `contact:`
+/// settings), the others as `swing` frames (no swing cost), and the costs
+/// and constraints given here.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SchedulePhase {
+    /// The reference file, as written.
+    pub trajectory: At<String>,
+    /// Each contact's settings (its `frame` is filled in per foot).
+    pub contact: ContactSpec,
+    /// The costs of every phase.
+    pub costs: Vec<CostSpec>,
+    /// The hard constraints of every phase.
+    pub constraints: Vec<ConstraintSpec>,
 }
 
 /// Multibody knots (contact forward dynamics on the active contacts).
@@ -539,6 +560,10 @@ pub const CONSTRAINTS: &[(&str, &[&str])] = &[
     ("bounds", &["residual", "lower", "upper"]),
     ("equality", &["residual"]),
 ];
+/// Keys of a schedule phase (`schedule: {trajectory: FILE}`).
+pub const SCHEDULE_PHASE_KEYS: &[&str] = &["name", "schedule", "costs", "constraints"];
+/// Keys of `schedule`.
+pub const SCHEDULE_KEYS: &[&str] = &["trajectory"];
 /// Keys of a `swing` entry.
 pub const SWING_KEYS: &[&str] = &["frames", "step", "height", "profile", "land_z"];
 /// The word forms of `com`.
@@ -559,6 +584,7 @@ pub const SOLVER_KEYS: &[&str] = &[
     "sigma",
     "warm_start",
     "recursion",
+    "on_breakdown",
     "noise",
     "feasibility",
     "qp",
@@ -571,6 +597,8 @@ pub const QP_KEYS: &[&str] = &["tolerance", "max_iter", "verbose"];
 pub const WARM_STARTS: &[&str] = &["fddp", "none"];
 /// Recursions of the risk-sensitive solver (`solver.recursion`).
 pub const RECURSIONS: &[&str] = &["exact", "ral2021"];
+/// What the `ral2021` recursion does at its regularisation cap (`solver.on_breakdown`).
+pub const ON_BREAKDOWN: &[&str] = &["fail", "keep_last_gains"];
 /// Keys of `solver.noise`.
 pub const NOISE_KEYS: &[&str] = &["process", "measurement", "initial"];
 /// Keys of `solver.noise.measurement`.
@@ -674,6 +702,9 @@ pub struct SolverSpec {
     pub warm_start: Option<At<WarmStart>>,
     /// The risk-sensitive solver's recursion (`None`: [`Recursion::Exact`]).
     pub recursion: Option<At<Recursion>>,
+    /// What the `ral2021` recursion does when its regularisation reaches
+    /// its cap (`None`: [`OnBreakdown::Fail`]).
+    pub on_breakdown: Option<At<OnBreakdown>>,
     /// The uncertainty the risk-sensitive solver plans against.
     pub noise: Option<NoiseSpec>,
     /// The constrained solver's feasibility tolerance (largest gap and constraint violation).
@@ -712,6 +743,16 @@ impl Recursion {
             Recursion::Ral2021 => "ral2021",
         }
     }
+}
+
+/// What the `ral2021` recursion does when its regularisation reaches its
+/// cap (`crocus::solver::OnBreakdown`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OnBreakdown {
+    /// Fail with the typed error.
+    Fail,
+    /// Keep the last iterate and gains, as the RA-L code did.
+    KeepLastGains,
 }
 
 /// How the risk-sensitive solver starts.

@@ -234,6 +234,7 @@ fn solver(n: Option<&Node>) -> Read<SolverSpec> {
         sigma: None,
         warm_start: None,
         recursion: None,
+        on_breakdown: None,
         noise: None,
         feasibility: None,
         qp: None,
@@ -280,6 +281,23 @@ fn solver(n: Option<&Node>) -> Read<SolverSpec> {
         };
         s.recursion = Some(At::new(r, w.pos));
     }
+    if let Some(w) = f.opt("on_breakdown", |n, w| n.word(w, ON_BREAKDOWN))? {
+        let b = if w.value == "keep_last_gains" {
+            OnBreakdown::KeepLastGains
+        } else {
+            OnBreakdown::Fail
+        };
+        if b == OnBreakdown::KeepLastGains && s.recursion.as_ref().map(|r| r.value) != Some(Recursion::Ral2021) {
+            return error(
+                w.pos,
+                format!(
+                    "{}: `keep_last_gains` is what the `ral2021` recursion can do at its regularisation cap                      (the RA-L code's behaviour); give `recursion: ral2021`, or leave it out (the exact recursion                      fails with a typed error)",
+                    f.name("on_breakdown")
+                ),
+            );
+        }
+        s.on_breakdown = Some(At::new(b, w.pos));
+    }
     s.noise = f.opt("noise", noise)?;
     s.feasibility = f.opt("feasibility", |n, w| n.positive(w))?;
     s.qp = f.opt("qp", qp)?;
@@ -314,7 +332,7 @@ fn solver(n: Option<&Node>) -> Read<SolverSpec> {
     }
     if s.noise.is_none() {
         // σ, the warm start and the recursion belong to the risk-sensitive solver, which needs the noise.
-        for key in ["sigma", "warm_start", "recursion"] {
+        for key in ["sigma", "warm_start", "recursion", "on_breakdown"] {
             if let Some(v) = f.get(key) {
                 return error(
                     v.pos,
@@ -672,6 +690,29 @@ impl Context<'_> {
                 damping: f
                     .opt("damping", |n, w| n.non_negative(w))?
                     .unwrap_or(At::unplaced(1e-12)),
+            });
+            (kind, f.opt("name", |n, w| n.string(w))?)
+        } else if has("schedule") {
+            if terminal {
+                return error(
+                    n.pos,
+                    format!("{what}: the terminal knot cannot be a schedule (give its contacts)"),
+                );
+            }
+            let f = n.fields(what, SCHEDULE_PHASE_KEYS)?;
+            let sf = f.req("schedule")?.fields(&f.name("schedule"), SCHEDULE_KEYS)?;
+            let trajectory = sf.with("trajectory", |n, w| n.string(w))?;
+            let d = self.contact;
+            let kind = PhaseKind::Schedule(SchedulePhase {
+                trajectory,
+                contact: ContactSpec {
+                    frame: At::unplaced(String::new()),
+                    kind: d.kind,
+                    gains: d.gains.clone(),
+                    force_frame: d.force_frame,
+                },
+                costs: self.costs(f.get("costs"), &f.name("costs"))?,
+                constraints: constraints(f.get("constraints"), &f.name("constraints"))?,
             });
             (kind, f.opt("name", |n, w| n.string(w))?)
         } else if has("model") {

@@ -30,7 +30,7 @@ mod filter;
 mod ral2021;
 mod sweep;
 
-pub use ral2021::RiskSensitiveRal2021;
+pub use ral2021::{OnBreakdown, RiskSensitiveRal2021};
 
 use super::callback::Callback;
 use super::engine::{accepts, trial_expected_improvement, Direction, DirectionFailure, Engine};
@@ -105,6 +105,7 @@ impl Direction for RiskDirection {
             objective: Some(self.objective.merit),
             covariances: self.filter.sigma.to_vec(),
             filter_gains: self.filter.knots.iter().map(|k| k.G.clone()).collect(),
+            kept_gains: None,
         })
     }
 }

@@ -79,9 +79,28 @@ use crate::solver::callback::Callback;
 use crate::solver::engine::{Direction, DirectionFailure, Engine, LineSearch, Measures};
 use crate::solver::gains::feedback_gains;
 use crate::solver::options::SolverOptions;
-use crate::solver::report::{RiskSummary, SolveReport, SolverError};
+use crate::solver::report::{KeptGains, RiskSummary, SolveReport, SolverError};
 use crate::solver::workspace::{BackwardFailure, Workspace};
 use crate::solver::Solver;
+
+/// What the `ral2021` variant does when its regularisation reaches
+/// `reg_max` (a backward pass that fails at every `μ`, or the schedule's
+/// cap after little improvements).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum OnBreakdown {
+    /// Fail with the typed error ([`SolverError::RegularizationExhausted`],
+    /// [`SolverError::QuuNotPositiveDefinite`], …), as every solver does.
+    #[default]
+    Fail,
+    /// Do what the original code did (research note §1.6): end the solve
+    /// with [`crate::solver::SolveStatus::KeptLastGains`] and keep the last
+    /// accepted iterate and the gains as the backward passes left them. A
+    /// failed pass at knot `t` (the passes run from `T − 1` down) has
+    /// rewritten the gains of the knots after `t` at its `μ`; the knots up to
+    /// `t` keep an earlier pass's. [`crate::solver::KeptGains`] records, per
+    /// knot, the pass that wrote its gains.
+    KeepLastGains,
+}
 
 /// Little-improvement iterations after which the original loop stops.
 const LITTLE_IMPROVEMENTS: usize = 6;
@@ -110,6 +129,12 @@ pub(crate) struct Ral2021Direction {
     s: Vec<Vec<f64>>,
     chol_u: Vec<Cholesky>,
     n_little: usize,
+    on_breakdown: OnBreakdown,
+    /// Per knot: the iteration and `μ` of the backward pass that last wrote
+    /// its gains in this solve, and whether that pass failed.
+    written: Vec<Option<(usize, f64)>>,
+    from_failed: Vec<bool>,
+    kept: Option<KeptGains>,
     // Scratch (`n × n`, `n × nu_max`, `nu_max × n`, `n`).
     m: [Mat<f64>; 11],
     b: [Mat<f64>; 4],
@@ -180,6 +205,10 @@ impl Ral2021Direction {
             s: vec![vec![0.0; nz]; horizon + 1],
             chol_u: (0..horizon).map(|t| Cholesky::new(problem.node(t).nu())).collect(),
             n_little: 0,
+            on_breakdown: OnBreakdown::Fail,
+            written: vec![None; horizon],
+            from_failed: vec![false; horizon],
+            kept: None,
             m: std::array::from_fn(|_| zeros(n, n)),
             b: std::array::from_fn(|_| zeros(n, nu_max)),
             q: std::array::from_fn(|_| zeros(nu_max, n)),
@@ -543,6 +572,24 @@ impl RiskSensitiveRal2021 {
         self.part().sigma
     }
 
+    /// What the solve does when the regularisation reaches `reg_max`
+    /// ([`OnBreakdown::Fail`] by default).
+    pub fn set_on_breakdown(&mut self, on_breakdown: OnBreakdown) {
+        self.0.dir.on_breakdown = on_breakdown;
+    }
+
+    /// See [`Self::set_on_breakdown`].
+    pub fn on_breakdown(&self) -> OnBreakdown {
+        self.part().on_breakdown
+    }
+
+    /// After a solve that ended with
+    /// [`crate::solver::SolveStatus::KeptLastGains`]: why, and which pass
+    /// wrote each knot's gains.
+    pub fn kept_gains(&self) -> Option<&KeptGains> {
+        self.part().kept.as_ref()
+    }
+
     /// The noise.
     pub fn noise(&self) -> &Noise {
         &self.part().noise
@@ -599,6 +646,9 @@ impl Direction for Ral2021Direction {
 
     fn start(&mut self) {
         self.n_little = 0;
+        self.written.fill(None);
+        self.from_failed.fill(false);
+        self.kept = None;
     }
 
     /// The filter at the knots' current derivatives.
@@ -609,8 +659,35 @@ impl Direction for Ral2021Direction {
     }
 
     fn backward(&mut self, problem: &ShootingProblem, ws: &mut Workspace) -> Result<(), DirectionFailure> {
-        let preg = ws.preg;
-        self.sweep(problem, ws, preg).map_err(DirectionFailure::Backward)
+        let (iter, preg) = (ws.iter, ws.preg);
+        let result = self.sweep(problem, ws, preg);
+        // The pass runs from T − 1 down: the knots it wrote before failing.
+        let (first, failed) = match result {
+            Ok(()) => (0, false),
+            Err(BackwardFailure::NotPositiveDefinite(t)) => (t + 1, true),
+            Err(BackwardFailure::NonFinite(t)) => (t, true),
+        };
+        for t in first..problem.horizon() {
+            self.written[t] = Some((iter, preg));
+            self.from_failed[t] = failed;
+        }
+        result.map_err(DirectionFailure::Backward)
+    }
+
+    /// [`OnBreakdown::KeepLastGains`]: record where each knot's gains come
+    /// from and end the solve; [`OnBreakdown::Fail`]: the error.
+    fn on_exhausted(&mut self, _ws: &Workspace, error: SolverError) -> Result<(), SolverError> {
+        match self.on_breakdown {
+            OnBreakdown::Fail => Err(error),
+            OnBreakdown::KeepLastGains => {
+                self.kept = Some(KeptGains {
+                    cause: error,
+                    written: self.written.clone(),
+                    from_failed_pass: self.from_failed.clone(),
+                });
+                Ok(())
+            }
+        }
     }
 
     /// The original loop has no expected improvement.
@@ -670,6 +747,7 @@ impl Direction for Ral2021Direction {
             objective: None,
             covariances: self.cov.to_vec(),
             filter_gains: self.G.to_vec(),
+            kept_gains: self.kept.clone(),
         })
     }
 }
