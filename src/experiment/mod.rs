@@ -225,14 +225,28 @@ impl Reference {
 }
 
 /// The `simulator:` section: `dt`, `stiffness`, `damping`, `friction`,
-/// `control_dt` (defaults: the paper's).
+/// `control_dt` (defaults: the paper's), `integrator: semi_implicit |
+/// explicit` (the Euler variant, [`crate::sim::Integrator`]).
 fn simulator(f: &Fields<'_>, src: &Source) -> Result<(SimParams, f64), SpecError> {
     let mut params = SimParams::default();
     let mut control_dt = 1e-3;
     if let Some(n) = f.get("simulator") {
         let s = n
-            .fields("simulator", &["dt", "stiffness", "damping", "friction", "control_dt"])
+            .fields(
+                "simulator",
+                &["dt", "stiffness", "damping", "friction", "control_dt", "integrator"],
+            )
             .map_err(|e| src.tree_error(e))?;
+        if let Some(w) = s
+            .opt("integrator", |n, w| n.word(w, &["semi_implicit", "explicit"]))
+            .map_err(|e| src.tree_error(e))?
+        {
+            params.integrator = if w.value == "explicit" {
+                crate::sim::Integrator::Explicit
+            } else {
+                crate::sim::Integrator::SemiImplicit
+            };
+        }
         let c = &mut params.contact;
         let read = |key: &str, positive: bool| -> Result<Option<f64>, SpecError> {
             s.opt(key, |n, w| if positive { n.positive(w) } else { n.non_negative(w) })

@@ -3,7 +3,8 @@
 //! terrains with unexpected blocks at some of the planned footholds.
 //!
 //! Each sample of a batch draws a number of blocks uniform in
-//! `blocks.count`, as many planned footholds (distinct ones, or with
+//! `blocks.count`, as many planned footholds (the touchdowns of the
+//! reference, or the `[x, y]` points of `blocks.at`; distinct ones, or with
 //! `blocks.draw: original` the original code's draw: with repetition, never
 //! the first foothold), and for each a height uniform in
 //! `[blocks.min_height, h_max]`; every controller meets the same blocks. A run succeeds if the simulation stays finite and the base
@@ -333,8 +334,24 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
     }
     let bn = f.req("blocks").map_err(e)?;
     let bf = bn
-        .fields("blocks", &["count", "size", "min_height", "draw"])
+        .fields("blocks", &["count", "size", "min_height", "draw", "at"])
         .map_err(e)?;
+    // Where the blocks may go instead of the planned touchdowns: `[x, y]`
+    // per foothold, in touchdown order (e.g. the original code's 14).
+    let at: Option<Vec<[f64; 2]>> = match bf.get("at") {
+        None => None,
+        Some(n) => {
+            let items = n.seq("blocks.at").map_err(e)?;
+            if items.is_empty() {
+                return Err(src.error_at(n.pos, "blocks.at: at least one foothold").into());
+            }
+            let mut v = Vec::with_capacity(items.len());
+            for (i, item) in items.iter().enumerate() {
+                v.push(item.fixed::<2>(&format!("blocks.at[{i}]")).map_err(e)?.value);
+            }
+            Some(v)
+        }
+    };
     let draw = match bf.opt("draw", |n, w| n.word(w, &["distinct", "original"])).map_err(e)? {
         Some(w) if w.value == "original" => BlockDraw::Original,
         _ => BlockDraw::Distinct,
@@ -442,6 +459,9 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
         return Err(src
             .error_at(root.pos, "the problem's feet never touch down after a swing")
             .into());
+    }
+    if let Some(at) = &at {
+        footholds = at.iter().map(|&[x, y]| [x, y, floor]).collect();
     }
     let study = Study {
         file: src.path().display().to_string(),

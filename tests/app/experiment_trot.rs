@@ -222,6 +222,43 @@ fn a_controller_that_keeps_its_last_gains_is_reported() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `blocks.at` puts the blocks at the footholds given (here two, with the
+/// original draw: only the second can be disturbed) on the floor, instead
+/// of at the planned touchdowns.
+#[test]
+fn blocks_can_go_where_the_file_says() {
+    let dir = temp("at");
+    let path = file(
+        &dir,
+        &[
+            (
+                "min_height: 0.005}",
+                "min_height: 0.005, draw: original, at: [[0.1, 0.2], [0.3, -0.2]]}",
+            ),
+            ("  - {recursion: ral2021, sigma: -1.0}\n", ""),
+        ],
+    );
+    let options = RunOptions {
+        samples: Some(2),
+        seed: Some(7),
+        shard: Shard::ALL,
+        progress: false,
+        logs: false,
+    };
+    let out = dir.join("out");
+    run_file_with(&path, &out, &options).unwrap();
+    let samples: serde_json::Value = serde_json::from_str(&read(&out.join("samples.json"))).unwrap();
+    let floor = samples["study"]["floor"].as_f64().unwrap();
+    let footholds: Vec<[f64; 3]> = serde_json::from_value(samples["study"]["footholds"].clone()).unwrap();
+    assert_eq!(footholds, vec![[0.1, 0.2, floor], [0.3, -0.2, floor]]);
+    for r in samples["records"].as_array().unwrap() {
+        let blocks: Vec<[f64; 3]> = serde_json::from_value(r["blocks"].clone()).unwrap();
+        assert!(!blocks.is_empty());
+        assert!(blocks.iter().all(|b| b[0] == 0.3 && b[1] == -0.2), "{blocks:?}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn bad_trot_files_and_options_are_clear_errors() {
     let dir = temp("bad");
@@ -269,6 +306,18 @@ fn bad_trot_files_and_options_are_clear_errors() {
         (
             ("  after_touchdown: 0\n", "  after_touchdown: 0\n  from: sideways\n"),
             "noise.from",
+        ),
+        (
+            ("min_height: 0.005}", "min_height: 0.005, at: []}"),
+            "blocks.at: at least one foothold",
+        ),
+        (
+            ("min_height: 0.005}", "min_height: 0.005, at: [[0.1, 0.2, 0.0]]}"),
+            "blocks.at[0]",
+        ),
+        (
+            ("control_dt: 1.0e-3}", "control_dt: 1.0e-3, integrator: rk4}"),
+            "simulator.integrator",
         ),
     ] {
         // Edit the relative path before making it absolute.
