@@ -125,6 +125,18 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// The exact risk-sensitive objective J(σ) and expected cost E[L] of a
+    /// solution's feedback policy, with the estimator of its problem's noise.
+    Evaluate {
+        /// A solution.json written by `crocus solve FILE.yaml --out DIR`.
+        file: std::path::PathBuf,
+        /// The problem file (default: the one the solution records).
+        #[arg(long)]
+        problem: Option<std::path::PathBuf>,
+        /// The sensitivity σ (default: the solution's, else the file's `solver.sigma`).
+        #[arg(long, allow_hyphen_values = true)]
+        sigma: Option<f64>,
+    },
     /// Write a self-contained HTML page (WebGL, works offline) that animates
     /// a solution.json or a simulation log; give two files to compare them.
     View {
@@ -321,6 +333,7 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Command::Evaluate { file, problem, sigma } => cli::evaluate::run(&cli::evaluate::Args { file, problem, sigma }),
         Command::View {
             files,
             out,

@@ -1,5 +1,6 @@
 //! Subcommands of the `crocus` binary.
 
+pub mod evaluate;
 pub mod inspect;
 pub mod plan;
 pub mod problem_file;

@@ -230,6 +230,7 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
     let solution = Solution {
         robot,
         timeline,
+        problem_file: std::fs::canonicalize(args.file).ok(),
         ..solution
     };
     write_solution(args, &solution, &report, output_dir, output.csv)

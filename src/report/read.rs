@@ -58,6 +58,11 @@ pub struct SolutionFile {
     pub phases: Vec<PhaseRecord>,
     pub Kp_norm: Vec<f64>,
     pub Kd_norm: Vec<f64>,
+    /// The problem file it solves (absent for bundled problems and in files
+    /// written before crocus recorded it).
+    pub problem_file: Option<PathBuf>,
+    /// A risk-sensitive solution's σ.
+    pub sigma: Option<f64>,
 }
 
 /// A `simulation.json`.
@@ -398,6 +403,15 @@ fn solution(root: &At<'_>) -> Result<SolutionFile, String> {
         K: k,
         times,
         phases,
+        problem_file: root
+            .opt("problem_file")
+            .map(|p| p.string())
+            .transpose()?
+            .map(PathBuf::from),
+        sigma: match root.opt("sigma") {
+            Some(s) if !s.v.is_null() => Some(s.number()?),
+            _ => None,
+        },
     })
 }
 

@@ -134,6 +134,7 @@ pub fn motion_solution(name: &str, plan: &ContactPlan, kd: &KinodynamicPlan, rob
         risk: None,
         robot: Some(robot.clone()),
         timeline: Some(Timeline { times, phases }),
+        problem_file: None,
     }
 }
 

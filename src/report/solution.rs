@@ -22,7 +22,8 @@
 //! pass that wrote its gains (`null`: none did) and `from_failed_pass`. A
 //! solution of a problem file adds (fields `robot` and
 //! `timeline`, from [`Problem::robot`] and [`Timeline::of`])
-//! `robot` (`{"urdf": PATH, "base": "free_flyer" | "fixed"}`), `times` (the
+//! `robot` (`{"urdf": PATH, "base": "free_flyer" | "fixed"}`),
+//! `problem_file` (its absolute path, for `crocus evaluate`), `times` (the
 //! time of each of the T + 1 states, s; an impulse knot takes none) and
 //! `phases` (per phase `name`, `kind`, `first`, `knots`, `dt`, `contacts`,
 //! `swing`): what `crocus view` and `crocus simulate` need to rebuild the
@@ -69,6 +70,8 @@ pub struct Solution {
     /// The knots in time and the contact phases, for a problem file whose
     /// knots all have a duration.
     pub timeline: Option<Timeline>,
+    /// The problem file it solves (absolute), for `crocus evaluate`.
+    pub problem_file: Option<PathBuf>,
 }
 
 /// A solution's knots in time and its phases.
@@ -179,6 +182,7 @@ impl Solution {
             risk: solver.risk(),
             robot: None,
             timeline: None,
+            problem_file: None,
         }
     }
 
@@ -239,6 +243,9 @@ impl Solution {
         });
         if let Some(r) = &self.robot {
             j["robot"] = robot_json(r);
+        }
+        if let Some(f) = &self.problem_file {
+            j["problem_file"] = json!(f.display().to_string());
         }
         if let Some(tl) = &self.timeline {
             j["times"] = numbers(&tl.times);

@@ -124,7 +124,7 @@ pub use choice::{RiskRecursion, SolverChoice};
 pub use ddp::{BoxFddp, Ddp, Fddp};
 pub use options::SolverOptions;
 pub use report::{IterationRecord, KeptGains, KeptRun, PhaseTimes, RiskSummary, SolveReport, SolveStatus, SolverError};
-pub use risk::{OnBreakdown, RiskSensitive, RiskSensitiveRal2021};
+pub use risk::{OnBreakdown, PolicyEvaluation, RiskSensitive, RiskSensitiveRal2021};
 pub use sqp::{QpSettings, Sqp, SqpSettings};
 
 use crate::linalg::Mat;

@@ -682,3 +682,109 @@ fn ral2021_keeps_its_last_gains_when_asked() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("a setting of the ral2021 recursion"), "{err}");
 }
+
+/// `crocus evaluate` on the bundled risk-sensitive solutions (the exact and
+/// the ral2021 swing): it prints `J(σ)` and `E[L]` of the policy, with
+/// `J ≥ E[L]` for σ > 0 and `J ≤ E[L]` for σ < 0 (Jensen), the same as the
+/// library's `evaluate_policy`; a DDP solution of the same motion is
+/// evaluated against the risk file's noise (`--problem`). A σ past the
+/// breakdown is exit 1 naming the knot; a simulation log, a solution
+/// without its problem file, a problem without noise and a file that is not
+/// JSON are exit 2, never a panic.
+#[test]
+fn evaluate_prints_the_exact_objective_of_a_policy() {
+    let dir = std::env::temp_dir().join(format!("crocus-cli-evaluate-{}", std::process::id()));
+    let out = |name: &str| dir.join(name).display().to_string();
+    let number = |text: &str, key: &str| -> f64 {
+        let line = text
+            .lines()
+            .find(|l| l.contains(key))
+            .unwrap_or_else(|| panic!("no `{key}` in\n{text}"));
+        line.rsplit("= ").next().unwrap().trim().parse().unwrap()
+    };
+    for name in ["swing_risk", "swing_ral2021"] {
+        let file = problem_file(&format!("solo12/{name}.yaml"));
+        let (code, _, err) = crocus(&["solve", &file, "--quiet", "--out", &out(name)]);
+        assert_eq!(code, 0, "{err}");
+        let solution = format!("{}/solution.json", out(name));
+        for sigma in [None, Some("-0.5")] {
+            let mut args = vec!["evaluate", solution.as_str()];
+            if let Some(s) = sigma {
+                args.extend(["--sigma", s]);
+            }
+            let (code, text, err) = crocus(&args);
+            assert_eq!(code, 0, "{name}: {err}");
+            let (j, el) = (number(&text, "J(σ"), number(&text, "E[L]"));
+            let s: f64 = match sigma {
+                Some(s) => s.parse().unwrap(),
+                None => {
+                    if name == "swing_risk" {
+                        1e-3
+                    } else {
+                        10.0
+                    }
+                }
+            };
+            assert!(
+                if s > 0.0 { j >= el } else { j <= el },
+                "{name} σ = {s}: J {j}, E[L] {el}"
+            );
+            // The library's evaluation of the same policy.
+            let p = crocus::dsl::load(&file).unwrap();
+            let s_file = crocus::report::read::read(std::path::Path::new(&solution)).unwrap();
+            let crocus::report::read::ResultsFile::Solution(sol) = s_file else {
+                panic!()
+            };
+            let horizon = p.problem.horizon();
+            let noise = p.noise.as_ref().unwrap().noise(&sol.xs[..horizon]).unwrap();
+            let mut rs = crocus::solver::RiskSensitive::new(p.problem, noise, s).unwrap();
+            let e = rs.evaluate_policy(&sol.xs, &sol.us, &sol.K).unwrap();
+            assert!(
+                (e.objective - j).abs() <= 1e-9 * j.abs(),
+                "{name}: {} vs {j}",
+                e.objective
+            );
+            assert!(
+                (e.expected - el).abs() <= 1e-9 * el.abs(),
+                "{name}: {} vs {el}",
+                e.expected
+            );
+        }
+    }
+    // DDP's policy for the same swing, against the risk file's noise.
+    let (code, _, err) = crocus(&[
+        "solve",
+        &problem_file("solo12/swing.yaml"),
+        "--quiet",
+        "--out",
+        &out("ddp"),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let ddp = format!("{}/solution.json", out("ddp"));
+    let risk_file = problem_file("solo12/swing_risk.yaml");
+    let (code, text, err) = crocus(&["evaluate", &ddp, "--problem", &risk_file]);
+    assert_eq!(code, 0, "{err}");
+    assert!(text.contains("(FDDP)") && text.contains("E[L] = "), "{text}");
+    // Errors.
+    let risk = format!("{}/solution.json", out("swing_risk"));
+    let (code, _, err) = crocus(&["evaluate", &risk, "--sigma", "1"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("risk breakdown at knot"), "{err}");
+    let (code, _, err) = crocus(&["evaluate", &ddp]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("no `solver.noise` section"), "{err}");
+    let bare = dir.join("bare.json");
+    let text = std::fs::read_to_string(&ddp).unwrap();
+    let mut j: serde_json::Value = serde_json::from_str(&text).unwrap();
+    j.as_object_mut().unwrap().remove("problem_file");
+    std::fs::write(&bare, j.to_string()).unwrap();
+    let (code, _, err) = crocus(&["evaluate", &bare.display().to_string()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("give the problem file with --problem"), "{err}");
+    std::fs::write(&bare, "{ not json").unwrap();
+    let (code, _, err) = crocus(&["evaluate", &bare.display().to_string()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("bare.json:1:"), "{err}");
+    assert!(!err.contains("panicked"));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -685,3 +685,165 @@ fn solve_converges_on_a_linear_quadratic_problem() {
         );
     }
 }
+
+/// `L = ½ξᵀMξ + bᵀξ + c` of the closed loop (plant, Kalman estimator with
+/// gains `G`, policy `u_t = ū_t − K_t (x̂_t − x̄_t)`) as a function of all the
+/// standard normal sources `ξ = (η₀, η_ω,0, η_γ,0, …)` (`x₀ = x0 + L_P η₀`,
+/// `w_t = C L_Ω η_ω`, `g_t = D L_Γ η_γ`): the batch form, built by carrying
+/// every signal as an affine map of `ξ`.
+fn batch_form(lq: &Lq, form: Option<MeasurementForm>, G: &[M], K: &[M], xs: &[V], us: &[V]) -> (M, V, f64) {
+    let (n, horizon) = (lq.n, lq.horizon());
+    let ny = lq.J[0].nrows();
+    let per = n + if form.is_some() { ny } else { 0 };
+    let dim = n + horizon * per;
+    let chol = |a: &M| a.clone().cholesky().unwrap().l();
+    let (mut ax, mut X) = (lq.x0.clone(), M::zeros(n, dim));
+    X.view_mut((0, 0), (n, n)).copy_from(&chol(&lq.P0));
+    let (mut ah, mut H) = (lq.x0.clone(), M::zeros(n, dim));
+    let (mut Mq, mut b, mut c) = (M::zeros(dim, dim), V::zeros(dim), 0.0);
+    let mut add_cost = |Q: &M, R: &M, N: &M, q: &V, r: &V, ax: &V, X: &M, au: &V, U: &M| {
+        Mq += X.transpose() * Q * X + U.transpose() * R * U + X.transpose() * N * U + U.transpose() * N.transpose() * X;
+        b += X.transpose() * (Q * ax + N * au + q) + U.transpose() * (R * au + N.transpose() * ax + r);
+        c += 0.5 * ax.dot(&(Q * ax)) + 0.5 * au.dot(&(R * au)) + ax.dot(&(N * au)) + q.dot(ax) + r.dot(au);
+    };
+    for t in 0..horizon {
+        let (A, B) = (&lq.A[t], &lq.B[t]);
+        // The policy sees the estimate (the state itself without a measurement).
+        let (ae, E) = if form.is_some() { (&ah, &H) } else { (&ax, &X) };
+        let au = &us[t] - &K[t] * (ae - &xs[t]);
+        let U = -&K[t] * E;
+        add_cost(&lq.Q[t], &lq.R[t], &lq.N[t], &lq.q[t], &lq.r[t], &ax, &X, &au, &U);
+        let col = n + t * per;
+        let mut W = M::zeros(n, dim);
+        W.view_mut((0, col), (n, n)).copy_from(&(&lq.C[t] * chol(&lq.Om[t])));
+        let an = A * &ax + B * &au + &lq.f[t];
+        let Xn = A * &X + B * &U + W;
+        if let Some(form) = form {
+            let mut Gm = M::zeros(ny, dim);
+            Gm.view_mut((0, col + n), (ny, ny))
+                .copy_from(&(&lq.D[t] * chol(&lq.Ga[t])));
+            let ap = A * &ah + B * &au + &lq.f[t];
+            let P = A * &H + B * &U;
+            let (ai, I) = match form {
+                MeasurementForm::Predictor => (&lq.J[t] * (&ax - &ah), &lq.J[t] * (&X - &H) + Gm),
+                MeasurementForm::Filtered => (&lq.J[t] * (&an - &ap), &lq.J[t] * (&Xn - &P) + Gm),
+            };
+            ah = &ap + &G[t] * ai;
+            H = &P + &G[t] * I;
+        }
+        ax = an;
+        X = Xn;
+    }
+    add_cost(
+        &lq.QT,
+        &M::zeros(0, 0),
+        &M::zeros(n, 0),
+        &lq.qT,
+        &V::zeros(0),
+        &ax,
+        &X,
+        &V::zeros(0),
+        &M::zeros(0, dim),
+    );
+    (Mq, b, c)
+}
+
+/// `(1/σ) log E exp(σL)` and `E[L]` of `L = ½ξᵀMξ + bᵀξ + c`, `ξ ~ N(0, I)`;
+/// `None` where the expectation is infinite (`I − σM` not positive definite).
+fn batch_objective(Mq: &M, b: &V, c: f64, sigma: f64) -> (Option<f64>, f64) {
+    let expected = c + 0.5 * Mq.trace();
+    let a = M::identity(Mq.nrows(), Mq.nrows()) - Mq * sigma;
+    let j = a.clone().cholesky().map(|ch| {
+        let logdet: f64 = 2.0 * ch.l().diagonal().iter().map(|d| d.ln()).sum::<f64>();
+        c - logdet / (2.0 * sigma) + 0.5 * sigma * b.dot(&ch.solve(b))
+    });
+    (j, expected)
+}
+
+/// `RiskSensitive::evaluate_policy` against the batch form, for any gains
+/// (DDP's, the solver's own, random ones), around feasible and infeasible
+/// nominals, both measurement forms and none, σ of both signs: the
+/// objective and the expected cost to 1e-9 relative; the existence
+/// condition exactly where the batch form's `I − σM` stops being positive
+/// definite (σ* = 1/λ_max(M): 0.95σ* evaluates, 1.05σ* is the breakdown);
+/// and at the solver's own iterate its own objective.
+#[test]
+fn policy_evaluation_equals_the_batch_form() {
+    let lq = Lq::random(31, 3, 2, 2, 6, 1.0);
+    let horizon = lq.horizon();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    // A feasible nominal: the rollout of random controls.
+    let us_f: Vec<V> = (0..horizon).map(|_| rand_vec(&mut rng, lq.m, 0.3)).collect();
+    let mut xs_f = vec![lq.x0.clone()];
+    for t in 0..horizon {
+        let next = &lq.A[t] * &xs_f[t] + &lq.B[t] * &us_f[t] + &lq.f[t];
+        xs_f.push(next);
+    }
+    let (xs_z, us_z) = (vec![V::zeros(lq.n); horizon + 1], vec![V::zeros(lq.m); horizon]);
+    let mut ddp = Ddp::new(lq.problem());
+    ddp.solve().unwrap();
+    let ddp_K: Vec<M> = ddp.K().iter().map(to_dm).collect();
+    let random_K: Vec<M> = (0..horizon).map(|_| rand_mat(&mut rng, lq.m, lq.n, 0.3)).collect();
+    let vecs = |v: &[V]| v.iter().map(|x| x.as_slice().to_vec()).collect::<Vec<_>>();
+    for form in [Some(MeasurementForm::Predictor), Some(MeasurementForm::Filtered), None] {
+        let G = dense(&lq, form, true, 0.0, false).G;
+        for (gains, what) in [(&ddp_K, "DDP"), (&random_K, "random")] {
+            for (xs, us, nominal) in [(&xs_f, &us_f, "feasible"), (&xs_z, &us_z, "zero")] {
+                let (Mq, b, c) = batch_form(&lq, form, &G, gains, xs, us);
+                for sigma in [0.4, -0.4, 1e-6] {
+                    let what = format!("{form:?}, {what} gains, {nominal} nominal, σ = {sigma}");
+                    let (want, expected) = batch_objective(&Mq, &b, c, sigma);
+                    let mut rs = RiskSensitive::new(lq.problem(), lq.noise(form, true), sigma).unwrap();
+                    let k: Vec<Mat<f64>> = gains.iter().map(to_mat).collect();
+                    let e = rs.evaluate_policy(&vecs(xs), &vecs(us), &k).unwrap();
+                    let want = want.expect("within the existence region");
+                    assert!(
+                        close(e.objective, want, 1e-9),
+                        "{what}: J {} vs batch {want}",
+                        e.objective
+                    );
+                    assert!(
+                        close(e.expected, expected, 1e-9),
+                        "{what}: E[L] {} vs batch {expected}",
+                        e.expected
+                    );
+                    assert_eq!(e.sigma, sigma);
+                }
+                // The existence condition, from the batch form's spectrum.
+                let lmax = Mq.symmetric_eigenvalues().max();
+                let star = 1.0 / lmax;
+                for (scale, exists) in [(0.95, true), (1.05, false)] {
+                    let sigma = scale * star;
+                    let mut rs = RiskSensitive::new(lq.problem(), lq.noise(form, true), sigma).unwrap();
+                    let k: Vec<Mat<f64>> = gains.iter().map(to_mat).collect();
+                    let r = rs.evaluate_policy(&vecs(xs), &vecs(us), &k);
+                    assert_eq!(batch_objective(&Mq, &b, c, sigma).0.is_some(), exists);
+                    match r {
+                        Ok(e) => assert!(exists, "{form:?} {what}: σ = {sigma} > σ* = {star} evaluated to {e:?}"),
+                        Err(SolverError::RiskBreakdown { .. }) => {
+                            assert!(!exists, "{form:?} {what}: σ = {sigma} < σ* = {star} broke down")
+                        }
+                        Err(e) => panic!("{form:?} {what}: {e}"),
+                    }
+                }
+            }
+        }
+        // The solver's own policy at its own iterate: its objective.
+        let sigma = 0.3;
+        let mut rs = lq.solve(form, true, sigma).unwrap();
+        let (xs, us) = lq.problem().zero_trajectory();
+        let own = rs.objective();
+        let K: Vec<Mat<f64>> = rs.K().to_vec();
+        let e = rs.evaluate_policy(&xs, &us, &K).unwrap();
+        assert!(
+            close(e.objective, own, 1e-10),
+            "{form:?}: {} vs the sweep's {own}",
+            e.objective
+        );
+    }
+    // Gains of the wrong shape are an error, not a panic.
+    let mut rs = RiskSensitive::new(lq.problem(), lq.noise(None, true), 0.1).unwrap();
+    let bad: Vec<Mat<f64>> = (0..horizon).map(|_| Mat::zeros(lq.m, lq.n + 1)).collect();
+    assert!(rs.evaluate_policy(&vecs(&xs_f), &vecs(&us_f), &bad).is_err());
+    assert!(rs.evaluate_policy(&vecs(&xs_f), &vecs(&us_f), &bad[1..]).is_err());
+}

@@ -76,7 +76,7 @@ impl Direction for RiskDirection {
         let (iter, preg, sigma) = (ws.iter, ws.preg, self.sigma);
         self.objective = self
             .sweep
-            .run(problem, &self.filter, &self.noise, ws, sigma, preg)
+            .run(problem, &self.filter, &self.noise, ws, sigma, preg, false)
             .map_err(|f| match f {
                 SweepFailure::Breakdown(knot) => {
                     DirectionFailure::Fatal(SolverError::RiskBreakdown { iter, knot, sigma })
@@ -121,6 +121,17 @@ fn check(problem: &ShootingProblem, noise: &Noise, sigma: f64) -> Result<(), Noi
         });
     }
     Ok(())
+}
+
+/// What [`RiskSensitive::evaluate_policy`] finds for a policy.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PolicyEvaluation {
+    /// The sensitivity σ of the objective.
+    pub sigma: f64,
+    /// `J(σ) = (1/σ) log E exp(σL)` (`E[L]` at σ = 0).
+    pub objective: f64,
+    /// `E[L]`.
+    pub expected: f64,
 }
 
 /// The risk-sensitive solver (see the module documentation).
@@ -187,6 +198,88 @@ impl RiskSensitive {
     /// feed-forward step.
     pub fn predicted_objective(&self) -> f64 {
         self.part().objective.predicted
+    }
+
+    /// The exact risk-sensitive objective `J(σ) = (1/σ) log E exp(σL)` and
+    /// the expected cost `E[L]` of the affine output-feedback policy
+    /// `u_t = ū_t − K_t (x̂_t ⊖ x̄_t)` around `(xs, us)` (any gains: DDP's,
+    /// another recursion's, scaled ones), with the estimator of this
+    /// solver's noise (the Kalman filter along `xs`), on the local
+    /// linear-Gaussian model: the linearised dynamics with the gaps of
+    /// `(xs, us)`, the quadratic cost model, the noise. The sweep's
+    /// exponential-quadratic recursion on `(δx, e)` with `K̃ = [K, −K]` given
+    /// (steps 1 and 4 of [`sweep`]), its log-det constants and both existence
+    /// conditions (every knot, and the initial-state uncertainty); `E[L]` is
+    /// the same recursion at σ = 0. For a linear-quadratic problem it is exact.
+    ///
+    /// # Errors
+    /// [`SolverError::WarmStart`] if `(xs, us)` or the gains do not fit the
+    /// problem; [`SolverError::SingularInnovation`]; [`SolverError::RiskBreakdown`]
+    /// (iteration 0) when `E exp(σL)` is infinite for this policy.
+    pub fn evaluate_policy(
+        &mut self,
+        xs: &[Vec<f64>],
+        us: &[Vec<f64>],
+        gains: &[Mat<f64>],
+    ) -> Result<PolicyEvaluation, SolverError> {
+        let horizon = self.0.problem.horizon();
+        let ndx = self.0.problem.ndx();
+        if gains.len() != horizon {
+            return Err(SolverError::InvalidOptions(format!(
+                "evaluate_policy: {} gains for {horizon} knots",
+                gains.len()
+            )));
+        }
+        for (t, k) in gains.iter().enumerate() {
+            let nu = self.0.problem.node(t).nu();
+            // A knot without controls (an impulse) takes any empty gain.
+            if k.nrows() != nu || (nu > 0 && k.ncols() != ndx) {
+                return Err(SolverError::InvalidOptions(format!(
+                    "evaluate_policy: the gain of knot {t} is {}×{}, the knot needs {nu}×{ndx}",
+                    k.nrows(),
+                    k.ncols()
+                )));
+            }
+        }
+        self.0.set_candidate(xs, us, false)?;
+        self.0.calc_diff();
+        let dir = &mut self.0.dir;
+        dir.filter
+            .run(&self.0.problem, &dir.noise)
+            .map_err(|SingularInnovation(knot)| SolverError::SingularInnovation { iter: 0, knot })?;
+        let mut values = [0.0; 2];
+        for (v, sigma) in values.iter_mut().zip([dir.sigma, 0.0]) {
+            for (a, b) in self.0.ws.K.iter_mut().zip(gains).filter(|(a, _)| a.nrows() > 0) {
+                a.copy_from(b);
+            }
+            let o = dir
+                .sweep
+                .run(
+                    &self.0.problem,
+                    &dir.filter,
+                    &dir.noise,
+                    &mut self.0.ws,
+                    sigma,
+                    0.0,
+                    true,
+                )
+                .map_err(|f| match f {
+                    SweepFailure::Breakdown(knot) => SolverError::RiskBreakdown { iter: 0, knot, sigma },
+                    SweepFailure::NotPositiveDefinite(t) | SweepFailure::NonFinite(t) => {
+                        SolverError::NonFiniteValueFunction {
+                            iter: 0,
+                            node: t,
+                            preg: 0.0,
+                        }
+                    }
+                })?;
+            *v = o.merit;
+        }
+        Ok(PolicyEvaluation {
+            sigma: dir.sigma,
+            objective: values[0],
+            expected: values[1],
+        })
     }
 
     /// The Kalman gains `G_t` of the last filter pass (`ndx × ny`; empty without a measurement).

@@ -190,7 +190,10 @@ impl Sweep {
     /// One backward pass at the knots' current derivatives, the filter's
     /// channels and the gaps `ws.fs` (if `!ws.is_feasible`); writes the
     /// gains and the DDP-shaped quantities (`Qu`, `Quu`, `Quu k`, `Vx = s_x +
-    /// S_{xx}f`, `Vxx = S_{xx}`) into `ws`.
+    /// S_{xx}f`, `Vxx = S_{xx}`) into `ws`. With `given_gains` the gains are
+    /// not computed: the pass evaluates the policy `δu = −K δx̂` of the `K`
+    /// already in `ws` (`k = 0`), and its objective is that policy's.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn run(
         &mut self,
         problem: &ShootingProblem,
@@ -199,16 +202,18 @@ impl Sweep {
         ws: &mut Workspace,
         sigma: f64,
         preg: f64,
+        given_gains: bool,
     ) -> Result<Objective, SweepFailure> {
         // The element-wise loops of the sweep vectorise wider with AVX2; the
         // results are the same bits.
         crate::linalg::cpu::with_avx2(
             #[inline(always)]
-            || self.run_body(problem, filter, noise, ws, sigma, preg),
+            || self.run_body(problem, filter, noise, ws, sigma, preg, given_gains),
         )
     }
 
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn run_body(
         &mut self,
         problem: &ShootingProblem,
@@ -217,6 +222,7 @@ impl Sweep {
         ws: &mut Workspace,
         sigma: f64,
         preg: f64,
+        given_gains: bool,
     ) -> Result<Objective, SweepFailure> {
         let n = problem.ndx();
         let nz = filter.nz;
@@ -478,8 +484,12 @@ impl Sweep {
                 add_diagonal(Quu.as_mut(), preg);
                 let (K, k) = (&mut ws.K[t], &mut ws.k[t]);
                 let qux = Quz.as_ref().submatrix(0, 0, nu, n);
-                feedback_gains(self.chols.get(nu), Quu.as_ref(), qux, None, Qu, K.as_mut(), k)
-                    .map_err(|_| SweepFailure::NotPositiveDefinite(t))?;
+                if given_gains {
+                    k.fill(0.0);
+                } else {
+                    feedback_gains(self.chols.get(nu), Quu.as_ref(), qux, None, Qu, K.as_mut(), k)
+                        .map_err(|_| SweepFailure::NotPositiveDefinite(t))?;
+                }
                 gemv_cols(&mut ws.Quuk[t], Op::Set, Quu.as_ref(), k, 1.0);
                 // The value of δu = −k − K̃z, K̃ = [K, −K] (with the true Quu):
                 // with U = Quu K − Qux and U' = Quu K + Que,
