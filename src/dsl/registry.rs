@@ -62,7 +62,7 @@ impl Registry {
         Self::default()
     }
 
-    /// The built-in models: `unicycle`, `lqr`, `cartpole`.
+    /// The built-in models: `unicycle`, `lqr`, `linear`, `cartpole`.
     pub fn with_builtins() -> Self {
         let mut r = Self::new();
         r.register(
@@ -71,6 +71,12 @@ impl Registry {
             unicycle,
         );
         r.register("lqr", "a random LQR with cross terms: `nx`, `nu`, `seed`", lqr);
+        r.register(
+            "linear",
+            "explicit linear-quadratic knots `x' = A x + B u + f`, cost `½xᵀQx + xᵀNu + ½uᵀRu + qᵀx + rᵀu`: \
+             `A`, `B`, `f`, `Q`, `R`, `N`, `q`, `r` (matrices as lists of rows; the terminal knot: `Q`, `q`)",
+            linear,
+        );
         r.register(
             "cartpole",
             "a cart-pole (Euler, `dt`), cost `½ Σ wᵢ (xᵢ − refᵢ)² + ½ u_weight u²`: `dt`, `x_ref`, `x_weights`, `u_weight`",
@@ -131,6 +137,124 @@ fn lqr(args: &ModelArgs<'_>) -> Read<KnotModel> {
     }
     let seed = f.opt("seed", |n, w| n.count(w))?.map_or(0, |s| s.value);
     Ok(KnotModel::new(Arc::new(Lqr::random(nx.value, nu.value, seed as u64))))
+}
+
+/// A matrix written as a list of rows of finite numbers, all of one length.
+fn matrix(n: &Node, what: &str) -> Read<super::tree::At<crate::linalg::Mat<f64>>> {
+    let rows = n.seq(what)?;
+    let mut data: Vec<Vec<f64>> = Vec::with_capacity(rows.len());
+    for (i, r) in rows.iter().enumerate() {
+        let v = r.vector(&format!("{what}[{i}]"))?;
+        if let Some(first) = data.first() {
+            if v.value.len() != first.len() {
+                return v.error(format!(
+                    "{what}[{i}]: {} numbers, but row 0 has {}",
+                    v.value.len(),
+                    first.len()
+                ));
+            }
+        }
+        data.push(v.value);
+    }
+    let ncols = data.first().map_or(0, Vec::len);
+    let m = crate::linalg::Mat::from_fn(data.len(), ncols, |i, j| data[i][j]);
+    Ok(super::tree::At::new(m, n.pos))
+}
+
+/// `linear`: the knots of a linear-quadratic problem written out
+/// (time-varying through phases). Running knots need `A` (`n × n`) and `B`
+/// (`n × m`); `f` (`n`), `Q` (`n × n`), `R` (`m × m`), `N` (`n × m`), `q`,
+/// `r` default to zero. A terminal knot takes `Q` and `q` only (its
+/// dimension from them).
+#[allow(non_snake_case)]
+fn linear(args: &ModelArgs<'_>) -> Read<KnotModel> {
+    use crate::linalg::Mat;
+    let keys: &[&'static str] = if args.terminal {
+        &["Q", "q"]
+    } else {
+        &["A", "B", "f", "Q", "R", "N", "q", "r"]
+    };
+    let f = args.fields(keys)?;
+    let mat = |key: &str| f.opt(key, matrix);
+    let shape = |key: &str, m: &super::tree::At<Mat<f64>>, rows: usize, cols: usize| -> Read<()> {
+        if m.value.nrows() != rows || m.value.ncols() != cols {
+            return m.error(format!(
+                "{}: {}×{}, expected {rows}×{cols}",
+                f.name(key),
+                m.value.nrows(),
+                m.value.ncols()
+            ));
+        }
+        Ok(())
+    };
+    let vec_of = |key: &str, len: usize| -> Read<Vec<f64>> {
+        match f.opt(key, |n, w| n.vector(w))? {
+            Some(v) if v.value.len() != len => {
+                v.error(format!("{}: {} numbers, expected {len}", f.name(key), v.value.len()))
+            }
+            Some(v) => Ok(v.value),
+            None => Ok(vec![0.0; len]),
+        }
+    };
+    let q_mat = mat("Q")?;
+    let (A, B, nx, nu) = if args.terminal {
+        let Some(q) = &q_mat else {
+            return super::tree::error(args.pos(), "model 'linear': a terminal knot needs `Q`".to_string());
+        };
+        let nx = q.value.nrows();
+        (Mat::identity(nx, nx), Mat::zeros(nx, 0), nx, 0)
+    } else {
+        let a = f.with("A", matrix)?;
+        let nx = a.value.nrows();
+        shape("A", &a, nx, nx)?;
+        let b = f.with("B", matrix)?;
+        if b.value.nrows() != nx {
+            return b.error(format!(
+                "{}: {} rows, expected {nx} (A's)",
+                f.name("B"),
+                b.value.nrows()
+            ));
+        }
+        let nu = b.value.ncols();
+        (a.value, b.value, nx, nu)
+    };
+    let Q = match q_mat {
+        Some(q) => {
+            shape("Q", &q, nx, nx)?;
+            q.value
+        }
+        None => Mat::zeros(nx, nx),
+    };
+    let (R, N) = if args.terminal {
+        (Mat::zeros(0, 0), Mat::zeros(nx, 0))
+    } else {
+        let r = match mat("R")? {
+            Some(r) => {
+                shape("R", &r, nu, nu)?;
+                r.value
+            }
+            None => Mat::zeros(nu, nu),
+        };
+        let n = match mat("N")? {
+            Some(n) => {
+                shape("N", &n, nx, nu)?;
+                n.value
+            }
+            None => Mat::zeros(nx, nu),
+        };
+        (r, n)
+    };
+    let drift = if args.terminal { vec![0.0; nx] } else { vec_of("f", nx)? };
+    let (q, r) = (
+        vec_of("q", nx)?,
+        if args.terminal { Vec::new() } else { vec_of("r", nu)? },
+    );
+    let err = |e: crate::action::toy::ToyModelError| super::tree::TreeError {
+        pos: args.pos(),
+        message: format!("model 'linear': {e}"),
+    };
+    let cost = crate::action::toy::QuadraticCost::new(Q, R, N, q, r).map_err(err)?;
+    Ok(KnotModel::new(Arc::new(Lqr::new(A, B, drift, cost).map_err(err)?)))
 }
 
 fn cartpole(args: &ModelArgs<'_>) -> Read<KnotModel> {

@@ -633,3 +633,106 @@ fn a_schedule_phase_takes_the_contacts_of_its_reference() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `model: {type: linear, A, B, f, Q, R, N, q, r}`: explicit time-varying
+/// linear-quadratic knots (three phases of different matrices, a terminal
+/// `Q`, `q`) are the problem built in Rust from the same matrices
+/// (`crocus::action::toy::Lqr`): the same cost, derivatives and DDP run.
+/// Wrong shapes and unknown keys are located errors.
+#[test]
+fn a_linear_model_is_its_matrices() {
+    use crocus::action::toy::{Lqr, QuadraticCost};
+    use crocus::linalg::Mat;
+    use std::sync::Arc;
+    let (n, m) = (3, 2);
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut rnd = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed % 2000) as f64 / 1000.0 - 1.0
+    };
+    let rows = |a: &Mat<f64>| {
+        let r: Vec<String> = (0..a.nrows())
+            .map(|i| {
+                format!(
+                    "[{}]",
+                    (0..a.ncols())
+                        .map(|j| format!("{:?}", a[(i, j)]))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })
+            .collect();
+        format!("[{}]", r.join(", "))
+    };
+    let list = |v: &[f64]| {
+        format!(
+            "[{}]",
+            v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ")
+        )
+    };
+    let mut yaml = String::from("name: linear-test\nx0: [0.5, -0.2, 0.1]\nphases:\n");
+    let mut running: Vec<Arc<Lqr>> = Vec::new();
+    for knots in [3, 2, 4] {
+        let a = Mat::from_fn(n, n, |i, j| if i == j { 1.0 } else { 0.0 } + 0.1 * rnd());
+        let b = Mat::from_fn(n, m, |_, _| 0.5 * rnd());
+        let f: Vec<f64> = (0..n).map(|_| 0.1 * rnd()).collect();
+        let g = Mat::from_fn(n, n, |_, _| rnd());
+        let q = Mat::from_fn(n, n, |i, j| {
+            (0..n).map(|k| g[(i, k)] * g[(j, k)]).sum::<f64>() + if i == j { 0.1 } else { 0.0 }
+        });
+        let r = Mat::from_fn(m, m, |i, j| if i == j { 0.5 + 0.1 * rnd().abs() } else { 0.0 });
+        let nn = Mat::from_fn(n, m, |_, _| 0.05 * rnd());
+        let ql: Vec<f64> = (0..n).map(|_| 0.2 * rnd()).collect();
+        let rl: Vec<f64> = (0..m).map(|_| 0.2 * rnd()).collect();
+        yaml +=
+            &format!(
+            "  - knots: {knots}\n    model: {{type: linear, A: {}, B: {}, f: {}, Q: {}, R: {}, N: {}, q: {}, r: {}}}\n",
+            rows(&a), rows(&b), list(&f), rows(&q), rows(&r), rows(&nn), list(&ql), list(&rl)
+        );
+        let cost = QuadraticCost::new(q, r, nn, ql, rl).unwrap();
+        let model = Arc::new(Lqr::new(a, b, f, cost).unwrap());
+        running.extend(std::iter::repeat_n(model, knots));
+    }
+    let qt = Mat::from_fn(n, n, |i, j| if i == j { 2.0 } else { 0.1 });
+    let qtl = vec![0.3, -0.1, 0.2];
+    yaml += &format!(
+        "terminal:\n  model: {{type: linear, Q: {}, q: {}}}\nsolver: {{kind: ddp}}\n",
+        rows(&qt),
+        list(&qtl)
+    );
+    let cost = QuadraticCost::new(qt, Mat::zeros(0, 0), Mat::zeros(n, 0), qtl, Vec::new()).unwrap();
+    let terminal = Arc::new(Lqr::new(Mat::identity(n, n), Mat::zeros(n, 0), vec![0.0; n], cost).unwrap());
+    let rust = ShootingProblem::new(vec![0.5, -0.2, 0.1], running, terminal).unwrap();
+    let dir = std::env::temp_dir().join(format!("crocus-linear-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("linear.yaml");
+    std::fs::write(&file, &yaml).unwrap();
+    let p = crocus::dsl::load(&file).unwrap_or_else(|e| panic!("{e}\n{yaml}"));
+    assert_eq!(p.problem.horizon(), 9);
+    same_as_bundled("linear", p.problem, rust);
+    // Errors point at the key.
+    for (from, to, want) in [
+        (
+            "B: [[",
+            "B: [[9.0], [",
+            "model 'linear'.B[1]: 2 numbers, but row 0 has 1",
+        ),
+        ("type: linear, A:", "type: linear, Z: 1, A:", "unknown key 'Z'"),
+        (
+            "terminal:\n  model: {type: linear, Q:",
+            "terminal:\n  model: {type: linear, R:",
+            "unknown key 'R'",
+        ),
+    ] {
+        let bad = yaml.replacen(from, to, 1);
+        assert_ne!(bad, yaml, "{want}");
+        std::fs::write(&file, &bad).unwrap();
+        let Err(e) = crocus::dsl::load(&file) else {
+            panic!("expected `{want}`")
+        };
+        assert!(e.position.is_some() && e.to_string().contains(want), "{want}: {e}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

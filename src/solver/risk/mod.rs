@@ -208,7 +208,7 @@ impl RiskSensitive {
     /// linear-Gaussian model: the linearised dynamics with the gaps of
     /// `(xs, us)`, the quadratic cost model, the noise. The sweep's
     /// exponential-quadratic recursion on `(δx, e)` with `K̃ = [K, −K]` given
-    /// (steps 1 and 4 of [`sweep`]), its log-det constants and both existence
+    /// (steps 1 and 4 of the sweep), its log-det constants and both existence
     /// conditions (every knot, and the initial-state uncertainty); `E[L]` is
     /// the same recursion at σ = 0. For a linear-quadratic problem it is exact.
     ///
