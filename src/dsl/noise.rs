@@ -20,7 +20,7 @@ use std::sync::Arc;
 use super::phases::PhaseSummary;
 use super::robot::state_parts;
 use super::source::{Source, SpecError};
-use super::spec::{ContactNoiseKind, FormSpec, Recursion, SolverSpec, Variances, WarmStart};
+use super::spec::{ContactNoiseKind, FormSpec, MeasurementSpec, Recursion, SolverSpec, Variances, WarmStart};
 use super::tree::At;
 use crate::multibody::Model;
 use crate::noise::{
@@ -49,6 +49,8 @@ pub struct ProblemNoise {
 struct MeasurementNoise {
     form: MeasurementForm,
     full_state: Channel,
+    /// `jacobian:` with its `covariance:` (instead of the full state).
+    explicit: Option<Measurement>,
     contact: Option<ContactPart>,
 }
 
@@ -109,7 +111,10 @@ impl ProblemNoise {
             None => None,
             Some(m) => {
                 let ms = match &m.contact {
-                    None => vec![Measurement::full_state(m.full_state.clone()); self.horizon],
+                    None => match &m.explicit {
+                        Some(e) => vec![e.clone(); self.horizon],
+                        None => vec![Measurement::full_state(m.full_state.clone()); self.horizon],
+                    },
                     Some(c) => {
                         if xs.len() < self.horizon {
                             return Err(ContactNoiseError::Length {
@@ -142,6 +147,7 @@ fn describe(v: &Variances) -> String {
     match v {
         Variances::Scalar(x) => format!("{x:e}·I"),
         Variances::List(l) => format!("diag of {} variances", l.len()),
+        Variances::Matrix(m) => format!("a {}×{} covariance", m.len(), m.first().map_or(0, Vec::len)),
         Variances::Groups(g) => {
             let parts: Vec<String> = g
                 .iter()
@@ -169,7 +175,18 @@ pub(crate) struct Context<'a> {
 impl Context<'_> {
     /// The channel of variances `v` on the `ndx` tangent coordinates.
     fn channel(&self, name: &str, v: &At<Variances>, what: &str) -> Result<Channel, SpecError> {
-        let ndx = self.ndx;
+        self.channel_of(name, v, what, None)
+    }
+
+    /// [`Self::channel`] of `ny` measured rows (`Some(ny)`: the covariance
+    /// of a `jacobian` measurement), or of the `ndx` tangent coordinates.
+    fn channel_of(&self, name: &str, v: &At<Variances>, what: &str, rows: Option<usize>) -> Result<Channel, SpecError> {
+        let ndx = rows.unwrap_or(self.ndx);
+        let coordinates = if rows.is_some() {
+            "the measurement has"
+        } else {
+            "the state has ndx ="
+        };
         let list = match &v.value {
             Variances::Scalar(x) => vec![*x; ndx],
             Variances::List(l) if l.len() == ndx => l.clone(),
@@ -177,10 +194,35 @@ impl Context<'_> {
                 return Err(self.src.error_at(
                     v.pos,
                     format!(
-                        "{what}: {} variances, but the state has ndx = {ndx} tangent coordinates; \
+                        "{what}: {} variances, but {coordinates} {ndx} coordinates; \
                          give one number (the same on each) or {ndx}",
                         l.len()
                     ),
+                ))
+            }
+            Variances::Matrix(m) => {
+                if m.len() != ndx || m.iter().any(|r| r.len() != ndx) {
+                    return Err(self.src.error_at(
+                        v.pos,
+                        format!(
+                            "{what}: a {}×{} matrix, but {coordinates} {ndx} coordinates: give {ndx}×{ndx}",
+                            m.len(),
+                            m.first().map_or(0, Vec::len)
+                        ),
+                    ));
+                }
+                let c = crate::linalg::Mat::from_fn(ndx, ndx, |i, j| m[i][j]);
+                if (0..ndx).any(|i| (0..i).any(|j| (c[(i, j)] - c[(j, i)]).abs() > 1e-12 * (1.0 + c[(i, j)].abs()))) {
+                    return Err(self
+                        .src
+                        .error_at(v.pos, format!("{what}: a covariance must be symmetric")));
+                }
+                return Channel::covariance(name, &c).map_err(|e| self.src.error_at(v.pos, format!("{what}: {e}")));
+            }
+            Variances::Groups(_) if rows.is_some() => {
+                return Err(self.src.error_at(
+                    v.pos,
+                    format!("{what}: variances by state part are for the state, not for measured rows"),
                 ))
             }
             Variances::Groups(groups) => {
@@ -263,6 +305,43 @@ pub(crate) fn build(spec: &SolverSpec, cx: &Context<'_>) -> Result<Option<Proble
         None => {
             summary.push_str("; the state is measured exactly (iterative LEQG)");
             None
+        }
+        Some(m @ MeasurementSpec { jacobian: Some(j), .. }) => {
+            let what = "solver.noise.measurement.jacobian";
+            let ny = j.value.len();
+            if ny == 0 || j.value.iter().any(|r| r.len() != cx.ndx) {
+                return Err(src.error_at(
+                    j.pos,
+                    format!(
+                        "{what}: {ny}×{} rows, expected ny × ndx = ny × {} (at least one row)",
+                        j.value.first().map_or(0, Vec::len),
+                        cx.ndx
+                    ),
+                ));
+            }
+            let jac = crate::linalg::Mat::from_fn(ny, cx.ndx, |i, c| j.value[i][c]);
+            let noise = cx.channel_of("Γ", &m.full_state, "solver.noise.measurement.covariance", Some(ny))?;
+            let explicit =
+                Measurement::new(jac, noise.clone()).map_err(|e| src.error_at(j.pos, format!("{what}: {e}")))?;
+            let form = match m.form.value {
+                FormSpec::Predictor => MeasurementForm::Predictor,
+                FormSpec::Filtered => MeasurementForm::Filtered,
+            };
+            summary.push_str(&format!(
+                "; measurement: {ny} rows y = F x + noise, {} form, Γ = {}",
+                if form == MeasurementForm::Predictor {
+                    "predictor"
+                } else {
+                    "filtered"
+                },
+                describe(&m.full_state.value)
+            ));
+            Some(MeasurementNoise {
+                form,
+                full_state: noise,
+                explicit: Some(explicit),
+                contact: None,
+            })
         }
         Some(m) => {
             let full_state = cx.channel("Γ_fs", &m.full_state, "solver.noise.measurement.full_state")?;
@@ -365,6 +444,7 @@ pub(crate) fn build(spec: &SolverSpec, cx: &Context<'_>) -> Result<Option<Proble
             Some(MeasurementNoise {
                 form,
                 full_state,
+                explicit: None,
                 contact,
             })
         }

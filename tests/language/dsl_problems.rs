@@ -736,3 +736,103 @@ fn a_linear_model_is_its_matrices() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A linear-Gaussian study as a YAML file: `linear` knots and the noise
+/// written as matrices (a process covariance, `measurement: {jacobian,
+/// covariance}` of two measured rows, an initial covariance) give the
+/// risk-sensitive solve of the same problem and `Noise` built in Rust, to
+/// the bit. Bad matrices are located errors.
+#[test]
+fn a_linear_gaussian_study_is_a_yaml_file() {
+    use crocus::action::toy::{Lqr, QuadraticCost};
+    use crocus::linalg::Mat;
+    use crocus::noise::Measurement;
+    use std::sync::Arc;
+    let a = Mat::from_fn(3, 3, |i, j| {
+        if i == j {
+            1.0
+        } else if j == i + 1 {
+            0.1
+        } else {
+            0.0
+        }
+    });
+    let b = Mat::from_fn(3, 1, |i, _| [0.0, 0.05, 0.1][i]);
+    let q = Mat::from_fn(3, 3, |i, j| if i == j { [1.0, 0.5, 0.1][i] } else { 0.0 });
+    let r = Mat::from_fn(1, 1, |_, _| 0.1);
+    let om = Mat::from_fn(3, 3, |i, j| if i == j { 1e-3 } else { 2e-4 });
+    let f = Mat::from_fn(2, 3, |i, j| [[1.0, 0.0, 0.0], [0.0, 1.0, 0.5]][i][j]);
+    let ga = Mat::from_fn(2, 2, |i, j| if i == j { 4e-3 } else { 1e-3 });
+    let p0 = Mat::from_fn(3, 3, |i, j| if i == j { 1e-2 } else { 0.0 });
+    let yaml = "name: linear-gaussian\nx0: [1.0, 0.0, 0.0]\nphases:\n  - knots: 8\n    model: {type: linear, A: [[1.0, 0.1, 0.0], [0.0, 1.0, 0.1], [0.0, 0.0, 1.0]], B: [[0.0], [0.05], [0.1]], Q: [[1.0, 0, 0], [0, 0.5, 0], [0, 0, 0.1]], R: [[0.1]]}\nterminal:\n  model: {type: linear, Q: [[1.0, 0, 0], [0, 0.5, 0], [0, 0, 0.1]]}\nsolver:\n  kind: risk_sensitive\n  sigma: 0.5\n  warm_start: none\n  noise:\n    process: [[1.0e-3, 2.0e-4, 2.0e-4], [2.0e-4, 1.0e-3, 2.0e-4], [2.0e-4, 2.0e-4, 1.0e-3]]\n    measurement: {form: filtered, jacobian: [[1, 0, 0], [0, 1, 0.5]], covariance: [[4.0e-3, 1.0e-3], [1.0e-3, 4.0e-3]]}\n    initial: [[1.0e-2, 0, 0], [0, 1.0e-2, 0], [0, 0, 1.0e-2]]\n";
+    let dir = std::env::temp_dir().join(format!("crocus-linear-gaussian-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("study.yaml");
+    std::fs::write(&file, yaml).unwrap();
+    let p = crocus::dsl::load(&file).unwrap_or_else(|e| panic!("{e}"));
+    let horizon = p.problem.horizon();
+    let (xs, us) = p.problem.zero_trajectory();
+    let noise = p.noise.as_ref().unwrap().noise(&xs[..horizon]).unwrap();
+    let mut from_file = RiskSensitive::new(p.problem, noise, 0.5).unwrap();
+    // The same in Rust.
+    let cost = QuadraticCost::new(q.clone(), r, Mat::zeros(3, 1), vec![0.0; 3], vec![0.0]).unwrap();
+    let model = Arc::new(Lqr::new(a, b, vec![0.0; 3], cost).unwrap());
+    let tcost = QuadraticCost::new(q, Mat::zeros(0, 0), Mat::zeros(3, 0), vec![0.0; 3], Vec::new()).unwrap();
+    let terminal = Arc::new(Lqr::new(Mat::identity(3, 3), Mat::zeros(3, 0), vec![0.0; 3], tcost).unwrap());
+    let problem = ShootingProblem::new(vec![1.0, 0.0, 0.0], vec![model; 8], terminal).unwrap();
+    let m = Measurement::new(f, Channel::covariance("Γ", &ga).unwrap()).unwrap();
+    let noise = Noise {
+        process: vec![Channel::covariance("Ω", &om).unwrap(); 8],
+        measurement: Some((MeasurementForm::Filtered, vec![m; 8])),
+        initial: Channel::covariance("P₀", &p0).unwrap(),
+    };
+    let mut in_rust = RiskSensitive::new(problem, noise, 0.5).unwrap();
+    let ra = from_file.solve_from(&xs, &us, false).unwrap();
+    let rb = in_rust.solve_from(&xs, &us, false).unwrap();
+    assert!(ra.converged(), "{ra:?}");
+    assert_eq!(ra.cost, rb.cost);
+    assert_eq!(from_file.objective(), in_rust.objective());
+    assert_eq!(from_file.K(), in_rust.K());
+    // Errors point at the matrix.
+    for (from, to, want) in [
+        (
+            "[2.0e-4, 1.0e-3, 2.0e-4]",
+            "[2.0e-4, 1.0e-3, 9.0e-4]",
+            "solver.noise.process: a covariance must be symmetric",
+        ),
+        (
+            "jacobian: [[1, 0, 0], [0, 1, 0.5]]",
+            "jacobian: [[1, 0], [0, 1]]",
+            "expected ny × ndx",
+        ),
+        (
+            "covariance: [[4.0e-3, 1.0e-3], [1.0e-3, 4.0e-3]]",
+            "full_state: 1.0e-3",
+            "with a `jacobian` the measurement noise is `covariance`",
+        ),
+        (
+            "jacobian: [[1, 0, 0], [0, 1, 0.5]], covariance:",
+            "covariance:",
+            "`covariance` is the noise of `y = F x + …` with a `jacobian`",
+        ),
+        (
+            "covariance: [[4.0e-3, 1.0e-3], [1.0e-3, 4.0e-3]]",
+            "covariance: [[4.0e-3, 1.0e-3, 0], [1.0e-3, 4.0e-3, 0], [0, 0, 1]]",
+            "the measurement has 2 coordinates",
+        ),
+        (
+            "initial: [[1.0e-2, 0, 0], [0, 1.0e-2, 0], [0, 0, 1.0e-2]]",
+            "initial: [[1.0e-2, 0, 0], [0, -1.0, 0], [0, 0, 1.0e-2]]",
+            "solver.noise.initial",
+        ),
+    ] {
+        let bad = yaml.replacen(from, to, 1);
+        assert_ne!(bad, yaml, "{want}");
+        std::fs::write(&file, &bad).unwrap();
+        let Err(e) = crocus::dsl::load(&file) else {
+            panic!("expected `{want}`")
+        };
+        assert!(e.position.is_some() && e.to_string().contains(want), "{want}: {e}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

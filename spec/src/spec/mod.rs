@@ -602,7 +602,7 @@ pub const ON_BREAKDOWN: &[&str] = &["fail", "keep_last_gains"];
 /// Keys of `solver.noise`.
 pub const NOISE_KEYS: &[&str] = &["process", "measurement", "initial"];
 /// Keys of `solver.noise.measurement`.
-pub const MEASUREMENT_KEYS: &[&str] = &["form", "full_state", "contact"];
+pub const MEASUREMENT_KEYS: &[&str] = &["form", "full_state", "jacobian", "covariance", "contact"];
 /// Forms of `solver.noise.measurement.form`.
 pub const MEASUREMENT_FORMS: &[&str] = &["predictor", "filtered"];
 /// Keys of `solver.noise.measurement.contact`.
@@ -775,6 +775,8 @@ pub enum Variances {
     /// Per part of a multibody state's tangent ([`STATE_GROUPS`]): one
     /// variance (repeated) or one per coordinate; parts not listed get none.
     Groups(Vec<(At<String>, At<Vec<f64>>)>),
+    /// A full covariance matrix, as a list of rows.
+    Matrix(Vec<Vec<f64>>),
 }
 
 /// `solver.noise`: the uncertainty of the risk-sensitive solver (paper eqs. 10, 13).
@@ -803,8 +805,12 @@ pub enum FormSpec {
 pub struct MeasurementSpec {
     /// Predictor or filtered.
     pub form: At<FormSpec>,
-    /// `Γ_fs`.
+    /// `Γ_fs` (the full state measured), or the covariance of `y` when
+    /// `jacobian` is given.
     pub full_state: At<Variances>,
+    /// The measurement Jacobian (`ny × ndx` rows; `None`: the full state,
+    /// the identity).
+    pub jacobian: Option<At<Vec<Vec<f64>>>>,
     /// A contact-uncertainty model.
     pub contact: Option<ContactNoiseSpec>,
 }

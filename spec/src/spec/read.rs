@@ -368,6 +368,10 @@ fn variances(n: &Node, what: &str) -> Read<At<Variances>> {
             None => Ok(()),
         }
     };
+    if n.is_seq() && n.seq(what)?.first().is_some_and(|r| r.is_seq()) {
+        let m = rows(n, what)?;
+        return Ok(At::new(Variances::Matrix(m.value), m.pos));
+    }
     if n.is_seq() {
         let v = n.vector(what)?;
         non_negative(&v.value, n.seq(what)?)?;
@@ -404,6 +408,26 @@ fn variances(n: &Node, what: &str) -> Read<At<Variances>> {
     Ok(At::new(Variances::Scalar(x.value), x.pos))
 }
 
+/// A matrix as a list of rows of finite numbers, all of one length.
+fn rows(n: &Node, what: &str) -> Read<At<Vec<Vec<f64>>>> {
+    let items = n.seq(what)?;
+    let mut m: Vec<Vec<f64>> = Vec::with_capacity(items.len());
+    for (i, r) in items.iter().enumerate() {
+        let v = r.vector(&format!("{what}[{i}]"))?;
+        if let Some(first) = m.first() {
+            if v.value.len() != first.len() {
+                return v.error(format!(
+                    "{what}[{i}]: {} numbers, but row 0 has {}",
+                    v.value.len(),
+                    first.len()
+                ));
+            }
+        }
+        m.push(v.value);
+    }
+    Ok(At::new(m, n.pos))
+}
+
 fn noise(n: &Node, what: &str) -> Read<NoiseSpec> {
     // The contact models are measurement noise (paper eq. 24): say where they go.
     if let Value::Map(entries) = &n.value {
@@ -438,10 +462,50 @@ fn measurement(n: &Node, what: &str) -> Read<MeasurementSpec> {
         ),
         None => At::new(FormSpec::Predictor, n.pos),
     };
+    // The full state with Γ_fs, or `jacobian` with the covariance of y.
+    let jacobian = f.opt("jacobian", rows)?;
+    let full_state = match &jacobian {
+        None => {
+            if let Some(c) = f.get("covariance") {
+                return error(
+                    c.pos,
+                    format!(
+                        "{}: `covariance` is the noise of `y = F x + …` with a `jacobian`; the full state's is                          `full_state`",
+                        f.name("covariance")
+                    ),
+                );
+            }
+            f.with("full_state", variances)?
+        }
+        Some(j) => {
+            if let Some(fs) = f.get("full_state") {
+                return error(
+                    fs.pos,
+                    format!(
+                        "{}: with a `jacobian` the measurement noise is `covariance` (of the {} measured rows)",
+                        f.name("full_state"),
+                        j.value.len()
+                    ),
+                );
+            }
+            f.with("covariance", variances)?
+        }
+    };
+    let contact = f.opt("contact", contact_noise)?;
+    if let (Some(j), Some(_)) = (&jacobian, &contact) {
+        return error(
+            j.pos,
+            format!(
+                "{}: the contact-uncertainty models measure the full state; leave out `jacobian`",
+                f.name("jacobian")
+            ),
+        );
+    }
     Ok(MeasurementSpec {
         form,
-        full_state: f.with("full_state", variances)?,
-        contact: f.opt("contact", contact_noise)?,
+        full_state,
+        jacobian,
+        contact,
     })
 }
 
