@@ -847,3 +847,78 @@ fn policy_evaluation_equals_the_batch_form() {
     assert!(rs.evaluate_policy(&vecs(&xs_f), &vecs(&us_f), &bad).is_err());
     assert!(rs.evaluate_policy(&vecs(&xs_f), &vecs(&us_f), &bad[1..]).is_err());
 }
+
+/// `evaluate_policy` of DDP's gains (a policy no risk-sensitive solver
+/// computed) against a seeded Monte Carlo of the closed loop (plant,
+/// Kalman estimator, policy), within four standard errors, σ of both signs
+/// and both measurement forms; the risk-neutral value is far outside.
+#[test]
+fn policy_evaluation_matches_monte_carlo() {
+    let lq = Lq::random(23, 3, 1, 2, 8, 1.0);
+    let samples = 100_000;
+    let mut ddp = Ddp::new(lq.problem());
+    ddp.solve().unwrap();
+    let K: Vec<M> = ddp.K().iter().map(to_dm).collect();
+    let (xs0, us0) = lq.problem().zero_trajectory();
+    for (form, sigma) in [
+        (MeasurementForm::Predictor, 0.3),
+        (MeasurementForm::Filtered, 0.3),
+        (MeasurementForm::Predictor, -0.3),
+    ] {
+        let mut rs = RiskSensitive::new(lq.problem(), lq.noise(Some(form), true), sigma).unwrap();
+        let e = rs.evaluate_policy(&xs0, &us0, ddp.K()).unwrap();
+        let gains: Vec<M> = rs.filter_gains().map(to_dm).collect();
+        let chol = |a: &M| a.clone().cholesky().unwrap().l();
+        let (lp0, lom, lga): (M, Vec<M>, Vec<M>) = (
+            chol(&lq.P0),
+            lq.Om.iter().map(chol).collect(),
+            lq.Ga.iter().map(chol).collect(),
+        );
+        let mut rng = ChaCha8Rng::seed_from_u64(99);
+        let draw = |rng: &mut ChaCha8Rng, l: &M| l * V::from_fn(l.ncols(), |_, _| normal(rng));
+        let (mut sum, mut sum2) = (0.0, 0.0);
+        for _ in 0..samples {
+            let mut x = &lq.x0 + draw(&mut rng, &lp0);
+            let mut xh = lq.x0.clone();
+            let mut cost = 0.0;
+            for t in 0..lq.horizon() {
+                // Around the zero nominal: u = 0 − K (x̂ − 0).
+                let u = -&K[t] * &xh;
+                cost += 0.5 * (x.transpose() * &lq.Q[t] * &x)[(0, 0)]
+                    + 0.5 * (u.transpose() * &lq.R[t] * &u)[(0, 0)]
+                    + (x.transpose() * &lq.N[t] * &u)[(0, 0)]
+                    + lq.q[t].dot(&x)
+                    + lq.r[t].dot(&u);
+                let w = &lq.C[t] * draw(&mut rng, &lom[t]);
+                let g = &lq.D[t] * draw(&mut rng, &lga[t]);
+                let xn = &lq.A[t] * &x + &lq.B[t] * &u + &lq.f[t] + &w;
+                let prior = &lq.A[t] * &xh + &lq.B[t] * &u + &lq.f[t];
+                let innovation = match form {
+                    MeasurementForm::Predictor => &lq.J[t] * (&x - &xh) + &g,
+                    MeasurementForm::Filtered => &lq.J[t] * (&xn - &prior) + &g,
+                };
+                xh = prior + &gains[t] * innovation;
+                x = xn;
+            }
+            cost += 0.5 * (x.transpose() * &lq.QT * &x)[(0, 0)] + lq.qT.dot(&x);
+            let v = (sigma * (cost - e.objective)).exp();
+            sum += v;
+            sum2 += v * v;
+        }
+        let mean = sum / samples as f64;
+        let rel_sd = (sum2 / samples as f64 - mean * mean).sqrt() / mean;
+        assert!(rel_sd < 3.0, "{form:?}: exp(σL) too spread ({rel_sd})");
+        let estimate = e.objective + mean.ln() / sigma;
+        let se = rel_sd / (samples as f64).sqrt() / sigma.abs();
+        assert!(
+            (estimate - e.objective).abs() < 4.0 * se,
+            "{form:?} σ = {sigma}: Monte Carlo {estimate} ± {se} vs evaluated {}",
+            e.objective
+        );
+        assert!(
+            (e.expected - e.objective).abs() > 10.0 * se,
+            "{form:?} σ = {sigma}: the risk term {} is within 10 standard errors ({se})",
+            e.objective - e.expected
+        );
+    }
+}
