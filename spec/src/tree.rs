@@ -292,6 +292,26 @@ impl Node {
         self.numbers(what, true)
     }
 
+    /// A matrix: a list of rows of finite numbers, all of one length.
+    pub fn rows(&self, what: &str) -> Read<At<Vec<Vec<f64>>>> {
+        let items = self.seq(what)?;
+        let mut m: Vec<Vec<f64>> = Vec::with_capacity(items.len());
+        for (i, r) in items.iter().enumerate() {
+            let v = r.vector(&format!("{what}[{i}]"))?;
+            if let Some(first) = m.first() {
+                if v.value.len() != first.len() {
+                    return v.error(format!(
+                        "{what}[{i}]: {} numbers, but row 0 has {}",
+                        v.value.len(),
+                        first.len()
+                    ));
+                }
+            }
+            m.push(v.value);
+        }
+        Ok(At::new(m, self.pos))
+    }
+
     /// A list of numbers, infinities allowed (bounds).
     pub fn bounds(&self, what: &str) -> Read<At<Vec<f64>>> {
         self.numbers(what, false)

@@ -142,6 +142,20 @@ impl ProblemNoise {
     }
 }
 
+fn measurement_form(f: FormSpec) -> MeasurementForm {
+    match f {
+        FormSpec::Predictor => MeasurementForm::Predictor,
+        FormSpec::Filtered => MeasurementForm::Filtered,
+    }
+}
+
+fn form_word(f: MeasurementForm) -> &'static str {
+    match f {
+        MeasurementForm::Predictor => "predictor",
+        MeasurementForm::Filtered => "filtered",
+    }
+}
+
 /// A short form of variances for summaries: `1e-6·I`, `diag(36)`, …
 fn describe(v: &Variances) -> String {
     match v {
@@ -182,10 +196,9 @@ impl Context<'_> {
     /// of a `jacobian` measurement), or of the `ndx` tangent coordinates.
     fn channel_of(&self, name: &str, v: &At<Variances>, what: &str, rows: Option<usize>) -> Result<Channel, SpecError> {
         let ndx = rows.unwrap_or(self.ndx);
-        let coordinates = if rows.is_some() {
-            "the measurement has"
-        } else {
-            "the state has ndx ="
+        let coordinates = match rows {
+            Some(ny) => format!("the measurement has {ny} coordinates"),
+            None => format!("the state has ndx = {ndx} tangent coordinates"),
         };
         let list = match &v.value {
             Variances::Scalar(x) => vec![*x; ndx],
@@ -194,7 +207,7 @@ impl Context<'_> {
                 return Err(self.src.error_at(
                     v.pos,
                     format!(
-                        "{what}: {} variances, but {coordinates} {ndx} coordinates; \
+                        "{what}: {} variances, but {coordinates}; \
                          give one number (the same on each) or {ndx}",
                         l.len()
                     ),
@@ -205,7 +218,7 @@ impl Context<'_> {
                     return Err(self.src.error_at(
                         v.pos,
                         format!(
-                            "{what}: a {}×{} matrix, but {coordinates} {ndx} coordinates: give {ndx}×{ndx}",
+                            "{what}: a {}×{} matrix, but {coordinates}: give {ndx}×{ndx}",
                             m.len(),
                             m.first().map_or(0, Vec::len)
                         ),
@@ -323,17 +336,10 @@ pub(crate) fn build(spec: &SolverSpec, cx: &Context<'_>) -> Result<Option<Proble
             let noise = cx.channel_of("Γ", &m.full_state, "solver.noise.measurement.covariance", Some(ny))?;
             let explicit =
                 Measurement::new(jac, noise.clone()).map_err(|e| src.error_at(j.pos, format!("{what}: {e}")))?;
-            let form = match m.form.value {
-                FormSpec::Predictor => MeasurementForm::Predictor,
-                FormSpec::Filtered => MeasurementForm::Filtered,
-            };
+            let form = measurement_form(m.form.value);
             summary.push_str(&format!(
                 "; measurement: {ny} rows y = F x + noise, {} form, Γ = {}",
-                if form == MeasurementForm::Predictor {
-                    "predictor"
-                } else {
-                    "filtered"
-                },
+                form_word(form),
                 describe(&m.full_state.value)
             ));
             Some(MeasurementNoise {
@@ -345,17 +351,10 @@ pub(crate) fn build(spec: &SolverSpec, cx: &Context<'_>) -> Result<Option<Proble
         }
         Some(m) => {
             let full_state = cx.channel("Γ_fs", &m.full_state, "solver.noise.measurement.full_state")?;
-            let form = match m.form.value {
-                FormSpec::Predictor => MeasurementForm::Predictor,
-                FormSpec::Filtered => MeasurementForm::Filtered,
-            };
+            let form = measurement_form(m.form.value);
             summary.push_str(&format!(
                 "; measurement: full state, {} form, Γ_fs = {}",
-                if form == MeasurementForm::Predictor {
-                    "predictor"
-                } else {
-                    "filtered"
-                },
+                form_word(form),
                 describe(&m.full_state.value)
             ));
             let contact = match &m.contact {

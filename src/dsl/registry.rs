@@ -139,26 +139,12 @@ fn lqr(args: &ModelArgs<'_>) -> Read<KnotModel> {
     Ok(KnotModel::new(Arc::new(Lqr::random(nx.value, nu.value, seed as u64))))
 }
 
-/// A matrix written as a list of rows of finite numbers, all of one length.
+/// A matrix written as a list of rows ([`Node::rows`]).
 fn matrix(n: &Node, what: &str) -> Read<super::tree::At<crate::linalg::Mat<f64>>> {
-    let rows = n.seq(what)?;
-    let mut data: Vec<Vec<f64>> = Vec::with_capacity(rows.len());
-    for (i, r) in rows.iter().enumerate() {
-        let v = r.vector(&format!("{what}[{i}]"))?;
-        if let Some(first) = data.first() {
-            if v.value.len() != first.len() {
-                return v.error(format!(
-                    "{what}[{i}]: {} numbers, but row 0 has {}",
-                    v.value.len(),
-                    first.len()
-                ));
-            }
-        }
-        data.push(v.value);
-    }
-    let ncols = data.first().map_or(0, Vec::len);
-    let m = crate::linalg::Mat::from_fn(data.len(), ncols, |i, j| data[i][j]);
-    Ok(super::tree::At::new(m, n.pos))
+    let rows = n.rows(what)?;
+    let ncols = rows.value.first().map_or(0, Vec::len);
+    let m = crate::linalg::Mat::from_fn(rows.value.len(), ncols, |i, j| rows.value[i][j]);
+    Ok(super::tree::At::new(m, rows.pos))
 }
 
 /// `linear`: the knots of a linear-quadratic problem written out

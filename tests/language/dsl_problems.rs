@@ -231,7 +231,7 @@ fn point_mass_needs_its_registration() {
     };
     assert!(e.contains("no model named 'point_mass'"), "{e}");
     assert!(
-        e.contains("unicycle, lqr, cartpole"),
+        e.contains("unicycle, lqr, linear, cartpole"),
         "the registered models are listed: {e}"
     );
     let p = crocus::dsl::load_with(&path, &custom_model::registry()).unwrap_or_else(|e| panic!("{e}"));

@@ -561,6 +561,80 @@ fn large_sigma_is_a_risk_breakdown() {
 /// estimate within its statistical error (σ kept well below the breakdown,
 /// pitfalls §10), for both measurement forms and for perfect state
 /// information.
+/// The closed loop around the zero nominal: the plant, the Kalman
+/// estimator with gains `G` in `form` (`None`: the state is known), the
+/// policy `u = −k − K x̂`, with the noise factors computed once.
+struct ClosedLoop<'a> {
+    lq: &'a Lq,
+    form: Option<MeasurementForm>,
+    lp0: M,
+    lom: Vec<M>,
+    lga: Vec<M>,
+}
+
+impl<'a> ClosedLoop<'a> {
+    fn new(lq: &'a Lq, form: Option<MeasurementForm>) -> Self {
+        let chol = |a: &M| a.clone().cholesky().unwrap().l();
+        Self {
+            lq,
+            form,
+            lp0: chol(&lq.P0),
+            lom: lq.Om.iter().map(chol).collect(),
+            lga: lq.Ga.iter().map(chol).collect(),
+        }
+    }
+
+    /// One draw of the cost.
+    fn cost(&self, G: &[M], K: &[M], k: &[V], rng: &mut ChaCha8Rng) -> f64 {
+        let lq = self.lq;
+        let draw = |rng: &mut ChaCha8Rng, l: &M| l * V::from_fn(l.ncols(), |_, _| normal(rng));
+        let mut x = &lq.x0 + draw(rng, &self.lp0);
+        let mut xh = lq.x0.clone();
+        let mut cost = 0.0;
+        for t in 0..lq.horizon() {
+            let est = if self.form.is_some() { &xh } else { &x };
+            let u = -&k[t] - &K[t] * est;
+            cost += 0.5 * (x.transpose() * &lq.Q[t] * &x)[(0, 0)]
+                + 0.5 * (u.transpose() * &lq.R[t] * &u)[(0, 0)]
+                + (x.transpose() * &lq.N[t] * &u)[(0, 0)]
+                + lq.q[t].dot(&x)
+                + lq.r[t].dot(&u);
+            let w = &lq.C[t] * draw(rng, &self.lom[t]);
+            let g = &lq.D[t] * draw(rng, &self.lga[t]);
+            let xn = &lq.A[t] * &x + &lq.B[t] * &u + &lq.f[t] + &w;
+            if let Some(form) = self.form {
+                let prior = &lq.A[t] * &xh + &lq.B[t] * &u + &lq.f[t];
+                let innovation = match form {
+                    MeasurementForm::Predictor => &lq.J[t] * (&x - &xh) + &g,
+                    MeasurementForm::Filtered => &lq.J[t] * (&xn - &prior) + &g,
+                };
+                xh = prior + &G[t] * innovation;
+            }
+            x = xn;
+        }
+        cost + 0.5 * (x.transpose() * &lq.QT * &x)[(0, 0)] + lq.qT.dot(&x)
+    }
+}
+
+/// A seeded Monte Carlo estimate of `(1/σ) log E exp(σL)` from draws of
+/// `L` (shifted by `shift` for range): `(estimate, standard error, relative
+/// sd of exp(σ(L − shift)))`.
+fn monte_carlo(samples: usize, sigma: f64, shift: f64, mut draw: impl FnMut() -> f64) -> (f64, f64, f64) {
+    let (mut sum, mut sum2) = (0.0, 0.0);
+    for _ in 0..samples {
+        let e = (sigma * (draw() - shift)).exp();
+        sum += e;
+        sum2 += e * e;
+    }
+    let mean = sum / samples as f64;
+    let rel_sd = (sum2 / samples as f64 - mean * mean).sqrt() / mean;
+    (
+        shift + mean.ln() / sigma,
+        rel_sd / (samples as f64).sqrt() / sigma.abs(),
+        rel_sd,
+    )
+}
+
 #[test]
 fn predicted_objective_matches_monte_carlo() {
     let lq = Lq::random(21, 3, 1, 2, 8, 1.0);
@@ -576,53 +650,13 @@ fn predicted_objective_matches_monte_carlo() {
         let gains: Vec<M> = rs.filter_gains().map(to_dm).collect();
         let K: Vec<M> = rs.K().iter().map(to_dm).collect();
         let k: Vec<V> = rs.k().iter().map(|v| V::from_column_slice(v)).collect();
-        let chol = |a: &M| a.clone().cholesky().unwrap().l();
-        let lp0 = chol(&lq.P0);
-        let lom: Vec<M> = lq.Om.iter().map(chol).collect();
-        let lga: Vec<M> = lq.Ga.iter().map(chol).collect();
         let mut rng = ChaCha8Rng::seed_from_u64(1234);
-        let draw = |rng: &mut ChaCha8Rng, l: &M| l * V::from_fn(l.ncols(), |_, _| normal(rng));
-        // exp(σ(L − shift)) for numerical range; shift = predicted.
-        let (mut sum, mut sum2) = (0.0, 0.0);
-        for _ in 0..samples {
-            let mut x = &lq.x0 + draw(&mut rng, &lp0);
-            let mut xh = lq.x0.clone();
-            let mut cost = 0.0;
-            for t in 0..lq.horizon() {
-                let est = if form.is_some() { &xh } else { &x };
-                let u = -&k[t] - &K[t] * est;
-                cost += 0.5 * (x.transpose() * &lq.Q[t] * &x)[(0, 0)]
-                    + 0.5 * (u.transpose() * &lq.R[t] * &u)[(0, 0)]
-                    + (x.transpose() * &lq.N[t] * &u)[(0, 0)]
-                    + lq.q[t].dot(&x)
-                    + lq.r[t].dot(&u);
-                let w = &lq.C[t] * draw(&mut rng, &lom[t]);
-                let g = &lq.D[t] * draw(&mut rng, &lga[t]);
-                let xn = &lq.A[t] * &x + &lq.B[t] * &u + &lq.f[t] + &w;
-                if let Some(form) = form {
-                    let prior = &lq.A[t] * &xh + &lq.B[t] * &u + &lq.f[t];
-                    let innovation = match form {
-                        MeasurementForm::Predictor => &lq.J[t] * (&x - &xh) + &g,
-                        MeasurementForm::Filtered => &lq.J[t] * (&xn - &prior) + &g,
-                    };
-                    xh = prior + &gains[t] * innovation;
-                }
-                x = xn;
-            }
-            cost += 0.5 * (x.transpose() * &lq.QT * &x)[(0, 0)] + lq.qT.dot(&x);
-            let e = (sigma * (cost - predicted)).exp();
-            sum += e;
-            sum2 += e * e;
-        }
-        let mean = sum / samples as f64;
-        let var = sum2 / samples as f64 - mean * mean;
-        let rel_sd = var.sqrt() / mean;
+        let cl = ClosedLoop::new(&lq, form);
+        let (estimate, se, rel_sd) = monte_carlo(samples, sigma, predicted, || cl.cost(&gains, &K, &k, &mut rng));
         assert!(
             rel_sd < 3.0,
             "{form:?}: exp(σL) too spread (relative sd {rel_sd}) for a Monte Carlo check"
         );
-        let estimate = predicted + mean.ln() / sigma;
-        let se = rel_sd / (samples as f64).sqrt() / sigma.abs();
         eprintln!(
             "{form:?} σ = {sigma}: Monte Carlo {estimate} ± {se} vs predicted {predicted} (relative sd {rel_sd})"
         );
@@ -868,48 +902,11 @@ fn policy_evaluation_matches_monte_carlo() {
         let mut rs = RiskSensitive::new(lq.problem(), lq.noise(Some(form), true), sigma).unwrap();
         let e = rs.evaluate_policy(&xs0, &us0, ddp.K()).unwrap();
         let gains: Vec<M> = rs.filter_gains().map(to_dm).collect();
-        let chol = |a: &M| a.clone().cholesky().unwrap().l();
-        let (lp0, lom, lga): (M, Vec<M>, Vec<M>) = (
-            chol(&lq.P0),
-            lq.Om.iter().map(chol).collect(),
-            lq.Ga.iter().map(chol).collect(),
-        );
+        let zero = vec![V::zeros(lq.m); lq.horizon()];
         let mut rng = ChaCha8Rng::seed_from_u64(99);
-        let draw = |rng: &mut ChaCha8Rng, l: &M| l * V::from_fn(l.ncols(), |_, _| normal(rng));
-        let (mut sum, mut sum2) = (0.0, 0.0);
-        for _ in 0..samples {
-            let mut x = &lq.x0 + draw(&mut rng, &lp0);
-            let mut xh = lq.x0.clone();
-            let mut cost = 0.0;
-            for t in 0..lq.horizon() {
-                // Around the zero nominal: u = 0 − K (x̂ − 0).
-                let u = -&K[t] * &xh;
-                cost += 0.5 * (x.transpose() * &lq.Q[t] * &x)[(0, 0)]
-                    + 0.5 * (u.transpose() * &lq.R[t] * &u)[(0, 0)]
-                    + (x.transpose() * &lq.N[t] * &u)[(0, 0)]
-                    + lq.q[t].dot(&x)
-                    + lq.r[t].dot(&u);
-                let w = &lq.C[t] * draw(&mut rng, &lom[t]);
-                let g = &lq.D[t] * draw(&mut rng, &lga[t]);
-                let xn = &lq.A[t] * &x + &lq.B[t] * &u + &lq.f[t] + &w;
-                let prior = &lq.A[t] * &xh + &lq.B[t] * &u + &lq.f[t];
-                let innovation = match form {
-                    MeasurementForm::Predictor => &lq.J[t] * (&x - &xh) + &g,
-                    MeasurementForm::Filtered => &lq.J[t] * (&xn - &prior) + &g,
-                };
-                xh = prior + &gains[t] * innovation;
-                x = xn;
-            }
-            cost += 0.5 * (x.transpose() * &lq.QT * &x)[(0, 0)] + lq.qT.dot(&x);
-            let v = (sigma * (cost - e.objective)).exp();
-            sum += v;
-            sum2 += v * v;
-        }
-        let mean = sum / samples as f64;
-        let rel_sd = (sum2 / samples as f64 - mean * mean).sqrt() / mean;
+        let cl = ClosedLoop::new(&lq, Some(form));
+        let (estimate, se, rel_sd) = monte_carlo(samples, sigma, e.objective, || cl.cost(&gains, &K, &zero, &mut rng));
         assert!(rel_sd < 3.0, "{form:?}: exp(σL) too spread ({rel_sd})");
-        let estimate = e.objective + mean.ln() / sigma;
-        let se = rel_sd / (samples as f64).sqrt() / sigma.abs();
         assert!(
             (estimate - e.objective).abs() < 4.0 * se,
             "{form:?} σ = {sigma}: Monte Carlo {estimate} ± {se} vs evaluated {}",

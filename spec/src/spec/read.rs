@@ -369,7 +369,7 @@ fn variances(n: &Node, what: &str) -> Read<At<Variances>> {
         }
     };
     if n.is_seq() && n.seq(what)?.first().is_some_and(|r| r.is_seq()) {
-        let m = rows(n, what)?;
+        let m = n.rows(what)?;
         return Ok(At::new(Variances::Matrix(m.value), m.pos));
     }
     if n.is_seq() {
@@ -408,26 +408,6 @@ fn variances(n: &Node, what: &str) -> Read<At<Variances>> {
     Ok(At::new(Variances::Scalar(x.value), x.pos))
 }
 
-/// A matrix as a list of rows of finite numbers, all of one length.
-fn rows(n: &Node, what: &str) -> Read<At<Vec<Vec<f64>>>> {
-    let items = n.seq(what)?;
-    let mut m: Vec<Vec<f64>> = Vec::with_capacity(items.len());
-    for (i, r) in items.iter().enumerate() {
-        let v = r.vector(&format!("{what}[{i}]"))?;
-        if let Some(first) = m.first() {
-            if v.value.len() != first.len() {
-                return v.error(format!(
-                    "{what}[{i}]: {} numbers, but row 0 has {}",
-                    v.value.len(),
-                    first.len()
-                ));
-            }
-        }
-        m.push(v.value);
-    }
-    Ok(At::new(m, n.pos))
-}
-
 fn noise(n: &Node, what: &str) -> Read<NoiseSpec> {
     // The contact models are measurement noise (paper eq. 24): say where they go.
     if let Value::Map(entries) = &n.value {
@@ -463,7 +443,7 @@ fn measurement(n: &Node, what: &str) -> Read<MeasurementSpec> {
         None => At::new(FormSpec::Predictor, n.pos),
     };
     // The full state with Γ_fs, or `jacobian` with the covariance of y.
-    let jacobian = f.opt("jacobian", rows)?;
+    let jacobian = f.opt("jacobian", |n, w| n.rows(w))?;
     let full_state = match &jacobian {
         None => {
             if let Some(c) = f.get("covariance") {
