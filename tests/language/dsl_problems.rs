@@ -713,7 +713,7 @@ fn a_linear_model_is_its_matrices() {
     assert_eq!(p.problem.horizon(), 9);
     same_as_bundled("linear", p.problem, rust);
     // Errors point at the key.
-    for (from, to, want) in [
+    let cases = [
         (
             "B: [[",
             "B: [[9.0], [",
@@ -725,15 +725,8 @@ fn a_linear_model_is_its_matrices() {
             "terminal:\n  model: {type: linear, R:",
             "unknown key 'R'",
         ),
-    ] {
-        let bad = yaml.replacen(from, to, 1);
-        assert_ne!(bad, yaml, "{want}");
-        std::fs::write(&file, &bad).unwrap();
-        let Err(e) = crocus::dsl::load(&file) else {
-            panic!("expected `{want}`")
-        };
-        assert!(e.position.is_some() && e.to_string().contains(want), "{want}: {e}");
-    }
+    ];
+    assert_located_errors(&file, &yaml, &cases);
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -794,7 +787,7 @@ fn a_linear_gaussian_study_is_a_yaml_file() {
     assert_eq!(from_file.objective(), in_rust.objective());
     assert_eq!(from_file.K(), in_rust.K());
     // Errors point at the matrix.
-    for (from, to, want) in [
+    let cases = [
         (
             "[2.0e-4, 1.0e-3, 2.0e-4]",
             "[2.0e-4, 1.0e-3, 9.0e-4]",
@@ -825,14 +818,21 @@ fn a_linear_gaussian_study_is_a_yaml_file() {
             "initial: [[1.0e-2, 0, 0], [0, -1.0, 0], [0, 0, 1.0e-2]]",
             "solver.noise.initial",
         ),
-    ] {
+    ];
+    assert_located_errors(&file, yaml, &cases);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Each `(from, to, want)`: `yaml` with `from` replaced by `to`, written to
+/// `file`, is an error with a position whose message contains `want`.
+fn assert_located_errors(file: &std::path::Path, yaml: &str, cases: &[(&str, &str, &str)]) {
+    for (from, to, want) in cases {
         let bad = yaml.replacen(from, to, 1);
         assert_ne!(bad, yaml, "{want}");
-        std::fs::write(&file, &bad).unwrap();
-        let Err(e) = crocus::dsl::load(&file) else {
+        std::fs::write(file, &bad).unwrap();
+        let Err(e) = crocus::dsl::load(file) else {
             panic!("expected `{want}`")
         };
         assert!(e.position.is_some() && e.to_string().contains(want), "{want}: {e}");
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
