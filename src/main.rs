@@ -226,6 +226,8 @@ enum Recursion {
     Exact,
     /// The first-order recursion of the RA-L 2021 code, for comparison.
     Ral2021,
+    /// The optimal output-feedback controller (Whittle's LEQG).
+    Whittle,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -250,6 +252,7 @@ impl From<Recursion> for crocus::dsl::spec::Recursion {
         match r {
             Recursion::Exact => Self::Exact,
             Recursion::Ral2021 => Self::Ral2021,
+            Recursion::Whittle => Self::Whittle,
         }
     }
 }

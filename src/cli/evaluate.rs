@@ -2,13 +2,15 @@
 //! exact risk-sensitive objective `J(σ)` and expected cost `E[L]` of a
 //! solution's feedback policy `u = us[t] − K[t] (x̂ ⊖ xs[t])`, with the
 //! Kalman estimator of the problem file's noise, on the local
-//! linear-Gaussian model ([`crocus::solver::RiskSensitive::evaluate_policy`]).
+//! linear-Gaussian model ([`crocus::solver::RiskSensitive::evaluate_policy`]);
+//! a `whittle` solution's gains act on its own estimator, the risk-sensitive
+//! filter ([`crocus::solver::RiskSensitiveWhittle::evaluate_policy`]).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use crocus::report::read::{read, ResultsFile};
-use crocus::solver::RiskSensitive;
+use crocus::solver::{PolicyEvaluation, RiskSensitive, RiskSensitiveWhittle, SolverError};
 
 /// Options of `crocus evaluate`.
 pub struct Args {
@@ -80,17 +82,30 @@ pub fn run(args: &Args) -> ExitCode {
             ))
         }
     };
-    let mut rs = match RiskSensitive::new(built.problem, n, sigma) {
-        Ok(rs) => rs,
-        Err(e) => return usage(format!("the noise of {}: {e}", problem_file.display())),
+    let whittle = solution.recursion.as_deref() == Some("whittle");
+    let evaluation: Result<PolicyEvaluation, SolverError> = if whittle {
+        match RiskSensitiveWhittle::new(built.problem, n, sigma) {
+            Ok(mut w) => w.evaluate_policy(&solution.xs, &solution.us, &solution.K),
+            Err(e) => return usage(format!("the noise of {}: {e}", problem_file.display())),
+        }
+    } else {
+        match RiskSensitive::new(built.problem, n, sigma) {
+            Ok(mut rs) => rs.evaluate_policy(&solution.xs, &solution.us, &solution.K),
+            Err(e) => return usage(format!("the noise of {}: {e}", problem_file.display())),
+        }
     };
-    match rs.evaluate_policy(&solution.xs, &solution.us, &solution.K) {
+    match evaluation {
         Ok(e) => {
             println!(
-                "policy of {} ({}) on {}, with the estimator of its noise:",
+                "policy of {} ({}) on {}, with {}:",
                 args.file.display(),
                 solution.solver,
-                problem_file.display()
+                problem_file.display(),
+                if whittle {
+                    "its risk-sensitive filter (whittle)"
+                } else {
+                    "the Kalman estimator of its noise"
+                }
             );
             println!("  J(σ = {sigma:e}) = (1/σ) log E exp(σL) = {:.10e}", e.objective);
             println!("  E[L] = {:.10e}", e.expected);

@@ -169,6 +169,7 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
             let recursion = match recursion {
                 Recursion::Exact => RiskRecursion::Exact,
                 Recursion::Ral2021 => RiskRecursion::Ral2021,
+                Recursion::Whittle => RiskRecursion::Whittle,
             };
             let on_breakdown = noise_on_breakdown;
             let choice = SolverChoice::RiskSensitive {
@@ -180,10 +181,11 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
             // The risk-sensitive solver prints its own header below.
             let mut rs = match solve::solver(choice, problem, o, true) {
                 Ok(s) => s,
-                Err(_) if recursion == RiskRecursion::Exact && on_breakdown == OnBreakdown::KeepLastGains => {
+                Err(_) if recursion != RiskRecursion::Ral2021 && on_breakdown == OnBreakdown::KeepLastGains => {
                     eprintln!(
                         "error: `{name}` asks for `on_breakdown: keep_last_gains`, a setting of the ral2021 \
-                         recursion; the exact recursion fails with a typed error instead"
+                         recursion; the {} recursion fails with a typed error instead",
+                        recursion.word()
                     );
                     return ExitCode::from(2);
                 }
@@ -202,6 +204,9 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
             if !args.quiet {
                 match recursion {
                     RiskRecursion::Exact => println!("risk-sensitive solver, σ = {sigma:e}"),
+                    RiskRecursion::Whittle => {
+                        println!("risk-sensitive solver, whittle recursion (optimal output feedback), σ = {sigma:e}")
+                    }
                     RiskRecursion::Ral2021 => {
                         println!("risk-sensitive solver, ral2021 recursion (first order, no objective), σ = {sigma:e}")
                     }

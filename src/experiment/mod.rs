@@ -358,10 +358,11 @@ fn controllers(f: &Fields<'_>, src: &Source) -> Result<Vec<Risk>, SpecError> {
 }
 
 /// One risk-sensitive configuration of an experiment: the recursion (the
-/// exact one or the original code's, `ral2021`) and σ.
+/// exact one, the original code's `ral2021`, or the optimal output feedback
+/// `whittle`) and σ.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Risk {
-    pub exact: bool,
+    pub recursion: RiskRecursion,
     pub sigma: f64,
     /// `ral2021` only: keep the last gains at the regularisation cap, as
     /// the RA-L code did (`on_breakdown: keep_last_gains`).
@@ -376,7 +377,7 @@ pub(crate) struct Risk {
 }
 
 impl Risk {
-    /// Reads `{recursion: exact | ral2021, sigma: S[, on_breakdown: fail |
+    /// Reads `{recursion: exact | ral2021 | whittle, sigma: S[, on_breakdown: fail |
     /// keep_last_gains][, nominal: shared | own][, form: predictor |
     /// filtered]}` (`own`: the file's default).
     fn read(n: &Node, what: &str, src: &Source, own: bool) -> Result<Self, SpecError> {
@@ -396,21 +397,26 @@ impl Risk {
             .map_err(e)?
             .map_or(own, |a| a.value == "own");
         let rec = cf
-            .with("recursion", |n, w| n.word(w, &["exact", "ral2021"]))
+            .with("recursion", |n, w| n.word(w, &["exact", "ral2021", "whittle"]))
             .map_err(e)?;
         let sigma = cf.with("sigma", |n, w| n.number(w)).map_err(e)?.value;
-        let exact = rec.value == "exact";
+        let recursion = match rec.value.as_str() {
+            "ral2021" => RiskRecursion::Ral2021,
+            "whittle" => RiskRecursion::Whittle,
+            _ => RiskRecursion::Exact,
+        };
         let keep = cf
             .opt("on_breakdown", |n, w| n.word(w, &["fail", "keep_last_gains"]))
             .map_err(e)?;
         let keep_last_gains = match keep {
             Some(k) if k.value == "keep_last_gains" => {
-                if exact {
+                if recursion != RiskRecursion::Ral2021 {
                     return Err(src.error_at(
                         k.pos,
                         format!(
                             "{what}.on_breakdown: `keep_last_gains` is what the ral2021 recursion can do at its \
-                             regularisation cap (the RA-L code's behaviour); the exact recursion fails instead"
+                             regularisation cap (the RA-L code's behaviour); the {} recursion fails instead",
+                            recursion.word()
                         ),
                     ));
                 }
@@ -419,7 +425,7 @@ impl Risk {
             _ => false,
         };
         Ok(Self {
-            exact,
+            recursion,
             sigma,
             keep_last_gains,
             own,
@@ -427,13 +433,9 @@ impl Risk {
         })
     }
 
-    /// `exact` or `ral2021`.
+    /// `exact`, `ral2021` or `whittle`.
     pub fn recursion(&self) -> &'static str {
-        if self.exact {
-            "exact"
-        } else {
-            "ral2021"
-        }
+        self.recursion.word()
     }
 
     /// The controller's name in tables: `Risk-Contact (ral2021, σ = 10,
@@ -507,11 +509,7 @@ pub(crate) fn solve_risk(
         controller: label.to_string(),
         message,
     };
-    let recursion = if risk.exact {
-        RiskRecursion::Exact
-    } else {
-        RiskRecursion::Ral2021
-    };
+    let recursion = risk.recursion;
     let choice = SolverChoice::RiskSensitive {
         noise,
         sigma: risk.sigma,

@@ -331,6 +331,36 @@ pub fn symmetrize(mut a: MatMut<'_, f64>) {
     }
 }
 
+/// A factor `F` of a symmetric positive semi-definite `A`, `F Fᵀ = A` (`F`
+/// lower triangular, `n × n`; only the lower triangle of `A` is read):
+/// Cholesky in which a pivot `≤ rel_tol · maxᵢ Aᵢᵢ` is a direction without
+/// variance, whose column of `F` is zero. Without such pivots `F` is the
+/// Cholesky factor. The covariances of the estimators are semi-definite
+/// whenever a direction is known exactly (no initial uncertainty, noise on
+/// some coordinates only).
+pub fn psd_factor(mut f: MatMut<'_, f64>, a: MatRef<'_, f64>, rel_tol: f64) {
+    let n = a.nrows();
+    let floor = rel_tol * (0..n).map(|i| a[(i, i)].abs()).fold(0.0, f64::max);
+    for j in 0..n {
+        for i in 0..j {
+            f[(i, j)] = 0.0;
+        }
+        let d = a[(j, j)] - (0..j).map(|k| f[(j, k)] * f[(j, k)]).sum::<f64>();
+        if d <= floor || d <= 0.0 {
+            for i in j..n {
+                f[(i, j)] = 0.0;
+            }
+            continue;
+        }
+        let r = d.sqrt();
+        f[(j, j)] = r;
+        for i in j + 1..n {
+            let v = a[(i, j)] - (0..j).map(|k| f[(i, k)] * f[(j, k)]).sum::<f64>();
+            f[(i, j)] = v / r;
+        }
+    }
+}
+
 /// Fills a matrix with zeros.
 #[inline]
 pub fn fill_zero(mut a: MatMut<'_, f64>) {

@@ -63,6 +63,8 @@ pub struct SolutionFile {
     pub problem_file: Option<PathBuf>,
     /// A risk-sensitive solution's σ.
     pub sigma: Option<f64>,
+    /// A risk-sensitive solution's recursion (`"exact"`, `"ral2021"`, `"whittle"`).
+    pub recursion: Option<String>,
 }
 
 /// A `simulation.json`.
@@ -412,6 +414,7 @@ fn solution(root: &At<'_>) -> Result<SolutionFile, String> {
             Some(s) if !s.v.is_null() => Some(s.number()?),
             _ => None,
         },
+        recursion: root.opt("recursion").map(|p| p.string()).transpose()?,
     })
 }
 

@@ -10,12 +10,15 @@
 //! `K[:, nv:]` for a multibody state: the impedance schedule) and
 //! `history` (one record per iteration, the columns of the iteration
 //! table). The policy is `u = us[t] − K[t] (x ⊖ xs[t])`. The risk-sensitive
-//! solver adds ([`RiskSolution`]) `sigma`, `recursion` (`"exact"` or
-//! `"ral2021"`), `objective` (the risk-sensitive objective of the last
-//! backward pass; `null` for `ral2021`, whose first-order recursion has
-//! none), `covariances` (Σ₀ … Σ_T of the filter, `ndx × ndx`) and
+//! solver adds ([`RiskSolution`]) `sigma`, `recursion` (`"exact"`,
+//! `"ral2021"` or `"whittle"`), `objective` (the risk-sensitive objective of
+//! the last backward pass; `null` for `ral2021`, whose first-order recursion
+//! has none), `covariances` (Σ₀ … Σ_T of the filter, `ndx × ndx`; for
+//! `whittle` the T covariances `V_t` its coupling sees) and
 //! `filter_gains` (T Kalman gains, `ndx × ny`, `ndx × 0` without a
-//! measurement); a `ral2021` solve that kept its last gains
+//! measurement; for `whittle` the estimator's gains `Ĝ_t`); a `whittle`
+//! solution's `K` is the gain on its estimate, `K_σ(I − σVΠ)⁻¹`, which the
+//! simulator plays on the true state; a `ral2021` solve that kept its last gains
 //! (`status: "kept_last_gains"`, `on_breakdown: keep_last_gains`) adds
 //! `kept_gains`: `cause` (the error it would have returned),
 //! `failed_knots`, and per knot the `iteration` and `preg` of the backward

@@ -2,7 +2,8 @@
 //! files and the experiments alike.
 
 use super::{
-    BoxFddp, Ddp, Fddp, OnBreakdown, RiskSensitive, RiskSensitiveRal2021, Solver, SolverOptions, Sqp, SqpSettings,
+    BoxFddp, Ddp, Fddp, OnBreakdown, RiskSensitive, RiskSensitiveRal2021, RiskSensitiveWhittle, Solver, SolverOptions,
+    Sqp, SqpSettings,
 };
 use crate::noise::{Noise, NoiseError};
 use crate::problem::ShootingProblem;
@@ -14,6 +15,19 @@ pub enum RiskRecursion {
     Exact,
     /// The original RA-L 2021 code's first-order recursion ([`RiskSensitiveRal2021`]).
     Ral2021,
+    /// The optimal output-feedback controller ([`RiskSensitiveWhittle`]).
+    Whittle,
+}
+
+impl RiskRecursion {
+    /// Its word in problem files and on the command line.
+    pub fn word(self) -> &'static str {
+        match self {
+            RiskRecursion::Exact => "exact",
+            RiskRecursion::Ral2021 => "ral2021",
+            RiskRecursion::Whittle => "whittle",
+        }
+    }
 }
 
 /// A solver and what it needs beyond the problem.
@@ -59,16 +73,24 @@ impl SolverChoice {
             SolverChoice::BoxFddp => Box::new(BoxFddp::with_options(problem, options)),
             SolverChoice::Sqp(settings) => Box::new(Sqp::with_settings(problem, options, settings)),
             SolverChoice::RiskSensitive {
-                recursion: RiskRecursion::Exact,
+                recursion: recursion @ (RiskRecursion::Exact | RiskRecursion::Whittle),
                 on_breakdown: OnBreakdown::KeepLastGains,
                 ..
             } => {
                 return Err(NoiseError::Unsupported {
                     what: "on_breakdown: keep_last_gains".into(),
-                    why: "only the ral2021 recursion keeps its last gains; the exact one fails with a typed error"
-                        .into(),
+                    why: format!(
+                        "only the ral2021 recursion keeps its last gains; the {} one fails with a typed error",
+                        recursion.word()
+                    ),
                 })
             }
+            SolverChoice::RiskSensitive {
+                noise,
+                sigma,
+                recursion: RiskRecursion::Whittle,
+                on_breakdown: OnBreakdown::Fail,
+            } => Box::new(RiskSensitiveWhittle::with_options(problem, noise, sigma, options)?),
             SolverChoice::RiskSensitive {
                 noise,
                 sigma,

@@ -123,8 +123,12 @@ pub use callback::{Callback, Logger, Sci, Verbose};
 pub use choice::{RiskRecursion, SolverChoice};
 pub use ddp::{BoxFddp, Ddp, Fddp};
 pub use options::SolverOptions;
-pub use report::{IterationRecord, KeptGains, KeptRun, PhaseTimes, RiskSummary, SolveReport, SolveStatus, SolverError};
-pub use risk::{OnBreakdown, PolicyEvaluation, RiskSensitive, RiskSensitiveRal2021};
+pub use report::{
+    IterationRecord, KeptGains, KeptRun, PhaseTimes, RiskCondition, RiskSummary, SolveReport, SolveStatus, SolverError,
+};
+pub use risk::{
+    OnBreakdown, OutputFeedback, PolicyEvaluation, RiskSensitive, RiskSensitiveRal2021, RiskSensitiveWhittle,
+};
 pub use sqp::{QpSettings, Sqp, SqpSettings};
 
 use crate::linalg::Mat;

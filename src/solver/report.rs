@@ -139,10 +139,10 @@ pub enum SolverError {
         /// Knot where the last trial became non-finite (T = terminal).
         node: usize,
     },
-    /// The risk-sensitive expectation does not exist: `I − σL̃ᵀS'L̃` is not
-    /// positive definite at a knot, or at the initial-state uncertainty
-    /// (`knot: None`). σ is too large for this noise.
-    #[error("risk breakdown at {}: σ = {sigma} is too large for the noise (I − σ·L̃ᵀS'L̃ is not positive definite; iteration {iter})", match knot { Some(k) => format!("knot {k}"), None => "the initial-state uncertainty".to_string() })]
+    /// The risk-sensitive solution does not exist: an existence condition
+    /// ([`RiskCondition`]) fails at a knot, or at the initial-state
+    /// uncertainty (`knot: None`). σ is too large for this noise.
+    #[error("risk breakdown at {}: σ = {sigma} is too large for the noise ({condition}; iteration {iter})", match knot { Some(k) => format!("knot {k}"), None => "the initial-state uncertainty".to_string() })]
     RiskBreakdown {
         /// Iteration index.
         iter: usize,
@@ -150,6 +150,8 @@ pub enum SolverError {
         knot: Option<usize>,
         /// The sensitivity.
         sigma: f64,
+        /// The condition that fails.
+        condition: RiskCondition,
     },
     /// The estimator's innovation covariance is singular at a knot (no
     /// measurement noise on a direction the error covariance also lacks).
@@ -207,12 +209,48 @@ pub enum SolverError {
     },
 }
 
+/// The existence conditions of the risk-sensitive solutions, one per
+/// matrix that must be positive definite (σ > 0 risk-averse; each holds at
+/// σ ≤ 0 when the cost Hessians are positive semi-definite, except the
+/// closed loop's, which a risk-seeking σ can break through an indefinite
+/// cost).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RiskCondition {
+    /// `I − σL̃ᵀS'L̃ ≻ 0`: the expectation of the exact recursion (`exact`),
+    /// or of a policy's evaluation.
+    Expectation,
+    /// `I − σC_fᵀΠ'C_f ≻ 0`: the perfect-information control Riccati
+    /// (`whittle`).
+    Control,
+    /// `V_a⁻¹ − σLxx ≻ 0`: the risk-sensitive filter (`whittle`).
+    Filter,
+    /// `V⁻¹ − σΠ ≻ 0`: the coupling of filter and control (`whittle`).
+    Coupling,
+    /// `I − σℒᵀS'ℒ ≻ 0` in the closed loop of plant, estimator and policy:
+    /// `E exp(σL)` of the policy is infinite (`whittle`).
+    ClosedLoop,
+}
+
+impl std::fmt::Display for RiskCondition {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            RiskCondition::Expectation => "I − σ·L̃ᵀS'L̃ is not positive definite",
+            RiskCondition::Control => "the control Riccati's I − σ·C_fᵀΠ'C_f is not positive definite",
+            RiskCondition::Filter => "the risk-sensitive filter's V_a⁻¹ − σ·Lxx is not positive definite",
+            RiskCondition::Coupling => "the coupling V⁻¹ − σ·Π is not positive definite",
+            RiskCondition::ClosedLoop => {
+                "E exp(σL) of the closed loop is infinite: I − σ·ℒᵀS'ℒ is not positive definite"
+            }
+        })
+    }
+}
+
 /// What a risk-sensitive solver adds to a solution ([`super::Solver::risk`]).
 #[derive(Clone, Debug)]
 pub struct RiskSummary {
     /// The risk sensitivity σ.
     pub sigma: f64,
-    /// The recursion: `"exact"` or `"ral2021"`.
+    /// The recursion: `"exact"`, `"ral2021"` or `"whittle"`.
     pub recursion: &'static str,
     /// The risk-sensitive objective `(1/σ) log E exp(σL)` of the last
     /// backward pass (`None` for `ral2021`: its first-order recursion has no

@@ -406,7 +406,7 @@ const CASES: &[(&str, u32, u32, &str)] = &[
         "risk_recursion_not_a_word",
         20,
         14,
-        "solver.recursion: expected one of 'exact' or 'ral2021', found a mapping",
+        "solver.recursion: expected one of 'exact', 'ral2021' or 'whittle', found a mapping",
     ),
     (
         "risk_keep_last_gains_exact",

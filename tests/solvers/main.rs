@@ -20,6 +20,7 @@ mod lqr_riccati;
 mod risk_lq;
 mod risk_ral2021;
 mod risk_solo12;
+mod risk_whittle;
 mod sqp_convex;
 mod sqp_csqp;
 mod sqp_solo12;

@@ -21,30 +21,30 @@ use rand_chacha::ChaCha8Rng;
 use super::dense_lq::*;
 
 /// A time-varying linear-quadratic problem and its noise, as plain matrices.
-struct Lq {
-    n: usize,
-    m: usize,
-    A: Vec<M>,
-    B: Vec<M>,
-    f: Vec<V>,
-    Q: Vec<M>,
-    R: Vec<M>,
-    N: Vec<M>,
-    q: Vec<V>,
-    r: Vec<V>,
-    QT: M,
-    qT: V,
-    x0: V,
+pub(super) struct Lq {
+    pub(super) n: usize,
+    pub(super) m: usize,
+    pub(super) A: Vec<M>,
+    pub(super) B: Vec<M>,
+    pub(super) f: Vec<V>,
+    pub(super) Q: Vec<M>,
+    pub(super) R: Vec<M>,
+    pub(super) N: Vec<M>,
+    pub(super) q: Vec<V>,
+    pub(super) r: Vec<V>,
+    pub(super) QT: M,
+    pub(super) qT: V,
+    pub(super) x0: V,
     // Noise: process C Ω Cᵀ, measurement jacobian J (F_t or H_{t+1}), D Γ Dᵀ, P0.
-    C: Vec<M>,
-    Om: Vec<M>,
-    J: Vec<M>,
-    D: Vec<M>,
-    Ga: Vec<M>,
-    P0: M,
+    pub(super) C: Vec<M>,
+    pub(super) Om: Vec<M>,
+    pub(super) J: Vec<M>,
+    pub(super) D: Vec<M>,
+    pub(super) Ga: Vec<M>,
+    pub(super) P0: M,
 }
 
-fn normal(rng: &mut ChaCha8Rng) -> f64 {
+pub(super) fn normal(rng: &mut ChaCha8Rng) -> f64 {
     // Box–Muller.
     let u1: f64 = rng.random::<f64>().max(1e-300);
     let u2: f64 = rng.random::<f64>();
@@ -52,7 +52,7 @@ fn normal(rng: &mut ChaCha8Rng) -> f64 {
 }
 
 impl Lq {
-    fn random(seed: u64, n: usize, m: usize, ny: usize, horizon: usize, noise_scale: f64) -> Self {
+    pub(super) fn random(seed: u64, n: usize, m: usize, ny: usize, horizon: usize, noise_scale: f64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut lq = Lq {
             n,
@@ -95,7 +95,7 @@ impl Lq {
 
     /// The paper's structure: the full state measured (`J = I`), identity
     /// maps and diagonal covariances (the solver's fast paths).
-    fn with_diagonal_noise(mut self, seed: u64) -> Self {
+    pub(super) fn with_diagonal_noise(mut self, seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let n = self.n;
         for t in 0..self.horizon() {
@@ -108,11 +108,11 @@ impl Lq {
         self
     }
 
-    fn horizon(&self) -> usize {
+    pub(super) fn horizon(&self) -> usize {
         self.A.len()
     }
 
-    fn problem(&self) -> ShootingProblem {
+    pub(super) fn problem(&self) -> ShootingProblem {
         lq_problem(LqMatrices {
             A: &self.A,
             B: &self.B,
@@ -128,7 +128,7 @@ impl Lq {
         })
     }
 
-    fn noise(&self, form: Option<MeasurementForm>, initial: bool) -> Noise {
+    pub(super) fn noise(&self, form: Option<MeasurementForm>, initial: bool) -> Noise {
         let t = self.horizon();
         let process: Vec<Channel> = (0..t)
             .map(|i| Channel::new("process", &to_mat(&self.C[i]), &to_mat(&self.Om[i])).unwrap())
@@ -619,7 +619,7 @@ impl<'a> ClosedLoop<'a> {
 /// A seeded Monte Carlo estimate of `(1/σ) log E exp(σL)` from draws of
 /// `L` (shifted by `shift` for range): `(estimate, standard error, relative
 /// sd of exp(σ(L − shift)))`.
-fn monte_carlo(samples: usize, sigma: f64, shift: f64, mut draw: impl FnMut() -> f64) -> (f64, f64, f64) {
+pub(super) fn monte_carlo(samples: usize, sigma: f64, shift: f64, mut draw: impl FnMut() -> f64) -> (f64, f64, f64) {
     let (mut sum, mut sum2) = (0.0, 0.0);
     for _ in 0..samples {
         let e = (sigma * (draw() - shift)).exp();
@@ -784,7 +784,7 @@ fn batch_form(lq: &Lq, form: Option<MeasurementForm>, G: &[M], K: &[M], xs: &[V]
 
 /// `(1/σ) log E exp(σL)` and `E[L]` of `L = ½ξᵀMξ + bᵀξ + c`, `ξ ~ N(0, I)`;
 /// `None` where the expectation is infinite (`I − σM` not positive definite).
-fn batch_objective(Mq: &M, b: &V, c: f64, sigma: f64) -> (Option<f64>, f64) {
+pub(super) fn batch_objective(Mq: &M, b: &V, c: f64, sigma: f64) -> (Option<f64>, f64) {
     let expected = c + 0.5 * Mq.trace();
     let a = M::identity(Mq.nrows(), Mq.nrows()) - Mq * sigma;
     let j = a.clone().cholesky().map(|ch| {

@@ -596,7 +596,7 @@ pub const QP_KEYS: &[&str] = &["tolerance", "max_iter", "verbose"];
 /// Warm starts of the risk-sensitive solver (`solver.warm_start`).
 pub const WARM_STARTS: &[&str] = &["fddp", "none"];
 /// Recursions of the risk-sensitive solver (`solver.recursion`).
-pub const RECURSIONS: &[&str] = &["exact", "ral2021"];
+pub const RECURSIONS: &[&str] = &["exact", "ral2021", "whittle"];
 /// What the `ral2021` recursion does at its regularisation cap (`solver.on_breakdown`).
 pub const ON_BREAKDOWN: &[&str] = &["fail", "keep_last_gains"];
 /// Keys of `solver.noise`.
@@ -733,6 +733,9 @@ pub enum Recursion {
     /// 2021 paper, for comparison (`crocus::solver::RiskSensitiveRal2021`):
     /// the measurement must be the full state; no objective.
     Ral2021,
+    /// The optimal output-feedback LEQG controller (Whittle 1981;
+    /// `crocus::solver::RiskSensitiveWhittle`): needs a measurement.
+    Whittle,
 }
 
 impl Recursion {
@@ -741,6 +744,7 @@ impl Recursion {
         match self {
             Recursion::Exact => "exact",
             Recursion::Ral2021 => "ral2021",
+            Recursion::Whittle => "whittle",
         }
     }
 }

@@ -274,10 +274,10 @@ fn solver(n: Option<&Node>) -> Read<SolverSpec> {
         s.warm_start = Some(At::new(ws, w.pos));
     }
     if let Some(w) = f.opt("recursion", |n, w| n.word(w, RECURSIONS))? {
-        let r = if w.value == "ral2021" {
-            Recursion::Ral2021
-        } else {
-            Recursion::Exact
+        let r = match w.value.as_str() {
+            "ral2021" => Recursion::Ral2021,
+            "whittle" => Recursion::Whittle,
+            _ => Recursion::Exact,
         };
         s.recursion = Some(At::new(r, w.pos));
     }

@@ -26,16 +26,19 @@
 //! objective of the iterate (deterministic cost plus the noise's
 //! contribution) is [`RiskSensitive::objective`].
 
+mod closed_loop;
 mod filter;
 mod ral2021;
 mod sweep;
+mod whittle;
 
 pub use ral2021::{OnBreakdown, RiskSensitiveRal2021};
+pub use whittle::{OutputFeedback, RiskSensitiveWhittle};
 
 use super::callback::Callback;
 use super::engine::{accepts, trial_expected_improvement, Direction, DirectionFailure, Engine};
 use super::options::SolverOptions;
-use super::report::{RiskSummary, SolveReport, SolverError};
+use super::report::{RiskCondition, RiskSummary, SolveReport, SolverError};
 use super::workspace::{BackwardFailure, Workspace};
 use super::Solver;
 use crate::linalg::Mat;
@@ -78,9 +81,12 @@ impl Direction for RiskDirection {
             .sweep
             .run(problem, &self.filter, &self.noise, ws, sigma, preg, false)
             .map_err(|f| match f {
-                SweepFailure::Breakdown(knot) => {
-                    DirectionFailure::Fatal(SolverError::RiskBreakdown { iter, knot, sigma })
-                }
+                SweepFailure::Breakdown(knot) => DirectionFailure::Fatal(SolverError::RiskBreakdown {
+                    iter,
+                    knot,
+                    sigma,
+                    condition: RiskCondition::Expectation,
+                }),
                 SweepFailure::NotPositiveDefinite(t) => {
                     DirectionFailure::Backward(BackwardFailure::NotPositiveDefinite(t))
                 }
@@ -119,6 +125,31 @@ fn check(problem: &ShootingProblem, noise: &Noise, sigma: f64) -> Result<(), Noi
             what: "sigma".into(),
             why: format!("{sigma} is not finite"),
         });
+    }
+    Ok(())
+}
+
+/// Checks that `gains` has one `nu × ndx` gain per knot (any empty gain at a
+/// knot without controls).
+fn check_gains(problem: &ShootingProblem, gains: &[Mat<f64>]) -> Result<(), SolverError> {
+    let horizon = problem.horizon();
+    let ndx = problem.ndx();
+    if gains.len() != horizon {
+        return Err(SolverError::InvalidOptions(format!(
+            "evaluate_policy: {} gains for {horizon} knots",
+            gains.len()
+        )));
+    }
+    for (t, k) in gains.iter().enumerate() {
+        let nu = problem.node(t).nu();
+        // A knot without controls (an impulse) takes any empty gain.
+        if k.nrows() != nu || (nu > 0 && k.ncols() != ndx) {
+            return Err(SolverError::InvalidOptions(format!(
+                "evaluate_policy: the gain of knot {t} is {}×{}, the knot needs {nu}×{ndx}",
+                k.nrows(),
+                k.ncols()
+            )));
+        }
     }
     Ok(())
 }
@@ -222,25 +253,7 @@ impl RiskSensitive {
         us: &[Vec<f64>],
         gains: &[Mat<f64>],
     ) -> Result<PolicyEvaluation, SolverError> {
-        let horizon = self.0.problem.horizon();
-        let ndx = self.0.problem.ndx();
-        if gains.len() != horizon {
-            return Err(SolverError::InvalidOptions(format!(
-                "evaluate_policy: {} gains for {horizon} knots",
-                gains.len()
-            )));
-        }
-        for (t, k) in gains.iter().enumerate() {
-            let nu = self.0.problem.node(t).nu();
-            // A knot without controls (an impulse) takes any empty gain.
-            if k.nrows() != nu || (nu > 0 && k.ncols() != ndx) {
-                return Err(SolverError::InvalidOptions(format!(
-                    "evaluate_policy: the gain of knot {t} is {}×{}, the knot needs {nu}×{ndx}",
-                    k.nrows(),
-                    k.ncols()
-                )));
-            }
-        }
+        check_gains(&self.0.problem, gains)?;
         self.0.set_candidate(xs, us, false)?;
         self.0.calc_diff();
         let dir = &mut self.0.dir;
@@ -264,7 +277,12 @@ impl RiskSensitive {
                     true,
                 )
                 .map_err(|f| match f {
-                    SweepFailure::Breakdown(knot) => SolverError::RiskBreakdown { iter: 0, knot, sigma },
+                    SweepFailure::Breakdown(knot) => SolverError::RiskBreakdown {
+                        iter: 0,
+                        knot,
+                        sigma,
+                        condition: RiskCondition::Expectation,
+                    },
                     SweepFailure::NotPositiveDefinite(t) | SweepFailure::NonFinite(t) => {
                         SolverError::NonFiniteValueFunction {
                             iter: 0,

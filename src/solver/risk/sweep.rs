@@ -672,7 +672,7 @@ impl Sweep {
     /// (the same quantity as the policy evaluation of FDDP's expected
     /// improvement, for `O(ndx²)` per knot).
     #[inline(always)]
-    fn deterministic_prediction(&mut self, problem: &ShootingProblem, ws: &Workspace) {
+    pub(crate) fn deterministic_prediction(&mut self, problem: &ShootingProblem, ws: &Workspace) {
         let gaps = !ws.is_feasible;
         let (mut a1, mut a2) = (0.0, 0.0);
         let d = &mut self.dl;
