@@ -127,5 +127,8 @@ fn main() {
         println!("{:22} {a:8.3} {m:8.3} {b:8.3}", names[k]);
     }
     println!("ratio of the medians (risk / FDDP iteration): {:.3}", med[7] / med[6]);
-    println!("ratio of the medians (whittle / FDDP iteration): {:.3}", med[11] / med[6]);
+    println!(
+        "ratio of the medians (whittle / FDDP iteration): {:.3}",
+        med[11] / med[6]
+    );
 }

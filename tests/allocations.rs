@@ -10,7 +10,7 @@ use crocus::action::toy::{CartPole, CartPoleParams, Lqr, StateControlCost, Unicy
 use crocus::bundled;
 use crocus::noise::{Channel, Measurement, MeasurementForm, Noise};
 use crocus::problem::ShootingProblem;
-use crocus::solver::{BoxFddp, Callback, Ddp, Fddp, IterationRecord, RiskSensitive, Solver};
+use crocus::solver::{BoxFddp, Callback, Ddp, Fddp, IterationRecord, RiskSensitive, RiskSensitiveWhittle, Solver};
 
 /// The ral2021 variant's noise: full state measured in the filtered form.
 fn ral2021_noise(t: usize, ndx: usize) -> Noise {
@@ -161,7 +161,7 @@ fn run_all(parallel: bool) {
     // trot with the paper's uniform noise (full-state predictor, the fast paths).
     for form in [MeasurementForm::Predictor, MeasurementForm::Filtered] {
         let m = Arc::new(Lqr::random(6, 3, 5));
-        let p = mk(ShootingProblem::new(vec![1.0; 6], vec![m.clone(); 20], m).unwrap());
+        let p = mk(ShootingProblem::new(vec![1.0; 6], vec![m.clone(); 20], m.clone()).unwrap());
         let map = crocus::linalg::Mat::from_fn(6, 6, |i, j| if i == j { 1.0 } else { 0.1 * (i + j) as f64 / 6.0 });
         let cov = crocus::linalg::Mat::from_fn(6, 6, |i, j| if i == j { 0.02 } else { 0.001 });
         let process = Channel::new("Ω", &map, &cov).unwrap();
@@ -170,10 +170,23 @@ fn run_all(parallel: bool) {
         let meas = Measurement::new(jac, Channel::isotropic("Γ", ny, 0.01).unwrap()).unwrap();
         let noise =
             Noise::with_measurement(20, process, form, meas).with_initial(Channel::isotropic("P0", 6, 0.01).unwrap());
-        let mut rs = RiskSensitive::new(p, noise, 0.01).unwrap();
+        let mut rs = RiskSensitive::new(p, noise.clone(), 0.01).unwrap();
         rs.options_mut().th_stop = 1e-300;
         rs.options_mut().max_iter = 5;
         check_solver(&format!("RiskSensitive lqr ({form:?})"), Box::new(rs), None);
+        // The whittle recursion (one step solves a linear-quadratic problem:
+        // on the nonlinear cart-pole, iterating).
+        let p = mk(cartpole_rk4());
+        let (t, ndx) = (p.horizon(), p.ndx());
+        let ny = 3;
+        let jac = crocus::linalg::Mat::from_fn(ny, ndx, |i, j| if i == j { 1.0 } else { 0.05 * j as f64 });
+        let meas = Measurement::new(jac, Channel::isotropic("Γ", ny, 0.01).unwrap()).unwrap();
+        let noise = Noise::with_measurement(t, Channel::isotropic("Ω", ndx, 1e-4).unwrap(), form, meas)
+            .with_initial(Channel::isotropic("P0", ndx, 1e-4).unwrap());
+        let mut w = RiskSensitiveWhittle::new(p, noise, 0.01).unwrap();
+        w.options_mut().th_stop = 1e-300;
+        w.options_mut().max_iter = 5;
+        check_solver(&format!("RiskSensitiveWhittle cart-pole ({form:?})"), Box::new(w), None);
     }
     {
         let (gait, gp) = bundled::solo12_gait("trot");
@@ -186,9 +199,17 @@ fn run_all(parallel: bool) {
             MeasurementForm::Predictor,
             Measurement::full_state(Channel::isotropic("Γ", ndx, 5e-3).unwrap()),
         );
-        let mut rs = RiskSensitive::new(p, noise, 1e-6).unwrap();
+        let mut rs = RiskSensitive::new(p, noise.clone(), 1e-6).unwrap();
         rs.options_mut().max_iter = 6;
-        check_solver("RiskSensitive Solo12 trot", Box::new(rs), Some((xs, us, false)));
+        check_solver(
+            "RiskSensitive Solo12 trot",
+            Box::new(rs),
+            Some((xs.clone(), us.clone(), false)),
+        );
+        let p = mk(gp.build().unwrap());
+        let mut w = RiskSensitiveWhittle::new(p, noise, 1e-6).unwrap();
+        w.options_mut().max_iter = 6;
+        check_solver("RiskSensitiveWhittle Solo12 trot", Box::new(w), Some((xs, us, false)));
     }
     // The ral2021 variant: with and without a measurement on a random LQR
     // (kept iterating), and on the Solo12 trot.

@@ -363,7 +363,19 @@ fn controllers(f: &Fields<'_>, src: &Source) -> Result<Vec<Risk>, SpecError> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Risk {
     pub recursion: RiskRecursion,
+    /// σ, or with `of_breakdown` the fraction of the breakdown σ* to run at.
     pub sigma: f64,
+    /// `sigma: {of_breakdown: F}`: σ = F·σ*, σ* the smallest σ > 0 at which
+    /// the controller's first iteration from DDP's solution breaks down
+    /// (found by the command; F < 0 mirrors it: with positive semi-definite
+    /// costs a risk-seeking σ has no breakdown).
+    pub of_breakdown: bool,
+    /// `measurement: none`: the process noise only (the state known):
+    /// iterative LEQG.
+    pub process_only: bool,
+    /// `{scaled_ddp: s}`: DDP's gains times `s`, around DDP's nominal (what
+    /// softening alone does); no solve.
+    pub scaled_ddp: Option<f64>,
     /// `ral2021` only: keep the last gains at the regularisation cap, as
     /// the RA-L code did (`on_breakdown: keep_last_gains`).
     pub keep_last_gains: bool,
@@ -382,9 +394,31 @@ impl Risk {
     /// filtered]}` (`own`: the file's default).
     fn read(n: &Node, what: &str, src: &Source, own: bool) -> Result<Self, SpecError> {
         let e = |e| src.tree_error(e);
+        if n.is_map() {
+            if let Some(s) = n.fields(what, &["scaled_ddp"]).ok().and_then(|f| f.get("scaled_ddp")) {
+                let scale = s.positive(&format!("{what}.scaled_ddp")).map_err(e)?.value;
+                return Ok(Self {
+                    recursion: RiskRecursion::Exact,
+                    sigma: 0.0,
+                    of_breakdown: false,
+                    process_only: false,
+                    scaled_ddp: Some(scale),
+                    keep_last_gains: false,
+                    own: false,
+                    form: MeasurementForm::Predictor,
+                });
+            }
+        }
         let cf = n
-            .fields(what, &["recursion", "sigma", "on_breakdown", "nominal", "form"])
+            .fields(
+                what,
+                &["recursion", "sigma", "on_breakdown", "nominal", "form", "measurement"],
+            )
             .map_err(e)?;
+        let process_only = cf
+            .opt("measurement", |n, w| n.word(w, &["none", "contact"]))
+            .map_err(e)?
+            .is_some_and(|m| m.value == "none");
         let form = match cf
             .opt("form", |n, w| n.word(w, &["predictor", "filtered"]))
             .map_err(e)?
@@ -399,12 +433,37 @@ impl Risk {
         let rec = cf
             .with("recursion", |n, w| n.word(w, &["exact", "ral2021", "whittle"]))
             .map_err(e)?;
-        let sigma = cf.with("sigma", |n, w| n.number(w)).map_err(e)?.value;
         let recursion = match rec.value.as_str() {
             "ral2021" => RiskRecursion::Ral2021,
             "whittle" => RiskRecursion::Whittle,
             _ => RiskRecursion::Exact,
         };
+        let sn = cf.req("sigma").map_err(e)?;
+        let (sigma, of_breakdown) = if sn.is_map() {
+            let sf = sn.fields(&format!("{what}.sigma"), &["of_breakdown"]).map_err(e)?;
+            let f = sf.with("of_breakdown", |n, w| n.number(w)).map_err(e)?;
+            if f.value == 0.0 || !f.value.is_finite() {
+                return Err(src.error_at(f.pos, format!("{what}.sigma.of_breakdown: a non-zero fraction of σ*")));
+            }
+            if recursion == RiskRecursion::Ral2021 {
+                return Err(src.error_at(
+                    f.pos,
+                    format!("{what}.sigma.of_breakdown: the ral2021 recursion has no breakdown check; give σ"),
+                ));
+            }
+            (f.value, true)
+        } else {
+            (sn.number(&format!("{what}.sigma")).map_err(e)?.value, false)
+        };
+        if process_only && recursion != RiskRecursion::Exact {
+            return Err(src.error_at(
+                sn.pos,
+                format!(
+                    "{what}.measurement: `none` (process noise only) is iterative LEQG, the exact recursion's case; \
+                     give `recursion: exact`"
+                ),
+            ));
+        }
         let keep = cf
             .opt("on_breakdown", |n, w| n.word(w, &["fail", "keep_last_gains"]))
             .map_err(e)?;
@@ -427,6 +486,9 @@ impl Risk {
         Ok(Self {
             recursion,
             sigma,
+            of_breakdown,
+            process_only,
+            scaled_ddp: None,
             keep_last_gains,
             own,
             form,
@@ -441,10 +503,20 @@ impl Risk {
     /// The controller's name in tables: `Risk-Contact (ral2021, σ = 10,
     /// filtered, last gains, own nominal)`.
     pub fn label(&self, model: &str) -> String {
+        if let Some(s) = self.scaled_ddp {
+            return format!("DDP ×{s}");
+        }
+        let (model, sigma) = (
+            if self.process_only { "LEQG" } else { model },
+            if self.of_breakdown {
+                format!("{}σ*", self.sigma)
+            } else {
+                self.sigma.to_string()
+            },
+        );
         format!(
-            "{model} ({}, σ = {}{}{}{})",
+            "{model} ({}, σ = {sigma}{}{}{})",
             self.recursion(),
-            self.sigma,
             if self.form == MeasurementForm::Filtered {
                 ", filtered"
             } else {
@@ -500,31 +572,155 @@ pub(crate) fn solve_risk(
     risk: Risk,
     ddp: &Solution,
 ) -> Result<Solution, ExperimentError> {
-    let mut noise = noise;
-    if let Some((form, _)) = &mut noise.measurement {
-        *form = risk.form;
+    if let Some(scale) = risk.scaled_ddp {
+        let mut s = ddp.clone();
+        for k in s.K.iter_mut() {
+            k.as_mut_slice().iter_mut().for_each(|v| *v *= scale);
+        }
+        s.Kp_norm
+            .iter_mut()
+            .chain(s.Kd_norm.iter_mut())
+            .for_each(|v| *v *= scale);
+        s.problem = label.to_string();
+        return Ok(s);
     }
-    let problem = crate::dsl::load(problem_path)?.problem;
+    let noise = controller_noise(noise, &risk);
     let fail = |message: String| ExperimentError::Controller {
         controller: label.to_string(),
         message,
     };
-    let recursion = risk.recursion;
-    let choice = SolverChoice::RiskSensitive {
+    let (sigma, label) = if risk.of_breakdown {
+        let star = breakdown_sigma(label, problem_path, &noise, &risk, ddp)?;
+        let sigma = risk.sigma * star;
+        (sigma, label.replacen("σ*", &format!("σ* = {sigma:.3e}"), 1))
+    } else {
+        (risk.sigma, label.to_string())
+    };
+    let problem = crate::dsl::load(problem_path)?.problem;
+    let mut rs = risk_choice(noise, sigma, &risk)
+        .build(problem, SolverOptions::default())
+        .map_err(|e| fail(e.to_string()))?;
+    let r = rs.solve_from(&ddp.xs, &ddp.us, true).map_err(|e| fail(e.to_string()))?;
+    Ok(Solution::from_solver(&label, rs.as_ref(), &r))
+}
+
+/// The noise a controller plans against: the study's, in the controller's
+/// measurement form, or its process noise alone (`measurement: none`).
+fn controller_noise(mut noise: Noise, risk: &Risk) -> Noise {
+    if risk.process_only {
+        noise.measurement = None;
+    }
+    if let Some((form, _)) = &mut noise.measurement {
+        *form = risk.form;
+    }
+    noise
+}
+
+fn risk_choice(noise: Noise, sigma: f64, risk: &Risk) -> SolverChoice {
+    SolverChoice::RiskSensitive {
         noise,
-        sigma: risk.sigma,
-        recursion,
+        sigma,
+        recursion: risk.recursion,
         on_breakdown: if risk.keep_last_gains {
             OnBreakdown::KeepLastGains
         } else {
             OnBreakdown::Fail
         },
+    }
+}
+
+/// The breakdown σ* of a controller: the smallest σ > 0 at which its first
+/// iteration from DDP's solution fails with a `RiskBreakdown` (bracketed by
+/// doubling or halving from σ = 1, then bisected in log scale to 0.1 %;
+/// the largest σ found to exist is returned).
+pub(crate) fn breakdown_sigma(
+    label: &str,
+    problem_path: &Path,
+    noise: &Noise,
+    risk: &Risk,
+    ddp: &Solution,
+) -> Result<f64, ExperimentError> {
+    let fail = |message: String| ExperimentError::Controller {
+        controller: label.to_string(),
+        message,
     };
-    let mut rs = choice
-        .build(problem, SolverOptions::default())
-        .map_err(|e| fail(e.to_string()))?;
-    let r = rs.solve_from(&ddp.xs, &ddp.us, true).map_err(|e| fail(e.to_string()))?;
-    Ok(Solution::from_solver(label, rs.as_ref(), &r))
+    let exists = |sigma: f64| -> Result<bool, ExperimentError> {
+        let options = SolverOptions {
+            max_iter: 1,
+            ..SolverOptions::default()
+        };
+        let problem = crate::dsl::load(problem_path)?.problem;
+        let mut rs = risk_choice(noise.clone(), sigma, risk)
+            .build(problem, options)
+            .map_err(|e| fail(e.to_string()))?;
+        Ok(!matches!(
+            rs.solve_from(&ddp.xs, &ddp.us, true),
+            Err(crate::solver::SolverError::RiskBreakdown { .. })
+        ))
+    };
+    let (mut lo, mut hi) = (1.0_f64, 1.0_f64);
+    if exists(1.0)? {
+        while exists(2.0 * hi)? {
+            hi *= 2.0;
+            if hi > 1e12 {
+                return Err(fail("no risk breakdown up to σ = 1e12: give σ".into()));
+            }
+        }
+        lo = hi;
+        hi *= 2.0;
+    } else {
+        while !exists(0.5 * lo)? {
+            lo *= 0.5;
+            if lo < 1e-12 {
+                return Err(fail("the expectation does not exist even at σ = 1e-12".into()));
+            }
+        }
+        hi = lo;
+        lo *= 0.5;
+    }
+    while hi / lo > 1.001 {
+        let mid = (lo * hi).sqrt();
+        if exists(mid)? {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(lo)
+}
+
+/// The exact `J(σ)` and `E[L]` of a solution's policy on the local
+/// linear-Gaussian model of `problem_path` under `noise` (the study's, with
+/// its measurement): a `whittle` solution's gains on its own estimator, any
+/// other's on the Kalman filter. `None` when `E exp(σL)` is infinite.
+pub(crate) fn evaluate_solution(
+    problem_path: &Path,
+    noise: &Noise,
+    sigma: f64,
+    nominal: &Solution,
+    gains: &Solution,
+) -> Result<Option<[f64; 2]>, ExperimentError> {
+    use crate::solver::{RiskSensitive, RiskSensitiveWhittle, SolverError};
+    let problem = crate::dsl::load(problem_path)?.problem;
+    let fail = |message: String| ExperimentError::Controller {
+        controller: gains.problem.clone(),
+        message,
+    };
+    let whittle = gains.risk.as_ref().is_some_and(|r| r.recursion == "whittle");
+    let result = if whittle {
+        RiskSensitiveWhittle::new(problem, noise.clone(), sigma)
+            .map_err(|e| fail(e.to_string()))?
+            .evaluate_policy(&nominal.xs, &nominal.us, &gains.K)
+    } else {
+        RiskSensitive::new(problem, noise.clone(), sigma)
+            .map_err(|e| fail(e.to_string()))?
+            .evaluate_policy(&nominal.xs, &nominal.us, &gains.K)
+    };
+    match result {
+        Ok(e) => Ok(Some([e.objective, e.expected])),
+        Err(SolverError::RiskBreakdown { .. }) => Ok(None),
+        Err(e) => Err(fail(e.to_string())),
+    }
 }
 
 /// Creates the output directory `out` (and its parents) if needed.

@@ -48,8 +48,8 @@ use serde::{Deserialize, Serialize};
 
 use super::plot::{colour, figure, key, legend, Drawn};
 use super::{
-    contact_noise, controllers, create, noise_section, simulator, solve_risk, window_start, write, ExperimentError,
-    Outcome, Reference, RunOptions,
+    breakdown_sigma, contact_noise, controllers, create, evaluate_solution, noise_section, simulator, solve_risk,
+    window_start, write, ExperimentError, Outcome, Reference, Risk, RunOptions,
 };
 use crate::dsl::tree::Node;
 use crate::dsl::Source;
@@ -71,6 +71,7 @@ const KEYS: &[&str] = &[
     "success",
     "nominal",
     "simulator",
+    "evaluate",
 ];
 
 /// The four base error norms of Fig. 11: position, orientation, linear and
@@ -128,6 +129,15 @@ pub struct Study {
     pub floor: f64,
     /// Per controller, its run on flat ground (no blocks).
     pub flat: Vec<RunRecord>,
+    /// The σ of the policy evaluation (`evaluate: {of_breakdown: F}`: F times
+    /// the exact recursion's breakdown σ*), if asked for.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub evaluation_sigma: Option<f64>,
+    /// Per controller, the exact `[J(σ), E[L]]` of its policy on the local
+    /// linear-Gaussian model of the study's noise (`None`: `E exp(σL)` is
+    /// infinite for it).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub evaluation: Vec<Option<[f64; 2]>>,
 }
 
 /// One controller's run on one sample.
@@ -380,6 +390,15 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
     let start = window_start(&noise, src, WindowStart::Apex)?;
     let (process, full_state, after, foot) = (noise.process, noise.full_state, noise.after_touchdown, noise.foot);
     let risks = controllers(&f, src)?;
+    // `evaluate: {of_breakdown: F}`: every policy's exact J(σ) and E[L] at
+    // σ = F·σ*, σ* the exact recursion's breakdown.
+    let evaluate = match f.get("evaluate") {
+        Some(n) => {
+            let ef = n.fields("evaluate", &["of_breakdown"]).map_err(e)?;
+            Some(ef.with("of_breakdown", |n, w| n.positive(w)).map_err(e)?.value)
+        }
+        None => None,
+    };
     let threshold = match f.get("success") {
         Some(n) => {
             let sf = n.fields("success", &["base_velocity_error"]).map_err(e)?;
@@ -425,18 +444,59 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
             ContactModel::Contact(FootVariances::isotropic(foot.0, foot.1)),
         )?;
         let risky = solve_risk(&label, &problem_path, noise, *risk, ddp)?;
-        progress(&format!(
-            "{label}: {} iterations, final regularisation {:e} ({:.1} s)",
-            risky.report.iter,
-            risky.report.preg,
-            started.elapsed().as_secs_f64()
-        ));
+        if risk.scaled_ddp.is_some() {
+            progress(&format!("{label}: DDP's gains scaled"));
+        } else {
+            progress(&format!(
+                "{}: {} iterations, final regularisation {:e} ({:.1} s)",
+                risky.problem,
+                risky.report.iter,
+                risky.report.preg,
+                started.elapsed().as_secs_f64()
+            ));
+        }
         if let Some(k) = risky.risk.as_ref().and_then(|r| r.kept_gains.as_ref()) {
             progress(&format!("{label}: {}", k.summary()));
         }
         solutions.push(risky);
     }
     let ddp = &solutions[0];
+    let (evaluation_sigma, evaluation) = match evaluate {
+        None => (None, Vec::new()),
+        Some(fraction) => {
+            let started = Instant::now();
+            let noise = contact_noise(
+                "the evaluation",
+                &model,
+                &ddp.xs[..horizon],
+                &window,
+                (process, full_state),
+                ContactModel::Contact(FootVariances::isotropic(foot.0, foot.1)),
+            )?;
+            let exact = Risk {
+                recursion: crate::solver::RiskRecursion::Exact,
+                sigma: 1.0,
+                of_breakdown: true,
+                process_only: false,
+                scaled_ddp: None,
+                keep_last_gains: false,
+                own: false,
+                form: crate::noise::MeasurementForm::Predictor,
+            };
+            let star = breakdown_sigma("the evaluation", &problem_path, &noise, &exact, ddp)?;
+            let sigma = fraction * star;
+            let mut values = Vec::new();
+            for (i, s) in solutions.iter().enumerate() {
+                let nominal = if i > 0 && risks[i - 1].own { s } else { ddp };
+                values.push(evaluate_solution(&problem_path, &noise, sigma, nominal, s)?);
+            }
+            progress(&format!(
+                "policy evaluation at σ = {sigma:.3e} ({fraction} σ*, σ* = {star:.3e} of the exact recursion; {:.1} s)",
+                started.elapsed().as_secs_f64()
+            ));
+            (Some(sigma), values)
+        }
+    };
 
     // The planned footholds and the floor.
     let names: Vec<&str> = feet.iter().map(String::as_str).collect();
@@ -504,6 +564,8 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
         footholds,
         floor,
         flat: Vec::new(),
+        evaluation_sigma,
+        evaluation,
     };
     // Both policies around DDP's nominal trajectory and feed-forward (or,
     // with `nominal: own`, each around its own).
@@ -844,6 +906,39 @@ fn finish(study: &Study, records: &[SampleRecord], acc: &[Vec<Acc>], out: &Path)
             let _ = writeln!(table, "\n{c}: {k}.");
         }
     }
+    // The arena: one row per controller.
+    let mut arena = String::from("| controller |");
+    for h in &study.h_max {
+        let _ = write!(arena, " success, ≤ {:.0} mm |", 1e3 * h);
+    }
+    let _ = write!(arena, " \\|Kp\\|/\\|Kp_DDP\\| | \\|Kd\\|/\\|Kd_DDP\\| |");
+    if let Some(s) = study.evaluation_sigma {
+        let _ = write!(arena, " J(σ = {s:.3e}) | E[L] |");
+    }
+    let _ = write!(arena, "\n|---|{}---|---|", "---|".repeat(study.h_max.len()));
+    if study.evaluation_sigma.is_some() {
+        arena.push_str("---|---|");
+    }
+    arena.push('\n');
+    for (c, name) in study.controllers.iter().enumerate() {
+        let _ = write!(arena, "| {name} |");
+        for b in 0..study.h_max.len() {
+            let rs: Vec<&SampleRecord> = records.iter().filter(|r| r.batch == b).collect();
+            let s = rs.iter().filter(|r| r.runs[c].success).count();
+            let _ = write!(arena, " {:.1} % |", 100.0 * s as f64 / rs.len().max(1) as f64);
+        }
+        let g = study.mean_gains[c];
+        let _ = write!(arena, " {:.3} | {:.3} |", g[0] / g0[0], g[1] / g0[1]);
+        if study.evaluation_sigma.is_some() {
+            match study.evaluation.get(c).copied().flatten() {
+                Some([j, el]) => {
+                    let _ = write!(arena, " {j:.6e} | {el:.6e} |");
+                }
+                None => arena.push_str(" ∞ (breakdown) | |"),
+            }
+        }
+        arena.push('\n');
+    }
     let summary = serde_json::json!({
         "experiment": "trot_monte_carlo",
         "file": study.file,
@@ -854,8 +949,14 @@ fn finish(study: &Study, records: &[SampleRecord], acc: &[Vec<Acc>], out: &Path)
         "criterion": {"base_velocity_error_below": study.threshold},
         "batches": batches,
     });
+    let mut summary = summary;
+    if let Some(sigma) = study.evaluation_sigma {
+        summary["evaluation_sigma"] = sigma.into();
+        summary["evaluation"] = serde_json::json!(study.evaluation);
+    }
     let mut files = Vec::new();
     write(out, "table.md", &table, &mut files)?;
+    write(out, "arena.md", &arena, &mut files)?;
     write(
         out,
         "summary.json",
@@ -878,6 +979,7 @@ fn finish(study: &Study, records: &[SampleRecord], acc: &[Vec<Acc>], out: &Path)
             &root, study, &acc[b], *h
         ));
     }
+    let table = format!("{table}\n{arena}");
     Ok(Outcome { summary, table, files })
 }
 

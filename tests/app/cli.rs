@@ -683,8 +683,8 @@ fn ral2021_keeps_its_last_gains_when_asked() {
     assert!(err.contains("a setting of the ral2021 recursion"), "{err}");
 }
 
-/// `crocus evaluate` on the bundled risk-sensitive solutions (the exact and
-/// the ral2021 swing): it prints `J(σ)` and `E[L]` of the policy, with
+/// `crocus evaluate` on the bundled risk-sensitive solutions (the exact,
+/// the ral2021 and the whittle swing): it prints `J(σ)` and `E[L]` of the policy, with
 /// `J ≥ E[L]` for σ > 0 and `J ≤ E[L]` for σ < 0 (Jensen), the same as the
 /// library's `evaluate_policy`; a DDP solution of the same motion is
 /// evaluated against the risk file's noise (`--problem`). A σ past the
@@ -702,9 +702,19 @@ fn evaluate_prints_the_exact_objective_of_a_policy() {
             .unwrap_or_else(|| panic!("no `{key}` in\n{text}"));
         line.rsplit("= ").next().unwrap().trim().parse().unwrap()
     };
-    for name in ["swing_risk", "swing_ral2021"] {
-        let file = problem_file(&format!("solo12/{name}.yaml"));
-        let (code, _, err) = crocus(&["solve", &file, "--quiet", "--out", &out(name)]);
+    for (name, stem, recursion) in [
+        ("swing_risk", "swing_risk", None),
+        ("swing_ral2021", "swing_ral2021", None),
+        ("swing_whittle", "swing_risk", Some("whittle")),
+    ] {
+        let file = problem_file(&format!("solo12/{stem}.yaml"));
+        let mut solve = vec!["solve", file.as_str(), "--quiet"];
+        if let Some(r) = recursion {
+            solve.extend(["--recursion", r]);
+        }
+        let dir_out = out(name);
+        solve.extend(["--out", dir_out.as_str()]);
+        let (code, _, err) = crocus(&solve);
         assert_eq!(code, 0, "{err}");
         let solution = format!("{}/solution.json", out(name));
         for sigma in [None, Some("-0.5")] {
@@ -718,7 +728,7 @@ fn evaluate_prints_the_exact_objective_of_a_policy() {
             let s: f64 = match sigma {
                 Some(s) => s.parse().unwrap(),
                 None => {
-                    if name == "swing_risk" {
+                    if stem == "swing_risk" {
                         1e-3
                     } else {
                         10.0
@@ -737,8 +747,14 @@ fn evaluate_prints_the_exact_objective_of_a_policy() {
             };
             let horizon = p.problem.horizon();
             let noise = p.noise.as_ref().unwrap().noise(&sol.xs[..horizon]).unwrap();
-            let mut rs = crocus::solver::RiskSensitive::new(p.problem, noise, s).unwrap();
-            let e = rs.evaluate_policy(&sol.xs, &sol.us, &sol.K).unwrap();
+            let e = if recursion == Some("whittle") {
+                assert!(text.contains("its risk-sensitive filter (whittle)"), "{text}");
+                let mut w = crocus::solver::RiskSensitiveWhittle::new(p.problem, noise, s).unwrap();
+                w.evaluate_policy(&sol.xs, &sol.us, &sol.K).unwrap()
+            } else {
+                let mut rs = crocus::solver::RiskSensitive::new(p.problem, noise, s).unwrap();
+                rs.evaluate_policy(&sol.xs, &sol.us, &sol.K).unwrap()
+            };
             assert!(
                 (e.objective - j).abs() <= 1e-9 * j.abs(),
                 "{name}: {} vs {j}",
@@ -770,6 +786,13 @@ fn evaluate_prints_the_exact_objective_of_a_policy() {
     let (code, _, err) = crocus(&["evaluate", &risk, "--sigma", "1"]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("risk breakdown at knot"), "{err}");
+    let whittle = format!("{}/solution.json", out("swing_whittle"));
+    let (code, _, err) = crocus(&["evaluate", &whittle, "--sigma", "1"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("risk breakdown at"), "{err}");
+    let (code, _, err) = crocus(&["evaluate", &whittle, "--sigma", "inf"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(!err.contains("panicked"), "{err}");
     let (code, _, err) = crocus(&["evaluate", &ddp]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("no `solver.noise` section"), "{err}");

@@ -86,6 +86,38 @@ fn bad_experiment_files_are_located_errors() {
             "block.under: 'FR_FOOT' never swings",
         ),
         (("recursion: exact", "recursion: exactly"), "controllers[0].recursion"),
+        (
+            (
+                "{recursion: exact, sigma: 1.0}",
+                "{recursion: exact, sigma: {of_breakdown: 0}}",
+            ),
+            "controllers[0].sigma.of_breakdown: a non-zero fraction of σ*",
+        ),
+        (
+            (
+                "{recursion: exact, sigma: 1.0}",
+                "{recursion: exact, sigma: {of_breakdwn: 0.5}}",
+            ),
+            "unknown key 'of_breakdwn'",
+        ),
+        (
+            (
+                "{recursion: ral2021, sigma: -7.5}",
+                "{recursion: ral2021, sigma: {of_breakdown: 0.5}}",
+            ),
+            "the ral2021 recursion has no breakdown check",
+        ),
+        (
+            (
+                "{recursion: exact, sigma: 1.0}",
+                "{recursion: whittle, measurement: none, sigma: 1.0}",
+            ),
+            "give `recursion: exact`",
+        ),
+        (
+            ("{recursion: exact, sigma: 1.0}", "{scaled_ddp: -1}"),
+            "controllers[0].scaled_ddp",
+        ),
         (("height: 0.03}", "height: -0.03}"), "block.height"),
         (("stiffness: 1.0e5", "stiffness: 0"), "simulator.stiffness"),
     ] {

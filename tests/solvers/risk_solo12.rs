@@ -278,3 +278,62 @@ fn contact_uncertainty_moves_the_gains_at_second_order() {
         assert!((3.6..4.4).contains(&(d2 / d1)), "{report}");
     }
 }
+
+/// Whittle's optimal output feedback on the same pass: the contact
+/// uncertainty moves its gains at **first order** in σ, with the sign of σ
+/// (theory: `K_w = K_σ(I − σVΠ)⁻¹`, and Γ_c grows `V` in the landing
+/// window). Same setting as above (Ω = 1e-4·I, Γ_fs = 5e-3·I, Γ_c × 0
+/// against × 1e6, one pass at DDP's solution): at σ = 0 `|Kp|` before
+/// touch-down does not see Γ_c; at σ = ±2.5e-6 and ±5e-6 the change is
+/// positive for σ > 0 (stiffer) and negative for σ < 0 (softer), its odd
+/// part doubles with σ and dominates (measured +0.114 / −0.105 at ±2.5e-6,
+/// +0.239 / −0.201 at ±5e-6 on |Kp| = 122.06), 6·10⁴ times the paper's
+/// recursion's change.
+#[test]
+fn contact_uncertainty_moves_whittle_gains_at_first_order() {
+    use crocus::solver::RiskSensitiveWhittle;
+    let p = swing();
+    let (xs0, us0) = p.guess.clone().unwrap();
+    let (plan, touchdown) = plan(&p);
+    let schedule = landing_window(&plan, 4);
+    let model = p.model.clone().unwrap();
+    let mut ddp = Ddp::new(p.problem);
+    assert!(ddp.solve_from(&xs0, &us0, false).unwrap().converged());
+    let (T, ndx) = (ddp.problem().horizon(), ddp.problem().ndx());
+    let pass = |sigma: f64, scale: f64| {
+        let foot = FootVariances::isotropic(5e-4 * scale, 1e-4 * scale);
+        let full = Channel::isotropic("Γ_fs", ndx, 5e-3).unwrap();
+        let ms = ContactNoise::new(full, ContactModel::Contact(foot))
+            .measurements(&model, &ddp.xs()[..T], &schedule)
+            .unwrap();
+        let noise = Noise {
+            process: vec![Channel::isotropic("Ω", ndx, 1e-4).unwrap(); T],
+            measurement: Some((MeasurementForm::Predictor, ms)),
+            initial: Channel::none(ndx),
+        };
+        let mut w = RiskSensitiveWhittle::new(swing().problem, noise, sigma).unwrap();
+        w.set_candidate(ddp.xs(), ddp.us(), true).unwrap();
+        w.calc_diff();
+        w.backward_pass().unwrap();
+        kp(&w.K()[touchdown - 1])
+    };
+    let change = |sigma: f64| pass(sigma, 1e6) - pass(sigma, 0.0);
+    let k0 = pass(0.0, 0.0);
+    let d0 = change(0.0);
+    assert!(d0.abs() <= 1e-12 * k0, "σ = 0: Γ_c moves |Kp| {k0} by {d0:e}");
+    let (s1, s2) = (2.5e-6, 5e-6);
+    let [p1, m1, p2, m2] = [s1, -s1, s2, -s2].map(change);
+    let report = format!("Γ_c changes |Kp| {k0} by {p1:e}, {m1:e} at σ = ±{s1:e} and {p2:e}, {m2:e} at ±{s2:e}");
+    eprintln!("{report}");
+    assert!(p1 > 1e-6 * k0 && p2 > 0.0, "stiffer for σ > 0: {report}");
+    assert!(m1 < -1e-6 * k0 && m2 < 0.0, "softer for σ < 0: {report}");
+    // The odd part (first order) doubles with σ and dominates the even part
+    // (the O(σ²) term, measured 4 % and 9 % of it).
+    let (odd1, odd2) = ((p1 - m1) / 2.0, (p2 - m2) / 2.0);
+    assert!((1.9..2.1).contains(&(odd2 / odd1)), "first order: {report}");
+    for (p, m) in [(p1, m1), (p2, m2)] {
+        assert!((p + m).abs() / 2.0 < 0.15 * (p - m) / 2.0, "mostly odd in σ: {report}");
+    }
+    // The paper's recursion moves at 1.7e-6 here (the test above): 10⁵ times less.
+    assert!(odd1 > 1e4 * 1.744e-6, "{report}");
+}

@@ -19,7 +19,9 @@
 //!   `ℒ = [[C_f, 0], [ĜHC_f, ĜD_f]]`.
 //!
 //! The value `J_t(z) = (1/σ) log E exp(σ·cost from t) = ½zᵀS_tz + s_tᵀz + c_t`
-//! follows, from `(S', s', c')`: with `W = (I − σℒᵀS'ℒ)⁻¹` (Cholesky; its
+//! follows, from `(S', s', c')` (the expectation taken over ω and then γ,
+//! independent, with the blocks `ℒ_ω`, `ℒ_γ` of `ℒ`'s columns in turn): with
+//! `W = (I − σℒᵀS'ℒ)⁻¹` (Cholesky; its
 //! failure is the breakdown: `E exp(σL)` is infinite),
 //! `Ŝ = S' + σS'ℒWℒᵀS'`, `ŝ = s' + σS'ℒWℒᵀs'`,
 //! `ĉ = c' + (σ/2)s'ᵀℒWℒᵀs' − (1/2σ) log det(I − σℒᵀS'ℒ)` (at σ = 0,
@@ -108,9 +110,17 @@ impl ClosedLoop {
         let nz = 2 * n;
         let nu = problem.nu_max();
         let sizes: Vec<usize> = (0..problem.horizon())
-            .map(|t| noise.process[t].sources() + noise.measurement.as_ref().map_or(0, |(_, ms)| ms[t].noise.sources()))
+            .flat_map(|t| {
+                [
+                    noise.process[t].sources(),
+                    noise.measurement.as_ref().map_or(0, |(_, ms)| ms[t].noise.sources()),
+                ]
+            })
             .collect();
-        let nb = sizes.iter().copied().max().unwrap_or(0);
+        let nb = (0..problem.horizon())
+            .map(|t| sizes[2 * t] + sizes[2 * t + 1])
+            .max()
+            .unwrap_or(0);
         let mut chols: Vec<Cholesky> = Vec::new();
         for &k in &sizes {
             if !chols.iter().any(|c| c.dim() == k) {
@@ -265,50 +275,95 @@ impl ClosedLoop {
                 1.0,
             );
 
-            // The expectation over ξ, in place on (S', s', c').
-            let lcl = self.lcl.as_ref().submatrix(0, 0, 2 * n, nb);
+            // The expectation over ξ, in place on (S', s', c'): the sources
+            // ω and γ are independent, E = E_γ E_ω exactly, one block of ℒ's
+            // columns after the other (ℒ_ω = [C_f; X_e], X_e = 0 in the
+            // predictor form; ℒ_γ = [0; ĜD_f]), skipping the zero blocks.
             let mut chat = c_next;
-            if nb > 0 {
-                let mut p = self.p.as_mut().submatrix_mut(0, 0, 2 * n, nb);
-                gemm(p.rb_mut(), Op::Set, self.s_next.as_ref(), lcl, 1.0);
+            for (c0, nbb, top, bottom) in [(0, nw, true, filtered), (nw, ng, false, true)] {
+                if nbb == 0 {
+                    continue;
+                }
+                let lb = self.lcl.as_ref().submatrix(0, c0, 2 * n, nbb);
+                let mut p = self.p.as_mut().submatrix_mut(0, 0, 2 * n, nbb);
+                let sn = self.s_next.as_ref();
+                let mut op = Op::Set;
+                if top {
+                    gemm(
+                        p.rb_mut(),
+                        op,
+                        sn.submatrix(0, 0, 2 * n, n),
+                        lb.submatrix(0, 0, n, nbb),
+                        1.0,
+                    );
+                    op = Op::Add;
+                }
+                if bottom {
+                    gemm(
+                        p.rb_mut(),
+                        op,
+                        sn.submatrix(0, n, 2 * n, n),
+                        lb.submatrix(n, 0, n, nbb),
+                        1.0,
+                    );
+                }
+                if sigma == 0.0 {
+                    let mut tr = 0.0;
+                    for j in 0..nbb {
+                        tr += dot(lb.col_as_slice(j), p.rb().col_as_slice(j));
+                    }
+                    chat.iter_mut().for_each(|c| *c += 0.5 * tr);
+                    continue;
+                }
                 let i = self
                     .chols
                     .iter()
-                    .position(|c| c.dim() == nb)
+                    .position(|c| c.dim() == nbb)
                     .expect("sized at construction");
                 let chol = &mut self.chols[i];
-                if sigma == 0.0 {
-                    let mut tr = 0.0;
-                    for j in 0..nb {
-                        tr += dot(lcl.col_as_slice(j), p.rb().col_as_slice(j));
-                    }
-                    chat.iter_mut().for_each(|c| *c += 0.5 * tr);
-                } else {
-                    let mut cm = chol.storage_mut();
-                    gemm_lower(cm.rb_mut(), Op::Set, lcl.transpose(), p.rb(), -sigma);
-                    let diag = &mut self.diag[..nb];
-                    for (k, dk) in diag.iter_mut().enumerate() {
-                        *dk = cm[(k, k)];
-                    }
-                    add_diagonal(cm.rb_mut(), 1.0);
-                    chol.factor_in_place()
-                        .map_err(|_| ClosedLoopFailure::Breakdown(Some(t)))?;
-                    let ld = chol.log_det_identity_plus(diag);
-                    // X = P (I − σℒᵀS'ℒ)⁻¹; Ŝ = S' + σXPᵀ; ŝ = s' + σX(ℒᵀs').
-                    let mut x = self.x.as_mut().submatrix_mut(0, 0, 2 * n, nb);
-                    copy(x.rb_mut(), p.rb());
-                    chol.solve_right_in_place(x.rb_mut());
-                    for q in 0..passes {
-                        let w = &mut self.w[..nb];
-                        gemv_t(w, Op::Set, lcl, &self.v_next[q], 1.0);
-                        let wv = &mut self.wv[..nb];
-                        wv.copy_from_slice(w);
-                        chol.solve_vec_in_place(wv);
-                        chat[q] += 0.5 * sigma * dot(w, wv) - ld / (2.0 * sigma);
-                        gemv(&mut self.v_next[q], Op::Add, x.rb(), w, sigma);
-                    }
-                    gemm(self.s_next.as_mut(), Op::Add, x.rb(), p.rb().transpose(), sigma);
+                let mut cm = chol.storage_mut();
+                let mut op = Op::Set;
+                if top {
+                    gemm_lower(
+                        cm.rb_mut(),
+                        op,
+                        lb.submatrix(0, 0, n, nbb).transpose(),
+                        p.rb().submatrix(0, 0, n, nbb),
+                        -sigma,
+                    );
+                    op = Op::Add;
                 }
+                if bottom {
+                    gemm_lower(
+                        cm.rb_mut(),
+                        op,
+                        lb.submatrix(n, 0, n, nbb).transpose(),
+                        p.rb().submatrix(n, 0, n, nbb),
+                        -sigma,
+                    );
+                }
+                let diag = &mut self.diag[..nbb];
+                for (k, dk) in diag.iter_mut().enumerate() {
+                    *dk = cm[(k, k)];
+                }
+                add_diagonal(cm.rb_mut(), 1.0);
+                chol.factor_in_place()
+                    .map_err(|_| ClosedLoopFailure::Breakdown(Some(t)))?;
+                let ld = chol.log_det_identity_plus(diag);
+                // X = P (I − σℒ_bᵀS'ℒ_b)⁻¹; Ŝ = S' + σXPᵀ; ŝ = s' + σX(ℒ_bᵀs').
+                let mut x = self.x.as_mut().submatrix_mut(0, 0, 2 * n, nbb);
+                copy(x.rb_mut(), p.rb());
+                chol.solve_right_in_place(x.rb_mut());
+                for q in 0..passes {
+                    let w = &mut self.w[..nbb];
+                    gemv_t(w, Op::Set, lb, &self.v_next[q], 1.0);
+                    let wv = &mut self.wv[..nbb];
+                    wv.copy_from_slice(w);
+                    chol.solve_vec_in_place(wv);
+                    chat[q] += 0.5 * sigma * dot(w, wv) - ld / (2.0 * sigma);
+                    gemv(&mut self.v_next[q], Op::Add, x.rb(), w, sigma);
+                }
+                gemm(self.s_next.as_mut(), Op::Add, x.rb(), p.rb().transpose(), sigma);
             }
 
             // S = Q_z + 𝒜ᵀŜ𝒜, s = q_z + 𝒜ᵀ(ŝ + Ŝ𝒷), c.
