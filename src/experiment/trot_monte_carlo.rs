@@ -430,20 +430,21 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
         "DDP: {} iterations, cost {:.6e} ({seconds:.1} s)",
         ddp.report.iter, ddp.report.cost
     ));
+    // The study's noise, along DDP's states: what every controller plans
+    // against and every policy is evaluated under.
+    let noise = contact_noise(
+        "the study's noise",
+        &model,
+        &ddp.xs[..horizon],
+        &window,
+        (process, full_state),
+        ContactModel::Contact(FootVariances::isotropic(foot.0, foot.1)),
+    )?;
     let mut solutions = vec![ddp];
     for risk in &risks {
         let label = risk.label("Risk-Contact");
         let started = Instant::now();
-        let ddp = &solutions[0];
-        let noise = contact_noise(
-            &label,
-            &model,
-            &ddp.xs[..horizon],
-            &window,
-            (process, full_state),
-            ContactModel::Contact(FootVariances::isotropic(foot.0, foot.1)),
-        )?;
-        let risky = solve_risk(&label, &problem_path, noise, *risk, ddp)?;
+        let risky = solve_risk(&label, &problem_path, noise.clone(), *risk, &solutions[0])?;
         if risk.scaled_ddp.is_some() {
             progress(&format!("{label}: DDP's gains scaled"));
         } else {
@@ -465,14 +466,6 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
         None => (None, Vec::new()),
         Some(fraction) => {
             let started = Instant::now();
-            let noise = contact_noise(
-                "the evaluation",
-                &model,
-                &ddp.xs[..horizon],
-                &window,
-                (process, full_state),
-                ContactModel::Contact(FootVariances::isotropic(foot.0, foot.1)),
-            )?;
             let exact = Risk {
                 recursion: crate::solver::RiskRecursion::Exact,
                 sigma: 1.0,

@@ -720,6 +720,51 @@ fn solve_converges_on_a_linear_quadratic_problem() {
     }
 }
 
+/// The batch form's cost `L = ½ξᵀMξ + bᵀξ + c`, accumulated knot by knot
+/// from the state `x = a_x + Xξ` and control `u = a_u + Uξ` as affine maps
+/// of the sources.
+pub(super) struct BatchCost {
+    m: M,
+    b: V,
+    c: f64,
+}
+
+impl BatchCost {
+    pub(super) fn new(dim: usize) -> Self {
+        Self {
+            m: M::zeros(dim, dim),
+            b: V::zeros(dim),
+            c: 0.0,
+        }
+    }
+
+    fn add(&mut self, (Q, R, N, q, r): (&M, &M, &M, &V, &V), ax: &V, X: &M, au: &V, U: &M) {
+        self.m +=
+            X.transpose() * Q * X + U.transpose() * R * U + X.transpose() * N * U + U.transpose() * N.transpose() * X;
+        self.b += X.transpose() * (Q * ax + N * au + q) + U.transpose() * (R * au + N.transpose() * ax + r);
+        self.c += 0.5 * ax.dot(&(Q * ax)) + 0.5 * au.dot(&(R * au)) + ax.dot(&(N * au)) + q.dot(ax) + r.dot(au);
+    }
+
+    /// The running cost of knot `t`.
+    pub(super) fn stage(&mut self, lq: &Lq, t: usize, ax: &V, X: &M, au: &V, U: &M) {
+        self.add((&lq.Q[t], &lq.R[t], &lq.N[t], &lq.q[t], &lq.r[t]), ax, X, au, U);
+    }
+
+    /// The terminal cost, and the form `(M, b, c)`.
+    pub(super) fn terminal(mut self, lq: &Lq, ax: &V, X: &M) -> (M, V, f64) {
+        let dim = X.ncols();
+        let (none_m, none_n, none_v) = (M::zeros(0, 0), M::zeros(lq.n, 0), V::zeros(0));
+        self.add(
+            (&lq.QT, &none_m, &none_n, &lq.qT, &none_v),
+            ax,
+            X,
+            &V::zeros(0),
+            &M::zeros(0, dim),
+        );
+        (self.m, self.b, self.c)
+    }
+}
+
 /// `L = ½ξᵀMξ + bᵀξ + c` of the closed loop (plant, Kalman estimator with
 /// gains `G`, policy `u_t = ū_t − K_t (x̂_t − x̄_t)`) as a function of all the
 /// standard normal sources `ξ = (η₀, η_ω,0, η_γ,0, …)` (`x₀ = x0 + L_P η₀`,
@@ -734,19 +779,14 @@ fn batch_form(lq: &Lq, form: Option<MeasurementForm>, G: &[M], K: &[M], xs: &[V]
     let (mut ax, mut X) = (lq.x0.clone(), M::zeros(n, dim));
     X.view_mut((0, 0), (n, n)).copy_from(&chol(&lq.P0));
     let (mut ah, mut H) = (lq.x0.clone(), M::zeros(n, dim));
-    let (mut Mq, mut b, mut c) = (M::zeros(dim, dim), V::zeros(dim), 0.0);
-    let mut add_cost = |Q: &M, R: &M, N: &M, q: &V, r: &V, ax: &V, X: &M, au: &V, U: &M| {
-        Mq += X.transpose() * Q * X + U.transpose() * R * U + X.transpose() * N * U + U.transpose() * N.transpose() * X;
-        b += X.transpose() * (Q * ax + N * au + q) + U.transpose() * (R * au + N.transpose() * ax + r);
-        c += 0.5 * ax.dot(&(Q * ax)) + 0.5 * au.dot(&(R * au)) + ax.dot(&(N * au)) + q.dot(ax) + r.dot(au);
-    };
+    let mut cost = BatchCost::new(dim);
     for t in 0..horizon {
         let (A, B) = (&lq.A[t], &lq.B[t]);
         // The policy sees the estimate (the state itself without a measurement).
         let (ae, E) = if form.is_some() { (&ah, &H) } else { (&ax, &X) };
         let au = &us[t] - &K[t] * (ae - &xs[t]);
         let U = -&K[t] * E;
-        add_cost(&lq.Q[t], &lq.R[t], &lq.N[t], &lq.q[t], &lq.r[t], &ax, &X, &au, &U);
+        cost.stage(lq, t, &ax, &X, &au, &U);
         let col = n + t * per;
         let mut W = M::zeros(n, dim);
         W.view_mut((0, col), (n, n)).copy_from(&(&lq.C[t] * chol(&lq.Om[t])));
@@ -768,18 +808,7 @@ fn batch_form(lq: &Lq, form: Option<MeasurementForm>, G: &[M], K: &[M], xs: &[V]
         ax = an;
         X = Xn;
     }
-    add_cost(
-        &lq.QT,
-        &M::zeros(0, 0),
-        &M::zeros(n, 0),
-        &lq.qT,
-        &V::zeros(0),
-        &ax,
-        &X,
-        &V::zeros(0),
-        &M::zeros(0, dim),
-    );
-    (Mq, b, c)
+    cost.terminal(lq, &ax, &X)
 }
 
 /// `(1/σ) log E exp(σL)` and `E[L]` of `L = ½ξᵀMξ + bᵀξ + c`, `ξ ~ N(0, I)`;

@@ -134,6 +134,41 @@ fn kp(k: &Mat<f64>) -> f64 {
         .sqrt()
 }
 
+/// Process noise `omega`·I and the full state measured with Γ_fs = 5e-3·I
+/// plus the Contact model of eq. (24) with `foot` on `schedule` (predictor
+/// form), along DDP's solution.
+fn contact_noise(
+    ddp: &Ddp,
+    model: &crocus::multibody::Model,
+    schedule: &[KnotContacts],
+    omega: f64,
+    foot: FootVariances,
+) -> Noise {
+    let (T, ndx) = (ddp.problem().horizon(), ddp.problem().ndx());
+    let full = Channel::isotropic("Γ_fs", ndx, 5e-3).unwrap();
+    let ms = ContactNoise::new(full, ContactModel::Contact(foot))
+        .measurements(model, &ddp.xs()[..T], schedule)
+        .unwrap();
+    Noise {
+        process: vec![Channel::isotropic("Ω", ndx, omega).unwrap(); T],
+        measurement: Some((MeasurementForm::Predictor, ms)),
+        initial: Channel::none(ndx),
+    }
+}
+
+/// DDP's solution of the swing, the multibody model, the landing window
+/// (from the apex to 4 knots after touch-down) and the touch-down knot.
+fn landing_at_ddp() -> (Ddp, std::sync::Arc<crocus::multibody::Model>, Vec<KnotContacts>, usize) {
+    let p = swing();
+    let (xs0, us0) = p.guess.clone().unwrap();
+    let (plan, touchdown) = plan(&p);
+    let schedule = landing_window(&plan, 4);
+    let model = p.model.clone().unwrap();
+    let mut ddp = Ddp::new(p.problem);
+    assert!(ddp.solve_from(&xs0, &us0, false).unwrap().converged());
+    (ddp, model, schedule, touchdown)
+}
+
 /// One risk-sensitive pass (filter and backward) at DDP's solution with
 /// risk sensitivity `sigma`, process noise `omega`·I and the full state
 /// measured with Γ_fs = 5e-3·I plus the Contact model of eq. (24) with
@@ -148,16 +183,7 @@ fn contact_pass(
     sigma: f64,
     foot: FootVariances,
 ) -> (f64, f64) {
-    let (T, ndx) = (ddp.problem().horizon(), ddp.problem().ndx());
-    let full = Channel::isotropic("Γ_fs", ndx, 5e-3).unwrap();
-    let ms = ContactNoise::new(full, ContactModel::Contact(foot))
-        .measurements(model, &ddp.xs()[..T], schedule)
-        .unwrap();
-    let noise = Noise {
-        process: vec![Channel::isotropic("Ω", ndx, omega).unwrap(); T],
-        measurement: Some((MeasurementForm::Predictor, ms)),
-        initial: Channel::none(ndx),
-    };
+    let noise = contact_noise(ddp, model, schedule, omega, foot);
     let mut rs = RiskSensitive::new(swing().problem, noise, sigma).unwrap();
     rs.set_candidate(ddp.xs(), ddp.us(), true).unwrap();
     rs.calc_diff();
@@ -245,13 +271,7 @@ fn risk_seeking_softens_the_landing() {
 /// (d) The objective does see Γ_c: it rises by 3 % at every σ.
 #[test]
 fn contact_uncertainty_moves_the_gains_at_second_order() {
-    let p = swing();
-    let (xs0, us0) = p.guess.clone().unwrap();
-    let (plan, touchdown) = plan(&p);
-    let schedule = landing_window(&plan, 4);
-    let model = p.model.clone().unwrap();
-    let mut ddp = Ddp::new(p.problem);
-    assert!(ddp.solve_from(&xs0, &us0, false).unwrap().converged());
+    let (ddp, model, schedule, touchdown) = landing_at_ddp();
     // `|Kp|` without contact uncertainty and its change with Γ_c × 1e6.
     let change = |sigma: f64| {
         let pass = |scale: f64| {
@@ -292,25 +312,10 @@ fn contact_uncertainty_moves_the_gains_at_second_order() {
 #[test]
 fn contact_uncertainty_moves_whittle_gains_at_first_order() {
     use crocus::solver::RiskSensitiveWhittle;
-    let p = swing();
-    let (xs0, us0) = p.guess.clone().unwrap();
-    let (plan, touchdown) = plan(&p);
-    let schedule = landing_window(&plan, 4);
-    let model = p.model.clone().unwrap();
-    let mut ddp = Ddp::new(p.problem);
-    assert!(ddp.solve_from(&xs0, &us0, false).unwrap().converged());
-    let (T, ndx) = (ddp.problem().horizon(), ddp.problem().ndx());
+    let (ddp, model, schedule, touchdown) = landing_at_ddp();
     let pass = |sigma: f64, scale: f64| {
         let foot = FootVariances::isotropic(5e-4 * scale, 1e-4 * scale);
-        let full = Channel::isotropic("Γ_fs", ndx, 5e-3).unwrap();
-        let ms = ContactNoise::new(full, ContactModel::Contact(foot))
-            .measurements(&model, &ddp.xs()[..T], &schedule)
-            .unwrap();
-        let noise = Noise {
-            process: vec![Channel::isotropic("Ω", ndx, 1e-4).unwrap(); T],
-            measurement: Some((MeasurementForm::Predictor, ms)),
-            initial: Channel::none(ndx),
-        };
+        let noise = contact_noise(&ddp, &model, &schedule, 1e-4, foot);
         let mut w = RiskSensitiveWhittle::new(swing().problem, noise, sigma).unwrap();
         w.set_candidate(ddp.xs(), ddp.us(), true).unwrap();
         w.calc_diff();

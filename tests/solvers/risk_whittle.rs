@@ -17,7 +17,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::dense_lq::*;
-use super::risk_lq::{batch_objective, monte_carlo, normal, Lq};
+use super::risk_lq::{batch_objective, monte_carlo, normal, BatchCost, Lq};
 
 /// The parameters `θ = (k_t, L_{t,s})` of a causal affine policy.
 #[derive(Clone, Debug)]
@@ -71,12 +71,7 @@ fn affine_batch(lq: &Lq, form: MeasurementForm, p: &Affine) -> (M, V, f64) {
     let (mut ax, mut X) = (lq.x0.clone(), M::zeros(n, dim));
     X.view_mut((0, 0), (n, n)).copy_from(&chol(&lq.P0));
     let mut ys: Vec<(V, M)> = Vec::new();
-    let (mut Mq, mut b, mut c) = (M::zeros(dim, dim), V::zeros(dim), 0.0);
-    let mut add_cost = |Q: &M, R: &M, N: &M, q: &V, r: &V, ax: &V, X: &M, au: &V, U: &M| {
-        Mq += X.transpose() * Q * X + U.transpose() * R * U + X.transpose() * N * U + U.transpose() * N.transpose() * X;
-        b += X.transpose() * (Q * ax + N * au + q) + U.transpose() * (R * au + N.transpose() * ax + r);
-        c += 0.5 * ax.dot(&(Q * ax)) + 0.5 * au.dot(&(R * au)) + ax.dot(&(N * au)) + q.dot(ax) + r.dot(au);
-    };
+    let mut cost = BatchCost::new(dim);
     for t in 0..horizon {
         let (A, B) = (&lq.A[t], &lq.B[t]);
         let mut au = p.k[t].clone();
@@ -85,7 +80,7 @@ fn affine_batch(lq: &Lq, form: MeasurementForm, p: &Affine) -> (M, V, f64) {
             au += &p.L[t][s] * ay;
             U += &p.L[t][s] * Y;
         }
-        add_cost(&lq.Q[t], &lq.R[t], &lq.N[t], &lq.q[t], &lq.r[t], &ax, &X, &au, &U);
+        cost.stage(lq, t, &ax, &X, &au, &U);
         let col = n + t * per;
         let mut W = M::zeros(n, dim);
         W.view_mut((0, col), (n, n)).copy_from(&(&lq.C[t] * chol(&lq.Om[t])));
@@ -101,18 +96,7 @@ fn affine_batch(lq: &Lq, form: MeasurementForm, p: &Affine) -> (M, V, f64) {
         ax = an;
         X = Xn;
     }
-    add_cost(
-        &lq.QT,
-        &M::zeros(0, 0),
-        &M::zeros(n, 0),
-        &lq.qT,
-        &V::zeros(0),
-        &ax,
-        &X,
-        &V::zeros(0),
-        &M::zeros(0, dim),
-    );
-    (Mq, b, c)
+    cost.terminal(lq, &ax, &X)
 }
 
 /// `J(σ)` of the policy (`+∞` past its breakdown) and `E[L]`.

@@ -26,6 +26,42 @@
 //! objective of the iterate (deterministic cost plus the noise's
 //! contribution) is [`RiskSensitive::objective`].
 
+/// What every risk-sensitive solver offers beside its constructor
+/// `new(problem, noise, sigma)`: settings, σ, the noise, one backward pass.
+macro_rules! risk_solver_common {
+    ($name:ident) => {
+        impl $name {
+            /// A solver with the given settings.
+            pub fn with_options(
+                problem: ShootingProblem,
+                noise: Noise,
+                sigma: f64,
+                options: SolverOptions,
+            ) -> Result<Self, NoiseError> {
+                let mut s = Self::new(problem, noise, sigma)?;
+                s.0.options = options;
+                Ok(s)
+            }
+
+            /// The risk sensitivity σ.
+            pub fn sigma(&self) -> f64 {
+                self.0.dir.sigma
+            }
+
+            /// The noise.
+            pub fn noise(&self) -> &Noise {
+                &self.0.dir.noise
+            }
+
+            /// The filter pass and one backward pass at the current
+            /// derivatives (with the solver's current regularisation).
+            pub fn backward_pass(&mut self) -> Result<(), SolverError> {
+                self.0.backward_pass()
+            }
+        }
+    };
+}
+
 mod closed_loop;
 mod filter;
 mod ral2021;
@@ -80,18 +116,7 @@ impl Direction for RiskDirection {
         self.objective = self
             .sweep
             .run(problem, &self.filter, &self.noise, ws, sigma, preg, false)
-            .map_err(|f| match f {
-                SweepFailure::Breakdown(knot) => DirectionFailure::Fatal(SolverError::RiskBreakdown {
-                    iter,
-                    knot,
-                    sigma,
-                    condition: RiskCondition::Expectation,
-                }),
-                SweepFailure::NotPositiveDefinite(t) => {
-                    DirectionFailure::Backward(BackwardFailure::NotPositiveDefinite(t))
-                }
-                SweepFailure::NonFinite(t) => DirectionFailure::Backward(BackwardFailure::NonFinite(t)),
-            })?;
+            .map_err(|f| sweep_failure(f, iter, sigma, RiskCondition::Expectation))?;
         Ok(())
     }
 
@@ -113,6 +138,22 @@ impl Direction for RiskDirection {
             filter_gains: self.filter.knots.iter().map(|k| k.G.clone()).collect(),
             kept_gains: None,
         })
+    }
+}
+
+/// A failed sweep as the engine sees it: a breakdown (of `condition`) is
+/// fatal, a non-positive-definite `Quu` or a non-finite value asks for more
+/// regularisation.
+fn sweep_failure(f: SweepFailure, iter: usize, sigma: f64, condition: RiskCondition) -> DirectionFailure {
+    match f {
+        SweepFailure::Breakdown(knot) => DirectionFailure::Fatal(SolverError::RiskBreakdown {
+            iter,
+            knot,
+            sigma,
+            condition,
+        }),
+        SweepFailure::NotPositiveDefinite(t) => DirectionFailure::Backward(BackwardFailure::NotPositiveDefinite(t)),
+        SweepFailure::NonFinite(t) => DirectionFailure::Backward(BackwardFailure::NonFinite(t)),
     }
 }
 
@@ -186,36 +227,8 @@ impl RiskSensitive {
         Ok(Self(Engine::new(dir, problem, ws, SolverOptions::default())))
     }
 
-    /// A solver with the given settings.
-    pub fn with_options(
-        problem: ShootingProblem,
-        noise: Noise,
-        sigma: f64,
-        options: SolverOptions,
-    ) -> Result<Self, NoiseError> {
-        let mut s = Self::new(problem, noise, sigma)?;
-        s.0.options = options;
-        Ok(s)
-    }
-
     fn part(&self) -> &RiskDirection {
         &self.0.dir
-    }
-
-    /// The risk sensitivity σ.
-    pub fn sigma(&self) -> f64 {
-        self.part().sigma
-    }
-
-    /// The noise.
-    pub fn noise(&self) -> &Noise {
-        &self.part().noise
-    }
-
-    /// The filter pass and one risk-sensitive backward pass at the current
-    /// derivatives (with the solver's current regularisation).
-    pub fn backward_pass(&mut self) -> Result<(), SolverError> {
-        self.0.backward_pass()
     }
 
     /// The risk-sensitive objective `(1/σ) log E exp(σL)` of the iterate of
@@ -339,3 +352,4 @@ impl RiskSensitive {
 }
 
 engine_solver!(RiskSensitive);
+risk_solver_common!(RiskSensitive);

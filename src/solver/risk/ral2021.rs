@@ -551,25 +551,8 @@ impl RiskSensitiveRal2021 {
         Ok(Self(Engine::new(dir, problem, ws, SolverOptions::default())))
     }
 
-    /// A solver with the given settings.
-    pub fn with_options(
-        problem: ShootingProblem,
-        noise: Noise,
-        sigma: f64,
-        options: SolverOptions,
-    ) -> Result<Self, NoiseError> {
-        let mut s = Self::new(problem, noise, sigma)?;
-        s.0.options = options;
-        Ok(s)
-    }
-
     fn part(&self) -> &Ral2021Direction {
         &self.0.dir
-    }
-
-    /// The risk sensitivity σ.
-    pub fn sigma(&self) -> f64 {
-        self.part().sigma
     }
 
     /// What the solve does when the regularisation reaches `reg_max`
@@ -588,17 +571,6 @@ impl RiskSensitiveRal2021 {
     /// wrote each knot's gains.
     pub fn kept_gains(&self) -> Option<&KeptGains> {
         self.part().kept.as_ref()
-    }
-
-    /// The noise.
-    pub fn noise(&self) -> &Noise {
-        &self.part().noise
-    }
-
-    /// The filter pass and one backward pass at the current derivatives
-    /// (with the solver's current regularisation).
-    pub fn backward_pass(&mut self) -> Result<(), SolverError> {
-        self.0.backward_pass()
     }
 
     /// The Kalman gains `G_t` of the last filter pass (`ndx × ndx`; empty without a measurement).
@@ -630,6 +602,7 @@ impl RiskSensitiveRal2021 {
 }
 
 engine_solver!(RiskSensitiveRal2021);
+risk_solver_common!(RiskSensitiveRal2021);
 
 /// The original code's outer loop (see the module documentation) as the
 /// engine's hooks: acceptance of any decrease of the deterministic cost,

@@ -61,8 +61,8 @@
 
 use super::closed_loop::{sym_into, ClosedLoop, ClosedLoopFailure, EstimatorKnot};
 use super::filter::Filter;
-use super::sweep::{Sweep, SweepFailure};
-use super::{check, PolicyEvaluation};
+use super::sweep::Sweep;
+use super::{check, sweep_failure, PolicyEvaluation};
 use crate::linalg::{add_diagonal, copy, copy_transpose, gemm, gemv, psd_factor, symmetrize, zeros, Cholesky, Mat, Op};
 use crate::noise::{MeasurementForm, Noise, NoiseError};
 use crate::problem::ShootingProblem;
@@ -500,15 +500,7 @@ impl Direction for WhittleDirection {
                 preg,
                 false,
             )
-            .map_err(|f| match f {
-                SweepFailure::Breakdown(knot) => {
-                    DirectionFailure::Fatal(Self::breakdown(iter, knot, sigma, RiskCondition::Control))
-                }
-                SweepFailure::NotPositiveDefinite(t) => {
-                    DirectionFailure::Backward(BackwardFailure::NotPositiveDefinite(t))
-                }
-                SweepFailure::NonFinite(t) => DirectionFailure::Backward(BackwardFailure::NonFinite(t)),
-            })?;
+            .map_err(|f| sweep_failure(f, iter, sigma, RiskCondition::Control))?;
         self.couple(problem, ws)
             .map_err(|t| DirectionFailure::Fatal(Self::breakdown(iter, Some(t), sigma, RiskCondition::Coupling)))?;
         self.step(problem, ws);
@@ -573,33 +565,6 @@ impl RiskSensitiveWhittle {
         let dir = WhittleDirection::new(&problem, noise, sigma);
         let ws = Workspace::new(&problem);
         Ok(Self(Engine::new(dir, problem, ws, SolverOptions::default())))
-    }
-
-    /// A solver with the given settings.
-    pub fn with_options(
-        problem: ShootingProblem,
-        noise: Noise,
-        sigma: f64,
-        options: SolverOptions,
-    ) -> Result<Self, NoiseError> {
-        let mut s = Self::new(problem, noise, sigma)?;
-        s.0.options = options;
-        Ok(s)
-    }
-
-    /// The risk sensitivity σ.
-    pub fn sigma(&self) -> f64 {
-        self.0.dir.sigma
-    }
-
-    /// The noise.
-    pub fn noise(&self) -> &Noise {
-        &self.0.dir.noise
-    }
-
-    /// The filter pass and one backward pass at the current derivatives.
-    pub fn backward_pass(&mut self) -> Result<(), SolverError> {
-        self.0.backward_pass()
     }
 
     /// The exact objective `J(σ)` of the policy at the iterate of the last
@@ -696,6 +661,7 @@ impl RiskSensitiveWhittle {
 }
 
 engine_solver!(RiskSensitiveWhittle);
+risk_solver_common!(RiskSensitiveWhittle);
 
 /// An affine output-feedback policy with a linear estimator, around a
 /// nominal `(xs, us)` without gaps: `u_t = ū_t − K_t x̃_t`,
