@@ -57,6 +57,23 @@ pub fn gemm(dst: MatMut<'_, f64>, op: Op, lhs: MatRef<'_, f64>, rhs: MatRef<'_, 
     matmul(dst.faer(), op.accum(), lhs.faer(), rhs.faer(), alpha, Par::Seq);
 }
 
+/// `y += A x` for a symmetric `A` of which only the lower triangle is read.
+pub fn symv_lower(y: &mut [f64], a: MatRef<'_, f64>, x: &[f64]) {
+    let n = a.nrows();
+    assert!(a.ncols() == n && x.len() == n && y.len() == n, "symv_lower: shapes");
+    for j in 0..n {
+        let col = &col_slice(a, j)[j..];
+        let xj = x[j];
+        y[j] += col[0] * xj;
+        let mut acc = 0.0;
+        for (k, &aij) in col.iter().enumerate().skip(1) {
+            y[j + k] += aij * xj;
+            acc += aij * x[j + k];
+        }
+        y[j] += acc;
+    }
+}
+
 /// `dst (op)= alpha · lhs · rhs` on the lower triangle of `dst` only (diagonal
 /// included), for products known to be symmetric; the strict upper triangle is
 /// left untouched.
@@ -341,6 +358,17 @@ pub fn symmetrize(mut a: MatMut<'_, f64>) {
 pub fn psd_factor(mut f: MatMut<'_, f64>, a: MatRef<'_, f64>, rel_tol: f64) {
     let n = a.nrows();
     let floor = rel_tol * (0..n).map(|i| a[(i, i)].abs()).fold(0.0, f64::max);
+    // Positive definite with every pivot above the floor (the usual case):
+    // the blocked Cholesky gives the same factor.
+    copy(f.rb_mut(), a);
+    if small::cholesky_in_place(f.rb_mut()).is_ok() && (0..n).all(|j| f[(j, j)] * f[(j, j)] > floor) {
+        for j in 1..n {
+            for i in 0..j {
+                f[(i, j)] = 0.0;
+            }
+        }
+        return;
+    }
     for j in 0..n {
         for i in 0..j {
             f[(i, j)] = 0.0;
@@ -475,6 +503,16 @@ impl Cholesky {
         small::solve_right_lower(b, self.sq());
     }
 
+    /// `B := B L⁻ᵀ` in place (`b` is `m × n`, column-major).
+    pub fn solve_right_lower_transpose_in_place(&self, b: MatMut<'_, f64>) {
+        small::solve_right_lower_transpose(b, self.sq());
+    }
+
+    /// `B := B L⁻¹` in place (`b` is `m × n`, column-major).
+    pub fn solve_right_lower_in_place(&self, b: MatMut<'_, f64>) {
+        small::solve_right_lower(b, self.sq());
+    }
+
     /// Solves `A X = B` in place (`b` holds B on entry and X on exit).
     pub fn solve_in_place(&mut self, b: MatMut<'_, f64>) {
         if self.l.ncols() == 0 {
@@ -588,6 +626,64 @@ mod tests {
         }
         a[(2, 2)] = -1.0;
         assert!(c.factor(a.as_ref()).is_err());
+    }
+
+    /// Both paths of `psd_factor`: a positive-definite matrix (the Cholesky
+    /// factor) and a semi-definite one of rank 2 in 4 (a zero column per
+    /// exact direction); in both `FFᵀ = A` and `F` is lower triangular.
+    #[test]
+    fn psd_factor_definite_and_semidefinite() {
+        let g = [[1.0, 0.3], [-0.5, 2.0], [0.7, 0.1], [0.2, -1.1]];
+        let mut low = zeros(4, 2);
+        for i in 0..4 {
+            for j in 0..2 {
+                low[(i, j)] = g[i][j];
+            }
+        }
+        let mut semi = zeros(4, 4);
+        gemm(semi.as_mut(), Op::Set, low.as_ref(), low.transpose(), 1.0);
+        let mut def = semi.clone();
+        add_diagonal(def.as_mut(), 0.5);
+        for (a, rank) in [(def, 4), (semi, 2)] {
+            let mut f = zeros(4, 4);
+            f.fill(7.0);
+            psd_factor(f.as_mut(), a.as_ref(), 1e-13);
+            let mut fft = zeros(4, 4);
+            gemm(fft.as_mut(), Op::Set, f.as_ref(), f.transpose(), 1.0);
+            for i in 0..4 {
+                for j in 0..4 {
+                    assert!((fft[(i, j)] - a[(i, j)]).abs() < 1e-13, "rank {rank}: ({i}, {j})");
+                    if j > i {
+                        assert_eq!(f[(i, j)], 0.0);
+                    }
+                }
+            }
+            let nonzero = (0..4).filter(|&j| f[(j, j)] != 0.0).count();
+            assert_eq!(nonzero, rank);
+        }
+    }
+
+    /// `symv_lower` reads the lower triangle only and equals the product
+    /// with the mirrored matrix.
+    #[test]
+    fn symv_lower_is_the_symmetric_product() {
+        let n = 5;
+        let mut a = zeros(n, n);
+        for j in 0..n {
+            for i in 0..n {
+                a[(i, j)] = if i >= j { (1 + i + 2 * j) as f64 * 0.1 } else { f64::NAN };
+            }
+        }
+        let mut full = a.clone();
+        mirror_lower(full.as_mut());
+        let x: Vec<f64> = (0..n).map(|i| 1.0 - 0.3 * i as f64).collect();
+        let mut y = vec![0.5; n];
+        symv_lower(&mut y, a.as_ref(), &x);
+        let mut z = vec![0.5; n];
+        gemv(&mut z, Op::Add, full.as_ref(), &x, 1.0);
+        for (a, b) in y.iter().zip(&z) {
+            assert!((a - b).abs() < 1e-14, "{y:?} vs {z:?}");
+        }
     }
 
     #[test]

@@ -146,7 +146,7 @@ pub(crate) trait Direction: Send {
 
     /// What the family adds to a solution (a risk-sensitive one: σ, the
     /// objective, the filter), for [`super::Solver::risk`].
-    fn solution_extras(&self) -> Option<RiskSummary> {
+    fn solution_extras(&self, _problem: &ShootingProblem) -> Option<RiskSummary> {
         None
     }
 }

@@ -100,7 +100,7 @@ macro_rules! engine_solver {
                 self.0.ws.is_feasible
             }
             fn risk(&self) -> Option<$crate::solver::RiskSummary> {
-                self.0.dir.solution_extras()
+                self.0.dir.solution_extras(&self.0.problem)
             }
         }
     };

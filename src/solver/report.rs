@@ -239,7 +239,8 @@ impl std::fmt::Display for RiskCondition {
             RiskCondition::Filter => "the risk-sensitive filter's V_a⁻¹ − σ·Lxx is not positive definite",
             RiskCondition::Coupling => "the coupling V⁻¹ − σ·Π is not positive definite",
             RiskCondition::ClosedLoop => {
-                "E exp(σL) of the closed loop is infinite: I − σ·ℒᵀS'ℒ is not positive definite"
+                "E exp(σL) of the policy's closed loop is infinite (Quu − σ·QuxVccQxu, or I − σ·ℒᵀS'ℒ of \
+                 its evaluation, is not positive definite)"
             }
         })
     }

@@ -541,3 +541,63 @@ fn uncertain_contact_moves_the_gains_at_first_order() {
         );
     }
 }
+
+/// The solver's closed-loop condition (`E = I − σLᵀK_σVccK_σᵀL ≻ 0` at every
+/// knot, from the information state's Q function) is the exact
+/// evaluation's (`I − σℒᵀS'ℒ ≻ 0` on the closed loop of plant, estimator and
+/// policy): bracketing the solver's breakdown σ* to 1e-6, the policy just
+/// below it has a finite exact `J`, and the policy just above it (completed
+/// by the solver before it reports the breakdown) has none. Where another
+/// condition binds first, the bracket is that condition's.
+#[test]
+fn closed_loop_condition_is_the_exact_evaluations() {
+    let first_iteration = |lq: &Lq, form: MeasurementForm, sigma: f64| {
+        let mut w = RiskSensitiveWhittle::new(lq.problem(), lq.noise(Some(form), true), sigma).unwrap();
+        w.calc_diff();
+        let r = w.backward_pass();
+        let p = w.policy();
+        (w, r, p.xs, p.us)
+    };
+    let mut closed_loop_bound = 0;
+    for (name, lq) in problems() {
+        for form in [MeasurementForm::Predictor, MeasurementForm::Filtered] {
+            let fails = |sigma: f64| first_iteration(&lq, form, sigma).1.is_err();
+            let (mut lo, mut hi) = (0.0, 1.0);
+            while !fails(hi) {
+                lo = hi;
+                hi *= 2.0;
+                assert!(hi < 1e9, "{name}, {form:?}: no breakdown");
+            }
+            while hi - lo > 1e-6 * hi {
+                let mid = 0.5 * (lo + hi);
+                if fails(mid) {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            let (mut w, r, xs, us) = first_iteration(&lq, form, lo);
+            r.unwrap();
+            let below = w.evaluate_policy(&xs, &us, &w.policy().gains);
+            assert!(below.is_ok(), "{name}, {form:?}, σ = {lo}: {below:?}");
+            let (mut w, r, xs, us) = first_iteration(&lq, form, hi);
+            let condition = match r {
+                Err(SolverError::RiskBreakdown { condition, .. }) => condition,
+                other => panic!("{name}, {form:?}, σ = {hi}: {other:?}"),
+            };
+            eprintln!("{name}, {form:?}: σ* ∈ [{lo:.9}, {hi:.9}], {condition:?}");
+            if condition == RiskCondition::ClosedLoop {
+                closed_loop_bound += 1;
+                let gains = w.policy().gains;
+                match w.evaluate_policy(&xs, &us, &gains) {
+                    Err(SolverError::RiskBreakdown {
+                        condition: RiskCondition::ClosedLoop,
+                        ..
+                    }) => {}
+                    other => panic!("{name}, {form:?}, σ = {hi}: the exact evaluation gives {other:?}"),
+                }
+            }
+        }
+    }
+    assert!(closed_loop_bound > 0, "the closed-loop condition binds somewhere");
+}

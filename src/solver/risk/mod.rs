@@ -129,7 +129,7 @@ impl Direction for RiskDirection {
         accepts(ws, o, true)
     }
 
-    fn solution_extras(&self) -> Option<RiskSummary> {
+    fn solution_extras(&self, _problem: &ShootingProblem) -> Option<RiskSummary> {
         Some(RiskSummary {
             sigma: self.sigma,
             recursion: "exact",

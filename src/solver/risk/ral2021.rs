@@ -713,7 +713,7 @@ impl Direction for Ral2021Direction {
         ws.stop < o.th_stop || self.n_little >= LITTLE_IMPROVEMENTS
     }
 
-    fn solution_extras(&self) -> Option<RiskSummary> {
+    fn solution_extras(&self, _problem: &ShootingProblem) -> Option<RiskSummary> {
         Some(RiskSummary {
             sigma: self.sigma,
             recursion: "ral2021",

@@ -47,13 +47,33 @@
 //! the nominal (the estimator with its cost-gradient terms, `x̂₀ = x₀`) gives
 //! the step `(d_t, d_{u,t})`; the engine's rollout takes it with
 //! `k = −(d_u + K_w d)`, so that at α = 1 the linearised rollout follows it.
-//! The merit is the exact objective `J` of the policy (gain `K_w` and the
-//! estimator, [`super::closed_loop`]) on the local model, and the expected
-//! improvement of a step α is `Δ(2α − α²)`, `Δ = J(nominal) − J(after the
-//! full step)`: `J` is quadratic in α and, the Whittle policy being the
-//! optimum of the local model, least at α = 1. On a linear-quadratic
-//! problem one full step reaches the optimum. The closed loop's own
-//! existence (`E exp(σL)` finite) is checked by that evaluation.
+//! On a linear-quadratic problem one full step reaches the optimum.
+//!
+//! **The merit, in closed form.** On the local model the Q function of the
+//! information state `N(x̂, V)` is `(1/σ) log ∫ N(x; x̂, V) exp(σQ(x, u)) dx`
+//! plus constants that do not depend on `u` or `x̂` (`Q` the
+//! perfect-information Q function of part 1; the measurement integrates out,
+//! and the value of the information state is `(1/σ) log ∫ N exp(σ·value)`
+//! by induction). Hence:
+//! - a deterministic deviation `d_t` of the control from the Whittle law
+//!   costs exactly `½d_tᵀ𝒬_td_t`, independently across knots, with
+//!   `𝒬 = Quu + σQux(V⁻¹ − σQxx)⁻¹Qxu = Quu𝒢⁻¹Quu`,
+//!   `𝒢 = Quu − σQuxVccQxu` (Woodbury, `Qxx = Π + QxuQuu⁻¹Qux`);
+//! - `E exp(σL)` of the closed loop exists iff `𝒢 ≻ 0` at every knot
+//!   (`RiskCondition::ClosedLoop`): for σ > 0 this is `V⁻¹ − σQxx ≻ 0`,
+//!   stronger than the coupling's `V⁻¹ − σΠ ≻ 0` in discrete time;
+//! - the optimum of the local model is the perfect-information one (the
+//!   control sweep's) plus `Σ_t −(1/2σ) log det E_t`,
+//!   `E = I − σLᵀK_σVccK_σᵀL`, `Quu = LLᵀ` (at σ → 0,
+//!   `½ tr(K_σᵀQuuK_σV)`, LQG's cost of estimation).
+//!
+//! The iteration's `J` after the full step is that optimum, the nominal's
+//! is that plus `Δ = ½Σ_t k_tᵀ𝒬_tk_t` (the step is the deviation), and the
+//! expected improvement of a step α is `Δ(2α − α²)`. All of it costs
+//! `O(nu²·ndx)` per knot. The exact evaluation of the closed loop
+//! ([`super::closed_loop`], on `2·ndx`) is what `evaluate_policy` and
+//! `crocus evaluate` run, and what the tests compare these formulas with
+//! (the objective, and the breakdown σ to 1e-6).
 //!
 //! **Playback.** The solution's gains are `K_w` (`solution.json`'s `K`): the
 //! simulator applies them to the true state, as if the estimate were exact.
@@ -63,8 +83,11 @@ use super::closed_loop::{sym_into, ClosedLoop, ClosedLoopFailure, EstimatorKnot}
 use super::filter::Filter;
 use super::sweep::Sweep;
 use super::{check, sweep_failure, PolicyEvaluation};
-use crate::linalg::{add_diagonal, copy, copy_transpose, gemm, gemv, psd_factor, symmetrize, zeros, Cholesky, Mat, Op};
-use crate::noise::{MeasurementForm, Noise, NoiseError};
+use crate::linalg::{
+    add_diagonal, copy, copy_transpose, gemm, gemm_lower, gemv, mirror_lower, psd_factor, symv_lower, zeros, Cholesky,
+    Mat, MatMut, Op,
+};
+use crate::noise::{Measurement, MeasurementForm, Noise, NoiseError};
 use crate::problem::ShootingProblem;
 use crate::solver::callback::Callback;
 use crate::solver::engine::{accepts, Direction, DirectionFailure, Engine};
@@ -85,28 +108,81 @@ enum FilterFailure {
 /// The risk-sensitive filter's storage.
 struct WhittleFilter {
     form: MeasurementForm,
-    knots: Vec<EstimatorKnot>,
-    /// The cost-gradient term of the estimate, `σAṼLx` (`U σAṼLx` filtered).
-    bias: Vec<Vec<f64>>,
-    /// The covariance `V_t` the coupling sees (predictor: before the
-    /// measurement of `x_t`; filtered: after it), and its factor.
-    vc: Vec<Mat<f64>>,
+    /// Per knot: `Ṽ_t = (V_a⁻¹ − σLxx)⁻¹`, and the Kalman gain of the
+    /// knot's measurement (`G_a` of `y_t`, predictor; `G` of `y_{t+1}`,
+    /// filtered). The estimator's matrices are formed from them on demand
+    /// ([`Self::estimator`]); the iteration applies them as products.
+    vt: Vec<Mat<f64>>,
+    gain: Vec<Mat<f64>>,
+    /// The factor `F_t` of the covariance `V_t = F_tF_tᵀ` the coupling sees
+    /// (predictor: before the measurement of `x_t`; filtered: after it).
     fc: Vec<Mat<f64>>,
+    /// Per knot: whether `H` is the identity and `D_f`, `C_f` diagonal (the
+    /// products with them are then skipped or scalings).
+    shapes: Vec<Shapes>,
     // Scratch.
     v: Mat<f64>,
     va: Mat<f64>,
-    vt: Mat<f64>,
     fa: Mat<f64>,
-    m: Mat<f64>,
-    am: Mat<f64>,
     tmp: Mat<f64>,
     tmp2: Mat<f64>,
-    ga: Mat<f64>,
-    hv: Mat<f64>,
-    bh: Mat<f64>,
-    bias0: Vec<f64>,
+    /// `I − σFᵀLxxF` with a panel of `n` rows for `F R⁻ᵀ`.
     chol_n: Cholesky,
+    /// `S_y = HVHᵀ + D_fD_fᵀ`, one per measurement size, with a panel of
+    /// `n` rows for `VHᵀR⁻ᵀ`.
     chol_y: Vec<Cholesky>,
+}
+
+/// The structure of a knot's measurement and noise matrices.
+#[derive(Clone, Copy)]
+struct Shapes {
+    h_identity: bool,
+    d_diagonal: bool,
+    c_diagonal: bool,
+}
+
+/// Whether `a` is square with zero off-diagonal entries.
+fn is_diagonal(a: &Mat<f64>) -> bool {
+    a.nrows() == a.ncols() && (0..a.ncols()).all(|j| (0..a.nrows()).all(|i| i == j || a[(i, j)] == 0.0))
+}
+
+/// `(V⁻¹ − σX)⁻¹` for `V = FFᵀ` (semi-definite) and symmetric `X`, as
+/// `F(I − σFᵀXF)⁻¹Fᵀ = ZZᵀ` with `I − σFᵀXF = RRᵀ` and `Z = FR⁻ᵀ` (one
+/// factorisation with its panel, `chol` of size `n` with `n` panel rows),
+/// into `out`; `tmp` is scratch (`n × n`). `Err` when `I − σFᵀXF` is not
+/// positive definite (the condition of the inverse's existence as a
+/// covariance).
+fn tilted_inverse(
+    chol: &mut Cholesky,
+    f: &Mat<f64>,
+    x: &Mat<f64>,
+    sigma: f64,
+    tmp: &mut Mat<f64>,
+    out: &mut Mat<f64>,
+) -> Result<(), ()> {
+    gemm(tmp.as_mut(), Op::Set, x.as_ref(), f.as_ref(), 1.0);
+    {
+        let (mut cm, panel) = chol.storage_and_panel_mut();
+        gemm_lower(cm.rb_mut(), Op::Set, f.transpose(), tmp.as_ref(), -sigma);
+        add_diagonal(cm, 1.0);
+        copy(panel, f.as_ref());
+    }
+    chol.factor_in_place().map_err(|_| ())?;
+    let z = chol.panel();
+    gemm_lower(out.as_mut(), Op::Set, z, z.transpose(), 1.0);
+    mirror_lower(out.as_mut());
+    Ok(())
+}
+
+/// `dst += a aᵀ` on the lower triangle (`a` diagonal: its squares).
+fn add_outer_lower(mut dst: MatMut<'_, f64>, a: &Mat<f64>, diagonal: bool) {
+    if diagonal {
+        for i in 0..a.nrows() {
+            dst[(i, i)] += a[(i, i)] * a[(i, i)];
+        }
+    } else {
+        gemm_lower(dst, Op::Add, a.as_ref(), a.transpose(), 1.0);
+    }
 }
 
 impl WhittleFilter {
@@ -114,179 +190,178 @@ impl WhittleFilter {
         let n = problem.ndx();
         let horizon = problem.horizon();
         let (form, ms) = noise.measurement.as_ref().expect("checked by the solver");
-        let ny_max = ms.iter().map(|m| m.jacobian.nrows()).max().unwrap_or(0);
         let mut chol_y: Vec<Cholesky> = Vec::new();
         for m in ms {
             let ny = m.jacobian.nrows();
             if !chol_y.iter().any(|c| c.dim() == ny) {
-                chol_y.push(Cholesky::new(ny));
+                chol_y.push(Cholesky::with_panel(ny, n));
             }
         }
+        let shapes = (0..horizon)
+            .map(|t| {
+                let h = &ms[t].jacobian;
+                Shapes {
+                    h_identity: is_diagonal(h) && (0..h.nrows()).all(|i| h[(i, i)] == 1.0),
+                    d_diagonal: is_diagonal(ms[t].noise.factor()),
+                    c_diagonal: is_diagonal(noise.process[t].factor()),
+                }
+            })
+            .collect();
         Self {
             form: *form,
-            knots: (0..horizon)
-                .map(|t| EstimatorKnot::new(n, problem.node(t).nu(), ms[t].jacobian.nrows(), *form))
-                .collect(),
-            bias: vec![vec![0.0; n]; horizon],
-            vc: vec![zeros(n, n); horizon],
+            vt: vec![zeros(n, n); horizon],
+            gain: (0..horizon).map(|t| zeros(n, ms[t].jacobian.nrows())).collect(),
             fc: vec![zeros(n, n); horizon],
+            shapes,
             v: zeros(n, n),
             va: zeros(n, n),
-            vt: zeros(n, n),
             fa: zeros(n, n),
-            m: zeros(n, n),
-            am: zeros(n, n),
             tmp: zeros(n, n),
             tmp2: zeros(n, n),
-            ga: zeros(n, ny_max),
-            hv: zeros(ny_max, n),
-            bh: zeros(n, problem.nu_max()),
-            bias0: vec![0.0; n],
-            chol_n: Cholesky::new(n),
+            chol_n: Cholesky::with_panel(n, n),
             chol_y,
         }
     }
 
     /// The Kalman update of the covariance `v` by the measurement `(H, D_f)`:
-    /// the gain into `ga` (`n × ny`) and `V_a = V − G_aHV` into `out`.
+    /// with `S_y = HVHᵀ + D_fD_fᵀ = RRᵀ` and `Z = VHᵀR⁻ᵀ` (one factorisation
+    /// with its panel), the gain `G_a = ZR⁻¹` into `ga` (`n × ny`) and
+    /// `V_a = V − ZZᵀ` into `out`.
     fn update(
         chol_y: &mut [Cholesky],
-        hv: &mut Mat<f64>,
         ga: &mut Mat<f64>,
         v: &Mat<f64>,
-        H: &Mat<f64>,
-        dg: &Mat<f64>,
+        m: &Measurement,
+        shapes: Shapes,
         out: &mut Mat<f64>,
     ) -> Result<(), ()> {
+        let (H, dg) = (&m.jacobian, m.noise.factor());
         let (ny, n) = (H.nrows(), H.ncols());
-        let mut hv = hv.as_mut().submatrix_mut(0, 0, ny, n);
-        gemm(hv.rb_mut(), Op::Set, H.as_ref(), v.as_ref(), 1.0);
         let i = chol_y
             .iter()
             .position(|c| c.dim() == ny)
             .expect("sized at construction");
         let chol = &mut chol_y[i];
         {
-            let mut sy = chol.storage_mut();
-            gemm(sy.rb_mut(), Op::Set, hv.rb(), H.transpose(), 1.0);
-            gemm(sy.rb_mut(), Op::Add, dg.as_ref(), dg.transpose(), 1.0);
+            let (mut sy, mut panel) = chol.storage_and_panel_mut();
+            if shapes.h_identity {
+                copy(sy.rb_mut(), v.as_ref());
+                copy(panel.rb_mut(), v.as_ref());
+            } else {
+                gemm(panel.rb_mut(), Op::Set, v.as_ref(), H.transpose(), 1.0);
+                gemm_lower(sy.rb_mut(), Op::Set, H.as_ref(), panel.rb(), 1.0);
+            }
+            add_outer_lower(sy, dg, shapes.d_diagonal);
         }
         chol.factor_in_place().map_err(|_| ())?;
-        // G_aᵀ = S_y⁻¹ H V.
-        let mut ga = ga.as_mut().submatrix_mut(0, 0, n, ny);
-        copy_transpose(ga.rb_mut(), hv.rb());
-        chol.solve_right_in_place(ga.rb_mut());
+        let z = chol.panel();
         copy(out.as_mut(), v.as_ref());
-        gemm(out.as_mut(), Op::Add, ga.rb(), hv.rb(), -1.0);
-        symmetrize(out.as_mut());
+        gemm_lower(out.as_mut(), Op::Add, z, z.transpose(), -1.0);
+        mirror_lower(out.as_mut());
+        debug_assert_eq!((ga.nrows(), ga.ncols()), (n, ny));
+        copy(ga.as_mut(), z);
+        chol.solve_right_lower_in_place(ga.as_mut());
         Ok(())
     }
 
-    /// The filter along the knots' current derivatives.
+    /// The filter along the knots' current derivatives: `V_t`, `Ṽ_t` and the
+    /// gains.
     fn run(&mut self, problem: &ShootingProblem, noise: &Noise, sigma: f64) -> Result<(), FilterFailure> {
-        let n = problem.ndx();
         let (_, ms) = noise.measurement.as_ref().expect("checked by the solver");
         let l0 = noise.initial.factor();
         gemm(self.v.as_mut(), Op::Set, l0.as_ref(), l0.transpose(), 1.0);
         let filtered = self.form == MeasurementForm::Filtered;
         for t in 0..problem.horizon() {
-            let node = problem.node(t);
-            let d = node.data();
-            let nu = node.nu();
-            let (A, B) = (&d.Fx, &d.Fu);
-            let m = &ms[t];
-            let (H, dg) = (&m.jacobian, m.noise.factor());
-            let ny = H.nrows();
-            let cw = noise.process[t].factor();
-            copy(self.vc[t].as_mut(), self.v.as_ref());
+            let d = problem.node(t).data();
+            let A = &d.Fx;
+            let (m, shapes) = (&ms[t], self.shapes[t]);
             psd_factor(self.fc[t].as_mut(), self.v.as_ref(), PSD_TOL);
             if filtered {
                 copy(self.va.as_mut(), self.v.as_ref());
             } else {
-                Self::update(
-                    &mut self.chol_y,
-                    &mut self.hv,
-                    &mut self.ga,
-                    &self.v,
-                    H,
-                    dg,
-                    &mut self.va,
-                )
-                .map_err(|_| FilterFailure::Singular(t))?;
+                Self::update(&mut self.chol_y, &mut self.gain[t], &self.v, m, shapes, &mut self.va)
+                    .map_err(|_| FilterFailure::Singular(t))?;
             }
-            // Ṽ = F_a (I − σF_aᵀLxx F_a)⁻¹ F_aᵀ.
+            // Ṽ = (V_a⁻¹ − σLxx)⁻¹.
             psd_factor(self.fa.as_mut(), self.va.as_ref(), PSD_TOL);
             sym_into(self.tmp.as_mut(), d.Lxx.as_ref());
-            gemm(self.tmp2.as_mut(), Op::Set, self.tmp.as_ref(), self.fa.as_ref(), 1.0);
-            {
-                let mut cm = self.chol_n.storage_mut();
-                gemm(cm.rb_mut(), Op::Set, self.fa.transpose(), self.tmp2.as_ref(), -sigma);
-                add_diagonal(cm.rb_mut(), 1.0);
-            }
-            self.chol_n.factor_in_place().map_err(|_| FilterFailure::Breakdown(t))?;
-            copy_transpose(self.tmp2.as_mut(), self.fa.as_ref());
-            self.chol_n.solve_lower_in_place(self.tmp2.as_mut());
-            gemm(
-                self.vt.as_mut(),
-                Op::Set,
-                self.tmp2.transpose(),
-                self.tmp2.as_ref(),
-                1.0,
-            );
-            // M = I + σṼLxx, AM; B + σAṼLxu; σAṼLx.
-            gemm(self.m.as_mut(), Op::Set, self.vt.as_ref(), self.tmp.as_ref(), sigma);
-            add_diagonal(self.m.as_mut(), 1.0);
-            gemm(self.am.as_mut(), Op::Set, A.as_ref(), self.m.as_ref(), 1.0);
-            gemm(self.tmp2.as_mut(), Op::Set, A.as_ref(), self.vt.as_ref(), 1.0);
-            let mut bh = self.bh.as_mut().submatrix_mut(0, 0, n, nu);
-            copy(bh.rb_mut(), B.as_ref());
-            gemm(bh.rb_mut(), Op::Add, self.tmp2.as_ref(), d.Lxu.as_ref(), sigma);
-            gemv(&mut self.bias0, Op::Set, self.tmp2.as_ref(), &d.Lx, sigma);
+            tilted_inverse(
+                &mut self.chol_n,
+                &self.fa,
+                &self.tmp,
+                sigma,
+                &mut self.tmp2,
+                &mut self.vt[t],
+            )
+            .map_err(|_| FilterFailure::Breakdown(t))?;
             // V⁻ = AṼAᵀ + C_fC_fᵀ (into v).
-            gemm(self.v.as_mut(), Op::Set, self.tmp2.as_ref(), A.transpose(), 1.0);
-            gemm(self.v.as_mut(), Op::Add, cw.as_ref(), cw.transpose(), 1.0);
-            symmetrize(self.v.as_mut());
-            let k = &mut self.knots[t];
+            gemm(self.tmp2.as_mut(), Op::Set, A.as_ref(), self.vt[t].as_ref(), 1.0);
+            gemm_lower(self.v.as_mut(), Op::Set, self.tmp2.as_ref(), A.transpose(), 1.0);
+            add_outer_lower(self.v.as_mut(), noise.process[t].factor(), shapes.c_diagonal);
+            mirror_lower(self.v.as_mut());
             if filtered {
-                // The measurement of x_{t+1}: G, U = I − GH, V⁺ = V⁻ − GHV⁻.
+                // The measurement of x_{t+1}: V⁺ = V⁻ − GHV⁻.
                 copy(self.tmp.as_mut(), self.v.as_ref());
-                Self::update(
-                    &mut self.chol_y,
-                    &mut self.hv,
-                    &mut self.ga,
-                    &self.tmp,
-                    H,
-                    dg,
-                    &mut self.v,
-                )
-                .map_err(|_| FilterFailure::Singular(t))?;
-                copy(k.ghat.as_mut(), self.ga.as_ref().submatrix(0, 0, n, ny));
-                gemm(k.uf.as_mut(), Op::Set, k.ghat.as_ref(), H.as_ref(), -1.0);
-                add_diagonal(k.uf.as_mut(), 1.0);
-                gemm(k.ahat.as_mut(), Op::Set, k.uf.as_ref(), self.am.as_ref(), 1.0);
-                gemm(k.bhat.as_mut(), Op::Set, k.uf.as_ref(), bh.rb(), 1.0);
-                gemv(&mut self.bias[t], Op::Set, k.uf.as_ref(), &self.bias0, 1.0);
-            } else {
-                // Ĝ = AMG_a, Â = AM − ĜH, B̂.
-                gemm(
-                    k.ghat.as_mut(),
-                    Op::Set,
-                    self.am.as_ref(),
-                    self.ga.as_ref().submatrix(0, 0, n, ny),
-                    1.0,
-                );
-                copy(k.ahat.as_mut(), self.am.as_ref());
-                gemm(k.ahat.as_mut(), Op::Add, k.ghat.as_ref(), H.as_ref(), -1.0);
-                copy(k.bhat.as_mut(), bh.rb());
-                self.bias[t].copy_from_slice(&self.bias0);
+                Self::update(&mut self.chol_y, &mut self.gain[t], &self.tmp, m, shapes, &mut self.v)
+                    .map_err(|_| FilterFailure::Singular(t))?;
             }
         }
         Ok(())
     }
+
+    /// `V_t = F_tF_tᵀ` per knot.
+    fn covariances(&self) -> Vec<Mat<f64>> {
+        self.fc
+            .iter()
+            .map(|f| {
+                let mut v = zeros(f.nrows(), f.nrows());
+                gemm(v.as_mut(), Op::Set, f.as_ref(), f.transpose(), 1.0);
+                v
+            })
+            .collect()
+    }
+
+    /// The estimator's linear part at the knots' current derivatives (after
+    /// [`Self::run`]): predictor `Â = AM − ĜH`, `B̂ = B + σAṼLxu`,
+    /// `Ĝ = AMG_a`; filtered `Â = UAM`, `B̂ = U(B + σAṼLxu)`, `Ĝ = G`,
+    /// `U = I − GH`; `M = I + σṼLxx`.
+    fn estimator(&self, problem: &ShootingProblem, noise: &Noise, sigma: f64) -> Vec<EstimatorKnot> {
+        let n = problem.ndx();
+        let (_, ms) = noise.measurement.as_ref().expect("checked by the solver");
+        let (mut lxx, mut av, mut am) = (zeros(n, n), zeros(n, n), zeros(n, n));
+        (0..problem.horizon())
+            .map(|t| {
+                let node = problem.node(t);
+                let (d, nu) = (node.data(), node.nu());
+                let (A, B, H) = (&d.Fx, &d.Fu, &ms[t].jacobian);
+                let g = &self.gain[t];
+                let mut k = EstimatorKnot::new(n, nu, H.nrows(), self.form);
+                sym_into(lxx.as_mut(), d.Lxx.as_ref());
+                gemm(av.as_mut(), Op::Set, A.as_ref(), self.vt[t].as_ref(), 1.0);
+                copy(am.as_mut(), A.as_ref());
+                gemm(am.as_mut(), Op::Add, av.as_ref(), lxx.as_ref(), sigma);
+                let mut bh = B.clone();
+                gemm(bh.as_mut(), Op::Add, av.as_ref(), d.Lxu.as_ref(), sigma);
+                if self.form == MeasurementForm::Filtered {
+                    copy(k.ghat.as_mut(), g.as_ref());
+                    gemm(k.uf.as_mut(), Op::Set, g.as_ref(), H.as_ref(), -1.0);
+                    add_diagonal(k.uf.as_mut(), 1.0);
+                    gemm(k.ahat.as_mut(), Op::Set, k.uf.as_ref(), am.as_ref(), 1.0);
+                    gemm(k.bhat.as_mut(), Op::Set, k.uf.as_ref(), bh.as_ref(), 1.0);
+                } else {
+                    gemm(k.ghat.as_mut(), Op::Set, am.as_ref(), g.as_ref(), 1.0);
+                    copy(k.ahat.as_mut(), am.as_ref());
+                    gemm(k.ahat.as_mut(), Op::Add, k.ghat.as_ref(), H.as_ref(), -1.0);
+                    copy(k.bhat.as_mut(), bh.as_ref());
+                }
+                k
+            })
+            .collect()
+    }
 }
 
 /// The `whittle` direction: the filter, the control Riccati (the exact
-/// sweep without measurement), the coupling and the closed-loop evaluation.
+/// sweep without measurement), the coupling, the step and the merit.
 pub(crate) struct WhittleDirection {
     noise: Noise,
     sigma: f64,
@@ -297,18 +372,32 @@ pub(crate) struct WhittleDirection {
     eval: ClosedLoop,
     /// Per knot: `σK_σ(V⁻¹ − σΠ)⁻¹π` (the coupling's offset through `K_σ`).
     ko: Vec<Vec<f64>>,
-    /// Per knot: `(V⁻¹ − σΠ)⁻¹ = F(I − σFᵀΠF)⁻¹Fᵀ`.
-    vcc: Vec<Mat<f64>>,
+    /// The knot's `K_σFR⁻ᵀ` (`nu × n`; `RRᵀ = I − σFᵀΠF`).
+    ky: Mat<f64>,
+    /// Per knot: `R_E⁻¹Lᵀ` (`nu × nu`), with `Quu = LLᵀ` and
+    /// `E = I − σLᵀK_σVccK_σᵀL = R_ER_Eᵀ`, so that a feed-forward deviation
+    /// `d` costs `½‖R_E⁻¹Lᵀd‖² = ½dᵀ𝒬d`.
+    dev: Vec<Mat<f64>>,
+    /// `Σ_t −(1/2σ) log det E_t` (at σ = 0, `Σ_t ½ tr(K_σVccK_σᵀQuu)`):
+    /// what the output feedback adds to the perfect-information optimum.
+    coupling_cost: f64,
     /// `J` at the nominal and after the full step.
     merit: f64,
     predicted: f64,
     // Scratch.
     tmp: Mat<f64>,
-    tmp2: Mat<f64>,
+    /// `I − σFᵀΠF`.
     chol_n: Cholesky,
+    /// The factors of `Quu` and of `E`, one per control size.
+    chol_u: Vec<(Cholesky, Cholesky)>,
+    lq: Mat<f64>,
+    pu: Mat<f64>,
+    pl: Mat<f64>,
+    diag_u: Vec<f64>,
     kt: Mat<f64>,
     xh: Vec<f64>,
     xn: Vec<f64>,
+    gx: Vec<f64>,
     d: Vec<f64>,
     dn: Vec<f64>,
     du: Vec<f64>,
@@ -338,15 +427,33 @@ impl WhittleDirection {
             sweep,
             control_noise,
             ko: (0..horizon).map(|t| vec![0.0; problem.node(t).nu()]).collect(),
-            vcc: vec![zeros(n, n); horizon],
+            ky: zeros(nu_max, n),
+            dev: (0..horizon)
+                .map(|t| zeros(problem.node(t).nu(), problem.node(t).nu()))
+                .collect(),
+            coupling_cost: 0.0,
             merit: 0.0,
             predicted: 0.0,
             tmp: zeros(n, n),
-            tmp2: zeros(n, n),
             chol_n: Cholesky::new(n),
+            chol_u: {
+                let mut pool: Vec<(Cholesky, Cholesky)> = Vec::new();
+                for t in 0..horizon {
+                    let nu = problem.node(t).nu();
+                    if !pool.iter().any(|c| c.0.dim() == nu) {
+                        pool.push((Cholesky::new(nu), Cholesky::new(nu)));
+                    }
+                }
+                pool
+            },
+            lq: zeros(nu_max, nu_max),
+            pu: zeros(nu_max, nu_max),
+            pl: zeros(nu_max, nu_max),
+            diag_u: vec![0.0; nu_max],
             kt: zeros(nu_max, n),
             xh: vec![0.0; n],
             xn: vec![0.0; n],
+            gx: vec![0.0; n],
             d: vec![0.0; n],
             dn: vec![0.0; n],
             du: vec![0.0; nu_max],
@@ -365,32 +472,49 @@ impl WhittleDirection {
         }
     }
 
-    /// The coupling at every knot: `K_w = K_σ(I + σVccΠ)` into `ws.K`, and
-    /// the offset `σK_σVccπ`.
-    fn couple(&mut self, problem: &ShootingProblem, ws: &mut Workspace) -> Result<(), usize> {
+    /// The coupling at every knot: `K_w = K_σ(I + σVccΠ)` into `ws.K`, the
+    /// offset `σK_σVccπ`, and the deviation factors and cost of the output
+    /// feedback ([`Self::dev`], [`Self::coupling_cost`]).
+    fn couple(&mut self, problem: &ShootingProblem, ws: &mut Workspace) -> Result<(), (usize, RiskCondition)> {
         let sigma = self.sigma;
+        self.coupling_cost = 0.0;
+        // The first knot without E exp(σL): the gains are still completed,
+        // so that the failed policy can be inspected and evaluated.
+        let mut unbounded = None;
         for t in 0..problem.horizon() {
             let nu = problem.node(t).nu();
             let pi = &ws.Vxx[t];
             let fc = &self.filter.fc[t];
-            // I − σFᵀΠF.
+            // Vcc = (V⁻¹ − σΠ)⁻¹ = FR⁻ᵀR⁻¹Fᵀ, RRᵀ = I − σFᵀΠF; only its
+            // products with K_σ are needed: Y = K_σFR⁻ᵀ, K_σVcc = (YR⁻¹)Fᵀ,
+            // K_σVccK_σᵀ = YYᵀ.
+            let n = problem.ndx();
             gemm(self.tmp.as_mut(), Op::Set, pi.as_ref(), fc.as_ref(), 1.0);
             {
                 let mut cm = self.chol_n.storage_mut();
-                gemm(cm.rb_mut(), Op::Set, fc.transpose(), self.tmp.as_ref(), -sigma);
-                add_diagonal(cm.rb_mut(), 1.0);
+                gemm_lower(cm.rb_mut(), Op::Set, fc.transpose(), self.tmp.as_ref(), -sigma);
+                add_diagonal(cm, 1.0);
             }
-            self.chol_n.factor_in_place().map_err(|_| t)?;
-            copy_transpose(self.tmp2.as_mut(), fc.as_ref());
-            self.chol_n.solve_lower_in_place(self.tmp2.as_mut());
-            let vcc = &mut self.vcc[t];
-            gemm(vcc.as_mut(), Op::Set, self.tmp2.transpose(), self.tmp2.as_ref(), 1.0);
+            self.chol_n
+                .factor_in_place()
+                .map_err(|_| (t, RiskCondition::Coupling))?;
             if nu == 0 {
                 continue;
             }
+            let mut y = self.ky.as_mut().submatrix_mut(0, 0, nu, n);
+            gemm(y.rb_mut(), Op::Set, ws.K[t].as_ref(), fc.as_ref(), 1.0);
+            self.chol_n.solve_right_lower_transpose_in_place(y.rb_mut());
+            gemm(
+                self.pu.as_mut().submatrix_mut(0, 0, nu, nu),
+                Op::Set,
+                y.rb(),
+                y.rb().transpose(),
+                1.0,
+            );
+            self.chol_n.solve_right_lower_in_place(y.rb_mut());
             // K_σ Vcc (nu × n), then K_w = K_σ + σ(K_σVcc)Π, offset σ(K_σVcc)π.
-            let mut kv = self.kt.as_mut().submatrix_mut(0, 0, nu, problem.ndx());
-            gemm(kv.rb_mut(), Op::Set, ws.K[t].as_ref(), vcc.as_ref(), 1.0);
+            let mut kv = self.kt.as_mut().submatrix_mut(0, 0, nu, n);
+            gemm(kv.rb_mut(), Op::Set, y.rb(), fc.transpose(), 1.0);
             gemv(
                 &mut self.ko[t],
                 Op::Set,
@@ -398,24 +522,95 @@ impl WhittleDirection {
                 &self.sweep.s[t][..problem.ndx()],
                 sigma,
             );
-            gemm(ws.K[t].as_mut(), Op::Add, kv.rb(), pi.as_ref(), sigma);
+            match self.deviation(t, nu, &ws.Quu[t], sigma) {
+                Ok(c) => self.coupling_cost += c,
+                Err(f @ (_, RiskCondition::ClosedLoop)) => {
+                    unbounded.get_or_insert(f);
+                }
+                Err(f) => return Err(f),
+            }
+            let kv = self.kt.as_ref().submatrix(0, 0, nu, problem.ndx());
+            gemm(ws.K[t].as_mut(), Op::Add, kv, pi.as_ref(), sigma);
         }
-        Ok(())
+        unbounded.map_or(Ok(()), Err)
+    }
+
+    /// The cost of a feed-forward deviation at knot `t` and the knot's share
+    /// of the output feedback's cost, from `K_σVccK_σᵀ` (in `pu`) and the
+    /// (regularised) `Quu`.
+    ///
+    /// With the estimate the policy sees, the Q function of the information
+    /// state is `(1/σ) log ∫ N(x; x̂, V) exp(σQ(x, u)) dx`, `Q` the
+    /// perfect-information one; its Hessian in `u` is
+    /// `𝒬 = Quu + σQux(V⁻¹ − σQxx)⁻¹Qxu = Quu𝒢⁻¹Quu`,
+    /// `𝒢 = Quu − σQuxVccQxu` (Woodbury, with `Qxx = Π + QxuQuu⁻¹Qux` and
+    /// `Qux = QuuK_σ`). A deterministic deviation `d_t` from the Whittle
+    /// control costs exactly `½d_tᵀ𝒬_td_t`, independently across knots, and
+    /// the integral exists iff `𝒢 ≻ 0`, i.e. `E = I − σLᵀK_σVccK_σᵀL ≻ 0`
+    /// (`Quu = LLᵀ`, `𝒢 = LELᵀ`): the existence of `E exp(σL)` for the
+    /// closed loop. Comparing this integral with the one of the
+    /// perfect-information value `Π` gives the knot's constant
+    /// `−(1/2σ) log det E`. Returns that constant; writes `R_E⁻¹Lᵀ` into
+    /// `dev[t]`.
+    fn deviation(&mut self, t: usize, nu: usize, quu: &Mat<f64>, sigma: f64) -> Result<f64, (usize, RiskCondition)> {
+        let i = self
+            .chol_u
+            .iter()
+            .position(|c| c.0.dim() == nu)
+            .expect("sized at construction");
+        let (cq, ce) = &mut self.chol_u[i];
+        cq.factor(quu.as_ref()).map_err(|_| (t, RiskCondition::Control))?;
+        // L with its strict upper triangle zero.
+        let mut l = self.lq.as_mut().submatrix_mut(0, 0, nu, nu);
+        l.fill(0.0);
+        let lf = cq.lower();
+        for j in 0..nu {
+            for r in j..nu {
+                l[(r, j)] = lf[(r, j)];
+            }
+        }
+        // P = K_σVccK_σᵀ (in pu), then PL and E = I − σLᵀ(PL).
+        let p = self.pu.as_ref().submatrix(0, 0, nu, nu);
+        let mut pl = self.pl.as_mut().submatrix_mut(0, 0, nu, nu);
+        gemm(pl.rb_mut(), Op::Set, p, l.rb(), 1.0);
+        let scale = if sigma == 0.0 { 1.0 } else { -sigma };
+        let mut em = ce.storage_mut();
+        gemm_lower(em.rb_mut(), Op::Set, l.rb().transpose(), pl.rb(), scale);
+        let diag = &mut self.diag_u[..nu];
+        for (k, dk) in diag.iter_mut().enumerate() {
+            *dk = em[(k, k)];
+        }
+        if sigma == 0.0 {
+            // No tilt: 𝒬 = Quu, the constant ½ tr(LᵀPL).
+            copy_transpose(self.dev[t].as_mut(), l.rb());
+            return Ok(0.5 * diag.iter().sum::<f64>());
+        }
+        add_diagonal(em.rb_mut(), 1.0);
+        ce.factor_in_place().map_err(|_| (t, RiskCondition::ClosedLoop))?;
+        let ld = ce.log_det_identity_plus(diag);
+        copy_transpose(self.dev[t].as_mut(), l.rb());
+        ce.solve_lower_in_place(self.dev[t].as_mut());
+        Ok(-ld / (2.0 * sigma))
     }
 
     /// The noise-free closed loop of the Whittle policy on the linearised
-    /// model from the nominal: `k = −(d_u + K_w d)` into `ws.k`.
+    /// model from the nominal: `k = −(d_u + K_w d)` into `ws.k`. The
+    /// estimate follows the filter's products (the estimator's matrices are
+    /// not formed): predictor `x̂_a = x̂ + G_a(y − Hx̂)`; both forms
+    /// `m = x̂_a + σṼ(Lxx x̂_a + Lxu δu + Lx)`, `p = A m + B δu + f̄'`;
+    /// then `x̂' = p` (predictor) or `x̂' = p + G(y' − Hp)` (filtered).
     fn step(&mut self, problem: &ShootingProblem, ws: &mut Workspace) {
         let (_, ms) = self.noise.measurement.as_ref().expect("checked by the solver");
         let filtered = self.filter.form == MeasurementForm::Filtered;
+        let sigma = self.sigma;
         self.d.copy_from_slice(&ws.fs[0]);
         self.xh.copy_from_slice(&ws.fs[0]);
         for t in 0..problem.horizon() {
             let node = problem.node(t);
             let data = node.data();
             let nu = node.nu();
-            let e = &self.filter.knots[t];
             let H = &ms[t].jacobian;
+            let g = &self.filter.gain[t];
             let y = &mut self.y[..H.nrows()];
             // x̌ = x̂ + σVcc(Πx̂ + π) enters only through K_w x̂ + K_σ·offset.
             let du = &mut self.du[..nu];
@@ -436,36 +631,32 @@ impl WhittleDirection {
                 gemv(&mut self.dn, Op::Add, data.Fu.as_ref(), du, 1.0);
             }
             self.dn.iter_mut().zip(f1).for_each(|(a, b)| *a += b);
-            // x̂' = Âx̂ + B̂d_u + Ĝ δy + bias + U f̄'.
-            gemv(y, Op::Set, H.as_ref(), if filtered { &self.dn } else { &self.d }, 1.0);
-            gemv(&mut self.xn, Op::Set, e.ahat.as_ref(), &self.xh, 1.0);
+            // x̂_a (into xh) and m = x̂_a + σṼ(Lxx x̂_a + Lxu δu + Lx) (into xn).
+            if !filtered {
+                gemv(y, Op::Set, H.as_ref(), &self.d, 1.0);
+                gemv(y, Op::Add, H.as_ref(), &self.xh, -1.0);
+                gemv(&mut self.xh, Op::Add, g.as_ref(), y, 1.0);
+            }
+            self.gx.copy_from_slice(&data.Lx);
+            symv_lower(&mut self.gx, data.Lxx.as_ref(), &self.xh);
             if nu > 0 {
-                gemv(&mut self.xn, Op::Add, e.bhat.as_ref(), du, 1.0);
+                gemv(&mut self.gx, Op::Add, data.Lxu.as_ref(), du, 1.0);
             }
-            gemv(&mut self.xn, Op::Add, e.ghat.as_ref(), y, 1.0);
-            self.xn.iter_mut().zip(&self.filter.bias[t]).for_each(|(a, b)| *a += b);
+            self.xn.copy_from_slice(&self.xh);
+            gemv(&mut self.xn, Op::Add, self.filter.vt[t].as_ref(), &self.gx, sigma);
+            // p = A m + B δu + f̄' (into xh).
+            gemv(&mut self.xh, Op::Set, data.Fx.as_ref(), &self.xn, 1.0);
+            if nu > 0 {
+                gemv(&mut self.xh, Op::Add, data.Fu.as_ref(), du, 1.0);
+            }
+            self.xh.iter_mut().zip(f1).for_each(|(a, b)| *a += b);
             if filtered {
-                gemv(&mut self.xn, Op::Add, e.uf.as_ref(), f1, 1.0);
-            } else {
-                self.xn.iter_mut().zip(f1).for_each(|(a, b)| *a += b);
+                gemv(y, Op::Set, H.as_ref(), &self.dn, 1.0);
+                gemv(y, Op::Add, H.as_ref(), &self.xh, -1.0);
+                gemv(&mut self.xh, Op::Add, g.as_ref(), y, 1.0);
             }
-            std::mem::swap(&mut self.xh, &mut self.xn);
             std::mem::swap(&mut self.d, &mut self.dn);
         }
-    }
-
-    /// `J` of the policy (`K` in `ws`) with the estimator, at the nominal
-    /// (`k̃ = 0`) and after the full step (`k̃ = ws.k`).
-    fn evaluate(&mut self, problem: &ShootingProblem, ws: &Workspace) -> Result<[f64; 2], ClosedLoopFailure> {
-        self.eval.objectives(
-            problem,
-            &self.noise,
-            &self.filter.knots,
-            &ws.K,
-            Some(&ws.k),
-            &ws.fs,
-            self.sigma,
-        )
     }
 }
 
@@ -490,7 +681,8 @@ impl Direction for WhittleDirection {
     /// The control Riccati, the coupling, the step and the merit.
     fn backward(&mut self, problem: &ShootingProblem, ws: &mut Workspace) -> Result<(), DirectionFailure> {
         let (iter, preg, sigma) = (ws.iter, ws.preg, self.sigma);
-        self.sweep
+        let objective = self
+            .sweep
             .run(
                 problem,
                 &self.control_filter,
@@ -502,17 +694,25 @@ impl Direction for WhittleDirection {
             )
             .map_err(|f| sweep_failure(f, iter, sigma, RiskCondition::Control))?;
         self.couple(problem, ws)
-            .map_err(|t| DirectionFailure::Fatal(Self::breakdown(iter, Some(t), sigma, RiskCondition::Coupling)))?;
+            .map_err(|(t, c)| DirectionFailure::Fatal(Self::breakdown(iter, Some(t), sigma, c)))?;
         self.step(problem, ws);
         self.sweep.deterministic_prediction(problem, ws);
-        let [j0, j1] = self.evaluate(problem, ws).map_err(|f| match f {
-            ClosedLoopFailure::Breakdown(knot) => {
-                DirectionFailure::Fatal(Self::breakdown(iter, knot, sigma, RiskCondition::ClosedLoop))
-            }
-            ClosedLoopFailure::NonFinite(t) => DirectionFailure::Backward(BackwardFailure::NonFinite(t)),
-        })?;
-        self.merit = j0;
-        self.predicted = j1;
+        // J of the full step is the optimum of the local model: the
+        // perfect-information one plus the output feedback's constants; the
+        // nominal's is that plus the feed-forward deviation's cost.
+        let delta: f64 = (0..problem.horizon())
+            .filter(|&t| problem.node(t).nu() > 0)
+            .map(|t| {
+                let nu = problem.node(t).nu();
+                gemv(&mut self.du[..nu], Op::Set, self.dev[t].as_ref(), &ws.k[t], 1.0);
+                0.5 * self.du[..nu].iter().map(|v| v * v).sum::<f64>()
+            })
+            .sum();
+        self.predicted = objective.predicted + self.coupling_cost;
+        self.merit = self.predicted + delta;
+        if !(self.merit.is_finite() && self.predicted.is_finite()) {
+            return Err(DirectionFailure::Backward(BackwardFailure::NonFinite(0)));
+        }
         Ok(())
     }
 
@@ -532,13 +732,18 @@ impl Direction for WhittleDirection {
         accepts(ws, o, true)
     }
 
-    fn solution_extras(&self) -> Option<RiskSummary> {
+    fn solution_extras(&self, problem: &ShootingProblem) -> Option<RiskSummary> {
         Some(RiskSummary {
             sigma: self.sigma,
             recursion: "whittle",
             objective: Some(self.merit),
-            covariances: self.filter.vc.clone(),
-            filter_gains: self.filter.knots.iter().map(|k| k.ghat.clone()).collect(),
+            covariances: self.filter.covariances(),
+            filter_gains: self
+                .filter
+                .estimator(problem, &self.noise, self.sigma)
+                .into_iter()
+                .map(|k| k.ghat)
+                .collect(),
             kept_gains: None,
         })
     }
@@ -567,8 +772,11 @@ impl RiskSensitiveWhittle {
         Ok(Self(Engine::new(dir, problem, ws, SolverOptions::default())))
     }
 
-    /// The exact objective `J(σ)` of the policy at the iterate of the last
-    /// backward pass (the gains `K_w` on the estimator).
+    /// The objective `J(σ)` at the iterate of the last backward pass: the
+    /// local model's optimum plus the cost of the step as a deviation from
+    /// it (the closed form of the module documentation). At a converged
+    /// iterate it is the exact `J` of the policy, `K_w` on the estimator
+    /// ([`Self::evaluate_policy`]).
     pub fn objective(&self) -> f64 {
         self.0.dir.merit
     }
@@ -579,24 +787,32 @@ impl RiskSensitiveWhittle {
         self.0.dir.predicted
     }
 
-    /// The covariances `V_t` of the filter that the coupling sees.
-    pub fn covariances(&self) -> &[Mat<f64>] {
-        &self.0.dir.filter.vc
+    /// The covariances `V_t` of the filter that the coupling sees (as
+    /// `F_tF_tᵀ`, the factor the coupling uses).
+    pub fn covariances(&self) -> Vec<Mat<f64>> {
+        self.0.dir.filter.covariances()
     }
 
     /// The policy around the iterate after its last backward pass: the
     /// gains `K_w` and the estimator's linear part (see [`OutputFeedback`]).
     pub fn policy(&self) -> OutputFeedback {
         let dir = &self.0.dir;
-        OutputFeedback {
+        let est = dir.filter.estimator(&self.0.problem, &dir.noise, dir.sigma);
+        let mut out = OutputFeedback {
             form: dir.filter.form,
             xs: self.0.ws.xs.clone(),
             us: self.0.ws.us.clone(),
             gains: self.0.ws.K.clone(),
-            estimator_a: dir.filter.knots.iter().map(|k| k.ahat.clone()).collect(),
-            estimator_b: dir.filter.knots.iter().map(|k| k.bhat.clone()).collect(),
-            estimator_g: dir.filter.knots.iter().map(|k| k.ghat.clone()).collect(),
+            estimator_a: Vec::with_capacity(est.len()),
+            estimator_b: Vec::with_capacity(est.len()),
+            estimator_g: Vec::with_capacity(est.len()),
+        };
+        for k in est {
+            out.estimator_a.push(k.ahat);
+            out.estimator_b.push(k.bhat);
+            out.estimator_g.push(k.ghat);
         }
+        out
     }
 
     /// The exact `J(σ)` and `E[L]` of the policy with gains `gains` on this
@@ -627,19 +843,12 @@ impl RiskSensitiveWhittle {
                 FilterFailure::Singular(knot) => SolverError::SingularInnovation { iter: 0, knot },
                 FilterFailure::Breakdown(t) => WhittleDirection::breakdown(0, Some(t), sigma, RiskCondition::Filter),
             })?;
+        let est = dir.filter.estimator(&self.0.problem, &dir.noise, sigma);
         let mut values = [0.0; 2];
         for (v, s) in values.iter_mut().zip([sigma, 0.0]) {
             *v = dir
                 .eval
-                .objectives(
-                    &self.0.problem,
-                    &dir.noise,
-                    &dir.filter.knots,
-                    gains,
-                    None,
-                    &self.0.ws.fs,
-                    s,
-                )
+                .objectives(&self.0.problem, &dir.noise, &est, gains, None, &self.0.ws.fs, s)
                 .map(|[j, _]| j)
                 .map_err(|f| match f {
                     ClosedLoopFailure::Breakdown(knot) => {
