@@ -4,7 +4,7 @@
 //! problems (`crocus::bundled`). `examples/point_mass.yaml` needs the model
 //! that `examples/custom_model.rs` registers.
 
-use crocus::dsl::spec::{Init, SolverKind, WarmStart};
+use crocus::dsl::spec::{Init, Recursion, SolverKind, WarmStart};
 use crocus::multibody::algorithms::center_of_mass;
 use crocus::multibody::Data;
 use crocus::noise::contact::{landing_window, ContactModel, ContactNoise, FootVariances, KnotContacts};
@@ -290,6 +290,7 @@ fn every_problem_is_tested() {
         found,
         [
             "examples/point_mass.yaml",
+            "linear_gaussian.yaml", // here
             "lqr.yaml",
             "pendulum.yaml",
             "solo12/jump.yaml",             // dsl_solo12.rs
@@ -309,6 +310,45 @@ fn every_problem_is_tested() {
             "unicycle.yaml",
         ]
     );
+}
+
+/// `linear_gaussian.yaml`: a linear-Gaussian study as a file (linear knots
+/// varying by phase, explicit noise matrices, the position measured only).
+/// Whittle's controller from it converges in one full step (two passes),
+/// its objective equals the exact evaluation of its policy, and its gains
+/// differ from DDP's in the stiff window at first order in σ.
+#[test]
+fn the_bundled_linear_gaussian_study_is_whittles() {
+    let p = yaml("linear_gaussian");
+    let plan = p.noise.as_ref().expect("a noise section");
+    assert_eq!(plan.recursion(), Recursion::Whittle);
+    let sigma = plan.sigma().expect("σ");
+    let horizon = p.problem.horizon();
+    let (xs, _) = p.problem.zero_trajectory();
+    let noise = plan.noise(&xs[..horizon]).unwrap();
+    let mut ddp = Ddp::new(yaml("linear_gaussian").problem);
+    ddp.solve().unwrap();
+    // Without the regularisation floor (μ = 1e-9 on Quu moves the gains,
+    // and the closed form's Woodbury step, at O(μ)).
+    let options = crocus::solver::SolverOptions {
+        reg_init: Some(0.0),
+        reg_min: 0.0,
+        ..Default::default()
+    };
+    let mut w = crocus::solver::RiskSensitiveWhittle::with_options(p.problem, noise, sigma, options).unwrap();
+    let report = w.solve().unwrap();
+    assert!(report.converged() && report.iter <= 2, "{report:?}");
+    w.calc_diff();
+    w.backward_pass().unwrap();
+    let policy = w.policy();
+    let ev = w.evaluate_policy(&policy.xs, &policy.us, &policy.gains).unwrap();
+    let j = w.objective();
+    assert!((ev.objective - j).abs() <= 1e-12 * (1.0 + j.abs()), "{j} vs {ev:?}");
+    // In the window (knots 8–11) the velocity gain moves, and not by rounding.
+    let moved: f64 = (8..12)
+        .map(|t| (policy.gains[t][(0, 1)] - ddp.K()[t][(0, 1)]).abs())
+        .sum();
+    assert!(moved > 1e-3, "{moved}");
 }
 
 /// `solo12/trot_long.yaml`: a 3 s trot written with `repeat:` — 300 contact
