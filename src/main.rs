@@ -192,6 +192,10 @@ enum Command {
         /// Print JSON (row-major nested arrays).
         #[arg(long)]
         json: bool,
+        /// Refuse a URDF that loads with warnings (mimic joints, missing
+        /// limits, massless bodies, implausible inertias).
+        #[arg(long)]
+        strict: bool,
     },
 }
 
@@ -281,8 +285,10 @@ fn main() -> ExitCode {
             tau,
             frames,
             json,
+            strict,
         } => {
             let args = cli::inspect::Args {
+                strict,
                 urdf: model,
                 free_flyer,
                 q,

@@ -3,11 +3,12 @@
 use std::fmt::Write as _;
 
 use crocus::dsl::tree::nearest;
+use crocus::linalg::Cholesky;
 use crocus::linalg::{zeros, Mat};
 use crocus::multibody::algorithms::{aba, center_of_mass, crba, nonlinear_effects, rnea, update_frame_placements};
 use crocus::multibody::derivatives::{aba_derivatives, rnea_derivatives, DerivativeData};
 use crocus::multibody::jacobians::{compute_joint_jacobians, frame_jacobian, ReferenceFrame};
-use crocus::multibody::{from_urdf_file, Data, JointKind, Model, RootJoint};
+use crocus::multibody::{read_urdf_file, Data, JointKind, Model, RootJoint};
 use serde_json::{json, Value};
 
 /// The arguments of `crocus inspect`.
@@ -20,6 +21,8 @@ pub struct Args {
     pub tau: Option<String>,
     pub frames: Option<String>,
     pub json: bool,
+    /// Refuse a URDF with warnings.
+    pub strict: bool,
 }
 
 /// A usage error: printed, exit code 2.
@@ -78,6 +81,31 @@ fn check_quaternions(model: &Model, q: &[f64]) -> Result<(), UsageError> {
     Ok(())
 }
 
+/// The joints whose subtree carries no inertia at all (no mass, no
+/// rotational inertia): their rows of `M` vanish.
+fn singular_hint(model: &Model) -> String {
+    let n = model.joints.len();
+    let mut carried = vec![false; n];
+    for j in (1..n).rev() {
+        let i = &model.inertias[j];
+        if i.mass > 0.0 || i.inertia.iter().any(|&x| x != 0.0) {
+            carried[j] = true;
+        }
+        if carried[j] {
+            carried[model.joints[j].parent] = true;
+        }
+    }
+    let empty: Vec<&str> = (1..n)
+        .filter(|&j| !carried[j])
+        .map(|j| model.joints[j].name.as_str())
+        .collect();
+    if empty.is_empty() {
+        "every joint moves some inertia, so M is singular through a degenerate chain".into()
+    } else {
+        format!("joint(s) moving no inertia: {}", empty.join(", "))
+    }
+}
+
 fn rows(m: &Mat<f64>) -> Value {
     Value::Array(
         (0..m.nrows())
@@ -106,7 +134,15 @@ pub fn run(args: &Args) -> Result<String, UsageError> {
     } else {
         RootJoint::Fixed
     };
-    let model = from_urdf_file(&args.urdf, root).map_err(|e| UsageError(e.to_string()))?;
+    let urdf = read_urdf_file(&args.urdf, root).map_err(|e| UsageError(e.to_string()))?;
+    for w in urdf.warning_lines() {
+        eprintln!("warning: {w}");
+    }
+    let model = if args.strict {
+        urdf.strict().map_err(|e| UsageError(e.to_string()))?
+    } else {
+        urdf.model
+    };
     let (nq, nv) = (model.nq, model.nv);
     let q = match &args.q {
         Some(s) => parse_vector("q", s, nq)?,
@@ -140,11 +176,27 @@ pub fn run(args: &Args) -> Result<String, UsageError> {
     let m = crba(&model, &mut d, &q).clone();
     let nle = nonlinear_effects(&model, &mut d, &q, &v).to_vec();
     let tau_rnea = rnea(&model, &mut d, &q, &v, &a).to_vec();
-    let ddq = aba(&model, &mut d, &q, &v, &tau).to_vec();
     rnea_derivatives(&model, &mut d, &mut dd, &q, &v, &a);
     let (drnea_dq, drnea_dv) = (dd.dtau_dq.clone(), dd.dtau_dv.clone());
-    aba_derivatives(&model, &mut d, &mut dd, &q, &v, &tau)
-        .map_err(|_| UsageError("the mass matrix is not positive definite at this q".into()))?;
+    // ABA and its derivatives need M ≻ 0: without it (a massless subtree)
+    // they are reported as not available, the rest is printed.
+    let mut chol = Cholesky::new(nv);
+    let forward = match chol.factor(m.as_ref()) {
+        Ok(()) => {
+            let ddq = aba(&model, &mut d, &q, &v, &tau).to_vec();
+            aba_derivatives(&model, &mut d, &mut dd, &q, &v, &tau)
+                .map(|_| (ddq, dd.ddq_dq.clone(), dd.ddq_dv.clone()))
+                .map_err(|_| ())
+        }
+        Err(_) => Err(()),
+    };
+    let forward = forward.map_err(|_| {
+        format!(
+            "the joint-space inertia M is singular at this q (a body without mass at the end of a chain: see the \
+             warnings), and ABA needs M ≻ 0; {}",
+            singular_hint(&model)
+        )
+    });
     let com = center_of_mass(&model, &mut d, &q);
     compute_joint_jacobians(&model, &mut d, &q);
     update_frame_placements(&model, &mut d);
@@ -175,11 +227,12 @@ pub fn run(args: &Args) -> Result<String, UsageError> {
             "M": rows(&m),
             "nle": nle,
             "rnea": tau_rnea,
-            "aba": ddq,
+            "aba": forward.as_ref().ok().map(|f| json!(f.0)).unwrap_or(Value::Null),
             "drnea_dq": rows(&drnea_dq),
             "drnea_dv": rows(&drnea_dv),
-            "daba_dq": rows(&dd.ddq_dq),
-            "daba_dv": rows(&dd.ddq_dv),
+            "daba_dq": forward.as_ref().ok().map(|f| rows(&f.1)).unwrap_or(Value::Null),
+            "daba_dv": forward.as_ref().ok().map(|f| rows(&f.2)).unwrap_or(Value::Null),
+            "aba_error": forward.as_ref().err().map(|e| json!(e)).unwrap_or(Value::Null),
             "com": com.as_slice(),
             "frames": fr,
         });
@@ -216,11 +269,18 @@ pub fn run(args: &Args) -> Result<String, UsageError> {
     text_matrix(&mut out, "M", &m);
     text_vector(&mut out, "nle", &nle);
     text_vector(&mut out, "rnea", &tau_rnea);
-    text_vector(&mut out, "aba", &ddq);
+    match &forward {
+        Ok((ddq, _, _)) => text_vector(&mut out, "aba", ddq),
+        Err(e) => {
+            let _ = writeln!(out, "aba: not available: {e}");
+        }
+    }
     text_matrix(&mut out, "drnea_dq", &drnea_dq);
     text_matrix(&mut out, "drnea_dv", &drnea_dv);
-    text_matrix(&mut out, "daba_dq", &dd.ddq_dq);
-    text_matrix(&mut out, "daba_dv", &dd.ddq_dv);
+    if let Ok((_, dq, dv)) = &forward {
+        text_matrix(&mut out, "daba_dq", dq);
+        text_matrix(&mut out, "daba_dv", dv);
+    }
     text_vector(&mut out, "com", com.as_slice());
     for (name, p, j) in &frame_values {
         text_matrix(&mut out, &format!("frame {name}: placement"), p);

@@ -23,4 +23,6 @@ pub mod urdf;
 pub use data::Data;
 pub use joint::JointKind;
 pub use model::{Frame, FrameKind, Joint, Model};
-pub use urdf::{from_urdf_file, from_urdf_str, RootJoint, UrdfError};
+pub use urdf::{
+    from_urdf_file, from_urdf_str, read_urdf_file, read_urdf_str_named, Pos, RootJoint, Urdf, UrdfError, UrdfWarning,
+};

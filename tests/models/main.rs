@@ -16,6 +16,7 @@ mod multibody_derivatives;
 mod noise_contact;
 mod pinocchio;
 mod residuals;
+mod robot_zoo;
 mod spatial;
 mod srdf;
 mod state_multibody;
