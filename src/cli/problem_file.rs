@@ -33,6 +33,9 @@ pub struct SolveArgs<'a> {
 fn load(file: &str) -> Result<(Document, Problem), ExitCode> {
     let doc = Document::read(file).map_err(report)?;
     let problem = doc.build().map_err(report)?;
+    for w in &problem.warnings {
+        eprintln!("warning: {w}");
+    }
     Ok((doc, problem))
 }
 

@@ -85,6 +85,9 @@ pub struct Problem {
     /// Where the robot comes from (for multibody problems): what a viewer or
     /// a simulator needs to rebuild the model from a solution file.
     pub robot: Option<RobotSource>,
+    /// The robot's URDF warnings (`file:line:column: message`; `robot.strict`
+    /// refuses them).
+    pub warnings: Vec<String>,
 }
 
 /// The robot description a problem was built on.
@@ -323,6 +326,7 @@ pub fn build(spec: &Spec, src: &Source, registry: &Registry) -> Result<Problem, 
             .map_or_else(|| "problem".to_string(), |s| s.to_string_lossy().into_owned()),
     };
     let model = b.rc.as_ref().map(|rc| rc.robot.model.clone());
+    let warnings = b.rc.as_ref().map(|rc| rc.robot.warnings.clone()).unwrap_or_default();
     let guess_states = match &guess {
         Some((xs, _)) => xs.clone(),
         None => vec![x0.clone(); running.len()],
@@ -356,6 +360,7 @@ pub fn build(spec: &Spec, src: &Source, registry: &Registry) -> Result<Problem, 
                 free_flyer: r.base == super::spec::Base::FreeFlyer,
             }
         }),
+        warnings,
     })
 }
 

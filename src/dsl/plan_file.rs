@@ -92,6 +92,7 @@ pub fn from_source(src: &Source) -> Result<PlanFile, SpecError> {
         urdf: rf.with("urdf", |n, w| n.string(w)).map_err(e)?,
         srdf: rf.opt("srdf", |n, w| n.string(w)).map_err(e)?,
         base: Base::FreeFlyer,
+        strict: false,
     };
     let posture = rf.with("posture", |n, w| n.string(w)).map_err(e)?;
     let robot = robot::load(&spec, src)?;

@@ -17,7 +17,7 @@ use std::sync::Arc;
 use super::source::{Source, SpecError};
 use super::spec::{Base, RobotSpec, StateRef, STATE_GROUPS};
 use super::tree::{hint_or_list, At};
-use crate::multibody::{from_urdf_file, srdf, JointKind, Model, RootJoint};
+use crate::multibody::{read_urdf_file, srdf, JointKind, Model, RootJoint};
 
 /// The loaded robot: its model and postures.
 #[derive(Debug)]
@@ -26,6 +26,8 @@ pub struct Robot {
     pub model: Arc<Model>,
     /// The SRDF's postures (configurations, nq each), in file order.
     pub postures: Vec<(String, Vec<f64>)>,
+    /// The URDF's warnings (`file:line:column: message`).
+    pub warnings: Vec<String>,
 }
 
 /// Loads the URDF (and SRDF) named by the `robot` section of `src`.
@@ -38,7 +40,15 @@ pub fn load(spec: &RobotSpec, src: &Source) -> Result<Robot, SpecError> {
         Base::Fixed => RootJoint::Fixed,
         Base::FreeFlyer => RootJoint::FreeFlyer,
     };
-    let model = from_urdf_file(&urdf, root).map_err(|e| src.error_at(spec.urdf.pos, format!("robot.urdf: {e}")))?;
+    let loaded = read_urdf_file(&urdf, root).map_err(|e| src.error_at(spec.urdf.pos, format!("robot.urdf: {e}")))?;
+    let warnings: Vec<String> = loaded.warning_lines().collect();
+    let model = if spec.strict {
+        loaded
+            .strict()
+            .map_err(|e| src.error_at(spec.urdf.pos, format!("robot.urdf (strict): {e}")))?
+    } else {
+        loaded.model
+    };
     let postures = match &spec.srdf {
         None => Vec::new(),
         Some(s) => {
@@ -52,6 +62,7 @@ pub fn load(spec: &RobotSpec, src: &Source) -> Result<Robot, SpecError> {
     Ok(Robot {
         model: Arc::new(model),
         postures,
+        warnings,
     })
 }
 

@@ -876,3 +876,41 @@ fn assert_located_errors(file: &std::path::Path, yaml: &str, cases: &[(&str, &st
         assert!(e.position.is_some() && e.to_string().contains(want), "{want}: {e}");
     }
 }
+
+/// A robot whose URDF loads with warnings: the problem carries them
+/// (`crocus solve` prints them), and `robot.strict: true` refuses the file
+/// with an error at the `urdf:` key that lists them.
+#[test]
+fn urdf_warnings_reach_the_problem_and_strict_refuses_them() {
+    let urdf = format!(
+        "{}/tests/fixtures/odd_urdf/revolute_without_limit.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let dir = std::env::temp_dir().join(format!("crocus-strict-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("p.yaml");
+    let yaml = |strict: bool| {
+        format!(
+            "name: odd\nrobot:\n  urdf: {urdf}\n  strict: {strict}\nx0: [0, 0]\ndt: 0.02\nphases:\n  - knots: 5\n    costs:\n      - {{residual: control, weight: 1.0}}\nsolver: {{kind: fddp}}\n"
+        )
+    };
+    std::fs::write(&file, yaml(false)).unwrap();
+    let p = crocus::dsl::load(&file).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(p.warnings.len(), 1, "{:?}", p.warnings);
+    assert!(
+        p.warnings[0].contains("joint `elbow` (revolute) has no <limit>: unbounded"),
+        "{:?}",
+        p.warnings
+    );
+    assert!(p.warnings[0].starts_with(&format!("{urdf}:3:")), "{:?}", p.warnings);
+    std::fs::write(&file, yaml(true)).unwrap();
+    let e = match crocus::dsl::load(&file) {
+        Ok(_) => panic!("strict accepted the warnings"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains(":3:") && e.contains("robot.urdf (strict)") && e.contains("refused as errors"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

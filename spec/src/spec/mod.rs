@@ -75,6 +75,8 @@ pub struct RobotSpec {
     pub srdf: Option<At<String>>,
     /// Fixed or free-flyer base.
     pub base: Base,
+    /// Refuse a URDF that loads with warnings.
+    pub strict: bool,
 }
 
 /// How the robot is attached to the world.
@@ -531,7 +533,7 @@ pub const RESIDUALS: &[(&str, &[&str])] = &[
 ];
 
 /// Keys of the `robot` section.
-pub const ROBOT_KEYS: &[&str] = &["urdf", "srdf", "base"];
+pub const ROBOT_KEYS: &[&str] = &["urdf", "srdf", "base", "strict"];
 /// Keys of the `contact` defaults.
 pub const CONTACT_DEFAULT_KEYS: &[&str] = &["type", "gains", "force_frame", "damping"];
 /// Keys of a contact given as a mapping.

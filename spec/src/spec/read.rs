@@ -158,6 +158,7 @@ fn robot(n: &Node, what: &str) -> Read<RobotSpec> {
         urdf: f.with("urdf", |n, w| n.string(w))?,
         srdf: f.opt("srdf", |n, w| n.string(w))?,
         base,
+        strict: f.opt("strict", |n, w| n.bool(w))?.is_some_and(|b| b.value),
     })
 }
 
