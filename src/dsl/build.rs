@@ -1250,6 +1250,13 @@ impl<'a> Builder<'a> {
                 )
             }
             ResidualSpec::ComPosition { reference } => {
+                let model = self.model()?;
+                if (1..model.njoints()).all(|j| model.inertias[j].mass <= 0.0) {
+                    return Err(self.err(
+                        pos,
+                        format!("{what}: the robot has no moving mass, so it has no centre of mass to follow"),
+                    ));
+                }
                 let p = match (reference, ctx.com) {
                     (Some(p), _) => Vector3::from(p.value),
                     (None, Some(c)) => c,

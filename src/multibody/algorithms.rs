@@ -298,7 +298,10 @@ pub(crate) fn aba_solve<'a>(model: &Model, data: &'a mut Data, tau: &[f64], fext
 
 /// Centre of mass `Σ m_i c_i / Σ m_i` of the moving bodies (joints 1…, as
 /// Pinocchio: bodies fixed to the universe are excluded), in the world frame,
-/// into `data.com`.
+/// into `data.com`. Without a moving mass (a fixed robot without joints, or
+/// massless moving bodies) the sum is `0/0`: this returns zero where
+/// Pinocchio returns NaN, and the problem builder refuses a CoM cost on
+/// such a robot.
 pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> nalgebra::Vector3<f64> {
     forward_kinematics(model, data, q);
     data.com = mass_and_com_placed(model, data).1;

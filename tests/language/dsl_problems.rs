@@ -914,3 +914,26 @@ fn urdf_warnings_reach_the_problem_and_strict_refuses_them() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A CoM cost on a robot without moving mass (its only moving body is
+/// massless: the centre of mass is 0/0) is a located error.
+#[test]
+fn a_com_cost_needs_a_moving_mass() {
+    let urdf = format!(
+        "{}/tests/fixtures/odd_urdf/moving_link_without_inertial.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let dir = std::env::temp_dir().join(format!("crocus-massless-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("p.yaml");
+    let yaml = format!(
+        "name: massless\nrobot:\n  urdf: {urdf}\nx0: [0, 0]\ndt: 0.02\nphases:\n  - knots: 5\n    costs:\n      - {{residual: com_position, reference: [0, 0, 0], weight: 1.0}}\nsolver: {{kind: fddp}}\n"
+    );
+    std::fs::write(&file, &yaml).unwrap();
+    let e = match crocus::dsl::load(&file) {
+        Ok(_) => panic!("accepted a CoM cost without a moving mass"),
+        Err(e) => e.to_string(),
+    };
+    assert!(e.contains("no moving mass") && e.contains("p.yaml:9:"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -147,8 +147,11 @@ fn every_robot_pinocchio_loads_equals_pinocchio() {
                 );
                 let com = center_of_mass(&model, &mut d, &q);
                 if s["com"].is_null() {
-                    // No moving mass: Pinocchio's 0/0.
-                    undefined_com.push(format!("{case}: ours {com:?}"));
+                    // No moving mass: Pinocchio's 0/0 is NaN, ours zero (documented).
+                    if com.iter().any(|c| *c != 0.0) {
+                        failures.push(format!("{case}: no moving mass, CoM {com:?}"));
+                    }
+                    undefined_com.push(case.clone());
                 } else {
                     compare(&format!("{case}: com"), com.as_slice(), &nums(&s["com"]), &mut failures);
                 }
