@@ -3,7 +3,8 @@
 
 For each robot (Solo12 with a free-flyer root; the fixed-base test robot
 tests/fixtures/robots/testbot.urdf, which covers continuous, prismatic,
-unaligned revolute and fixed joints) the script records the model structure
+unaligned revolute and fixed joints; jointzoo.urdf adds planar and floating
+joints inside the tree) the script records the model structure
 (joint and frame names in Pinocchio's order, idx_q, idx_v, nq, nv, mass) and,
 at seeded random points (q, v, a, tau): the frame placements oMf, RNEA,
 nonlinear effects, CRBA, ABA, the centre of mass, the centroidal momentum
@@ -25,18 +26,21 @@ ROBOTS = {
     "testbot": (os.path.join(ROOT, "tests/fixtures/robots/testbot.urdf"), False),
     "arm7": (os.path.join(ROOT, "tests/fixtures/robots/arm7.urdf"), False),
     "branched": (os.path.join(ROOT, "tests/fixtures/robots/branched.urdf"), True),
+    "jointzoo": (os.path.join(ROOT, "tests/fixtures/robots/jointzoo.urdf"), False),
 }
 CONTACTS = {
     "solo12": ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"],
     "testbot": ["tip"],
     "arm7": ["tool0"],
     "branched": ["left_sole", "right_sole"],
+    "jointzoo": ["camera", "slider"],
 }
 FRAMES = {
     "solo12": ["FL_FOOT", "HR_FOOT", "base_link"],
     "testbot": ["tip", "side", "turret"],
     "arm7": ["tool0", "link3", "j5"],
     "branched": ["left_sole", "right_ankle_mount", "antenna_link"],
+    "jointzoo": ["camera", "slider", "sled"],
 }
 RF = {"LOCAL": pin.LOCAL, "WORLD": pin.WORLD, "LOCAL_WORLD_ALIGNED": pin.LOCAL_WORLD_ALIGNED}
 POINTS = 20

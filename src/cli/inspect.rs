@@ -67,12 +67,17 @@ fn check_quaternions(model: &Model, q: &[f64]) -> Result<(), UsageError> {
                 )));
             }
         }
-        if let JointKind::RevoluteUnbounded { .. } = j.kind {
-            let cs = &q[j.idx_q..j.idx_q + 2];
+        let angle = match j.kind {
+            JointKind::RevoluteUnbounded { .. } => Some(j.idx_q),
+            JointKind::Planar => Some(j.idx_q + 2),
+            _ => None,
+        };
+        if let Some(i) = angle {
+            let cs = &q[i..i + 2];
             let n = (cs[0] * cs[0] + cs[1] * cs[1]).sqrt();
             if (n - 1.0).abs() > 1e-6 {
                 return Err(UsageError(format!(
-                    "--q: the (cos, sin) pair of continuous joint `{}` has norm {n}, not 1",
+                    "--q: the (cos, sin) pair of joint `{}` has norm {n}, not 1",
                     j.name
                 )));
             }

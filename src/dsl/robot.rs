@@ -121,6 +121,7 @@ impl Robot {
                     let (part, of) = match j.kind {
                         JointKind::FreeFlyer => (j.idx_q + 3..j.idx_q + 7, "orientation quaternion (qx, qy, qz, qw)"),
                         JointKind::RevoluteUnbounded { .. } => (j.idx_q..j.idx_q + 2, "angle (cos θ, sin θ)"),
+                        JointKind::Planar => (j.idx_q + 2..j.idx_q + 4, "planar angle (cos θ, sin θ)"),
                         _ => continue,
                     };
                     let norm = x[part.clone()].iter().map(|v| v * v).sum::<f64>().sqrt();

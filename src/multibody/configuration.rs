@@ -1,9 +1,8 @@
 //! The configuration manifold: `q ⊕ v` and `q1 ⊖ q0` joint by joint
 //! (Pinocchio's `integrate`, `difference`, `neutral`).
 
-use super::{JointKind, Model};
+use super::Model;
 use crate::linalg::MatMut;
-use crate::spatial::{explog, Motion};
 
 /// With respect to which argument a Jacobian is taken.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -38,33 +37,24 @@ pub fn interpolate(model: &Model, q0: &[f64], q1: &[f64], alpha: f64, scratch: &
 }
 
 /// Jacobian of `q ⊕ v` (nv × nv, block diagonal, overwritten), in the tangent
-/// space at `q ⊕ v` (Pinocchio's `dIntegrate`). Free-flyer blocks:
-/// `∂/∂q = Ad(exp6(v))⁻¹`, `∂/∂v = Jexp6(v)`; 1 for the other joints.
+/// space at `q ⊕ v` (Pinocchio's `dIntegrate`): the joints' blocks
+/// (`JointKind::integrate_block`).
 pub fn d_integrate(model: &Model, v: &[f64], arg: Argument, mut out: MatMut<'_, f64>) {
     out.fill(0.0);
     for j in &model.joints[1..] {
-        let iv = j.idx_v;
-        match j.kind {
-            JointKind::FreeFlyer => {
-                let xi = Motion::from_slice(&v[iv..iv + 6]);
-                let b = match arg {
-                    Argument::First => explog::exp6(&xi).action_matrix_inverse(),
-                    Argument::Second => explog::jexp6(&xi),
-                };
-                for r in 0..6 {
-                    for c in 0..6 {
-                        out[(iv + r, iv + c)] = b[(r, c)];
-                    }
-                }
+        let (iv, n) = (j.idx_v, j.nv());
+        let b = j.kind.integrate_block(&v[iv..iv + n], arg == Argument::First);
+        for r in 0..n {
+            for c in 0..n {
+                out[(iv + r, iv + c)] = b[(r, c)];
             }
-            _ => out[(iv, iv)] = 1.0,
         }
     }
 }
 
 /// Jacobian of `q1 ⊖ q0` (nv × nv, block diagonal, overwritten) with respect
-/// to `q0` or `q1` (Pinocchio's `dDifference`). Free-flyer blocks, with
-/// `M = M(q0)⁻¹M(q1)`: `∂/∂q1 = Jlog6(M)`, `∂/∂q0 = −Jlog6(M) Ad(M⁻¹)`.
+/// to `q0` or `q1` (Pinocchio's `dDifference`): the joints' blocks
+/// (`JointKind::difference_block`).
 pub fn d_difference(model: &Model, q0: &[f64], q1: &[f64], arg: Argument, mut out: MatMut<'_, f64>) {
     out.fill(0.0);
     d_difference_blocks(model, q0, q1, arg, out);
@@ -74,29 +64,13 @@ pub fn d_difference(model: &Model, q0: &[f64], q1: &[f64], arg: Argument, mut ou
 /// `out` is left as it is).
 pub(crate) fn d_difference_blocks(model: &Model, q0: &[f64], q1: &[f64], arg: Argument, mut out: MatMut<'_, f64>) {
     for j in &model.joints[1..] {
-        let (iq, iv) = (j.idx_q, j.idx_v);
-        match j.kind {
-            JointKind::FreeFlyer => {
-                let m = j
-                    .kind
-                    .transform(&q0[iq..iq + 7])
-                    .inverse_compose(&j.kind.transform(&q1[iq..iq + 7]));
-                let jl = explog::jlog6(&m);
-                let b = match arg {
-                    Argument::Second => jl,
-                    Argument::First => -(jl * m.action_matrix_inverse()),
-                };
-                for r in 0..6 {
-                    for c in 0..6 {
-                        out[(iv + r, iv + c)] = b[(r, c)];
-                    }
-                }
-            }
-            _ => {
-                out[(iv, iv)] = match arg {
-                    Argument::First => -1.0,
-                    Argument::Second => 1.0,
-                }
+        let (iq, iv, n) = (j.idx_q, j.idx_v, j.nv());
+        let b = j
+            .kind
+            .difference_block(&q0[iq..iq + j.nq()], &q1[iq..iq + j.nq()], arg == Argument::First);
+        for r in 0..n {
+            for c in 0..n {
+                out[(iv + r, iv + c)] = b[(r, c)];
             }
         }
     }

@@ -1,6 +1,6 @@
 //! Joint models: configuration, transform, motion subspace.
 
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Matrix6, UnitQuaternion, Vector3};
 
 use super::link::LinkShape;
 use crate::spatial::{explog, trig, Motion, Se3};
@@ -27,6 +27,31 @@ pub enum JointKind {
         /// The unit axis.
         axis: Vector3<f64>,
     },
+    /// Motion in the joint frame's xy-plane: `q = (x, y, cos θ, sin θ)`,
+    /// `v = (vx, vy, ω)` in the joint's local frame (Pinocchio's
+    /// `JointModelPlanar`, URDF `planar`); nq 4, nv 3.
+    Planar,
+}
+
+/// The coordinates of a planar joint's velocity in a spatial motion
+/// `(v, ω)`: `vx`, `vy`, `ωz`.
+const PLANAR: [usize; 3] = [0, 1, 5];
+
+/// A planar velocity `(vx, vy, ω)` as a spatial motion.
+fn planar_motion(v: &[f64]) -> Motion<f64> {
+    Motion::new(Vector3::new(v[0], v[1], 0.0), Vector3::new(0.0, 0.0, v[2]))
+}
+
+/// The planar rows and columns of a 6 × 6 block of SE(3) (planar motions
+/// are a subgroup: the block maps them to themselves), in its top-left 3 × 3.
+fn planar_block(b: &Matrix6<f64>) -> Matrix6<f64> {
+    let mut out = Matrix6::zeros();
+    for (r, &i) in PLANAR.iter().enumerate() {
+        for (c, &k) in PLANAR.iter().enumerate() {
+            out[(r, c)] = b[(i, k)];
+        }
+    }
+    out
 }
 
 impl JointKind {
@@ -34,6 +59,7 @@ impl JointKind {
     pub fn nq(&self) -> usize {
         match self {
             JointKind::FreeFlyer => 7,
+            JointKind::Planar => 4,
             JointKind::RevoluteUnbounded { .. } => 2,
             _ => 1,
         }
@@ -43,6 +69,7 @@ impl JointKind {
     pub fn nv(&self) -> usize {
         match self {
             JointKind::FreeFlyer => 6,
+            JointKind::Planar => 3,
             _ => 1,
         }
     }
@@ -64,6 +91,13 @@ impl JointKind {
                 Se3::new(axis_rotation(&axis, q[0] / n, q[1] / n), Vector3::zeros())
             }
             JointKind::Prismatic { axis } => Se3::new(nalgebra::Matrix3::identity(), axis * q[0]),
+            JointKind::Planar => {
+                let n = (q[2] * q[2] + q[3] * q[3]).sqrt();
+                Se3::new(
+                    axis_rotation(&Vector3::z(), q[2] / n, q[3] / n),
+                    Vector3::new(q[0], q[1], 0.0),
+                )
+            }
         }
     }
 
@@ -136,6 +170,11 @@ impl JointKind {
             }
             JointKind::Revolute { axis } | JointKind::RevoluteUnbounded { axis } => Motion::new(Vector3::zeros(), axis),
             JointKind::Prismatic { axis } => Motion::new(axis, Vector3::zeros()),
+            JointKind::Planar => {
+                let mut s = [0.0; 6];
+                s[PLANAR[k]] = 1.0;
+                Motion::from_slice(&s)
+            }
         }
     }
 
@@ -157,6 +196,14 @@ impl JointKind {
                 Motion::new(m.translation.cross(&w), w)
             }
             JointKind::Prismatic { axis } => Motion::new(m.rotation * axis, Vector3::zeros()),
+            JointKind::Planar => {
+                let col = m.rotation.column(PLANAR[k] % 3).into_owned();
+                if k < 2 {
+                    Motion::new(col, Vector3::zeros())
+                } else {
+                    Motion::new(m.translation.cross(&col), col)
+                }
+            }
         }
     }
 
@@ -174,6 +221,13 @@ impl JointKind {
             }
             JointKind::Revolute { axis } | JointKind::RevoluteUnbounded { axis } => axis.dot(&f.angular),
             JointKind::Prismatic { axis } => axis.dot(&f.linear),
+            JointKind::Planar => {
+                if k < 2 {
+                    f.linear[k]
+                } else {
+                    f.angular[2]
+                }
+            }
         }
     }
 
@@ -185,6 +239,7 @@ impl JointKind {
                 Motion::new(Vector3::zeros(), axis * v[0])
             }
             JointKind::Prismatic { axis } => Motion::new(axis * v[0], Vector3::zeros()),
+            JointKind::Planar => planar_motion(v),
         }
     }
 
@@ -193,6 +248,7 @@ impl JointKind {
         q.fill(0.0);
         match self {
             JointKind::FreeFlyer => q[6] = 1.0,
+            JointKind::Planar => q[2] = 1.0,
             JointKind::RevoluteUnbounded { .. } => q[0] = 1.0,
             _ => {}
         }
@@ -205,6 +261,16 @@ impl JointKind {
             JointKind::FreeFlyer => {
                 let m = self.transform(q).compose(&explog::exp6(&Motion::from_slice(v)));
                 write_free_flyer(&m, q, out);
+            }
+            JointKind::Planar => {
+                // M(q) · exp(v): a planar motion stays in the plane.
+                let m = self.transform(q).compose(&explog::exp6(&planar_motion(v)));
+                let (c, s) = (m.rotation[(0, 0)], m.rotation[(1, 0)]);
+                let n = (c * c + s * s).sqrt();
+                out[0] = m.translation.x;
+                out[1] = m.translation.y;
+                out[2] = c / n;
+                out[3] = s / n;
             }
             JointKind::RevoluteUnbounded { .. } => {
                 let (s, c) = v[0].sin_cos();
@@ -228,11 +294,68 @@ impl JointKind {
                 out[..3].copy_from_slice(xi.linear.as_slice());
                 out[3..6].copy_from_slice(xi.angular.as_slice());
             }
+            JointKind::Planar => {
+                let m = self.transform(q0).inverse_compose(&self.transform(q1));
+                let xi = explog::log6(&m);
+                out[0] = xi.linear.x;
+                out[1] = xi.linear.y;
+                out[2] = xi.angular.z;
+            }
             JointKind::RevoluteUnbounded { .. } => {
                 // angle(q1) − angle(q0), wrapped: atan2(s1c0 − c1s0, c1c0 + s1s0).
                 out[0] = (q1[1] * q0[0] - q1[0] * q0[1]).atan2(q1[0] * q0[0] + q1[1] * q0[1]);
             }
             _ => out[0] = q1[0] - q0[0],
+        }
+    }
+}
+
+impl JointKind {
+    /// The joint's block of `∂(q ⊕ v)/∂q` (`first`) or `∂(q ⊕ v)/∂v`, in
+    /// the top-left `nv × nv` of a 6 × 6 matrix (Pinocchio's `dIntegrate`):
+    /// for the Lie-group joints `Ad(exp(v))⁻¹` and `Jexp(v)` (planar: the
+    /// planar rows and columns of SE(3)'s), 1 for the others.
+    pub(crate) fn integrate_block(&self, v: &[f64], first: bool) -> Matrix6<f64> {
+        let se3 = |xi: Motion<f64>| {
+            if first {
+                explog::exp6(&xi).action_matrix_inverse()
+            } else {
+                explog::jexp6(&xi)
+            }
+        };
+        match self {
+            JointKind::FreeFlyer => se3(Motion::from_slice(v)),
+            JointKind::Planar => planar_block(&se3(planar_motion(v))),
+            _ => {
+                let mut b = Matrix6::zeros();
+                b[(0, 0)] = 1.0;
+                b
+            }
+        }
+    }
+
+    /// The joint's block of `∂(q1 ⊖ q0)/∂q0` (`first`) or `/∂q1`, as
+    /// [`Self::integrate_block`] (Pinocchio's `dDifference`): with
+    /// `M = M(q0)⁻¹M(q1)`, `∂/∂q1 = Jlog(M)`, `∂/∂q0 = −Jlog(M) Ad(M⁻¹)`;
+    /// ∓1 for the one-dof joints.
+    pub(crate) fn difference_block(&self, q0: &[f64], q1: &[f64], first: bool) -> Matrix6<f64> {
+        let se3 = || {
+            let m = self.transform(q0).inverse_compose(&self.transform(q1));
+            let jl = explog::jlog6(&m);
+            if first {
+                -(jl * m.action_matrix_inverse())
+            } else {
+                jl
+            }
+        };
+        match self {
+            JointKind::FreeFlyer => se3(),
+            JointKind::Planar => planar_block(&se3()),
+            _ => {
+                let mut b = Matrix6::zeros();
+                b[(0, 0)] = if first { -1.0 } else { 1.0 };
+                b
+            }
         }
     }
 }

@@ -14,8 +14,7 @@ use nalgebra::Matrix6;
 use super::{Jacobian, JacobianOp, State};
 use crate::linalg::MatMut;
 use crate::multibody::configuration::{self, Argument};
-use crate::multibody::{JointKind, Model};
-use crate::spatial::{explog, Motion};
+use crate::multibody::Model;
 
 /// `x = (q, v)` for a rigid-body model; `nx = nq + nv`, `ndx = 2 nv`. Or,
 /// built by [`StateMultibody::configuration`], the configuration alone:
@@ -72,15 +71,6 @@ fn put_block(j: &mut MatMut<'_, f64>, r0: usize, b: &Matrix6<f64>, n: usize, op:
 }
 
 impl StateMultibody {
-    /// The free-flyer block of `∂(q ⊕ dq)/∂(q or dq)` (the other joints: 1).
-    fn integrate_block(dq: &[f64], which: Jacobian) -> Matrix6<f64> {
-        let xi = Motion::from_slice(dq);
-        match which {
-            Jacobian::First => explog::exp6(&xi).action_matrix_inverse(),
-            Jacobian::Second => explog::jexp6(&xi),
-        }
-    }
-
     /// Writes `∂(x ⊕ dx)/∂(x or dx)` into `j` (ndx × ndx) according to `op`.
     fn write_jintegrate(&self, dx: &[f64], mut j: MatMut<'_, f64>, which: Jacobian, op: JacobianOp) {
         let nv = self.model.nv;
@@ -89,14 +79,9 @@ impl StateMultibody {
         }
         let one = Matrix6::identity();
         for joint in &self.model.joints[1..] {
-            let iv = joint.idx_v;
-            match joint.kind {
-                JointKind::FreeFlyer => {
-                    let b = Self::integrate_block(&dx[iv..iv + 6], which);
-                    put_block(&mut j, iv, &b, 6, op);
-                }
-                _ => put_block(&mut j, iv, &one, 1, op),
-            }
+            let (iv, n) = (joint.idx_v, joint.nv());
+            let b = joint.kind.integrate_block(&dx[iv..iv + n], which == Jacobian::First);
+            put_block(&mut j, iv, &b, n, op);
         }
         for k in nv..nv + self.nvel {
             put_block(&mut j, k, &one, 1, op);
@@ -194,21 +179,22 @@ impl State for StateMultibody {
     }
 
     fn jintegrate_transport(&self, _x: &[f64], dx: &[f64], mut jin: MatMut<'_, f64>, which: Jacobian) {
-        // Only the free-flyer rows change: rows iv..iv+6 ← B · rows iv..iv+6.
+        // Only the Lie-group joints' rows change: rows iv..iv+n ← B · rows
+        // iv..iv+n (the one-dof joints' blocks are 1).
         for joint in &self.model.joints[1..] {
-            if joint.kind != JointKind::FreeFlyer {
+            let (iv, n) = (joint.idx_v, joint.nv());
+            if n == 1 {
                 continue;
             }
-            let iv = joint.idx_v;
-            let b = Self::integrate_block(&dx[iv..iv + 6], which);
+            let b = joint.kind.integrate_block(&dx[iv..iv + n], which == Jacobian::First);
             for c in 0..jin.ncols() {
                 let mut col = [0.0; 6];
-                for r in 0..6 {
+                for r in 0..n {
                     col[r] = jin[(iv + r, c)];
                 }
-                for r in 0..6 {
+                for r in 0..n {
                     let mut s = 0.0;
-                    for k in 0..6 {
+                    for k in 0..n {
                         s += b[(r, k)] * col[k];
                     }
                     jin[(iv + r, c)] = s;

@@ -28,6 +28,8 @@ fn robots() -> Vec<Model> {
             RootJoint::FreeFlyer,
         )
         .unwrap(),
+        // Planar and floating joints inside the tree.
+        from_urdf_file(format!("{root}/tests/fixtures/robots/jointzoo.urdf"), RootJoint::Fixed).unwrap(),
     ]
 }
 
@@ -352,6 +354,11 @@ fn contact_sets(m: &Model) -> Vec<Vec<crocus::multibody::contact::Contact>> {
         ]
     } else if m.frame_id("tip").is_some() {
         vec![vec![c("tip", ContactKind::Point3D)]]
+    } else if m.frame_id("camera").is_some() {
+        vec![
+            vec![c("camera", ContactKind::Point3D), c("slider", ContactKind::Point3D)],
+            vec![c("camera", ContactKind::Frame6D)],
+        ]
     } else if m.frame_id("tool0").is_some() {
         vec![
             vec![c("tool0", ContactKind::Point3D)],

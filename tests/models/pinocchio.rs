@@ -388,3 +388,14 @@ fn branched_tree_matches_pinocchio() {
     check_structure(&f, &m);
     check_points(&f, &m);
 }
+
+/// Planar and floating joints inside the tree (with revolute, continuous,
+/// prismatic and fixed ones around them): every quantity of the fixture,
+/// integrate and difference with their Jacobians included.
+#[test]
+fn planar_and_floating_joints_match_pinocchio() {
+    let (f, m) = load("jointzoo");
+    check_structure(&f, &m);
+    assert_eq!((m.nq, m.nv), (15, 12));
+    check_points(&f, &m);
+}

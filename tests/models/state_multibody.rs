@@ -109,3 +109,14 @@ fn free_flyer_with_an_unbounded_revolute_joint() {
         3,
     );
 }
+
+/// Planar and floating joints inside the tree: `⊕`, `⊖` and their
+/// Jacobians against finite differences.
+#[test]
+fn planar_and_floating_joints_inside_the_tree() {
+    check(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/robots/jointzoo.urdf"),
+        RootJoint::Fixed,
+        17,
+    );
+}

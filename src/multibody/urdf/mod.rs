@@ -1,6 +1,6 @@
 //! Building a [`Model`] from URDF.
 //!
-//! The dynamics elements are read with roxmltree ([`xml`]): nothing that
+//! The dynamics elements are read with roxmltree (the `xml` module): nothing that
 //! dynamics does not read can fail a load, and every error names the file,
 //! the line and the column. The tree is built exactly as Pinocchio's URDF
 //! parser does: depth-first from the root link, the child joints of each
@@ -375,16 +375,22 @@ impl Builder<'_> {
                 JointType::Revolute => Some(JointKind::Revolute { axis: self.axis(j)? }),
                 JointType::Continuous => Some(JointKind::RevoluteUnbounded { axis: self.axis(j)? }),
                 JointType::Prismatic => Some(JointKind::Prismatic { axis: self.axis(j)? }),
-                other => {
-                    return Err(self.err(
-                        j.at,
-                        format!(
-                            "joint `{}` has type `{}`, which crocus does not support inside the tree (use revolute, \
-                             continuous, prismatic or fixed)",
-                            j.name,
-                            other.word()
-                        ),
-                    ))
+                JointType::Floating => Some(JointKind::FreeFlyer),
+                JointType::Planar => {
+                    // Pinocchio's planar joint moves in the xy-plane of the
+                    // joint frame, whatever the URDF's axis says.
+                    let a = self.axis(j)?;
+                    if a != Vector3::z() {
+                        self.warn(
+                            j.axis_at,
+                            format!(
+                                "planar joint `{}` has axis {:?}: Pinocchio's planar joint (and ours) moves in the \
+                                 xy-plane of the joint frame, normal z, whatever the axis",
+                                j.name, j.axis
+                            ),
+                        );
+                    }
+                    Some(JointKind::Planar)
                 }
             };
             let child_name = &robot.links[child].name;
