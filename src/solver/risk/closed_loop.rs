@@ -4,7 +4,7 @@
 //! §5).
 //!
 //! Around a nominal `(x̄, ū)` with gaps `f̄`, the policy is
-//! `δu_t = −k̃_t − K_t x̃_t` on the estimate `x̃_t` (of `δx_t`), which follows
+//! `δu_t = −K_t x̃_t` on the estimate `x̃_t` (of `δx_t`), which follows
 //! `x̃_{t+1} = Â_t x̃_t + B̂_t δu_t + Ĝ_t δy_t + U_t f̄_{t+1}` from `x̃_0 = f̄_0`
 //! (the prior mean), with the measurement `δy_t = H_t δx_t + D_f γ_t`
 //! (predictor form; `U_t = I`) or `δy_t = H_t δx_{t+1} + D_f γ_t` (filtered
@@ -12,10 +12,10 @@
 //! `δx_0 = f̄_0 + L_P ξ_0`. In `z = (δx, x̃)` the closed loop is
 //! `z' = 𝒜z + 𝒷 + ℒξ`, `ξ = (ω, γ) ~ N(0, I)`:
 //!
-//! - predictor: `𝒜 = [[A, −BK], [ĜH, Â − B̂K]]`, `𝒷 = [f̄' − Bk̃; f̄' − B̂k̃]`,
+//! - predictor: `𝒜 = [[A, −BK], [ĜH, Â − B̂K]]`, `𝒷 = [f̄'; f̄']`,
 //!   `ℒ = [[C_f, 0], [0, ĜD_f]]`;
 //! - filtered: `𝒜 = [[A, −BK], [ĜHA, Â − (B̂ + ĜHB)K]]`,
-//!   `𝒷 = [f̄' − Bk̃; (U + ĜH)f̄' − (B̂ + ĜHB)k̃]`,
+//!   `𝒷 = [f̄'; (U + ĜH)f̄']`,
 //!   `ℒ = [[C_f, 0], [ĜHC_f, ĜD_f]]`.
 //!
 //! The value `J_t(z) = (1/σ) log E exp(σ·cost from t) = ½zᵀS_tz + s_tᵀz + c_t`
@@ -26,9 +26,9 @@
 //! `Ŝ = S' + σS'ℒWℒᵀS'`, `ŝ = s' + σS'ℒWℒᵀs'`,
 //! `ĉ = c' + (σ/2)s'ᵀℒWℒᵀs' − (1/2σ) log det(I − σℒᵀS'ℒ)` (at σ = 0,
 //! `ĉ = c' + ½ tr ℒᵀS'ℒ`), then `S = Q_z + 𝒜ᵀŜ𝒜`, `s = q_z + 𝒜ᵀ(ŝ + Ŝ𝒷)`,
-//! `c = ℓ₀ − Luᵀk̃ + ½k̃ᵀLuu k̃ + ĉ + ŝᵀ𝒷 + ½𝒷ᵀŜ𝒷`, the stage cost in `z`
-//! being `Q_z = [[Lxx, −LxuK], [·, KᵀLuuK]]`, `q_z = [Lx − Lxu k̃;
-//! −Kᵀ(Lu − Luu k̃)]`. For a linear-quadratic problem it is exact.
+//! `c = ℓ₀ + ĉ + ŝᵀ𝒷 + ½𝒷ᵀŜ𝒷`, the stage cost in `z`
+//! being `Q_z = [[Lxx, −LxuK], [·, KᵀLuuK]]`, `q_z = [Lx; −KᵀLu]`. For a
+//! linear-quadratic problem it is exact.
 #![allow(non_snake_case)]
 
 use crate::linalg::{
@@ -76,11 +76,11 @@ pub(crate) enum ClosedLoopFailure {
 pub(crate) struct ClosedLoop {
     s_cur: Mat<f64>,
     s_next: Mat<f64>,
-    /// The linear terms of the two passes (`k̃ = 0`, `k̃ = ff`).
-    v_cur: [Vec<f64>; 2],
-    v_next: [Vec<f64>; 2],
+    /// The linear term of the value, at `t` and `t + 1`.
+    v_cur: Vec<f64>,
+    v_next: Vec<f64>,
     acl: Mat<f64>,
-    bcl: [Vec<f64>; 2],
+    bcl: Vec<f64>,
     lcl: Mat<f64>,
     p: Mat<f64>,
     x: Mat<f64>,
@@ -99,8 +99,6 @@ pub(crate) struct ClosedLoop {
     diag: Vec<f64>,
     z2: Vec<f64>,
     z3: Vec<f64>,
-    un: Vec<f64>,
-    un2: Vec<f64>,
     p0: Mat<f64>,
 }
 
@@ -131,10 +129,10 @@ impl ClosedLoop {
         Self {
             s_cur: zeros(nz, nz),
             s_next: zeros(nz, nz),
-            v_cur: [vec![0.0; nz], vec![0.0; nz]],
-            v_next: [vec![0.0; nz], vec![0.0; nz]],
+            v_cur: vec![0.0; nz],
+            v_next: vec![0.0; nz],
             acl: zeros(nz, nz),
-            bcl: [vec![0.0; nz], vec![0.0; nz]],
+            bcl: vec![0.0; nz],
             lcl: zeros(nz, nb),
             p: zeros(nz, nb),
             x: zeros(nz, nb),
@@ -153,44 +151,34 @@ impl ClosedLoop {
             diag: vec![0.0; nb.max(n0)],
             z2: vec![0.0; nz],
             z3: vec![0.0; nz],
-            un: vec![0.0; nu],
-            un2: vec![0.0; nu],
             p0: zeros(n, n0),
         }
     }
 
-    /// `J(σ)` of the policy `δu = −k̃ − K x̃` with the estimator `est` around
-    /// the knots' current derivatives and the gaps `fs`: `[J(k̃ = 0), J(k̃ =
-    /// ff)]` (the second equal to the first when `ff` is `None`). The two
-    /// share the quadratic part `S` (which `k̃` does not change); only the
-    /// linear and constant terms are computed twice.
-    #[allow(clippy::too_many_arguments)] // the policy, its estimator, the model
-    pub(crate) fn objectives(
+    /// `J(σ)` of the policy `δu = −K x̃` with the estimator `est` around the
+    /// knots' current derivatives and the gaps `fs`.
+    pub(crate) fn objective(
         &mut self,
         problem: &ShootingProblem,
         noise: &Noise,
         est: &[EstimatorKnot],
         gains: &[Mat<f64>],
-        ff: Option<&[Vec<f64>]>,
         fs: &[Vec<f64>],
         sigma: f64,
-    ) -> Result<[f64; 2], ClosedLoopFailure> {
+    ) -> Result<f64, ClosedLoopFailure> {
         let n = problem.ndx();
         let horizon = problem.horizon();
         let Some((form, ms)) = &noise.measurement else {
             unreachable!("the closed loop is evaluated with a measurement (checked at construction)");
         };
         let filtered = *form == MeasurementForm::Filtered;
-        let passes = if ff.is_some() { 2 } else { 1 };
         // Terminal value.
         let dt = problem.terminal().data();
         self.s_next.fill(0.0);
         sym_into(self.s_next.as_mut().submatrix_mut(0, 0, n, n), dt.Lxx.as_ref());
-        for v in self.v_next.iter_mut() {
-            v.fill(0.0);
-            v[..n].copy_from_slice(&dt.Lx);
-        }
-        let mut c_next = [dt.cost; 2];
+        self.v_next.fill(0.0);
+        self.v_next[..n].copy_from_slice(&dt.Lx);
+        let mut c_next = dt.cost;
         for t in (0..horizon).rev() {
             let node = problem.node(t);
             let d = node.data();
@@ -241,19 +229,14 @@ impl ClosedLoop {
                     -1.0,
                 );
             }
-            for (p, bcl) in self.bcl.iter_mut().enumerate().take(passes) {
-                bcl[..n].copy_from_slice(f1);
-                if filtered {
-                    // (U + ĜH) f̄'.
-                    gemv(&mut bcl[n..], Op::Set, e.uf.as_ref(), f1, 1.0);
-                    gemv(&mut bcl[n..], Op::Add, self.gh.as_ref(), f1, 1.0);
-                } else {
-                    bcl[n..].copy_from_slice(f1);
-                }
-                if let (1, Some(k), true) = (p, ff, nu > 0) {
-                    gemv(&mut bcl[..n], Op::Add, B.as_ref(), &k[t], -1.0);
-                    gemv(&mut bcl[n..], Op::Add, ghb.rb(), &k[t], -1.0);
-                }
+            let bcl = &mut self.bcl;
+            bcl[..n].copy_from_slice(f1);
+            if filtered {
+                // (U + ĜH) f̄'.
+                gemv(&mut bcl[n..], Op::Set, e.uf.as_ref(), f1, 1.0);
+                gemv(&mut bcl[n..], Op::Add, self.gh.as_ref(), f1, 1.0);
+            } else {
+                bcl[n..].copy_from_slice(f1);
             }
             let mut lcl = self.lcl.as_mut().submatrix_mut(0, 0, 2 * n, nb);
             lcl.fill(0.0);
@@ -312,7 +295,7 @@ impl ClosedLoop {
                     for j in 0..nbb {
                         tr += dot(lb.col_as_slice(j), p.rb().col_as_slice(j));
                     }
-                    chat.iter_mut().for_each(|c| *c += 0.5 * tr);
+                    chat += 0.5 * tr;
                     continue;
                 }
                 let i = self
@@ -354,15 +337,13 @@ impl ClosedLoop {
                 let mut x = self.x.as_mut().submatrix_mut(0, 0, 2 * n, nbb);
                 copy(x.rb_mut(), p.rb());
                 chol.solve_right_in_place(x.rb_mut());
-                for q in 0..passes {
-                    let w = &mut self.w[..nbb];
-                    gemv_t(w, Op::Set, lb, &self.v_next[q], 1.0);
-                    let wv = &mut self.wv[..nbb];
-                    wv.copy_from_slice(w);
-                    chol.solve_vec_in_place(wv);
-                    chat[q] += 0.5 * sigma * dot(w, wv) - ld / (2.0 * sigma);
-                    gemv(&mut self.v_next[q], Op::Add, x.rb(), w, sigma);
-                }
+                let w = &mut self.w[..nbb];
+                gemv_t(w, Op::Set, lb, &self.v_next, 1.0);
+                let wv = &mut self.wv[..nbb];
+                wv.copy_from_slice(w);
+                chol.solve_vec_in_place(wv);
+                chat += 0.5 * sigma * dot(w, wv) - ld / (2.0 * sigma);
+                gemv(&mut self.v_next, Op::Add, x.rb(), w, sigma);
                 gemm(self.s_next.as_mut(), Op::Add, x.rb(), p.rb().transpose(), sigma);
             }
 
@@ -396,37 +377,23 @@ impl ClosedLoop {
                 );
             }
             symmetrize_full(self.s_cur.as_mut());
-            let luu = self.luu.as_ref().submatrix(0, 0, nu, nu);
-            for q in 0..passes {
-                let bcl = &self.bcl[q];
-                gemv(&mut self.z2, Op::Set, self.s_next.as_ref(), bcl, 1.0);
-                let quad_b = 0.5 * dot(bcl, &self.z2);
-                let lin_b = dot(&self.v_next[q], bcl);
-                self.z2.iter_mut().zip(&self.v_next[q]).for_each(|(a, b)| *a += b);
-                let v = &mut self.v_cur[q];
-                gemv_t(v, Op::Set, self.acl.as_ref(), &self.z2, 1.0);
-                let mut c = d.cost + chat[q] + lin_b + quad_b;
-                // The stage cost's linear terms.
-                v[..n].iter_mut().zip(&d.Lx).for_each(|(a, b)| *a += b);
-                if nu > 0 {
-                    // q_e = −Kᵀ(Lu − Luu k̃), q_x = Lx − Lxu k̃.
-                    let un = &mut self.un[..nu];
-                    un.copy_from_slice(&d.Lu);
-                    if let (1, Some(k)) = (q, ff) {
-                        let kt = &k[t];
-                        gemv(un, Op::Add, luu, kt, -1.0);
-                        gemv(&mut v[..n], Op::Add, d.Lxu.as_ref(), kt, -1.0);
-                        let un2 = &mut self.un2[..nu];
-                        gemv(un2, Op::Set, luu, kt, 1.0);
-                        c += -dot(&d.Lu, kt) + 0.5 * dot(kt, un2);
-                    }
-                    gemv_t(&mut v[n..], Op::Add, K.as_ref(), un, -1.0);
-                }
-                if !c.is_finite() || v.iter().any(|x| !x.is_finite()) {
-                    return Err(ClosedLoopFailure::NonFinite(t));
-                }
-                c_next[q] = c;
+            let bcl = &self.bcl;
+            gemv(&mut self.z2, Op::Set, self.s_next.as_ref(), bcl, 1.0);
+            let quad_b = 0.5 * dot(bcl, &self.z2);
+            let lin_b = dot(&self.v_next, bcl);
+            self.z2.iter_mut().zip(&self.v_next).for_each(|(a, b)| *a += b);
+            let v = &mut self.v_cur;
+            gemv_t(v, Op::Set, self.acl.as_ref(), &self.z2, 1.0);
+            let c = d.cost + chat + lin_b + quad_b;
+            // The stage cost's linear terms: q_x = Lx, q_e = −KᵀLu.
+            v[..n].iter_mut().zip(&d.Lx).for_each(|(a, b)| *a += b);
+            if nu > 0 {
+                gemv_t(&mut v[n..], Op::Add, K.as_ref(), &d.Lu, -1.0);
             }
+            if !c.is_finite() || v.iter().any(|x| !x.is_finite()) {
+                return Err(ClosedLoopFailure::NonFinite(t));
+            }
+            c_next = c;
             std::mem::swap(&mut self.s_cur, &mut self.s_next);
             std::mem::swap(&mut self.v_cur, &mut self.v_next);
         }
@@ -439,7 +406,7 @@ impl ClosedLoop {
         z[n..].copy_from_slice(f0);
         let l0 = noise.initial.factor();
         let n0 = l0.ncols();
-        // M = L_PᵀS_xx L_P and its factor, shared by the passes.
+        // M = L_PᵀS_xx L_P and its factor.
         let mut ld = 0.0;
         let mut tr = 0.0;
         if n0 > 0 {
@@ -462,11 +429,10 @@ impl ClosedLoop {
                 ld = self.chol_0.log_det_identity_plus(diag);
             }
         }
-        let mut out = [0.0; 2];
-        for q in 0..passes {
-            let s = &self.v_next[q];
+        {
+            let s = &self.v_next;
             gemv(&mut self.z2, Op::Set, S, z, 1.0);
-            let mut j = c_next[q] + dot(s, z) + 0.5 * dot(z, &self.z2);
+            let mut j = c_next + dot(s, z) + 0.5 * dot(z, &self.z2);
             if n0 > 0 {
                 // g = L_Pᵀ(s + S z̄)_x.
                 self.z2.iter_mut().zip(s).for_each(|(a, b)| *a += b);
@@ -481,12 +447,8 @@ impl ClosedLoop {
                     j += 0.5 * sigma * dot(g, wv) - ld / (2.0 * sigma);
                 }
             }
-            out[q] = j;
+            Ok(j)
         }
-        if passes == 1 {
-            out[1] = out[0];
-        }
-        Ok(out)
     }
 }
 

@@ -848,8 +848,7 @@ impl RiskSensitiveWhittle {
         for (v, s) in values.iter_mut().zip([sigma, 0.0]) {
             *v = dir
                 .eval
-                .objectives(&self.0.problem, &dir.noise, &est, gains, None, &self.0.ws.fs, s)
-                .map(|[j, _]| j)
+                .objective(&self.0.problem, &dir.noise, &est, gains, &self.0.ws.fs, s)
                 .map_err(|f| match f {
                     ClosedLoopFailure::Breakdown(knot) => {
                         WhittleDirection::breakdown(0, knot, s, RiskCondition::ClosedLoop)
