@@ -4,7 +4,8 @@
 For each robot (Solo12 with a free-flyer root; the fixed-base test robot
 tests/fixtures/robots/testbot.urdf, which covers continuous, prismatic,
 unaligned revolute and fixed joints; jointzoo.urdf adds planar and floating
-joints inside the tree) the script records the model structure
+joints inside the tree, and jointzoo_armature the same with an armature on
+every dof) the script records the model structure
 (joint and frame names in Pinocchio's order, idx_q, idx_v, nq, nv, mass) and,
 at seeded random points (q, v, a, tau): the frame placements oMf, RNEA,
 nonlinear effects, CRBA, ABA, the centre of mass, the centroidal momentum
@@ -27,13 +28,19 @@ ROBOTS = {
     "arm7": (os.path.join(ROOT, "tests/fixtures/robots/arm7.urdf"), False),
     "branched": (os.path.join(ROOT, "tests/fixtures/robots/branched.urdf"), True),
     "jointzoo": (os.path.join(ROOT, "tests/fixtures/robots/jointzoo.urdf"), False),
+    "jointzoo_armature": (os.path.join(ROOT, "tests/fixtures/robots/jointzoo.urdf"), False),
 }
+# Robots with an armature (model.armature, which every Pinocchio algorithm
+# includes): seeded numbers in [0.05, 0.5] on every dof, planar and floating
+# joints included.
+ARMATURE = {"jointzoo_armature": 20261224}
 CONTACTS = {
     "solo12": ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"],
     "testbot": ["tip"],
     "arm7": ["tool0"],
     "branched": ["left_sole", "right_sole"],
     "jointzoo": ["camera", "slider"],
+    "jointzoo_armature": ["camera", "slider"],
 }
 FRAMES = {
     "solo12": ["FL_FOOT", "HR_FOOT", "base_link"],
@@ -41,6 +48,7 @@ FRAMES = {
     "arm7": ["tool0", "link3", "j5"],
     "branched": ["left_sole", "right_ankle_mount", "antenna_link"],
     "jointzoo": ["camera", "slider", "sled"],
+    "jointzoo_armature": ["camera", "slider", "sled"],
 }
 RF = {"LOCAL": pin.LOCAL, "WORLD": pin.WORLD, "LOCAL_WORLD_ALIGNED": pin.LOCAL_WORLD_ALIGNED}
 POINTS = 20
@@ -61,6 +69,10 @@ def main():
             model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
         else:
             model = pin.buildModelFromUrdf(path)
+        armature = None
+        if name in ARMATURE:
+            armature = np.random.default_rng(ARMATURE[name]).uniform(0.05, 0.5, model.nv)
+            model.armature = armature
         data = model.createData()
         rng = np.random.default_rng(20261212)
         points = []
@@ -173,6 +185,7 @@ def main():
                 for f in model.frames
             ],
             "contacts": CONTACTS[name],
+            "armature": None if armature is None else armature.tolist(),
             "points": points,
         }
         with open(os.path.join(ROOT, f"tests/fixtures/pinocchio_{name}.json"), "w") as fh:

@@ -93,6 +93,7 @@ pub fn from_source(src: &Source) -> Result<PlanFile, SpecError> {
         srdf: rf.opt("srdf", |n, w| n.string(w)).map_err(e)?,
         base: Base::FreeFlyer,
         strict: false,
+        armature: None,
     };
     let posture = rf.with("posture", |n, w| n.string(w)).map_err(e)?;
     let robot = robot::load(&spec, src)?;

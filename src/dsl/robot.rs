@@ -5,6 +5,7 @@
 //!   urdf: ../robots/solo12.urdf   # relative to this file
 //!   srdf: ../robots/solo12.srdf   # optional: named postures
 //!   base: free_flyer              # or fixed (default)
+//!   armature: srdf                # optional: from <rotor_params>, or nv numbers
 //! x0: standing                    # a posture (v = 0), or nq + nv numbers
 //! ```
 //!
@@ -15,7 +16,7 @@
 use std::sync::Arc;
 
 use super::source::{Source, SpecError};
-use super::spec::{Base, RobotSpec, StateRef, STATE_GROUPS};
+use super::spec::{Armature, Base, RobotSpec, StateRef, STATE_GROUPS};
 use super::tree::{hint_or_list, At};
 use crate::multibody::{read_urdf_file, srdf, JointKind, Model, RootJoint};
 
@@ -49,16 +50,50 @@ pub fn load(spec: &RobotSpec, src: &Source) -> Result<Robot, SpecError> {
     } else {
         loaded.model
     };
-    let postures = match &spec.srdf {
-        None => Vec::new(),
+    let srdf_path = match &spec.srdf {
+        None => None,
         Some(s) => {
             let path = src.resolve(&s.value);
             if !path.is_file() {
                 return Err(src.error_at(s.pos, format!("robot.srdf: no SRDF file at {}", path.display())));
             }
-            srdf::read_postures(&model, &path).map_err(|e| src.error_at(s.pos, format!("robot.srdf: {e}")))?
+            Some((path, s.pos))
         }
     };
+    let mut warnings = warnings;
+    let postures = match &srdf_path {
+        None => Vec::new(),
+        Some((path, pos)) => {
+            let text = std::fs::read_to_string(path).map_err(|e| {
+                src.error_at(
+                    *pos,
+                    format!("robot.srdf: {}: cannot read the file: {e}", path.display()),
+                )
+            })?;
+            let (postures, w) = srdf::postures_with_warnings(&model, &text, &path.display().to_string())
+                .map_err(|e| src.error_at(*pos, format!("robot.srdf: {e}")))?;
+            if spec.strict && !w.is_empty() {
+                return Err(src.error_at(*pos, format!("robot.srdf (strict): {}", w.join("; "))));
+            }
+            warnings.extend(w);
+            postures
+        }
+    };
+    let mut model = model;
+    if let Some(a) = &spec.armature {
+        let values = match (&a.value, &srdf_path) {
+            (Armature::Values(v), _) => v.clone(),
+            (Armature::Srdf, Some((path, _))) => {
+                srdf::read_armature(&model, path).map_err(|e| src.error_at(a.pos, format!("robot.armature: {e}")))?
+            }
+            (Armature::Srdf, None) => {
+                return Err(src.error_at(a.pos, "robot.armature: `srdf` needs `robot.srdf`, which names none"));
+            }
+        };
+        model
+            .set_armature(&values)
+            .map_err(|e| src.error_at(a.pos, format!("robot.armature: {e}")))?;
+    }
     Ok(Robot {
         model: Arc::new(model),
         postures,

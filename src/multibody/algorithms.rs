@@ -68,7 +68,8 @@ pub fn update_frame_placements(model: &Model, data: &mut Data) {
 }
 
 /// Inverse dynamics `τ = M(q) q̈ + b(q, q̇)` by the recursive Newton–Euler
-/// algorithm; the result is in `data.tau` (and returned).
+/// algorithm (with the armature's `diag(a) q̈`); the result is in `data.tau`
+/// (and returned).
 pub fn rnea<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[f64], a: &[f64]) -> &'a [f64] {
     rnea_impl(model, data, q, v, Some(a))
 }
@@ -95,7 +96,8 @@ pub(crate) fn rnea_placed<'a>(model: &Model, data: &'a mut Data, v: &[f64], a: O
     for i in (1..model.njoints()).rev() {
         let j = &model.joints[i];
         for k in 0..j.nv() {
-            data.tau[j.idx_v + k] = j.kind.subspace(k).dot(&data.f[i]);
+            let r = j.idx_v + k;
+            data.tau[r] = j.kind.subspace(k).dot(&data.f[i]) + a.map_or(0.0, |a| j.armature[k] * a[r]);
         }
         if j.parent > 0 {
             let fp = data.shape[i].force_act(&data.liMi[i], &data.f[i]);
@@ -111,7 +113,7 @@ pub fn nonlinear_effects<'a>(model: &Model, data: &'a mut Data, q: &[f64], v: &[
 }
 
 /// The joint-space inertia matrix `M(q)` by the composite rigid-body
-/// algorithm, into `data.M` (both triangles).
+/// algorithm, the armature on its diagonal, into `data.M` (both triangles).
 pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> &'a crate::linalg::Mat<f64> {
     forward_kinematics(model, data, q);
     crba_placed(model, data);
@@ -146,6 +148,10 @@ pub(crate) fn crba_placed(model: &Model, data: &mut Data) {
                 f = data.shape[j].force_act(&data.liMi[j], &f);
                 j = jj.parent;
             }
+        }
+        for (k, a) in ji.armature.iter().enumerate() {
+            let d = ji.idx_v + k;
+            data.M.as_mut_slice()[d * nv + d] += a;
         }
         if ji.parent > 0 {
             let y = data.shape[i].inertia_act(&data.liMi[i], &data.Ycrb[i]);
@@ -224,7 +230,7 @@ pub(crate) fn aba_solve<'a>(model: &Model, data: &'a mut Data, tau: &[f64], fext
         let nv = j.nv();
         let ia = data.IA[i];
         let pa = data.pA[i].to_vector();
-        // U = IA S, D = Sᵀ U, u = τ − Sᵀ pA.
+        // U = IA S, D = Sᵀ U + diag(armature), u = τ − Sᵀ pA.
         let mut u_mat = Matrix6::zeros();
         let mut uu = [0.0; 6];
         let dinv = if nv == 1 {
@@ -233,7 +239,7 @@ pub(crate) fn aba_solve<'a>(model: &Model, data: &'a mut Data, tau: &[f64], fext
             u_mat.set_column(0, &u0);
             uu[0] = tau[j.idx_v] - s.dot(&pa);
             let mut m = Matrix6::zeros();
-            m[(0, 0)] = 1.0 / s.dot(&u0);
+            m[(0, 0)] = 1.0 / (s.dot(&u0) + j.armature[0]);
             m
         } else {
             let mut d = Matrix6::identity();
@@ -245,6 +251,7 @@ pub(crate) fn aba_solve<'a>(model: &Model, data: &'a mut Data, tau: &[f64], fext
                 for k in 0..nv {
                     d[(r, k)] = sr.dot(&u_mat.column(k));
                 }
+                d[(r, r)] += j.armature[r];
                 uu[r] = tau[j.idx_v + r] - sr.dot(&pa);
             }
             d.try_inverse().unwrap_or_else(|| Matrix6::from_element(f64::NAN))

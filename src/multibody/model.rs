@@ -28,6 +28,10 @@ pub struct Joint {
     pub effort: Vec<f64>,
     /// Velocity limits (length nv).
     pub velocity: Vec<f64>,
+    /// Armature (length nv, zero unless set): the inertia of the rotor seen
+    /// through its gearbox, `I_rotor r²`, added to the joint's diagonal of
+    /// `M` (Pinocchio's `armature`; every algorithm includes it).
+    pub armature: Vec<f64>,
     /// Number of velocity dofs of the subtree rooted here (itself included);
     /// the subtree's dofs are `idx_v .. idx_v + nv_subtree` (joints are in
     /// depth-first order).
@@ -110,6 +114,7 @@ impl Model {
                 upper: vec![],
                 effort: vec![],
                 velocity: vec![],
+                armature: vec![],
                 nv_subtree: 0,
             }],
             inertias: vec![Inertia::zero()],
@@ -146,6 +151,7 @@ impl Model {
             upper: vec![f64::INFINITY; nq],
             effort: vec![f64::INFINITY; nv],
             velocity: vec![f64::INFINITY; nv],
+            armature: vec![0.0; nv],
             nv_subtree: nv,
         });
         let mut a = parent;
@@ -197,6 +203,34 @@ impl Model {
             e[j.idx_v..j.idx_v + j.nv()].copy_from_slice(&j.effort);
         }
         e
+    }
+
+    /// The armature of every dof (length nv; Pinocchio's `armature`).
+    pub fn armature(&self) -> Vec<f64> {
+        let mut a = vec![0.0; self.nv];
+        for j in &self.joints[1..] {
+            a[j.idx_v..j.idx_v + j.nv()].copy_from_slice(&j.armature);
+        }
+        a
+    }
+
+    /// Sets the armature of every dof from `armature` (length nv; finite, ≥ 0).
+    pub fn set_armature(&mut self, armature: &[f64]) -> Result<(), String> {
+        if armature.len() != self.nv {
+            return Err(format!(
+                "the armature needs nv = {} numbers, got {}",
+                self.nv,
+                armature.len()
+            ));
+        }
+        if let Some(a) = armature.iter().find(|a| !(a.is_finite() && **a >= 0.0)) {
+            return Err(format!("an armature must be finite and ≥ 0, got {a}"));
+        }
+        for j in &mut self.joints[1..] {
+            let (i, n) = (j.idx_v, j.kind.nv());
+            j.armature.copy_from_slice(&armature[i..i + n]);
+        }
+        Ok(())
     }
 
     /// The neutral configuration (zero angles, identity base orientation).

@@ -272,12 +272,12 @@ fn point_mass_parameters_are_checked_where_written() {
     }
 }
 
-/// Every YAML problem of `problems/` is tested (here or in `language/dsl_solo12.rs`)..
+/// Every YAML problem of `problems/` is tested (here or where the list says).
 #[test]
 fn every_problem_is_tested() {
     let dir = format!("{}/problems", env!("CARGO_MANIFEST_DIR"));
     let mut found = Vec::new();
-    for sub in ["", "/examples", "/solo12"] {
+    for sub in ["", "/crocoddyl", "/examples", "/solo12"] {
         for e in std::fs::read_dir(format!("{dir}{sub}")).unwrap() {
             let p = e.unwrap().path();
             if p.extension().is_some_and(|x| x == "yaml") {
@@ -289,6 +289,18 @@ fn every_problem_is_tested() {
     assert_eq!(
         found,
         [
+            "crocoddyl/anymal_bounding.yaml",         // solvers/crocoddyl_examples.rs
+            "crocoddyl/anymal_jumping.yaml",          // solvers/crocoddyl_examples.rs
+            "crocoddyl/anymal_pacing.yaml",           // solvers/crocoddyl_examples.rs
+            "crocoddyl/anymal_trotting.yaml",         // solvers/crocoddyl_examples.rs
+            "crocoddyl/anymal_walking.yaml",          // solvers/crocoddyl_examples.rs
+            "crocoddyl/hyq_bounding.yaml",            // solvers/crocoddyl_examples.rs
+            "crocoddyl/hyq_jumping.yaml",             // solvers/crocoddyl_examples.rs
+            "crocoddyl/hyq_pacing.yaml",              // solvers/crocoddyl_examples.rs
+            "crocoddyl/hyq_trotting.yaml",            // solvers/crocoddyl_examples.rs
+            "crocoddyl/hyq_walking.yaml",             // solvers/crocoddyl_examples.rs
+            "crocoddyl/kinova_arm_manipulation.yaml", // solvers/crocoddyl_examples.rs
+            "crocoddyl/talos_arm_manipulation.yaml",  // solvers/crocoddyl_examples.rs
             "examples/point_mass.yaml",
             "linear_gaussian.yaml", // here
             "lqr.yaml",

@@ -30,6 +30,8 @@ struct Fixture {
     joints: Vec<JointRow>,
     contacts: Vec<String>,
     frames: Vec<FrameRow>,
+    #[serde(default)]
+    armature: Option<Vec<f64>>,
     points: Vec<Point>,
 }
 
@@ -106,7 +108,10 @@ fn load(name: &str) -> (Fixture, Model) {
     } else {
         RootJoint::Fixed
     };
-    let m = from_urdf_file(format!("{root}/{}", f.urdf), rj).unwrap();
+    let mut m = from_urdf_file(format!("{root}/{}", f.urdf), rj).unwrap();
+    if let Some(a) = &f.armature {
+        m.set_armature(a).unwrap();
+    }
     (f, m)
 }
 
@@ -398,4 +403,22 @@ fn planar_and_floating_joints_match_pinocchio() {
     check_structure(&f, &m);
     assert_eq!((m.nq, m.nv), (15, 12));
     check_points(&f, &m);
+}
+
+/// The same robot with an armature on every dof (the planar and floating
+/// joints' included): Pinocchio adds it to M in every algorithm (RNEA,
+/// CRBA, ABA, their derivatives, contact and impulse dynamics), and so
+/// does crocus.
+#[test]
+fn armature_matches_pinocchio() {
+    let (f, m) = load("jointzoo_armature");
+    check_structure(&f, &m);
+    assert!(m.armature().iter().all(|a| *a > 0.0));
+    check_points(&f, &m);
+    let (_, plain) = load("jointzoo");
+    let mut data = crocus::multibody::Data::new(&plain);
+    let p = &f.points[0];
+    let tau = crocus::multibody::algorithms::rnea(&plain, &mut data, &p.q, &p.v, &p.a).to_vec();
+    let e = tau.iter().zip(&p.rnea).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    assert!(e > 1e-3, "the armature changes τ: {e}");
 }

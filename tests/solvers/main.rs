@@ -10,6 +10,7 @@ mod common;
 mod centroidal_plan;
 mod choice;
 mod crocoddyl_boxfddp;
+mod crocoddyl_examples;
 mod crocoddyl_solo12;
 mod crocoddyl_unicycle;
 mod dense_lq;

@@ -77,6 +77,17 @@ pub struct RobotSpec {
     pub base: Base,
     /// Refuse a URDF that loads with warnings.
     pub strict: bool,
+    /// The joints' armature, if given.
+    pub armature: Option<At<Armature>>,
+}
+
+/// The armature of the joints (the rotors' inertia seen through the gearboxes).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Armature {
+    /// From the SRDF's `<rotor_params>`: rotor inertia × gear ratio².
+    Srdf,
+    /// nv numbers.
+    Values(Vec<f64>),
 }
 
 /// How the robot is attached to the world.
@@ -533,7 +544,7 @@ pub const RESIDUALS: &[(&str, &[&str])] = &[
 ];
 
 /// Keys of the `robot` section.
-pub const ROBOT_KEYS: &[&str] = &["urdf", "srdf", "base", "strict"];
+pub const ROBOT_KEYS: &[&str] = &["urdf", "srdf", "base", "strict", "armature"];
 /// Keys of the `contact` defaults.
 pub const CONTACT_DEFAULT_KEYS: &[&str] = &["type", "gains", "force_frame", "damping"];
 /// Keys of a contact given as a mapping.

@@ -159,6 +159,14 @@ fn robot(n: &Node, what: &str) -> Read<RobotSpec> {
         srdf: f.opt("srdf", |n, w| n.string(w))?,
         base,
         strict: f.opt("strict", |n, w| n.bool(w))?.is_some_and(|b| b.value),
+        armature: f.opt("armature", |n, w| {
+            if n.is_seq() {
+                let v = n.vector(w)?;
+                return Ok(At::new(Armature::Values(v.value), v.pos));
+            }
+            let w = n.word(w, &["srdf"])?;
+            Ok(At::new(Armature::Srdf, w.pos))
+        })?,
     })
 }
 

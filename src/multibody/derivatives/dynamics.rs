@@ -183,7 +183,7 @@ pub(crate) fn rnea_derivatives_placed(
         }
         for m in iv..iv + nvj {
             let jm = dd.J[m];
-            data.tau[m] = jm.dot(&f);
+            data.tau[m] = jm.dot(&f) + j.armature[m - iv] * a[m];
             let yj = y.mul_motion(&jm);
             let bj = pc.cross(&jm.linear) * 2.0 + wct * jm.angular;
             // Support columns (this joint and its ancestors).

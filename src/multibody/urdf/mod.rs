@@ -358,14 +358,22 @@ impl Builder<'_> {
             if *visited > robot.links.len() {
                 return Err(self.err(j.at, format!("the joints form a cycle through joint `{}`", j.name)));
             }
-            if let Some(m) = &j.mimic {
-                self.warn(
+            match &j.mimic {
+                Some(m) if j.kind == JointType::Fixed => self.warn(
+                    j.at,
+                    format!(
+                        "joint `{}` is fixed: its <mimic> of `{}` is ignored, as Pinocchio does",
+                        j.name, m.joint
+                    ),
+                ),
+                Some(m) => self.warn(
                     j.at,
                     format!(
                         "joint `{}` mimics `{}` (×{} + {}): loaded as an independent joint, as Pinocchio does by default",
                         j.name, m.joint, m.multiplier, m.offset
                     ),
-                );
+                ),
+                None => {}
             }
             let origin = self.pose(&j.origin, j.at, &format!("joint `{}`", j.name))?;
             let placement = body_placement.compose(&origin);
