@@ -70,12 +70,7 @@ def build(gait, name, x0, p):
         return gait.createJumpingProblem(
             x0, p["jumpHeight"], list(p["jumpLength"]), p["timeStep"], p["groundKnots"], p["flyingKnots"]
         )
-    make = {
-        "walking": gait.createWalkingProblem,
-        "trotting": gait.createTrottingProblem,
-        "pacing": gait.createPacingProblem,
-        "bounding": gait.createBoundingProblem,
-    }[name]
+    make = getattr(gait, "create" + name.capitalize() + "Problem")
     return make(x0, p["stepLength"], p["stepHeight"], p["timeStep"], p["stepKnots"], p["supportKnots"])
 
 
@@ -310,8 +305,86 @@ def talos_arm():
     write("talos_arm_manipulation", data)
 
 
+# bipedal_gaits_fwddyn.py, GAITPHASES (Crocoddyl 3.2.1); th_stop 1e-7.
+BIPED_GAITS = [
+    ("walking", dict(stepLength=0.6, stepHeight=0.1, timeStep=0.03, stepKnots=15, supportKnots=4)),
+    ("jumping", dict(jumpHeight=0.1, jumpLength=[0.0, 0.3, 0.0], timeStep=0.03, groundKnots=9, flyingKnots=6)),
+    ("walking", dict(stepLength=0.6, stepHeight=0.1, timeStep=0.03, stepKnots=15, supportKnots=2)),
+]
+
+
+def talos_legs():
+    """Talos's legs as example-robot-data's TalosLegsLoader builds them.
+
+    The joints before `torso_1_joint` (the free flyer and the twelve leg
+    joints) with their bodies, and the frames they carry; the armature and
+    the `half_sitting` posture from talos.srdf. One difference: the loader
+    adds the frames with `addFrame(frame)`, whose default `append_inertia`
+    adds the inertia a fixed-joint frame carries (the 10 g sole links) to
+    its joint a second time; here they are added once (`append_inertia` off).
+    """
+    from example_robot_data.robots_loader import readParamsFromSrdf
+
+    rd = example_robot_data.load("talos")
+    m1 = rd.model
+    m2 = pinocchio.Model()
+    m2.name = m1.name
+    for jid in range(1, 14):
+        j = m1.joints[jid]
+        new = m2.addJoint(m1.parents[jid], getattr(pinocchio, j.shortname())(), m1.jointPlacements[jid], m1.names[jid])
+        assert new == jid
+        m2.appendBodyToJoint(new, m1.inertias[jid], pinocchio.SE3.Identity())
+    for f in m1.frames:
+        if f.parentJoint < 14:
+            m2.addFrame(f, False)
+    loader = example_robot_data.robots_loader.TalosLegsLoader
+    srdf = loader().srdf_path
+    readParamsFromSrdf(m2, srdf, False, True, "half_sitting")
+    legs = example_robot_data.load("talos_legs").model
+    mass = lambda m: sum(m.inertias[i].mass for i in range(m.njoints))
+    assert abs(mass(legs) - mass(m2) - 0.02) < 1e-12, (mass(legs), mass(m2))
+    assert (m2.armature == legs.armature).all()
+    assert (m2.referenceConfigurations["half_sitting"] == legs.referenceConfigurations["half_sitting"]).all()
+    return m2
+
+
+def bipeds():
+    from crocoddyl.utils.biped import SimpleBipedGaitProblem
+
+    model = talos_legs()
+    feet = ("right_sole_link", "left_sole_link")
+    q0 = model.referenceConfigurations["half_sitting"].copy()
+    x0 = np.concatenate([q0, np.zeros(model.nv)])
+    # Each gait alone, from half_sitting, with a fresh builder.
+    for name, p in BIPED_GAITS[:2]:
+        gait = SimpleBipedGaitProblem(model, *feet)
+        problem = build(gait, name, x0, p)
+        xs = [x0] * (problem.T + 1)
+        us = problem.quasiStatic([x0] * problem.T)
+        _, result = solve(problem, xs, us, th_stop=1e-7)
+        write(f"talos_legs_{name}", record(problem, xs, us, result, {"example": "bipedal_gaits_fwddyn.py", "parameters": p, "mass": sum(model.inertias[i].mass for i in range(model.njoints))}))
+    # The example as written.
+    gait = SimpleBipedGaitProblem(model, *feet)
+    chain = []
+    x = x0
+    for name, p in BIPED_GAITS:
+        problem = build(gait, name, x, p)
+        xs = [x] * (problem.T + 1)
+        us = problem.quasiStatic([x] * problem.T)
+        solver, result = solve(problem, xs, us, th_stop=1e-7)
+        result["gait"] = name
+        result["parameters"] = p
+        result["x0"] = list(x)
+        chain.append(result)
+        x = solver.xs[-1]
+    with open(os.path.join(OUT, "talos_legs_chain.json"), "w") as f:
+        json.dump({"example": "bipedal_gaits_fwddyn.py", "gaits": chain}, f, separators=(",", ":"))
+    print("talos_legs chain:", [(c["gait"], c["iterations"], c["final_cost"], c["converged"]) for c in chain])
+
+
 if __name__ == "__main__":
     os.makedirs(OUT, exist_ok=True)
     quadrupeds()
     kinova()
     talos_arm()
+    bipeds()

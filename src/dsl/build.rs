@@ -609,7 +609,7 @@ impl<'a> Builder<'a> {
                 for (i, f) in p.frames.iter().enumerate() {
                     frames.push(self.frame(f, &format!("{}.impulse[{i}]", name.path))?);
                 }
-                self.impulse(p, &frames, name, running, phases)?;
+                self.impulse(p, &frames, name, terminal, running, phases)?;
                 *prev_contacts = Some(frames);
             }
             PhaseKind::Contact(c) => {
@@ -639,7 +639,7 @@ impl<'a> Builder<'a> {
                             label: format!("impact before {}", name.label),
                             path: "impact".to_string(),
                         };
-                        self.impulse(&p, &landing, &impact, running, phases)?;
+                        self.impulse(&p, &landing, &impact, false, running, phases)?;
                     }
                 }
                 self.contact_phase(c, &contacts, name, terminal, phase.pos, running, phases)?;
@@ -677,11 +677,14 @@ impl<'a> Builder<'a> {
         builder(&args).map_err(|e| self.src.tree_error(e))
     }
 
+    /// An impulse knot on `frames`: point or frame impulses as the file's
+    /// `contact.type`, in its `contact.force_frame`.
     fn impulse(
         &mut self,
         p: &ImpulsePhase,
         frames: &[usize],
         name: &Names,
+        terminal: bool,
         running: &mut Vec<Built>,
         phases: &mut Vec<PhaseSummary>,
     ) -> Result<(), SpecError> {
@@ -689,23 +692,31 @@ impl<'a> Builder<'a> {
         let state = state.clone();
         let nv = self.model()?.nv;
         let mut costs = CostSum::new(nv, 0);
+        let defaults = &self.spec.contact;
+        let dim = if defaults.kind == ContactType::Frame { 6 } else { 3 };
+        let impulse_spec = ContactSpec {
+            frame: At::new(String::new(), Pos::default()),
+            kind: defaults.kind,
+            gains: At::new([0.0, 0.0], defaults.gains.pos), // an impulse has no Baumgarte term
+            force_frame: defaults.force_frame,
+        };
         let ctx = Knot {
             path: &name.path,
             index: self.knot,
             contacts: frames,
-            contact_dims: frames.iter().map(|_| 3).collect(),
+            contact_dims: frames.iter().map(|_| dim).collect(),
             swing: &[],
             com: None,
             impulse: true,
         };
         let (names, terms) = self.add_costs(&mut costs, &p.costs, &ctx)?;
-        let items = self.items(frames, &vec![None; frames.len()], "impulse")?;
+        let items = self.items(frames, &vec![Some(&impulse_spec); frames.len()], "impulse")?;
         let model = ImpulseFwdDynamics::new(state, items, costs, p.restitution.value, p.damping.value)
             .map_err(self.fail(p.restitution.pos, &name.path))?;
         let model_frames = &self.model()?.frames;
         phases.push(PhaseSummary {
             name: name.label.clone(),
-            kind: "impulse",
+            kind: if terminal { "terminal" } else { "impulse" },
             first: self.knot,
             knots: 1,
             dt: Some(0.0),
@@ -715,7 +726,7 @@ impl<'a> Builder<'a> {
             costs: names,
             constraints: Vec::new(),
         });
-        self.push(Built::Impulse(KnotModel::new(Arc::new(model))), 1, false, running);
+        self.push(Built::Impulse(KnotModel::new(Arc::new(model))), 1, terminal, running);
         Ok(())
     }
 
@@ -1212,13 +1223,27 @@ impl<'a> Builder<'a> {
                 };
                 (Box::new(FrameTranslation::new(f, p)), None)
             }
-            ResidualSpec::FramePlacement { reference, .. } => {
+            ResidualSpec::FramePlacement {
+                reference,
+                rotation: fixed_rotation,
+                ..
+            } => {
                 let m = match reference {
                     Some(r) => {
                         let (t, q) = &r.value;
                         Se3::new(rotation(q), Vector3::from(*t))
                     }
-                    None => data0.oMf[f],
+                    // The translation as frame_translation's: the swing target, or the last one.
+                    None => {
+                        let r = fixed_rotation
+                            .as_ref()
+                            .map_or(data0.oMf[f].rotation, |q| rotation(&q.value));
+                        let t = match ctx.swing.iter().find(|(g, _)| *g == f) {
+                            Some((_, t)) => *t,
+                            None => self.target(f)?,
+                        };
+                        Se3::new(r, t)
+                    }
                 };
                 (Box::new(FramePlacement::new(f, m)), None)
             }

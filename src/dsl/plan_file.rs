@@ -94,6 +94,7 @@ pub fn from_source(src: &Source) -> Result<PlanFile, SpecError> {
         base: Base::FreeFlyer,
         strict: false,
         armature: None,
+        remove_subtrees: Vec::new(),
     };
     let posture = rf.with("posture", |n, w| n.string(w)).map_err(e)?;
     let robot = robot::load(&spec, src)?;

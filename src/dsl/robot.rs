@@ -50,6 +50,26 @@ pub fn load(spec: &RobotSpec, src: &Source) -> Result<Robot, SpecError> {
     } else {
         loaded.model
     };
+    let mut model = model;
+    if !spec.remove_subtrees.is_empty() {
+        for r in &spec.remove_subtrees {
+            if model.joint_id(&r.value).is_none_or(|id| id == 0) {
+                let names: Vec<&str> = model.joints[1..].iter().map(|j| j.name.as_str()).collect();
+                return Err(src.error_at(
+                    r.pos,
+                    format!(
+                        "robot.remove_subtrees: no joint `{}`{}",
+                        r.value,
+                        hint_or_list(&r.value, &names)
+                    ),
+                ));
+            }
+        }
+        let roots: Vec<&str> = spec.remove_subtrees.iter().map(|r| r.value.as_str()).collect();
+        model = model
+            .without_subtrees(&roots)
+            .map_err(|e| src.error_at(spec.remove_subtrees[0].pos, format!("robot.remove_subtrees: {e}")))?;
+    }
     let srdf_path = match &spec.srdf {
         None => None,
         Some(s) => {
@@ -79,7 +99,6 @@ pub fn load(spec: &RobotSpec, src: &Source) -> Result<Robot, SpecError> {
             postures
         }
     };
-    let mut model = model;
     if let Some(a) = &spec.armature {
         let values = match (&a.value, &srdf_path) {
             (Armature::Values(v), _) => v.clone(),

@@ -233,6 +233,50 @@ impl Model {
         Ok(())
     }
 
+    /// The model without the subtrees rooted at the joints named in `roots`:
+    /// each such joint, its body and everything below it are removed (their
+    /// mass with them), and the frames they carry; the rest keeps its order,
+    /// limits, armature and frames. (example-robot-data's `talos_legs` is
+    /// Talos without the subtree of `torso_1_joint`.) An unknown name, or
+    /// the universe, is an error.
+    pub fn without_subtrees(&self, roots: &[&str]) -> Result<Model, String> {
+        let mut removed = vec![false; self.njoints()];
+        for name in roots {
+            match self.joint_id(name) {
+                Some(0) | None => {
+                    return Err(format!("no joint `{name}` to remove the subtree of"));
+                }
+                Some(id) => removed[id] = true,
+            }
+        }
+        let mut m = Model::new(&self.name);
+        m.gravity = self.gravity;
+        let mut new_id = vec![0usize; self.njoints()];
+        for (i, j) in self.joints.iter().enumerate().skip(1) {
+            if removed[j.parent] {
+                removed[i] = true;
+            }
+            if removed[i] {
+                continue;
+            }
+            let id = m.add_joint(&j.name, j.kind, new_id[j.parent], j.placement);
+            let nj = &mut m.joints[id];
+            nj.lower.clone_from(&j.lower);
+            nj.upper.clone_from(&j.upper);
+            nj.effort.clone_from(&j.effort);
+            nj.velocity.clone_from(&j.velocity);
+            nj.armature.clone_from(&j.armature);
+            m.inertias[id] = self.inertias[i];
+            new_id[i] = id;
+        }
+        for f in &self.frames[1..] {
+            if !removed[f.parent_joint] {
+                m.add_frame(&f.name, new_id[f.parent_joint], f.placement, f.kind);
+            }
+        }
+        Ok(m)
+    }
+
     /// The neutral configuration (zero angles, identity base orientation).
     pub fn neutral(&self) -> Vec<f64> {
         let mut q = vec![0.0; self.nq];

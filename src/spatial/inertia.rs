@@ -110,6 +110,24 @@ impl<T: RealField + Copy> OriginInertia<T> {
         }
     }
 
+    /// The inertia `y` of a body placed at `m = (R, p)`, expressed in the outer
+    /// frame (the world, for `m = oMi`): `c' = R c + p`,
+    /// `I_o = R I_c Rᵀ + m(|c'|² 1 − c' c'ᵀ)`.
+    #[inline]
+    pub fn placed(y: &Inertia<T>, m: &Se3<T>) -> Self {
+        let c = m.act_point(&y.lever);
+        let mut io = m.rotation * y.inertia * m.rotation.transpose() - c * c.transpose() * y.mass;
+        let cc = c.dot(&c) * y.mass;
+        for d in 0..3 {
+            io[(d, d)] += cc;
+        }
+        Self {
+            mass: y.mass,
+            h: c * y.mass,
+            inertia: io,
+        }
+    }
+
     /// Back to the centre-of-mass form (zero for a zero mass).
     pub fn to_inertia(&self) -> Inertia<T> {
         if self.mass == T::zero() {

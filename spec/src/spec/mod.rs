@@ -79,6 +79,8 @@ pub struct RobotSpec {
     pub strict: bool,
     /// The joints' armature, if given.
     pub armature: Option<At<Armature>>,
+    /// Joints whose subtrees (the joint, its body and all below) are removed.
+    pub remove_subtrees: Vec<At<String>>,
 }
 
 /// The armature of the joints (the rotors' inertia seen through the gearboxes).
@@ -474,6 +476,9 @@ pub enum ResidualSpec {
         frame: FrameSel,
         /// Translation and quaternion `(x, y, z, w)`.
         reference: Option<At<([f64; 3], [f64; 4])>>,
+        /// Without `reference`: the target's rotation (default: at `x0`);
+        /// the translation is generated, as `frame_translation`'s.
+        rotation: Option<At<[f64; 4]>>,
     },
     /// `log(R_ref⁻¹ R)` of a frame's orientation (default: at `x0`).
     FrameRotation {
@@ -530,7 +535,7 @@ pub const RESIDUALS: &[(&str, &[&str])] = &[
     ("state", &["reference"]),
     ("control", &["reference"]),
     ("frame_translation", &["frame", "for_each", "reference"]),
-    ("frame_placement", &["frame", "for_each", "reference"]),
+    ("frame_placement", &["frame", "for_each", "reference", "rotation"]),
     ("frame_rotation", &["frame", "for_each", "reference"]),
     ("frame_velocity", &["frame", "for_each", "reference", "reference_frame"]),
     ("com_position", &["reference"]),
@@ -544,7 +549,7 @@ pub const RESIDUALS: &[(&str, &[&str])] = &[
 ];
 
 /// Keys of the `robot` section.
-pub const ROBOT_KEYS: &[&str] = &["urdf", "srdf", "base", "strict", "armature"];
+pub const ROBOT_KEYS: &[&str] = &["urdf", "srdf", "base", "strict", "armature", "remove_subtrees"];
 /// Keys of the `contact` defaults.
 pub const CONTACT_DEFAULT_KEYS: &[&str] = &["type", "gains", "force_frame", "damping"];
 /// Keys of a contact given as a mapping.

@@ -167,6 +167,14 @@ fn robot(n: &Node, what: &str) -> Read<RobotSpec> {
             let w = n.word(w, &["srdf"])?;
             Ok(At::new(Armature::Srdf, w.pos))
         })?,
+        remove_subtrees: f
+            .opt("remove_subtrees", |n, w| {
+                n.seq(w)?
+                    .iter()
+                    .map(|j| j.string(&format!("{w}[]")))
+                    .collect::<Read<Vec<_>>>()
+            })?
+            .unwrap_or_default(),
     })
 }
 
@@ -725,9 +733,6 @@ impl Context<'_> {
         };
         let has = |k: &str| entries.iter().any(|(j, _)| j.name == k);
         let (kind, name) = if has("impulse") {
-            if terminal {
-                return error(n.pos, format!("{what}: the terminal knot cannot be an impulse"));
-            }
             let f = n.fields(what, IMPULSE_PHASE_KEYS)?;
             let frames = f.with("impulse", frame_list)?;
             if frames.is_empty() {
@@ -1052,10 +1057,20 @@ fn cost(n: &Node, what: &str, library_name: Option<At<String>>) -> Read<CostSpec
             frame: frame_sel(&f)?,
             reference: f.opt("reference", |n, w| n.fixed::<3>(w))?,
         },
-        "frame_placement" => ResidualSpec::FramePlacement {
-            frame: frame_sel(&f)?,
-            reference: f.opt("reference", placement)?,
-        },
+        "frame_placement" => {
+            let reference = f.opt("reference", placement)?;
+            let rotation = f.opt("rotation", quaternion)?;
+            if let (Some(_), Some(r)) = (&reference, &rotation) {
+                return r.error(format!(
+                    "{what}.rotation: `reference` already gives the rotation; give one or the other"
+                ));
+            }
+            ResidualSpec::FramePlacement {
+                frame: frame_sel(&f)?,
+                reference,
+                rotation,
+            }
+        }
         "frame_rotation" => ResidualSpec::FrameRotation {
             frame: frame_sel(&f)?,
             reference: f.opt("reference", quaternion)?,

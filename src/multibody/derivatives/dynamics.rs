@@ -41,7 +41,7 @@ use super::super::algorithms::{crba_placed, forward_kinematics, rnea_placed};
 use super::super::{ltdl, Data, Model};
 use super::DerivativeData;
 use crate::linalg::{copy, gemv, NotPositiveDefinite, Op};
-use crate::spatial::{skew, Force, Inertia, Motion, OriginInertia, Se3};
+use crate::spatial::{skew, Force, Motion, OriginInertia};
 
 /// `∂τ/∂q` and `∂τ/∂v` of `τ = RNEA(q, v, a)` into `dd.dtau_dq`, `dd.dtau_dv`
 /// (`∂τ/∂a = M`, see [`crate::multibody::algorithms::crba`]); `data.tau` holds τ
@@ -62,24 +62,6 @@ pub fn rnea_derivatives_with_forces(
     fext: Option<&[Force<f64>]>,
 ) {
     rnea_derivatives_impl(model, data, dd, q, v, a, fext, -model.gravity)
-}
-
-/// The inertia `y` of a body expressed in the world, in origin form, for the
-/// body placement `m = (R, p)`: `c' = R c + p`, `I_o = R I_c Rᵀ + m(|c'|² 1 − c' c'ᵀ)`.
-#[inline]
-fn world_inertia(y: &Inertia<f64>, m: &Se3<f64>) -> OriginInertia<f64> {
-    let c = m.act_point(&y.lever);
-    let mut io = m.rotation * y.inertia * m.rotation.transpose();
-    let cc = c.dot(&c);
-    io -= c * c.transpose() * y.mass;
-    for d in 0..3 {
-        io[(d, d)] += cc * y.mass;
-    }
-    OriginInertia {
-        mass: y.mass,
-        h: c * y.mass,
-        inertia: io,
-    }
 }
 
 /// `W = [ω]× I_o − I_o [ω]× − [I_o ω]× + 2((v·h) 1 − v hᵀ)`, the angular block of
@@ -154,7 +136,7 @@ pub(crate) fn rnea_derivatives_placed(
             dd.dAdq[c] = oap.cross(&jc) + ovp.cross(&vc);
             dd.dAdv[c] = ov.cross(&jc) + vc;
         }
-        let y = world_inertia(&model.inertias[i], &omi);
+        let y = OriginInertia::placed(&model.inertias[i], &omi);
         let h = y.mul_motion(&ov);
         let mut f = y.mul_motion(&oa) + ov.cross_force(&h);
         if let Some(fext) = fext {
