@@ -428,7 +428,7 @@ fn multibody_action_models_do_not_allocate() {
     use crocus::pieces::cost::CostSum;
     use crocus::pieces::residual::{
         CentroidalMomentum, CoMPosition, Control, FrameTranslation, FrameVelocity, FrictionCone, FrictionConeResidual,
-        ImpulseCoM, StateResidual,
+        ImpulseCoM, StateResidual, WrenchCone, WrenchConeResidual,
     };
     use crocus::state::{State, StateMultibody};
     let m = crocus::multibody::from_urdf_file(
@@ -439,18 +439,20 @@ fn multibody_action_models_do_not_allocate() {
     let s = Arc::new(StateMultibody::new(Arc::new(m)));
     let model = s.model();
     let feet = ["FR_FOOT", "HL_FOOT"];
+    // A point contact and a 6D one (with a wrench cone).
     let items: Vec<ContactItem> = feet
         .iter()
-        .map(|n| ContactItem {
+        .zip([ContactKind::Point3D, ContactKind::Frame6D])
+        .map(|(n, kind)| ContactItem {
             name: n.to_string(),
-            contact: Contact::new(model.frame_id(n).unwrap(), ContactKind::Point3D)
+            contact: Contact::new(model.frame_id(n).unwrap(), kind)
                 .with_baumgarte([0.0, 50.0], crocus::spatial::Se3::identity()),
             frame: ReferenceFrame::LocalWorldAligned,
         })
         .collect();
     let mut x0 = s.zero();
     x0[2] = 0.2;
-    let cone_frame = items[0].contact.frame;
+    let (cone_frame, wrench_frame) = (items[0].contact.frame, items[1].contact.frame);
     let costs = |nu: usize| {
         let mut c = CostSum::new(18, nu);
         c.add(
@@ -501,6 +503,24 @@ fn multibody_action_models_do_not_allocate() {
                 "cone",
                 FrictionConeResidual::new(cone_frame, &cone),
                 Activation::quadratic_barrier(&cone.lb, &cone.ub).unwrap(),
+                1.0,
+            )
+            .unwrap();
+            let wrench = WrenchCone::new(
+                &nalgebra::Matrix3::identity(),
+                0.7,
+                [0.1, 0.05],
+                4,
+                true,
+                0.0,
+                f64::INFINITY,
+            )
+            .unwrap();
+            // `½‖r‖²`, so that its Jacobians are always evaluated.
+            c.add(
+                "wrenchCone",
+                WrenchConeResidual::new(wrench_frame, &wrench),
+                Activation::Quad { nr: 17 },
                 1.0,
             )
             .unwrap();

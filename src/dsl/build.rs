@@ -53,7 +53,8 @@ use crate::pieces::constraint::{ConstraintKind, ConstraintSet};
 use crate::pieces::cost::CostSum;
 use crate::pieces::residual::{
     CentroidalMomentum, CoMPosition, ContactForce, Control, FramePlacement, FrameRotation, FrameTranslation,
-    FrameVelocity, FrictionCone, FrictionConeResidual, ImpulseCoM, Residual, StateResidual,
+    FrameVelocity, FrictionCone, FrictionConeResidual, ImpulseCoM, Residual, StateResidual, WrenchCone,
+    WrenchConeResidual,
 };
 use crate::problem::{KnotModel, ShootingProblem};
 use crate::spatial::{Motion, Se3};
@@ -1307,6 +1308,27 @@ impl<'a> Builder<'a> {
                 let barrier = Activation::quadratic_barrier(&cone.lb, &cone.ub).map_err(self.fail(pos, what))?;
                 (Box::new(FrictionConeResidual::new(f, &cone)), Some(barrier))
             }
+            ResidualSpec::WrenchCone { .. } => {
+                let k = self.active(f, ctx, what, frame_pos)?;
+                if ctx.contact_dims[k] != 6 {
+                    let name = &self.model()?.frames[f].name;
+                    let fix = if ctx.impulse {
+                        "impulses are point impulses: use `friction_cone`"
+                    } else {
+                        "give the contact `type: frame`, or use `friction_cone`"
+                    };
+                    return Err(self.err(
+                        frame_pos,
+                        format!(
+                            "{what}: the wrench cone needs a 6D contact, but '{name}' is a point (3D) {} here; {fix}",
+                            if ctx.impulse { "impulse" } else { "contact" }
+                        ),
+                    ));
+                }
+                let cone = wrench_cone(&c.residual.value).map_err(self.fail(pos, what))?;
+                let barrier = Activation::quadratic_barrier(&cone.lb, &cone.ub).map_err(self.fail(pos, what))?;
+                (Box::new(WrenchConeResidual::new(f, &cone)), Some(barrier))
+            }
             ResidualSpec::CentroidalMomentum { reference } => {
                 let h = Vector6::from(reference.as_ref().map_or([0.0; 6], |r| r.value));
                 (
@@ -1375,7 +1397,16 @@ impl<'a> Builder<'a> {
                 }
                 Bounds::Cone => match &c.residual.value {
                     ResidualSpec::FrictionCone { .. } => self.cone_bounds(c).map_err(self.fail(b.pos, what))?,
-                    _ => return Err(self.err(b.pos, format!("{what}: `cone` bounds are for friction-cone residuals"))),
+                    r @ ResidualSpec::WrenchCone { .. } => {
+                        let cone = wrench_cone(r).map_err(self.fail(b.pos, what))?;
+                        (cone.lb, cone.ub)
+                    }
+                    _ => {
+                        return Err(self.err(
+                            b.pos,
+                            format!("{what}: `cone` bounds are for friction- and wrench-cone residuals"),
+                        ))
+                    }
                 },
             };
             if lb.len() != nr {
@@ -1479,6 +1510,31 @@ struct Knot<'a> {
     impulse: bool,
 }
 
+/// The wrench cone of a `wrench_cone` residual, in the axes of the contact's
+/// force frame (`R = I`, as the friction cone's).
+fn wrench_cone(r: &ResidualSpec) -> Result<WrenchCone, String> {
+    let ResidualSpec::WrenchCone {
+        mu,
+        sole,
+        facets,
+        inner,
+        normal_force,
+        ..
+    } = r
+    else {
+        return Err("not a wrench cone".into());
+    };
+    WrenchCone::new(
+        &Matrix3::identity(),
+        mu.value,
+        sole.value,
+        facets.value,
+        *inner,
+        normal_force.value[0],
+        normal_force.value[1],
+    )
+}
+
 fn frame_sel(r: &ResidualSpec) -> Option<&FrameSel> {
     match r {
         ResidualSpec::FrameTranslation { frame, .. }
@@ -1486,7 +1542,8 @@ fn frame_sel(r: &ResidualSpec) -> Option<&FrameSel> {
         | ResidualSpec::FrameRotation { frame, .. }
         | ResidualSpec::FrameVelocity { frame, .. }
         | ResidualSpec::ContactForce { frame, .. }
-        | ResidualSpec::FrictionCone { frame, .. } => Some(frame),
+        | ResidualSpec::FrictionCone { frame, .. }
+        | ResidualSpec::WrenchCone { frame, .. } => Some(frame),
         _ => None,
     }
 }

@@ -2,7 +2,11 @@
 //! from `tools/gen_residuals_fixture.py`): `r` and `Rx` of the frame velocity
 //! (three reference frames) and centroidal momentum residuals in a contact
 //! knot, and of the impulse CoM residual in an impulse knot, at seeded
-//! random states, to 1e-9.
+//! random states, to 1e-9. And the contact wrench cone: `WrenchCone`'s `A`,
+//! `lb`, `ub` for six parameter sets (to 1e-12), and on Talos with both
+//! soles in 6D contact (LOCAL_WORLD_ALIGNED and LOCAL, with Baumgarte gains)
+//! `r`, `Rx`, `Ru` and the barrier cost of `ResidualModelContactWrenchCone`
+//! (to 1e-9).
 //!
 //! One known difference: for `LOCAL_WORLD_ALIGNED`, Crocoddyl's `∂r/∂q`
 //! (Pinocchio's `getFrameVelocityDerivatives`) leaves out the motion of the
@@ -25,10 +29,10 @@ use crocus::multibody::{from_urdf_file, RootJoint};
 use crocus::pieces::activation::Activation;
 use crocus::pieces::actuation::Actuation;
 use crocus::pieces::cost::{CostSum, CostSumData};
-use crocus::pieces::residual::{CentroidalMomentum, FrameVelocity, ImpulseCoM};
-use crocus::spatial::Motion;
+use crocus::pieces::residual::{CentroidalMomentum, FrameVelocity, ImpulseCoM, WrenchCone, WrenchConeResidual};
+use crocus::spatial::{Motion, Se3};
 use crocus::state::StateMultibody;
-use nalgebra::{Vector3, Vector6};
+use nalgebra::{Matrix3, Vector3, Vector6};
 use serde_json::Value;
 
 fn reference() -> Value {
@@ -154,4 +158,128 @@ fn velocity_residuals_match_crocoddyl() {
             None,
         );
     }
+}
+
+fn rotation(v: &Value) -> Matrix3<f64> {
+    let rows: Vec<Vec<f64>> = v.as_array().unwrap().iter().map(nums).collect();
+    Matrix3::from_fn(|i, j| rows[i][j])
+}
+
+/// crocus's cone for the fixture's parameter set `c`.
+fn wrench_cone(c: &Value) -> WrenchCone {
+    let b = nums(&c["box"]);
+    WrenchCone::new(
+        &rotation(&c["R"]),
+        c["mu"].as_f64().unwrap(),
+        [b[0], b[1]],
+        c["nf"].as_u64().unwrap() as usize,
+        c["inner"].as_bool().unwrap(),
+        common::json_num(&c["min_nforce"]),
+        common::json_num(&c["max_nforce"]),
+    )
+    .unwrap()
+}
+
+/// `A`, `lb`, `ub` equal Crocoddyl's `WrenchCone(R, mu, box, nf, inner_appr,
+/// min_nforce, max_nforce)` for nf = 2 … 16, inner and outer, rotated cones.
+#[test]
+fn the_wrench_cone_matches_crocoddyls() {
+    let reference = reference();
+    let cones = reference["wrench_cone"]["cones"].as_array().unwrap();
+    assert_eq!(cones.len(), 6);
+    for (i, c) in cones.iter().enumerate() {
+        let cone = wrench_cone(c);
+        let a = matrix(&c["A"]);
+        let nf = c["nf"].as_u64().unwrap() as usize;
+        assert_eq!((cone.a.len(), a.nrows(), a.ncols()), (nf + 13, nf + 13, 6), "cone {i}");
+        for (r, row) in cone.a.iter().enumerate() {
+            for k in 0..6 {
+                assert!(
+                    (row[k] - a[(r, k)]).abs() <= 1e-12,
+                    "cone {i}: A[{r},{k}] = {} vs Crocoddyl's {}",
+                    row[k],
+                    a[(r, k)]
+                );
+            }
+        }
+        for (what, ours, theirs) in [("lb", &cone.lb, nums(&c["lb"])), ("ub", &cone.ub, nums(&c["ub"]))] {
+            assert_eq!(ours.len(), theirs.len(), "cone {i}: {what}");
+            for (r, (x, y)) in ours.iter().zip(&theirs).enumerate() {
+                assert!(x == y || (x - y).abs() <= 1e-12, "cone {i}: {what}[{r}] = {x} vs {y}");
+            }
+        }
+    }
+}
+
+/// `ResidualModelContactWrenchCone` on both soles of Talos in 6D contact,
+/// inside Crocoddyl's contact forward dynamics: `r`, `Rx`, `Ru` and the
+/// barrier cost (weight 10) at two random states.
+#[test]
+fn the_wrench_cone_residual_matches_crocoddyl_on_talos() {
+    let reference = reference();
+    let wc = &reference["wrench_cone"];
+    let urdf = format!("{}/{}", env!("CARGO_MANIFEST_DIR"), wc["urdf"].as_str().unwrap());
+    let m = from_urdf_file(&urdf, RootJoint::FreeFlyer).unwrap();
+    let s = Arc::new(StateMultibody::new(Arc::new(m)));
+    let model = s.model();
+    let act = Actuation::floating_base(model).unwrap();
+    let cones = wc["cones"].as_array().unwrap();
+    let mut items = Vec::new();
+    let mut costs = CostSum::new(model.nv, act.nu());
+    for sole in wc["soles"].as_array().unwrap() {
+        let name = sole["frame"].as_str().unwrap();
+        let frame = model.frame_id(name).unwrap();
+        let g = nums(&sole["gains"]);
+        let t = nums(&sole["reference_t"]);
+        let reference = Se3::new(rotation(&sole["reference_R"]), Vector3::new(t[0], t[1], t[2]));
+        items.push(ContactItem {
+            name: name.into(),
+            contact: Contact::new(frame, ContactKind::Frame6D).with_baumgarte([g[0], g[1]], reference),
+            frame: reference_frame(sole["reference_frame"].as_str().unwrap()),
+        });
+        let cone = wrench_cone(&cones[sole["cone"].as_u64().unwrap() as usize]);
+        costs
+            .add(
+                &format!("{name}_wrenchCone"),
+                WrenchConeResidual::new(frame, &cone),
+                Activation::quadratic_barrier(&cone.lb, &cone.ub).unwrap(),
+                sole["weight"].as_f64().unwrap(),
+            )
+            .unwrap();
+        // The same residual under `½‖r‖²`: the cost sum skips the Jacobians
+        // of a barrier inside its bounds, this term always has them.
+        costs
+            .add(
+                &format!("{name}_probe"),
+                WrenchConeResidual::new(frame, &cone),
+                Activation::Quad { nr: cone.a.len() },
+                1.0,
+            )
+            .unwrap();
+    }
+    let knot = ContactFwdDynamics::new(s.clone(), act, items, costs, 0.0).unwrap();
+    let mut live = 0;
+    for (k, case) in wc["cases"].as_array().unwrap().iter().enumerate() {
+        let (x, u) = (nums(&case["x"]), nums(&case["u"]));
+        let (mut d, mut w) = (knot.create_data(), knot.create_workspace());
+        knot.calc(&mut d, &mut w, &x, &u);
+        knot.calc_diff(&mut d, &mut w, &x, &u);
+        for (t, e) in case["terms"].as_array().unwrap().iter().enumerate() {
+            let what = format!("case {k}, sole {t}");
+            let res = &w.costs.terms[2 * t + 1].residual;
+            assert_vec_close(&format!("{what}: r"), &res.r, &nums(&e["r"]), 1e-9);
+            assert_mat_close(&format!("{what}: Rx"), res.Rx.as_ref(), matrix(&e["Rx"]).as_ref(), 1e-9);
+            assert_mat_close(&format!("{what}: Ru"), res.Ru.as_ref(), matrix(&e["Ru"]).as_ref(), 1e-9);
+            // Crocoddyl's term cost is unweighted; crocus's is `w a(r)`.
+            let want = 10.0 * e["cost"].as_f64().unwrap();
+            let got = w.costs.terms[2 * t].cost;
+            assert!(
+                (got - want).abs() <= 1e-9 * want.max(1.0),
+                "{what}: cost {got} vs {want}"
+            );
+            live += usize::from(want > 0.0);
+        }
+    }
+    // The barrier is active somewhere, so the costs compare something.
+    assert!(live >= 2, "only {live} live wrench-cone terms");
 }

@@ -1,7 +1,7 @@
 //! Multibody action models on Solo12 against finite differences (the
 //! `NumDiff` wrapper): contact forward dynamics integrated by Euler, with 1 to
 //! 4 feet in contact in LOCAL and LOCAL_WORLD_ALIGNED frames (point contacts;
-//! frame contacts on 1 and 2 feet), and the impulse map; dynamics (`Fx`,
+//! frame contacts on 1 and 2 feet, with wrench cones), and the impulse map; dynamics (`Fx`,
 //! `Fu`) and cost gradients (`Lx`, `Lu`), with velocity costs (frame
 //! velocities in the three reference frames, centroidal momentum; the impulse
 //! CoM jump at impulse knots) that read the knot's joint velocities and
@@ -25,7 +25,7 @@ use crocus::pieces::actuation::Actuation;
 use crocus::pieces::cost::CostSum;
 use crocus::pieces::residual::{
     CentroidalMomentum, CoMPosition, ContactForce, Control, FrameTranslation, FrameVelocity, FrictionCone,
-    FrictionConeResidual, ImpulseCoM, StateResidual,
+    FrictionConeResidual, ImpulseCoM, StateResidual, WrenchCone, WrenchConeResidual,
 };
 use crocus::spatial::Motion;
 use crocus::state::{State, StateMultibody};
@@ -372,17 +372,33 @@ fn frame_contacts_and_impulses_match_finite_differences() {
             })
             .collect()
     };
+    // The wrench cone of each foot, with a narrow band so that the barrier
+    // is active at random states.
+    let with_wrench_cones = |s: &StateMultibody, feet: &[&str], mut c: CostSum| {
+        let r = nalgebra::Rotation3::from_euler_angles(0.1, 0.0, -0.4).into_inner();
+        let cone = WrenchCone::new(&r, 0.7, [0.1, 0.05], 4, true, 0.0, f64::INFINITY).unwrap();
+        for n in feet {
+            c.add(
+                &format!("{n}_wrenchCone"),
+                WrenchConeResidual::new(s.model().frame_id(n).unwrap(), &cone),
+                Activation::quadratic_barrier(&[-1.0; 17], &[1.0; 17]).unwrap(),
+                10.0,
+            )
+            .unwrap();
+        }
+        c
+    };
     let contact = |feet: &[&str]| {
         let s = state();
         let act = Actuation::floating_base(s.model()).unwrap();
         let items = six_d(&s, feet);
-        let c = costs(&s, feet, act.nu());
+        let c = with_wrench_cones(&s, feet, costs(&s, feet, act.nu()));
         Euler::new(ContactFwdDynamics::new(s, act, items, c, 0.0).unwrap(), 1e-2).unwrap()
     };
     let impulse = |feet: &[&str]| {
         let s = state();
         let items = six_d(&s, feet);
-        let c = costs(&s, feet, 0);
+        let c = with_wrench_cones(&s, feet, costs(&s, feet, 0));
         ImpulseFwdDynamics::new(s, items, c, 0.0, 1e-12).unwrap()
     };
     let mut r = rng(8);
@@ -396,6 +412,16 @@ fn frame_contacts_and_impulses_match_finite_differences() {
             let u = random_vec(&mut r, 12, 2.0);
             check(&m, &nd, &x, &u, 1e-4);
             check(&mi, &ndi, &x, &[], 1e-4);
+            // The wrench cones are live at this knot.
+            let (mut d, mut w) = (m.create_data(), m.create_workspace());
+            m.calc(&mut d, &mut w, &x, &u);
+            let terms = m.differential().costs().terms();
+            let live = terms
+                .iter()
+                .zip(&w.differential_workspace.costs.terms)
+                .filter(|(t, td)| t.name.ends_with("_wrenchCone") && td.cost > 1e-6)
+                .count();
+            assert!(live > 0, "no wrench cone is active");
         }
     }
 }
@@ -496,4 +522,68 @@ fn the_kinematic_model_matches_finite_differences() {
             }
         }
     }
+}
+
+/// A wrench cone needs a 6D contact: a contact model, an impulse model or a
+/// constraint set with a wrench cone on a point contact is a typed error that
+/// names the term, the frame and the contact; on a 6D contact it builds.
+#[test]
+fn a_wrench_cone_on_a_point_contact_is_refused() {
+    use crocus::action::multibody::MultibodyModelError;
+    use crocus::pieces::constraint::{ConstraintKind, ConstraintSet};
+    let s = state();
+    let act = Actuation::floating_base(s.model()).unwrap();
+    let foot = s.model().frame_id(FEET[1]).unwrap();
+    let cone = WrenchCone::new(&Matrix3::identity(), 0.7, [0.1, 0.05], 4, false, 0.0, f64::INFINITY).unwrap();
+    let with_cone = |nu: usize| {
+        let mut c = CostSum::new(18, nu);
+        c.add(
+            "sole",
+            WrenchConeResidual::new(foot, &cone),
+            Activation::quadratic_barrier(&cone.lb, &cone.ub).unwrap(),
+            10.0,
+        )
+        .unwrap();
+        c
+    };
+    let points = contacts(&s, &FEET[..2]);
+    let expect = |e: MultibodyModelError, term: &str| {
+        let text = e.to_string();
+        match e {
+            MultibodyModelError::ContactKind {
+                needs, found, contact, ..
+            } => {
+                assert_eq!((needs, found), (ContactKind::Frame6D, ContactKind::Point3D));
+                assert_eq!(contact, "FR_FOOT_contact");
+            }
+            other => panic!("expected a contact-kind error, got {other:?}"),
+        }
+        assert_eq!(
+            text,
+            format!(
+                "{term} (ResidualModelContactWrenchCone) needs a 6D contact at frame 'FR_FOOT', \
+                 but contact 'FR_FOOT_contact' there is a point (3D) contact"
+            )
+        );
+    };
+    let e = ContactFwdDynamics::new(s.clone(), act.clone(), points.clone(), with_cone(12), 0.0).unwrap_err();
+    expect(e, "cost 'sole'");
+    let e = ImpulseFwdDynamics::new(s.clone(), points.clone(), with_cone(0), 0.0, 0.0).unwrap_err();
+    expect(e, "cost 'sole'");
+    let mut set = ConstraintSet::new(18, 12);
+    set.add(
+        "soleCone",
+        WrenchConeResidual::new(foot, &cone),
+        ConstraintKind::bounds(cone.lb.clone(), cone.ub.clone()),
+    )
+    .unwrap();
+    let plain = ContactFwdDynamics::new(s.clone(), act.clone(), points.clone(), CostSum::new(18, 12), 0.0).unwrap();
+    let e = plain.with_constraints(set).unwrap_err();
+    expect(e, "constraint 'soleCone'");
+    // The other foot's kind does not matter; this foot's must be 6D.
+    let mut mixed = points;
+    mixed[1].contact.kind = ContactKind::Frame6D;
+    let m = ContactFwdDynamics::new(s.clone(), act, mixed.clone(), with_cone(12), 0.0).unwrap();
+    assert_eq!(m.costs().terms().len(), 1);
+    assert!(ImpulseFwdDynamics::new(s, mixed, with_cone(0), 0.0, 0.0).is_ok());
 }

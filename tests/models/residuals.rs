@@ -1,8 +1,9 @@
 //! Residuals and cost sums on Solo12: Jacobians against central differences
 //! in the tangent space at random states, contact-force residuals on a
-//! synthetic force field and the impulse CoM residual on a synthetic
-//! post-impact velocity, both with known derivatives, and the cost sum's
-//! gradient (finite differences) and Gauss–Newton Hessian (dense formula).
+//! synthetic force field (two 3D contacts, or one 6D contact for the wrench
+//! cone) and the impulse CoM residual on a synthetic post-impact velocity,
+//! both with known derivatives, and the cost sum's gradient (finite
+//! differences) and Gauss–Newton Hessian (dense formula).
 
 use crate::common;
 
@@ -18,7 +19,7 @@ use crocus::pieces::cost::{CostError, CostSum};
 use crocus::pieces::residual::{
     CentroidalMomentum, CoMPosition, Collector, ContactForce, ContactView, Control, FramePlacement, FrameRotation,
     FrameTranslation, FrameVelocity, FrictionCone, FrictionConeResidual, ImpulseCoM, ImpulseView, Residual,
-    ResidualData, StateResidual,
+    ResidualData, StateResidual, WrenchCone, WrenchConeResidual,
 };
 use crocus::spatial::{Motion, Se3};
 use crocus::state::{State, StateMultibody};
@@ -38,6 +39,8 @@ struct Fixture {
     w0: Vec<f64>,
     x0: Vec<f64>,
     frames: Vec<usize>,
+    /// The first row of each contact in λ (and 6 at the end).
+    offsets: Vec<usize>,
 }
 
 impl Fixture {
@@ -79,7 +82,15 @@ impl Fixture {
             l,
             n,
             frames,
+            offsets: vec![0, 3, 6],
         }
+    }
+
+    /// The same force field as the wrench `(f, τ)` of one 6D contact at `frames[0]`.
+    fn six_d(mut self) -> Self {
+        self.frames.truncate(1);
+        self.offsets = vec![0, 6];
+        self
     }
 
     fn forces(&self, x: &[f64], u: &[f64]) -> Vec<f64> {
@@ -137,7 +148,6 @@ fn with_collector<T>(fx: &Fixture, x: &[f64], u: &[f64], f: impl FnOnce(&Collect
     let dfdx = fx.dforces_dx(x);
     let vnext = fx.vnext(x);
     let dvdx = fx.dvnext_dx(x);
-    let offsets = [0, 3, 6];
     let c = Collector {
         model: &fx.model,
         data: &data,
@@ -145,7 +155,7 @@ fn with_collector<T>(fx: &Fixture, x: &[f64], u: &[f64], f: impl FnOnce(&Collect
         u,
         contacts: Some(ContactView {
             frames: &fx.frames,
-            offsets: &offsets,
+            offsets: &fx.offsets,
             force: &force,
             dforce_dx: dfdx.as_ref(),
             dforce_du: fx.n.as_ref(),
@@ -281,6 +291,70 @@ fn the_friction_cone_matches_crocoddyls_rows() {
     assert!(FrictionCone::new(&Matrix3::identity(), 0.7, 3, false, 0.0, 1.0).is_err());
     assert!(FrictionCone::new(&Matrix3::identity(), -0.7, 4, false, 0.0, 1.0).is_err());
     assert!(FrictionCone::new(&Matrix3::identity(), 0.7, 4, false, 2.0, 1.0).is_err());
+}
+
+/// The wrench cone (a rotated cone, 8 facets, a rectangular sole) on the
+/// wrench of a 6D contact: `r = A w` and its Jacobians against finite
+/// differences; on the 3D contacts of the other fixture it reads nothing.
+#[test]
+fn the_wrench_cone_residual_matches_finite_differences() {
+    let fx = Fixture::new().six_d();
+    let r = nalgebra::Rotation3::from_euler_angles(0.2, -0.3, 0.8).into_inner();
+    let cone = WrenchCone::new(&r, 0.6, [0.2, 0.12], 8, true, 1.0, 500.0).unwrap();
+    let res = WrenchConeResidual::new(fx.frames[0], &cone);
+    assert_eq!(res.nr(), 21);
+    let mut g = rng(33);
+    check_residual(&fx, &res, &mut g);
+    // r = A w at a random point, row by row (not zero: the check above can fail).
+    let (x, u) = random_point(&fx, &mut g);
+    let w = fx.forces(&x, &u);
+    let mut d = ResidualData::new(21, 18, 12);
+    with_collector(&fx, &x, &u, |c| res.calc(&mut d, c));
+    for (i, row) in cone.a.iter().enumerate() {
+        let want: f64 = (0..6).map(|k| row[k] * w[k]).sum();
+        assert!(
+            (d.r[i] - want).abs() < 1e-12 * (1.0 + want.abs()),
+            "row {i}: {} vs {want}",
+            d.r[i]
+        );
+    }
+    assert!(d.r.iter().any(|v| v.abs() > 0.1));
+    // On a point contact's force (3 rows) it is zero, never out of bounds.
+    let fx3 = Fixture::new();
+    let res3 = WrenchConeResidual::new(fx3.frames[0], &cone);
+    let mut d = ResidualData::new(21, 18, 12);
+    d.Rx.fill(1.0);
+    with_collector(&fx3, &x, &u, |c| {
+        res3.calc(&mut d, c);
+        res3.calc_diff(&mut d, c);
+    });
+    assert!(d.r.iter().all(|v| *v == 0.0));
+    assert!((0..21).all(|i| (0..36).all(|k| d.Rx[(i, k)] == 0.0)));
+}
+
+#[test]
+fn the_wrench_cone_refuses_bad_parameters() {
+    let i = Matrix3::identity();
+    let ok = WrenchCone::new(&i, 0.7, [0.2, 0.1], 4, false, 0.0, f64::INFINITY).unwrap();
+    assert_eq!((ok.a.len(), ok.lb[4], ok.ub[4]), (17, 0.0, f64::INFINITY));
+    /// `(R, μ, sole, nf, f_min, f_max, what the error says)`.
+    type Case = (Matrix3<f64>, f64, [f64; 2], usize, f64, f64, &'static str);
+    let cases: [Case; 8] = [
+        (i, 0.7, [0.2, 0.1], 3, 0.0, 1.0, "nf = 3"),
+        (i, 0.7, [0.2, 0.1], 0, 0.0, 1.0, "nf = 0"),
+        (i, -0.7, [0.2, 0.1], 4, 0.0, 1.0, "mu = -0.7"),
+        (i, f64::NAN, [0.2, 0.1], 4, 0.0, 1.0, "mu = NaN"),
+        (i, 0.7, [0.0, 0.1], 4, 0.0, 1.0, "sole"),
+        (i, 0.7, [0.2, f64::INFINITY], 4, 0.0, 1.0, "sole"),
+        (i, 0.7, [0.2, 0.1], 4, 2.0, 1.0, "normal-force bounds [2, 1]"),
+        (2.0 * i, 0.7, [0.2, 0.1], 4, 0.0, 1.0, "not a rotation"),
+    ];
+    for (r, mu, sole, nf, lo, hi, want) in cases {
+        let e = WrenchCone::new(&r, mu, sole, nf, false, lo, hi).unwrap_err();
+        assert!(e.starts_with("wrench cone: ") && e.contains(want), "{want}: {e}");
+    }
+    let flip = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -1.0));
+    assert!(WrenchCone::new(&flip, 0.7, [0.2, 0.1], 4, false, 0.0, 1.0).is_err());
 }
 
 #[test]

@@ -516,6 +516,21 @@ pub enum ResidualSpec {
         /// Normal-force bounds.
         normal_force: At<[f64; 2]>,
     },
+    /// A 6D contact's linearised wrench cone (Crocoddyl's `WrenchCone`).
+    WrenchCone {
+        /// The contact frame(s).
+        frame: FrameSel,
+        /// Friction coefficient.
+        mu: At<f64>,
+        /// The sole's full `[length, width]` (along the contact's x and y).
+        sole: At<[f64; 2]>,
+        /// Number of friction facets (even).
+        facets: At<usize>,
+        /// Inner (true) or outer approximation of the friction cone.
+        inner: bool,
+        /// Normal-force bounds.
+        normal_force: At<[f64; 2]>,
+    },
     /// Centroidal momentum minus a reference (default zero).
     CentroidalMomentum {
         /// `(linear, angular)`.
@@ -538,6 +553,10 @@ pub const RESIDUALS: &[(&str, &[&str])] = &[
     (
         "friction_cone",
         &["frame", "for_each", "mu", "facets", "inner", "normal_force"],
+    ),
+    (
+        "wrench_cone",
+        &["frame", "for_each", "mu", "box", "facets", "inner", "normal_force"],
     ),
     ("centroidal_momentum", &["reference"]),
     ("impulse_com", &[]),
@@ -692,7 +711,7 @@ pub enum Bounds {
     },
     /// The robot's joint position and velocity limits (state residuals).
     StateLimits,
-    /// The friction cone's own bounds (friction-cone residuals).
+    /// The cone's own bounds (friction- and wrench-cone residuals).
     Cone,
 }
 

@@ -1073,31 +1073,28 @@ fn cost(n: &Node, what: &str, library_name: Option<At<String>>) -> Read<CostSpec
             reference: f.opt("reference", |n, w| n.vector(w))?,
         },
         "friction_cone" => {
-            let facets = f.opt("facets", |n, w| n.count(w))?.unwrap_or(At::unplaced(4));
-            if facets.value < 2 || facets.value % 2 != 0 || facets.value > MAX_FACETS {
-                return facets.error(format!(
-                    "{}: {} facets; the cone needs an even number, at least 2 and at most {MAX_FACETS}",
-                    f.name("facets"),
-                    facets.value
-                ));
-            }
-            let normal_force = match f.opt("normal_force", |n, w| n.bounds(w))? {
-                None => At::unplaced([0.0, f64::INFINITY]),
-                Some(b) => {
-                    let ok = b.value.len() == 2 && b.value[0] >= 0.0 && b.value[0] <= b.value[1];
-                    if !ok {
-                        return b.error(format!(
-                            "{}: expected [min, max] with 0 ≤ min ≤ max, found {:?}",
-                            f.name("normal_force"),
-                            b.value
-                        ));
-                    }
-                    At::new([b.value[0], b.value[1]], b.pos)
-                }
-            };
+            let (facets, normal_force) = cone_keys(&f)?;
             ResidualSpec::FrictionCone {
                 frame: frame_sel(&f)?,
                 mu: f.with("mu", |n, w| n.positive(w))?,
+                facets,
+                inner: f.opt("inner", |n, w| n.bool(w))?.is_some_and(|b| b.value),
+                normal_force,
+            }
+        }
+        "wrench_cone" => {
+            let (facets, normal_force) = cone_keys(&f)?;
+            let sole = f.with("box", |n, w| n.fixed::<2>(w))?;
+            if let Some(bad) = sole.value.iter().find(|s| **s <= 0.0) {
+                return sole.error(format!(
+                    "{}: the sole's [length, width] must be positive, found {bad}",
+                    f.name("box")
+                ));
+            }
+            ResidualSpec::WrenchCone {
+                frame: frame_sel(&f)?,
+                mu: f.with("mu", |n, w| n.positive(w))?,
+                sole,
                 facets,
                 inner: f.opt("inner", |n, w| n.bool(w))?.is_some_and(|b| b.value),
                 normal_force,
@@ -1118,6 +1115,34 @@ fn cost(n: &Node, what: &str, library_name: Option<At<String>>) -> Read<CostSpec
         activation: f.opt("activation", activation)?,
         weight: f.opt("weight", |n, w| n.non_negative(w))?.unwrap_or(At::unplaced(1.0)),
     })
+}
+
+/// The `facets` (even, 2 ≤ n ≤ [`MAX_FACETS`], default 4) and `normal_force`
+/// (`[min, max]`, `0 ≤ min ≤ max`, default `[0, .inf]`) of a linearised cone.
+fn cone_keys(f: &Fields<'_>) -> Read<(At<usize>, At<[f64; 2]>)> {
+    let facets = f.opt("facets", |n, w| n.count(w))?.unwrap_or(At::unplaced(4));
+    if facets.value < 2 || facets.value % 2 != 0 || facets.value > MAX_FACETS {
+        return facets.error(format!(
+            "{}: {} facets; the cone needs an even number, at least 2 and at most {MAX_FACETS}",
+            f.name("facets"),
+            facets.value
+        ));
+    }
+    let normal_force = match f.opt("normal_force", |n, w| n.bounds(w))? {
+        None => At::unplaced([0.0, f64::INFINITY]),
+        Some(b) => {
+            let ok = b.value.len() == 2 && b.value[0] >= 0.0 && b.value[0] <= b.value[1];
+            if !ok {
+                return b.error(format!(
+                    "{}: expected [min, max] with 0 ≤ min ≤ max, found {:?}",
+                    f.name("normal_force"),
+                    b.value
+                ));
+            }
+            At::new([b.value[0], b.value[1]], b.pos)
+        }
+    };
+    Ok((facets, normal_force))
 }
 
 /// A phase's `constraints:` list.

@@ -28,8 +28,8 @@ use crate::pieces::residual::Collector;
 use crate::state::{State, StateMultibody};
 
 use super::{
-    check_constraints, effort_control_limits, running_cost_diff, terminal_cost, terminal_cost_diff, ConstraintOut,
-    ForceBuffers, MultibodyModelError,
+    check_constraints, check_contact_kinds, effort_control_limits, running_cost_diff, terminal_cost,
+    terminal_cost_diff, ConstraintOut, ForceBuffers, MultibodyModelError,
 };
 
 /// A named contact with the frame its force is expressed in.
@@ -110,6 +110,7 @@ impl ContactFwdDynamics {
                 "the KKT damping {damping} must be finite and non-negative"
             )));
         }
+        check_contact_kinds(model, &contacts, &costs, None)?;
         let limits = effort_control_limits(model, actuation.nu())?;
         let constraints = ConstraintSet::new(model.nv, actuation.nu());
         Ok(Self {
@@ -183,6 +184,7 @@ impl ContactFwdDynamics {
                 .then_some(())
                 .ok_or("the model needs its force derivatives"),
         )?;
+        check_contact_kinds(self.model(), &self.contacts, &self.costs, Some(&constraints))?;
         self.constraints = constraints;
         Ok(self)
     }

@@ -72,6 +72,7 @@ impl ImpulseFwdDynamics {
                 return Err(MultibodyModelError::Duplicate(c.name.clone()));
             }
         }
+        super::check_contact_kinds(model, &impulses, &costs, None)?;
         if !(0.0..=1.0).contains(&restitution) {
             return Err(MultibodyModelError::Dimension(format!(
                 "the restitution coefficient {restitution} must be in [0, 1]"

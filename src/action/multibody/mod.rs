@@ -23,7 +23,7 @@ use crate::action::ControlLimits;
 use crate::action::DifferentialActionData;
 use crate::linalg::{zeros, Mat};
 use crate::multibody::algorithms::{forward_kinematics, update_frame_placements, velocities_placed};
-use crate::multibody::contact::Contact;
+use crate::multibody::contact::{Contact, ContactKind};
 use crate::multibody::jacobians::{com_jacobian_placed, joint_jacobians_placed};
 use crate::multibody::{Data, Model};
 use crate::pieces::constraint::{ConstraintSet, ConstraintSetData};
@@ -88,6 +88,27 @@ pub enum MultibodyModelError {
     /// Invalid control bounds (from the URDF effort limits or given).
     #[error(transparent)]
     ControlLimits(#[from] crate::action::ControlLimitsError),
+    /// A cost or constraint term needs a contact of another kind at its frame
+    /// (the wrench cone on a point contact).
+    #[error(
+        "{term} ({residual}) needs a {} contact at frame '{frame}', but contact '{contact}' there is a {} contact",
+        kind_name(*.needs),
+        kind_name(*.found)
+    )]
+    ContactKind {
+        /// `cost 'NAME'` or `constraint 'NAME'`.
+        term: String,
+        /// The residual's class name.
+        residual: String,
+        /// The frame's name.
+        frame: String,
+        /// The contact's name.
+        contact: String,
+        /// The kind the term needs.
+        needs: ContactKind,
+        /// The contact's kind.
+        found: ContactKind,
+    },
 }
 
 /// Crocoddyl's control bounds of a multibody model: `u_lb = −effortLimit.tail(nu)`,
@@ -95,6 +116,56 @@ pub enum MultibodyModelError {
 pub(crate) fn effort_control_limits(model: &Model, nu: usize) -> Result<ControlLimits, MultibodyModelError> {
     let effort = model.effort_limit();
     Ok(ControlLimits::symmetric(&effort[model.nv - nu..])?)
+}
+
+fn kind_name(k: ContactKind) -> &'static str {
+    match k {
+        ContactKind::Point3D => "point (3D)",
+        ContactKind::Frame6D => "6D",
+    }
+}
+
+/// Checks that every cost and constraint term that needs one kind of contact
+/// at its frame ([`crate::pieces::residual::Residual::contact_kind`]) finds
+/// no contact of another kind there.
+pub(crate) fn check_contact_kinds(
+    model: &Model,
+    contacts: &[ContactItem],
+    costs: &CostSum,
+    constraints: Option<&ConstraintSet>,
+) -> Result<(), MultibodyModelError> {
+    let terms = costs
+        .terms()
+        .iter()
+        .map(|t| (format!("cost '{}'", t.name), t.residual.as_ref()))
+        .chain(
+            constraints
+                .map_or(&[][..], |c| c.terms())
+                .iter()
+                .map(|t| (format!("constraint '{}'", t.name), t.residual.as_ref())),
+        );
+    for (term, r) in terms {
+        let Some((frame, needs)) = r.contact_kind() else {
+            continue;
+        };
+        if let Some(c) = contacts
+            .iter()
+            .find(|c| c.contact.frame == frame && c.contact.kind != needs)
+        {
+            return Err(MultibodyModelError::ContactKind {
+                term,
+                residual: r.name().into(),
+                frame: model
+                    .frames
+                    .get(frame)
+                    .map_or_else(|| frame.to_string(), |f| f.name.clone()),
+                contact: c.name.clone(),
+                needs,
+                found: c.contact.kind,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Checks a constraint set for a model with `nu` controls; `forces` says

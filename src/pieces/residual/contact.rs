@@ -1,8 +1,10 @@
-//! Contact-force residuals: the force itself, and its linearised friction cone.
+//! Contact-force residuals: the force itself, its linearised friction cone,
+//! and the linearised wrench cone of a 6D (surface) contact.
 
 use nalgebra::Matrix3;
 
 use super::{Collector, Dependence, Residual, ResidualData};
+use crate::multibody::contact::ContactKind;
 
 const ALL: Dependence = Dependence {
     q: true,
@@ -12,7 +14,12 @@ const ALL: Dependence = Dependence {
 
 /// Copies rows `rows` of the contact derivatives, premultiplied by `a`
 /// (nr × len) if given, into `d.Rx`, `d.Ru`.
-fn write_force_derivatives(d: &mut ResidualData, c: &Collector<'_>, rows: (usize, usize), a: Option<&[Vec<f64>]>) {
+fn write_force_derivatives<R: AsRef<[f64]>>(
+    d: &mut ResidualData,
+    c: &Collector<'_>,
+    rows: (usize, usize),
+    a: Option<&[R]>,
+) {
     let Some(view) = c.contacts else {
         d.Rx.fill(0.0);
         d.Ru.fill(0.0);
@@ -24,7 +31,7 @@ fn write_force_derivatives(d: &mut ResidualData, c: &Collector<'_>, rows: (usize
         for col in 0..dst.ncols() {
             for row in 0..nr {
                 dst[(row, col)] = match a {
-                    Some(a) => (r0..r1).map(|k| a[row][k - r0] * src[(k, col)]).sum(),
+                    Some(a) => (r0..r1).map(|k| a[row].as_ref()[k - r0] * src[(k, col)]).sum(),
                     None => src[(r0 + row, col)],
                 };
             }
@@ -67,7 +74,7 @@ impl Residual for ContactForce {
     }
     fn calc_diff(&self, d: &mut ResidualData, c: &Collector<'_>) {
         match c.contacts.and_then(|v| v.rows_of(self.frame)) {
-            Some((r0, _)) if !c.terminal => write_force_derivatives(d, c, (r0, r0 + self.fref.len()), None),
+            Some((r0, _)) if !c.terminal => write_force_derivatives::<Vec<f64>>(d, c, (r0, r0 + self.fref.len()), None),
             _ => {
                 d.Rx.fill(0.0);
                 d.Ru.fill(0.0);
@@ -202,5 +209,193 @@ impl Residual for FrictionConeResidual {
     }
     fn name(&self) -> &str {
         "ResidualModelContactFrictionCone"
+    }
+}
+
+/// A linearised contact wrench cone `lb ≤ A w ≤ ub` for the wrench
+/// `w = (f, τ)` of a rectangular surface contact (Crocoddyl's `WrenchCone`,
+/// after Caron, Pham and Nakamura, *Stability of surface contacts for
+/// humanoid robots*, ICRA 2015).
+///
+/// With `w̄ = (Rᵀf, Rᵀτ)` the wrench in the cone's axes (`R e_z` the surface
+/// normal), the sole `(L, W)` (its full length along x and width along y,
+/// centred on the contact frame), `X = L/2`, `Y = W/2`, and `μ' = μ cos(π/nf)`
+/// for the inner approximation (else `μ' = μ`), the `nf + 13` rows of
+/// `A w = Ā w̄` are, in this order:
+///
+/// - `nf` friction facets, rows `2j`, `2j+1` for `j < nf/2`:
+///   `±(cos θ_j f̄_x + sin θ_j f̄_y) − μ' f̄_z ≤ 0`, `θ_j = 2πj/nf`;
+/// - the normal force, `f_min ≤ f̄_z ≤ f_max`;
+/// - 4 centre-of-pressure rows, `±τ̄_x − Y f̄_z ≤ 0` then `±τ̄_y − X f̄_z ≤ 0`
+///   (the CoP `(−τ̄_y, τ̄_x)/f̄_z` inside the sole);
+/// - 8 yaw-torque rows: for `(s_x, s_y)` = `(+,+)`, `(+,−)`, `(−,+)`, `(−,−)`,
+///   `s_x Y f̄_x + s_y X f̄_y − μ'(X+Y) f̄_z − μ'(s_x τ̄_x + s_y τ̄_y) − τ̄_z ≤ 0`
+///   (the lower yaw bound), then the same four with
+///   `+ μ'(s_x τ̄_x + s_y τ̄_y) + τ̄_z` (the upper one).
+///
+/// `lb = −∞` and `ub = 0` on every row but the normal force's, `[f_min, f_max]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WrenchCone {
+    /// Rows of `A` (nf + 13, acting on `(f, τ)`).
+    pub a: Vec<[f64; 6]>,
+    /// Lower bounds.
+    pub lb: Vec<f64>,
+    /// Upper bounds.
+    pub ub: Vec<f64>,
+}
+
+impl WrenchCone {
+    /// The cone of friction coefficient `mu` around the normal `R e_z` for a
+    /// sole of `sole = [length, width]` (full dimensions along the cone's x
+    /// and y, as Crocoddyl's `box`), with `nf` friction facets (even, ≥ 2),
+    /// the inner or outer friction approximation and normal-force bounds
+    /// `0 ≤ min_nforce ≤ max_nforce` (`max_nforce` may be infinite).
+    pub fn new(
+        r: &Matrix3<f64>,
+        mu: f64,
+        sole: [f64; 2],
+        nf: usize,
+        inner: bool,
+        min_nforce: f64,
+        max_nforce: f64,
+    ) -> Result<Self, String> {
+        if nf < 2 || !nf.is_multiple_of(2) {
+            return Err(format!("wrench cone: nf = {nf} facets; it must be even and at least 2"));
+        }
+        if !(mu > 0.0 && mu.is_finite()) {
+            return Err(format!("wrench cone: mu = {mu} must be positive"));
+        }
+        if !sole.iter().all(|s| *s > 0.0 && s.is_finite()) {
+            return Err(format!(
+                "wrench cone: the sole [length, width] = {sole:?} must be positive and finite"
+            ));
+        }
+        if min_nforce.is_nan() || max_nforce.is_nan() || min_nforce < 0.0 || min_nforce > max_nforce {
+            return Err(format!(
+                "wrench cone: normal-force bounds [{min_nforce}, {max_nforce}] must satisfy 0 ≤ min ≤ max"
+            ));
+        }
+        let off = (r.transpose() * r - Matrix3::identity()).amax();
+        if !(off <= 1e-6 && r.determinant() > 0.0) {
+            return Err(format!(
+                "wrench cone: R is not a rotation (‖RᵀR − I‖∞ = {off:e}, det R = {})",
+                r.determinant()
+            ));
+        }
+        let mu = if inner {
+            mu * (std::f64::consts::PI / nf as f64).cos()
+        } else {
+            mu
+        };
+        let (x, y) = (sole[0] / 2.0, sole[1] / 2.0);
+        // A row of Ā (on w̄) as a row of A (on w): each half times Rᵀ.
+        let row = |b: [f64; 6]| -> [f64; 6] {
+            let f = r * nalgebra::Vector3::new(b[0], b[1], b[2]);
+            let t = r * nalgebra::Vector3::new(b[3], b[4], b[5]);
+            [f[0], f[1], f[2], t[0], t[1], t[2]]
+        };
+        let mut a = Vec::with_capacity(nf + 13);
+        for j in 0..nf / 2 {
+            let theta = 2.0 * std::f64::consts::PI * j as f64 / nf as f64;
+            let (s, c) = theta.sin_cos();
+            a.push(row([c, s, -mu, 0.0, 0.0, 0.0]));
+            a.push(row([-c, -s, -mu, 0.0, 0.0, 0.0]));
+        }
+        a.push(row([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]));
+        a.push(row([0.0, 0.0, -y, 1.0, 0.0, 0.0]));
+        a.push(row([0.0, 0.0, -y, -1.0, 0.0, 0.0]));
+        a.push(row([0.0, 0.0, -x, 0.0, 1.0, 0.0]));
+        a.push(row([0.0, 0.0, -x, 0.0, -1.0, 0.0]));
+        let signs = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)];
+        for upper in [-1.0, 1.0] {
+            for (sx, sy) in signs {
+                a.push(row([
+                    sx * y,
+                    sy * x,
+                    -mu * (x + y),
+                    upper * mu * sx,
+                    upper * mu * sy,
+                    upper,
+                ]));
+            }
+        }
+        let n = a.len();
+        let mut lb = vec![f64::NEG_INFINITY; n];
+        let mut ub = vec![0.0; n];
+        (lb[nf], ub[nf]) = (min_nforce, max_nforce);
+        Ok(Self { a, lb, ub })
+    }
+}
+
+/// `r = A w_c`: the wrench-cone rows applied to the wrench `w_c = (f, τ)` of
+/// the 6D contact at `frame`, in the contact's force frame as the contact
+/// model reports it (Crocoddyl's `ResidualModelContactWrenchCone`, forward
+/// dynamics): `Rx = A ∂w_c/∂x`, `Ru = A ∂w_c/∂u`. Zero where the contact is
+/// not active and at terminal knots; a model with a point (3D) contact at
+/// `frame` refuses it ([`Residual::contact_kind`]).
+#[derive(Clone, Debug)]
+pub struct WrenchConeResidual {
+    frame: usize,
+    a: Vec<[f64; 6]>,
+}
+
+impl WrenchConeResidual {
+    /// The cone `cone` on the wrench of the contact at `frame`.
+    pub fn new(frame: usize, cone: &WrenchCone) -> Self {
+        Self {
+            frame,
+            a: cone.a.clone(),
+        }
+    }
+
+    /// From the rows of `A` directly (e.g. as stored by Crocoddyl).
+    pub fn from_rows(frame: usize, a: Vec<[f64; 6]>) -> Self {
+        Self { frame, a }
+    }
+
+    /// The rows of the contact's wrench, if it is active and 6D.
+    fn rows(&self, c: &Collector<'_>) -> Option<usize> {
+        match c.contacts?.rows_of(self.frame)? {
+            (r0, r1) if r1 - r0 == 6 && !c.terminal => Some(r0),
+            _ => None,
+        }
+    }
+}
+
+impl Residual for WrenchConeResidual {
+    fn nr(&self) -> usize {
+        self.a.len()
+    }
+    fn dependence(&self) -> Dependence {
+        ALL
+    }
+    fn calc(&self, d: &mut ResidualData, c: &Collector<'_>) {
+        match (self.rows(c), c.contacts) {
+            (Some(r0), Some(v)) => {
+                let w = &v.force[r0..r0 + 6];
+                for (ri, row) in d.r.iter_mut().zip(&self.a) {
+                    *ri = row.iter().zip(w).map(|(a, w)| a * w).sum();
+                }
+            }
+            _ => d.r.fill(0.0),
+        }
+    }
+    fn calc_diff(&self, d: &mut ResidualData, c: &Collector<'_>) {
+        match self.rows(c) {
+            Some(r0) => write_force_derivatives(d, c, (r0, r0 + 6), Some(&self.a)),
+            None => {
+                d.Rx.fill(0.0);
+                d.Ru.fill(0.0);
+            }
+        }
+    }
+    fn reads_contact_forces(&self) -> bool {
+        true
+    }
+    fn contact_kind(&self) -> Option<(usize, ContactKind)> {
+        Some((self.frame, ContactKind::Frame6D))
+    }
+    fn name(&self) -> &str {
+        "ResidualModelContactWrenchCone"
     }
 }

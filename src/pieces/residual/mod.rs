@@ -24,7 +24,7 @@ mod state;
 
 pub use centroidal::CentroidalMomentum;
 pub use com::CoMPosition;
-pub use contact::{ContactForce, FrictionCone, FrictionConeResidual};
+pub use contact::{ContactForce, FrictionCone, FrictionConeResidual, WrenchCone, WrenchConeResidual};
 pub use frame::{FramePlacement, FrameRotation, FrameTranslation};
 pub use frame_velocity::FrameVelocity;
 pub use impulse_com::ImpulseCoM;
@@ -186,5 +186,13 @@ pub trait Residual: Send + Sync + std::fmt::Debug {
     /// refuses cost terms that do. Default: no.
     fn reads_contact_forces(&self) -> bool {
         false
+    }
+    /// The frame and kind of the contact it reads, when it needs one kind
+    /// there (the wrench cone: a 6D contact). A multibody model with a
+    /// contact (or impulse) of another kind at that frame refuses the term
+    /// ([`crate::action::multibody::MultibodyModelError::ContactKind`]).
+    /// Default: none.
+    fn contact_kind(&self) -> Option<(usize, crate::multibody::contact::ContactKind)> {
+        None
     }
 }
