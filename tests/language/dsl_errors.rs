@@ -421,6 +421,37 @@ const CASES: &[(&str, u32, u32, &str)] = &[
         "solver.recursion: `recursion` is a setting of the risk-sensitive solver, but the solver section has no \
          `noise:`",
     ),
+    // The robot's model: subtrees, armature.
+    (
+        "remove_unknown_subtree",
+        5,
+        29,
+        "robot.remove_subtrees: no joint `FL_HIP`",
+    ),
+    (
+        "armature_srdf_without_srdf",
+        4,
+        13,
+        "robot.armature: `srdf` needs `robot.srdf`, which names none",
+    ),
+    (
+        "armature_length",
+        4,
+        13,
+        "robot.armature: the armature needs nv = 18 numbers, got 2",
+    ),
+    (
+        "armature_without_rotors",
+        5,
+        13,
+        "no <rotor_params> to read the armature from",
+    ),
+    (
+        "placement_reference_and_rotation",
+        8,
+        124,
+        "costs.foot.rotation: `reference` already gives the rotation; give one or the other",
+    ),
     // Files that are not there.
     ("missing_urdf", 2, 9, "robot.urdf: no URDF file at"),
     ("missing_srdf", 3, 9, "robot.srdf: no SRDF file at"),

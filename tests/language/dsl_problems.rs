@@ -301,6 +301,8 @@ fn every_problem_is_tested() {
             "crocoddyl/hyq_walking.yaml",             // solvers/crocoddyl_examples.rs
             "crocoddyl/kinova_arm_manipulation.yaml", // solvers/crocoddyl_examples.rs
             "crocoddyl/talos_arm_manipulation.yaml",  // solvers/crocoddyl_examples.rs
+            "crocoddyl/talos_legs_jumping.yaml",      // solvers/crocoddyl_examples.rs
+            "crocoddyl/talos_legs_walking.yaml",      // solvers/crocoddyl_examples.rs
             "examples/point_mass.yaml",
             "linear_gaussian.yaml", // here
             "lqr.yaml",

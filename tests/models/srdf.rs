@@ -121,3 +121,46 @@ fn armature_from_rotor_parameters() {
     let e = armature_from_str(&m, bad, "x.srdf").unwrap_err().to_string();
     assert!(e.contains("no `gear_ratio`"), "{e}");
 }
+
+/// `Model::without_subtrees`: Talos without the subtree of `torso_1_joint`
+/// is its legs (example-robot-data's `talos_legs`: nq 19, nv 18, the 13
+/// joints before the torso, with their masses), frames on the removed bodies
+/// go, and an unknown joint or the universe is refused.
+#[test]
+fn removing_a_subtree_leaves_the_rest_as_it_was() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let full = from_urdf_file(
+        format!("{root}/problems/robots/talos_reduced.urdf"),
+        RootJoint::FreeFlyer,
+    )
+    .unwrap();
+    let legs = full.without_subtrees(&["torso_1_joint"]).unwrap();
+    assert_eq!((legs.nq, legs.nv, legs.njoints()), (19, 18, 14));
+    for i in 0..14 {
+        assert_eq!(legs.joints[i].name, full.joints[i].name);
+        assert_eq!(legs.joints[i].parent, full.joints[i].parent);
+        assert_eq!(legs.inertias[i], full.inertias[i]);
+        assert_eq!(legs.joints[i].lower, full.joints[i].lower);
+    }
+    // 48.68746 kg: the pelvis and the legs (example-robot-data's talos_legs
+    // reports 48.70746, its two 10 g sole links counted twice).
+    assert!((legs.mass() - 48.68746).abs() < 1e-9, "{}", legs.mass());
+    assert!(legs.frame_id("right_sole_link").is_some());
+    assert!(legs.frame_id("torso_1_link").is_none() && legs.frame_id("arm_left_1_joint").is_none());
+    let kept: Vec<&str> = full
+        .frames
+        .iter()
+        .filter(|f| f.parent_joint < 14)
+        .map(|f| f.name.as_str())
+        .collect();
+    let names: Vec<&str> = legs.frames.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(names, kept);
+    // Two subtrees at once, one inside the other.
+    let m = full.without_subtrees(&["torso_1_joint", "arm_left_1_joint"]).unwrap();
+    assert_eq!(m.nv, 18);
+    assert!(full
+        .without_subtrees(&["no_joint"])
+        .unwrap_err()
+        .contains("no joint `no_joint`"));
+    assert!(full.without_subtrees(&["universe"]).is_err());
+}

@@ -126,15 +126,20 @@ fn check(name: &str) {
     }
 }
 
-/// The example as written: one builder for the five gaits (so only the
-/// walk starts with half steps: the builder's `firstStep` is spent by then),
-/// each gait from the last state of the previous solve. The files are the
-/// standalone ones with `x0` replaced by that state, and the trot's and the
-/// pace's first step made a full one.
+/// The examples as written: one builder for all the gaits (so only the
+/// first walk starts with a half step: the builder's `firstStep` is spent by
+/// then), each gait from the last state of the previous solve. The files are
+/// the standalone ones with `x0` replaced by that state, the later gaits'
+/// first steps made full ones, and (the biped's second walk) 2 support knots.
 fn check_chain(robot: &str) {
     let chain = fixture(&format!("{robot}_chain"));
+    let (posture, foot) = match robot {
+        "anymal" => ("standing", "RF_FOOT"),
+        "hyq" => ("standing", "rf_foot"),
+        _ => ("half_sitting", "right_sole_link"),
+    };
     let mut x: Option<Vec<f64>> = None;
-    for g in chain["gaits"].as_array().unwrap() {
+    for (i, g) in chain["gaits"].as_array().unwrap().iter().enumerate() {
         let gait = g["gait"].as_str().unwrap();
         let name = format!("{robot}_{gait}");
         let mut text = std::fs::read_to_string(yaml_path(&name)).unwrap();
@@ -147,24 +152,31 @@ fn check_chain(robot: &str) {
                 );
             }
             let numbers: Vec<String> = x.iter().map(|v| format!("{v:?}")).collect();
-            text = replace_once(&text, "x0: standing", &format!("x0: [{}]", numbers.join(", ")));
-        }
-        if gait == "trotting" || gait == "pacing" {
-            text = replace_once(&text, "step: [0.075, 0, 0]", "step: [0.15, 0, 0]");
-        }
-        if gait == "jumping" {
-            // createJumpingProblem lowers the landed CoM target by the
-            // right-front foot's height alone (its `df`), where the file's
-            // `follow_feet` lowers it by the four feet's mean height. From
-            // the standing posture the four are equal; after the bounding
-            // they are not, so here Crocoddyl's target is written out.
-            let dz = -foot_height(robot, x.as_deref().unwrap());
             text = replace_once(
                 &text,
-                "    com: follow_feet\n    costs: [stateReg, ctrlReg, stateBounds]",
-                "    costs: [stateReg, ctrlReg, stateBounds]",
+                &format!("x0: {posture}"),
+                &format!("x0: [{}]", numbers.join(", ")),
             );
-            text = replace_once(&text, "com: anchor", &format!("com: {{offset: [0, 0.3, {dz:?}]}}"));
+        }
+        match (robot, gait, i) {
+            (_, "trotting" | "pacing", _) => text = replace_once(&text, "step: [0.075, 0, 0]", "step: [0.15, 0, 0]"),
+            ("talos_legs", "walking", 2) => {
+                text = replace_once(&text, "step: [0.3, 0, 0]", "step: [0.6, 0, 0]");
+                text = replace_once(&text, "  support:\n    knots: 4", "  support:\n    knots: 2");
+            }
+            _ => {}
+        }
+        if gait == "jumping" && x.is_some() {
+            // createJumpingProblem lowers the landed CoM target by the
+            // right(-front) foot's height alone (its `df`), where the file's
+            // `follow_feet` lowers it by the feet's mean height. From the
+            // posture the feet's heights are equal; after other gaits they
+            // are not, so here Crocoddyl's target is written out.
+            let standalone = crocus::dsl::load(yaml_path(&name)).unwrap();
+            let dz = -foot_height(standalone.model.as_ref().unwrap(), foot, x.as_deref().unwrap());
+            text = replace_once(&text, "    com: follow_feet\n", "");
+            assert!(text.contains("com: anchor"));
+            text = text.replace("com: anchor", &format!("com: {{offset: [0, 0.3, {dz:?}]}}"));
         }
         let y = crocus::dsl::Document::from_text(yaml_path(&name), text)
             .and_then(|d| d.build())
@@ -177,23 +189,17 @@ fn check_chain(robot: &str) {
             report.cost,
             g["final_cost"]
         );
-        common::assert_matches_crocoddyl(&format!("{robot} chain, {gait}"), &report, g);
+        common::assert_matches_crocoddyl(&format!("{robot} chain, {gait} ({i})"), &report, g);
         x = Some(last);
     }
 }
 
-/// The height of the right-front foot of `robot` at `x`.
-fn foot_height(robot: &str, x: &[f64]) -> f64 {
+/// The height of frame `foot` of `model` at `x`.
+fn foot_height(model: &crocus::multibody::Model, foot: &str, x: &[f64]) -> f64 {
     use crocus::multibody::algorithms::{forward_kinematics, update_frame_placements};
-    let (urdf, foot) = match robot {
-        "anymal" => ("anymal.urdf", "RF_FOOT"),
-        _ => ("hyq_no_sensors.urdf", "rf_foot"),
-    };
-    let path = format!("{}/problems/robots/{urdf}", env!("CARGO_MANIFEST_DIR"));
-    let model = crocus::multibody::from_urdf_file(path, crocus::multibody::RootJoint::FreeFlyer).unwrap();
-    let mut data = crocus::multibody::Data::new(&model);
-    forward_kinematics(&model, &mut data, &x[..model.nq]);
-    update_frame_placements(&model, &mut data);
+    let mut data = crocus::multibody::Data::new(model);
+    forward_kinematics(model, &mut data, &x[..model.nq]);
+    update_frame_placements(model, &mut data);
     data.oMf[model.frame_id(foot).unwrap()].translation.z
 }
 
@@ -226,6 +232,8 @@ examples!(
     hyq_jumping,
     kinova_arm_manipulation,
     talos_arm_manipulation,
+    talos_legs_walking,
+    talos_legs_jumping,
 );
 
 #[test]
@@ -236,4 +244,9 @@ fn anymal_chain() {
 #[test]
 fn hyq_chain() {
     check_chain("hyq");
+}
+
+#[test]
+fn talos_legs_chain() {
+    check_chain("talos_legs");
 }
