@@ -175,7 +175,8 @@ def quadrupeds():
         print(f"{robot} chain:", [(c["gait"], c["iterations"], c["final_cost"]) for c in chain])
 
 
-def kinova():
+def kinova_problem():
+    """arm_manipulation_fwddyn.py's problem (Crocoddyl 3.2.1), and its state."""
     rd = example_robot_data.load("kinova")
     model = rd.model
     state = crocoddyl.StateMultibody(model)
@@ -199,7 +200,13 @@ def kinova():
     rm = crocoddyl.IntegratedActionModelEuler(crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, running), dt)
     tm = crocoddyl.IntegratedActionModelEuler(crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, terminal), 0.0)
     T = 100
-    problem = crocoddyl.ShootingProblem(x0, [rm] * T, tm)
+    return crocoddyl.ShootingProblem(x0, [rm] * T, tm), state
+
+
+def kinova():
+    problem, state = kinova_problem()
+    x0, T, nu = problem.x0, problem.T, state.nv
+    rm, tm = problem.runningModels[0], problem.terminalModel
     solver = crocoddyl.SolverFDDP(problem)
     log = Log()
     solver.setCallbacks([log])
@@ -233,7 +240,7 @@ def kinova():
     write("kinova_arm_manipulation", data)
 
 
-def talos_arm():
+def talos_arm_problem():
     """Crocoddyl 1.x's arm_manipulation.py on the Talos arm, in today's API.
 
     The example's armature (0.1 on the first six joints) is the one that
@@ -273,7 +280,13 @@ def talos_arm():
     T = 250
     q0 = np.array([0.173046, 1.0, -0.52366, 0.0, 0.0, 0.1, -0.005])
     x0 = np.concatenate([q0, np.zeros(model.nv)])
-    problem = crocoddyl.ShootingProblem(x0, [rm] * T, tm)
+    return crocoddyl.ShootingProblem(x0, [rm] * T, tm), state, model
+
+
+def talos_arm():
+    problem, state, model = talos_arm_problem()
+    x0, T, nu = problem.x0, problem.T, state.nv
+    rm, tm = problem.runningModels[0], problem.terminalModel
     solver = crocoddyl.SolverDDP(problem)
     log = Log()
     solver.setCallbacks([log])
@@ -380,6 +393,31 @@ def bipeds():
     with open(os.path.join(OUT, "talos_legs_chain.json"), "w") as f:
         json.dump({"example": "bipedal_gaits_fwddyn.py", "gaits": chain}, f, separators=(",", ":"))
     print("talos_legs chain:", [(c["gait"], c["iterations"], c["final_cost"], c["converged"]) for c in chain])
+
+
+def example_problems():
+    """Every standalone problem of the fixtures, as the perf tool needs them:
+    (name, problem, xs, us, solver class, th_stop)."""
+    from crocoddyl.utils.biped import SimpleBipedGaitProblem
+
+    for robot in ROBOTS:
+        rd = example_robot_data.load(robot)
+        q0 = rd.model.referenceConfigurations["standing"].copy()
+        x0 = np.concatenate([q0, np.zeros(rd.model.nv)])
+        for name, p in GAITS:
+            problem, xs, us = gait_problem(robot, name, p, x0)
+            yield f"{robot}_{name}", problem, xs, us, crocoddyl.SolverFDDP, 1e-9
+    model = talos_legs()
+    q0 = model.referenceConfigurations["half_sitting"].copy()
+    x0 = np.concatenate([q0, np.zeros(model.nv)])
+    for name, p in BIPED_GAITS[:2]:
+        problem = build(SimpleBipedGaitProblem(model, "right_sole_link", "left_sole_link"), name, x0, p)
+        xs = [x0] * (problem.T + 1)
+        yield f"talos_legs_{name}", problem, xs, problem.quasiStatic([x0] * problem.T), crocoddyl.SolverFDDP, 1e-7
+    problem, state = kinova_problem()
+    yield "kinova_arm_manipulation", problem, [], [], crocoddyl.SolverFDDP, 1e-9
+    problem, state, _ = talos_arm_problem()
+    yield "talos_arm_manipulation", problem, [], [], crocoddyl.SolverDDP, 1e-9
 
 
 if __name__ == "__main__":
