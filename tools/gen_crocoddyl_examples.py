@@ -203,20 +203,23 @@ def kinova_problem():
     return crocoddyl.ShootingProblem(x0, [rm] * T, tm), state
 
 
-def kinova():
-    problem, state = kinova_problem()
-    x0, T, nu = problem.x0, problem.T, state.nv
+def arm_fixture(name, problem, state, solver_class, example, extra=None):
+    """Solves an arm problem from the solver's cold start (`solve()`: the
+    neutral state everywhere, zero controls; checked against the same solve
+    from that guess given explicitly) and writes its fixture."""
+    T, nu = problem.T, state.nv
     rm, tm = problem.runningModels[0], problem.terminalModel
-    solver = crocoddyl.SolverFDDP(problem)
+    solver = solver_class(problem)
     log = Log()
     solver.setCallbacks([log])
     converged = solver.solve()
-    # The cold start that solve() uses: the neutral state everywhere, zero
-    # controls (checked: the same solve from these, given explicitly).
     xs = [state.zero()] * (T + 1)
     us = [np.zeros(nu)] * T
-    again, check = solve(problem, xs, us)
-    assert (check["iterations"], check["final_cost"]) == (len(log.costs), solver.cost), check
+    check = solver_class(problem)
+    check_log = Log()
+    check.setCallbacks([check_log])
+    check.solve(xs, us, 100, False)
+    assert (len(check_log.costs), check.cost) == (len(log.costs), solver.cost)
     result = {
         "converged": bool(converged),
         "iterations": len(log.costs),
@@ -226,18 +229,23 @@ def kinova():
         "x_final": list(solver.xs[-1]),
     }
     data = {
-        "x0": list(x0),
+        "x0": list(problem.x0),
         "x_init": list(xs[0]),
         "T": T,
         "knots": [{"kind": "free", "contacts": [], "costs": {k: v.weight for k, v in m.differential.costs.costs.todict().items()}} for m in [rm, tm]],
         "us_init": [list(u) for u in us],
-        "example": "arm_manipulation_fwddyn.py",
+        "example": example,
     }
-    total = problem.calc(xs, us)
-    data["initial_cost"] = total
+    data["initial_cost"] = problem.calc(xs, us)
     data["knot_costs_at_init"] = [d.cost for d in list(problem.runningDatas) + [problem.terminalData]]
-    data["FDDP"] = result
-    write("kinova_arm_manipulation", data)
+    data.update(extra or {})
+    data["DDP" if solver_class is crocoddyl.SolverDDP else "FDDP"] = result
+    write(name, data)
+
+
+def kinova():
+    problem, state = kinova_problem()
+    arm_fixture("kinova_arm_manipulation", problem, state, crocoddyl.SolverFDDP, "arm_manipulation_fwddyn.py")
 
 
 def talos_arm_problem():
@@ -285,37 +293,16 @@ def talos_arm_problem():
 
 def talos_arm():
     problem, state, model = talos_arm_problem()
-    x0, T, nu = problem.x0, problem.T, state.nv
-    rm, tm = problem.runningModels[0], problem.terminalModel
-    solver = crocoddyl.SolverDDP(problem)
-    log = Log()
-    solver.setCallbacks([log])
-    converged = solver.solve()
-    xs = [state.zero()] * (T + 1)
-    us = [np.zeros(nu)] * T
-    result = {
-        "converged": bool(converged),
-        "iterations": len(log.costs),
-        "final_cost": solver.cost,
-        "stop": solver.stop,
-        "cost_per_iteration": log.costs,
-        "x_final": list(solver.xs[-1]),
-    }
-    data = {
-        "x0": list(x0),
-        "x_init": list(xs[0]),
-        "T": T,
-        "knots": [{"kind": "free", "contacts": [], "costs": {k: v.weight for k, v in m.differential.costs.costs.todict().items()}} for m in [rm, tm]],
-        "us_init": [list(u) for u in us],
-        "example": "arm_manipulation.py (Crocoddyl 1.x, on the Talos arm)",
+    problem.calc([problem.x0] * (problem.T + 1), [np.zeros(state.nv)] * problem.T)
+    extra = {
         "armature": list(model.armature),
+        # The dynamics with the armature, at a state: the first knot's next state from x0.
+        "xnext_at_x0": list(problem.runningDatas[0].xnext),
     }
-    data["initial_cost"] = problem.calc(xs, us)
-    data["knot_costs_at_init"] = [d.cost for d in list(problem.runningDatas) + [problem.terminalData]]
-    # The dynamics with the armature, at a state: the first knot's next state.
-    data["xnext_at_x0"] = list(problem.runningDatas[0].xnext)
-    data["DDP"] = result
-    write("talos_arm_manipulation", data)
+    arm_fixture(
+        "talos_arm_manipulation", problem, state, crocoddyl.SolverDDP,
+        "arm_manipulation.py (Crocoddyl 1.x, on the Talos arm)", extra,
+    )
 
 
 # bipedal_gaits_fwddyn.py, GAITPHASES (Crocoddyl 3.2.1); th_stop 1e-7.

@@ -48,13 +48,26 @@ pub type Postures = Vec<(String, Vec<f64>)>;
 /// Reads the named postures of `path` for `model`, in file order (without
 /// the warnings of [`postures_with_warnings`]).
 pub fn read_postures(model: &Model, path: impl AsRef<Path>) -> Result<Postures, SrdfError> {
-    let path = path.as_ref();
+    let (text, file) = read_text(path.as_ref())?;
+    postures_from_str(model, &text, &file)
+}
+
+/// The text of the file at `path`, and its name for messages.
+fn read_text(path: &Path) -> Result<(String, String), SrdfError> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| SrdfError::Io {
         file: file.clone(),
         source,
     })?;
-    postures_from_str(model, &text, &file)
+    Ok((text, file))
+}
+
+/// The XML document of `text` (`file` names it in errors).
+fn parse<'a>(text: &'a str, file: &str) -> Result<roxmltree::Document<'a>, SrdfError> {
+    roxmltree::Document::parse(text).map_err(|e| SrdfError::Xml {
+        file: file.to_string(),
+        message: e.to_string(),
+    })
 }
 
 /// Reads the named postures of an SRDF text (`file` names it in errors),
@@ -69,10 +82,7 @@ pub fn postures_from_str(model: &Model, text: &str, file: &str) -> Result<Postur
 /// Talos's for its arm) skips them, as Pinocchio does, with one warning
 /// that names them.
 pub fn postures_with_warnings(model: &Model, text: &str, file: &str) -> Result<(Postures, Vec<String>), SrdfError> {
-    let doc = roxmltree::Document::parse(text).map_err(|e| SrdfError::Xml {
-        file: file.to_string(),
-        message: e.to_string(),
-    })?;
+    let doc = parse(text, file)?;
     let invalid = |node: roxmltree::Node, message: String| SrdfError::Invalid {
         file: file.to_string(),
         line: doc.text_pos_at(node.range().start).row,
@@ -136,21 +146,13 @@ pub fn postures_with_warnings(model: &Model, text: &str, file: &str) -> Result<(
 /// `armature = rotorInertia · rotorGearRatio²`). Joints the model does not
 /// have are skipped, as Pinocchio does; dofs not listed get zero.
 pub fn read_armature(model: &Model, path: impl AsRef<Path>) -> Result<Vec<f64>, SrdfError> {
-    let path = path.as_ref();
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| SrdfError::Io {
-        file: file.clone(),
-        source,
-    })?;
+    let (text, file) = read_text(path.as_ref())?;
     armature_from_str(model, &text, &file)
 }
 
 /// [`read_armature`] of an SRDF text (`file` names it in errors).
 pub fn armature_from_str(model: &Model, text: &str, file: &str) -> Result<Vec<f64>, SrdfError> {
-    let doc = roxmltree::Document::parse(text).map_err(|e| SrdfError::Xml {
-        file: file.to_string(),
-        message: e.to_string(),
-    })?;
+    let doc = parse(text, file)?;
     let invalid = |node: roxmltree::Node, message: String| SrdfError::Invalid {
         file: file.to_string(),
         line: doc.text_pos_at(node.range().start).row,

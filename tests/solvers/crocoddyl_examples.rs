@@ -79,6 +79,18 @@ fn check_definition(name: &str, y: &mut crocus::dsl::Problem, r: &Value) {
     }
     let initial = num(&r["initial_cost"]);
     assert!(close(total, initial, 1e-9), "{name}: total {total} vs {initial}");
+    // The Talos arm: the next state from x0 at rest, zero torques (the armature's effect).
+    if let Some(expected) = r.get("xnext_at_x0") {
+        let zero_us: Vec<Vec<f64>> = us.iter().map(|u| vec![0.0; u.len()]).collect();
+        p.calc(&vec![x0.clone(); t + 1], &zero_us);
+        let got = &p.node(0).data().xnext;
+        for (a, b) in got.iter().zip(nums(expected)) {
+            assert!(
+                (a - b).abs() < 1e-12,
+                "{name}: next state {got:?} vs Crocoddyl {expected}"
+            );
+        }
+    }
 }
 
 /// Solves `y` with its file's solver and settings from its initial guess;
