@@ -11,13 +11,20 @@ over the robots. Each prints the median microseconds per call over its
 batches; the table gives the median over the rounds and the ratio
 Pinocchio / crocus (> 1: crocus is faster).
 
+`--tilted` adds Talos with every joint axis tilted by 1e-6 rad off the
+coordinate axes: Pinocchio then loads its joints as JointModelRevoluteUnaligned
+instead of its axis-specialised JointModelRX/RY/RZ (crocus has one revolute
+joint for every axis), which measures what that specialisation buys it.
+`--only NAME,...` keeps some robots (by the names of the table).
+
 Usage (see tools/README.md):
     .venv/bin/pip install pin==4.0.0 example-robot-data==5.0.0 cmeel-eigen==3.4.1 cmeel-urdfdom-headers==3.0.0
-    .venv/bin/python tools/perf_multibody.py [--rounds R]
+    .venv/bin/python tools/perf_multibody.py [--rounds R] [--tilted] [--only NAME,...]
 """
 import glob
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -83,8 +90,28 @@ def run(cmd):
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
+def tilted(urdf):
+    """A copy of `urdf` with every zero component of a joint axis made 1e-6."""
+    text = open(urdf).read()
+
+    def tilt(m):
+        parts = [("1e-6" if float(x) == 0.0 else x) for x in m.group(1).split()]
+        return f'<axis xyz="{" ".join(parts)}"'
+
+    out = os.path.join(ROOT, "target", "talos_tilted_axes.urdf")
+    with open(out, "w") as f:
+        f.write(re.sub(r'<axis\s+xyz="([^"]*)"', tilt, text))
+    return out
+
+
 def main():
+    global ROBOTS
     rounds = int(sys.argv[sys.argv.index("--rounds") + 1]) if "--rounds" in sys.argv else 5
+    if "--tilted" in sys.argv:
+        ROBOTS = ROBOTS + [("Talos (tilted axes)", tilted(os.path.join(ERD, "talos_full_v2.urdf")), True)]
+    if "--only" in sys.argv:
+        keep = sys.argv[sys.argv.index("--only") + 1].split(",")
+        ROBOTS = [r for r in ROBOTS if r[0] in keep]
     cpp, rust = build_cpp(prefix()), build_rust()
     res = {name: {"pin": {a: [] for a in ALGOS}, "crocus": {a: [] for a in ALGOS}, "nv": 0} for name, _, _ in ROBOTS}
     for r in range(rounds):
