@@ -103,7 +103,12 @@ def solve(problem, xs, us, is_feasible=False, maxiter=100, th_stop=None):
     log = Log()
     solver.setCallbacks([log])
     converged = solver.solve(xs, us, maxiter, is_feasible)
-    return solver, {
+    return solver, result_of(solver, log, converged)
+
+
+def result_of(solver, log, converged):
+    """What a fixture records of a solve."""
+    return {
         "converged": bool(converged),
         "iterations": len(log.costs),
         "final_cost": solver.cost,
@@ -220,14 +225,7 @@ def arm_fixture(name, problem, state, solver_class, example, extra=None):
     check.setCallbacks([check_log])
     check.solve(xs, us, 100, False)
     assert (len(check_log.costs), check.cost) == (len(log.costs), solver.cost)
-    result = {
-        "converged": bool(converged),
-        "iterations": len(log.costs),
-        "final_cost": solver.cost,
-        "stop": solver.stop,
-        "cost_per_iteration": log.costs,
-        "x_final": list(solver.xs[-1]),
-    }
+    result = result_of(solver, log, converged)
     data = {
         "x0": list(problem.x0),
         "x_init": list(xs[0]),
