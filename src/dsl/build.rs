@@ -1338,7 +1338,7 @@ impl<'a> Builder<'a> {
                 if ctx.contact_dims[k] != 6 {
                     let name = &self.model()?.frames[f].name;
                     let fix = if ctx.impulse {
-                        "impulses are point impulses: use `friction_cone`"
+                        "impulses take the file's `contact.type`: make it `frame`, or use `friction_cone`"
                     } else {
                         "give the contact `type: frame`, or use `friction_cone`"
                     };

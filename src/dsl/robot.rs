@@ -84,13 +84,7 @@ pub fn load(spec: &RobotSpec, src: &Source) -> Result<Robot, SpecError> {
     let postures = match &srdf_path {
         None => Vec::new(),
         Some((path, pos)) => {
-            let text = std::fs::read_to_string(path).map_err(|e| {
-                src.error_at(
-                    *pos,
-                    format!("robot.srdf: {}: cannot read the file: {e}", path.display()),
-                )
-            })?;
-            let (postures, w) = srdf::postures_with_warnings(&model, &text, &path.display().to_string())
+            let (postures, w) = srdf::read_postures_with_warnings(&model, path)
                 .map_err(|e| src.error_at(*pos, format!("robot.srdf: {e}")))?;
             if spec.strict && !w.is_empty() {
                 return Err(src.error_at(*pos, format!("robot.srdf (strict): {}", w.join("; "))));

@@ -70,6 +70,16 @@ fn parse<'a>(text: &'a str, file: &str) -> Result<roxmltree::Document<'a>, SrdfE
     })
 }
 
+/// Reads the named postures of `path` for `model` and their warnings (as
+/// [`postures_with_warnings`]).
+pub fn read_postures_with_warnings(
+    model: &Model,
+    path: impl AsRef<Path>,
+) -> Result<(Postures, Vec<String>), SrdfError> {
+    let (text, file) = read_text(path.as_ref())?;
+    postures_with_warnings(model, &text, &file)
+}
+
 /// Reads the named postures of an SRDF text (`file` names it in errors),
 /// without the warnings of [`postures_with_warnings`].
 pub fn postures_from_str(model: &Model, text: &str, file: &str) -> Result<Postures, SrdfError> {
