@@ -154,55 +154,86 @@ impl FrictionCone {
     }
 }
 
-/// `r = A λ_c`: the cone rows applied to the 3D force of the contact at
-/// `frame` (Crocoddyl's `ResidualModelContactFrictionCone`); zero where the
-/// contact is not active and at terminal knots.
+/// `r = A w`: the rows of `A` (each `N` wide) applied to the first `N`
+/// components of the force of the contact at `frame` (the 3D force, or the
+/// 6D wrench `(f, τ)`), in the contact's axes; zero where the contact is not
+/// active (or, for `N = 6`, not a 6D contact) and at terminal knots. One
+/// mechanism for the friction and the wrench cones: `Rx = A ∂w/∂x`,
+/// `Ru = A ∂w/∂u`.
 #[derive(Clone, Debug)]
-pub struct FrictionConeResidual {
+struct ConeRows<R> {
     frame: usize,
-    a: Vec<Vec<f64>>,
+    a: Vec<R>,
 }
 
-impl FrictionConeResidual {
-    /// The cone `cone` on the force of the contact at `frame`.
-    pub fn new(frame: usize, cone: &FrictionCone) -> Self {
-        Self {
-            frame,
-            a: cone.a.clone(),
+impl<R: AsRef<[f64]>> ConeRows<R> {
+    /// The first row of the contact's force, if it is active with at least
+    /// `width` rows (exactly 6 for a wrench).
+    fn rows(&self, c: &Collector<'_>, width: usize) -> Option<usize> {
+        match c.contacts?.rows_of(self.frame)? {
+            (r0, r1) if !c.terminal && (r1 - r0 == width || width == 3) => Some(r0),
+            _ => None,
         }
     }
 
-    /// From the rows of `A` directly (e.g. as stored by Crocoddyl).
-    pub fn from_rows(frame: usize, a: Vec<Vec<f64>>) -> Self {
-        Self { frame, a }
-    }
-}
-
-impl Residual for FrictionConeResidual {
-    fn nr(&self) -> usize {
-        self.a.len()
-    }
-    fn dependence(&self) -> Dependence {
-        ALL
-    }
-    fn calc(&self, d: &mut ResidualData, c: &Collector<'_>) {
-        match c.contacts.and_then(|v| v.rows_of(self.frame).map(|rows| (v, rows))) {
-            Some((v, (r0, _))) if !c.terminal => {
-                for (i, row) in self.a.iter().enumerate() {
-                    d.r[i] = row[0] * v.force[r0] + row[1] * v.force[r0 + 1] + row[2] * v.force[r0 + 2];
+    fn calc(&self, d: &mut ResidualData, c: &Collector<'_>, width: usize) {
+        match (self.rows(c, width), c.contacts) {
+            (Some(r0), Some(v)) => {
+                let w = &v.force[r0..r0 + width];
+                for (ri, row) in d.r.iter_mut().zip(&self.a) {
+                    *ri = row.as_ref().iter().zip(w).map(|(a, w)| a * w).sum();
                 }
             }
             _ => d.r.fill(0.0),
         }
     }
-    fn calc_diff(&self, d: &mut ResidualData, c: &Collector<'_>) {
-        match c.contacts.and_then(|v| v.rows_of(self.frame)) {
-            Some((r0, _)) if !c.terminal => write_force_derivatives(d, c, (r0, r0 + 3), Some(&self.a)),
-            _ => {
+
+    fn calc_diff(&self, d: &mut ResidualData, c: &Collector<'_>, width: usize) {
+        match self.rows(c, width) {
+            Some(r0) => write_force_derivatives(d, c, (r0, r0 + width), Some(&self.a)),
+            None => {
                 d.Rx.fill(0.0);
                 d.Ru.fill(0.0);
             }
         }
+    }
+}
+
+/// `r = A λ_c`: the cone rows applied to the 3D force of the contact at
+/// `frame` (Crocoddyl's `ResidualModelContactFrictionCone`); zero where the
+/// contact is not active and at terminal knots.
+#[derive(Clone, Debug)]
+pub struct FrictionConeResidual(ConeRows<Vec<f64>>);
+
+impl FrictionConeResidual {
+    /// The cone `cone` on the force of the contact at `frame`.
+    pub fn new(frame: usize, cone: &FrictionCone) -> Self {
+        Self::from_rows(frame, cone.a.clone())
+    }
+
+    /// From the rows of `A` directly (e.g. as stored by Crocoddyl); each row
+    /// has 3 entries.
+    pub fn from_rows(frame: usize, a: Vec<Vec<f64>>) -> Self {
+        assert!(
+            a.iter().all(|r| r.len() == 3),
+            "FrictionConeResidual: rows of A have 3 entries"
+        );
+        Self(ConeRows { frame, a })
+    }
+}
+
+impl Residual for FrictionConeResidual {
+    fn nr(&self) -> usize {
+        self.0.a.len()
+    }
+    fn dependence(&self) -> Dependence {
+        ALL
+    }
+    fn calc(&self, d: &mut ResidualData, c: &Collector<'_>) {
+        self.0.calc(d, c, 3);
+    }
+    fn calc_diff(&self, d: &mut ResidualData, c: &Collector<'_>) {
+        self.0.calc_diff(d, c, 3);
     }
     fn reads_contact_forces(&self) -> bool {
         true
@@ -334,66 +365,38 @@ impl WrenchCone {
 /// not active and at terminal knots; a model with a point (3D) contact at
 /// `frame` refuses it ([`Residual::contact_kind`]).
 #[derive(Clone, Debug)]
-pub struct WrenchConeResidual {
-    frame: usize,
-    a: Vec<[f64; 6]>,
-}
+pub struct WrenchConeResidual(ConeRows<[f64; 6]>);
 
 impl WrenchConeResidual {
     /// The cone `cone` on the wrench of the contact at `frame`.
     pub fn new(frame: usize, cone: &WrenchCone) -> Self {
-        Self {
-            frame,
-            a: cone.a.clone(),
-        }
+        Self::from_rows(frame, cone.a.clone())
     }
 
     /// From the rows of `A` directly (e.g. as stored by Crocoddyl).
     pub fn from_rows(frame: usize, a: Vec<[f64; 6]>) -> Self {
-        Self { frame, a }
-    }
-
-    /// The rows of the contact's wrench, if it is active and 6D.
-    fn rows(&self, c: &Collector<'_>) -> Option<usize> {
-        match c.contacts?.rows_of(self.frame)? {
-            (r0, r1) if r1 - r0 == 6 && !c.terminal => Some(r0),
-            _ => None,
-        }
+        Self(ConeRows { frame, a })
     }
 }
 
 impl Residual for WrenchConeResidual {
     fn nr(&self) -> usize {
-        self.a.len()
+        self.0.a.len()
     }
     fn dependence(&self) -> Dependence {
         ALL
     }
     fn calc(&self, d: &mut ResidualData, c: &Collector<'_>) {
-        match (self.rows(c), c.contacts) {
-            (Some(r0), Some(v)) => {
-                let w = &v.force[r0..r0 + 6];
-                for (ri, row) in d.r.iter_mut().zip(&self.a) {
-                    *ri = row.iter().zip(w).map(|(a, w)| a * w).sum();
-                }
-            }
-            _ => d.r.fill(0.0),
-        }
+        self.0.calc(d, c, 6);
     }
     fn calc_diff(&self, d: &mut ResidualData, c: &Collector<'_>) {
-        match self.rows(c) {
-            Some(r0) => write_force_derivatives(d, c, (r0, r0 + 6), Some(&self.a)),
-            None => {
-                d.Rx.fill(0.0);
-                d.Ru.fill(0.0);
-            }
-        }
+        self.0.calc_diff(d, c, 6);
     }
     fn reads_contact_forces(&self) -> bool {
         true
     }
     fn contact_kind(&self) -> Option<(usize, ContactKind)> {
-        Some((self.frame, ContactKind::Frame6D))
+        Some((self.0.frame, ContactKind::Frame6D))
     }
     fn name(&self) -> &str {
         "ResidualModelContactWrenchCone"
