@@ -444,7 +444,7 @@ fn main() -> ExitCode {
             p.set_parallel(!serial);
             cli::solve::print_sizes(entry.name, &p);
             // (The risk-sensitive solver was refused above: it needs a noise.)
-            let Some(choice) = cli::solve::plain_choice(solver.into(), crocus::solver::SqpSettings::default()) else {
+            let Some(choice) = crocus::dsl::plain_choice(solver.into(), crocus::solver::SqpSettings::default()) else {
                 eprintln!("error: the risk-sensitive solver needs a problem file with a `solver.noise` section");
                 return ExitCode::from(2);
             };

@@ -115,7 +115,7 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
     }
     let (solution, report) = match risk {
         None => {
-            let Some(choice) = solve::plain_choice(kind, sqp_settings) else {
+            let Some(choice) = crocus::dsl::plain_choice(kind, sqp_settings) else {
                 eprintln!("error: the risk-sensitive solver needs its noise");
                 return ExitCode::from(2);
             };

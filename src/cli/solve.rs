@@ -2,12 +2,9 @@
 //! problem) and `crocus solve FILE.yaml`.
 
 use crocus::bundled::Guess;
-use crocus::dsl::spec::SolverKind;
 use crocus::noise::NoiseError;
 use crocus::problem::ShootingProblem;
-use crocus::solver::{
-    Sci, SolveReport, SolveStatus, Solver, SolverChoice, SolverError, SolverOptions, SqpSettings, Verbose,
-};
+use crocus::solver::{Sci, SolveReport, SolveStatus, Solver, SolverChoice, SolverError, SolverOptions, Verbose};
 
 /// Prints the sizes of `problem`: "problem `name`: T = …, nx = …, ndx = …, nu = …".
 pub fn print_sizes(name: &str, problem: &ShootingProblem) {
@@ -18,19 +15,6 @@ pub fn print_sizes(name: &str, problem: &ShootingProblem) {
         problem.ndx(),
         problem.nu_max()
     );
-}
-
-/// The choice of a solver that needs nothing but the problem (and, for
-/// the constrained solver, `sqp`); `None` for the risk-sensitive solver,
-/// which needs its noise ([`SolverChoice::RiskSensitive`]).
-pub fn plain_choice(kind: SolverKind, sqp: SqpSettings) -> Option<SolverChoice> {
-    match kind {
-        SolverKind::Ddp => Some(SolverChoice::Ddp),
-        SolverKind::Fddp => Some(SolverChoice::Fddp),
-        SolverKind::BoxFddp => Some(SolverChoice::BoxFddp),
-        SolverKind::Sqp => Some(SolverChoice::Sqp(sqp)),
-        SolverKind::RiskSensitive => None,
-    }
 }
 
 /// The solver `choice` on `problem` with the settings `options`, printing

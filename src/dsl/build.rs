@@ -173,6 +173,24 @@ impl Problem {
 /// An initial guess: states (T + 1) and controls (T).
 pub type Guess = (Vec<Vec<f64>>, Vec<Vec<f64>>);
 
+/// The solver of `kind` when it needs nothing but the problem (and, for
+/// the constrained solver, `sqp`); `None` for the risk-sensitive solver,
+/// which needs its noise ([`SolverChoice::RiskSensitive`](crate::solver::SolverChoice::RiskSensitive)).
+pub fn plain_choice(
+    kind: super::spec::SolverKind,
+    sqp: crate::solver::SqpSettings,
+) -> Option<crate::solver::SolverChoice> {
+    use super::spec::SolverKind as K;
+    use crate::solver::SolverChoice as C;
+    match kind {
+        K::Ddp => Some(C::Ddp),
+        K::Fddp => Some(C::Fddp),
+        K::BoxFddp => Some(C::BoxFddp),
+        K::Sqp => Some(C::Sqp(sqp)),
+        K::RiskSensitive => None,
+    }
+}
+
 /// One knot as built, typed where the initial guess needs it.
 #[derive(Clone)]
 enum Built {

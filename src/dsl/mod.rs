@@ -33,7 +33,7 @@ pub use crocus_spec::tree;
 
 use std::path::Path;
 
-pub use build::{build, Guess, Problem, RobotSource};
+pub use build::{build, plain_choice, Guess, Problem, RobotSource};
 pub use noise::ProblemNoise;
 pub use phases::PhaseSummary;
 pub use registry::{ModelArgs, ModelBuilder, Registry};

@@ -128,6 +128,23 @@ impl KnotModel {
     }
 }
 
+/// The same knots (their models shared, their data new), initial state and
+/// threading: an independent problem to solve alongside the original.
+impl Clone for ShootingProblem {
+    fn clone(&self) -> Self {
+        Self {
+            x0: self.x0.clone(),
+            running: self.running.iter().map(|n| n.fresh()).collect(),
+            terminal: self.terminal.fresh(),
+            parallel: self.parallel,
+            warmed: false,
+            nx: self.nx,
+            ndx: self.ndx,
+            nu_max: self.nu_max,
+        }
+    }
+}
+
 /// Builds a [`ShootingProblem`] from heterogeneous knots.
 pub struct ProblemBuilder {
     x0: Vec<f64>,

@@ -35,6 +35,8 @@ pub trait Node: Send {
     fn constraints(&self) -> Option<&ConstraintLayout> {
         None
     }
+    /// A knot of the same (shared) model with data of its own.
+    fn fresh(&self) -> Box<dyn Node>;
 }
 
 /// A [`Node`] for a concrete model type.
@@ -52,7 +54,7 @@ impl<M: ActionModel> TypedNode<M> {
     }
 }
 
-impl<M: ActionModel> Node for TypedNode<M> {
+impl<M: ActionModel + 'static> Node for TypedNode<M> {
     fn state(&self) -> &dyn State {
         self.model.state()
     }
@@ -76,6 +78,9 @@ impl<M: ActionModel> Node for TypedNode<M> {
     }
     fn calc_diff_terminal(&mut self, x: &[f64]) {
         self.model.calc_diff_terminal(&mut self.data, &mut self.workspace, x);
+    }
+    fn fresh(&self) -> Box<dyn Node> {
+        Box::new(Self::new(self.model.clone()))
     }
     fn control_limits(&self) -> Option<(&[f64], &[f64])> {
         self.model.control_limits()

@@ -136,7 +136,7 @@ use crate::problem::ShootingProblem;
 
 /// What every solver offers: solve, and read back the solution and its policy.
 #[allow(non_snake_case)]
-pub trait Solver {
+pub trait Solver: Send {
     /// The solver's name (`"DDP"`, `"FDDP"`, `"BoxFDDP"`).
     fn name(&self) -> &'static str;
     /// Solves from Crocoddyl's cold start: zero states (`State::zero`) and zero controls.

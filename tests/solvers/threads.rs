@@ -74,3 +74,43 @@ fn solves_are_bit_identical_across_thread_counts() {
     };
     assert_eq!(run(1), run(2));
 }
+
+/// A clone shares the models and owns its data: it evaluates and solves to
+/// the same bits as the original, and leaves the original's data alone.
+#[test]
+fn a_cloned_problem_is_independent_and_identical() {
+    let (mut p, (xs, us, _)) = {
+        let b = bundled::find("solo12-jump").unwrap();
+        let p = (b.build)();
+        let g = (b.guess.unwrap())(&p);
+        (p, g)
+    };
+    p.calc(&xs, &us);
+    p.calc_diff(&xs, &us);
+    let before = snapshot(&p);
+    let mut c = p.clone();
+    assert_eq!(
+        (c.horizon(), c.nx(), c.ndx(), c.nu_max()),
+        (p.horizon(), p.nx(), p.ndx(), p.nu_max())
+    );
+    assert_eq!(c.x0(), p.x0());
+    assert_eq!(c.parallel(), p.parallel());
+    // The clone's data is new: evaluating it elsewhere does not touch the original's.
+    let us2: Vec<Vec<f64>> = us.iter().map(|u| u.iter().map(|v| v + 0.1).collect()).collect();
+    c.calc(&xs, &us2);
+    c.calc_diff(&xs, &us2);
+    assert_eq!(snapshot(&p), before);
+    c.calc(&xs, &us);
+    c.calc_diff(&xs, &us);
+    assert_eq!(snapshot(&c), before);
+    // Solves from the same guess agree to the bit.
+    let mut a = Fddp::new(p);
+    let mut b = Fddp::new(c);
+    let (ra, rb) = (
+        a.solve_from(&xs, &us, false).unwrap(),
+        b.solve_from(&xs, &us, false).unwrap(),
+    );
+    assert_eq!(ra.cost.to_bits(), rb.cost.to_bits());
+    assert_eq!(ra.history.len(), rb.history.len());
+    assert_eq!(a.xs(), b.xs());
+}

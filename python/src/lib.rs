@@ -1,0 +1,28 @@
+//! crocus from Python: the native module `crocus._crocus` (PyO3, CPython's
+//! stable ABI from 3.9). The Python package `crocus` (python/crocus/)
+//! re-exports it; its type stubs are python/crocus/_crocus.pyi.
+//!
+//! Every long call (a solve, a rollout over the horizon) releases the GIL, so
+//! that Python threads can run several at once. Arrays go in as anything
+//! numpy converts to float64 and are checked for shape and finiteness before
+//! they reach crocus; they come out as new float64 arrays.
+
+use pyo3::prelude::*;
+
+mod convert;
+mod errors;
+mod model;
+mod multibody;
+mod problem;
+mod solver;
+
+/// crocus's native module.
+#[pymodule]
+fn _crocus(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    errors::register(m)?;
+    problem::register(m)?;
+    solver::register(m)?;
+    multibody::register(m)?;
+    Ok(())
+}

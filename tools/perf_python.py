@@ -1,0 +1,153 @@
+#!/usr/bin/env python3
+"""The cost of calling crocus from Python, measured in one interleaved run
+(this machine's speed drifts by tens of percent between minutes: only
+ratios of interleaved runs mean anything).
+
+1. Solo12's trot (problems/solo12/trot.yaml, FDDP from the file's guess,
+   serial): `crocus.FDDP(problem).solve(...)` from Python against
+   `crocus solve FILE --serial` (the solve time the binary prints, which
+   excludes loading the file), round by round.
+2. The unicycle written in Python: a `crocus.ActionModel` subclass solved by
+   crocus's DDP against the same model as a `crocoddyl.ActionModelAbstract`
+   subclass solved by Crocoddyl's DDP, time per iteration.
+
+Usage (a virtualenv with crocus, crocoddyl==3.2.1, pin==4.0.0; see tools/README.md):
+    .venv/bin/python tools/perf_python.py target/release/crocus [--rounds R]
+"""
+import argparse
+import os
+import re
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+import crocus
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+TROT = os.path.join(ROOT, "problems/solo12/trot.yaml")
+
+
+class CrocusUnicycle(crocus.ActionModel):
+    def __init__(self, dt=0.1, wx=10.0, wu=1.0):
+        super().__init__(nx=3, nu=2)
+        self.dt, self.wx, self.wu = dt, wx, wu
+
+    def calc(self, data, x, u):
+        c, s = np.cos(x[2]), np.sin(x[2])
+        data.xnext[:] = [x[0] + c * u[0] * self.dt, x[1] + s * u[0] * self.dt, x[2] + u[1] * self.dt]
+        data.cost = 0.5 * (np.sum((self.wx * x) ** 2) + np.sum((self.wu * u) ** 2))
+
+    def calc_diff(self, data, x, u):
+        c, s = np.cos(x[2]), np.sin(x[2])
+        data.Fx[:] = np.eye(3)
+        data.Fx[0, 2] = -s * u[0] * self.dt
+        data.Fx[1, 2] = c * u[0] * self.dt
+        data.Fu[:] = [[c * self.dt, 0.0], [s * self.dt, 0.0], [0.0, self.dt]]
+        data.Lx[:] = self.wx**2 * x
+        data.Lu[:] = self.wu**2 * u
+        data.Lxx[:] = self.wx**2 * np.eye(3)
+        data.Luu[:] = self.wu**2 * np.eye(2)
+        data.Lxu[:] = 0.0
+
+
+def crocoddyl_unicycle():
+    import crocoddyl
+
+    class Unicycle(crocoddyl.ActionModelAbstract):
+        def __init__(self, dt=0.1, wx=10.0, wu=1.0):
+            crocoddyl.ActionModelAbstract.__init__(self, crocoddyl.StateVector(3), 2, 5)
+            self.dt, self.wx, self.wu = dt, wx, wu
+
+        def calc(self, data, x, u=None):
+            if u is None:
+                u = np.zeros(2)
+            c, s = np.cos(x[2]), np.sin(x[2])
+            data.xnext = np.array([x[0] + c * u[0] * self.dt, x[1] + s * u[0] * self.dt, x[2] + u[1] * self.dt])
+            data.cost = 0.5 * (np.sum((self.wx * x) ** 2) + np.sum((self.wu * u) ** 2))
+
+        def calcDiff(self, data, x, u=None):
+            if u is None:
+                u = np.zeros(2)
+            c, s = np.cos(x[2]), np.sin(x[2])
+            Fx = np.eye(3)
+            Fx[0, 2] = -s * u[0] * self.dt
+            Fx[1, 2] = c * u[0] * self.dt
+            data.Fx = Fx
+            data.Fu = np.array([[c * self.dt, 0.0], [s * self.dt, 0.0], [0.0, self.dt]])
+            data.Lx = self.wx**2 * x
+            data.Lu = self.wu**2 * u
+            data.Lxx = self.wx**2 * np.eye(3)
+            data.Luu = self.wu**2 * np.eye(2)
+            data.Lxu = np.zeros((3, 2))
+
+    return crocoddyl, Unicycle
+
+
+def time_trot_python(problem, guess):
+    s = crocus.FDDP(problem)
+    t = time.perf_counter()
+    s.solve(*guess, max_iter=100)
+    return (time.perf_counter() - t) * 1e3, s.iterations
+
+
+def time_trot_cli(binary):
+    out = subprocess.run([binary, "solve", TROT, "--serial", "--quiet"], check=True, capture_output=True, text=True).stdout
+    m = re.search(r"in (\d+) iterations \(([\d.]+) ms\)", out)
+    return float(m.group(2)), int(m.group(1))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("binary")
+    ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--knots", type=int, default=100)
+    a = ap.parse_args()
+
+    problem = crocus.load_problem(TROT)
+    problem.parallel = False
+    guess = problem.initial_guess()
+    crocoddyl, CUnicycle = crocoddyl_unicycle()
+    x0 = np.array([-1.0, -1.0, 1.0])
+    T = a.knots
+
+    rows = {"trot python": [], "trot rust": [], "unicycle crocus": [], "unicycle crocoddyl": []}
+    its = {}
+    for r in range(a.rounds):
+        ms, n = time_trot_python(problem, guess)
+        rows["trot python"].append(ms)
+        its["trot python"] = n
+        ms, n = time_trot_cli(a.binary)
+        rows["trot rust"].append(ms)
+        its["trot rust"] = n
+
+        m = CrocusUnicycle()
+        s = crocus.DDP(crocus.ShootingProblem(x0, [m] * T, m))
+        t = time.perf_counter()
+        s.solve()
+        rows["unicycle crocus"].append((time.perf_counter() - t) * 1e3 / s.iterations)
+        its["unicycle crocus"] = s.iterations
+
+        c = CUnicycle()
+        p = crocoddyl.ShootingProblem(x0, [c] * T, c)
+        d = crocoddyl.SolverDDP(p)
+        t = time.perf_counter()
+        d.solve()
+        rows["unicycle crocoddyl"].append((time.perf_counter() - t) * 1e3 / (d.iter + 1))
+        its["unicycle crocoddyl"] = d.iter + 1
+        print(f"round {r + 1}/{a.rounds}", file=sys.stderr)
+
+    med = {k: statistics.median(v) for k, v in rows.items()}
+    print(f"| what | iterations | median (ms) |")
+    print("|---|---|---|")
+    for k in rows:
+        unit = " per iteration" if k.startswith("unicycle") else ""
+        print(f"| {k} | {its[k]} | {med[k]:.3f}{unit} |")
+    print(f"\ntrot: Python / Rust = {med['trot python'] / med['trot rust']:.3f}")
+    print(f"unicycle (T = {T}) per iteration: crocus / Crocoddyl = {med['unicycle crocus'] / med['unicycle crocoddyl']:.3f}")
+
+
+if __name__ == "__main__":
+    main()
