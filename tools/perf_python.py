@@ -30,27 +30,35 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TROT = os.path.join(ROOT, "problems/solo12/trot.yaml")
 
 
+def unicycle_calc(self, data, x, u):
+    """The unicycle's dynamics and cost, the same code for both libraries."""
+    c, s = np.cos(x[2]), np.sin(x[2])
+    data.xnext = np.array([x[0] + c * u[0] * self.dt, x[1] + s * u[0] * self.dt, x[2] + u[1] * self.dt])
+    data.cost = 0.5 * (np.sum((self.wx * x) ** 2) + np.sum((self.wu * u) ** 2))
+
+
+def unicycle_calc_diff(self, data, x, u):
+    """The unicycle's derivatives, the same code for both libraries."""
+    c, s = np.cos(x[2]), np.sin(x[2])
+    Fx = np.eye(3)
+    Fx[0, 2] = -s * u[0] * self.dt
+    Fx[1, 2] = c * u[0] * self.dt
+    data.Fx = Fx
+    data.Fu = np.array([[c * self.dt, 0.0], [s * self.dt, 0.0], [0.0, self.dt]])
+    data.Lx = self.wx**2 * x
+    data.Lu = self.wu**2 * u
+    data.Lxx = self.wx**2 * np.eye(3)
+    data.Luu = self.wu**2 * np.eye(2)
+    data.Lxu = np.zeros((3, 2))
+
+
 class CrocusUnicycle(crocus.ActionModel):
     def __init__(self, dt=0.1, wx=10.0, wu=1.0):
         super().__init__(nx=3, nu=2)
         self.dt, self.wx, self.wu = dt, wx, wu
 
-    def calc(self, data, x, u):
-        c, s = np.cos(x[2]), np.sin(x[2])
-        data.xnext[:] = [x[0] + c * u[0] * self.dt, x[1] + s * u[0] * self.dt, x[2] + u[1] * self.dt]
-        data.cost = 0.5 * (np.sum((self.wx * x) ** 2) + np.sum((self.wu * u) ** 2))
-
-    def calc_diff(self, data, x, u):
-        c, s = np.cos(x[2]), np.sin(x[2])
-        data.Fx[:] = np.eye(3)
-        data.Fx[0, 2] = -s * u[0] * self.dt
-        data.Fx[1, 2] = c * u[0] * self.dt
-        data.Fu[:] = [[c * self.dt, 0.0], [s * self.dt, 0.0], [0.0, self.dt]]
-        data.Lx[:] = self.wx**2 * x
-        data.Lu[:] = self.wu**2 * u
-        data.Lxx[:] = self.wx**2 * np.eye(3)
-        data.Luu[:] = self.wu**2 * np.eye(2)
-        data.Lxu[:] = 0.0
+    calc = unicycle_calc
+    calc_diff = unicycle_calc_diff
 
 
 def crocoddyl_unicycle():
@@ -62,26 +70,10 @@ def crocoddyl_unicycle():
             self.dt, self.wx, self.wu = dt, wx, wu
 
         def calc(self, data, x, u=None):
-            if u is None:
-                u = np.zeros(2)
-            c, s = np.cos(x[2]), np.sin(x[2])
-            data.xnext = np.array([x[0] + c * u[0] * self.dt, x[1] + s * u[0] * self.dt, x[2] + u[1] * self.dt])
-            data.cost = 0.5 * (np.sum((self.wx * x) ** 2) + np.sum((self.wu * u) ** 2))
+            unicycle_calc(self, data, x, np.zeros(2) if u is None else u)
 
         def calcDiff(self, data, x, u=None):
-            if u is None:
-                u = np.zeros(2)
-            c, s = np.cos(x[2]), np.sin(x[2])
-            Fx = np.eye(3)
-            Fx[0, 2] = -s * u[0] * self.dt
-            Fx[1, 2] = c * u[0] * self.dt
-            data.Fx = Fx
-            data.Fu = np.array([[c * self.dt, 0.0], [s * self.dt, 0.0], [0.0, self.dt]])
-            data.Lx = self.wx**2 * x
-            data.Lu = self.wu**2 * u
-            data.Lxx = self.wx**2 * np.eye(3)
-            data.Luu = self.wu**2 * np.eye(2)
-            data.Lxu = np.zeros((3, 2))
+            unicycle_calc_diff(self, data, x, np.zeros(2) if u is None else u)
 
     return crocoddyl, Unicycle
 

@@ -28,6 +28,8 @@ from ._crocus import (  # noqa: F401
     FDDP,
     BoxFDDP,
     SQP,
+    RiskSensitive,
+    simulate,
     # multibody
     Model,
     # errors
@@ -64,6 +66,8 @@ __all__ = [
     "FDDP",
     "BoxFDDP",
     "SQP",
+    "RiskSensitive",
+    "simulate",
     "Model",
     "CrocusError",
     "ProblemFileError",

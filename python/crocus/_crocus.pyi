@@ -95,6 +95,8 @@ class Solver:
     @property
     def preg(self) -> float: ...
     @property
+    def risk(self) -> Optional[Dict[str, Any]]: ...
+    @property
     def history(self) -> List[Dict[str, Any]]: ...
 
 class DDP(Solver):
@@ -108,6 +110,19 @@ class BoxFDDP(Solver):
 
 class SQP(Solver):
     def __init__(self, problem: Problem) -> None: ...
+
+class RiskSensitive(Solver):
+    def __init__(
+        self,
+        problem: Problem,
+        sigma: Optional[float] = None,
+        recursion: Optional[str] = None,
+        on_breakdown: Optional[str] = None,
+    ) -> None: ...
+
+def simulate(
+    solver: Solver, blocks: Optional[Sequence[ArrayLike]] = None, torque_limit: Optional[float] = None
+) -> Dict[str, Any]: ...
 
 class Model:
     """A rigid-body model (Pinocchio's Model with its Data)."""

@@ -2,10 +2,10 @@
 //! problem's sizes, initial state, costs and derivatives at a trajectory.
 
 use std::path::Path;
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use crocus::dsl::spec::SolverKind;
-use crocus::dsl::{Document, Guess, Problem};
+use crocus::dsl::{Document, Guess, Problem, ProblemNoise};
 use crocus::problem::ShootingProblem;
 use crocus::solver::{SolverOptions, SqpSettings};
 use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
@@ -35,6 +35,21 @@ pub struct PyProblem {
     sqp: SqpSettings,
     /// The first exception a Python action model of the problem raised.
     pub(crate) raised: Raised,
+    /// The file's `solver.noise` section (the risk-sensitive solver's noise).
+    pub(crate) noise: Option<ProblemNoise>,
+    /// What the simulator needs of a problem file with a robot.
+    pub(crate) robot: Option<Arc<RobotPlay>>,
+}
+
+/// A problem file's robot, contact frames and knot durations: what
+/// `crocus.simulate` plays a solution with.
+pub struct RobotPlay {
+    pub model: Arc<crocus::multibody::Model>,
+    /// Every frame in contact in some phase (sorted).
+    pub feet: Vec<String>,
+    /// The frames in stance at the first knot.
+    pub stance: Vec<String>,
+    pub durations: Vec<f64>,
 }
 
 impl PyProblem {
@@ -63,11 +78,27 @@ impl PyProblem {
 
     fn from_file(built: Problem, source: String) -> Self {
         let (options, sqp) = (built.solver_options(), built.sqp_settings());
+        let robot = match (&built.model, built.knot_durations()) {
+            (Some(model), Some(durations)) => {
+                let mut feet: Vec<String> = built.phases.iter().flat_map(|p| p.contacts.iter().cloned()).collect();
+                feet.sort();
+                feet.dedup();
+                let stance = built.phases.first().map(|p| p.contacts.clone()).unwrap_or_default();
+                Some(Arc::new(RobotPlay {
+                    model: model.clone(),
+                    feet,
+                    stance,
+                    durations,
+                }))
+            }
+            _ => None,
+        };
         let Problem {
             name,
             problem,
             solver,
             guess,
+            noise,
             ..
         } = built;
         Self {
@@ -79,7 +110,14 @@ impl PyProblem {
             options,
             sqp,
             raised: Raised::default(),
+            noise,
+            robot,
         }
+    }
+
+    /// The file's solver settings (Crocoddyl's defaults for a bundled problem).
+    pub(crate) fn options(&self) -> SolverOptions {
+        self.options.clone()
     }
 }
 
@@ -261,9 +299,8 @@ impl PyProblem {
             options.max_iter = m;
         }
         let solver = crate::solver::PySolver::build(this, choice, options)?;
-        let (xs, us) = this.guess();
         let s = Py::new(py, solver)?;
-        s.get().solve_from(py, xs, us, false)?;
+        s.get().solve(py, None, None, None, false)?;
         Ok(s)
     }
 
@@ -325,6 +362,8 @@ fn bundled(b: &crocus::bundled::Bundled) -> PyProblem {
         options: SolverOptions::default(),
         sqp: SqpSettings::default(),
         raised: Raised::default(),
+        noise: None,
+        robot: None,
     }
 }
 
@@ -362,6 +401,8 @@ fn shooting_problem(
         options: SolverOptions::default(),
         sqp: SqpSettings::default(),
         raised,
+        noise: None,
+        robot: None,
     })
 }
 

@@ -4,9 +4,13 @@
 
 use std::sync::{Arc, Mutex, MutexGuard};
 
+use crocus::dsl::spec::{Recursion, WarmStart};
+use crocus::problem::ShootingProblem;
 use crocus::solver::{
-    Callback, IterationRecord, SolveReport, SolveStatus, Solver, SolverChoice, SolverOptions, SqpSettings, Verbose,
+    Callback, Fddp, IterationRecord, OnBreakdown, SolveReport, SolveStatus, Solver, SolverChoice, SolverOptions,
+    SqpSettings, Verbose,
 };
+use numpy::IntoPyArray;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -14,7 +18,8 @@ use pyo3::types::{PyDict, PyList};
 use crate::convert;
 use crate::errors;
 use crate::model::Raised;
-use crate::problem::PyProblem;
+use crate::problem::{PyProblem, RobotPlay};
+use crocus::dsl::Guess;
 
 /// A solver on a copy of a problem (the problem's models shared, its data
 /// the solver's own), holding the last solution.
@@ -26,6 +31,12 @@ pub struct PySolver {
     callbacks: Arc<Mutex<PyCallbacks>>,
     /// The first exception a Python action model of the problem raised.
     raised: Raised,
+    /// What `solve()` starts from without `init_xs`, `init_us`: the
+    /// problem's guess (the file's, or the cold start), or the
+    /// risk-sensitive solver's start; and whether it is feasible.
+    start: Mutex<(Guess, bool)>,
+    /// The problem file's robot, for `crocus.simulate`.
+    robot: Option<Arc<RobotPlay>>,
 }
 
 #[derive(Default)]
@@ -77,6 +88,17 @@ impl PySolver {
     pub(crate) fn build(problem: &PyProblem, choice: SolverChoice, options: SolverOptions) -> PyResult<Self> {
         let shooting = problem.shooting();
         problem.check_raised()?;
+        Self::build_on(problem, shooting, choice, options, (problem.guess(), false))
+    }
+
+    /// `choice` with `options` on `shooting` (a copy of `problem`'s), starting from `start`.
+    fn build_on(
+        problem: &PyProblem,
+        shooting: ShootingProblem,
+        choice: SolverChoice,
+        options: SolverOptions,
+        start: (Guess, bool),
+    ) -> PyResult<Self> {
         let mut s = choice
             .build(shooting, options)
             .map_err(|e| PyValueError::new_err(format!("{}: {e}", problem.source)))?;
@@ -87,6 +109,8 @@ impl PySolver {
             last: Mutex::new(None),
             callbacks,
             raised: problem.raised.clone(),
+            start: Mutex::new(start),
+            robot: problem.robot.clone(),
         })
     }
 
@@ -136,13 +160,13 @@ impl PySolver {
     /// whether the stopping test was met; raises a `crocus.SolverError` on
     /// a typed failure. The GIL is released while it runs.
     #[pyo3(signature = (init_xs=None, init_us=None, max_iter=None, is_feasible=false))]
-    fn solve(
+    pub(crate) fn solve(
         &self,
         py: Python<'_>,
         init_xs: Option<&Bound<'_, PyAny>>,
         init_us: Option<&Bound<'_, PyAny>>,
         max_iter: Option<usize>,
-        is_feasible: bool,
+        mut is_feasible: bool,
     ) -> PyResult<bool> {
         let (xs, us) = {
             let mut s = self.lock();
@@ -151,7 +175,10 @@ impl PySolver {
             }
             let p = s.problem();
             let (t, nx) = (p.horizon(), p.nx());
-            let (gx, gu) = p.zero_trajectory();
+            let ((gx, gu), feasible) = self.start.lock().unwrap_or_else(|e| e.into_inner()).clone();
+            if init_xs.is_none() && init_us.is_none() && feasible {
+                is_feasible = true;
+            }
             let xs = match init_xs {
                 Some(xs) if !xs.is_none() => convert::trajectory("init_xs", xs, t + 1, |_| nx)?,
                 _ => gx,
@@ -292,6 +319,24 @@ impl PySolver {
         self.lock().is_feasible()
     }
 
+    /// A risk-sensitive solution's summary, `None` for the other solvers: a
+    /// dict of `sigma`, `recursion`, `objective` (the exact objective
+    /// `(1/σ) log E exp(σL)` of the last backward pass; None for `ral2021`),
+    /// and `kept_gains` (why the gains were kept, when `on_breakdown` is
+    /// `"keep_last_gains"` and the solve ended so; else None).
+    #[getter]
+    fn risk<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(r) = self.lock().risk() else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("sigma", r.sigma)?;
+        d.set_item("recursion", r.recursion)?;
+        d.set_item("objective", r.objective)?;
+        d.set_item("kept_gains", r.kept_gains.map(|k| k.summary()))?;
+        Ok(Some(d))
+    }
+
     /// The final regularisation.
     #[getter]
     fn preg(&self) -> PyResult<f64> {
@@ -374,8 +419,180 @@ solver_class!(
     SolverChoice::Sqp(SqpSettings::default())
 );
 
+/// The risk-sensitive solver with the noise of the problem file's
+/// `solver.noise` section (the paper's measurement and contact uncertainty),
+/// as `crocus solve --solver risk_sensitive` builds it: `sigma` and the
+/// `recursion` (`"exact"`, `"ral2021"`, `"whittle"`) and `on_breakdown`
+/// (`"fail"`, `"keep_last_gains"`, ral2021 only) from the file unless given.
+/// When the file asks for its warm start (`warm_start: fddp`, the paper's
+/// protocol) the constructor first solves FDDP from the file's guess; the
+/// noise is built at that start, and `solve()` without arguments starts
+/// there.
+#[pyclass(name = "RiskSensitive", module = "crocus", extends = PySolver, frozen)]
+pub struct PyRisk;
+
+#[pymethods]
+impl PyRisk {
+    #[new]
+    #[pyo3(signature = (problem, sigma=None, recursion=None, on_breakdown=None))]
+    fn new(
+        py: Python<'_>,
+        problem: &PyProblem,
+        sigma: Option<f64>,
+        recursion: Option<&str>,
+        on_breakdown: Option<&str>,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let src = &problem.source;
+        let Some(noise) = problem.noise.as_ref() else {
+            return Err(PyValueError::new_err(format!(
+                "{src}: the problem has no `solver.noise` section; the risk-sensitive solver needs the \
+                 uncertainty it plans against (see the book's problem file reference)"
+            )));
+        };
+        let Some(sigma) = sigma.or(noise.sigma()) else {
+            return Err(PyValueError::new_err(format!(
+                "{src}: the file gives no `solver.sigma`; give the risk sensitivity: RiskSensitive(problem, sigma=...)"
+            )));
+        };
+        if !sigma.is_finite() {
+            return Err(PyValueError::new_err(format!(
+                "sigma = {sigma}: σ must be a finite number"
+            )));
+        }
+        let recursion = match recursion {
+            None => None,
+            Some("exact") => Some(Recursion::Exact),
+            Some("ral2021") => Some(Recursion::Ral2021),
+            Some("whittle") => Some(Recursion::Whittle),
+            Some(r) => {
+                return Err(PyValueError::new_err(format!(
+                    "recursion `{r}`: expected \"exact\", \"ral2021\" or \"whittle\""
+                )))
+            }
+        };
+        let on_breakdown = match on_breakdown {
+            None => None,
+            Some("fail") => Some(OnBreakdown::Fail),
+            Some("keep_last_gains") => Some(OnBreakdown::KeepLastGains),
+            Some(b) => {
+                return Err(PyValueError::new_err(format!(
+                    "on_breakdown `{b}`: expected \"fail\" or \"keep_last_gains\""
+                )))
+            }
+        };
+        let options = problem.options();
+        let (shooting, start) = match noise.warm_start() {
+            WarmStart::Fddp => {
+                let mut f = Fddp::with_options(problem.shooting(), options.clone());
+                let (xs, us) = problem.guess();
+                let r = py
+                    .detach(|| f.solve_from(&xs, &us, false))
+                    .map_err(|e| errors::solver_error(py, "the FDDP warm start", &e))?;
+                let start = ((f.xs().to_vec(), f.us().to_vec()), r.is_feasible);
+                (f.into_problem(), start)
+            }
+            WarmStart::None => (problem.shooting(), (problem.guess(), false)),
+        };
+        problem.check_raised()?;
+        let choice = noise.choice(&start.0 .0, sigma, recursion, on_breakdown).map_err(|e| {
+            PyValueError::new_err(format!("{src}: the contact-uncertainty model failed at the start: {e}"))
+        })?;
+        let base = PySolver::build_on(problem, shooting, choice, options, start)?;
+        Ok(PyClassInitializer::from(base).add_subclass(PyRisk))
+    }
+}
+
+/// Plays the solver's solution (its feedback policy `u = u_t − K_t (x ⊖
+/// x_t)`, at 1 kHz) in crocus's penalty-contact simulator, as `crocus
+/// simulate` does: the floor under the feet in stance at the start, and
+/// `blocks`, each `(x, y, sx, sy, h)` (m), standing on it; `torque_limit` a
+/// symmetric limit on every actuated joint. The problem must come from a
+/// problem file with a robot. Returns a dict of arrays: `t` (N), `q` (N ×
+/// nq), `v` (N × nv), `u` (N × nu), `forces` (N × contacts × 3, world
+/// frame), `contacts` (their frames), `knots_played`, `diverged_at` (the
+/// time the state stopped being finite, or None) and `floor`. The GIL is
+/// released while it runs.
+#[pyfunction]
+#[pyo3(signature = (solver, blocks=None, torque_limit=None))]
+fn simulate<'py>(
+    py: Python<'py>,
+    solver: &PySolver,
+    blocks: Option<&Bound<'_, PyAny>>,
+    torque_limit: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let Some(robot) = solver.robot.clone() else {
+        return Err(PyValueError::new_err(
+            "simulate: the solver's problem has no robot (simulate solves of problem files with a `robot:` section)",
+        ));
+    };
+    let mut bs: Vec<[f64; 5]> = Vec::new();
+    if let Some(b) = blocks {
+        for i in 0..b.len()? {
+            let v = convert::vector(&format!("blocks[{i}]"), &b.get_item(i)?, 5)?;
+            let v: [f64; 5] = [v[0], v[1], v[2], v[3], v[4]];
+            if !crocus::sim::block_is_valid(&v) {
+                return Err(PyValueError::new_err(format!(
+                    "blocks[{i}] = {v:?}: (x, y, sx, sy, h) in metres, the sizes and height positive"
+                )));
+            }
+            bs.push(v);
+        }
+    }
+    if let Some(l) = torque_limit {
+        if !(l.is_finite() && l > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "torque_limit = {l}: a positive number (N·m)"
+            )));
+        }
+    }
+    let (xs, us, gains) = {
+        let s = solver.lock();
+        (s.xs().to_vec(), s.us().to_vec(), s.K().to_vec())
+    };
+    solver.report()?;
+    let play = crocus::sim::SolutionPlay {
+        xs: &xs,
+        us: &us,
+        gains: &gains,
+        durations: &robot.durations,
+        feet: &robot.feet,
+        stance: &robot.stance,
+        blocks: &bs,
+        torque_limit,
+    };
+    let model = robot.model.clone();
+    let (log, floor) = py
+        .detach(|| crocus::sim::play_solution(model, &play))
+        .map_err(|e| PyValueError::new_err(format!("simulate: {e}")))?;
+    let n = log.len();
+    use numpy::ndarray::Array2;
+    let d = PyDict::new(py);
+    d.set_item("t", convert::array1(py, &log.t))?;
+    d.set_item(
+        "q",
+        Array2::from_shape_fn((n, log.nq), |(i, j)| log.q(i)[j]).into_pyarray(py),
+    )?;
+    d.set_item(
+        "v",
+        Array2::from_shape_fn((n, log.nv), |(i, j)| log.v(i)[j]).into_pyarray(py),
+    )?;
+    d.set_item(
+        "u",
+        Array2::from_shape_fn((n, log.nu), |(i, j)| log.u(i)[j]).into_pyarray(py),
+    )?;
+    let forces = numpy::ndarray::Array3::from_shape_fn((n, log.contacts, 3), |(i, c, k)| log.forces(i)[c][k]);
+    d.set_item("forces", forces.into_pyarray(py))?;
+    d.set_item("contacts", robot.feet.clone())?;
+    d.set_item("knots_played", log.knots_played())?;
+    d.set_item("diverged_at", log.diverged_at)?;
+    d.set_item("floor", floor)?;
+    Ok(d)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<PySolver>()?;
+    m.add_class::<PyRisk>()?;
     m.add_class::<PyDdp>()?;
     m.add_class::<PyFddp>()?;
     m.add_class::<PyBoxFddp>()?;

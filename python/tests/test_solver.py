@@ -130,7 +130,7 @@ def test_the_gil_is_released_during_solves(root):
         s.solve(*guess)
 
     best_seq, best_par = float("inf"), float("inf")
-    for _ in range(2):
+    for _ in range(3):
         t = time.perf_counter()
         for s in solvers:
             run(s)
@@ -170,3 +170,39 @@ def test_python_runs_while_a_solve_runs(root):
     th.join()
     assert s.converged
     assert count > 1000, count
+
+
+def test_risk_sensitive_equals_the_cli(root, crocus_bin, tmp_path):
+    """The paper's protocol from Python: FDDP warm start, the contact-uncertainty
+    noise at its solution, the exact recursion; the CLI's solution to the bit."""
+    file = root / "problems/solo12/swing_risk.yaml"
+    ref = cli_solution(crocus_bin, file, tmp_path)
+    p = crocus.load_problem(file)
+    s = crocus.RiskSensitive(p)
+    assert isinstance(s, crocus.Solver)
+    s.solve()
+    assert s.name == ref["solver"]
+    assert s.cost == ref["cost"] and s.iterations == ref["iterations"]
+    assert [K.tolist() for K in s.K] == ref["K"]
+    assert s.risk["sigma"] == 1e-3 and s.risk["recursion"] == "exact"
+    assert np.isfinite(s.risk["objective"])
+    assert crocus.FDDP(p).risk is None
+
+
+def test_risk_breakdown_is_typed(root):
+    p = crocus.load_problem(root / "problems/solo12/swing_risk.yaml")
+    s = crocus.RiskSensitive(p, sigma=1e3)
+    with pytest.raises(crocus.RiskBreakdown) as e:
+        s.solve()
+    assert e.value.knot == 60 and e.value.sigma == 1e3 and e.value.iter == 0
+    assert "not positive definite" in e.value.condition
+
+
+def test_risk_sensitive_settings_are_checked(root):
+    with pytest.raises(ValueError, match="no `solver.noise` section"):
+        crocus.RiskSensitive(crocus.load_problem("unicycle"), sigma=1.0)
+    p = crocus.load_problem(root / "problems/solo12/swing_risk.yaml")
+    with pytest.raises(ValueError, match="recursion `fast`"):
+        crocus.RiskSensitive(p, recursion="fast")
+    with pytest.raises(ValueError, match="σ must be a finite number"):
+        crocus.RiskSensitive(p, sigma=float("inf"))

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use crocus::dsl::spec::{Init, Recursion, SolverKind, WarmStart};
 use crocus::dsl::{Document, Problem};
 use crocus::report::Solution;
-use crocus::solver::{Fddp, OnBreakdown, RiskRecursion, SolveReport, Solver, SolverChoice, SolverOptions, Verbose};
+use crocus::solver::{Fddp, OnBreakdown, RiskRecursion, SolveReport, Solver, SolverOptions, Verbose};
 
 use super::solve;
 
@@ -161,26 +161,15 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
                     (problem, (xs, us, false))
                 }
             };
-            let noise_on_breakdown = args.on_breakdown.unwrap_or(noise.on_breakdown());
-            let noise = match noise.noise(&xs) {
-                Ok(n) => n,
+            let on_breakdown = args.on_breakdown.unwrap_or(noise.on_breakdown());
+            let choice = match noise.choice(&xs, sigma, Some(recursion), Some(on_breakdown)) {
+                Ok(c) => c,
                 Err(e) => {
                     eprintln!("error: the contact-uncertainty model failed at the start of `{name}`: {e}");
                     return ExitCode::from(1);
                 }
             };
-            let recursion = match recursion {
-                Recursion::Exact => RiskRecursion::Exact,
-                Recursion::Ral2021 => RiskRecursion::Ral2021,
-                Recursion::Whittle => RiskRecursion::Whittle,
-            };
-            let on_breakdown = noise_on_breakdown;
-            let choice = SolverChoice::RiskSensitive {
-                noise,
-                sigma,
-                recursion,
-                on_breakdown,
-            };
+            let recursion = crocus::dsl::risk_recursion(recursion);
             // The risk-sensitive solver prints its own header below.
             let mut rs = match solve::solver(choice, problem, o, true) {
                 Ok(s) => s,

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use crocus::dsl::RobotSource;
 use crocus::report::read::{self, ResultsFile};
 use crocus::report::{slug, SimulationLog};
-use crocus::sim::{play, Block, PlaybackOptions, Policy, SimParams, Simulator, Terrain};
+use crocus::sim::{block_is_valid, play_solution, SimParams, SolutionPlay, CONTROL_DT};
 
 /// The command's arguments.
 pub struct Args {
@@ -60,21 +60,7 @@ pub fn run(args: &Args) -> Result<ExitCode, String> {
         .collect();
     feet.sort();
     feet.dedup();
-    let names: Vec<&str> = feet.iter().map(String::as_str).collect();
-    // The floor under the feet in stance at the start.
-    let mut probe = Simulator::new(model.clone(), &names, Terrain::flat(), SimParams::default())
-        .map_err(|e| format!("{}: {e}", file.display()))?;
-    let x0 = &solution.xs[0];
-    probe
-        .reset(&x0[..model.nq], &x0[model.nq..])
-        .map_err(|e| format!("{}: {e}", file.display()))?;
     let first: Vec<String> = solution.phases.first().map(|p| p.contacts.clone()).unwrap_or_default();
-    let floor = first
-        .iter()
-        .filter_map(|n| model.frame_id(n))
-        .map(|f| probe.frame_position(f).z)
-        .fold(f64::INFINITY, f64::min);
-    let floor = if floor.is_finite() { floor } else { 0.0 };
     let mut blocks = Vec::new();
     for b in &args.blocks {
         let v: Vec<f64> = b
@@ -82,22 +68,12 @@ pub fn run(args: &Args) -> Result<ExitCode, String> {
             .map(|x| x.trim().parse::<f64>())
             .collect::<Result<_, _>>()
             .map_err(|_| block_usage(b))?;
-        if v.len() != 5 || v.iter().any(|x| !x.is_finite()) || v[2] <= 0.0 || v[3] <= 0.0 || v[4] <= 0.0 {
+        let v: [f64; 5] = v.try_into().map_err(|_| block_usage(b))?;
+        if !block_is_valid(&v) {
             return Err(block_usage(b));
         }
-        blocks.push(Block::on_floor(v[0], v[1], v[2], v[3], v[4], floor));
+        blocks.push(v);
     }
-    let params = SimParams::default();
-    let control_dt = 1e-3;
-    let options = PlaybackOptions {
-        control_dt,
-        torque_limit: args
-            .torque_limit
-            .map(|l| vec![l; solution.us.iter().map(Vec::len).max().unwrap_or(0)]),
-        log_every: 1,
-    };
-    let mut sim = Simulator::new(model.clone(), &names, Terrain { floor, blocks }, params)
-        .map_err(|e| format!("{}: {e}", file.display()))?;
     if solution.K.is_empty() {
         return Err(format!(
             "{}: the file holds a motion without feedback gains (a planned reference); \
@@ -105,13 +81,18 @@ pub fn run(args: &Args) -> Result<ExitCode, String> {
             file.display()
         ));
     }
-    let policy = Policy {
+    let play = SolutionPlay {
         xs: &solution.xs,
         us: &solution.us,
         gains: &solution.K,
         durations: &durations,
+        feet: &feet,
+        stance: &first,
+        blocks: &blocks,
+        torque_limit: args.torque_limit,
     };
-    let log = play(&mut sim, &policy, &options).map_err(|e| format!("{}: {e}", file.display()))?;
+    let (log, _) = play_solution(model.clone(), &play).map_err(|e| format!("{}: {e}", file.display()))?;
+    let params = SimParams::default();
     let controller = if solution.solver.is_empty() {
         "policy".to_string()
     } else {
@@ -132,7 +113,7 @@ pub fn run(args: &Args) -> Result<ExitCode, String> {
         robot: Some(robot),
         contacts: feet,
         playback: &log,
-        every: (control_dt / params.dt).round() as usize,
+        every: (CONTROL_DT / params.dt).round() as usize,
         knot_times: times.clone(),
         Kp_norm: kp,
         Kd_norm: kd,
@@ -144,7 +125,7 @@ pub fn run(args: &Args) -> Result<ExitCode, String> {
         println!(
             "played {} of {} knots ({end:.3} s at 1 kHz){}",
             log.knots_played(),
-            policy.horizon(),
+            solution.us.len(),
             match log.diverged_at {
                 Some(t) => format!("; the state diverged at {t:.4} s"),
                 None => String::new(),

@@ -136,6 +136,26 @@ impl ProblemNoise {
         })
     }
 
+    /// The risk-sensitive solver of this noise built at the start trajectory
+    /// `xs` (the contact-uncertainty measurements depend on it), with the
+    /// sensitivity `sigma`, and the file's recursion and breakdown rule
+    /// unless `recursion` or `on_breakdown` override them. `crocus solve`
+    /// and the Python package build it this way.
+    pub fn choice(
+        &self,
+        xs: &[Vec<f64>],
+        sigma: f64,
+        recursion: Option<Recursion>,
+        on_breakdown: Option<OnBreakdown>,
+    ) -> Result<crate::solver::SolverChoice, ContactNoiseError> {
+        Ok(crate::solver::SolverChoice::RiskSensitive {
+            noise: self.noise(xs)?,
+            sigma,
+            recursion: risk_recursion(recursion.unwrap_or(self.recursion)),
+            on_breakdown: on_breakdown.unwrap_or(self.on_breakdown),
+        })
+    }
+
     /// A description of the noise, as `crocus check` prints it.
     pub fn summary(&self) -> &str {
         &self.summary
@@ -517,6 +537,15 @@ fn full_state(noise: &Noise, ndx: usize) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// The solver's recursion for a problem file's `recursion:` word.
+pub fn risk_recursion(r: Recursion) -> crate::solver::RiskRecursion {
+    match r {
+        Recursion::Exact => crate::solver::RiskRecursion::Exact,
+        Recursion::Ral2021 => crate::solver::RiskRecursion::Ral2021,
+        Recursion::Whittle => crate::solver::RiskRecursion::Whittle,
+    }
 }
 
 #[cfg(test)]

@@ -17,9 +17,11 @@ mod contact;
 pub mod monte_carlo;
 mod playback;
 mod simulator;
+mod solution;
 mod terrain;
 
 pub use contact::{ContactParams, ContactPoint};
 pub use playback::{play, play_observed, KnotObserver, Playback, PlaybackOptions, Policy};
 pub use simulator::{Integrator, SimError, SimParams, Simulator};
+pub use solution::{block_is_valid, play_solution, SolutionPlay, CONTROL_DT};
 pub use terrain::{Block, Penetration, Terrain, TerrainError};
