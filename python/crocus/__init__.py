@@ -30,6 +30,7 @@ from ._crocus import (  # noqa: F401
     SQP,
     RiskSensitive,
     simulate,
+    run_experiment,
     # multibody
     Model,
     # errors
@@ -68,6 +69,7 @@ __all__ = [
     "SQP",
     "RiskSensitive",
     "simulate",
+    "run_experiment",
     "Model",
     "CrocusError",
     "ProblemFileError",

@@ -124,6 +124,10 @@ def simulate(
     solver: Solver, blocks: Optional[Sequence[ArrayLike]] = None, torque_limit: Optional[float] = None
 ) -> Dict[str, Any]: ...
 
+def run_experiment(
+    path: Any, out: Optional[Any] = None, samples: Optional[int] = None, seed: Optional[int] = None
+) -> Dict[str, Any]: ...
+
 class Model:
     """A rigid-body model (Pinocchio's Model with its Data)."""
 

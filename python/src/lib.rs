@@ -11,6 +11,7 @@ use pyo3::prelude::*;
 
 mod convert;
 mod errors;
+mod experiment;
 mod model;
 mod multibody;
 mod problem;
@@ -24,5 +25,6 @@ fn _crocus(m: &Bound<'_, PyModule>) -> PyResult<()> {
     problem::register(m)?;
     solver::register(m)?;
     multibody::register(m)?;
+    experiment::register(m)?;
     Ok(())
 }
