@@ -137,9 +137,16 @@ def main():
     for k in rows:
         unit = " per iteration" if k.startswith("unicycle") else ""
         print(f"| {k} | {its[k]} | {med[k]:.3f}{unit} |")
-    print(f"\ntrot: Python / Rust = {med['trot python'] / med['trot rust']:.3f}")
-    print(f"unicycle (T = {T}) per iteration: crocus / Crocoddyl = {med['unicycle crocus'] / med['unicycle crocoddyl']:.3f}")
 
+    def paired(a, b):
+        # The ratio of each round's pair (the two ran seconds apart), so that
+        # the machine's drift between rounds cancels: its median and range.
+        r = [x / y for x, y in zip(rows[a], rows[b])]
+        best = min(rows[a]) / min(rows[b])
+        return f"{statistics.median(r):.3f} (rounds {min(r):.3f}-{max(r):.3f}; best of each {best:.3f})"
+
+    print(f"\ntrot: Python / Rust = {paired('trot python', 'trot rust')}")
+    print(f"unicycle (T = {T}) per iteration: crocus / Crocoddyl = {paired('unicycle crocus', 'unicycle crocoddyl')}")
 
 if __name__ == "__main__":
     main()

@@ -1,5 +1,6 @@
-"""crocus from Python: solve Solo12's trot, read its impedance schedule, and
-check the dynamics against the solver's states. Run from the repository
+"""crocus from Python: solve Solo12's trot, read its impedance schedule,
+check the dynamics against the solver's states, and play a policy in the
+simulator. Run from the repository
 root after `pip install ./python`:
 
     python examples/python/quickstart.py [--plot gains.png]
@@ -48,6 +49,20 @@ J = model.frame_jacobian(q, "FL_FOOT", "local_world_aligned")
 print(f"knot 40: mass matrix {M.shape}, |b| = {np.linalg.norm(b):.3f}, FL_FOOT at z = {foot[2]:.4f}, "
       f"foot velocity {np.linalg.norm(J[:3] @ v):.4f} m/s")
 # ANCHOR_END: dynamics
+
+# ANCHOR: simulate
+# The paper's tracking setting (3 s of trot), its FDDP policy played at 1 kHz
+# in the penalty-contact simulator, with an unexpected 2 cm block where the
+# front-left foot lands at 0.9 s.
+tracking = crocus.load_problem("problems/solo12/trot_tracking.yaml")
+policy = crocus.FDDP(tracking)
+policy.solve()
+log = crocus.simulate(policy, blocks=[[0.40, 0.17, 0.1, 0.1, 0.02]])   # (x, y, sx, sy, h) in m
+fz = log["forces"][:, :, 2]                                             # steps x feet, world z (N)
+print(f"simulated {log['t'][-1]:.2f} s of {tracking.T} knots (diverged: {log['diverged_at']}); "
+      f"base at x = {log['q'][-1, 0]:.3f} m, planned {policy.xs[-1][0]:.3f}; "
+      f"peak vertical force {fz.max():.1f} N on {log['contacts'][fz.max(axis=0).argmax()]}")
+# ANCHOR_END: simulate
 
 if args.plot:
     import matplotlib

@@ -22,6 +22,9 @@ from ._crocus import (  # noqa: F401
     ShootingProblem,
     load_problem,
     bundled_problems,
+    check_derivatives,
+    register_model,
+    registered_models,
     # solvers
     Solver,
     DDP,
@@ -52,7 +55,7 @@ from ._crocus import (  # noqa: F401
     ActiveSetNotPositive,
     RegularizationExhausted,
 )
-from .action import ActionData, ActionModel, check_derivatives  # noqa: F401
+from .action import ActionData, ActionModel  # noqa: F401
 
 __all__ = [
     "Problem",
@@ -60,6 +63,8 @@ __all__ = [
     "ActionModel",
     "ActionData",
     "check_derivatives",
+    "register_model",
+    "registered_models",
     "load_problem",
     "bundled_problems",
     "Solver",

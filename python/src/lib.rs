@@ -15,6 +15,7 @@ mod experiment;
 mod model;
 mod multibody;
 mod problem;
+mod registry;
 mod solver;
 
 /// crocus's native module.
@@ -23,6 +24,8 @@ fn _crocus(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     errors::register(m)?;
     problem::register(m)?;
+    model::register(m)?;
+    registry::register(m)?;
     solver::register(m)?;
     multibody::register(m)?;
     experiment::register(m)?;

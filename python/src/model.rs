@@ -12,13 +12,16 @@
 
 use std::sync::{Arc, Mutex};
 
+use crocus::action::numdiff::NumDiff;
 use crocus::action::{ActionData, ActionModel};
 use crocus::linalg::Mat;
 use crocus::problem::ShootingProblem;
 use crocus::state::{State, StateVector};
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
+use pyo3::intern;
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
 
 use crate::convert;
 
@@ -111,16 +114,18 @@ pub struct Knot {
     u: Py<PyArray1<f64>>,
 }
 
-/// A vector attribute of the data object, checked and copied into `out`.
-fn read_vector(data: &Bound<'_, PyAny>, model: &str, name: &str, out: &mut [f64]) -> PyResult<()> {
+/// A vector attribute `name` of the data object, checked and copied into `out`.
+/// (Attribute names are interned strings: a call does not allocate them.)
+fn read_vector(data: &Bound<'_, PyAny>, model: &str, name: &Bound<'_, PyString>, out: &mut [f64]) -> PyResult<()> {
     let obj = data.getattr(name)?;
-    // The fast path: a contiguous float64 array of the right length.
+    // The fast path: a contiguous float64 array of the right length, finite.
     if let Ok(a) = obj.cast::<PyArray1<f64>>() {
-        let r = a.readonly();
-        if let Ok(v) = r.as_slice() {
-            if v.len() == out.len() && v.iter().all(|x| x.is_finite()) {
-                out.copy_from_slice(v);
-                return Ok(());
+        if let Ok(r) = a.try_readonly() {
+            if let Ok(v) = r.as_slice() {
+                if v.len() == out.len() && v.iter().all(|x| x.is_finite()) {
+                    out.copy_from_slice(v);
+                    return Ok(());
+                }
             }
         }
     }
@@ -129,38 +134,47 @@ fn read_vector(data: &Bound<'_, PyAny>, model: &str, name: &str, out: &mut [f64]
     Ok(())
 }
 
-/// A matrix attribute of the data object, checked and copied into `out`.
-fn read_matrix(data: &Bound<'_, PyAny>, model: &str, name: &str, out: &mut Mat<f64>) -> PyResult<()> {
-    let what = format!("{model}: data.{name}");
+/// A matrix attribute `name` of the data object, checked and copied into `out`.
+fn read_matrix(data: &Bound<'_, PyAny>, model: &str, name: &Bound<'_, PyString>, out: &mut Mat<f64>) -> PyResult<()> {
     let (r, c) = (out.nrows(), out.ncols());
     let obj = data.getattr(name)?;
+    // The fast path: a C-contiguous float64 array of the right shape, finite.
+    if let Ok(a) = obj.cast::<PyArray2<f64>>() {
+        if let Ok(ro) = a.try_readonly() {
+            if ro.shape() == [r, c] {
+                if let Ok(v) = ro.as_slice() {
+                    if v.iter().all(|x| x.is_finite()) {
+                        // C order: row i is v[i c .. (i + 1) c].
+                        for i in 0..r {
+                            for j in 0..c {
+                                out[(i, j)] = v[i * c + j];
+                            }
+                        }
+                        return Ok(());
+                    }
+                }
+            }
+        }
+    }
+    let what = || format!("{model}: data.{name}");
     let arr: PyReadonlyArray2<'_, f64> = obj
         .extract()
-        .map_err(|_| PyValueError::new_err(format!("{what}: expected a float64 array of shape ({r}, {c})")))?;
+        .map_err(|_| PyValueError::new_err(format!("{}: expected a float64 array of shape ({r}, {c})", what())))?;
     if arr.shape() != [r, c] {
         return Err(PyValueError::new_err(format!(
-            "{what}: expected shape ({r}, {c}), got {:?}",
+            "{}: expected shape ({r}, {c}), got {:?}",
+            what(),
             arr.shape()
         )));
     }
     let view = arr.as_array();
-    if let Some(v) = view.as_slice() {
-        // C order: row i is v[i c .. (i + 1) c].
-        if v.iter().all(|x| x.is_finite()) {
-            for i in 0..r {
-                for j in 0..c {
-                    out[(i, j)] = v[i * c + j];
-                }
-            }
-            return Ok(());
-        }
-    }
     for i in 0..r {
         for j in 0..c {
             let v = view[(i, j)];
             if !v.is_finite() {
                 return Err(PyValueError::new_err(format!(
-                    "{what}[{i}, {j}] is {v}, not a finite number"
+                    "{}[{i}, {j}] is {v}, not a finite number",
+                    what()
                 )));
             }
             out[(i, j)] = v;
@@ -171,9 +185,14 @@ fn read_matrix(data: &Bound<'_, PyAny>, model: &str, name: &str, out: &mut Mat<f
 
 fn read_cost(data: &Bound<'_, PyAny>, model: &str) -> PyResult<f64> {
     let c: f64 = data
-        .getattr("cost")?
+        .getattr(intern!(data.py(), "cost"))?
         .extract()
         .map_err(|_| PyValueError::new_err(format!("{model}: data.cost must be a number")))?;
+    if !c.is_finite() {
+        return Err(PyValueError::new_err(format!(
+            "{model}: data.cost is {c}, not a finite number"
+        )));
+    }
     Ok(c)
 }
 
@@ -214,7 +233,7 @@ impl ActionModel for PyActionModel {
         self.call(d, |py, d| {
             self.run(py, w, 0, x, Some(u))?;
             let data = w.data.bind(py);
-            read_vector(data, &self.name, "xnext", &mut d.xnext)?;
+            read_vector(data, &self.name, intern!(py, "xnext"), &mut d.xnext)?;
             d.cost = read_cost(data, &self.name)?;
             Ok(())
         });
@@ -225,13 +244,13 @@ impl ActionModel for PyActionModel {
             self.run(py, w, 1, x, Some(u))?;
             let data = w.data.bind(py);
             let n = &self.name;
-            read_matrix(data, n, "Fx", &mut d.Fx)?;
-            read_matrix(data, n, "Fu", &mut d.Fu)?;
-            read_vector(data, n, "Lx", &mut d.Lx)?;
-            read_vector(data, n, "Lu", &mut d.Lu)?;
-            read_matrix(data, n, "Lxx", &mut d.Lxx)?;
-            read_matrix(data, n, "Lxu", &mut d.Lxu)?;
-            read_matrix(data, n, "Luu", &mut d.Luu)?;
+            read_matrix(data, n, intern!(py, "Fx"), &mut d.Fx)?;
+            read_matrix(data, n, intern!(py, "Fu"), &mut d.Fu)?;
+            read_vector(data, n, intern!(py, "Lx"), &mut d.Lx)?;
+            read_vector(data, n, intern!(py, "Lu"), &mut d.Lu)?;
+            read_matrix(data, n, intern!(py, "Lxx"), &mut d.Lxx)?;
+            read_matrix(data, n, intern!(py, "Lxu"), &mut d.Lxu)?;
+            read_matrix(data, n, intern!(py, "Luu"), &mut d.Luu)?;
             Ok(())
         });
     }
@@ -249,8 +268,8 @@ impl ActionModel for PyActionModel {
         self.call(d, |py, d| {
             self.run(py, w, 3, x, None)?;
             let data = w.data.bind(py);
-            read_vector(data, &self.name, "Lx", &mut d.Lx)?;
-            read_matrix(data, &self.name, "Lxx", &mut d.Lxx)?;
+            read_vector(data, &self.name, intern!(py, "Lx"), &mut d.Lx)?;
+            read_matrix(data, &self.name, intern!(py, "Lxx"), &mut d.Lxx)?;
             Ok(())
         });
     }
@@ -301,4 +320,38 @@ pub fn shooting_problem(
         return Err(e);
     }
     Ok(p)
+}
+
+/// Compares a model's `calc_diff` with finite differences of its `calc` at
+/// `(x, u)` (crocus's `NumDiff`: central differences with step ε^{1/3} for
+/// first derivatives, the four-point formula with ε^{1/4} for the cost's
+/// Hessian) and returns each derivative's largest absolute error: `Fx`, `Fu`,
+/// `Lx`, `Lu`, `Lxx`, `Lxu`, `Luu` at the running knot, `terminal Lx` and
+/// `terminal Lxx` at the terminal one. Right derivatives give about 1e-8 or
+/// less on a well-scaled model.
+#[pyfunction]
+fn check_derivatives<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+    x: &Bound<'py, PyAny>,
+    u: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let raised = Raised::default();
+    let m = PyActionModel::new(model, raised.clone())?;
+    let x = convert::vector("x", x, m.state.nx())?;
+    let u = convert::vector("u", u, m.nu)?;
+    let errors = NumDiff::new(m).errors(&x, &u);
+    if let Some(e) = raised.lock().unwrap_or_else(|e| e.into_inner()).take() {
+        return Err(e);
+    }
+    let d = PyDict::new(py);
+    for (name, e) in errors.named() {
+        d.set_item(name, e)?;
+    }
+    Ok(d)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(check_derivatives, m)?)?;
+    Ok(())
 }

@@ -39,6 +39,8 @@ pub struct PyProblem {
     pub(crate) noise: Option<ProblemNoise>,
     /// What the simulator needs of a problem file with a robot.
     pub(crate) robot: Option<Arc<RobotPlay>>,
+    /// Whether some knots are Python models (evaluated on the calling thread).
+    python_models: bool,
 }
 
 /// A problem file's robot, contact frames and knot durations: what
@@ -112,6 +114,7 @@ impl PyProblem {
             raised: Raised::default(),
             noise,
             robot,
+            python_models: false,
         }
     }
 
@@ -184,8 +187,14 @@ impl PyProblem {
     }
 
     #[setter]
-    fn set_parallel(&self, parallel: bool) {
+    fn set_parallel(&self, parallel: bool) -> PyResult<()> {
+        if parallel && self.python_models {
+            return Err(PyValueError::new_err(
+                "parallel = True: this problem has Python action models, which run on the calling thread",
+            ));
+        }
         self.lock().set_parallel(parallel);
+        Ok(())
     }
 
     /// The names of the knots' models (`T + 1`, the terminal last).
@@ -336,14 +345,35 @@ fn load_problem(py: Python<'_>, path: &Bound<'_, PyAny>) -> PyResult<PyProblem> 
             names.join(", ")
         )));
     }
-    let built = py
-        .detach(|| Document::read(&path).and_then(|d| d.build()))
-        .map_err(|e| errors::spec_error(py, &e))?;
+    let models = crate::registry::PythonModels::new(py);
+    let built = py.detach(|| Document::read(&path).and_then(|d| d.build_with(&models.registry)));
+    let built = match built {
+        Ok(b) => b,
+        Err(e) => {
+            let err = errors::spec_error(py, &e);
+            // A Python model's failure: its exception is the cause.
+            if let Some(cause) = models.take_raised() {
+                err.set_cause(py, Some(cause));
+            }
+            return Err(err);
+        }
+    };
+    if let Some(e) = models.take_raised() {
+        return Err(e);
+    }
     let warn = py.import("warnings")?.getattr("warn")?;
     for w in &built.warnings {
         warn.call1((w.as_str(),))?;
     }
-    Ok(PyProblem::from_file(built, path))
+    let python_models = models.used();
+    let mut p = PyProblem::from_file(built, path);
+    if python_models {
+        // Python models need the GIL: their knots run on the calling thread.
+        p.raised = models.raised.clone();
+        p.python_models = true;
+        p.lock().set_parallel(false);
+    }
+    Ok(p)
 }
 
 /// A bundled problem, solved by FDDP with Crocoddyl's settings from its guess.
@@ -364,6 +394,7 @@ fn bundled(b: &crocus::bundled::Bundled) -> PyProblem {
         raised: Raised::default(),
         noise: None,
         robot: None,
+        python_models: false,
     }
 }
 
@@ -403,6 +434,7 @@ fn shooting_problem(
         raised,
         noise: None,
         robot: None,
+        python_models: true,
     })
 }
 

@@ -4,11 +4,11 @@
 
 use std::sync::{Arc, Mutex, MutexGuard};
 
-use crocus::dsl::spec::{Recursion, WarmStart};
+use crocus::dsl::spec::Recursion;
 use crocus::problem::ShootingProblem;
 use crocus::solver::{
-    Callback, Fddp, IterationRecord, OnBreakdown, SolveReport, SolveStatus, Solver, SolverChoice, SolverOptions,
-    SqpSettings, Verbose,
+    Callback, IterationRecord, OnBreakdown, SolveReport, SolveStatus, Solver, SolverChoice, SolverOptions, SqpSettings,
+    Verbose,
 };
 use numpy::IntoPyArray;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -481,23 +481,22 @@ impl PyRisk {
             }
         };
         let options = problem.options();
-        let (shooting, start) = match noise.warm_start() {
-            WarmStart::Fddp => {
-                let mut f = Fddp::with_options(problem.shooting(), options.clone());
-                let (xs, us) = problem.guess();
-                let r = py
-                    .detach(|| f.solve_from(&xs, &us, false))
-                    .map_err(|e| errors::solver_error(py, "the FDDP warm start", &e))?;
-                let start = ((f.xs().to_vec(), f.us().to_vec()), r.is_feasible);
-                (f.into_problem(), start)
-            }
-            WarmStart::None => (problem.shooting(), (problem.guess(), false)),
-        };
+        let (xs, us) = problem.guess();
+        let start = noise.start(problem.shooting(), &options, Some((xs.clone(), us.clone())), |f| {
+            py.detach(|| f.solve_from(&xs, &us, false))
+        });
+        let start = start.map_err(|e| errors::solver_error(py, "the FDDP warm start", &e))?;
         problem.check_raised()?;
-        let choice = noise.choice(&start.0 .0, sigma, recursion, on_breakdown).map_err(|e| {
+        let choice = noise.choice(&start.xs, sigma, recursion, on_breakdown).map_err(|e| {
             PyValueError::new_err(format!("{src}: the contact-uncertainty model failed at the start: {e}"))
         })?;
-        let base = PySolver::build_on(problem, shooting, choice, options, start)?;
+        let base = PySolver::build_on(
+            problem,
+            start.problem,
+            choice,
+            options,
+            ((start.xs, start.us), start.is_feasible),
+        )?;
         Ok(PyClassInitializer::from(base).add_subclass(PyRisk))
     }
 }

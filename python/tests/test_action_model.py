@@ -69,7 +69,18 @@ def test_finite_difference_check():
             data.Fx[0, 2] *= 2.0
 
     err = crocus.check_derivatives(Wrong(), [0.1, 0.2, 0.3], [1.0, 0.5])
+    assert set(err) == {"Fx", "Fu", "Lx", "Lu", "Lxx", "Lxu", "Luu", "terminal Lx", "terminal Lxx"}
     assert err["Fx"] > 1e-3 and err["Fu"] < 1e-6
+
+    with pytest.raises(ValueError, match="x: expected 3 numbers, got 2"):
+        crocus.check_derivatives(Unicycle(), [0.1, 0.2], [1.0, 0.5])
+
+    class Raising(Unicycle):
+        def calc(self, data, x, u):
+            raise ZeroDivisionError("calc failed")
+
+    with pytest.raises(ZeroDivisionError, match="calc failed"):
+        crocus.check_derivatives(Raising(), [0.1, 0.2, 0.3], [1.0, 0.5])
 
 
 def test_an_exception_in_calc_is_raised_not_a_crash():

@@ -32,7 +32,7 @@ def test_every_public_name_is_stubbed_and_documented():
     public = {n for n in dir(native) if not n.startswith("_")} | {"__version__"}
     assert public - top == set(), "names without a stub"
     assert {n for n in top if n not in ("ArrayLike", "Array", "FrameRef")} - public == set(), "stubs of missing names"
-    pure = {"ActionModel", "ActionData", "check_derivatives"}  # python/crocus/action.py
+    pure = {"ActionModel", "ActionData"}  # python/crocus/action.py
     assert set(crocus.__all__) <= public | pure
     for name in pure:
         obj = getattr(crocus, name)

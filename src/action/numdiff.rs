@@ -47,12 +47,19 @@ impl<M: ActionModel> NumDiff<M> {
     }
 
     /// The largest entry-wise difference `max |a − n|` between the wrapped
-    /// model's analytical derivatives and their finite differences: `Fx, Fu,
-    /// Lx, Lu, Lxx, Lxu, Luu` at the running knot `(x, u)`, `Lx, Lxx` (what
-    /// the solvers read) at the terminal knot `x` (`calc` then `calc_diff`
-    /// at the same point, as a solver calls them). About 1e-8 or less on a well-scaled model whose
+    /// model's analytical derivatives and their finite differences, over all
+    /// of [`Self::errors`]. About 1e-8 or less on a well-scaled model whose
     /// derivatives are right.
     pub fn max_error(&self, x: &[f64], u: &[f64]) -> f64 {
+        self.errors(x, u).max()
+    }
+
+    /// Each derivative's largest entry-wise difference `max |a − n|` between
+    /// the wrapped model's analytical value and its finite difference: `Fx,
+    /// Fu, Lx, Lu, Lxx, Lxu, Luu` at the running knot `(x, u)`, and `Lx, Lxx`
+    /// (what the solvers read) at the terminal knot `x`; each after `calc`
+    /// then `calc_diff` at the same point, as a solver calls them.
+    pub fn errors(&self, x: &[f64], u: &[f64]) -> DerivativeErrors {
         let m = &self.inner;
         let (mut da, mut dn) = (m.create_data(), self.create_data());
         let (mut wa, mut wn) = (m.create_workspace(), self.create_workspace());
@@ -60,36 +67,56 @@ impl<M: ActionModel> NumDiff<M> {
         m.calc_diff(&mut da, &mut wa, x, u);
         self.calc(&mut dn, &mut wn, x, u);
         self.calc_diff(&mut dn, &mut wn, x, u);
-        let running = max_difference(&da, &dn);
+        let vector = |a: &[f64], b: &[f64]| a.iter().zip(b).fold(0.0, |e, (p, q)| worst(e, (p - q).abs()));
+        let running = [
+            max_abs_difference(da.Fx.as_ref(), dn.Fx.as_ref()),
+            max_abs_difference(da.Fu.as_ref(), dn.Fu.as_ref()),
+            vector(&da.Lx, &dn.Lx),
+            vector(&da.Lu, &dn.Lu),
+            max_abs_difference(da.Lxx.as_ref(), dn.Lxx.as_ref()),
+            max_abs_difference(da.Lxu.as_ref(), dn.Lxu.as_ref()),
+            max_abs_difference(da.Luu.as_ref(), dn.Luu.as_ref()),
+        ];
         m.calc_terminal(&mut da, &mut wa, x);
         m.calc_diff_terminal(&mut da, &mut wa, x);
         self.calc_terminal(&mut dn, &mut wn, x);
         self.calc_diff_terminal(&mut dn, &mut wn, x);
-        // What the solvers read of a terminal knot: `Lx`, `Lxx`.
-        let mut terminal = max_abs_difference(da.Lxx.as_ref(), dn.Lxx.as_ref());
-        for (p, q) in da.Lx.iter().zip(&dn.Lx) {
-            terminal = terminal.max((p - q).abs());
-        }
-        running.max(terminal)
+        let terminal = [
+            vector(&da.Lx, &dn.Lx),
+            max_abs_difference(da.Lxx.as_ref(), dn.Lxx.as_ref()),
+        ];
+        DerivativeErrors { running, terminal }
     }
 }
 
-/// `max |a − b|` over the derivatives `Fx, Fu, Lx, Lu, Lxx, Lxu, Luu` of two data.
-pub fn max_difference(a: &ActionData, b: &ActionData) -> f64 {
-    let mut m = 0.0f64;
-    for (p, q) in [
-        (&a.Fx, &b.Fx),
-        (&a.Fu, &b.Fu),
-        (&a.Lxx, &b.Lxx),
-        (&a.Lxu, &b.Lxu),
-        (&a.Luu, &b.Luu),
-    ] {
-        m = m.max(max_abs_difference(p.as_ref(), q.as_ref()));
+/// What [`NumDiff::errors`] finds: each derivative's `max |analytical −
+/// finite difference|`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DerivativeErrors {
+    /// `Fx, Fu, Lx, Lu, Lxx, Lxu, Luu` at the running knot ([`Self::RUNNING`]).
+    pub running: [f64; 7],
+    /// `Lx, Lxx` at the terminal knot.
+    pub terminal: [f64; 2],
+}
+
+impl DerivativeErrors {
+    /// The names of [`Self::running`]'s entries.
+    pub const RUNNING: [&'static str; 7] = ["Fx", "Fu", "Lx", "Lu", "Lxx", "Lxu", "Luu"];
+    /// The names of [`Self::terminal`]'s entries.
+    pub const TERMINAL: [&'static str; 2] = ["terminal Lx", "terminal Lxx"];
+
+    /// Every entry with its name, running then terminal.
+    pub fn named(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
+        Self::RUNNING
+            .into_iter()
+            .zip(self.running)
+            .chain(Self::TERMINAL.into_iter().zip(self.terminal))
     }
-    for (p, q) in a.Lx.iter().zip(&b.Lx).chain(a.Lu.iter().zip(&b.Lu)) {
-        m = m.max((p - q).abs());
+
+    /// The largest of them (NaN if any is).
+    pub fn max(&self) -> f64 {
+        self.named().fold(0.0, |m, (_, e)| worst(m, e))
     }
-    m
 }
 
 impl<M: ActionModel> NumDiff<M> {
@@ -226,8 +253,17 @@ fn max_abs_difference(a: crate::linalg::MatRef<'_, f64>, b: crate::linalg::MatRe
     let mut m = 0.0f64;
     for j in 0..a.ncols() {
         for i in 0..a.nrows() {
-            m = m.max((a[(i, j)] - b[(i, j)]).abs());
+            m = worst(m, (a[(i, j)] - b[(i, j)]).abs());
         }
     }
     m
+}
+
+/// The larger of two errors, NaN if either is (`f64::max` would drop a NaN).
+fn worst(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
 }

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use crocus::dsl::spec::{Init, Recursion, SolverKind, WarmStart};
 use crocus::dsl::{Document, Problem};
 use crocus::report::Solution;
-use crocus::solver::{Fddp, OnBreakdown, RiskRecursion, SolveReport, Solver, SolverOptions, Verbose};
+use crocus::solver::{OnBreakdown, RiskRecursion, SolveReport, Solver, SolverOptions, Verbose};
 
 use super::solve;
 
@@ -137,28 +137,24 @@ pub fn solve(args: &SolveArgs<'_>) -> ExitCode {
         }
         Some((noise, sigma, recursion)) => {
             // The start: FDDP's solution (the paper's protocol) or the guess.
-            let (problem, (xs, us, feasible)) = match noise.warm_start() {
-                WarmStart::Fddp => {
-                    if !args.quiet {
-                        println!("warm start: FDDP from the initial guess");
-                    }
-                    let mut f = Fddp::with_options(problem, o.clone());
-                    if !args.quiet {
-                        f.add_callback(Box::new(Verbose::new()));
-                    }
-                    let r = match solve::run(&mut f, |_| guess.map(|(xs, us)| (xs, us, false))) {
-                        Ok(r) => r,
-                        Err(e) => {
-                            eprintln!("error: the FDDP warm start failed on `{name}`: {e}");
-                            return ExitCode::from(1);
-                        }
-                    };
-                    let start = (f.xs().to_vec(), f.us().to_vec(), r.is_feasible);
-                    (f.into_problem(), start)
+            let fddp_guess = guess.clone();
+            let start = noise.start(problem, &o, guess, |f| {
+                if !args.quiet {
+                    println!("warm start: FDDP from the initial guess");
+                    f.add_callback(Box::new(Verbose::new()));
                 }
-                WarmStart::None => {
-                    let (xs, us) = guess.unwrap_or_else(|| problem.zero_trajectory());
-                    (problem, (xs, us, false))
+                solve::run(f, |_| fddp_guess.map(|(xs, us)| (xs, us, false)))
+            });
+            let crocus::dsl::RiskStart {
+                problem,
+                xs,
+                us,
+                is_feasible: feasible,
+            } = match start {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("error: the FDDP warm start failed on `{name}`: {e}");
+                    return ExitCode::from(1);
                 }
             };
             let on_breakdown = args.on_breakdown.unwrap_or(noise.on_breakdown());

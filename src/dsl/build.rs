@@ -171,7 +171,7 @@ impl Problem {
 }
 
 /// An initial guess: states (T + 1) and controls (T).
-pub type Guess = (Vec<Vec<f64>>, Vec<Vec<f64>>);
+pub type Guess = crate::problem::Trajectory;
 
 /// The solver of `kind` when it needs nothing but the problem (and, for
 /// the constrained solver, `sqp`); `None` for the risk-sensitive solver,
@@ -685,7 +685,11 @@ impl<'a> Builder<'a> {
             let hint = hint_or_list(&m.model.value, &names).replace("known keys", "registered models");
             return Err(self.err(
                 m.model.pos,
-                format!("{path}.model: no model named '{}'{hint}", m.model.value),
+                format!(
+                    "{path}.model: no model named '{}'{hint} (a model written in Python is named after \
+                     `crocus.register_model`, and the file loaded from Python)",
+                    m.model.value
+                ),
             ));
         };
         let args = ModelArgs {

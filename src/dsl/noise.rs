@@ -27,7 +27,8 @@ use crate::noise::{
     landing_window, Channel, ContactModel, ContactNoise, ContactNoiseError, FootVariances, KnotContacts, Measurement,
     MeasurementForm, Noise,
 };
-use crate::solver::OnBreakdown;
+use crate::problem::{ShootingProblem, Trajectory};
+use crate::solver::{Fddp, OnBreakdown, SolveReport, Solver, SolverError, SolverOptions};
 
 /// The uncertainty of a problem file (`solver.noise`), built against the
 /// problem (see the module documentation).
@@ -156,10 +157,57 @@ impl ProblemNoise {
         })
     }
 
+    /// The start of the risk-sensitive solve that the file asks for
+    /// (`solver.warm_start`). With `fddp` (the paper's protocol) an FDDP
+    /// solver with `options` on `problem` is handed to `run`, which solves it
+    /// (from the guess, with whatever progress output the caller wants) and
+    /// the start is FDDP's solution; with `none` it is `guess` (the
+    /// problem's zero trajectory if `None`), not feasible. `crocus solve`
+    /// and the Python package start this way.
+    pub fn start(
+        &self,
+        problem: ShootingProblem,
+        options: &SolverOptions,
+        guess: Option<Trajectory>,
+        run: impl FnOnce(&mut Fddp) -> Result<SolveReport, SolverError>,
+    ) -> Result<RiskStart, SolverError> {
+        match self.warm_start {
+            WarmStart::Fddp => {
+                let mut f = Fddp::with_options(problem, options.clone());
+                let report = run(&mut f)?;
+                let (xs, us) = (f.xs().to_vec(), f.us().to_vec());
+                Ok(RiskStart {
+                    problem: f.into_problem(),
+                    xs,
+                    us,
+                    is_feasible: report.is_feasible,
+                })
+            }
+            WarmStart::None => {
+                let (xs, us) = guess.unwrap_or_else(|| problem.zero_trajectory());
+                Ok(RiskStart {
+                    problem,
+                    xs,
+                    us,
+                    is_feasible: false,
+                })
+            }
+        }
+    }
+
     /// A description of the noise, as `crocus check` prints it.
     pub fn summary(&self) -> &str {
         &self.summary
     }
+}
+
+/// Where a risk-sensitive solve starts ([`ProblemNoise::start`]): the
+/// problem back, and the trajectory `(xs, us)` with its feasibility.
+pub struct RiskStart {
+    pub problem: ShootingProblem,
+    pub xs: Vec<Vec<f64>>,
+    pub us: Vec<Vec<f64>>,
+    pub is_feasible: bool,
 }
 
 fn measurement_form(f: FormSpec) -> MeasurementForm {

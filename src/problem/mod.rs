@@ -59,6 +59,9 @@ pub enum ProblemError {
 
 type KnotArgs<'a> = (&'a mut Box<dyn Node>, (&'a Vec<f64>, &'a Vec<f64>));
 
+/// A trajectory `(xs, us)`: `T + 1` states and `T` controls.
+pub type Trajectory = (Vec<Vec<f64>>, Vec<Vec<f64>>);
+
 /// An optimal-control problem in shooting form.
 pub struct ShootingProblem {
     x0: Vec<f64>,
@@ -406,7 +409,7 @@ impl ShootingProblem {
     }
 
     /// Allocates `T + 1` zero states (`State::zero`) and `T` zero controls.
-    pub fn zero_trajectory(&self) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    pub fn zero_trajectory(&self) -> Trajectory {
         let mut xs: Vec<Vec<f64>> = self.running.iter().map(|n| n.state().zero()).collect();
         xs.push(self.terminal.state().zero());
         let us = self.running.iter().map(|n| vec![0.0; n.nu()]).collect();

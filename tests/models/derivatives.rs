@@ -134,4 +134,21 @@ fn numdiff_detects_a_wrong_derivative() {
         check_action_derivatives(&Wrong(Unicycle::new()), &[0.1, 0.2, 0.3], &[1.0, 0.5], TOL, true)
     });
     assert!(r.is_err(), "a 0.1 % error in Fu must be detected");
+
+    // `errors` names the wrong derivative, and only it.
+    let e = crocus::action::numdiff::NumDiff::new(Wrong(Unicycle::new())).errors(&[0.1, 0.2, 0.3], &[1.0, 0.5]);
+    for (name, err) in e.named() {
+        if name == "Fu" {
+            assert!(err > 1e-5, "Fu: {err}");
+        } else {
+            assert!(err < TOL, "{name}: {err}");
+        }
+    }
+    assert_eq!(e.max(), e.running[1]);
+    // A NaN error is not hidden by the maximum.
+    let nan = crocus::action::numdiff::DerivativeErrors {
+        running: [0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0],
+        terminal: [1.0, 0.0],
+    };
+    assert!(nan.max().is_nan());
 }
