@@ -118,6 +118,7 @@ class RiskSensitive(Solver):
     def __init__(
         self,
         problem: Problem,
+        noise: Optional[Dict[str, Any]] = None,
         sigma: Optional[float] = None,
         recursion: Optional[str] = None,
         on_breakdown: Optional[str] = None,

@@ -17,6 +17,7 @@ mod multibody;
 mod problem;
 mod registry;
 mod solver;
+mod tree;
 
 /// crocus's native module.
 #[pymodule]

@@ -5,7 +5,7 @@ use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use crocus::dsl::spec::SolverKind;
-use crocus::dsl::{Document, Guess, Problem, ProblemNoise};
+use crocus::dsl::{Document, Guess, NoiseTarget, Problem, ProblemNoise};
 use crocus::problem::ShootingProblem;
 use crocus::solver::{SolverOptions, SqpSettings};
 use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
@@ -41,6 +41,9 @@ pub struct PyProblem {
     pub(crate) robot: Option<Arc<RobotPlay>>,
     /// Whether some knots are Python models (evaluated on the calling thread).
     python_models: bool,
+    /// What a noise given to `RiskSensitive(noise=…)` is built against (a
+    /// file's robot, phases and solver settings; `None`: a plain problem).
+    noise_target: Option<NoiseTarget>,
 }
 
 /// A problem file's robot, contact frames and knot durations: what
@@ -95,6 +98,7 @@ impl PyProblem {
             }
             _ => None,
         };
+        let noise_target = Some(built.noise_target());
         let Problem {
             name,
             problem,
@@ -115,6 +119,20 @@ impl PyProblem {
             noise,
             robot,
             python_models: false,
+            noise_target,
+        }
+    }
+
+    /// What a noise given as a dict is built against: the file's robot,
+    /// phases and solver settings, or (other problems) the sizes alone.
+    pub(crate) fn noise_target(&self) -> NoiseTarget {
+        match &self.noise_target {
+            Some(t) => t.clone(),
+            None => {
+                let (xs, _) = self.guess();
+                let p = self.lock();
+                NoiseTarget::plain(p.horizon(), p.ndx(), xs)
+            }
         }
     }
 
@@ -395,6 +413,7 @@ fn bundled(b: &crocus::bundled::Bundled) -> PyProblem {
         noise: None,
         robot: None,
         python_models: false,
+        noise_target: None,
     }
 }
 
@@ -435,6 +454,7 @@ fn shooting_problem(
         noise: None,
         robot: None,
         python_models: true,
+        noise_target: None,
     })
 }
 

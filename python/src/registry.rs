@@ -12,15 +12,15 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
-use crocus::dsl::tree::{Node, TreeError, Value};
+use crocus::dsl::tree::{TreeError, Value};
 use crocus::dsl::Registry;
 use crocus::problem::KnotModel;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyCFunction, PyDict, PyList, PyTuple};
-use pyo3::IntoPyObjectExt;
+use pyo3::types::{PyCFunction, PyDict, PyTuple};
 
 use crate::model::{PyActionModel, Raised};
+use crate::tree::to_python;
 
 /// A registered Python model: its name, description and factory.
 struct Entry {
@@ -107,31 +107,6 @@ fn describe(py: Python<'_>, e: &PyErr) -> String {
         .name()
         .map_or_else(|_| "Exception".to_string(), |n| n.to_string());
     format!("{kind}: {}", e.value(py))
-}
-
-/// A YAML value as Python: None, bool, int, float, str, list, dict.
-fn to_python(py: Python<'_>, n: &Node) -> PyResult<Py<PyAny>> {
-    match &n.value {
-        Value::Null => Ok(py.None()),
-        Value::Bool(b) => b.into_py_any(py),
-        Value::Int(i) => i.into_py_any(py),
-        Value::Float(x) => x.into_py_any(py),
-        Value::Str(s) => s.into_py_any(py),
-        Value::Seq(items) => {
-            let l = PyList::empty(py);
-            for i in items {
-                l.append(to_python(py, i)?)?;
-            }
-            l.into_py_any(py)
-        }
-        Value::Map(entries) => {
-            let d = PyDict::new(py);
-            for (k, v) in entries {
-                d.set_item(&k.name, to_python(py, v)?)?;
-            }
-            d.into_py_any(py)
-        }
-    }
 }
 
 /// Registers a Python action model under `name`, for problem files loaded

@@ -421,37 +421,54 @@ solver_class!(
 
 /// The risk-sensitive solver with the noise of the problem file's
 /// `solver.noise` section (the paper's measurement and contact uncertainty),
-/// as `crocus solve --solver risk_sensitive` builds it: `sigma` and the
-/// `recursion` (`"exact"`, `"ral2021"`, `"whittle"`) and `on_breakdown`
-/// (`"fail"`, `"keep_last_gains"`, ral2021 only) from the file unless given.
-/// When the file asks for its warm start (`warm_start: fddp`, the paper's
-/// protocol) the constructor first solves FDDP from the file's guess; the
-/// noise is built at that start, and `solve()` without arguments starts
-/// there.
+/// as `crocus solve --solver risk_sensitive` builds it, or with `noise`, a
+/// dict of that section's keys (`{"process": 1e-4, "initial": [...],
+/// "measurement": {"form": "predictor", "jacobian": [[...]], "covariance":
+/// [...]}}`, numbers, lists or numpy arrays; the contact models need a
+/// problem file's robot); `sigma` and the `recursion` (`"exact"`,
+/// `"ral2021"`, `"whittle"`) and `on_breakdown` (`"fail"`,
+/// `"keep_last_gains"`, ral2021 only) from the file unless given. When the
+/// file asks for its warm start (`warm_start: fddp`, the paper's protocol,
+/// and the default) the constructor first solves FDDP from the problem's
+/// guess; the noise is built at that start, and `solve()` without
+/// arguments starts there.
 #[pyclass(name = "RiskSensitive", module = "crocus", extends = PySolver, frozen)]
 pub struct PyRisk;
 
 #[pymethods]
 impl PyRisk {
     #[new]
-    #[pyo3(signature = (problem, sigma=None, recursion=None, on_breakdown=None))]
+    #[pyo3(signature = (problem, noise=None, sigma=None, recursion=None, on_breakdown=None))]
     fn new(
         py: Python<'_>,
         problem: &PyProblem,
+        noise: Option<&Bound<'_, PyAny>>,
         sigma: Option<f64>,
         recursion: Option<&str>,
         on_breakdown: Option<&str>,
     ) -> PyResult<PyClassInitializer<Self>> {
         let src = &problem.source;
-        let Some(noise) = problem.noise.as_ref() else {
+        let given = match noise {
+            Some(n) => {
+                let node = crate::tree::to_node("noise", n)?;
+                let built = problem
+                    .noise_target()
+                    .build(&node, "RiskSensitive(noise=...)")
+                    .map_err(|e| PyValueError::new_err(e.to_string()))?;
+                Some(built)
+            }
+            None => None,
+        };
+        let Some(noise) = given.as_ref().or(problem.noise.as_ref()) else {
             return Err(PyValueError::new_err(format!(
-                "{src}: the problem has no `solver.noise` section; the risk-sensitive solver needs the \
-                 uncertainty it plans against (see the book's problem file reference)"
+                "{src}: the problem has no `solver.noise` section; give the uncertainty the risk-sensitive \
+                 solver plans against: RiskSensitive(problem, noise={{\"process\": ...}}) (the section's \
+                 keys, see the book's problem file reference)"
             )));
         };
         let Some(sigma) = sigma.or(noise.sigma()) else {
             return Err(PyValueError::new_err(format!(
-                "{src}: the file gives no `solver.sigma`; give the risk sensitivity: RiskSensitive(problem, sigma=...)"
+                "{src}: no `solver.sigma` in the file; give the risk sensitivity: RiskSensitive(problem, sigma=...)"
             )));
         };
         if !sigma.is_finite() {

@@ -101,6 +101,23 @@ pub struct RobotSource {
 }
 
 impl Problem {
+    /// What its `solver.noise` section is built against, to build another
+    /// noise for it ([`super::NoiseTarget::build`]).
+    pub fn noise_target(&self) -> super::NoiseTarget {
+        let guess = match &self.guess {
+            Some((xs, _)) => xs.clone(),
+            None => vec![self.problem.x0().to_vec(); self.problem.horizon()],
+        };
+        super::NoiseTarget {
+            model: self.model.clone(),
+            phases: self.phases.clone(),
+            horizon: self.problem.horizon(),
+            ndx: self.problem.ndx(),
+            guess,
+            solver: self.solver.clone(),
+        }
+    }
+
     /// The duration of each running knot (s; 0 at an impulse), from the
     /// phases: what a simulator needs to play a policy back in time.
     /// `None` if a phase is an action model given by name.

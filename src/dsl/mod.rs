@@ -34,7 +34,7 @@ pub use crocus_spec::tree;
 use std::path::Path;
 
 pub use build::{build, plain_choice, Guess, Problem, RobotSource};
-pub use noise::{risk_recursion, ProblemNoise, RiskStart};
+pub use noise::{risk_recursion, NoiseTarget, ProblemNoise, RiskStart};
 pub use phases::PhaseSummary;
 pub use registry::{ModelArgs, ModelBuilder, Registry};
 pub use source::{Source, SpecError};

@@ -20,8 +20,10 @@ use std::sync::Arc;
 use super::phases::PhaseSummary;
 use super::robot::state_parts;
 use super::source::{Source, SpecError};
-use super::spec::{ContactNoiseKind, FormSpec, MeasurementSpec, Recursion, SolverSpec, Variances, WarmStart};
-use super::tree::At;
+use super::spec::{
+    ContactNoiseKind, FormSpec, MeasurementSpec, NoiseSpec, Recursion, SolverSpec, Variances, WarmStart,
+};
+use super::tree::{At, Node};
 use crate::multibody::Model;
 use crate::noise::{
     landing_window, Channel, ContactModel, ContactNoise, ContactNoiseError, FootVariances, KnotContacts, Measurement,
@@ -240,6 +242,55 @@ fn describe(v: &Variances) -> String {
                 .collect();
             format!("{{{}}}", parts.join(", "))
         }
+    }
+}
+
+/// What a `solver.noise` section is built against, kept apart from the
+/// file's build: the robot and phases (for the contact-uncertainty models),
+/// the sizes, the states of the initial guess, and the solver settings (σ,
+/// warm start, recursion). The Python package builds a noise given as a
+/// dict (`RiskSensitive(noise=…)`) this way, with the file's rules and
+/// messages.
+#[derive(Clone)]
+pub struct NoiseTarget {
+    pub(crate) model: Option<Arc<Model>>,
+    pub(crate) phases: Vec<PhaseSummary>,
+    pub(crate) horizon: usize,
+    pub(crate) ndx: usize,
+    pub(crate) guess: Vec<Vec<f64>>,
+    pub(crate) solver: SolverSpec,
+}
+
+impl NoiseTarget {
+    /// A problem of `horizon` knots in a tangent space of dimension `ndx`
+    /// without a robot (its knots built elsewhere), the solver's settings
+    /// the defaults; `guess` the states of its initial guess.
+    pub fn plain(horizon: usize, ndx: usize, guess: Vec<Vec<f64>>) -> Self {
+        Self {
+            model: None,
+            phases: Vec::new(),
+            horizon,
+            ndx,
+            guess,
+            solver: SolverSpec::default(),
+        }
+    }
+
+    /// The noise of the section `noise` (a `solver.noise` mapping), built
+    /// against this problem; errors name `label` as their file.
+    pub fn build(&self, noise: &Node, label: &str) -> Result<ProblemNoise, SpecError> {
+        let src = Source::from_text(label, "");
+        let mut solver = self.solver.clone();
+        solver.noise = Some(NoiseSpec::from_tree(noise, "noise").map_err(|e| src.tree_error(e))?);
+        let cx = Context {
+            src: &src,
+            model: self.model.as_ref(),
+            phases: &self.phases,
+            horizon: self.horizon,
+            ndx: self.ndx,
+            guess: &self.guess,
+        };
+        Ok(build(&solver, &cx)?.unwrap_or_else(|| unreachable!("the section is given")))
     }
 }
 

@@ -951,3 +951,67 @@ fn a_com_cost_needs_a_moving_mass() {
     assert!(e.contains("no moving mass") && e.contains("p.yaml:9:"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The `solver.noise` section of a file.
+fn noise_section(name: &str) -> crocus::dsl::Node {
+    let src = crocus::dsl::source::Source::read(path(name)).unwrap();
+    let tree = src.tree().unwrap();
+    let child = |n: &crocus::dsl::Node, key: &str| match &n.value {
+        crocus::dsl::Value::Map(entries) => entries.iter().find(|(k, _)| k.name == key).map(|(_, v)| v.clone()),
+        _ => None,
+    };
+    child(&child(&tree, "solver").unwrap(), "noise").unwrap()
+}
+
+/// A noise section built apart from its file ([`crocus::dsl::NoiseTarget`],
+/// what `RiskSensitive(noise=…)` in Python uses) against the file's problem
+/// is the file's noise: with the contact model on Solo12's swing (the
+/// robot, the phases, the guess's states) and with explicit matrices; a
+/// plain target (no robot) refuses the contact model by name.
+#[test]
+fn a_noise_section_built_apart_is_the_files() {
+    for name in ["solo12/swing_risk", "linear_gaussian"] {
+        let p = yaml(name);
+        let section = noise_section(name);
+        let apart = p
+            .noise_target()
+            .build(&section, "apart")
+            .unwrap_or_else(|e| panic!("{e}"));
+        let file = p.noise.as_ref().unwrap();
+        let (xs, _) = p.guess.clone().unwrap_or_else(|| p.problem.zero_trajectory());
+        assert_eq!(apart.noise(&xs).unwrap(), file.noise(&xs).unwrap(), "{name}");
+        assert_eq!(
+            (apart.sigma(), apart.recursion()),
+            (file.sigma(), file.recursion()),
+            "{name}"
+        );
+        assert_eq!(apart.summary(), file.summary(), "{name}");
+    }
+    let p = yaml("solo12/swing_risk");
+    let plain = crocus::dsl::NoiseTarget::plain(p.problem.horizon(), p.problem.ndx(), vec![]);
+    let e = plain
+        .build(&noise_section("solo12/swing_risk"), "RiskSensitive(noise=...)")
+        .err()
+        .expect("no robot");
+    let e = e.to_string();
+    assert!(
+        e.starts_with("RiskSensitive(noise=...):")
+            && e.contains("solver.noise.measurement.contact.model: the contact-uncertainty models need a `robot:`"),
+        "{e}"
+    );
+    // The sizes are the target's: the double integrator's noise does not fit Solo12.
+    let mismatch = plain
+        .build(&noise_section("linear_gaussian"), "apart")
+        .err()
+        .map(|e| e.to_string());
+    assert!(
+        mismatch.as_deref().is_some_and(|e| e.contains("ndx = 36")),
+        "{mismatch:?}"
+    );
+    // Without a file the solver settings are the defaults: no σ, the FDDP warm start.
+    let lg = yaml("linear_gaussian");
+    let plain = crocus::dsl::NoiseTarget::plain(lg.problem.horizon(), lg.problem.ndx(), vec![]);
+    let n = plain.build(&noise_section("linear_gaussian"), "apart").unwrap();
+    assert_eq!(n.sigma(), None);
+    assert_eq!(n.warm_start(), WarmStart::Fddp);
+}

@@ -750,6 +750,14 @@ pub struct SolverSpec {
     pub qp: Option<QpSpec>,
 }
 
+impl Default for SolverSpec {
+    /// The settings of a file without a `solver:` section: FDDP, 100
+    /// iterations, the rest unset (the solvers' defaults).
+    fn default() -> Self {
+        read::solver_defaults()
+    }
+}
+
 /// `solver.qp`: clarabel's settings in the constrained solver.
 #[derive(Clone, Debug, PartialEq)]
 pub struct QpSpec {
@@ -829,6 +837,14 @@ pub struct NoiseSpec {
     pub measurement: Option<MeasurementSpec>,
     /// The initial-state covariance `P₀` (`None`: known exactly).
     pub initial: Option<At<Variances>>,
+}
+
+impl NoiseSpec {
+    /// A `solver.noise` section read on its own (the Python package's
+    /// `RiskSensitive(noise=…)`); `what` names it in the errors.
+    pub fn from_tree(n: &Node, what: &str) -> crate::tree::Read<Self> {
+        read::noise(n, what)
+    }
 }
 
 /// The measurement form (`crocus::noise::MeasurementForm`).

@@ -241,8 +241,9 @@ fn contact_defaults(n: &Node) -> Read<ContactDefaults> {
     })
 }
 
-fn solver(n: Option<&Node>) -> Read<SolverSpec> {
-    let mut s = SolverSpec {
+/// The solver settings of a file without a `solver:` section.
+pub(super) fn solver_defaults() -> SolverSpec {
+    SolverSpec {
         kind: At::unplaced(SolverKind::Fddp),
         max_iter: At::unplaced(100),
         threshold: None,
@@ -255,7 +256,11 @@ fn solver(n: Option<&Node>) -> Read<SolverSpec> {
         noise: None,
         feasibility: None,
         qp: None,
-    };
+    }
+}
+
+fn solver(n: Option<&Node>) -> Read<SolverSpec> {
+    let mut s = solver_defaults();
     let Some(n) = n else { return Ok(s) };
     let f = n.fields("solver", SOLVER_KEYS)?;
     if let Some(w) = f.opt("kind", |n, w| n.word(w, SOLVER_KINDS))? {
@@ -425,7 +430,7 @@ fn variances(n: &Node, what: &str) -> Read<At<Variances>> {
     Ok(At::new(Variances::Scalar(x.value), x.pos))
 }
 
-fn noise(n: &Node, what: &str) -> Read<NoiseSpec> {
+pub(super) fn noise(n: &Node, what: &str) -> Read<NoiseSpec> {
     // The contact models are measurement noise (paper eq. 24): say where they go.
     if let Value::Map(entries) = &n.value {
         if let Some((k, _)) = entries.iter().find(|(k, _)| k.name == "contact") {

@@ -1,9 +1,9 @@
-"""A problem file that names an action model written in Python: register
-the model with `crocus.register_model`, and `model: {type: NAME, ...}` in a
-YAML phase builds it with the phase's parameters. Run from the repository
-root after `pip install ./python`:
+"""An action model written in Python, solved by crocus's Rust solvers: in a
+shooting problem built in Python, and named in a problem file
+(examples/python/unicycle.yaml) after `crocus.register_model`. Run from the
+repository root after `pip install ./python`:
 
-    python examples/python/registered_model.py [--plot path.png]
+    python examples/python/python_model.py [--plot path.png]
 
 The book's chapter "crocus from Python" shows this file; CI runs it.
 """
@@ -19,9 +19,8 @@ parser.add_argument("--plot", help="write the unicycle's path to this PNG (needs
 args = parser.parse_args()
 
 
-# ANCHOR: register
-@crocus.register_model("python_unicycle")
-class PythonUnicycle(crocus.ActionModel):
+# ANCHOR: model
+class Unicycle(crocus.ActionModel):
     """Crocoddyl's unicycle: (x, y, θ) driven by speed and turn rate, quadratic cost."""
 
     def __init__(self, dt=0.1, state_weight=10.0, control_weight=1.0):
@@ -43,21 +42,32 @@ class PythonUnicycle(crocus.ActionModel):
         data.Lxx[:] = self.wx**2 * np.eye(3)
         data.Luu[:] = self.wu**2 * np.eye(2)
         data.Lxu[:] = 0.0
+# ANCHOR_END: model
 
 
-problem = crocus.load_problem("examples/python/unicycle.yaml")
-print(problem.knot_names[:2], "...")       # ['PythonUnicycle', 'PythonUnicycle'] ...
-solver = crocus.DDP(problem)
+# ANCHOR: problem
+m = Unicycle()
+solver = crocus.DDP(crocus.ShootingProblem([-1.0, -1.0, 1.0], [m] * 20, m))
 solver.solve()
 print(f"Python unicycle: {solver.iterations} iterations, cost {solver.cost:.12f}")
+print("largest derivative error:", max(crocus.check_derivatives(m, [0.3, -0.2, 0.5], [1.0, 0.4]).values()))
+# ANCHOR_END: problem
+
+# ANCHOR: register
+crocus.register_model("python_unicycle", Unicycle)   # or @crocus.register_model("python_unicycle") above the class
+problem = crocus.load_problem("examples/python/unicycle.yaml")
+print(problem.knot_names[:2], "...")                 # ['Unicycle', 'Unicycle'] ...
+from_file = crocus.DDP(problem)
+from_file.solve()
+print(f"from the file:   {from_file.iterations} iterations, cost {from_file.cost:.12f}")
 # ANCHOR_END: register
 
 # The same problem with crocus's Rust unicycle (problems/unicycle.yaml).
 rust = crocus.DDP(crocus.load_problem("problems/unicycle.yaml"))
 rust.solve()
 print(f"Rust unicycle:   {rust.iterations} iterations, cost {rust.cost:.12f}")
-assert solver.iterations == rust.iterations and abs(solver.cost - rust.cost) <= 1e-12 * rust.cost
-print("largest derivative error:", max(crocus.check_derivatives(PythonUnicycle(), [0.3, -0.2, 0.5], [1.0, 0.4]).values()))
+for s in [solver, from_file]:
+    assert s.iterations == rust.iterations and abs(s.cost - rust.cost) <= 1e-12 * rust.cost
 
 if args.plot:
     import matplotlib
