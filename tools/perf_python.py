@@ -12,7 +12,7 @@ ratios of interleaved runs mean anything).
    subclass solved by Crocoddyl's DDP, time per iteration.
 
 Usage (a virtualenv with crocus, crocoddyl==3.2.1, pin==4.0.0; see tools/README.md):
-    .venv/bin/python tools/perf_python.py target/release/crocus [--rounds R]
+    .venv/bin/python tools/perf_python.py target/release/crocus [--rounds R] [--repeats N]
 """
 import argparse
 import os
@@ -96,6 +96,7 @@ def main():
     ap.add_argument("binary")
     ap.add_argument("--rounds", type=int, default=7)
     ap.add_argument("--knots", type=int, default=100)
+    ap.add_argument("--repeats", type=int, default=3, help="runs of each side per round (the fastest counts)")
     a = ap.parse_args()
 
     problem = crocus.load_problem(TROT)
@@ -105,30 +106,38 @@ def main():
     x0 = np.array([-1.0, -1.0, 1.0])
     T = a.knots
 
-    rows = {"trot python": [], "trot rust": [], "unicycle crocus": [], "unicycle crocoddyl": []}
-    its = {}
-    for r in range(a.rounds):
-        ms, n = time_trot_python(problem, guess)
-        rows["trot python"].append(ms)
-        its["trot python"] = n
-        ms, n = time_trot_cli(a.binary)
-        rows["trot rust"].append(ms)
-        its["trot rust"] = n
-
+    def unicycle_crocus():
         m = CrocusUnicycle()
         s = crocus.DDP(crocus.ShootingProblem(x0, [m] * T, m))
         t = time.perf_counter()
         s.solve()
-        rows["unicycle crocus"].append((time.perf_counter() - t) * 1e3 / s.iterations)
-        its["unicycle crocus"] = s.iterations
+        return (time.perf_counter() - t) * 1e3 / s.iterations, s.iterations
 
+    def unicycle_crocoddyl():
         c = CUnicycle()
-        p = crocoddyl.ShootingProblem(x0, [c] * T, c)
-        d = crocoddyl.SolverDDP(p)
+        d = crocoddyl.SolverDDP(crocoddyl.ShootingProblem(x0, [c] * T, c))
         t = time.perf_counter()
         d.solve()
-        rows["unicycle crocoddyl"].append((time.perf_counter() - t) * 1e3 / (d.iter + 1))
-        its["unicycle crocoddyl"] = d.iter + 1
+        return (time.perf_counter() - t) * 1e3 / (d.iter + 1), d.iter + 1
+
+    runs = {
+        "trot python": lambda: time_trot_python(problem, guess),
+        "trot rust": lambda: time_trot_cli(a.binary),
+        "unicycle crocus": unicycle_crocus,
+        "unicycle crocoddyl": unicycle_crocoddyl,
+    }
+    rows = {k: [] for k in runs}
+    its = {}
+    for r in range(a.rounds):
+        # Each side `repeats` times, alternating, and the fastest of each in
+        # the round: the round's pair ran within a second or two.
+        best = {k: float("inf") for k in runs}
+        for _ in range(a.repeats):
+            for k, run in runs.items():
+                ms, its[k] = run()
+                best[k] = min(best[k], ms)
+        for k in runs:
+            rows[k].append(best[k])
         print(f"round {r + 1}/{a.rounds}", file=sys.stderr)
 
     med = {k: statistics.median(v) for k, v in rows.items()}
@@ -139,8 +148,8 @@ def main():
         print(f"| {k} | {its[k]} | {med[k]:.3f}{unit} |")
 
     def paired(a, b):
-        # The ratio of each round's pair (the two ran seconds apart), so that
-        # the machine's drift between rounds cancels: its median and range.
+        # The ratio of each round's pair (the two ran within seconds), so
+        # that the machine's drift between rounds cancels: its median and range.
         r = [x / y for x, y in zip(rows[a], rows[b])]
         best = min(rows[a]) / min(rows[b])
         return f"{statistics.median(r):.3f} (rounds {min(r):.3f}-{max(r):.3f}; best of each {best:.3f})"

@@ -3,7 +3,8 @@
 //! re-exports it; its type stubs are python/crocus/_crocus.pyi.
 //!
 //! Every long call (a solve, a rollout over the horizon) releases the GIL, so
-//! that Python threads can run several at once. Arrays go in as anything
+//! that Python threads can run several at once (but the solve of a problem
+//! of Python models, which need it at every call). Arrays go in as anything
 //! numpy converts to float64 and are checked for shape and finiteness before
 //! they reach crocus; they come out as new float64 arrays.
 

@@ -40,7 +40,7 @@ pub struct PyProblem {
     /// What the simulator needs of a problem file with a robot.
     pub(crate) robot: Option<Arc<RobotPlay>>,
     /// Whether some knots are Python models (evaluated on the calling thread).
-    python_models: bool,
+    pub(crate) python_models: bool,
     /// What a noise given to `RiskSensitive(noise=…)` is built against (a
     /// file's robot, phases and solver settings; `None`: a plain problem).
     noise_target: Option<NoiseTarget>,

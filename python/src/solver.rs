@@ -37,6 +37,8 @@ pub struct PySolver {
     start: Mutex<(Guess, bool)>,
     /// The problem file's robot, for `crocus.simulate`.
     robot: Option<Arc<RobotPlay>>,
+    /// Whether the problem has Python models (a solve then keeps the GIL).
+    python_models: bool,
 }
 
 #[derive(Default)]
@@ -111,6 +113,7 @@ impl PySolver {
             raised: problem.raised.clone(),
             start: Mutex::new(start),
             robot: problem.robot.clone(),
+            python_models: problem.python_models,
         })
     }
 
@@ -137,7 +140,14 @@ impl PySolver {
         let mut s = self.lock();
         let name = s.name();
         let solver = &mut **s;
-        let result = py.detach(|| solver.solve_from(&xs, &us, feasible));
+        // A problem of Python models keeps the GIL (its models take it at
+        // every call; Python's own switching still lets other threads run
+        // while they do); any other releases it for the whole solve.
+        let result = if self.python_models {
+            solver.solve_from(&xs, &us, feasible)
+        } else {
+            py.detach(|| solver.solve_from(&xs, &us, feasible))
+        };
         if let Some(e) = self.raised.lock().unwrap_or_else(|e| e.into_inner()).take() {
             return Err(e);
         }
