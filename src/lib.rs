@@ -15,6 +15,7 @@
 //! | [`gait`] | quadruped gait problems (trot, jump, swing) as Crocoddyl builds them |
 //! | [`noise`] | process and measurement noise, initial-state uncertainty, per knot |
 //! | [`solver`] | DDP, FDDP, Box-FDDP, the risk-sensitive solver and the constrained SQP |
+//! | [`mpc`] | model-predictive control: a receding horizon over a plan, shifted and warm-started |
 //! | [`plan`] | reference motions: contact plans and the centroidal momentum planner |
 //! | [`dsl`] | problem files (YAML) and the `problem!` macro's schema, checked against the robot |
 //! | [`sim`] | the penalty-contact simulator and policy playback |
@@ -54,6 +55,8 @@ pub mod experiment;
 pub mod gait;
 // The one module with `unsafe` code (kernels; each block has a `SAFETY:` note).
 pub mod linalg;
+#[forbid(unsafe_code)]
+pub mod mpc;
 #[forbid(unsafe_code)]
 pub mod multibody;
 #[forbid(unsafe_code)]

@@ -564,8 +564,58 @@ fn multibody_action_models_do_not_allocate() {
     }
 }
 
+/// A receding-horizon tick (`crocus::mpc`): shifting the window, the warm
+/// start, the solve and the kept policy allocate nothing after the first
+/// ticks, on random LQR knots and on Solo12's tracking trot (serial).
+fn mpc_ticks_do_not_allocate() {
+    use crocus::mpc::{Mpc, MpcSettings};
+    use crocus::solver::{SolverChoice, SolverOptions};
+    let lqr = {
+        let mut b = ShootingProblem::builder(vec![0.3, -0.2, 0.1, 0.5]);
+        for k in 0..60 {
+            b = b.running(Arc::new(Lqr::random(4, 2, 100 + k)));
+        }
+        b.terminal(Arc::new(Lqr::random(4, 2, 7))).unwrap()
+    };
+    let (lx, lu) = lqr.zero_trajectory();
+    let trot = crocus::dsl::load(format!(
+        "{}/problems/solo12/trot_tracking.yaml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let (tx, tu) = trot.guess.clone().unwrap();
+    for (name, mut plan, (xs, us), horizon, max_iter) in [
+        ("LQR", lqr, (lx, lu), 20, 3),
+        ("Solo12 tracking trot", trot.problem, (tx, tu), 40, 2),
+    ] {
+        plan.set_parallel(false);
+        let x0 = plan.x0().to_vec();
+        let settings = MpcSettings { horizon, max_iter };
+        let mut m = Mpc::new(
+            plan,
+            (&xs, &us),
+            SolverChoice::Fddp,
+            SolverOptions::default(),
+            &settings,
+        )
+        .unwrap();
+        let mut x = x0;
+        let ticks = |m: &mut Mpc, x: &mut Vec<f64>, n: usize| {
+            for _ in 0..n {
+                m.step(x).unwrap();
+                x.copy_from_slice(&m.policy().xs[1]);
+            }
+        };
+        ticks(&mut m, &mut x, 3);
+        let before = count();
+        ticks(&mut m, &mut x, 10);
+        assert_eq!(count() - before, 0, "{name}: MPC ticks allocated");
+    }
+}
+
 fn main() {
-    let tests: [(&str, fn()); 5] = [
+    let tests: [(&str, fn()); 6] = [
+        ("mpc_ticks_do_not_allocate", mpc_ticks_do_not_allocate),
         (
             "multibody_action_models_do_not_allocate",
             multibody_action_models_do_not_allocate,

@@ -62,6 +62,13 @@ type KnotArgs<'a> = (&'a mut Box<dyn Node>, (&'a Vec<f64>, &'a Vec<f64>));
 /// A trajectory `(xs, us)`: `T + 1` states and `T` controls.
 pub type Trajectory = (Vec<Vec<f64>>, Vec<Vec<f64>>);
 
+/// A problem's initial state and knots ([`ShootingProblem::into_knots`]).
+pub struct Knots {
+    pub x0: Vec<f64>,
+    pub running: Vec<Box<dyn Node>>,
+    pub terminal: Box<dyn Node>,
+}
+
 /// An optimal-control problem in shooting form.
 pub struct ShootingProblem {
     x0: Vec<f64>,
@@ -209,6 +216,25 @@ impl ShootingProblem {
         }
     }
 
+    /// A problem of knots already made (their models and data), checked as
+    /// [`Self::builder`]'s; [`Self::into_knots`] takes a problem apart.
+    pub fn from_knots(
+        x0: Vec<f64>,
+        running: Vec<Box<dyn Node>>,
+        terminal: Box<dyn Node>,
+    ) -> Result<Self, ProblemError> {
+        Self::from_nodes(x0, running, terminal)
+    }
+
+    /// The problem taken apart: its initial state and knots.
+    pub fn into_knots(self) -> Knots {
+        Knots {
+            x0: self.x0,
+            running: self.running,
+            terminal: self.terminal,
+        }
+    }
+
     fn from_nodes(x0: Vec<f64>, running: Vec<Box<dyn Node>>, terminal: Box<dyn Node>) -> Result<Self, ProblemError> {
         let first = running.first().map(|n| n.state()).unwrap_or(terminal.state());
         let (nx, ndx) = (first.nx(), first.ndx());
@@ -295,6 +321,55 @@ impl ShootingProblem {
     pub fn terminal_mut(&mut self) -> &mut dyn Node {
         self.terminal.as_mut()
     }
+    /// Moves the horizon one knot on (receding-horizon control): running
+    /// knot 0 leaves and is returned, the others move down one place, and
+    /// `node` becomes running knot `T − 1`. In place: nothing is allocated.
+    /// `node` must have the problem's state dimensions (else it is handed
+    /// back with the error).
+    pub fn shift_running(&mut self, node: Box<dyn Node>) -> Result<Box<dyn Node>, (Box<dyn Node>, ProblemError)> {
+        if let Err(e) = self.check_node(node.as_ref(), self.horizon().saturating_sub(1)) {
+            return Err((node, e));
+        }
+        if self.running.is_empty() {
+            return Err((
+                node,
+                ProblemError::Trajectory {
+                    what: "running knots",
+                    detail: "a problem without running knots has none to shift".into(),
+                },
+            ));
+        }
+        self.running.rotate_left(1);
+        let last = self.running.len() - 1;
+        let out = std::mem::replace(&mut self.running[last], node);
+        self.nu_max = self.running.iter().map(|n| n.nu()).max().unwrap_or(0);
+        Ok(out)
+    }
+
+    /// Replaces the terminal knot by `node` and returns the one it replaces
+    /// (nothing is allocated); `node` must have the problem's state
+    /// dimensions (else it is handed back with the error).
+    pub fn replace_terminal(&mut self, node: Box<dyn Node>) -> Result<Box<dyn Node>, (Box<dyn Node>, ProblemError)> {
+        if let Err(e) = self.check_node(node.as_ref(), self.horizon()) {
+            return Err((node, e));
+        }
+        Ok(std::mem::replace(&mut self.terminal, node))
+    }
+
+    /// Whether `node` has the problem's `(nx, ndx)` (as knot `knot`).
+    fn check_node(&self, node: &dyn Node, knot: usize) -> Result<(), ProblemError> {
+        let got = (node.state().nx(), node.state().ndx());
+        if got != (self.nx, self.ndx) {
+            return Err(ProblemError::StateMismatch {
+                knot,
+                name: node.name().to_string(),
+                got,
+                expected: (self.nx, self.ndx),
+            });
+        }
+        Ok(())
+    }
+
     /// Whether `calc`/`calc_diff` run the knots in parallel (default: yes).
     pub fn parallel(&self) -> bool {
         self.parallel

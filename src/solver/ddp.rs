@@ -71,7 +71,7 @@ macro_rules! ddp_family {
             /// A solver with the given settings.
             pub fn with_options(problem: ShootingProblem, options: SolverOptions) -> Self {
                 let mut s = Self::new(problem);
-                s.0.options = options;
+                s.0.options = std::sync::Arc::new(options);
                 s
             }
             /// One Riccati sweep (Crocoddyl's `backwardPass`) at the current

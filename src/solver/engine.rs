@@ -14,6 +14,7 @@ use super::workspace::{BackwardFailure, Workspace};
 use crate::action::{clamp_controls, has_control_limits};
 use crate::linalg::{dot, gemv, Op};
 use crate::problem::ShootingProblem;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// A guess `(xs, us)`.
@@ -229,7 +230,9 @@ pub(crate) struct Engine<D> {
     pub dir: D,
     pub problem: ShootingProblem,
     pub ws: Workspace,
-    pub options: SolverOptions,
+    /// Shared with the running solve (which reads it while the engine is
+    /// borrowed mutably): a clone per solve would allocate its `alphas`.
+    pub options: Arc<SolverOptions>,
     pub callbacks: Vec<Box<dyn Callback>>,
     pub history: Vec<IterationRecord>,
     pub phases: PhaseTimes,
@@ -244,7 +247,7 @@ impl<D: Direction> Engine<D> {
             dir,
             problem,
             ws,
-            options,
+            options: Arc::new(options),
             callbacks: Vec::new(),
             history,
             phases: PhaseTimes::default(),
@@ -258,6 +261,20 @@ impl<D: Direction> Engine<D> {
     /// Solves from `(xs, us)`, or from zero states and controls (Crocoddyl's
     /// cold start) when `warm` is `None`.
     pub(crate) fn solve(&mut self, warm: Option<WarmStart<'_>>, is_feasible: bool) -> Result<SolveReport, SolverError> {
+        let mut report = SolveReport::empty();
+        self.solve_into(warm, is_feasible, &mut report)?;
+        Ok(report)
+    }
+
+    /// [`Self::solve`], its report written into `report` (the storage of its
+    /// history reused: a serial solve into a report that has held as many
+    /// iterations allocates nothing).
+    pub(crate) fn solve_into(
+        &mut self,
+        warm: Option<WarmStart<'_>>,
+        is_feasible: bool,
+        report: &mut SolveReport,
+    ) -> Result<(), SolverError> {
         self.options.validate().map_err(SolverError::InvalidOptions)?;
         self.dir.validate()?;
         match warm {
@@ -287,11 +304,12 @@ impl<D: Direction> Engine<D> {
         } else {
             self.iterate()
         };
-        let report = result?;
+        let status = result?;
+        self.report_into(status, report);
         for cb in self.callbacks.iter_mut() {
-            cb.on_finish(&report);
+            cb.on_finish(report);
         }
-        Ok(report)
+        Ok(())
     }
 
     /// Sets the iterate (Crocoddyl's `setCandidate`), checking its dimensions.
@@ -341,17 +359,16 @@ impl<D: Direction> Engine<D> {
         }
     }
 
-    pub(crate) fn report(&self, status: SolveStatus) -> SolveReport {
-        SolveReport {
-            status,
-            iter: self.ws.iter,
-            cost: self.ws.cost,
-            stop: self.ws.stop,
-            preg: self.ws.preg,
-            is_feasible: self.ws.is_feasible,
-            history: self.history.clone(),
-            phases: self.phases,
-        }
+    /// The report of the solve that ended with `status`, into `out`.
+    pub(crate) fn report_into(&self, status: SolveStatus, out: &mut SolveReport) {
+        out.status = status;
+        out.iter = self.ws.iter;
+        out.cost = self.ws.cost;
+        out.stop = self.ws.stop;
+        out.preg = self.ws.preg;
+        out.is_feasible = self.ws.is_feasible;
+        out.history.clone_from(&self.history);
+        out.phases = self.phases;
     }
 
     /// At iteration 0 the initial cost must be finite; then `calc_diff` of
@@ -372,8 +389,8 @@ impl<D: Direction> Engine<D> {
         self.dir.prepare(&self.problem, ws)
     }
 
-    fn iterate(&mut self) -> Result<SolveReport, SolverError> {
-        let o = self.options.clone();
+    fn iterate(&mut self) -> Result<SolveStatus, SolverError> {
+        let o = Arc::clone(&self.options);
         let ws = &mut self.ws;
         ws.xs_try[0].copy_from_slice(self.problem.x0());
         ws.preg = o.reg_init.unwrap_or(o.reg_min);
@@ -402,7 +419,7 @@ impl<D: Direction> Engine<D> {
                             let error = backward_error(f, self.ws.iter, self.ws.preg);
                             self.phases.backward += t0.elapsed();
                             self.dir.on_exhausted(&self.ws, error)?;
-                            return Ok(self.report(SolveStatus::KeptLastGains));
+                            return Ok(SolveStatus::KeptLastGains);
                         }
                     }
                 }
@@ -465,14 +482,14 @@ impl<D: Direction> Engine<D> {
                 cb.on_iteration(&record);
             }
             if exhausted {
-                return Ok(self.report(SolveStatus::KeptLastGains));
+                return Ok(SolveStatus::KeptLastGains);
             }
             if self.dir.converged(&self.ws, &o) {
-                return Ok(self.report(SolveStatus::Converged));
+                return Ok(SolveStatus::Converged);
             }
             self.ws.iter += 1;
         }
-        Ok(self.report(SolveStatus::MaxIterations))
+        Ok(SolveStatus::MaxIterations)
     }
 
     /// The trial `û_t = u_t − αk_t − K_t(x̂_t ⊖ x_t)`, `x̂_{t+1} = f(x̂_t, û_t)`;

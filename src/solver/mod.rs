@@ -57,6 +57,15 @@ macro_rules! engine_solver {
             ) -> Result<SolveReport, SolverError> {
                 self.0.solve(Some((xs, us)), is_feasible)
             }
+            fn solve_from_into(
+                &mut self,
+                xs: &[Vec<f64>],
+                us: &[Vec<f64>],
+                is_feasible: bool,
+                report: &mut SolveReport,
+            ) -> Result<(), SolverError> {
+                self.0.solve_into(Some((xs, us)), is_feasible, report)
+            }
             fn problem(&self) -> &ShootingProblem {
                 &self.0.problem
             }
@@ -67,7 +76,7 @@ macro_rules! engine_solver {
                 &self.0.options
             }
             fn options_mut(&mut self) -> &mut SolverOptions {
-                &mut self.0.options
+                std::sync::Arc::make_mut(&mut self.0.options)
             }
             fn add_callback(&mut self, cb: Box<dyn Callback>) {
                 self.0.callbacks.push(cb);
@@ -144,6 +153,20 @@ pub trait Solver: Send {
     /// Solves from the guess `(xs, us)`; `is_feasible` says whether `xs` is a
     /// rollout of `us` from `x0` (if unsure, pass `false`).
     fn solve_from(&mut self, xs: &[Vec<f64>], us: &[Vec<f64>], is_feasible: bool) -> Result<SolveReport, SolverError>;
+    /// [`Self::solve_from`], its report written into `report`: the engine's
+    /// solvers reuse the report's storage, so that a serial solve into a
+    /// report that has held as many iterations allocates nothing (the
+    /// receding horizon of [`crate::mpc`] solves this way).
+    fn solve_from_into(
+        &mut self,
+        xs: &[Vec<f64>],
+        us: &[Vec<f64>],
+        is_feasible: bool,
+        report: &mut SolveReport,
+    ) -> Result<(), SolverError> {
+        *report = self.solve_from(xs, us, is_feasible)?;
+        Ok(())
+    }
     /// The problem.
     fn problem(&self) -> &ShootingProblem;
     /// The problem, mutably (e.g. to change `x0` between MPC solves).

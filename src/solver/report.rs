@@ -88,6 +88,20 @@ pub struct SolveReport {
 }
 
 impl SolveReport {
+    /// A report of no solve yet (what [`crate::solver::Solver::solve_from_into`] fills).
+    pub fn empty() -> Self {
+        Self {
+            status: SolveStatus::MaxIterations,
+            iter: 0,
+            cost: f64::NAN,
+            stop: f64::NAN,
+            preg: 0.0,
+            is_feasible: false,
+            history: Vec::new(),
+            phases: PhaseTimes::default(),
+        }
+    }
+
     /// Whether the stopping test was met.
     pub fn converged(&self) -> bool {
         self.status == SolveStatus::Converged

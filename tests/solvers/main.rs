@@ -18,6 +18,7 @@ mod errors;
 mod fddp_infeasible;
 mod gait_solo12;
 mod lqr_riccati;
+mod mpc;
 mod risk_lq;
 mod risk_ral2021;
 mod risk_solo12;

@@ -39,7 +39,7 @@ macro_rules! risk_solver_common {
                 options: SolverOptions,
             ) -> Result<Self, NoiseError> {
                 let mut s = Self::new(problem, noise, sigma)?;
-                s.0.options = options;
+                s.0.options = std::sync::Arc::new(options);
                 Ok(s)
             }
 
