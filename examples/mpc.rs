@@ -24,6 +24,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let settings = MpcSettings {
         horizon: 100,
         max_iter: 1,
+        time_budget: None,
     };
     let (fx, fu) = (fddp.xs(), fddp.us());
     let mut mpc = Mpc::new(

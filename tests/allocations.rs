@@ -590,7 +590,11 @@ fn mpc_ticks_do_not_allocate() {
     ] {
         plan.set_parallel(false);
         let x0 = plan.x0().to_vec();
-        let settings = MpcSettings { horizon, max_iter };
+        let settings = MpcSettings {
+            horizon,
+            max_iter,
+            time_budget: None,
+        };
         let mut m = Mpc::new(
             plan,
             (&xs, &us),

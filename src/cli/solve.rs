@@ -54,6 +54,7 @@ pub fn run(
             SolveStatus::Converged => "converged",
             SolveStatus::MaxIterations => "not converged",
             SolveStatus::KeptLastGains => "stopped at its regularisation cap, kept its last gains,",
+            SolveStatus::TimeLimit => "stopped at its time limit",
         },
         report.history.len(),
         elapsed.as_secs_f64() * 1e3,

@@ -14,7 +14,9 @@
 //! The warm start of tick `t > 0` is the previous solution shifted,
 //! `x̄_i ← x̄_{i+1}`, `ū_i ← ū_{i+1}`, its last state and control held, and
 //! its first state replaced by the measured one (an infeasible start, which
-//! FDDP's gaps absorb). A tick runs at most `max_iter` iterations.
+//! FDDP's gaps absorb). A tick runs at most `max_iter` iterations, and
+//! stops after the first iteration that ends past its time budget if it
+//! has one.
 //!
 //! The solver works on a fixed layout of controls, so every knot of the plan
 //! must have the same `nu` (a plan with impulse knots, `nu = 0`, is refused
@@ -37,6 +39,9 @@ pub struct MpcSettings {
     pub horizon: usize,
     /// Iterations per tick (≥ 1).
     pub max_iter: usize,
+    /// A wall-time budget per tick (`None`: none): the solve ends after the
+    /// first iteration that ends past it ([`SolverOptions::time_limit`]).
+    pub time_budget: Option<std::time::Duration>,
 }
 
 /// Why a receding horizon could not be set up, or a tick failed.
@@ -84,6 +89,8 @@ pub struct TickReport {
     pub stop: f64,
     /// Whether the stopping test was met within the budget.
     pub converged: bool,
+    /// Whether the time budget ended the solve.
+    pub timed_out: bool,
     /// The solve's wall time (s).
     pub seconds: f64,
 }
@@ -154,6 +161,11 @@ impl Mpc {
                 "max_iter = 0: a tick needs a budget of at least one iteration".into(),
             ));
         }
+        if settings.time_budget.is_some_and(|b| b.is_zero()) {
+            return Err(MpcError::Settings(
+                "time_budget = 0: a tick needs a positive time budget (None: no limit)".into(),
+            ));
+        }
         let nu = plan.node(0).nu();
         for k in 0..t_plan {
             let node = plan.node(k);
@@ -186,6 +198,7 @@ impl Mpc {
         let xs: Vec<Vec<f64>> = (0..=n).map(state_at).collect();
         let us: Vec<Vec<f64>> = (0..n).map(control_at).collect();
         options.max_iter = settings.max_iter;
+        options.time_limit = settings.time_budget;
         let solver = choice
             .build(problem, options)
             .map_err(|e| MpcError::Solver(e.to_string()))?;
@@ -273,6 +286,7 @@ impl Mpc {
             cost: report.cost,
             stop: report.stop,
             converged: report.status == SolveStatus::Converged,
+            timed_out: report.status == SolveStatus::TimeLimit,
             seconds,
         })
     }

@@ -231,6 +231,7 @@ impl Solution {
                 SolveStatus::Converged => "converged",
                 SolveStatus::MaxIterations => "max_iterations",
                 SolveStatus::KeptLastGains => "kept_last_gains",
+                SolveStatus::TimeLimit => "time_limit",
             },
             "iterations": self.report.history.len(),
             "cost": number(self.report.cost),

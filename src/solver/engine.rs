@@ -399,6 +399,7 @@ impl<D: Direction> Engine<D> {
         let mut recalc = true;
         self.ws.iter = 0;
         self.phases = PhaseTimes::default();
+        let started = Instant::now();
         while self.ws.iter < o.max_iter {
             if recalc {
                 let t0 = Instant::now();
@@ -488,6 +489,9 @@ impl<D: Direction> Engine<D> {
                 return Ok(SolveStatus::Converged);
             }
             self.ws.iter += 1;
+            if o.time_limit.is_some_and(|l| started.elapsed() >= l) && self.ws.iter < o.max_iter {
+                return Ok(SolveStatus::TimeLimit);
+            }
         }
         Ok(SolveStatus::MaxIterations)
     }

@@ -32,6 +32,11 @@ pub struct SolverOptions {
     pub th_acceptnegstep: f64,
     /// Step lengths tried by the line search, strictly decreasing from 1.
     pub alphas: Vec<f64>,
+    /// A wall-time budget (`None`: none): the engine's solvers (DDP, FDDP,
+    /// Box-FDDP, the risk-sensitive recursions) end with
+    /// [`SolveStatus::TimeLimit`](super::SolveStatus::TimeLimit) after the
+    /// first iteration that ends past it. The SQP ignores it.
+    pub time_limit: Option<std::time::Duration>,
 }
 
 impl Default for SolverOptions {
@@ -50,6 +55,7 @@ impl Default for SolverOptions {
             th_acceptstep: 0.1,
             th_acceptnegstep: 2.0,
             alphas: (0..10).map(|n| 0.5f64.powi(n)).collect(),
+            time_limit: None,
         }
     }
 }
@@ -97,6 +103,9 @@ impl SolverOptions {
             if !(v.is_finite() && v > 1.0) {
                 return Err(format!("{name} must be greater than 1, got {v}"));
             }
+        }
+        if self.time_limit.is_some_and(|l| l.is_zero()) {
+            return Err("time_limit must be positive (None: no limit)".into());
         }
         pos("th_grad", self.th_grad)?;
         pos("th_acceptstep", self.th_acceptstep)?;

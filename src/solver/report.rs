@@ -35,6 +35,9 @@ pub enum SolveStatus {
     Converged,
     /// `max_iter` iterations ran without meeting the stopping test.
     MaxIterations,
+    /// The options' `time_limit` ran out before the stopping test was met
+    /// (the iterate is the last accepted one).
+    TimeLimit,
     /// The regularisation reached `reg_max` and the solver, told to
     /// (`ral2021`'s `on_breakdown: keep_last_gains`), kept its last arrays
     /// instead of failing: the iterate is the last accepted one, the gains

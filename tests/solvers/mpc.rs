@@ -3,11 +3,12 @@
 //! changed measured state changes the policy; bad settings are errors.
 
 use std::sync::Arc;
+use std::time::Duration;
 
 use crocus::action::toy::{Lqr, Unicycle};
 use crocus::mpc::{Mpc, MpcError, MpcSettings};
 use crocus::problem::ShootingProblem;
-use crocus::solver::{Ddp, Solver, SolverChoice, SolverOptions};
+use crocus::solver::{Ddp, SolveStatus, Solver, SolverChoice, SolverError, SolverOptions};
 
 const NX: usize = 4;
 const NU: usize = 2;
@@ -27,6 +28,7 @@ fn mpc(t: usize, n: usize) -> Mpc {
     let settings = MpcSettings {
         horizon: n,
         max_iter: 10,
+        time_budget: None,
     };
     Mpc::new(p, (&xs, &us), SolverChoice::Fddp, SolverOptions::default(), &settings).unwrap()
 }
@@ -145,7 +147,11 @@ fn a_window_as_long_as_the_plan_solves_the_plan() {
 
 #[test]
 fn bad_settings_are_errors() {
-    let settings = |horizon, max_iter| MpcSettings { horizon, max_iter };
+    let settings = |horizon, max_iter| MpcSettings {
+        horizon,
+        max_iter,
+        time_budget: None,
+    };
     let build = |p: ShootingProblem, s: MpcSettings| {
         let (xs, us) = p.zero_trajectory();
         Mpc::new(p, (&xs, &us), SolverChoice::Fddp, SolverOptions::default(), &s)
@@ -158,6 +164,12 @@ fn bad_settings_are_errors() {
     assert!(e.contains("horizon = 0"), "{e}");
     let e = build(plan(10), settings(5, 0)).unwrap();
     assert!(e.contains("max_iter = 0"), "{e}");
+    let zero = MpcSettings {
+        time_budget: Some(Duration::ZERO),
+        ..settings(5, 5)
+    };
+    let e = build(plan(10), zero).unwrap();
+    assert!(e.contains("time_budget = 0"), "{e}");
     // Knots of different nu (a unicycle among 1-control LQRs of the same nx).
     let mixed = ShootingProblem::builder(vec![0.0; 3])
         .running(Arc::new(Lqr::random(3, 1, 1)))
@@ -186,4 +198,34 @@ fn bad_settings_are_errors() {
     let mut m = mpc(10, 5);
     assert!(matches!(m.step(&[0.0; 3]), Err(MpcError::Problem(_))));
     assert!(matches!(m.step(&[f64::NAN, 0.0, 0.0, 0.0]), Err(MpcError::Problem(_))));
+}
+
+/// A time budget ends a tick's solve after the first iteration past it,
+/// and the engine's `time_limit` does the same for any solve.
+#[test]
+fn a_time_budget_ends_the_solve() {
+    // The unicycle takes 8 DDP iterations: a budget of 1 ns allows one.
+    let unicycle = || {
+        let m = Arc::new(Unicycle::new());
+        ShootingProblem::new(vec![-1.0, -1.0, 1.0], vec![m.clone(); 20], m).unwrap()
+    };
+    let mut ddp = Ddp::new(unicycle());
+    ddp.options_mut().time_limit = Some(Duration::from_nanos(1));
+    let r = ddp.solve().unwrap();
+    assert_eq!((r.status, r.history.len()), (SolveStatus::TimeLimit, 1));
+    ddp.options_mut().time_limit = Some(Duration::ZERO);
+    assert!(matches!(ddp.solve(), Err(SolverError::InvalidOptions(m)) if m.contains("time_limit")));
+    ddp.options_mut().time_limit = None;
+    assert!(ddp.solve().unwrap().converged());
+
+    let p = unicycle();
+    let (xs, us) = p.zero_trajectory();
+    let settings = MpcSettings {
+        horizon: 10,
+        max_iter: 50,
+        time_budget: Some(Duration::from_nanos(1)),
+    };
+    let mut m = Mpc::new(p, (&xs, &us), SolverChoice::Ddp, SolverOptions::default(), &settings).unwrap();
+    let tick = m.step(&[-1.0, -1.0, 1.0]).unwrap();
+    assert!(tick.timed_out && !tick.converged && tick.iterations == 1, "{tick:?}");
 }
