@@ -299,7 +299,9 @@ impl Mpc {
             return Err(MpcError::PastTheEnd { tick: t, plan: t_plan });
         }
         let problem = self.solver.problem_mut();
-        // The knot that joins the running end is t − 1 + N.
+        // Every knot has the plan's state dimensions (checked when the window
+        // was built), so neither `replace_terminal` nor `shift_running` can
+        // refuse one. The knot that joins the running end is t − 1 + N.
         let joining = if t - 1 + n < t_plan {
             // It is the current terminal: the new one is knot t + N, or the plan's.
             let next = if t + n < t_plan {
@@ -317,19 +319,9 @@ impl Mpc {
         self.tick = t;
         self.solved = false;
         // The kept policy, shifted (its end held), is the next warm start.
-        self.policy_xs.rotate_left(1);
-        let (last, rest) = self.policy_xs.split_last_mut().expect("N + 1 states");
-        last.copy_from_slice(&rest[n - 1]);
-        self.policy_us.rotate_left(1);
-        if n > 1 {
-            let (last, rest) = self.policy_us.split_last_mut().expect("N controls");
-            last.copy_from_slice(&rest[n - 2]);
-        }
-        self.policy_gains.rotate_left(1);
-        if n > 1 {
-            let (last, rest) = self.policy_gains.split_last_mut().expect("N gains");
-            last.copy_from(&rest[n - 2]);
-        }
+        shift_holding_last(&mut self.policy_xs, |a, b| a.copy_from_slice(b));
+        shift_holding_last(&mut self.policy_us, |a, b| a.copy_from_slice(b));
+        shift_holding_last(&mut self.policy_gains, |a, b| a.copy_from(b));
         for (a, b) in self.xs.iter_mut().zip(&self.policy_xs) {
             a.copy_from_slice(b);
         }
@@ -337,5 +329,15 @@ impl Mpc {
             a.copy_from_slice(b);
         }
         Ok(())
+    }
+}
+
+/// `v_i ← v_{i+1}` and the last entry held (`v_{n−1} ← v_{n−2}`), in place:
+/// the rotation moves the first entry's storage to the end, then `copy`
+/// overwrites it.
+fn shift_holding_last<T>(v: &mut [T], copy: impl Fn(&mut T, &T)) {
+    v.rotate_left(1);
+    if let [.., before, last] = v {
+        copy(last, before);
     }
 }
