@@ -42,7 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut ms, mut converged, mut error) = (Vec::new(), 0, 0.0f64);
     let mut dx = vec![0.0; plant.ndx()];
     for t in 0..horizon {
-        let tick = mpc.step(&x)?;
+        let tick = mpc.step(t, &x)?;
         ms.push(tick.seconds * 1e3);
         converged += usize::from(tick.converged);
         // The plant: x_{t+1} = f_t(x_t, u) with the policy's control at x_t.

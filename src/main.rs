@@ -97,9 +97,38 @@ enum Command {
         #[arg(long)]
         quiet: bool,
         /// Also write each controller's simulation to OUT/logs/NAME.json
-        /// (for `crocus view`; noise_models and jump).
+        /// (for `crocus view`; noise_models, jump and mpc).
         #[arg(long)]
         logs: bool,
+    },
+    /// Run model-predictive control in the penalty-contact simulator: the
+    /// problem's plan re-solved from the measured state at every tick, beside
+    /// its fixed FDDP policy. FILE is a problem file (the default settings,
+    /// or the flags) or an `experiment: mpc` file.
+    Mpc {
+        /// A YAML problem file, or an `experiment: mpc` file.
+        file: std::path::PathBuf,
+        /// The directory to write into (default: mpc/<file stem>).
+        #[arg(long)]
+        out: Option<std::path::PathBuf>,
+        /// Knots of the receding horizon (default: the file's, else 100).
+        #[arg(long)]
+        horizon: Option<usize>,
+        /// Iterations per tick (default: the file's, else 1).
+        #[arg(long)]
+        max_iter: Option<usize>,
+        /// The re-solve period (s): a whole number of knots (default: one knot).
+        #[arg(long)]
+        period: Option<f64>,
+        /// A solve acts one knot late (its latency).
+        #[arg(long)]
+        delay: bool,
+        /// The wall-time budget per tick (s; default: none).
+        #[arg(long)]
+        time_budget: Option<f64>,
+        /// No progress output.
+        #[arg(long)]
+        quiet: bool,
     },
     /// Play a solution's feedback policy in the penalty-contact simulator
     /// (1 kHz control, 0.1 ms steps) and write its simulation log.
@@ -338,6 +367,38 @@ fn main() -> ExitCode {
                 Ok(code) => code,
                 Err(msg) => {
                     eprintln!("error: {msg}");
+                    ExitCode::from(1)
+                }
+            }
+        }
+        Command::Mpc {
+            file,
+            out,
+            horizon,
+            max_iter,
+            period,
+            delay,
+            time_budget,
+            quiet,
+        } => {
+            let overrides = crocus::experiment::mpc::MpcOverrides {
+                horizon,
+                max_iter,
+                period,
+                delay,
+                time_budget,
+            };
+            let out = out.unwrap_or_else(|| std::path::Path::new("mpc").join(file.file_stem().unwrap_or_default()));
+            match crocus::experiment::mpc::run_file(&file, &out, !quiet, &overrides) {
+                Ok(outcome) => {
+                    print!("{}", outcome.table);
+                    for f in &outcome.files {
+                        println!("wrote {}", f.display());
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
                     ExitCode::from(1)
                 }
             }

@@ -606,7 +606,8 @@ fn mpc_ticks_do_not_allocate() {
         let mut x = x0;
         let ticks = |m: &mut Mpc, x: &mut Vec<f64>, n: usize| {
             for _ in 0..n {
-                m.step(x).unwrap();
+                let t = if m.solved() { m.tick() + 1 } else { m.tick() };
+                m.step(t, x).unwrap();
                 x.copy_from_slice(&m.policy().xs[1]);
             }
         };

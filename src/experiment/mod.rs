@@ -5,6 +5,7 @@
 //! (`file:line:column`), like a problem file.
 
 pub mod jump;
+pub mod mpc;
 pub mod noise_models;
 pub mod plan_figure;
 mod plot;
@@ -110,6 +111,10 @@ pub fn run_file_with(file: &Path, out: &Path, options: &RunOptions) -> Result<Ou
             no_samples(file, "noise_models", options)?;
             noise_models::run(&src, &root, out, options.logs)
         }
+        "mpc" => {
+            no_samples(file, "mpc", options)?;
+            mpc::run(&src, Some(&root), out, options, &mpc::MpcOverrides::default())
+        }
         "jump" => {
             no_samples(file, "jump", options)?;
             jump::run(&src, &root, out, options.logs)
@@ -117,7 +122,7 @@ pub fn run_file_with(file: &Path, out: &Path, options: &RunOptions) -> Result<Ou
         "trot_monte_carlo" => {
             if options.logs {
                 return Err(ExperimentError::Usage(format!(
-                    "{}: --logs is for the noise_models and jump experiments; to see a trot, solve it and run \
+                    "{}: --logs is for the noise_models, jump and mpc experiments; to see a trot, solve it and run \
                      `crocus simulate OUT/solution.json`",
                     file.display()
                 )));
@@ -129,7 +134,7 @@ pub fn run_file_with(file: &Path, out: &Path, options: &RunOptions) -> Result<Ou
 }
 
 /// The experiments there are.
-pub const KINDS: &[&str] = &["jump", "noise_models", "trot_monte_carlo"];
+pub const KINDS: &[&str] = &["jump", "mpc", "noise_models", "trot_monte_carlo"];
 
 /// Refuses the Monte Carlo overrides for an experiment without samples.
 fn no_samples(file: &Path, kind: &str, options: &RunOptions) -> Result<(), ExperimentError> {
@@ -157,6 +162,8 @@ pub(crate) struct Reference {
     pub horizon: usize,
     /// The FDDP solution, labelled `DDP`.
     pub ddp: Solution,
+    /// The problem (the plan of a receding horizon).
+    pub problem: crate::problem::ShootingProblem,
     /// The wall time of the solve (s).
     pub seconds: f64,
     /// Where the robot comes from (for the simulation logs).
@@ -202,6 +209,7 @@ impl Reference {
             horizon,
             ddp: Solution::from_solver("DDP", &fddp, &report),
             seconds: started.elapsed().as_secs_f64(),
+            problem: fddp.into_problem(),
             robot: p.robot.clone(),
             name: p.name.clone(),
         })
@@ -732,8 +740,7 @@ fn create(out: &Path) -> Result<(), ExperimentError> {
 }
 
 /// Writes the simulation of each controller `(name, solution whose gains
-/// were played, playback)` to `out/logs/<slug>.json`, sampled at the control
-/// rate (`sampling`: the control period and the simulator's step).
+/// were played, playback)` to `out/logs/<slug>.json` ([`write_log`]).
 fn write_logs(
     out: &Path,
     reference: &Reference,
@@ -741,34 +748,51 @@ fn write_logs(
     sampling: (f64, f64),
     files: &mut Vec<PathBuf>,
 ) -> Result<(), ExperimentError> {
-    let mut knot_times = vec![0.0];
-    knot_times.extend(reference.knot_times());
     for (controller, solution, log) in runs {
-        let (kp, kd): (Vec<f64>, Vec<f64>) = solution
+        let gains: Vec<(f64, f64)> = solution
             .K
             .iter()
             .map(|k| crate::report::impedance(k, reference.model.nv))
-            .unzip();
-        let record = crate::report::SimulationLog {
-            controller: controller.to_string(),
-            problem: reference.name.clone(),
-            robot: reference.robot.clone(),
-            contacts: reference.feet.clone(),
-            playback: log,
-            every: ((sampling.0 / sampling.1).round() as usize).max(1),
-            knot_times: knot_times.clone(),
-            Kp_norm: kp,
-            Kd_norm: kd,
-        };
-        let path = out
-            .join("logs")
-            .join(format!("{}.json", crate::report::slug(controller)));
-        let written = record.write(&path).map_err(|e| ExperimentError::Write {
-            path: e.path.clone(),
-            message: e.source.to_string(),
-        })?;
-        files.push(written);
+            .collect();
+        write_log(out, reference, controller, &gains, log, sampling, files)?;
     }
+    Ok(())
+}
+
+/// Writes the simulation of `controller` (which played the gains of
+/// `(|Kp|, |Kd|)` per knot) to `out/logs/<slug>.json`, sampled at the
+/// control rate (`sampling`: the control period and the simulator's step).
+fn write_log(
+    out: &Path,
+    reference: &Reference,
+    controller: &str,
+    gains: &[(f64, f64)],
+    log: &crate::sim::Playback,
+    sampling: (f64, f64),
+    files: &mut Vec<PathBuf>,
+) -> Result<(), ExperimentError> {
+    let mut knot_times = vec![0.0];
+    knot_times.extend(reference.knot_times());
+    let (kp, kd): (Vec<f64>, Vec<f64>) = gains.iter().copied().unzip();
+    let record = crate::report::SimulationLog {
+        controller: controller.to_string(),
+        problem: reference.name.clone(),
+        robot: reference.robot.clone(),
+        contacts: reference.feet.clone(),
+        playback: log,
+        every: ((sampling.0 / sampling.1).round() as usize).max(1),
+        knot_times,
+        Kp_norm: kp,
+        Kd_norm: kd,
+    };
+    let path = out
+        .join("logs")
+        .join(format!("{}.json", crate::report::slug(controller)));
+    let written = record.write(&path).map_err(|e| ExperimentError::Write {
+        path: e.path.clone(),
+        message: e.source.to_string(),
+    })?;
+    files.push(written);
     Ok(())
 }
 

@@ -18,6 +18,15 @@
 //! swing's apex (`noise.from: apex`, the paper's "landing") or at lift-off
 //! (`from: lift_off`, the original trot script's whole swing).
 //!
+//! Receding horizons (`mpc:`, a list of `{horizon, max_iter, period,
+//! delay, time_budget}` as in `experiment: mpc`, [`super::mpc`]) run
+//! beside the fixed policies on the same blocks: FDDP re-solved in the loop
+//! from the simulator's state ([`crate::mpc::ClosedLoop`]), warm-started
+//! from DDP's solution. Their impedance schedule in `gains.svg` is the one
+//! they applied on flat ground, and their solve times go to `timing.md` and
+//! `timing.json` (median, p99 and largest ms per tick, real-time factor:
+//! they depend on the machine, the samples running one per core).
+//!
 //! Samples run in parallel; sample `i` of batch `b` draws from its own
 //! stream ([`sample_rng`]`(seed, b·2³² + i)`), so results do not depend on
 //! the thread count, and `--shard I/N` runs a contiguous share of the
@@ -46,6 +55,7 @@ use plotters::prelude::*;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::mpc::{MpcController, MpcSection};
 use super::plot::{colour, figure, key, legend, Drawn};
 use super::{
     breakdown_sigma, contact_noise, controllers, create, evaluate_solution, noise_section, simulator, solve_risk,
@@ -56,7 +66,9 @@ use crate::dsl::Source;
 use crate::noise::contact::{swing_window, ContactModel, FootVariances, WindowStart};
 use crate::report::impedance;
 use crate::sim::monte_carlo::{blocks_at_footholds, sample_rng, uniform_index, BlockDraw, Shard};
-use crate::sim::{play_observed, Block, KnotObserver, PlaybackOptions, Policy, SimParams, Simulator, Terrain};
+use crate::sim::{
+    play_controlled, play_observed, Block, KnotObserver, PlaybackOptions, Policy, SimParams, Simulator, Terrain,
+};
 
 const KEYS: &[&str] = &[
     "experiment",
@@ -72,6 +84,7 @@ const KEYS: &[&str] = &[
     "nominal",
     "simulator",
     "evaluate",
+    "mpc",
 ];
 
 /// The four base error norms of Fig. 11: position, orientation, linear and
@@ -109,8 +122,12 @@ pub struct Study {
     pub draw: BlockDraw,
     /// The success threshold on the base linear-velocity error (m/s).
     pub threshold: f64,
-    /// The controllers, DDP first.
+    /// The controllers, DDP first, the receding horizons (`mpc`) last.
     pub controllers: Vec<String>,
+    /// How many of the controllers, at the end, are receding horizons
+    /// (their gains are those applied on flat ground).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub mpc: usize,
     /// Per controller, the mean over the knots of `(|Kp|, |Kd|)` (Frobenius
     /// norms of the position and velocity columns of `K`).
     pub mean_gains: Vec<[f64; 2]>,
@@ -138,6 +155,10 @@ pub struct Study {
     /// infinite for it).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub evaluation: Vec<Option<[f64; 2]>>,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// One controller's run on one sample.
@@ -390,6 +411,22 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
     let start = window_start(&noise, src, WindowStart::Apex)?;
     let (process, full_state, after, foot) = (noise.process, noise.full_state, noise.after_touchdown, noise.foot);
     let risks = controllers(&f, src)?;
+    let mpc_sections = match f.get("mpc") {
+        None => Vec::new(),
+        Some(n) => {
+            let items = n.seq("mpc").map_err(e)?;
+            if items.is_empty() {
+                return Err(src
+                    .error_at(n.pos, "mpc: a list of receding horizons (or no `mpc` key)")
+                    .into());
+            }
+            items
+                .iter()
+                .enumerate()
+                .map(|(i, m)| MpcSection::read(m, &format!("mpc[{i}]"), src))
+                .collect::<Result<Vec<_>, _>>()?
+        }
+    };
     // `evaluate: {of_breakdown: F}`: every policy's exact J(σ) and E[L] at
     // σ = F·σ*, σ* the exact recursion's breakdown.
     let evaluate = match f.get("evaluate") {
@@ -423,8 +460,14 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
         horizon,
         ddp,
         seconds,
+        problem: plan_problem,
         ..
     } = reference;
+    let mpcs = mpc_sections
+        .iter()
+        .enumerate()
+        .map(|(i, m)| m.controller(&format!("mpc[{i}]"), &durations, src))
+        .collect::<Result<Vec<_>, _>>()?;
     let window = swing_window(&plan, start, after);
     progress(&format!(
         "DDP: {} iterations, cost {:.6e} ({seconds:.1} s)",
@@ -526,7 +569,12 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
         size,
         draw,
         threshold,
-        controllers: solutions.iter().map(|s| s.problem.clone()).collect(),
+        controllers: solutions
+            .iter()
+            .map(|s| s.problem.clone())
+            .chain(mpcs.iter().map(|m| m.label(durations[0])))
+            .collect(),
+        mpc: mpcs.len(),
         mean_gains: solutions
             .iter()
             .map(|s| {
@@ -562,18 +610,19 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
     };
     // Both policies around DDP's nominal trajectory and feed-forward (or,
     // with `nominal: own`, each around its own).
-    let policies: Vec<Policy<'_>> = solutions
+    let policies: Vec<Played<'_>> = solutions
         .iter()
         .enumerate()
         .map(|(i, s)| {
             let nominal = if i > 0 && risks[i - 1].own { s } else { ddp };
-            Policy {
+            Played::Fixed(Policy {
                 xs: &nominal.xs,
                 us: &nominal.us,
                 gains: &s.K,
                 durations: &durations,
-            }
+            })
         })
+        .chain(mpcs.iter().map(Played::Mpc))
         .collect();
     let playback = PlaybackOptions {
         control_dt,
@@ -587,30 +636,44 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
         params,
         policies: &policies,
         playback: &playback,
+        plan: &std::sync::Mutex::new(plan_problem),
+        warm: (&ddp.xs, &ddp.us),
+        durations: &durations,
+        noise: &noise,
     };
     let flat = Terrain {
         floor,
         blocks: Vec::new(),
     };
-    let flat_runs = policies
-        .iter()
-        .map(|p| runner.play(p, &flat).map(|r| r.0))
-        .collect::<Result<Vec<_>, _>>()?;
-    for (name, r) in runner.study.controllers.iter().zip(&flat_runs) {
+    let mut flat_runs = Vec::new();
+    let mut study = study.clone();
+    for (c, p) in policies.iter().enumerate() {
+        let run = runner.play(p, &flat)?;
+        if let Some(applied) = run.2.applied {
+            // A receding horizon's impedance schedule: the gains it applied on flat ground.
+            let n = applied.len().max(1) as f64;
+            let (kp, kd) = applied.iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+            study.mean_gains.push([kp / n, kd / n]);
+            study.knot_gains.push(applied.iter().map(|&(p, d)| [p, d]).collect());
+            study.kept_gains.push(None);
+            debug_assert_eq!(study.mean_gains.len(), c + 1);
+        }
+        flat_runs.push(run.0);
+    }
+    for (name, r) in study.controllers.iter().zip(&flat_runs) {
         progress(&format!(
             "{name} on flat ground: {} (worst base velocity error {} m/s)",
             if r.success { "success" } else { "failure" },
             velocity(r)
         ));
     }
-    let mut study = study.clone();
     study.flat = flat_runs;
     let runner = Runner {
         study: &study,
         ..runner
     };
     let started = Instant::now();
-    let shard_file = runner.run(options.shard, options.progress)?;
+    let (shard_file, times) = runner.run(options.shard, options.progress)?;
     let elapsed = started.elapsed().as_secs_f64();
     let runs = shard_file.records.len() * policies.len();
     progress(&format!(
@@ -618,9 +681,18 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
         1e3 * elapsed / runs.max(1) as f64
     ));
     create(out)?;
+    let mut files = Vec::new();
+    if !times.is_empty() {
+        let stem = if options.shard.count > 1 {
+            format!("timing-shard-{}-of-{}", options.shard.index, options.shard.count)
+        } else {
+            "timing".to_string()
+        };
+        let mpc_names = &shard_file.study.controllers[policies.len() - times.len()..];
+        write_timing(out, &stem, mpc_names, &times, durations[0], &mut files)?;
+    }
     if options.shard.count > 1 {
         let name = format!("shard-{}-of-{}.json", options.shard.index, options.shard.count);
-        let mut files = Vec::new();
         let json = serde_json::to_string(&shard_file).expect("a shard serialises");
         write(out, &name, &json, &mut files)?;
         let summary = serde_json::json!({"experiment": "trot_monte_carlo", "shard": shard_file.shard, "samples": shard_file.records.len()});
@@ -630,12 +702,92 @@ pub(super) fn run(src: &Source, root: &Node, out: &Path, options: &RunOptions) -
             files,
         });
     }
-    finish(&shard_file.study, &shard_file.records, &accumulators(&shard_file)?, out)
+    let mut outcome = finish(&shard_file.study, &shard_file.records, &accumulators(&shard_file)?, out)?;
+    files.append(&mut outcome.files);
+    outcome.files = files;
+    Ok(outcome)
+}
+
+/// A controller of the study: a fixed policy, or a receding horizon
+/// re-solved in the loop.
+enum Played<'a> {
+    Fixed(Policy<'a>),
+    Mpc(&'a MpcController),
+}
+
+/// The solve times of one receding horizon's ticks over the runs (s), and
+/// the simulated time they covered.
+#[derive(Clone, Debug, Default)]
+struct TickTimes {
+    seconds: Vec<f64>,
+    simulated: f64,
+}
+
+/// What a run gives besides its record and norms: a receding horizon's
+/// tick times and the impedance it applied.
+#[derive(Default)]
+struct RunExtras {
+    ticks: Option<TickTimes>,
+    applied: Option<Vec<(f64, f64)>>,
+}
+
+/// `<stem>.md` and `<stem>.json`: per receding horizon, the median, p99 and
+/// largest ms per tick over every tick of every run, and the real-time
+/// factor (simulated time over solve time). They depend on the machine and
+/// on its load (the samples run in parallel, one per core).
+fn write_timing(
+    out: &Path,
+    stem: &str,
+    names: &[String],
+    times: &[TickTimes],
+    knot: f64,
+    files: &mut Vec<PathBuf>,
+) -> Result<(), ExperimentError> {
+    let mut md = String::from(
+        "| controller | ticks | ms per tick (median) | p99 | max | real-time factor |\n|---|---|---|---|---|---|\n",
+    );
+    let mut json = Vec::new();
+    for (name, t) in names.iter().zip(times) {
+        let mut ms: Vec<f64> = t.seconds.iter().map(|s| s * 1e3).collect();
+        ms.sort_by(f64::total_cmp);
+        let at = |q: f64| {
+            ms.get(((ms.len().max(1) - 1) as f64 * q).round() as usize)
+                .copied()
+                .unwrap_or(0.0)
+        };
+        let total: f64 = t.seconds.iter().sum();
+        let rtf = if total > 0.0 { t.simulated / total } else { 0.0 };
+        let _ = writeln!(
+            md,
+            "| {name} | {} | {:.2} | {:.2} | {:.2} | {rtf:.2} |",
+            ms.len(),
+            at(0.5),
+            at(0.99),
+            at(1.0)
+        );
+        json.push(serde_json::json!({
+            "controller": name, "ticks": ms.len(), "median_ms": at(0.5), "p99_ms": at(0.99),
+            "max_ms": at(1.0), "real_time_factor": rtf,
+        }));
+    }
+    let _ = writeln!(
+        md,
+        "\nOn this machine, the samples running in parallel (one per core); the real-time budget is {} ms per tick.",
+        (knot * 1e6).round() / 1e3
+    );
+    write(out, &format!("{stem}.md"), &md, files)?;
+    let json = serde_json::json!({"knot_seconds": knot, "controllers": json});
+    write(
+        out,
+        &format!("{stem}.json"),
+        &(serde_json::to_string_pretty(&json).expect("JSON") + "\n"),
+        files,
+    )
 }
 
 /// A sample's record and, per controller, the base error norms of every
 /// knot played.
-type SampleRun = (SampleRecord, Vec<Vec<[f64; 4]>>);
+type SampleRun = (SampleRecord, Vec<Vec<[f64; 4]>>, Vec<TickTimes>);
 
 /// What runs the samples.
 struct Runner<'a> {
@@ -643,12 +795,20 @@ struct Runner<'a> {
     model: &'a std::sync::Arc<crate::multibody::Model>,
     names: &'a [&'a str],
     params: SimParams,
-    policies: &'a [Policy<'a>],
+    policies: &'a [Played<'a>],
     playback: &'a PlaybackOptions,
+    /// The plan, its solution and knot durations (the receding horizons' set-up).
+    /// (Behind a lock: its knots' data are not shared between threads; each
+    /// run clones it.)
+    plan: &'a std::sync::Mutex<crate::problem::ShootingProblem>,
+    warm: (&'a [Vec<f64>], &'a [Vec<f64>]),
+    durations: &'a [f64],
+    /// The study's noise (a risk-sensitive receding horizon's).
+    noise: &'a crate::noise::Noise,
 }
 
 impl Runner<'_> {
-    fn run(&self, shard: Shard, show: bool) -> Result<ShardFile, ExperimentError> {
+    fn run(&self, shard: Shard, show: bool) -> Result<(ShardFile, Vec<TickTimes>), ExperimentError> {
         let s = self.study;
         let range = shard.range(s.samples);
         let jobs: Vec<(usize, usize)> = (0..s.h_max.len())
@@ -678,10 +838,12 @@ impl Runner<'_> {
                 };
                 let mut runs = Vec::new();
                 let mut norms = Vec::new();
+                let mut ticks = Vec::new();
                 for policy in self.policies {
-                    let (r, nm) = self.play(policy, &terrain)?;
+                    let (r, nm, extras) = self.play(policy, &terrain)?;
                     runs.push(r);
                     norms.push(nm);
+                    ticks.extend(extras.ticks);
                 }
                 bar.set_position(done.fetch_add(1, Ordering::Relaxed) as u64 + 1);
                 let record = SampleRecord {
@@ -690,15 +852,21 @@ impl Runner<'_> {
                     blocks: blocks.iter().map(block_record).collect(),
                     runs,
                 };
-                Ok((record, norms))
+                Ok((record, norms, ticks))
             })
             .collect();
         bar.finish_and_clear();
         let knots = s.knot_times.len();
         let mut acc = vec![vec![Acc::new(knots); self.policies.len()]; s.h_max.len()];
         let mut records = Vec::with_capacity(results.len());
+        let mut times: Vec<TickTimes> = Vec::new();
         for r in results {
-            let (record, norms) = r?;
+            let (record, norms, ticks) = r?;
+            times.resize(ticks.len(), TickTimes::default());
+            for (all, t) in times.iter_mut().zip(ticks) {
+                all.seconds.extend(t.seconds);
+                all.simulated += t.simulated;
+            }
             for (c, (run, nm)) in record.runs.iter().zip(&norms).enumerate() {
                 if run.success {
                     acc[record.batch][c].add(nm);
@@ -706,28 +874,49 @@ impl Runner<'_> {
             }
             records.push(record);
         }
-        Ok(ShardFile {
+        let file = ShardFile {
             experiment: "trot_monte_carlo".into(),
             study: s.clone(),
             shard: shard.to_string(),
             records,
             moments: acc.iter().map(|a| a.iter().map(Acc::to_moments).collect()).collect(),
-        })
+        };
+        Ok((file, times))
     }
 
-    fn play(&self, policy: &Policy<'_>, terrain: &Terrain) -> Result<(RunRecord, Vec<[f64; 4]>), ExperimentError> {
+    fn play(
+        &self,
+        played: &Played<'_>,
+        terrain: &Terrain,
+    ) -> Result<(RunRecord, Vec<[f64; 4]>, RunExtras), ExperimentError> {
         let mut sim = Simulator::new(self.model.clone(), self.names, terrain.clone(), self.params)?;
+        let horizon = self.durations.len();
         let mut judge = Judge {
             nv: self.model.nv,
             threshold: self.study.threshold,
-            norms: Vec::with_capacity(policy.horizon()),
+            norms: Vec::with_capacity(horizon),
             worst: 0.0,
             failed_at: None,
             force: [0.0, f64::INFINITY],
         };
-        let log = play_observed(&mut sim, policy, self.playback, &mut judge)?;
+        let mut extras = RunExtras::default();
+        let log = match played {
+            Played::Fixed(policy) => play_observed(&mut sim, policy, self.playback, &mut judge)?,
+            Played::Mpc(m) => {
+                let plan = self.plan.lock().expect("no run panics holding the plan").clone();
+                let mut lp = m.closed_loop(plan, self.warm, self.durations, Some(self.noise))?;
+                let log = play_controlled(&mut sim, &mut lp, self.playback, &mut judge)?;
+                let played: f64 = self.durations[..log.knots_played()].iter().sum();
+                extras.ticks = Some(TickTimes {
+                    seconds: lp.ticks().iter().map(|t| t.seconds).collect(),
+                    simulated: played,
+                });
+                extras.applied = Some(lp.applied_impedance().to_vec());
+                log
+            }
+        };
         let failed_at = judge.failed_at.or_else(|| log.diverged_at.map(|_| log.knots_played()));
-        let success = failed_at.is_none() && log.knots_played() == policy.horizon();
+        let success = failed_at.is_none() && log.knots_played() == horizon;
         let worst = if log.diverged_at.is_some() || !judge.worst.is_finite() {
             None
         } else {
@@ -746,6 +935,7 @@ impl Runner<'_> {
                 normal_force: force,
             },
             judge.norms,
+            extras,
         ))
     }
 }
@@ -922,7 +1112,10 @@ fn finish(study: &Study, records: &[SampleRecord], acc: &[Vec<Acc>], out: &Path)
         }
         let g = study.mean_gains[c];
         let _ = write!(arena, " {:.3} | {:.3} |", g[0] / g0[0], g[1] / g0[1]);
-        if study.evaluation_sigma.is_some() {
+        if study.evaluation_sigma.is_some() && c >= nc - study.mpc {
+            // A receding horizon has no fixed policy to evaluate.
+            arena.push_str(" — | — |");
+        } else if study.evaluation_sigma.is_some() {
             match study.evaluation.get(c).copied().flatten() {
                 Some([j, el]) => {
                     let _ = write!(arena, " {j:.6e} | {el:.6e} |");
@@ -998,8 +1191,9 @@ where
     ];
     for (j, panel) in panels.iter().enumerate() {
         let (col, ratio) = (j % 2, j >= 2);
+        // A receding horizon that fell on flat ground has gains up to its fall.
         let value = |c: usize, t: usize| {
-            let v = study.knot_gains[c][t][col];
+            let v = study.knot_gains[c].get(t).map_or(f64::NAN, |g| g[col]);
             if ratio {
                 v / ddp[t][col]
             } else {

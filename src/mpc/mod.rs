@@ -22,13 +22,24 @@
 //! must have the same `nu` (a plan with impulse knots, `nu = 0`, is refused
 //! with the knot named).
 //!
-//! After setup a tick allocates nothing when the knots are evaluated on the
-//! calling thread (`set_parallel(false)`, tests/allocations.rs); with the
-//! thread pool, a solve hands its work to the pool once, which allocates.
+//! With a risk-sensitive solver ([`SolverChoice::RiskSensitive`]) the
+//! noise is the plan's, one entry per plan knot: window `t` gets the noise
+//! of knots `t … t+N−1` ([`Noise::window`], held past the end), set at each
+//! new tick with [`Solver::set_noise`], which rebuilds the solver's
+//! estimator and sweep (it allocates).
+//!
+//! After setup an FDDP, DDP or Box-FDDP tick allocates nothing when the
+//! knots are evaluated on the calling thread (`set_parallel(false)`,
+//! tests/allocations.rs); with the thread pool, a solve hands its work to
+//! the pool once, which allocates.
+
+mod closed_loop;
+pub use closed_loop::{ClosedLoop, LoopSettings};
 
 use std::time::Instant;
 
 use crate::linalg::Mat;
+use crate::noise::Noise;
 use crate::problem::{Knots, Node, ProblemError, ShootingProblem};
 use crate::solver::{SolveReport, SolveStatus, Solver, SolverChoice, SolverError, SolverOptions};
 
@@ -74,6 +85,9 @@ pub enum MpcError {
     /// Every knot of the plan has been played.
     #[error("tick {tick}: the plan has only {plan} knots")]
     PastTheEnd { tick: usize, plan: usize },
+    /// A tick before the current one.
+    #[error("tick {tick}: the window is at tick {current} already (a receding horizon does not go back)")]
+    Backwards { tick: usize, current: usize },
 }
 
 /// What a tick did.
@@ -110,6 +124,10 @@ pub struct WindowPolicy<'a> {
 /// A receding-horizon controller over a plan (see the module documentation).
 pub struct Mpc {
     solver: Box<dyn Solver>,
+    /// A risk-sensitive plan's noise (one per plan knot), and the tick
+    /// whose window's slice the solver holds.
+    plan_noise: Option<Noise>,
+    noise_at: usize,
     /// The plan's running knots not in the window, by knot (then the held
     /// copies of the last one, `T … T+N−1`).
     pool: Vec<Option<Box<dyn Node>>>,
@@ -199,15 +217,38 @@ impl Mpc {
         let us: Vec<Vec<f64>> = (0..n).map(control_at).collect();
         options.max_iter = settings.max_iter;
         options.time_limit = settings.time_budget;
+        let ndx = problem.ndx();
+        // A risk-sensitive plan's noise covers the plan; each window gets its slice.
+        let (choice, plan_noise) = match choice {
+            SolverChoice::RiskSensitive {
+                noise,
+                sigma,
+                recursion,
+                on_breakdown,
+            } => {
+                noise
+                    .check(t_plan, ndx)
+                    .map_err(|e| MpcError::Solver(format!("the plan's noise: {e}")))?;
+                let window = SolverChoice::RiskSensitive {
+                    noise: noise.window(0, n),
+                    sigma,
+                    recursion,
+                    on_breakdown,
+                };
+                (window, Some(noise))
+            }
+            choice => (choice, None),
+        };
         let solver = choice
             .build(problem, options)
             .map_err(|e| MpcError::Solver(e.to_string()))?;
-        let ndx = solver.problem().ndx();
         Ok(Self {
             policy_xs: xs.clone(),
             policy_us: us.clone(),
             policy_gains: (0..n).map(|_| Mat::zeros(nu, ndx)).collect(),
             solver,
+            plan_noise,
+            noise_at: 0,
             pool,
             plan_terminal,
             plan_horizon: t_plan,
@@ -226,6 +267,11 @@ impl Mpc {
     /// The plan's knot the current window starts at.
     pub fn tick(&self) -> usize {
         self.tick
+    }
+
+    /// Whether the window at the current tick has been solved.
+    pub fn solved(&self) -> bool {
+        self.solved
     }
 
     /// The number of knots `N` of the window.
@@ -254,14 +300,44 @@ impl Mpc {
         }
     }
 
-    /// Solves the window at the current tick from the measured state `x`
-    /// (moving the window on first if the current one has been solved), and
-    /// returns what the solve did; [`Self::policy`] is then its policy. A
-    /// failed solve is [`MpcError::Tick`], and the policy stays the last
-    /// good one, shifted.
-    pub fn step(&mut self, x: &[f64]) -> Result<TickReport, MpcError> {
-        if self.solved {
+    /// Solves the window that starts at the plan's knot `t` from the state
+    /// `x` measured there, and returns what the solve did; [`Self::policy`]
+    /// is then its policy. The window moves on to `t` first (`t` ≥ the
+    /// current tick; the same tick again re-solves it from `x`, warm-started
+    /// from its last solution). A failed solve is [`MpcError::Tick`], and
+    /// the policy stays the last good one, shifted to `t`.
+    pub fn step(&mut self, t: usize, x: &[f64]) -> Result<TickReport, MpcError> {
+        if t < self.tick {
+            return Err(MpcError::Backwards {
+                tick: t,
+                current: self.tick,
+            });
+        }
+        if t >= self.plan_horizon {
+            return Err(MpcError::PastTheEnd {
+                tick: t,
+                plan: self.plan_horizon,
+            });
+        }
+        while self.tick < t {
             self.advance()?;
+        }
+        if let Some(noise) = &self.plan_noise {
+            if self.noise_at != self.tick {
+                self.solver
+                    .set_noise(noise.window(self.tick, self.horizon))
+                    .map_err(|e| MpcError::Solver(format!("tick {}: the window's noise: {e}", self.tick)))?;
+                self.noise_at = self.tick;
+            }
+        }
+        if self.solved {
+            // The same window again: from its last solution.
+            for (a, b) in self.xs.iter_mut().zip(&self.policy_xs) {
+                a.copy_from_slice(b);
+            }
+            for (a, b) in self.us.iter_mut().zip(&self.policy_us) {
+                a.copy_from_slice(b);
+            }
         }
         self.solver.problem_mut().set_x0(x)?;
         self.xs[0].copy_from_slice(x);

@@ -215,6 +215,23 @@ pub struct Noise {
 }
 
 impl Noise {
+    /// The noise of a window of `n` knots that starts at knot `start` (a
+    /// receding horizon's, [`crate::mpc`]): knot `i` gets knot
+    /// `start + i`'s process noise and measurement, held at the last knot
+    /// past the end; the initial covariance is kept.
+    pub fn window(&self, start: usize, n: usize) -> Noise {
+        let last = self.process.len().saturating_sub(1);
+        let at = |i: usize| (start + i).min(last);
+        Noise {
+            process: (0..n).map(|i| self.process[at(i)].clone()).collect(),
+            measurement: self
+                .measurement
+                .as_ref()
+                .map(|(form, ms)| (*form, (0..n).map(|i| ms[at(i)].clone()).collect())),
+            initial: self.initial.clone(),
+        }
+    }
+
     /// Process noise only, the same channel at each of `horizon` knots, and
     /// an exactly known initial state.
     pub fn process_only(horizon: usize, process: Channel) -> Self {

@@ -21,7 +21,9 @@ mod solution;
 mod terrain;
 
 pub use contact::{ContactParams, ContactPoint};
-pub use playback::{play, play_observed, KnotObserver, Playback, PlaybackOptions, Policy};
+pub use playback::{
+    play, play_controlled, play_observed, Controller, KnotLaw, KnotObserver, Playback, PlaybackOptions, Policy,
+};
 pub use simulator::{Integrator, SimError, SimParams, Simulator};
 pub use solution::{block_is_valid, play_solution, SolutionPlay, CONTROL_DT};
 pub use terrain::{Block, Penetration, Terrain, TerrainError};

@@ -151,6 +151,63 @@ pub trait KnotObserver {
 /// Observes nothing.
 impl KnotObserver for () {}
 
+/// The law a controller applies over one knot: `u = ū − K (x ⊖ x̄(s))`,
+/// `ū` and `K` held, `x̄` interpolated from `from` to `to` (module
+/// documentation).
+#[derive(Clone, Copy, Debug)]
+pub struct KnotLaw<'a> {
+    pub from: &'a [f64],
+    pub to: &'a [f64],
+    pub u: &'a [f64],
+    pub gain: &'a Mat<f64>,
+}
+
+/// What the simulator plays knot by knot: a fixed [`Policy`], or a
+/// controller that re-plans from the measured state
+/// ([`crate::mpc::ClosedLoop`]).
+pub trait Controller {
+    /// The number of knots `T` it plays.
+    fn knots(&self) -> usize;
+    /// The duration of knot `k` (s; 0 for an impulse knot).
+    fn duration(&self, k: usize) -> f64;
+    /// The number of controls of the knots with a duration.
+    fn nu(&self) -> usize;
+    /// The state the playback starts from (`nq + nv`).
+    fn start(&self) -> &[f64];
+    /// The law over knot `k`, from the state `x` measured at its start.
+    fn law(&mut self, k: usize, x: &[f64]) -> Result<KnotLaw<'_>, SimError>;
+    /// The planned state at the end of knot `k`, against which the tracking
+    /// error `x(t_{k+1}) ⊖ x̄_{k+1}` is recorded.
+    fn target(&self, k: usize) -> &[f64];
+}
+
+/// A fixed policy plays its own arrays.
+impl Controller for Policy<'_> {
+    fn knots(&self) -> usize {
+        self.horizon()
+    }
+    fn duration(&self, k: usize) -> f64 {
+        self.durations[k]
+    }
+    fn nu(&self) -> usize {
+        actuated(self)
+    }
+    fn start(&self) -> &[f64] {
+        &self.xs[0]
+    }
+    fn law(&mut self, k: usize, _x: &[f64]) -> Result<KnotLaw<'_>, SimError> {
+        Ok(KnotLaw {
+            from: &self.xs[k],
+            to: &self.xs[k + 1],
+            u: &self.us[k],
+            gain: &self.gains[k],
+        })
+    }
+    fn target(&self, k: usize) -> &[f64] {
+        &self.xs[k + 1]
+    }
+}
+
 /// [`play`], calling `observer` before and after each knot.
 pub fn play_observed(
     sim: &mut Simulator,
@@ -158,11 +215,39 @@ pub fn play_observed(
     options: &PlaybackOptions,
     observer: &mut dyn KnotObserver,
 ) -> Result<Playback, SimError> {
+    check_policy(policy, sim.model().nq, sim.model().nv)?;
+    play_controlled(sim, &mut policy.clone(), options, observer)
+}
+
+/// Plays `controller` from its start state: resets the simulator there,
+/// then over each knot asks the controller for its law from the measured
+/// state and applies it at the control rate, calling `observer` before and
+/// after each knot. A state that stops being finite ends the playback
+/// (`diverged_at`); inconsistent dimensions or rates are errors.
+pub fn play_controlled(
+    sim: &mut Simulator,
+    controller: &mut dyn Controller,
+    options: &PlaybackOptions,
+    observer: &mut dyn KnotObserver,
+) -> Result<Playback, SimError> {
     let model = sim.model().clone();
     let (nq, nv) = (model.nq, model.nv);
-    let horizon = policy.horizon();
-    check_policy(policy, nq, nv)?;
-    let nu = actuated(policy);
+    let horizon = controller.knots();
+    let nu = controller.nu();
+    if nu > nv {
+        return Err(SimError::Dimension {
+            what: "a policy control",
+            got: nu,
+            expected: nv,
+        });
+    }
+    if controller.start().len() != nq + nv {
+        return Err(SimError::Dimension {
+            what: "the start state",
+            got: controller.start().len(),
+            expected: nq + nv,
+        });
+    }
     if let Some(l) = &options.torque_limit {
         if l.len() != nu || l.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
             return Err(SimError::Setting(format!(
@@ -173,10 +258,9 @@ pub fn play_observed(
     }
     let dt = sim.params().dt;
     let steps_per_control = ratio("control_dt / dt", options.control_dt, dt)?;
-    let controls: Vec<usize> = policy
-        .durations
-        .iter()
-        .map(|&d| {
+    let controls: Vec<usize> = (0..horizon)
+        .map(|k| {
+            let d = controller.duration(k);
             if d == 0.0 {
                 Ok(0)
             } else {
@@ -185,7 +269,7 @@ pub fn play_observed(
         })
         .collect::<Result<_, _>>()?;
     let state = StateMultibody::new(model.clone());
-    let x0 = &policy.xs[0];
+    let x0 = controller.start();
     sim.reset(&x0[..nq], &x0[nq..])?;
     let mut log = Playback {
         nq,
@@ -208,13 +292,23 @@ pub fn play_observed(
         log.u.extend_from_slice(u);
     };
     let mut step = 0usize;
-    for t in 0..horizon {
-        let (x_a, x_b) = (&policy.xs[t], &policy.xs[t + 1]);
-        let gain = &policy.gains[t];
-        let n = controls[t];
+    for (t, &n) in controls.iter().enumerate() {
         observer.before_knot(t, sim)?;
         if log.terrains.last().is_none_or(|(_, last)| last != sim.terrain()) {
             log.terrains.push((sim.time(), sim.terrain().clone()));
+        }
+        x[..nq].copy_from_slice(sim.q());
+        x[nq..].copy_from_slice(sim.v());
+        let law = controller.law(t, &x)?;
+        let (x_a, x_b, gain) = (law.from, law.to, law.gain);
+        if n > 0 && (law.u.len() != nu || gain.nrows() != nu || gain.ncols() != 2 * nv) {
+            return Err(SimError::Setting(format!(
+                "knot {t}: the control needs {nu} entries and the gain {nu} × {} (got {} and {} × {})",
+                2 * nv,
+                law.u.len(),
+                gain.nrows(),
+                gain.ncols()
+            )));
         }
         for c in 0..n {
             let s = c as f64 / n as f64;
@@ -227,7 +321,7 @@ pub fn play_observed(
             state.diff(&xref, &x, &mut dx);
             // u = ū − K (x ⊖ x̄), within the limits.
             for (i, ui) in u.iter_mut().enumerate() {
-                let mut v = policy.us[t][i];
+                let mut v = law.u[i];
                 for (j, d) in dx.iter().enumerate() {
                     v -= gain[(i, j)] * d;
                 }
@@ -254,7 +348,7 @@ pub fn play_observed(
         }
         x[..nq].copy_from_slice(sim.q());
         x[nq..].copy_from_slice(sim.v());
-        state.diff(x_b, &x, &mut dx);
+        state.diff(controller.target(t), &x, &mut dx);
         log.errors.extend_from_slice(&dx);
         if !observer.after_knot(t, &dx) {
             log.stopped_at = Some(t);

@@ -64,6 +64,9 @@ pub enum SimError {
     Terrain(#[from] TerrainError),
     #[error("the state is no longer finite at t = {time:.4} s (step {step})")]
     Diverged { time: f64, step: usize },
+    /// The controller could not give a law for a knot.
+    #[error("knot {knot}: the controller: {message}")]
+    Controller { knot: usize, message: String },
 }
 
 /// A robot on a terrain, with penalty contacts at some of its frames.

@@ -71,6 +71,19 @@ pub(crate) trait Direction: Send {
     /// Resets what the family counts over one solve.
     fn start(&mut self) {}
 
+    /// Replaces the family's noise ([`super::Solver::set_noise`]); the
+    /// families without one refuse.
+    fn set_noise(
+        &mut self,
+        _problem: &ShootingProblem,
+        _noise: crate::noise::Noise,
+    ) -> Result<(), crate::noise::NoiseError> {
+        Err(crate::noise::NoiseError::Unsupported {
+            what: format!("the noise of {}", self.name()),
+            why: "the solver has no noise (a risk-sensitive solver has)".into(),
+        })
+    }
+
     /// Work at a new iterate, after the knots' derivatives and the gaps
     /// (the risk-sensitive filter pass).
     fn prepare(&mut self, _problem: &ShootingProblem, _ws: &mut Workspace) -> Result<(), SolverError> {

@@ -111,6 +111,9 @@ macro_rules! engine_solver {
             fn risk(&self) -> Option<$crate::solver::RiskSummary> {
                 self.0.dir.solution_extras(&self.0.problem)
             }
+            fn set_noise(&mut self, noise: $crate::noise::Noise) -> Result<(), $crate::noise::NoiseError> {
+                self.0.dir.set_noise(&self.0.problem, noise)
+            }
         }
     };
 }
@@ -199,5 +202,15 @@ pub trait Solver: Send {
     /// objective, the filter's covariances and gains); `None` for the others.
     fn risk(&self) -> Option<RiskSummary> {
         None
+    }
+    /// Replaces a risk-sensitive solver's noise (one per running knot of
+    /// its problem), its estimator and sweep rebuilt for it (this
+    /// allocates); the others have no noise and refuse. A receding horizon
+    /// over a risk-sensitive plan sets each window's noise this way.
+    fn set_noise(&mut self, _noise: crate::noise::Noise) -> Result<(), crate::noise::NoiseError> {
+        Err(crate::noise::NoiseError::Unsupported {
+            what: format!("the noise of {}", self.name()),
+            why: "the solver has no noise (a risk-sensitive solver has)".into(),
+        })
     }
 }

@@ -222,6 +222,76 @@ fn a_controller_that_keeps_its_last_gains_is_reported() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Receding horizons beside the fixed policies: they meet the same blocks
+/// (the samples' records are those of the study without them, plus one run
+/// each), they are named last, their impedance is what they applied on flat
+/// ground, their solve times go to `timing.md`, and two shards merged are
+/// the whole study.
+#[test]
+fn mpc_controllers_run_beside_the_fixed_policies_on_the_same_samples() {
+    let dir = temp("mpc");
+    let fixed_only = file(&dir, &[("  - {recursion: ral2021, sigma: -1.0}\n", "")]);
+    let fixed_text = read(&fixed_only);
+    let with_mpc = dir.join("mpc.yaml");
+    std::fs::write(
+        &with_mpc,
+        fixed_text.replace(
+            "success: {",
+            "mpc:\n  - {horizon: 40, max_iter: 1}\n  - {horizon: 40, max_iter: 1, recursion: exact, sigma: 1.0}\nsuccess: {",
+        ),
+    )
+    .unwrap();
+    let options = |shard| RunOptions {
+        samples: Some(2),
+        seed: Some(7),
+        shard,
+        progress: false,
+        logs: false,
+    };
+    let base = run_file_with(&fixed_only, &dir.join("fixed"), &options(Shard::ALL)).unwrap();
+    let whole = dir.join("whole");
+    let o = run_file_with(&with_mpc, &whole, &options(Shard::ALL)).unwrap();
+    let names: Vec<String> = serde_json::from_value(o.summary["controllers"].clone()).unwrap();
+    assert_eq!(
+        names[2..],
+        [
+            "MPC (FDDP, N = 40, 1 iteration)".to_string(),
+            "MPC (Risk-Contact exact, σ = 1, N = 40, 1 iteration)".to_string()
+        ]
+    );
+    let samples = |d: &Path| -> serde_json::Value { serde_json::from_str(&read(&d.join("samples.json"))).unwrap() };
+    let (fixed, mpc) = (samples(&dir.join("fixed")), samples(&whole));
+    assert_eq!(mpc["study"]["mpc"], 2);
+    let (fr, mr) = (fixed["records"].as_array().unwrap(), mpc["records"].as_array().unwrap());
+    assert_eq!(fr.len(), mr.len());
+    for (f, m) in fr.iter().zip(mr) {
+        assert_eq!(f["blocks"], m["blocks"], "the same blocks");
+        let (fruns, mruns) = (f["runs"].as_array().unwrap(), m["runs"].as_array().unwrap());
+        assert_eq!(mruns.len(), 4);
+        assert_eq!(fruns[..], mruns[..2], "the fixed policies' runs are unchanged");
+    }
+    let gains: Vec<Vec<[f64; 2]>> = serde_json::from_value(mpc["study"]["knot_gains"].clone()).unwrap();
+    assert_eq!(gains.len(), 4);
+    assert!(gains[2].iter().chain(&gains[3]).all(|g| g[0] > 0.0 && g[1] > 0.0));
+    assert_ne!(gains[2], gains[0], "MPC's gains change from tick to tick");
+    let timing = read(&whole.join("timing.md"));
+    assert!(timing.contains(&names[2]) && timing.contains(&names[3]), "{timing}");
+    assert!(o.table.contains(&names[3]), "{}", o.table);
+    assert!(base.table.lines().count() < o.table.lines().count());
+    // Two shards, merged.
+    let sharded = dir.join("sharded");
+    for i in 0..2 {
+        run_file_with(&with_mpc, &sharded, &options(Shard { index: i, count: 2 })).unwrap();
+    }
+    assert!(sharded.join("timing-shard-1-of-2.md").is_file());
+    let shards: Vec<PathBuf> = (0..2).map(|i| sharded.join(format!("shard-{i}-of-2.json"))).collect();
+    trot_monte_carlo::merge(&shards, &sharded).unwrap();
+    for f in ["table.md", "summary.json", "samples.json", "gains.svg"] {
+        assert_eq!(read(&whole.join(f)), read(&sharded.join(f)), "{f}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// `blocks.at` puts the blocks at the footholds given (here two, with the
 /// original draw: only the second can be disturbed) on the floor, instead
 /// of at the planned touchdowns.
@@ -318,6 +388,22 @@ fn bad_trot_files_and_options_are_clear_errors() {
         (
             ("control_dt: 1.0e-3}", "control_dt: 1.0e-3, integrator: rk4}"),
             "simulator.integrator",
+        ),
+        (
+            ("success: {", "mpc: []\nsuccess: {"),
+            "mpc: a list of receding horizons",
+        ),
+        (
+            ("success: {", "mpc:\n  - {horizon: 301}\nsuccess: {"),
+            "mpc[0].horizon: 301 knots is longer than the plan's 300",
+        ),
+        (
+            ("success: {", "mpc:\n  - {horizon: 50, recursion: exact}\nsuccess: {"),
+            "mpc[0]: `recursion` needs its `sigma`",
+        ),
+        (
+            ("success: {", "mpc:\n  - {horizon: 50, period: 0.015}\nsuccess: {"),
+            "mpc[0].period: 0.015 s is not a whole number",
         ),
     ] {
         // Edit the relative path before making it absolute.

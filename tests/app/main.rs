@@ -11,6 +11,7 @@ mod cli;
 mod experiment_jump;
 mod experiment_trot;
 mod experiments;
+mod mpc;
 mod plan;
 mod sim;
 mod sim_playback;

@@ -157,7 +157,7 @@ fn two_experiment_logs_make_one_page() {
     ]);
     assert_eq!(code, 1);
     assert!(
-        err.contains("--logs is for the noise_models and jump experiments"),
+        err.contains("--logs is for the noise_models, jump and mpc experiments"),
         "{err}"
     );
 }

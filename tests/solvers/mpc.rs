@@ -6,9 +6,13 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use crocus::action::toy::{Lqr, Unicycle};
-use crocus::mpc::{Mpc, MpcError, MpcSettings};
+use crocus::mpc::{ClosedLoop, LoopSettings, Mpc, MpcError, MpcSettings};
+use crocus::noise::{Channel, Measurement, MeasurementForm, Noise};
 use crocus::problem::ShootingProblem;
-use crocus::solver::{Ddp, SolveStatus, Solver, SolverChoice, SolverError, SolverOptions};
+use crocus::sim::Controller;
+use crocus::solver::{
+    Ddp, Fddp, OnBreakdown, RiskRecursion, RiskSensitive, SolveStatus, Solver, SolverChoice, SolverError, SolverOptions,
+};
 
 const NX: usize = 4;
 const NU: usize = 2;
@@ -56,7 +60,7 @@ fn the_window_is_the_plans_knots_shifted_and_held_past_the_end() {
     let mut m = mpc(t_plan, n);
     let mut x = reference.x0().to_vec();
     for tick in 0..t_plan {
-        m.step(&x).unwrap();
+        m.step(tick, &x).unwrap();
         assert_eq!(m.tick(), tick);
         let mut window = m.solver().problem().clone();
         for i in 0..n {
@@ -77,7 +81,7 @@ fn the_window_is_the_plans_knots_shifted_and_held_past_the_end() {
         assert_eq!(evaluate(&mut window, None, true), expected, "tick {tick}, terminal");
         x = m.policy().xs[1].clone();
     }
-    let e = m.step(&x).unwrap_err();
+    let e = m.step(t_plan, &x).unwrap_err();
     assert_eq!(
         e,
         MpcError::PastTheEnd {
@@ -92,10 +96,10 @@ fn the_warm_start_is_the_previous_solution_shifted() {
     let (t_plan, n) = (20, 6);
     let mut m = mpc(t_plan, n);
     let x0 = plan(t_plan).x0().to_vec();
-    m.step(&x0).unwrap();
+    m.step(0, &x0).unwrap();
     let (xs, us) = (m.solver().xs().to_vec(), m.solver().us().to_vec());
     // Nothing changed: the measured state is the predicted one.
-    m.step(&xs[1]).unwrap();
+    m.step(1, &xs[1]).unwrap();
     let (wx, wu) = m.warm_start();
     let mut ex: Vec<Vec<f64>> = xs[1..].to_vec();
     ex.push(xs[n].clone());
@@ -110,13 +114,13 @@ fn a_changed_measured_state_changes_the_next_policy() {
     let (t_plan, n) = (20, 6);
     let (mut a, mut b) = (mpc(t_plan, n), mpc(t_plan, n));
     let x0 = plan(t_plan).x0().to_vec();
-    a.step(&x0).unwrap();
-    b.step(&x0).unwrap();
+    a.step(0, &x0).unwrap();
+    b.step(0, &x0).unwrap();
     let predicted = a.policy().xs[1].clone();
     let mut pushed = predicted.clone();
     pushed[0] += 0.05;
-    a.step(&predicted).unwrap();
-    b.step(&pushed).unwrap();
+    a.step(1, &predicted).unwrap();
+    b.step(1, &pushed).unwrap();
     assert_eq!(a.policy().xs[0], predicted);
     assert_eq!(b.policy().xs[0], pushed);
     let du: f64 = a.policy().us[0]
@@ -136,7 +140,7 @@ fn a_window_as_long_as_the_plan_solves_the_plan() {
     let mut ddp = Ddp::new(plan(t_plan));
     ddp.solve().unwrap();
     let x0 = plan(t_plan).x0().to_vec();
-    let r = m.step(&x0).unwrap();
+    let r = m.step(0, &x0).unwrap();
     assert!(r.converged && r.iterations <= 3, "{r:?}");
     for (a, b) in m.policy().us.iter().zip(ddp.us()) {
         for (p, q) in a.iter().zip(b) {
@@ -196,8 +200,11 @@ fn bad_settings_are_errors() {
     assert!(matches!(e, MpcError::Problem(_)), "{e}");
     // A measured state of the wrong size, or not finite.
     let mut m = mpc(10, 5);
-    assert!(matches!(m.step(&[0.0; 3]), Err(MpcError::Problem(_))));
-    assert!(matches!(m.step(&[f64::NAN, 0.0, 0.0, 0.0]), Err(MpcError::Problem(_))));
+    assert!(matches!(m.step(0, &[0.0; 3]), Err(MpcError::Problem(_))));
+    assert!(matches!(
+        m.step(0, &[f64::NAN, 0.0, 0.0, 0.0]),
+        Err(MpcError::Problem(_))
+    ));
 }
 
 /// A time budget ends a tick's solve after the first iteration past it,
@@ -226,6 +233,244 @@ fn a_time_budget_ends_the_solve() {
         time_budget: Some(Duration::from_nanos(1)),
     };
     let mut m = Mpc::new(p, (&xs, &us), SolverChoice::Ddp, SolverOptions::default(), &settings).unwrap();
-    let tick = m.step(&[-1.0, -1.0, 1.0]).unwrap();
+    let tick = m.step(0, &[-1.0, -1.0, 1.0]).unwrap();
     assert!(tick.timed_out && !tick.converged && tick.iterations == 1, "{tick:?}");
+}
+
+/// The states of the LQR plan's rollout from `x0` with zero controls (a
+/// stand-in for the plan's trajectory: the loop's start and targets).
+fn plan_states(t: usize) -> Vec<Vec<f64>> {
+    plan(t).zero_trajectory().0
+}
+
+/// `(ū, x̄_from, x̄_to, K)` of the law the loop gives at knot `k` from `x`.
+type Law = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+fn law(lp: &mut ClosedLoop, k: usize, x: &[f64]) -> Law {
+    let l = lp.law(k, x).unwrap();
+    let mut gain = Vec::new();
+    for r in 0..l.gain.nrows() {
+        for c in 0..l.gain.ncols() {
+            gain.push(l.gain[(r, c)]);
+        }
+    }
+    (l.u.to_vec(), l.from.to_vec(), l.to.to_vec(), gain)
+}
+
+fn window_law(m: &Mpc, i: usize) -> Law {
+    let p = m.policy();
+    let mut gain = Vec::new();
+    for r in 0..p.gains[i].nrows() {
+        for c in 0..p.gains[i].ncols() {
+            gain.push(p.gains[i][(r, c)]);
+        }
+    }
+    (p.us[i].clone(), p.xs[i].clone(), p.xs[i + 1].clone(), gain)
+}
+
+/// The measured states a loop is fed in these tests: the plan's, pushed.
+fn measured(k: usize) -> Vec<f64> {
+    let mut x = plan_states(12)[k].clone();
+    x[0] += 0.01 * (k as f64 + 1.0);
+    x
+}
+
+/// Re-solving at every knot, the loop plays entry 0 of the solve made from
+/// the state it was given; every 3 knots, entries 1 and 2 of the last solve
+/// play in between; with a delay, a solve acts from the knot after it and
+/// the previous solve plays one knot further meanwhile.
+#[test]
+fn the_closed_loop_plays_the_latest_solve_at_its_rate_and_delay() {
+    let (t_plan, n) = (12, 5);
+    let durations = vec![0.01; t_plan];
+    for (every, delay) in [(1, false), (3, false), (1, true), (2, true)] {
+        let settings = LoopSettings { every, delay };
+        let mut lp = ClosedLoop::new(mpc(t_plan, n), &plan_states(t_plan), &durations, settings).unwrap();
+        assert_eq!(lp.knots(), t_plan);
+        assert_eq!(lp.start(), &plan_states(t_plan)[0][..]);
+        // The reference: the same receding horizon stepped by hand, its
+        // policy after each solve kept.
+        let mut reference = mpc(t_plan, n);
+        let mut solves: Vec<(usize, Vec<Law>)> = Vec::new();
+        for k in 0..t_plan {
+            let x = measured(k);
+            let got = law(&mut lp, k, &x);
+            if k.is_multiple_of(every) {
+                reference.step(k, &x).unwrap();
+                solves.push((k, (0..n).map(|i| window_law(&reference, i)).collect()));
+            }
+            // The solve that acts over knot k.
+            let (s, laws) = solves
+                .iter()
+                .rev()
+                .find(|(s, _)| !delay || *s == 0 || *s < k)
+                .expect("the first solve acts from knot 0");
+            assert_eq!(got, laws[k - s], "every {every}, delay {delay}, knot {k}");
+            if delay && k > 0 && k.is_multiple_of(every) {
+                // The solve made at k is not what plays over k.
+                assert_ne!(got, solves.last().unwrap().1[0], "knot {k}");
+            }
+            assert_eq!(lp.target(k), &plan_states(t_plan)[k + 1][..]);
+        }
+        assert_eq!(lp.ticks().len(), t_plan.div_ceil(every));
+        assert!(lp.failures().is_empty());
+        assert_eq!(lp.applied_impedance().len(), t_plan);
+    }
+}
+
+#[test]
+fn closed_loop_settings_that_do_not_fit_the_window_are_errors() {
+    let (t_plan, n) = (12, 5);
+    let durations = vec![0.01; t_plan];
+    let build = |every, delay| {
+        ClosedLoop::new(
+            mpc(t_plan, n),
+            &plan_states(t_plan),
+            &durations,
+            LoopSettings { every, delay },
+        )
+        .err()
+        .map(|e| e.to_string())
+    };
+    assert!(build(0, false)
+        .unwrap()
+        .contains("re-solving every 0 knots: it must be 1 to 5"));
+    assert!(build(6, false)
+        .unwrap()
+        .contains("re-solving every 6 knots: it must be 1 to 5"));
+    assert!(build(5, false).is_none());
+    let e = build(5, true).unwrap();
+    assert!(e.contains("it must be 1 to 4") && e.contains("delay"), "{e}");
+    let e = ClosedLoop::new(
+        mpc(t_plan, n),
+        &plan_states(t_plan)[1..],
+        &durations,
+        LoopSettings::default(),
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(e.contains("12 states for 12 knots (needs 13)"), "{e}");
+}
+
+/// A noise that differs from knot to knot: process variance `0.01 (1 + k)`
+/// at knot `k`, the full state measured with variance 0.05.
+fn knot_noise(t: usize) -> Noise {
+    Noise {
+        process: (0..t)
+            .map(|k| Channel::isotropic("Ω", NX, 0.01 * (1.0 + k as f64)).unwrap())
+            .collect(),
+        measurement: Some((
+            MeasurementForm::Predictor,
+            vec![Measurement::full_state(Channel::isotropic("Γ", NX, 0.05).unwrap()); t],
+        )),
+        initial: Channel::none(NX),
+    }
+}
+
+/// Window `t` of the plan built by hand: the plan's knots `t … t+N−1`
+/// (the last one held past the end) and knot `t+N` as the terminal (or the
+/// plan's terminal).
+fn window_by_hand(t_plan: usize, n: usize, tick: usize, x0: Vec<f64>) -> ShootingProblem {
+    let mut b = ShootingProblem::builder(x0);
+    for i in 0..n {
+        b = b.running(Arc::new(Lqr::random(NX, NU, 100 + (tick + i).min(t_plan - 1) as u64)));
+    }
+    let terminal = if tick + n < t_plan {
+        Lqr::random(NX, NU, 100 + (tick + n) as u64)
+    } else {
+        Lqr::random(NX, NU, 7)
+    };
+    b.terminal(Arc::new(terminal)).unwrap()
+}
+
+/// The noise of a window is the plan's noise of its knots, held past the end.
+#[test]
+fn a_windows_noise_is_the_plans_slice_held_past_the_end() {
+    let noise = knot_noise(10);
+    let w = noise.window(7, 5);
+    assert_eq!(w.horizon(), 5);
+    for (i, k) in [7, 8, 9, 9, 9].into_iter().enumerate() {
+        assert_eq!(w.process[i], noise.process[k], "window knot {i}");
+    }
+    assert_eq!(w.measurement.as_ref().unwrap().1.len(), 5);
+    assert_eq!(w.initial, noise.initial);
+}
+
+/// A risk-sensitive receding horizon: at every tick its policy is the
+/// risk-sensitive solver's on the window with the window's noise (on an LQ
+/// problem both solve it exactly); the gains differ from FDDP's, and
+/// solvers without noise refuse one.
+#[test]
+fn a_risk_sensitive_receding_horizon_solves_each_window_with_its_noise() {
+    let (t_plan, n, sigma) = (12, 5, 0.5);
+    let p = plan(t_plan);
+    let (xs, us) = p.zero_trajectory();
+    let settings = MpcSettings {
+        horizon: n,
+        max_iter: 20,
+        time_budget: None,
+    };
+    let choice = SolverChoice::RiskSensitive {
+        noise: knot_noise(t_plan),
+        sigma,
+        recursion: RiskRecursion::Exact,
+        on_breakdown: OnBreakdown::Fail,
+    };
+    let mut m = Mpc::new(p, (&xs, &us), choice, SolverOptions::default(), &settings).unwrap();
+    let mut fddp = mpc(t_plan, n);
+    let mut x = plan(t_plan).x0().to_vec();
+    for tick in [0, 1, 2, 5, 8, 11] {
+        m.step(tick, &x).unwrap();
+        fddp.step(tick, &x).unwrap();
+        let mut exact = RiskSensitive::new(
+            window_by_hand(t_plan, n, tick, x.clone()),
+            knot_noise(t_plan).window(tick, n),
+            sigma,
+        )
+        .unwrap();
+        exact.options_mut().max_iter = 20;
+        exact.solve().unwrap();
+        let mut differs = 0.0f64;
+        for i in 0..n {
+            let (a, b, d) = (&m.policy().gains[i], &exact.K()[i], &fddp.policy().gains[i]);
+            for r in 0..a.nrows() {
+                for c in 0..a.ncols() {
+                    assert!(
+                        (a[(r, c)] - b[(r, c)]).abs() <= 1e-9 * (1.0 + b[(r, c)].abs()),
+                        "tick {tick}, K_{i}"
+                    );
+                    differs = differs.max((a[(r, c)] - d[(r, c)]).abs());
+                }
+            }
+            for (p, q) in m.policy().us[i].iter().zip(&exact.us()[i]) {
+                assert!((p - q).abs() <= 1e-9 * (1.0 + q.abs()), "tick {tick}, u_{i}");
+            }
+        }
+        assert!(
+            differs > 1e-3,
+            "tick {tick}: the risk-sensitive gains are FDDP's ({differs})"
+        );
+        x = m.policy().xs[1].clone();
+        x[0] += 0.02;
+    }
+    // A plan's noise of the wrong length; a noise handed to FDDP.
+    let p = plan(t_plan);
+    let (xs, us) = p.zero_trajectory();
+    let short = SolverChoice::RiskSensitive {
+        noise: knot_noise(t_plan - 1),
+        sigma,
+        recursion: RiskRecursion::Exact,
+        on_breakdown: OnBreakdown::Fail,
+    };
+    let e = Mpc::new(p, (&xs, &us), short, SolverOptions::default(), &settings)
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("the plan's noise"), "{e}");
+    let mut f = Fddp::new(plan(t_plan));
+    assert!(f
+        .set_noise(knot_noise(t_plan))
+        .unwrap_err()
+        .to_string()
+        .contains("no noise"));
 }

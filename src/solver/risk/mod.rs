@@ -102,6 +102,15 @@ impl Direction for RiskDirection {
         true
     }
 
+    /// The noise replaced: the filter and the sweep rebuilt for its shapes.
+    fn set_noise(&mut self, problem: &ShootingProblem, noise: Noise) -> Result<(), NoiseError> {
+        check(problem, &noise, self.sigma)?;
+        self.filter = Filter::new(problem, &noise);
+        self.sweep = Sweep::new(problem, &self.filter, &noise);
+        self.noise = noise;
+        Ok(())
+    }
+
     /// The filter pass at the knots' current derivatives.
     fn prepare(&mut self, problem: &ShootingProblem, ws: &mut Workspace) -> Result<(), SolverError> {
         let iter = ws.iter;

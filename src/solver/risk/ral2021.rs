@@ -617,6 +617,16 @@ impl Direction for Ral2021Direction {
         false
     }
 
+    /// The noise replaced: the direction rebuilt for it, its
+    /// `on_breakdown` kept.
+    fn set_noise(&mut self, problem: &ShootingProblem, noise: Noise) -> Result<(), NoiseError> {
+        super::check(problem, &noise, self.sigma)?;
+        let on_breakdown = self.on_breakdown;
+        *self = Self::new(problem, noise, self.sigma)?;
+        self.on_breakdown = on_breakdown;
+        Ok(())
+    }
+
     fn start(&mut self) {
         self.n_little = 0;
         self.written.fill(None);

@@ -665,6 +665,20 @@ impl Direction for WhittleDirection {
         "RiskSensitiveWhittle"
     }
 
+    /// The noise replaced (it must have a measurement): the direction
+    /// rebuilt for it.
+    fn set_noise(&mut self, problem: &ShootingProblem, noise: Noise) -> Result<(), NoiseError> {
+        check(problem, &noise, self.sigma)?;
+        if noise.measurement.is_none() {
+            return Err(NoiseError::Unsupported {
+                what: "recursion whittle".into(),
+                why: "it needs a measurement".into(),
+            });
+        }
+        *self = Self::new(problem, noise, self.sigma);
+        Ok(())
+    }
+
     fn feasibility_driven(&self) -> bool {
         true
     }

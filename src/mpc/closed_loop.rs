@@ -1,0 +1,205 @@
+//! MPC in the simulator's loop: a receding horizon re-solved every `every`
+//! knots from the state the simulator reached, its policy's feedback
+//! `u = ū_i − K_i (x ⊖ x̄_i)` applied at the control rate in between
+//! ([`crate::sim::play_controlled`]).
+//!
+//! A solve at knot `s` gives the window policy `(x̄_i, ū_i, K_i)`,
+//! `i = 0 … N−1`, whose entry `i` is the plan's knot `s + i`. Without delay
+//! it acts at once: knot `k` plays entry `k − s` of the latest solve. With
+//! `delay` (the solve's latency, one knot) a solve at `s > 0` acts from knot
+//! `s + 1` on, and over knot `s` the previous solve's policy plays on, one
+//! knot further (the first solve, at `s = 0`, is made before the start).
+//! A failed tick ([`MpcError::Tick`]) is recorded and the last good policy,
+//! shifted, plays on.
+
+use super::{Mpc, MpcError, TickReport};
+use crate::linalg::Mat;
+use crate::sim::{Controller, KnotLaw, SimError};
+
+/// How often the loop re-solves, and whether a solve acts at once.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LoopSettings {
+    /// Re-solve every this many knots (≥ 1; ≤ `N`, or `N − 1` with delay).
+    pub every: usize,
+    /// A solve acts one knot late (its latency).
+    pub delay: bool,
+}
+
+impl Default for LoopSettings {
+    fn default() -> Self {
+        Self { every: 1, delay: false }
+    }
+}
+
+/// A window policy copied out of the solver: `N + 1` states, `N` controls
+/// and gains, and the plan's knot of its entry 0.
+struct Held {
+    tick: usize,
+    xs: Vec<Vec<f64>>,
+    us: Vec<Vec<f64>>,
+    gains: Vec<Mat<f64>>,
+}
+
+impl Held {
+    fn copy_from(&mut self, tick: usize, mpc: &Mpc) {
+        let p = mpc.policy();
+        self.tick = tick;
+        for (a, b) in self.xs.iter_mut().zip(p.xs) {
+            a.copy_from_slice(b);
+        }
+        for (a, b) in self.us.iter_mut().zip(p.us) {
+            a.copy_from_slice(b);
+        }
+        for (a, b) in self.gains.iter_mut().zip(p.gains) {
+            a.copy_from(b);
+        }
+    }
+}
+
+/// A receding horizon as a [`Controller`] of the simulator (module
+/// documentation), with the plan's trajectory as the start and the
+/// tracking targets.
+pub struct ClosedLoop {
+    mpc: Mpc,
+    settings: LoopSettings,
+    /// The plan's states `x̄_0 … x̄_T` (the start, and the targets).
+    plan: Vec<Vec<f64>>,
+    durations: Vec<f64>,
+    active: Held,
+    pending: Option<Held>,
+    spare: Option<Held>,
+    ticks: Vec<TickReport>,
+    failures: Vec<(usize, String)>,
+    /// `(|Kp|, |Kd|)` of the gain played over each knot.
+    applied: Vec<(f64, f64)>,
+}
+
+impl ClosedLoop {
+    /// The loop of `mpc` over its plan, whose states are `plan` (`T + 1`)
+    /// and knot durations `durations` (`T`).
+    pub fn new(mpc: Mpc, plan: &[Vec<f64>], durations: &[f64], settings: LoopSettings) -> Result<Self, MpcError> {
+        let t = durations.len();
+        if plan.len() != t + 1 {
+            return Err(MpcError::Settings(format!(
+                "the plan's trajectory has {} states for {t} knots (needs {})",
+                plan.len(),
+                t + 1
+            )));
+        }
+        let n = mpc.horizon();
+        let most = if settings.delay { n.saturating_sub(1) } else { n };
+        if settings.every == 0 || settings.every > most {
+            return Err(MpcError::Settings(format!(
+                "re-solving every {} knots: it must be 1 to {most} with a window of {n} knots{}",
+                settings.every,
+                if settings.delay {
+                    " and a delay (a solve acts one knot late)"
+                } else {
+                    ""
+                }
+            )));
+        }
+        let held = |mpc: &Mpc| {
+            let p = mpc.policy();
+            Held {
+                tick: 0,
+                xs: p.xs.to_vec(),
+                us: p.us.to_vec(),
+                gains: p.gains.to_vec(),
+            }
+        };
+        Ok(Self {
+            active: held(&mpc),
+            pending: None,
+            spare: settings.delay.then(|| held(&mpc)),
+            ticks: Vec::with_capacity(t),
+            failures: Vec::new(),
+            applied: Vec::with_capacity(t),
+            plan: plan.to_vec(),
+            durations: durations.to_vec(),
+            settings,
+            mpc,
+        })
+    }
+
+    /// The report of every tick solved, in order.
+    pub fn ticks(&self) -> &[TickReport] {
+        &self.ticks
+    }
+
+    /// The ticks whose solve failed, with why (their previous policy played on).
+    pub fn failures(&self) -> &[(usize, String)] {
+        &self.failures
+    }
+
+    /// `(|Kp|, |Kd|)` (Frobenius norms of the position and velocity
+    /// columns) of the gain played over each knot so far: the impedance
+    /// schedule the loop applied.
+    pub fn applied_impedance(&self) -> &[(f64, f64)] {
+        &self.applied
+    }
+
+    /// The receding horizon.
+    pub fn mpc(&self) -> &Mpc {
+        &self.mpc
+    }
+}
+
+impl Controller for ClosedLoop {
+    fn knots(&self) -> usize {
+        self.durations.len()
+    }
+
+    fn duration(&self, k: usize) -> f64 {
+        self.durations[k]
+    }
+
+    fn nu(&self) -> usize {
+        self.active.us.first().map_or(0, Vec::len)
+    }
+
+    fn start(&self) -> &[f64] {
+        &self.plan[0]
+    }
+
+    fn law(&mut self, k: usize, x: &[f64]) -> Result<KnotLaw<'_>, SimError> {
+        // A delayed solve acts from the knot after it.
+        if self.pending.as_ref().is_some_and(|p| p.tick < k) {
+            let p = self.pending.take().expect("checked");
+            self.spare = Some(std::mem::replace(&mut self.active, p));
+        }
+        if k.is_multiple_of(self.settings.every) {
+            match self.mpc.step(k, x) {
+                Ok(report) => self.ticks.push(report),
+                Err(e @ MpcError::Tick { .. }) => self.failures.push((k, e.to_string())),
+                Err(e) => {
+                    return Err(SimError::Controller {
+                        knot: k,
+                        message: e.to_string(),
+                    })
+                }
+            }
+            if self.settings.delay && k > 0 {
+                let mut p = self.spare.take().expect("a spare buffer with delay");
+                p.copy_from(k, &self.mpc);
+                self.pending = Some(p);
+            } else {
+                self.active.copy_from(k, &self.mpc);
+            }
+        }
+        let a = &self.active;
+        let i = k - a.tick;
+        self.applied
+            .push(crate::report::impedance(&a.gains[i], a.gains[i].ncols() / 2));
+        Ok(KnotLaw {
+            from: &a.xs[i],
+            to: &a.xs[i + 1],
+            u: &a.us[i],
+            gain: &a.gains[i],
+        })
+    }
+
+    fn target(&self, k: usize) -> &[f64] {
+        &self.plan[k + 1]
+    }
+}
