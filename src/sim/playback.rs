@@ -301,6 +301,14 @@ pub fn play_controlled(
         x[nq..].copy_from_slice(sim.v());
         let law = controller.law(t, &x)?;
         let (x_a, x_b, gain) = (law.from, law.to, law.gain);
+        if x_a.len() != nq + nv || x_b.len() != nq + nv {
+            return Err(SimError::Setting(format!(
+                "knot {t}: the nominal states need {} entries (got {} and {})",
+                nq + nv,
+                x_a.len(),
+                x_b.len()
+            )));
+        }
         if n > 0 && (law.u.len() != nu || gain.nrows() != nu || gain.ncols() != 2 * nv) {
             return Err(SimError::Setting(format!(
                 "knot {t}: the control needs {nu} entries and the gain {nu} × {} (got {} and {} × {})",
@@ -348,7 +356,15 @@ pub fn play_controlled(
         }
         x[..nq].copy_from_slice(sim.q());
         x[nq..].copy_from_slice(sim.v());
-        state.diff(controller.target(t), &x, &mut dx);
+        let target = controller.target(t);
+        if target.len() != nq + nv {
+            return Err(SimError::Setting(format!(
+                "knot {t}: the target state needs {} entries (got {})",
+                nq + nv,
+                target.len()
+            )));
+        }
+        state.diff(target, &x, &mut dx);
         log.errors.extend_from_slice(&dx);
         if !observer.after_knot(t, &dx) {
             log.stopped_at = Some(t);

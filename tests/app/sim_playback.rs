@@ -277,3 +277,68 @@ fn the_tracking_trot_plays_on_flat_ground_under_ddp() {
     eprintln!("tracking trot under DDP: worst base linear-velocity error {worst:.4} m/s");
     assert!(worst < 0.1, "worst base linear-velocity error {worst} m/s");
 }
+
+/// A controller of one's own (`sim::Controller`): the fixed policy played
+/// through `play_controlled` is `play` to the bit, and a law of the wrong
+/// size is an error at its knot, not a panic.
+#[test]
+fn a_custom_controller_plays_and_bad_laws_are_errors() {
+    use crocus::sim::{play_controlled, Controller, KnotLaw, SimError};
+
+    /// The policy's law, its nominal state cut short from knot `bad` on.
+    struct Wrapped<'a> {
+        policy: Policy<'a>,
+        bad: usize,
+    }
+    impl Controller for Wrapped<'_> {
+        fn knots(&self) -> usize {
+            self.policy.horizon()
+        }
+        fn duration(&self, k: usize) -> f64 {
+            self.policy.durations[k]
+        }
+        fn nu(&self) -> usize {
+            Controller::nu(&self.policy)
+        }
+        fn start(&self) -> &[f64] {
+            &self.policy.xs[0]
+        }
+        fn law(&mut self, k: usize, _x: &[f64]) -> Result<KnotLaw<'_>, SimError> {
+            let p = &self.policy;
+            let from = if k >= self.bad { &p.xs[k][..3] } else { &p.xs[k][..] };
+            Ok(KnotLaw {
+                from,
+                to: &p.xs[k + 1],
+                u: &p.us[k],
+                gain: &p.gains[k],
+            })
+        }
+        fn target(&self, k: usize) -> &[f64] {
+            &self.policy.xs[k + 1]
+        }
+    }
+    let (sol, durations, model) = single_step();
+    let policy = sol.policy(&durations);
+    let options = PlaybackOptions {
+        log_every: 10,
+        ..PlaybackOptions::default()
+    };
+    let new_sim = || Simulator::new(model.clone(), &FEET, Terrain::flat(), SimParams::default()).unwrap();
+    let reference = play(&mut new_sim(), &policy, &options).unwrap();
+    let mut same = Wrapped {
+        policy,
+        bad: usize::MAX,
+    };
+    let log = play_controlled(&mut new_sim(), &mut same, &options, &mut ()).unwrap();
+    assert_eq!(log.knots_played(), reference.knots_played());
+    for k in 0..log.knots_played() {
+        assert_eq!(log.error(k), reference.error(k), "knot {k}");
+    }
+    let mut broken = Wrapped { policy, bad: 5 };
+    let e = play_controlled(&mut new_sim(), &mut broken, &options, &mut ()).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("knot 5: the nominal states need 37 entries (got 3 and 37)"),
+        "{e}"
+    );
+}
