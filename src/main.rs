@@ -302,6 +302,23 @@ impl From<SolverKind> for crocus::dsl::spec::SolverKind {
     }
 }
 
+/// Prints an experiment's table and the files it wrote, or its error (exit 1).
+fn print_outcome<E: std::fmt::Display>(result: Result<crocus::experiment::Outcome, E>) -> ExitCode {
+    match result {
+        Ok(outcome) => {
+            print!("{}", outcome.table);
+            for f in &outcome.files {
+                println!("wrote {}", f.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
@@ -389,19 +406,7 @@ fn main() -> ExitCode {
                 time_budget,
             };
             let out = out.unwrap_or_else(|| std::path::Path::new("mpc").join(file.file_stem().unwrap_or_default()));
-            match crocus::experiment::mpc::run_file(&file, &out, !quiet, &overrides) {
-                Ok(outcome) => {
-                    print!("{}", outcome.table);
-                    for f in &outcome.files {
-                        println!("wrote {}", f.display());
-                    }
-                    ExitCode::SUCCESS
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::from(1)
-                }
-            }
+            print_outcome(crocus::experiment::mpc::run_file(&file, &out, !quiet, &overrides))
         }
         Command::Evaluate { file, problem, sigma } => cli::evaluate::run(&cli::evaluate::Args { file, problem, sigma }),
         Command::View {
@@ -435,19 +440,7 @@ fn main() -> ExitCode {
             shard,
             quiet,
             logs,
-        } => match cli::experiment(&files, &out, samples, seed, shard, quiet, logs) {
-            Ok(outcome) => {
-                print!("{}", outcome.table);
-                for f in &outcome.files {
-                    println!("wrote {}", f.display());
-                }
-                ExitCode::SUCCESS
-            }
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::from(1)
-            }
-        },
+        } => print_outcome(cli::experiment(&files, &out, samples, seed, shard, quiet, logs)),
         Command::Solve {
             problem,
             solver,
