@@ -295,7 +295,13 @@ pub(crate) struct Timing {
 impl Timing {
     /// Over `ticks`, for a loop that played `simulated` seconds.
     pub fn of(ticks: &[TickReport], simulated: f64) -> Self {
-        let mut t: Vec<f64> = ticks.iter().map(|t| t.seconds * 1e3).collect();
+        let seconds: Vec<f64> = ticks.iter().map(|t| t.seconds).collect();
+        Self::of_seconds(&seconds, simulated)
+    }
+
+    /// Over solve times of `seconds` (s each) that covered `simulated` seconds.
+    pub fn of_seconds(seconds: &[f64], simulated: f64) -> Self {
+        let mut t: Vec<f64> = seconds.iter().map(|s| s * 1e3).collect();
         t.sort_by(f64::total_cmp);
         let at = |q: f64| {
             if t.is_empty() {

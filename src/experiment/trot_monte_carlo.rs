@@ -55,7 +55,7 @@ use plotters::prelude::*;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::mpc::{MpcController, MpcSection};
+use super::mpc::{MpcController, MpcSection, Timing};
 use super::plot::{colour, figure, key, legend, Drawn};
 use super::{
     breakdown_sigma, contact_noise, controllers, create, evaluate_solution, noise_section, simulator, solve_risk,
@@ -748,27 +748,14 @@ fn write_timing(
     );
     let mut json = Vec::new();
     for (name, t) in names.iter().zip(times) {
-        let mut ms: Vec<f64> = t.seconds.iter().map(|s| s * 1e3).collect();
-        ms.sort_by(f64::total_cmp);
-        let at = |q: f64| {
-            ms.get(((ms.len().max(1) - 1) as f64 * q).round() as usize)
-                .copied()
-                .unwrap_or(0.0)
-        };
-        let total: f64 = t.seconds.iter().sum();
-        let rtf = if total > 0.0 { t.simulated / total } else { 0.0 };
+        let timing = Timing::of_seconds(&t.seconds, t.simulated);
+        let ticks = t.seconds.len();
         let _ = writeln!(
             md,
-            "| {name} | {} | {:.2} | {:.2} | {:.2} | {rtf:.2} |",
-            ms.len(),
-            at(0.5),
-            at(0.99),
-            at(1.0)
+            "| {name} | {ticks} | {:.2} | {:.2} | {:.2} | {:.2} |",
+            timing.median_ms, timing.p99_ms, timing.max_ms, timing.real_time_factor
         );
-        json.push(serde_json::json!({
-            "controller": name, "ticks": ms.len(), "median_ms": at(0.5), "p99_ms": at(0.99),
-            "max_ms": at(1.0), "real_time_factor": rtf,
-        }));
+        json.push(serde_json::json!({"controller": name, "ticks": ticks, "timing": timing}));
     }
     let _ = writeln!(
         md,
