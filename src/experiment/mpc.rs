@@ -40,7 +40,7 @@ use super::plot::{figure, key, legend, Lines};
 use super::{create, simulator, write, ExperimentError, Outcome, Reference, RunOptions};
 use crate::dsl::tree::{Node, Pos};
 use crate::dsl::{Source, SpecError};
-use crate::mpc::{ClosedLoop, LoopSettings, Mpc, MpcSettings, TickReport};
+use crate::mpc::{ClosedLoop, LoopSettings, Mpc, MpcSettings};
 use crate::noise::Noise;
 use crate::problem::ShootingProblem;
 use crate::sim::{
@@ -293,9 +293,10 @@ pub(crate) struct Timing {
 }
 
 impl Timing {
-    /// Over `ticks`, for a loop that played `simulated` seconds.
-    pub fn of(ticks: &[TickReport], simulated: f64) -> Self {
-        let seconds: Vec<f64> = ticks.iter().map(|t| t.seconds).collect();
+    /// Over the solve times of `lp`'s ticks (the failed ones included), for
+    /// a loop that played `simulated` seconds.
+    pub fn of(lp: &ClosedLoop, simulated: f64) -> Self {
+        let seconds: Vec<f64> = lp.solve_times().iter().map(|t| t.1).collect();
         Self::of_seconds(&seconds, simulated)
     }
 
@@ -572,7 +573,7 @@ pub fn run(
         .last()
         .copied()
         .unwrap_or(0.0);
-    let timing = Timing::of(lp.ticks(), simulated);
+    let timing = Timing::of(&lp, simulated);
     let (fixed_err, mpc_err) = (Tracking::of(&fixed), Tracking::of(&log));
     let ticks = lp.ticks();
     let converged = ticks.iter().filter(|t| t.converged).count();
@@ -615,7 +616,7 @@ pub fn run(
         "\n{label}: {} ticks; {converged} ({:.1} %) met the stopping test within their budget, {timed_out} ended at \
          the time budget, {} failed (the previous policy played on).",
         ticks.len() + lp.failures().len(),
-        100.0 * converged as f64 / ticks.len().max(1) as f64,
+        100.0 * converged as f64 / (ticks.len() + lp.failures().len()).max(1) as f64,
         lp.failures().len()
     );
     let summary = serde_json::json!({
@@ -629,7 +630,7 @@ pub fn run(
         "ticks": ticks.len() + lp.failures().len(),
         "converged": converged,
         "timed_out": timed_out,
-        "failures": lp.failures().iter().map(|(k, m)| serde_json::json!({"tick": k, "error": m})).collect::<Vec<_>>(),
+        "failures": lp.failures().iter().map(|f| serde_json::json!({"tick": f.tick, "error": f.error})).collect::<Vec<_>>(),
         "fixed": fixed_err,
         "mpc": mpc_err,
     });
@@ -637,7 +638,7 @@ pub fn run(
         "controller": label,
         "timing": timing,
         "wall_seconds": wall,
-        "ms_per_tick": ticks.iter().map(|t| t.seconds * 1e3).collect::<Vec<_>>(),
+        "ms_per_tick": lp.solve_times().iter().map(|t| t.1 * 1e3).collect::<Vec<_>>(),
     });
     write(out, "table.md", &table, &mut files)?;
     write(out, "summary.json", &pretty(&summary), &mut files)?;
@@ -668,7 +669,7 @@ pub fn run(
         out,
         &reference,
         (&fixed, &log),
-        ticks,
+        &lp.solve_times(),
         controller.every as f64 * knot,
         &label,
         &mut files,
@@ -716,14 +717,14 @@ fn figures(
     out: &Path,
     reference: &Reference,
     (fixed, mpc): (&Playback, &Playback),
-    ticks: &[TickReport],
+    solve_times: &[(usize, f64)],
     period: f64,
     label: &str,
     files: &mut Vec<PathBuf>,
 ) -> Result<(), ExperimentError> {
     let times = reference.knot_times();
     let start = |k: usize| if k == 0 { 0.0 } else { times[k - 1] };
-    let points: Vec<(f64, f64)> = ticks.iter().map(|t| (start(t.tick), t.seconds * 1e3)).collect();
+    let points: Vec<(f64, f64)> = solve_times.iter().map(|&(k, s)| (start(k), s * 1e3)).collect();
     let end = times.last().copied().unwrap_or(1.0);
     let top = points.iter().map(|p| p.1).fold(period * 1e3, f64::max) * 1.1;
     figure!(out, "timing", (720, 320), files, |root| {

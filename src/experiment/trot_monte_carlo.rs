@@ -895,7 +895,7 @@ impl Runner<'_> {
                 let log = play_controlled(&mut sim, &mut lp, self.playback, &mut judge)?;
                 let played: f64 = self.durations[..log.knots_played()].iter().sum();
                 extras.ticks = Some(TickTimes {
-                    seconds: lp.ticks().iter().map(|t| t.seconds).collect(),
+                    seconds: lp.solve_times().iter().map(|t| t.1).collect(),
                     simulated: played,
                 });
                 extras.applied = Some(lp.applied_impedance().to_vec());

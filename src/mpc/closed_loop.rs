@@ -12,9 +12,23 @@
 //! A failed tick ([`MpcError::Tick`]) is recorded and the last good policy,
 //! shifted, plays on.
 
+use std::time::Instant;
+
 use super::{Mpc, MpcError, TickReport};
 use crate::linalg::Mat;
 use crate::sim::{Controller, KnotLaw, SimError};
+
+/// A tick whose solve failed ([`MpcError::Tick`]): the previous policy
+/// played on over it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TickFailure {
+    /// The knot of the tick.
+    pub tick: usize,
+    /// Why it failed.
+    pub error: String,
+    /// The wall time the failed solve took (s): solving time all the same.
+    pub seconds: f64,
+}
 
 /// How often the loop re-solves, and whether a solve acts at once.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -69,7 +83,7 @@ pub struct ClosedLoop {
     pending: Option<Held>,
     spare: Option<Held>,
     ticks: Vec<TickReport>,
-    failures: Vec<(usize, String)>,
+    failures: Vec<TickFailure>,
     /// `(|Kp|, |Kd|)` of the gain played over each knot.
     applied: Vec<(f64, f64)>,
 }
@@ -127,9 +141,19 @@ impl ClosedLoop {
         &self.ticks
     }
 
-    /// The ticks whose solve failed, with why (their previous policy played on).
-    pub fn failures(&self) -> &[(usize, String)] {
+    /// The ticks whose solve failed, with why and how long they took
+    /// (their previous policy played on).
+    pub fn failures(&self) -> &[TickFailure] {
         &self.failures
+    }
+
+    /// Every tick's solve time `(tick, seconds)` in the order of the ticks,
+    /// the failed ones included (their solve took the time all the same).
+    pub fn solve_times(&self) -> Vec<(usize, f64)> {
+        let mut t: Vec<(usize, f64)> = self.ticks.iter().map(|r| (r.tick, r.seconds)).collect();
+        t.extend(self.failures.iter().map(|f| (f.tick, f.seconds)));
+        t.sort_by_key(|&(tick, _)| tick);
+        t
     }
 
     /// `(|Kp|, |Kd|)` (Frobenius norms of the position and velocity
@@ -169,9 +193,14 @@ impl Controller for ClosedLoop {
             self.spare = Some(std::mem::replace(&mut self.active, p));
         }
         if k.is_multiple_of(self.settings.every) {
+            let started = Instant::now();
             match self.mpc.step(k, x) {
                 Ok(report) => self.ticks.push(report),
-                Err(e @ MpcError::Tick { .. }) => self.failures.push((k, e.to_string())),
+                Err(e @ MpcError::Tick { .. }) => self.failures.push(TickFailure {
+                    tick: k,
+                    error: e.to_string(),
+                    seconds: started.elapsed().as_secs_f64(),
+                }),
                 Err(e) => {
                     return Err(SimError::Controller {
                         knot: k,

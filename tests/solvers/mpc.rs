@@ -474,3 +474,55 @@ fn a_risk_sensitive_receding_horizon_solves_each_window_with_its_noise() {
         .to_string()
         .contains("no noise"));
 }
+
+/// A tick whose solve fails is a typed error naming the tick, and the policy
+/// stays the last good one, shifted to the tick (the documented fallback);
+/// in the closed loop the failure is recorded with its solve time and the
+/// previous policy plays on over the knot.
+#[test]
+fn a_failed_tick_keeps_the_previous_policy_shifted() {
+    let (t_plan, n) = (12, 5);
+    let mut m = mpc(t_plan, n);
+    m.step(0, &measured(0)).unwrap();
+    let before: Vec<Law> = (0..n).map(|i| window_law(&m, i)).collect();
+    let mut broken = measured(1);
+    broken[2] = 1e200; // finite, but its cost overflows
+    match m.step(1, &broken) {
+        Err(MpcError::Tick {
+            tick: 1,
+            error: SolverError::NonFiniteInitialCost { node: Some(0), .. },
+        }) => {}
+        other => panic!("expected a failed tick 1, got {other:?}"),
+    }
+    assert_eq!(m.tick(), 1);
+    for i in 0..n - 1 {
+        assert_eq!(window_law(&m, i), before[i + 1], "window knot {i}");
+    }
+    // The next tick solves again, from the fallback's warm start.
+    m.step(2, &measured(2)).unwrap();
+
+    let durations = vec![0.01; t_plan];
+    let settings = LoopSettings { every: 1, delay: false };
+    let mut lp = ClosedLoop::new(mpc(t_plan, n), &plan_states(t_plan), &durations, settings).unwrap();
+    let first = law(&mut lp, 0, &measured(0));
+    let mut reference = mpc(t_plan, n);
+    reference.step(0, &measured(0)).unwrap();
+    assert_eq!(first, window_law(&reference, 0));
+    let fallback = law(&mut lp, 1, &broken);
+    assert_eq!(
+        fallback,
+        window_law(&reference, 1),
+        "the tick-0 policy plays on over knot 1"
+    );
+    law(&mut lp, 2, &measured(2));
+    assert_eq!(lp.ticks().iter().map(|t| t.tick).collect::<Vec<_>>(), [0, 2]);
+    let failures = lp.failures();
+    assert_eq!(failures.len(), 1);
+    assert_eq!(failures[0].tick, 1);
+    assert!(failures[0].error.starts_with("tick 1: "), "{}", failures[0].error);
+    assert!(failures[0].error.ends_with("(the previous policy is kept)"));
+    assert!(failures[0].seconds >= 0.0 && failures[0].seconds.is_finite());
+    let times = lp.solve_times();
+    assert_eq!(times.iter().map(|t| t.0).collect::<Vec<_>>(), [0, 1, 2]);
+    assert_eq!(times[1].1, failures[0].seconds);
+}
