@@ -32,6 +32,7 @@ from ._crocus import (  # noqa: F401
     BoxFDDP,
     SQP,
     RiskSensitive,
+    MPC,
     simulate,
     run_experiment,
     # multibody
@@ -73,6 +74,7 @@ __all__ = [
     "BoxFDDP",
     "SQP",
     "RiskSensitive",
+    "MPC",
     "simulate",
     "run_experiment",
     "Model",

@@ -124,6 +124,32 @@ class RiskSensitive(Solver):
         on_breakdown: Optional[str] = None,
     ) -> None: ...
 
+class MPC:
+    """A receding horizon over a plan: at tick t the window holds the plan's
+    knots t ... t+N-1, warm-started from the last solution shifted."""
+
+    def __init__(
+        self,
+        problem: Problem,
+        init_xs: Optional[Sequence[ArrayLike]] = None,
+        init_us: Optional[Sequence[ArrayLike]] = None,
+        horizon: int = 100,
+        max_iter: int = 1,
+        time_budget: Optional[float] = None,
+        solver: str = "fddp",
+    ) -> None: ...
+    def step(self, t: int, x: ArrayLike) -> Dict[str, Any]: ...
+    @property
+    def tick(self) -> int: ...
+    @property
+    def horizon(self) -> int: ...
+    @property
+    def xs(self) -> List[Array]: ...
+    @property
+    def us(self) -> List[Array]: ...
+    @property
+    def K(self) -> List[Array]: ...
+
 def simulate(
     solver: Solver, blocks: Optional[Sequence[ArrayLike]] = None, torque_limit: Optional[float] = None
 ) -> Dict[str, Any]: ...

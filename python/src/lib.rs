@@ -14,6 +14,7 @@ mod convert;
 mod errors;
 mod experiment;
 mod model;
+mod mpc;
 mod multibody;
 mod problem;
 mod registry;
@@ -31,5 +32,6 @@ fn _crocus(m: &Bound<'_, PyModule>) -> PyResult<()> {
     solver::register(m)?;
     multibody::register(m)?;
     experiment::register(m)?;
+    mpc::register(m)?;
     Ok(())
 }
