@@ -126,6 +126,10 @@ enum Command {
         /// The wall-time budget per tick (s; default: none).
         #[arg(long)]
         time_budget: Option<f64>,
+        /// Also solve a converged receding horizon from the same states at
+        /// every tick, and report how far each tick is from it.
+        #[arg(long)]
+        against_converged: bool,
         /// No progress output.
         #[arg(long)]
         quiet: bool,
@@ -396,6 +400,7 @@ fn main() -> ExitCode {
             period,
             delay,
             time_budget,
+            against_converged,
             quiet,
         } => {
             let overrides = crocus::experiment::mpc::MpcOverrides {
@@ -404,6 +409,7 @@ fn main() -> ExitCode {
                 period,
                 delay,
                 time_budget,
+                against_converged,
             };
             let out = out.unwrap_or_else(|| std::path::Path::new("mpc").join(file.file_stem().unwrap_or_default()));
             print_outcome(crocus::experiment::mpc::run_file(&file, &out, !quiet, &overrides))

@@ -12,6 +12,7 @@
 //! problem: ../solo12/trot_tracking.yaml
 //! mpc: {horizon: 100, max_iter: 1, period: 0.01, delay: false, time_budget: 0.01}
 //! blocks: [[0.3, 0.1, 0.1, 0.1, 0.02]]   # optional boxes (x, y, sx, sy, h) on the floor
+//! against_converged: true                # optional: the gaps to a converged receding horizon
 //! simulator: {dt: 1.0e-4}                # as the other experiments
 //! ```
 //!
@@ -20,6 +21,12 @@
 //! re-solve period: a whole number of knots, default one knot), `delay`
 //! (a solve acts one knot late), `time_budget` (s per tick; none by
 //! default). Each is checked against the plan where it is written.
+//! `against_converged` (or `crocus mpc --against-converged`) solves, beside
+//! every tick and from the same measured state, the same window to
+//! convergence ([`CONVERGED_MAX_ITER`] iterations at most, no time
+//! budget), and reports how far each tick's solve is from it
+//! ([`crate::mpc::TickGap`]: cost, coming control, coming gain), in
+//! `table.md`, `summary.json` and `ticks.json`.
 //!
 //! Outputs: `table.md` and `summary.json` (tracking error of both, ticks,
 //! convergence), `ticks.json` (every tick's report but its time),
@@ -40,7 +47,7 @@ use super::plot::{figure, key, legend, Lines};
 use super::{create, simulator, write, ExperimentError, Outcome, Reference, RunOptions};
 use crate::dsl::tree::{Node, Pos};
 use crate::dsl::{Source, SpecError};
-use crate::mpc::{ClosedLoop, LoopSettings, Mpc, MpcSettings};
+use crate::mpc::{ClosedLoop, LoopSettings, Mpc, MpcSettings, TickGap};
 use crate::noise::Noise;
 use crate::problem::ShootingProblem;
 use crate::sim::{
@@ -49,7 +56,15 @@ use crate::sim::{
 };
 use crate::solver::{OnBreakdown, RiskRecursion, SolverChoice, SolverOptions};
 
-const KEYS: &[&str] = &["experiment", "description", "problem", "mpc", "blocks", "simulator"];
+const KEYS: &[&str] = &[
+    "experiment",
+    "description",
+    "problem",
+    "mpc",
+    "blocks",
+    "against_converged",
+    "simulator",
+];
 const MPC_KEYS: &[&str] = &[
     "horizon",
     "max_iter",
@@ -219,21 +234,37 @@ impl MpcController {
 
     /// Plays the receding horizon over `reference`'s plan (warm-started
     /// from its FDDP solution, the knots evaluated on the calling thread) on
-    /// `sim`, calling `observer` at every knot.
+    /// `sim`, calling `observer` at every knot; with `against_converged`,
+    /// beside a converged receding horizon ([`CONVERGED_MAX_ITER`]
+    /// iterations per tick, no time budget) solved from the same states
+    /// ([`ClosedLoop::gaps`]).
     pub fn play(
         &self,
         reference: &Reference,
         sim: &mut Simulator,
         playback: &PlaybackOptions,
         observer: &mut dyn KnotObserver,
+        against_converged: bool,
     ) -> Result<(Playback, ClosedLoop), ExperimentError> {
         let ddp = &reference.ddp;
-        let mut lp = self.closed_loop(
-            reference.problem.clone(),
-            (&ddp.xs, &ddp.us),
-            &reference.durations,
-            None,
-        )?;
+        let warm = (&ddp.xs[..], &ddp.us[..]);
+        let mut lp = self.closed_loop(reference.problem.clone(), warm, &reference.durations, None)?;
+        if against_converged {
+            let converged = MpcController {
+                settings: MpcSettings {
+                    max_iter: CONVERGED_MAX_ITER,
+                    time_budget: None,
+                    ..self.settings
+                },
+                ..self.clone()
+            };
+            let fail = |e: crate::mpc::MpcError| ExperimentError::Controller {
+                controller: self.label(reference.durations[0]),
+                message: format!("the converged reference: {e}"),
+            };
+            let mpc = converged.receding_horizon(reference.problem.clone(), warm, &reference.durations, None)?;
+            lp = lp.with_converged_reference(mpc).map_err(fail)?;
+        }
         let log = play_controlled(sim, &mut lp, playback, observer)?;
         Ok((log, lp))
     }
@@ -245,11 +276,30 @@ impl MpcController {
     /// the simulator.
     pub fn closed_loop(
         &self,
-        mut plan: ShootingProblem,
+        plan: ShootingProblem,
         warm: (&[Vec<f64>], &[Vec<f64>]),
         durations: &[f64],
         noise: Option<&Noise>,
     ) -> Result<ClosedLoop, ExperimentError> {
+        let mpc = self.receding_horizon(plan, warm, durations, noise)?;
+        let settings = LoopSettings {
+            every: self.every,
+            delay: self.delay,
+        };
+        ClosedLoop::new(mpc, warm.0, durations, settings).map_err(|e| ExperimentError::Controller {
+            controller: self.label(durations[0]),
+            message: e.to_string(),
+        })
+    }
+
+    /// The receding horizon of [`Self::closed_loop`], on its own.
+    fn receding_horizon(
+        &self,
+        mut plan: ShootingProblem,
+        warm: (&[Vec<f64>], &[Vec<f64>]),
+        durations: &[f64],
+        noise: Option<&Noise>,
+    ) -> Result<Mpc, ExperimentError> {
         let fail = |message: String| ExperimentError::Controller {
             controller: self.label(durations[0]),
             message,
@@ -265,15 +315,14 @@ impl MpcController {
             },
             (Some(_), None) => return Err(fail("a risk-sensitive receding horizon needs the study's noise".into())),
         };
-        let mpc =
-            Mpc::new(plan, warm, choice, SolverOptions::default(), &self.settings).map_err(|e| fail(e.to_string()))?;
-        let settings = LoopSettings {
-            every: self.every,
-            delay: self.delay,
-        };
-        ClosedLoop::new(mpc, warm.0, durations, settings).map_err(|e| fail(e.to_string()))
+        Mpc::new(plan, warm, choice, SolverOptions::default(), &self.settings).map_err(|e| fail(e.to_string()))
     }
 }
+
+/// The iteration budget of the converged reference (`against_converged`):
+/// FDDP's stopping test is met well within it on the Solo12 trots (in at
+/// most 9 iterations per tick).
+pub const CONVERGED_MAX_ITER: usize = 100;
 
 /// Milliseconds, without trailing zeros.
 fn ms(s: f64) -> String {
@@ -369,6 +418,73 @@ struct TickRecord {
     stop: f64,
     converged: bool,
     timed_out: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    against_converged: Option<GapRecord>,
+}
+
+/// A tick's gaps to the converged reference, in `ticks.json`.
+#[derive(Serialize)]
+struct GapRecord {
+    cost: f64,
+    control: f64,
+    gain: f64,
+    iterations: usize,
+    converged: bool,
+}
+
+/// The median and the largest of a gap over the ticks.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+struct Spread {
+    median: f64,
+    max: f64,
+}
+
+impl Spread {
+    fn of(mut v: Vec<f64>) -> Self {
+        v.sort_by(f64::total_cmp);
+        let median = match v.len() {
+            0 => f64::NAN,
+            n if n % 2 == 1 => v[n / 2],
+            n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+        };
+        Self {
+            median,
+            max: v.last().copied().unwrap_or(f64::NAN),
+        }
+    }
+}
+
+/// The gaps of a loop's ticks to the converged reference, summarised.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+struct GapSummary {
+    /// Ticks compared (solved, with their reference).
+    ticks: usize,
+    /// Ticks whose reference met the stopping test.
+    reference_converged: usize,
+    reference_iterations_max: usize,
+    cost: Spread,
+    control: Spread,
+    gain: Spread,
+    /// Ticks with every gap at most 1e-3.
+    within_1e3: usize,
+}
+
+impl GapSummary {
+    fn of(gaps: &[TickGap]) -> Self {
+        let spread = |f: fn(&TickGap) -> f64| Spread::of(gaps.iter().map(f).collect());
+        Self {
+            ticks: gaps.len(),
+            reference_converged: gaps.iter().filter(|g| g.converged).count(),
+            reference_iterations_max: gaps.iter().map(|g| g.iterations).max().unwrap_or(0),
+            cost: spread(|g| g.cost),
+            control: spread(|g| g.control),
+            gain: spread(|g| g.gain),
+            within_1e3: gaps
+                .iter()
+                .filter(|g| g.cost <= 1e-3 && g.control <= 1e-3 && g.gain <= 1e-3)
+                .count(),
+        }
+    }
 }
 
 /// Settings given on the command line (`crocus mpc`), over the file's.
@@ -381,6 +497,9 @@ pub struct MpcOverrides {
     pub delay: bool,
     /// The time budget per tick (s).
     pub time_budget: Option<f64>,
+    /// Solve a converged receding horizon beside every tick and report the
+    /// gaps (`against_converged: true`).
+    pub against_converged: bool,
 }
 
 impl MpcOverrides {
@@ -457,7 +576,7 @@ pub fn run(
     overrides: &MpcOverrides,
 ) -> Result<Outcome, ExperimentError> {
     let e = |e| src.tree_error(e);
-    let (problem_path, section, blocks, (params, control_dt)) = match root {
+    let (problem_path, section, blocks, against, (params, control_dt)) = match root {
         Some(root) => {
             let f = root.fields("the experiment", KEYS).map_err(e)?;
             let problem = src.resolve(&f.with("problem", |n, w| n.string(w)).map_err(e)?.value);
@@ -483,16 +602,22 @@ pub fn run(
                     blocks.push(v.value);
                 }
             }
-            (problem, section, blocks, simulator(&f, src)?)
+            let against = f
+                .opt("against_converged", |n, w| n.bool(w))
+                .map_err(e)?
+                .is_some_and(|a| a.value);
+            (problem, section, blocks, against, simulator(&f, src)?)
         }
         None => (
             src.path().to_path_buf(),
             MpcSection::default(),
             Vec::new(),
+            false,
             (SimParams::default(), 1e-3),
         ),
     };
     let section = overrides.apply(section)?;
+    let against = against || overrides.against_converged;
     if let Some((_, _, pos)) = section.risk {
         return Err(src
             .error_at(
@@ -565,7 +690,7 @@ pub fn run(
     );
     let mut ticker = Ticker { bar: &bar };
     let wall = Instant::now();
-    let (log, lp) = controller.play(&reference, &mut sim, &playback, &mut ticker)?;
+    let (log, lp) = controller.play(&reference, &mut sim, &playback, &mut ticker, against)?;
     let wall = wall.elapsed().as_secs_f64();
     bar.finish_and_clear();
 
@@ -619,6 +744,27 @@ pub fn run(
         100.0 * converged as f64 / (ticks.len() + lp.failures().len()).max(1) as f64,
         lp.failures().len()
     );
+    let gaps = against.then(|| GapSummary::of(lp.gaps()));
+    if let Some(g) = &gaps {
+        let _ = writeln!(
+            table,
+            "\nAgainst a converged receding horizon solved from the same states (up to {CONVERGED_MAX_ITER} iterations \
+             per tick; {} of {} ticks met the stopping test, in {} iterations at most): the coming knot's control \
+             within {:.2e} of the converged one's (median; largest {:.2e}), its gain within {:.2e} (largest {:.2e}), \
+             the window's cost within {:.2e} (largest {:.2e}); {} ticks ({:.1} %) with every gap below 1e-3.",
+            g.reference_converged,
+            g.ticks,
+            g.reference_iterations_max,
+            g.control.median,
+            g.control.max,
+            g.gain.median,
+            g.gain.max,
+            g.cost.median,
+            g.cost.max,
+            g.within_1e3,
+            100.0 * g.within_1e3 as f64 / g.ticks.max(1) as f64
+        );
+    }
     let summary = serde_json::json!({
         "experiment": "mpc",
         "problem": reference.name,
@@ -633,6 +779,7 @@ pub fn run(
         "failures": lp.failures().iter().map(|f| serde_json::json!({"tick": f.tick, "error": f.error})).collect::<Vec<_>>(),
         "fixed": fixed_err,
         "mpc": mpc_err,
+        "against_converged": gaps,
     });
     let timing_json = serde_json::json!({
         "controller": label,
@@ -662,6 +809,13 @@ pub fn run(
             stop: t.stop,
             converged: t.converged,
             timed_out: t.timed_out,
+            against_converged: lp.gaps().iter().find(|g| g.tick == t.tick).map(|g| GapRecord {
+                cost: g.cost,
+                control: g.control,
+                gain: g.gain,
+                iterations: g.iterations,
+                converged: g.converged,
+            }),
         })
         .collect();
     write(out, "ticks.json", &pretty(&records), &mut files)?;

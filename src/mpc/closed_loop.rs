@@ -11,6 +11,12 @@
 //! knot further (the first solve, at `s = 0`, is made before the start).
 //! A failed tick ([`MpcError::Tick`]) is recorded and the last good policy,
 //! shifted, plays on.
+//!
+//! With a converged reference ([`ClosedLoop::with_converged_reference`]) a
+//! second receding horizon, with a larger iteration budget, is solved beside
+//! every tick from the same measured state; the loop records how far each
+//! tick's solve is from it ([`TickGap`]): how close real-time iteration (a
+//! few iterations per tick) stays to the receding horizon it approximates.
 
 use std::time::Instant;
 
@@ -28,6 +34,26 @@ pub struct TickFailure {
     pub error: String,
     /// The wall time the failed solve took (s): solving time all the same.
     pub seconds: f64,
+}
+
+/// How far a tick's solve is from a converged solve of the same window from
+/// the same measured state ([`ClosedLoop::with_converged_reference`]), each
+/// relative to the converged one's: the cost `|J − J*| / |J*|`, the coming
+/// knot's control `‖ū_0 − ū_0*‖ / ‖ū_0*‖` and gain `‖K_0 − K_0*‖_F / ‖K_0*‖_F`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickGap {
+    /// The knot of the tick.
+    pub tick: usize,
+    /// The relative cost gap.
+    pub cost: f64,
+    /// The relative gap of the coming knot's feed-forward control.
+    pub control: f64,
+    /// The relative gap of the coming knot's feedback gain.
+    pub gain: f64,
+    /// The iterations the converged solve took.
+    pub iterations: usize,
+    /// Whether it met its stopping test (within its own budget).
+    pub converged: bool,
 }
 
 /// How often the loop re-solves, and whether a solve acts at once.
@@ -86,6 +112,9 @@ pub struct ClosedLoop {
     failures: Vec<TickFailure>,
     /// `(|Kp|, |Kd|)` of the gain played over each knot.
     applied: Vec<(f64, f64)>,
+    /// The converged reference solved beside each tick, and the gaps.
+    reference: Option<Mpc>,
+    gaps: Vec<TickGap>,
 }
 
 impl ClosedLoop {
@@ -129,11 +158,38 @@ impl ClosedLoop {
             ticks: Vec::with_capacity(t),
             failures: Vec::new(),
             applied: Vec::with_capacity(t),
+            reference: None,
+            gaps: Vec::new(),
             plan: plan.to_vec(),
             durations: durations.to_vec(),
             settings,
             mpc,
         })
+    }
+
+    /// Solves `reference` (the same plan and window with a larger iteration
+    /// budget: the converged receding horizon) beside every tick, from the
+    /// same measured state, and records how far each tick's solve is from it
+    /// ([`Self::gaps`]). The reference is stepped outside the tick's timer,
+    /// with its own warm start (its last solution shifted), and does not act
+    /// on the loop. Its window must be as long as the loop's.
+    pub fn with_converged_reference(mut self, reference: Mpc) -> Result<Self, MpcError> {
+        if reference.horizon() != self.mpc.horizon() {
+            return Err(MpcError::Settings(format!(
+                "the converged reference has a window of {} knots, the loop {}",
+                reference.horizon(),
+                self.mpc.horizon()
+            )));
+        }
+        self.gaps.reserve(self.durations.len());
+        self.reference = Some(reference);
+        Ok(self)
+    }
+
+    /// The gap of every tick solved to the converged reference (empty
+    /// without one; a tick that failed, or whose reference failed, has none).
+    pub fn gaps(&self) -> &[TickGap] {
+        &self.gaps
     }
 
     /// The report of every tick solved, in order.
@@ -169,6 +225,27 @@ impl ClosedLoop {
     }
 }
 
+/// The gap of a tick (`report`, `mpc`) to the converged reference's solve
+/// of the same window (`r`, `reference`).
+fn gap(report: &TickReport, mpc: &Mpc, r: &TickReport, reference: &Mpc) -> TickGap {
+    let (p, q) = (mpc.policy(), reference.policy());
+    let relative = |d: f64, n: f64| if n > 0.0 { d / n } else { d };
+    let norm = |v: &mut dyn Iterator<Item = f64>| v.map(|a| a * a).sum::<f64>().sqrt();
+    let du = norm(&mut p.us[0].iter().zip(&q.us[0]).map(|(a, b)| a - b));
+    let u = norm(&mut q.us[0].iter().copied());
+    let (a, b) = (&p.gains[0], &q.gains[0]);
+    let dk = norm(&mut (0..b.ncols()).flat_map(|c| (0..b.nrows()).map(move |i| a[(i, c)] - b[(i, c)])));
+    let k = norm(&mut (0..b.ncols()).flat_map(|c| (0..b.nrows()).map(move |i| b[(i, c)])));
+    TickGap {
+        tick: report.tick,
+        cost: relative((report.cost - r.cost).abs(), r.cost.abs()),
+        control: relative(du, u),
+        gain: relative(dk, k),
+        iterations: r.iterations,
+        converged: r.converged,
+    }
+}
+
 impl Controller for ClosedLoop {
     fn knots(&self) -> usize {
         self.durations.len()
@@ -195,7 +272,14 @@ impl Controller for ClosedLoop {
         if k.is_multiple_of(self.settings.every) {
             let started = Instant::now();
             match self.mpc.step(k, x) {
-                Ok(report) => self.ticks.push(report),
+                Ok(report) => {
+                    self.ticks.push(report);
+                    if let Some(reference) = self.reference.as_mut() {
+                        if let Ok(r) = reference.step(k, x) {
+                            self.gaps.push(gap(&report, &self.mpc, &r, reference));
+                        }
+                    }
+                }
                 Err(e @ MpcError::Tick { .. }) => self.failures.push(TickFailure {
                     tick: k,
                     error: e.to_string(),

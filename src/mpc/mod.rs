@@ -34,7 +34,7 @@
 //! the pool once, which allocates.
 
 mod closed_loop;
-pub use closed_loop::{ClosedLoop, LoopSettings, TickFailure};
+pub use closed_loop::{ClosedLoop, LoopSettings, TickFailure, TickGap};
 
 use std::time::Instant;
 

@@ -60,6 +60,7 @@ fn mpc_on_the_tracking_trot_tracks_the_base_at_least_as_well_as_the_fixed_policy
     let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["ticks"], 300);
     assert_eq!(summary["failures"].as_array().unwrap().len(), 0);
+    assert!(summary["against_converged"].is_null(), "only when asked for");
     let (fixed, mpc) = (&summary["fixed"], &summary["mpc"]);
     assert_eq!((fixed["knots"].as_u64(), mpc["knots"].as_u64()), (Some(300), Some(300)));
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
@@ -98,8 +99,9 @@ fn mpc_on_the_tracking_trot_tracks_the_base_at_least_as_well_as_the_fixed_policy
 }
 
 /// The experiment file with every tick re-solved one knot late and a 20 ms
-/// period: it runs, and its label and summary say so; without `--logs` it
-/// writes no logs.
+/// period, against a converged receding horizon: it runs, and its label and
+/// summary say so, with every tick's gaps to the converged one; without
+/// `--logs` it writes no logs.
 #[test]
 fn the_mpc_experiment_runs_with_a_period_and_a_delay() {
     let dir = temp("delay");
@@ -111,7 +113,8 @@ fn the_mpc_experiment_runs_with_a_period_and_a_delay() {
         )
         .replace("horizon: 100 ", "horizon: 40 ")
         .replace("period: 0.01 ", "period: 0.02 ")
-        .replace("delay: false", "delay: true");
+        .replace("delay: false", "delay: true")
+        + "against_converged: true\n";
     let path = dir.join("e.yaml");
     std::fs::write(&path, text).unwrap();
     let out = dir.join("out");
@@ -128,6 +131,26 @@ fn the_mpc_experiment_runs_with_a_period_and_a_delay() {
     );
     assert_eq!(summary["ticks"], 150);
     assert_eq!(summary["mpc"]["knots"], 300);
+    let gaps = &summary["against_converged"];
+    assert_eq!(
+        (gaps["ticks"].as_u64(), gaps["reference_converged"].as_u64()),
+        (Some(150), Some(150)),
+        "{gaps}"
+    );
+    let (median, max) = (
+        gaps["control"]["median"].as_f64().unwrap(),
+        gaps["control"]["max"].as_f64().unwrap(),
+    );
+    assert!(0.0 < median && median < 1e-2 && median <= max && max.is_finite(), "{gaps}");
+    let ticks: Value = serde_json::from_str(&std::fs::read_to_string(out.join("ticks.json")).unwrap()).unwrap();
+    assert!(ticks
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|t| t["against_converged"]["iterations"].as_u64() >= Some(1)));
+    assert!(std::fs::read_to_string(out.join("table.md"))
+        .unwrap()
+        .contains("Against a converged receding horizon"));
     assert!(!out.join("logs").exists());
     std::fs::remove_dir_all(&dir).ok();
 }

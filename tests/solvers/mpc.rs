@@ -526,3 +526,91 @@ fn a_failed_tick_keeps_the_previous_policy_shifted() {
     assert_eq!(times.iter().map(|t| t.0).collect::<Vec<_>>(), [0, 1, 2]);
     assert_eq!(times[1].1, failures[0].seconds);
 }
+
+/// Beside every tick the converged reference is solved from the same
+/// state: its gaps are those of the tick's policy to an independent
+/// converged receding horizon stepped by hand with the same states; they
+/// are zero when the tick converges too, and the reference does not act.
+#[test]
+fn a_converged_reference_measures_each_ticks_gap() {
+    let (t_plan, n) = (10, 6);
+    let plan = || {
+        let mut b = ShootingProblem::builder(vec![0.0, 0.0, 0.0]);
+        for _ in 0..t_plan {
+            b = b.running(Arc::new(Unicycle::new()));
+        }
+        b.terminal(Arc::new(Unicycle::new())).unwrap()
+    };
+    let receding = |max_iter| {
+        let p = plan();
+        let (xs, us) = p.zero_trajectory();
+        let settings = MpcSettings {
+            horizon: n,
+            max_iter,
+            time_budget: None,
+        };
+        Mpc::new(p, (&xs, &us), SolverChoice::Fddp, SolverOptions::default(), &settings).unwrap()
+    };
+    let states = plan().zero_trajectory().0;
+    let durations = vec![0.1; t_plan];
+    let settings = LoopSettings { every: 1, delay: false };
+    let x = |k: usize| vec![1.0 - 0.05 * k as f64, 0.5 + 0.02 * k as f64, 0.3];
+    let norm = |v: Vec<f64>| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+
+    for (max_iter, zero) in [(1, false), (50, true)] {
+        let bare = ClosedLoop::new(receding(max_iter), &states, &durations, settings).unwrap();
+        let mut lp = bare.with_converged_reference(receding(50)).unwrap();
+        let mut alone = ClosedLoop::new(receding(max_iter), &states, &durations, settings).unwrap();
+        let (mut one, mut converged) = (receding(max_iter), receding(50));
+        for k in 0..t_plan {
+            let played = law(&mut lp, k, &x(k));
+            assert_eq!(
+                played,
+                law(&mut alone, k, &x(k)),
+                "the reference does not act (knot {k})"
+            );
+            let r1 = one.step(k, &x(k)).unwrap();
+            let rc = converged.step(k, &x(k)).unwrap();
+            let g = lp.gaps()[k];
+            assert_eq!(g.tick, k);
+            let (p, q) = (one.policy(), converged.policy());
+            let du: Vec<f64> = p.us[0].iter().zip(&q.us[0]).map(|(a, b)| a - b).collect();
+            let dk: Vec<f64> = (0..2)
+                .flat_map(|i| (0..3).map(move |j| (i, j)))
+                .map(|(i, j)| p.gains[0][(i, j)] - q.gains[0][(i, j)])
+                .collect();
+            let kc: Vec<f64> = (0..2)
+                .flat_map(|i| (0..3).map(move |j| (i, j)))
+                .map(|(i, j)| q.gains[0][(i, j)])
+                .collect();
+            assert!(
+                (g.control - norm(du) / norm(q.us[0].clone())).abs() <= 1e-15,
+                "knot {k}"
+            );
+            assert!((g.gain - norm(dk) / norm(kc)).abs() <= 1e-15, "knot {k}");
+            assert_eq!(g.cost, (r1.cost - rc.cost).abs() / rc.cost.abs());
+            assert_eq!((g.iterations, g.converged), (rc.iterations, rc.converged));
+            if zero {
+                assert!(g.cost <= 1e-9 && g.control <= 1e-6 && g.gain <= 1e-6, "{g:?}");
+            }
+        }
+        if !zero {
+            assert!(
+                lp.gaps().iter().any(|g| g.control > 1e-6),
+                "one iteration from a moved state is not converged"
+            );
+        }
+    }
+    let short = ClosedLoop::new(receding(1), &states, &durations, settings).unwrap();
+    let other = {
+        let p = plan();
+        let (xs, us) = p.zero_trajectory();
+        let s = MpcSettings {
+            horizon: n - 1,
+            max_iter: 50,
+            time_budget: None,
+        };
+        Mpc::new(p, (&xs, &us), SolverChoice::Fddp, SolverOptions::default(), &s).unwrap()
+    };
+    assert!(matches!(short.with_converged_reference(other), Err(MpcError::Settings(m)) if m.contains("5 knots")));
+}
