@@ -141,7 +141,10 @@ fn the_mpc_experiment_runs_with_a_period_and_a_delay() {
         gaps["control"]["median"].as_f64().unwrap(),
         gaps["control"]["max"].as_f64().unwrap(),
     );
-    assert!(0.0 < median && median < 1e-2 && median <= max && max.is_finite(), "{gaps}");
+    assert!(
+        0.0 < median && median < 1e-2 && median <= max && max.is_finite(),
+        "{gaps}"
+    );
     let ticks: Value = serde_json::from_str(&std::fs::read_to_string(out.join("ticks.json")).unwrap()).unwrap();
     assert!(ticks
         .as_array()
