@@ -34,15 +34,17 @@ const EXPERIMENT: &str = concat!(
 const TROT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/solo12/trot_tracking.yaml");
 
 /// With an exact model and no disturbance, MPC (N = 100, one FDDP iteration
-/// per 10 ms tick) plays the 3 s trot to the end and keeps the base at least
-/// as close to the plan as the fixed policy does; `crocus mpc` writes the
+/// per 10 ms tick) plays the 3 s trot to the end, keeps the base position at
+/// least as close to the plan as the fixed policy does, and plays the
+/// converged receding horizon's control to 1 % on ≥ 99 % of the ticks;
+/// `crocus mpc` writes the
 /// table, the per-tick reports and timings, both figures, and two logs that
 /// `crocus view` shows.
 #[test]
 fn mpc_on_the_tracking_trot_tracks_the_base_at_least_as_well_as_the_fixed_policy() {
     let dir = temp("trot");
     let out = dir.join("out");
-    let (code, stdout, err) = crocus(&["mpc", TROT, "--out", s(&out), "--quiet"]);
+    let (code, stdout, err) = crocus(&["mpc", TROT, "--out", s(&out), "--quiet", "--against-converged"]);
     assert_eq!(code, 0, "{stdout}{err}");
     for f in [
         "table.md",
@@ -60,7 +62,15 @@ fn mpc_on_the_tracking_trot_tracks_the_base_at_least_as_well_as_the_fixed_policy
     let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["ticks"], 300);
     assert_eq!(summary["failures"].as_array().unwrap().len(), 0);
-    assert!(summary["against_converged"].is_null(), "only when asked for");
+    // Beside every tick the window solved to convergence from the same
+    // state: the control the one-iteration tick plays is within 1 % of the
+    // converged tick's on at least 99 % of the ticks.
+    let gaps = &summary["against_converged"];
+    assert_eq!(
+        (gaps["ticks"].as_u64(), gaps["reference_converged"].as_u64()),
+        (Some(300), Some(300)),
+        "{gaps}"
+    );
     let (fixed, mpc) = (&summary["fixed"], &summary["mpc"]);
     assert_eq!((fixed["knots"].as_u64(), mpc["knots"].as_u64()), (Some(300), Some(300)));
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
@@ -80,6 +90,14 @@ fn mpc_on_the_tracking_trot_tracks_the_base_at_least_as_well_as_the_fixed_policy
         .iter()
         .enumerate()
         .all(|(i, t)| t["tick"] == i && t["iterations"] == 1));
+    let close = ticks
+        .iter()
+        .filter(|t| t["against_converged"]["control"].as_f64().unwrap() <= 1e-2)
+        .count();
+    assert!(
+        close * 100 >= 99 * 300,
+        "{close} of 300 ticks within 1 % of the converged control"
+    );
     let timing: Value = serde_json::from_str(&std::fs::read_to_string(out.join("timing.json")).unwrap()).unwrap();
     assert_eq!(timing["ms_per_tick"].as_array().unwrap().len(), 300);
     assert!(timing["timing"]["median_ms"].as_f64().unwrap() > 0.0);
