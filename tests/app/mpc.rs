@@ -37,9 +37,8 @@ const TROT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/solo12/trot_tr
 /// per 10 ms tick) plays the 3 s trot to the end, keeps the base position at
 /// least as close to the plan as the fixed policy does, and plays the
 /// converged receding horizon's control to 1 % on ≥ 99 % of the ticks;
-/// `crocus mpc` writes the
-/// table, the per-tick reports and timings, both figures, and two logs that
-/// `crocus view` shows.
+/// `crocus mpc` writes the table, the per-tick reports and timings, both
+/// figures, and two logs that `crocus view` shows.
 #[test]
 fn mpc_on_the_tracking_trot_tracks_the_base_at_least_as_well_as_the_fixed_policy() {
     let dir = temp("trot");
