@@ -3,7 +3,6 @@
 import json
 import subprocess
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -116,34 +115,27 @@ def test_typed_solver_error(root):
     assert e.value.knot is not None
 
 
-def test_the_gil_is_released_during_solves(root):
-    """Two serial solves in two Python threads take less time than one after the other."""
+def test_solves_in_two_threads_give_the_serial_solve(root):
+    """Two serial solves running at once in two Python threads (the GIL
+    released, test_python_runs_while_a_solve_runs) give the cost of one
+    solve alone, to the bit. Their speed-up is not asserted: a timing
+    depends on the machine's load (CI's run failed on it while the cores
+    were busy)."""
     problems = []
-    for _ in range(2):
+    for _ in range(3):
         p = crocus.load_problem(root / "problems/solo12/trot.yaml")
         p.parallel = False
         problems.append(p)
     solvers = [crocus.FDDP(p) for p in problems]
     guess = problems[0].initial_guess()
-
-    def run(s):
-        s.solve(*guess)
-
-    best_seq, best_par = float("inf"), float("inf")
-    for _ in range(3):
-        t = time.perf_counter()
-        for s in solvers:
-            run(s)
-        best_seq = min(best_seq, time.perf_counter() - t)
-        threads = [threading.Thread(target=run, args=(s,)) for s in solvers]
-        t = time.perf_counter()
-        for th in threads:
-            th.start()
-        for th in threads:
-            th.join()
-        best_par = min(best_par, time.perf_counter() - t)
-    assert solvers[0].cost == solvers[1].cost
-    assert best_par < 0.8 * best_seq, (best_par, best_seq)
+    solvers[2].solve(*guess)
+    threads = [threading.Thread(target=s.solve, args=guess) for s in solvers[:2]]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert solvers[0].cost == solvers[1].cost == solvers[2].cost
+    assert solvers[0].iterations == solvers[2].iterations
 
 
 def test_python_runs_while_a_solve_runs(root):
