@@ -765,7 +765,7 @@ pub fn run(
             100.0 * g.within_1e3 as f64 / g.ticks.max(1) as f64
         );
     }
-    let summary = serde_json::json!({
+    let mut summary = serde_json::json!({
         "experiment": "mpc",
         "problem": reference.name,
         "controller": label,
@@ -779,8 +779,10 @@ pub fn run(
         "failures": lp.failures().iter().map(|f| serde_json::json!({"tick": f.tick, "error": f.error})).collect::<Vec<_>>(),
         "fixed": fixed_err,
         "mpc": mpc_err,
-        "against_converged": gaps,
     });
+    if let Some(g) = &gaps {
+        summary["against_converged"] = serde_json::json!(g);
+    }
     let timing_json = serde_json::json!({
         "controller": label,
         "timing": timing,
