@@ -230,12 +230,12 @@ impl ClosedLoop {
 fn gap(report: &TickReport, mpc: &Mpc, r: &TickReport, reference: &Mpc) -> TickGap {
     let (p, q) = (mpc.policy(), reference.policy());
     let relative = |d: f64, n: f64| if n > 0.0 { d / n } else { d };
-    let norm = |v: &mut dyn Iterator<Item = f64>| v.map(|a| a * a).sum::<f64>().sqrt();
-    let du = norm(&mut p.us[0].iter().zip(&q.us[0]).map(|(a, b)| a - b));
-    let u = norm(&mut q.us[0].iter().copied());
-    let (a, b) = (&p.gains[0], &q.gains[0]);
-    let dk = norm(&mut (0..b.ncols()).flat_map(|c| (0..b.nrows()).map(move |i| a[(i, c)] - b[(i, c)])));
-    let k = norm(&mut (0..b.ncols()).flat_map(|c| (0..b.nrows()).map(move |i| b[(i, c)])));
+    // ‖a − b‖₂ of two equally long slices (vectors, or matrices column after column).
+    let distance = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
+    let u = q.us[0].iter().map(|v| v * v).sum::<f64>().sqrt();
+    let du = distance(&p.us[0], &q.us[0]);
+    let dk = distance(p.gains[0].as_slice(), q.gains[0].as_slice());
+    let k = q.gains[0].norm_l2();
     TickGap {
         tick: report.tick,
         cost: relative((report.cost - r.cost).abs(), r.cost.abs()),
