@@ -353,13 +353,7 @@ impl Timing {
     pub fn of_seconds(seconds: &[f64], simulated: f64) -> Self {
         let mut t: Vec<f64> = seconds.iter().map(|s| s * 1e3).collect();
         t.sort_by(f64::total_cmp);
-        let at = |q: f64| {
-            if t.is_empty() {
-                0.0
-            } else {
-                t[((t.len() - 1) as f64 * q).round() as usize]
-            }
-        };
+        let at = |q: f64| quantile(&t, q).unwrap_or(0.0);
         let total: f64 = t.iter().sum::<f64>() * 1e-3;
         Self {
             median_ms: at(0.5),
@@ -442,16 +436,18 @@ struct Spread {
 impl Spread {
     fn of(mut v: Vec<f64>) -> Self {
         v.sort_by(f64::total_cmp);
-        let median = match v.len() {
-            0 => f64::NAN,
-            n if n % 2 == 1 => v[n / 2],
-            n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
-        };
         Self {
-            median,
-            max: v.last().copied().unwrap_or(f64::NAN),
+            median: quantile(&v, 0.5).unwrap_or(f64::NAN),
+            max: quantile(&v, 1.0).unwrap_or(f64::NAN),
         }
     }
+}
+
+/// The `q`-quantile of `sorted` (ascending) by the nearest rank,
+/// `sorted[round((n − 1) q)]`; `None` when it is empty.
+fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
+    let n = sorted.len();
+    (n > 0).then(|| sorted[((n - 1) as f64 * q).round() as usize])
 }
 
 /// The gaps of a loop's ticks to the converged reference, summarised.
